@@ -1,0 +1,13 @@
+"""Sub-commands of the ``cosim`` CLI; each module offers ``add_parser(sub, name)``."""
+
+from __future__ import annotations
+
+import importlib
+
+
+class UsageError(ValueError):
+    """A flag or argument is wrong (printed as one line, exit code 2)."""
+
+
+_NAMES = ["run", "bench"]
+COMMANDS = {name: importlib.import_module(f"cosim.commands.{name}") for name in _NAMES}

@@ -1,0 +1,78 @@
+"""``cosim run``: simulate the scenario's schemes and print a Table II for its density."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from datetime import datetime
+from importlib import resources
+from pathlib import Path
+
+from tqdm import tqdm
+
+from cosim.commands import UsageError
+from cosim.commands.common import (
+    add_scenario_args,
+    check_seed,
+    placement_errors_as_scenario_errors,
+    positive_int,
+    scenario_from_args,
+    selected_schemes,
+)
+from cosim.engine import DEFAULT_BATCH, simulate
+from cosim.rundir import atomic_dir, write_run
+from cosim.table import format_table
+
+
+def add_parser(sub, name: str) -> None:
+    p = sub.add_parser(name, help="simulate a scenario and print its Table II",
+                       description=__doc__)
+    add_scenario_args(p)
+    p.add_argument("--episodes", type=positive_int, help="episodes (default: the scenario's)")
+    p.add_argument("--out", type=Path, help="run directory (default: runs/<scenario>-<time>)")
+    p.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
+    p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,
+                   help=f"episodes advanced together per process (default {DEFAULT_BATCH})")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.set_defaults(func=main)
+
+
+def paper_p99(subnetworks: int) -> dict[str, float]:
+    """The paper's Table II p99 column for this density, keyed by our scheme names."""
+    data = json.loads(resources.files("cosim.data").joinpath("paper-results.json").read_text())
+    t = data["table2_p99_mean_lqr"]
+    if subnetworks not in t["densities"]:
+        return {}
+    i = t["densities"].index(subnetworks)
+    names = {"no_interference": "no_interference", "cica": "cica", "fixed": "fixed_power",
+             "rr5": "round_robin_I5", "rr10": "round_robin_I10", "mpr": "max_product_rate"}
+    return {ours: t[theirs][i] for ours, theirs in names.items()}
+
+
+def main(args: argparse.Namespace) -> int:
+    scenario = scenario_from_args(args)
+    check_seed(args.seed)
+    schemes = selected_schemes(scenario, args.schemes)
+    episodes = args.episodes or scenario.episodes
+    seed = scenario.seed if args.seed is None else args.seed
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = args.out or Path("runs") / f"{scenario.name}-{stamp}"
+    if out.exists():
+        raise UsageError(f"--out: {out} already exists; choose a new directory")
+    results = []
+    with placement_errors_as_scenario_errors(scenario), atomic_dir(out) as tmp:
+        for name in schemes:
+            with tqdm(total=episodes, desc=f"{name:>16}", unit="ep", file=sys.stderr,
+                      disable=args.no_progress, bar_format="{l_bar}{bar}| {n:.1f}/{total} "
+                      "[{elapsed}<{remaining}]") as bar:
+                res = simulate(scenario, name, episodes=episodes, seed=seed, jobs=args.jobs,
+                               batch_size=args.batch, progress=bar.update)
+            results.append(res)
+        write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
+    rows = [r.summary() for r in results]
+    title = (f"{scenario.name}: N = {scenario.deployment.subnetworks}, {episodes} episodes x "
+             f"{scenario.horizon_steps} steps, seed {seed}")
+    print(format_table(rows, title, paper=paper_p99(scenario.deployment.subnetworks)))
+    print(f"\nsaved to {out}")
+    return 0

@@ -1,0 +1,58 @@
+"""Where the subnetworks stand: access points and sensors in the factory hall.
+
+Access points are drawn uniformly in the inner (L - 2r) x (L - 2r) square, each at
+least ``min_ap_distance_m`` from all earlier ones (sequential rejection sampling,
+as in the authors' code, MODEL-NOTES 3); each sensor sits at a distance uniform in
+``sensor_distance_m`` from its access point, at a uniform angle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cosim.scenario import Deployment
+
+
+class PlacementError(RuntimeError):
+    """The requested density could not be placed within the attempt budget."""
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Positions of one episode, in metres: ``ap[n]`` and ``sensor[n]``, shape [N, 2]."""
+
+    ap: np.ndarray
+    sensor: np.ndarray
+
+
+def place(cfg: Deployment, rng: np.random.Generator) -> Layout:
+    """Draw one deployment. Raises :class:`PlacementError` rather than looping forever."""
+    n = cfg.subnetworks
+    lo = np.array([cfg.radius_m, cfg.radius_m])
+    span = np.array(cfg.area_m) - 2 * cfg.radius_m
+    d2 = cfg.min_ap_distance_m**2
+    ap = np.empty((n, 2))
+    budget = cfg.placement_attempts
+    placed = 0
+    while placed < n:
+        if budget <= 0:
+            raise PlacementError(
+                f"too dense: placed only {placed} of {n} access points "
+                f"{cfg.min_ap_distance_m:g} m apart in {cfg.placement_attempts} attempts"
+            )
+        k = min(budget, 256)
+        budget -= k
+        cand = lo + rng.random((k, 2)) * span
+        for c in cand:  # setup only, not the TTI hot path
+            if placed == 0 or np.min(np.sum((ap[:placed] - c) ** 2, axis=1)) >= d2:
+                ap[placed] = c
+                placed += 1
+                if placed == n:
+                    break
+    dmin, dmax = cfg.sensor_distance_m
+    dist = rng.uniform(dmin, dmax, n)
+    ang = rng.uniform(0.0, 2 * np.pi, n)
+    sensor = ap + np.stack([dist * np.cos(ang), dist * np.sin(ang)], axis=1)
+    return Layout(ap=ap, sensor=sensor)

@@ -1,0 +1,283 @@
+"""The co-simulation engine: SimPy event streams that advance whole batches of episodes.
+
+Time is counted in ticks of 1/I ms (I = the scheme's sub-slots per TTI). Within one
+integer millisecond t the streams fire in this order (the SimPy event priority):
+
+1. ``ADVANCE``  plant:      x(t) = A x(t-1) + B u(t-1) + w(t-1)            (eq. (1))
+2. ``CONTROL``  controller: newest packet completed in TTI t-1 -> u(t) = -K x~,
+                else u(t) = u(t-1) (open loop; eq. (2))
+3. ``SENSE``    sensors:    every T ms (per-plant phase) enqueue x(t) + noise
+4. ``COST``     plant:      eta(t) = x'Qx + u'Ru, accumulated into the mean cost
+5. ``TTI``      radio:      for each sub-slot j at t + j/I: the scheme sets powers,
+                the shared medium resolves the SINR, buffers drain rate x duration
+
+Every event advances arrays of shape [episode batch, subnetwork]; there is no Python
+loop over plants or episodes. Episodes are independent given their random streams
+(:mod:`cosim.rng`), so results do not depend on batching or on the process count.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from time import perf_counter
+
+import numpy as np
+import simpy
+from simpy.events import Event
+
+from cosim.buffers import PacketBuffers
+from cosim.episodes import NoiseSource, draw_setup
+from cosim.medium import RadioMedium
+from cosim.plant import PlantModel, build_plant, control_force, lqr_cost, step
+from cosim.radio import dbm_to_mw, noise_power_mw
+from cosim.results import BatchResult, SimulationResult, Trace, merge
+from cosim.rng import Stream
+from cosim.scenario import Scenario, SchemeSpec
+from cosim.schemes import Scheme, SlotView, make_scheme
+
+ADVANCE, CONTROL, SENSE, COST, TTI = range(5)
+
+
+class At(Event):
+    """An event that fires at absolute tick ``when`` with SimPy priority ``phase``."""
+
+    def __init__(self, env: simpy.Environment, when: int, phase: int) -> None:
+        super().__init__(env)
+        self._ok = True
+        self._value = None
+        env.schedule(self, phase, when - env.now)
+
+
+@dataclass
+class _Histogram:
+    """Fixed log10 bins of |value| with an underflow and an overflow bin."""
+
+    lo: float
+    hi: float
+    bins: int
+    counts: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.counts = np.zeros(self.bins + 2, dtype=np.int64)
+        self._scale = self.bins / (self.hi - self.lo)
+
+    def add(self, v: np.ndarray) -> None:
+        with np.errstate(divide="ignore"):
+            idx = np.floor((np.log10(np.abs(v)) - self.lo) * self._scale)
+        idx = np.clip(idx, -1, self.bins).astype(np.int64) + 1
+        self.counts += np.bincount(idx.ravel(), minlength=self.bins + 2)
+
+
+class BatchSimulation:
+    """One batch of episodes of one scheme, wired as interacting SimPy processes."""
+
+    def __init__(self, scenario: Scenario, scheme: Scheme, seed: int, episodes: Sequence[int],
+                 trace: bool = False, progress: Callable[[float], None] | None = None) -> None:
+        self.sc, self.scheme, self.seed = scenario, scheme, seed
+        self.J = scenario.horizon_steps
+        self.I = scheme.subslots
+        self.progress = progress
+        setup = draw_setup(scenario, seed, episodes)
+        self.setup = setup
+        e, n = len(episodes), scenario.deployment.subnetworks
+        self.shape = (e, n)
+        self.model: PlantModel = build_plant(scenario.plant)
+        radio = scenario.radio
+        self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
+        self.medium = RadioMedium(setup.gain, noise_power_mw(radio.bandwidth_hz,
+                                  radio.noise_figure_db, radio.temperature_k), radio.bandwidth_hz)
+        self.buffers = PacketBuffers(self.shape, scenario.traffic.buffer_packets,
+                                     8 * scenario.traffic.packet_bytes)
+        self.measurement = NoiseSource(seed, episodes, n, Stream.MEASUREMENT, "uniform",
+                                       scenario.plant.measurement_noise)
+        self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
+                                   scenario.plant.process_noise_std)
+        # plant and controller state, component-major [4, E, N]
+        self.x = setup.x0.copy()
+        self.u = np.zeros(self.shape)
+        self.x_view = np.zeros((4, *self.shape))
+        self.eta = np.zeros(self.shape)
+        self.eta_view = np.zeros(self.shape)
+        # what TTI t delivered, read by the controller at t + 1
+        self.got = np.zeros(self.shape, dtype=bool)
+        self.got_state = np.zeros((4, *self.shape))
+        self.got_time = np.zeros(self.shape, dtype=np.int64)
+        # accumulators
+        self.cost_sum = np.zeros(self.shape)
+        self.exceed_x = np.zeros(e, dtype=np.int64)
+        self.exceed_theta = np.zeros(e, dtype=np.int64)
+        self.sinr_db_sum = np.zeros(e)
+        self.tx_count = np.zeros(e, dtype=np.int64)
+        self.age_sum = np.zeros(e)
+        self.updates = np.zeros(e, dtype=np.int64)
+        m = scenario.metrics
+        self.hist_x = _Histogram(*m.histogram_range_log10, m.histogram_bins)
+        self.hist_theta = _Histogram(*m.histogram_range_log10, m.histogram_bins)
+        self.trace = Trace.empty(e, self.J, n) if trace else None
+        self.tti_power = np.zeros(self.shape)
+        self.tti_sinr_db = np.full(self.shape, np.nan)
+
+    # ---- the event streams -------------------------------------------------------------
+    def at(self, t_ms: int, phase: int, subslot: int = 0) -> At:
+        return At(self.env, t_ms * self.I + subslot, phase)
+
+    def plant_process(self):
+        """Cost at every ms, then the state update to the next ms (1 ms sampling)."""
+        thr_x, thr_th = self.sc.metrics.x_threshold_m, self.sc.metrics.theta_threshold_rad
+        tick = max(1, self.J // 50)
+        for t in range(self.J):
+            yield self.at(t, COST)
+            x, th = self.x[0], self.x[2]
+            self.eta = lqr_cost(self.model, self.x, self.u)
+            self.eta_view = lqr_cost(self.model, self.x_view, self.u)
+            self.cost_sum += self.eta
+            self.exceed_x += np.count_nonzero(np.abs(x) > thr_x, axis=1)
+            self.exceed_theta += np.count_nonzero(np.abs(th) > thr_th, axis=1)
+            self.hist_x.add(x)
+            self.hist_theta.add(th)
+            if self.trace is not None:
+                tr = self.trace
+                tr.eta[:, t], tr.x[:, t], tr.theta[:, t], tr.force[:, t] = self.eta, x, th, self.u
+            if self.progress is not None and (t + 1) % tick == 0:
+                self.progress(tick / self.J)
+            if t + 1 < self.J:
+                yield self.at(t + 1, ADVANCE)
+                self.x = step(self.model, self.x, self.u, self.process.at(t))
+
+    def sensor_process(self, offset: int):
+        """Sensors whose phase is ``offset`` sample their plant every T ms."""
+        period = self.sc.traffic.period_ms
+        due = self.setup.phase == offset
+        if not due.any():
+            return
+        for t in range(offset, self.J, period):
+            yield self.at(t, SENSE)
+            self.buffers.enqueue(due, self.x + self.measurement.at(t) if
+                                 self.measurement.active else self.x, t)
+
+    def radio_process(self):
+        """The TTI of every ms, split into the scheme's sub-slots, through the medium."""
+        dur_s = 1e-3 / self.I
+        for t in range(self.J):
+            for j in range(self.I):
+                yield self.at(t, TTI, j)
+                if j == 0:  # the controller has consumed what TTI t-1 delivered
+                    self.got[:] = False
+                    self.tti_power[:] = 0.0
+                    self.tti_sinr_db[:] = np.nan
+                view = SlotView(t, j, self.buffers.nonempty, self.eta, self.eta_view,
+                                self.medium, self.p_max_mw)
+                alloc = self.scheme.allocate(view)
+                active = alloc.active & view.nonempty
+                sinr = self.medium.sinr(alloc.power_mw, active, alloc.isolated)
+                bits = np.where(active, self.medium.rate(sinr) * dur_s, 0.0)
+                delivery = self.buffers.transmit(bits)
+                came = delivery.count > 0
+                self.got |= came
+                self.got_state = np.where(came, delivery.state, self.got_state)
+                self.got_time = np.where(came, delivery.sampled_at, self.got_time)
+                with np.errstate(divide="ignore"):
+                    sinr_db = 10.0 * np.log10(sinr)
+                self.sinr_db_sum += np.sum(np.where(active, sinr_db, 0.0), axis=1)
+                self.tx_count += np.count_nonzero(active, axis=1)
+                self.tti_power = np.maximum(self.tti_power, np.where(active, alloc.power_mw, 0))
+                self.tti_sinr_db = np.where(active, sinr_db, self.tti_sinr_db)
+            if self.trace is not None:
+                tr = self.trace
+                tr.power_mw[:, t], tr.sinr_db[:, t] = self.tti_power, self.tti_sinr_db
+                tr.backlog[:, t] = self.buffers.backlog_bits
+
+    def controller_process(self):
+        """At t + 1 the controller uses the newest packet completed in TTI t, if any."""
+        for t in range(1, self.J):
+            yield self.at(t, CONTROL)
+            self.u = np.where(self.got, control_force(self.model, self.got_state), self.u)
+            self.x_view = np.where(self.got, self.got_state, self.x_view)
+            # age of the state behind the new control action: t - sampling time
+            self.age_sum += np.sum(np.where(self.got, t - self.got_time, 0), axis=1)
+            self.updates += np.count_nonzero(self.got, axis=1)
+
+    # ---- running ------------------------------------------------------------------------
+    def run(self) -> BatchResult:
+        start = perf_counter()
+        self.env = simpy.Environment()
+        self.scheme.start_batch(self.medium)
+        self.env.process(self.plant_process())
+        for offset in range(self.sc.traffic.period_ms):
+            self.env.process(self.sensor_process(offset))
+        self.env.process(self.radio_process())
+        self.env.process(self.controller_process())
+        self.env.run()
+        b = self.buffers
+        return BatchResult(
+            episodes=self.setup.episodes,
+            mean_lqr=self.cost_sum / self.J,
+            exceed_x=self.exceed_x,
+            exceed_theta=self.exceed_theta,
+            sinr_db_sum=self.sinr_db_sum,
+            tx_count=self.tx_count,
+            age_sum=self.age_sum,
+            updates=self.updates,
+            generated=b.generated.copy(),
+            delivered=b.delivered.copy(),
+            dropped=b.dropped.copy(),
+            hist_x=self.hist_x.counts,
+            hist_theta=self.hist_theta.counts,
+            trace=self.trace,
+            stats=self.scheme.stats(),
+            elapsed_s=perf_counter() - start,
+            ap=np.stack([lay.ap for lay in self.setup.layouts]),
+            sensor=np.stack([lay.sensor for lay in self.setup.layouts]),
+        )
+
+
+def _run_batch(args: tuple[Scenario, SchemeSpec, int, list[int], bool]) -> BatchResult:
+    scenario, spec, seed, episodes, trace = args
+    scheme = make_scheme(spec.name, spec.kind, spec.params)
+    return BatchSimulation(scenario, scheme, seed, episodes, trace).run()
+
+
+DEFAULT_BATCH = 100
+
+
+def _scaled(progress: Callable[[float], None], k: int) -> Callable[[float], None]:
+    """A batch reports fractions of its horizon; the caller counts episodes."""
+    return lambda f: progress(f * k)
+
+
+def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None = None,
+             seed: int | None = None, trace: bool = False, first_episode: int = 0,
+             batch_size: int = DEFAULT_BATCH, jobs: int = 1,
+             progress: Callable[[float], None] | None = None) -> SimulationResult:
+    """Simulate ``episodes`` episodes of one scheme of ``scenario``.
+
+    Episode i (for i = first_episode, ...) is a function of (scenario, seed, i) only:
+    the result is the same for any ``batch_size`` and any number of worker processes
+    ``jobs``. ``progress`` receives finished fractions of an episode as they complete.
+    Returns a :class:`~cosim.results.SimulationResult` with ``mean_lqr[episode, plant]``
+    and, when ``trace`` is true, per-step arrays of shape [episode, step, plant].
+    """
+    spec = scenario.scheme(scheme) if isinstance(scheme, str) else scheme
+    episodes = scenario.episodes if episodes is None else episodes
+    seed = scenario.seed if seed is None else seed
+    if episodes < 1 or batch_size < 1 or jobs < 1:
+        raise ValueError("episodes, batch_size and jobs must be >= 1")
+    idx = list(range(first_episode, first_episode + episodes))
+    batches = [idx[i:i + batch_size] for i in range(0, len(idx), batch_size)]
+    start = perf_counter()
+    parts: list[BatchResult] = []
+    if jobs == 1:
+        scheme_obj = make_scheme(spec.name, spec.kind, spec.params)
+        for batch in batches:
+            per_ep = None if progress is None else _scaled(progress, len(batch))
+            parts.append(BatchSimulation(scenario, scheme_obj, seed, batch, trace, per_ep).run())
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            for part in pool.map(_run_batch, [(scenario, spec, seed, b, trace) for b in batches]):
+                parts.append(part)
+                if progress is not None:
+                    progress(float(len(part.episodes)))
+    return merge(spec.name, spec.kind, parts, scenario, perf_counter() - start)
+

@@ -1,0 +1,45 @@
+"""The shared radio medium: one object that resolves interference for a TTI or sub-slot.
+
+Given who transmits with what power, it returns every link's SINR (paper eq. (4)):
+
+    SINR_n = p_n g_nn / (sum_{m in active, m != n} p_m g_mn + sigma^2)
+
+for whole [episode, subnetwork] arrays at once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cosim.radio import shannon_rate
+
+
+class RadioMedium:
+    """Interference resolution over a batch of static channels.
+
+    ``gain[e, m, n]`` is the power gain from sensor m to access point n in episode e.
+    """
+
+    def __init__(self, gain: np.ndarray, noise_mw: float, bandwidth_hz: float) -> None:
+        self.gain = gain
+        self.direct = np.ascontiguousarray(np.diagonal(gain, axis1=1, axis2=2))
+        self.noise_mw = noise_mw
+        self.bandwidth_hz = bandwidth_hz
+
+    def sinr(self, power_mw: np.ndarray, active: np.ndarray, isolated: bool = False) -> np.ndarray:
+        """SINR (linear) of every link; 0 where the sensor does not transmit.
+
+        ``isolated=True`` drops interference altogether (the no-interference bound).
+        """
+        tx = np.where(active, power_mw, 0.0)
+        signal = tx * self.direct
+        if isolated:
+            return signal / self.noise_mw
+        # received[e, n] = sum_m tx[e, m] g[e, m, n]: all transmitters heard at AP n
+        received = np.matmul(tx[:, None, :], self.gain)[:, 0, :]
+        interference = np.maximum(received - signal, 0.0)
+        return signal / (interference + self.noise_mw)
+
+    def rate(self, sinr: np.ndarray) -> np.ndarray:
+        """Shannon rate in bit/s of every link."""
+        return shannon_rate(sinr, self.bandwidth_hz)

@@ -1,0 +1,97 @@
+"""The cart-pole plant: discrete model, LQR gain, and the batched state update.
+
+The paper prints A, B of eq. (7) without the sampling step (MODEL-NOTES 1); they are
+the linearised cart-pole A_c, B_c, discretised with Ts = 1 ms either by forward Euler
+(A = I + A_c Ts, B = B_c Ts; the default) or exactly by zero-order hold (``c2d``).
+The gain K of u = -K x is the discrete LQR gain of that model (``dlqr``; default) or
+the continuous one of (A_c, B_c) (``lqr``), MODEL-NOTES 2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from cosim.scenario import Plant
+
+
+@dataclass(frozen=True)
+class PlantModel:
+    """Discrete model x(t+1) = A x(t) + B u(t) + w(t), cost eta = x'Qx + u'Ru."""
+
+    A: np.ndarray
+    B: np.ndarray  # shape [4]: a single force input
+    Q: np.ndarray
+    R: float
+    K: np.ndarray  # shape [4]: u = -K x
+    state_bound: np.ndarray
+    force_bound: float
+
+
+def discretise(cfg: Plant) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of the 1 ms plant step (MODEL-NOTES 1)."""
+    ac, bc = np.array(cfg.A_c), np.array(cfg.B_c)
+    ts = cfg.sampling_ms * 1e-3
+    if cfg.discretisation == "euler":
+        return np.eye(4) + ac * ts, bc * ts
+    sysd = control.c2d(control.ss(ac, bc, np.eye(4), np.zeros((4, 1))), ts, method="zoh")
+    return np.asarray(sysd.A), np.asarray(sysd.B)
+
+
+def lqr_gain(cfg: Plant, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """K from the Riccati equation: discrete (dlqr on A, B) or continuous (lqr on A_c, B_c)."""
+    q, r = np.array(cfg.Q), np.array(cfg.R)
+    if cfg.gain == "dlqr":
+        k, _, _ = control.dlqr(a, b, q, r)
+    else:
+        k, _, _ = control.lqr(np.array(cfg.A_c), np.array(cfg.B_c), q, r)
+    return np.asarray(k)[0]
+
+
+def build_plant(cfg: Plant) -> PlantModel:
+    a, b = discretise(cfg)
+    return PlantModel(A=a, B=b[:, 0], Q=np.array(cfg.Q), R=float(cfg.R[0][0]),
+                      K=lqr_gain(cfg, a, b), state_bound=np.array(cfg.state_bound),
+                      force_bound=cfg.force_bound)
+
+
+def linear_map(m: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """y[i] = sum_j m[i, j] x[j] for component-major states x of shape [4, ...].
+
+    Written as elementwise multiply-adds (zero entries skipped) rather than a BLAS
+    product so that every episode's arithmetic is identical whatever the batch size.
+    """
+    out = np.zeros((m.shape[0], *x.shape[1:]))
+    for i in range(m.shape[0]):  # over the 4 state components, not over plants
+        for j in range(m.shape[1]):
+            if m[i, j] != 0.0:
+                out[i] += m[i, j] * x[j]
+    return out
+
+
+def lqr_cost(model: PlantModel, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Instantaneous LQR cost eta = x'Qx + u'Ru (paper Sec. III-A); x is [4, ...]."""
+    return np.sum(x * linear_map(model.Q, x), axis=0) + model.R * u * u
+
+
+def step(model: PlantModel, x: np.ndarray, u: np.ndarray, w: np.ndarray | None) -> np.ndarray:
+    """x(t+1) = A x(t) + B u(t) + w(t) (paper eq. (1)), each state clipped to its bound
+    so that a fallen plant saturates instead of overflowing (MODEL-NOTES 3)."""
+    nxt = linear_map(model.A, x)
+    for i in range(4):
+        if model.B[i] != 0.0:
+            nxt[i] += model.B[i] * u
+        if w is not None:
+            nxt[i] += w[i]
+        np.clip(nxt[i], -model.state_bound[i], model.state_bound[i], out=nxt[i])
+    return nxt
+
+
+def control_force(model: PlantModel, x_est: np.ndarray) -> np.ndarray:
+    """u = -K x~ (paper eq. (2)), clipped to the actuator bound (MODEL-NOTES 3)."""
+    u = np.zeros(x_est.shape[1:])
+    for j in range(4):
+        u -= model.K[j] * x_est[j]
+    return np.clip(u, -model.force_bound, model.force_bound, out=u)

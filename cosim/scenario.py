@@ -1,0 +1,433 @@
+"""The scenario: every number of a simulation, read from one YAML file.
+
+A scenario file mirrors the system model section by section (deployment, channel,
+radio, traffic, plant, schemes, metrics). :func:`load_scenario` reads it, applies
+``--set key=value`` overrides, checks every key against the dataclasses below and
+returns a frozen :class:`Scenario`. Anything wrong raises :class:`ScenarioError`,
+which names the file, the dotted key and what is wrong, so the CLI can print one
+line and exit with code 2.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+
+class ScenarioError(ValueError):
+    """A scenario file (or an override) is malformed or inconsistent."""
+
+    def __init__(self, source: str, key: str, message: str) -> None:
+        self.source, self.key, self.message = source, key, message
+        super().__init__(f"{source}: {key}: {message}")
+
+
+def _check(cond: bool, key: str, message: str) -> None:
+    if not cond:
+        raise _KeyError(key, message)
+
+
+class _KeyError(Exception):
+    """Internal: a validation failure that does not yet know its file."""
+
+    def __init__(self, key: str, message: str) -> None:
+        self.key, self.message = key, message
+
+
+@dataclass(frozen=True)
+class Deployment:
+    """Factory hall and subnetwork placement (paper Table I, MODEL-NOTES 3)."""
+
+    subnetworks: int = 30
+    area_m: tuple[float, float] = (20.0, 20.0)
+    radius_m: float = 2.0
+    min_ap_distance_m: float = 2.0
+    sensor_distance_m: tuple[float, float] = (0.5, 2.0)
+    placement_attempts: int = 20000
+
+    def validate(self, p: str) -> None:
+        _check(self.subnetworks >= 1, f"{p}.subnetworks", "must be >= 1")
+        _check(all(a > 0 for a in self.area_m), f"{p}.area_m", "sides must be > 0")
+        _check(self.radius_m > 0, f"{p}.radius_m", "must be > 0")
+        _check(
+            all(a > 2 * self.radius_m for a in self.area_m),
+            f"{p}.radius_m",
+            "the hall must be wider than one subnetwork (2 x radius)",
+        )
+        _check(self.min_ap_distance_m >= 0, f"{p}.min_ap_distance_m", "must be >= 0")
+        lo, hi = self.sensor_distance_m
+        _check(0 < lo <= hi, f"{p}.sensor_distance_m", "must be [low, high] with 0 < low <= high")
+        _check(hi <= self.radius_m, f"{p}.sensor_distance_m", "high must be <= radius_m")
+        _check(self.placement_attempts >= 1, f"{p}.placement_attempts", "must be >= 1")
+        # Hard upper bound: discs of diameter d around each AP in the inner square grown
+        # by d/2 on every side cannot exceed hexagonal packing density pi/(2*sqrt(3)).
+        d = self.min_ap_distance_m
+        if d > 0:
+            w = [a - 2 * self.radius_m + d for a in self.area_m]
+            bound = w[0] * w[1] / (d * d * math.sqrt(3) / 2)
+            _check(
+                self.subnetworks <= bound,
+                f"{p}.subnetworks",
+                f"{self.subnetworks} access points {d} m apart cannot be placed in the "
+                f"{self.area_m[0] - 2 * self.radius_m:g} x {self.area_m[1] - 2 * self.radius_m:g}"
+                f" m inner square (at most {int(bound)} fit)",
+            )
+
+
+@dataclass(frozen=True)
+class Channel:
+    """3GPP TR 38.901 InF path loss, correlated shadowing and Rayleigh fading."""
+
+    carrier_ghz: float = 6.0
+    clutter_density: float = 0.6
+    clutter_size_m: float = 2.0
+    los_mode: Literal["random", "threshold"] = "random"
+    shadowing_std_db_los: float = 4.0
+    shadowing_std_db_nlos: float = 7.2
+    shadowing_correlation_m: float = 10.0
+    min_distance_m: float = 0.5
+    fading: Literal["rayleigh", "none"] = "rayleigh"
+
+    def validate(self, p: str) -> None:
+        _check(0.5 <= self.carrier_ghz <= 100, f"{p}.carrier_ghz", "must be in [0.5, 100] GHz")
+        _check(0 <= self.clutter_density < 1, f"{p}.clutter_density", "must be in [0, 1)")
+        _check(self.clutter_size_m > 0, f"{p}.clutter_size_m", "must be > 0")
+        _check(self.shadowing_std_db_los >= 0, f"{p}.shadowing_std_db_los", "must be >= 0")
+        _check(self.shadowing_std_db_nlos >= 0, f"{p}.shadowing_std_db_nlos", "must be >= 0")
+        _check(self.shadowing_correlation_m > 0, f"{p}.shadowing_correlation_m", "must be > 0")
+        _check(self.min_distance_m > 0, f"{p}.min_distance_m", "must be > 0")
+
+
+@dataclass(frozen=True)
+class Radio:
+    """Shared uplink band (paper eq. (4), Table I)."""
+
+    bandwidth_hz: float = 3e6
+    noise_figure_db: float = 10.0
+    temperature_k: float = 290.0
+    p_max_dbm: float = 0.0
+    tti_ms: int = 1
+
+    def validate(self, p: str) -> None:
+        _check(self.bandwidth_hz > 0, f"{p}.bandwidth_hz", "must be > 0")
+        _check(0 <= self.noise_figure_db <= 30, f"{p}.noise_figure_db", "must be in [0, 30] dB")
+        _check(self.temperature_k > 0, f"{p}.temperature_k", "must be > 0")
+        _check(
+            -60 <= self.p_max_dbm <= 30,
+            f"{p}.p_max_dbm",
+            f"{self.p_max_dbm} dBm is not a sane sensor power (allowed -60..30 dBm)",
+        )
+        _check(self.tti_ms == 1, f"{p}.tti_ms", "only a 1 ms TTI (the plant step) is supported")
+
+
+@dataclass(frozen=True)
+class Traffic:
+    """Periodic sensor packets into a FIFO buffer (paper Sec. II)."""
+
+    period_ms: int = 2
+    phase: Literal["random", "zero"] = "random"
+    packet_bytes: int = 128
+    buffer_packets: int = 4
+
+    def validate(self, p: str) -> None:
+        _check(self.period_ms >= 1, f"{p}.period_ms", "must be a positive whole number of ms")
+        _check(self.packet_bytes >= 1, f"{p}.packet_bytes", "must be >= 1")
+        _check(self.buffer_packets >= 1, f"{p}.buffer_packets", "must be >= 1")
+
+
+def _square(m: Any, n: int) -> bool:
+    return len(m) == n and all(len(r) == n for r in m)
+
+
+@dataclass(frozen=True)
+class Plant:
+    """The cart-pole, its LQR controller, its noises and its divergence bounds."""
+
+    A_c: tuple[tuple[float, ...], ...] = (
+        (0.0, 1.0, 0.0, 0.0),
+        (0.0, 0.0, -1.78, 0.0),
+        (0.0, 0.0, 0.0, 1.0),
+        (0.0, 0.0, 106.91, 0.0),
+    )
+    B_c: tuple[tuple[float, ...], ...] = ((0.0,), (1.97,), (0.0,), (-18.18,))
+    Q: tuple[tuple[float, ...], ...] = (
+        (1.0, 0.0, 0.0, 0.0),
+        (0.0, 10.0, 0.0, 0.0),
+        (0.0, 0.0, 10.0, 0.0),
+        (0.0, 0.0, 0.0, 100.0),
+    )
+    R: tuple[tuple[float, ...], ...] = ((0.1,),)
+    sampling_ms: float = 1.0
+    discretisation: Literal["euler", "zoh"] = "euler"
+    gain: Literal["dlqr", "lqr"] = "dlqr"
+    initial_state_spread: float = 0.2
+    measurement_noise: float = 0.05
+    process_noise_std: float = 0.0
+    state_bound: tuple[float, float, float, float] = (100.0, 1000.0, 1000.0, 1000.0)
+    force_bound: float = 1000.0
+
+    def validate(self, p: str) -> None:
+        _check(_square(self.A_c, 4), f"{p}.A_c", "must be a 4 x 4 matrix")
+        _check(len(self.B_c) == 4 and all(len(r) == 1 for r in self.B_c), f"{p}.B_c",
+               "must be a 4 x 1 matrix")
+        _check(_square(self.Q, 4), f"{p}.Q", "must be a 4 x 4 matrix")
+        _check(_square(self.R, 1) and self.R[0][0] > 0, f"{p}.R", "must be [[r]] with r > 0")
+        _check(self.sampling_ms == 1.0, f"{p}.sampling_ms",
+               "the plant step must equal the 1 ms TTI")
+        _check(self.initial_state_spread >= 0, f"{p}.initial_state_spread", "must be >= 0")
+        _check(self.measurement_noise >= 0, f"{p}.measurement_noise", "must be >= 0")
+        _check(self.process_noise_std >= 0, f"{p}.process_noise_std", "must be >= 0")
+        _check(all(b > 0 for b in self.state_bound), f"{p}.state_bound", "bounds must be > 0")
+        _check(self.force_bound > 0, f"{p}.force_bound", "must be > 0")
+
+
+@dataclass(frozen=True)
+class SchemeSpec:
+    """One power-control scheme of the scenario: a kind plus its parameters."""
+
+    name: str
+    kind: str
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Failure-rate thresholds (paper Sec. IV-C) and CCDF histogram bins."""
+
+    x_threshold_m: float = 0.68
+    theta_threshold_rad: float = 0.17278759594743862
+    histogram_bins: int = 120
+    histogram_range_log10: tuple[float, float] = (-4.0, 3.0)
+
+    def validate(self, p: str) -> None:
+        _check(self.x_threshold_m > 0, f"{p}.x_threshold_m", "must be > 0")
+        _check(self.theta_threshold_rad > 0, f"{p}.theta_threshold_rad", "must be > 0")
+        _check(self.histogram_bins >= 1, f"{p}.histogram_bins", "must be >= 1")
+        lo, hi = self.histogram_range_log10
+        _check(lo < hi, f"{p}.histogram_range_log10", "must be [low, high] with low < high")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole simulation setup. Build it with :func:`load_scenario`."""
+
+    name: str
+    episodes: int
+    horizon_steps: int
+    seed: int
+    deployment: Deployment
+    channel: Channel
+    radio: Radio
+    traffic: Traffic
+    plant: Plant
+    metrics: Metrics
+    schemes: tuple[SchemeSpec, ...]
+    source: str = "<scenario>"
+
+    def scheme(self, name: str) -> SchemeSpec:
+        """The scheme called ``name``; :class:`ScenarioError` if the scenario has none."""
+        for s in self.schemes:
+            if s.name == name:
+                return s
+        known = ", ".join(s.name for s in self.schemes)
+        raise ScenarioError(self.source, "schemes", f"no scheme {name!r} (has: {known})")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved scenario as plain data, ready for YAML (and re-loadable)."""
+        out: dict[str, Any] = {
+            "name": self.name,
+            "episodes": self.episodes,
+            "horizon_steps": self.horizon_steps,
+            "seed": self.seed,
+        }
+        for sec in _SECTIONS:
+            out[sec] = _plain(dataclasses.asdict(getattr(self, sec)))
+        out["schemes"] = {s.name: {"kind": s.kind, **_plain(dict(s.params))} for s in self.schemes}
+        return out
+
+
+_SECTIONS: dict[str, type] = {
+    "deployment": Deployment,
+    "channel": Channel,
+    "radio": Radio,
+    "traffic": Traffic,
+    "plant": Plant,
+    "metrics": Metrics,
+}
+_TOP = {"name": str, "episodes": int, "horizon_steps": int, "seed": int}
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, Mapping):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, tuple | list):
+        return [_plain(x) for x in v]
+    return v
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _coerce(value: Any, tp: Any, key: str) -> Any:
+    """Check ``value`` against the annotation ``tp`` and convert lists to tuples."""
+    origin = typing.get_origin(tp)
+    if origin is Literal:
+        choices = typing.get_args(tp)
+        _check(value in choices, key, f"must be one of {', '.join(map(str, choices))}, "
+               f"not {value!r}")
+        return value
+    if origin is tuple:
+        args = typing.get_args(tp)
+        _check(isinstance(value, list | tuple), key, "must be a list")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+        _check(len(value) == len(args), key, f"must be a list of {len(args)} values")
+        return tuple(_coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args,
+                                                                                   strict=True)))
+    if tp is bool:
+        _check(isinstance(value, bool), key, f"must be true or false, not {value!r}")
+        return value
+    if tp is int:
+        ok = isinstance(value, int) and not isinstance(value, bool)
+        _check(ok, key, f"must be a whole number, not {value!r}")
+        return value
+    if tp is float:
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        _check(ok, key, f"must be a number, not {value!r}")
+        _check(math.isfinite(value), key, f"must be finite, not {value!r}")
+        return float(value)
+    if tp is str:
+        _check(isinstance(value, str), key, f"must be a string, not {value!r}")
+        return value
+    if isinstance(tp, types.UnionType):  # pragma: no cover - not used by the schema
+        raise TypeError(tp)
+    raise TypeError(f"unsupported annotation {tp!r}")
+
+
+def _build(cls: type, data: Any, prefix: str) -> Any:
+    _check(isinstance(data, Mapping), prefix, "must be a mapping of keys to values")
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    for k in data:
+        _check(k in names, f"{prefix}.{k}", f"unknown key (known: {', '.join(sorted(names))})")
+    kwargs = {k: _coerce(v, hints[k], f"{prefix}.{k}") for k, v in data.items()}
+    obj = cls(**kwargs)
+    obj.validate(prefix)
+    return obj
+
+
+def _parse_schemes(data: Any) -> tuple[SchemeSpec, ...]:
+    from cosim.schemes import SCHEME_KINDS  # late: schemes import the scenario types
+
+    _check(isinstance(data, Mapping) and len(data) > 0, "schemes",
+           "must be a non-empty mapping of scheme name to its parameters")
+    specs = []
+    for name, params in data.items():
+        key = f"schemes.{name}"
+        _check(isinstance(name, str) and name.replace("_", "").isalnum(), key,
+               "scheme names are letters, digits and underscores")
+        params = {} if params is None else params
+        _check(isinstance(params, Mapping), key, "must be a mapping of parameters")
+        params = dict(params)
+        kind = params.pop("kind", name)
+        _check(kind in SCHEME_KINDS, f"{key}.kind",
+               f"unknown scheme kind {kind!r} (known: {', '.join(sorted(SCHEME_KINDS))})")
+        validated = SCHEME_KINDS[kind].validate_params(params, key)
+        specs.append(SchemeSpec(name=name, kind=kind, params=validated))
+    return tuple(specs)
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Split ``section.key=value`` and read the value as a YAML scalar or list."""
+    if "=" not in text:
+        raise _KeyError(text, "an override must look like section.key=value")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split(".")):
+        raise _KeyError(text, "an override must look like section.key=value")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError as exc:
+        raise _KeyError(key, f"cannot read value {raw!r}: {exc.problem}") from None
+    return key, value
+
+
+def _apply_override(data: dict[str, Any], key: str, value: Any) -> None:
+    parts = key.split(".")
+    node = data
+    for part in parts[:-1]:
+        nxt = node.get(part)
+        if nxt is None:
+            nxt = node[part] = {}
+        _check(isinstance(nxt, dict), key, f"{part!r} is not a section")
+        node = nxt
+    node[parts[-1]] = value
+
+
+def scenario_from_dict(data: Any, source: str = "<scenario>",
+                       overrides: Sequence[str] = ()) -> Scenario:
+    """Validate plain data (as read from YAML) into a :class:`Scenario`."""
+    try:
+        _check(isinstance(data, Mapping), "<top>", "the file must hold a mapping of sections")
+        data = _deepcopy(data)
+        for text in overrides:
+            _apply_override(data, *parse_override(text))
+        allowed = set(_TOP) | set(_SECTIONS) | {"schemes"}
+        for k in data:
+            _check(k in allowed, str(k), f"unknown key (known: {', '.join(sorted(allowed))})")
+        top: dict[str, Any] = {}
+        for k, tp in _TOP.items():
+            _check(k in data, k, "is required")
+            top[k] = _coerce(data[k], tp, k)
+        _check(top["episodes"] >= 1, "episodes", "must be >= 1")
+        _check(top["horizon_steps"] >= 1, "horizon_steps", "must be >= 1")
+        _check(top["seed"] >= 0, "seed", "must be >= 0")
+        sections = {k: _build(cls, data.get(k, {}) or {}, k) for k, cls in _SECTIONS.items()}
+        _check("schemes" in data, "schemes", "is required")
+        schemes = _parse_schemes(data["schemes"])
+    except _KeyError as exc:
+        raise ScenarioError(source, exc.key, exc.message) from None
+    return Scenario(**top, **sections, schemes=schemes, source=source)
+
+
+def _deepcopy(v: Any) -> Any:
+    if isinstance(v, Mapping):
+        return {k: _deepcopy(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_deepcopy(x) for x in v]
+    return v
+
+
+def load_scenario(path: str | Path, overrides: Sequence[str] = ()) -> Scenario:
+    """Read, override and validate a scenario YAML file.
+
+    ``overrides`` are ``section.key=value`` strings (the CLI's ``--set``), applied
+    before validation so they are checked like the file itself.
+    """
+    source = str(path)
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ScenarioError(source, "<file>", f"cannot read: {exc.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else "<file>"
+        raise ScenarioError(source, where, f"not valid YAML: "
+                            f"{getattr(exc, 'problem', exc)}") from None
+    return scenario_from_dict(data, source=source, overrides=overrides)
+
+
+def with_changes(scenario: Scenario, overrides: Sequence[str]) -> Scenario:
+    """A copy of ``scenario`` with ``section.key=value`` overrides applied and checked."""
+    return scenario_from_dict(scenario.to_dict(), source=scenario.source, overrides=overrides)

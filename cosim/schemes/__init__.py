@@ -1,0 +1,22 @@
+"""Power-control schemes, registered by kind. Add a scheme: subclass
+:class:`~cosim.schemes.base.Scheme` in its own module and list it here."""
+
+from __future__ import annotations
+
+from cosim.schemes.base import Allocation, Scheme, SlotView
+from cosim.schemes.cica import Cica, cica_power
+from cosim.schemes.fixed import FixedPower
+from cosim.schemes.no_interference import NoInterference
+from cosim.schemes.round_robin import RoundRobin
+
+SCHEME_KINDS: dict[str, type[Scheme]] = {
+    cls.kind: cls for cls in (NoInterference, FixedPower, RoundRobin, Cica)
+}
+
+
+def make_scheme(name: str, kind: str, params) -> Scheme:
+    """Instantiate the scheme of ``kind`` with validated ``params``."""
+    return SCHEME_KINDS[kind](name, params)
+
+
+__all__ = ["Allocation", "SCHEME_KINDS", "Scheme", "SlotView", "cica_power", "make_scheme"]

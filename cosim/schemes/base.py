@@ -1,0 +1,97 @@
+"""What every power-control scheme is: a per-TTI (or per-sub-slot) power decision.
+
+A scheme sees a :class:`SlotView` (time, which buffers hold data, the plants' costs,
+and, for schemes allowed to know it, the channel) and returns an :class:`Allocation`:
+the transmit power of every sensor and which ones transmit. The shared
+:class:`~cosim.medium.RadioMedium` then resolves the interference.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from cosim.medium import RadioMedium
+
+
+class ParamError(Exception):
+    """A scheme parameter is wrong; carries the dotted key."""
+
+    def __init__(self, key: str, message: str) -> None:
+        self.key, self.message = key, message
+
+
+@dataclass
+class SlotView:
+    """What a scheme may look at when it decides the powers of one (sub-)slot.
+
+    ``eta_plant`` is each plant's current instantaneous LQR cost; ``eta_controller``
+    the cost the controller computes from the newest state it received.
+    """
+
+    t: int
+    subslot: int
+    nonempty: np.ndarray
+    eta_plant: np.ndarray
+    eta_controller: np.ndarray
+    medium: RadioMedium
+    p_max_mw: float
+
+
+@dataclass
+class Allocation:
+    """Transmit powers (mW) and the transmitting set; ``isolated`` removes interference."""
+
+    power_mw: np.ndarray
+    active: np.ndarray
+    isolated: bool = False
+
+
+class Scheme(ABC):
+    """Base of all schemes. Subclasses set ``kind`` and declare their parameters in
+    ``PARAMS`` as ``name: (type, default, check, explanation)``."""
+
+    kind: ClassVar[str]
+    PARAMS: ClassVar[Mapping[str, tuple[type, Any, Any, str]]] = {}
+    subslots: int = 1
+
+    def __init__(self, name: str, params: Mapping[str, Any]) -> None:
+        self.name = name
+        self.params = dict(params)
+
+    @classmethod
+    def validate_params(cls, params: Mapping[str, Any], prefix: str) -> dict[str, Any]:
+        """Check ``params`` against ``PARAMS``; fill defaults; raise on unknown keys."""
+        from cosim.scenario import _KeyError  # the scenario module turns it into a file error
+
+        out: dict[str, Any] = {}
+        for k in params:
+            if k not in cls.PARAMS:
+                known = ", ".join(sorted(cls.PARAMS)) or "none"
+                raise _KeyError(f"{prefix}.{k}", f"unknown parameter for {cls.kind} "
+                                f"(known: {known})")
+        for k, (tp, default, check, why) in cls.PARAMS.items():
+            v = params.get(k, default)
+            if tp is float and isinstance(v, int) and not isinstance(v, bool):
+                v = float(v)
+            if not isinstance(v, tp) or isinstance(v, bool) and tp is not bool:
+                raise _KeyError(f"{prefix}.{k}", f"must be {tp.__name__}, not {v!r}")
+            if check is not None and not check(v):
+                raise _KeyError(f"{prefix}.{k}", why)
+            out[k] = v
+        return out
+
+    def start_batch(self, medium: RadioMedium) -> None:  # noqa: B027 - optional hook
+        """Called once per episode batch before the first TTI."""
+
+    @abstractmethod
+    def allocate(self, view: SlotView) -> Allocation:
+        """Powers and transmitting set of one (sub-)slot."""
+
+    def stats(self) -> dict[str, Any]:
+        """Scheme-specific counters for the run summary (e.g. solver fallbacks)."""
+        return {}

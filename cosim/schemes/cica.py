@@ -1,0 +1,35 @@
+"""Channel-independent control-aware (CICA) power: a logistic function of the LQR cost.
+
+    p_n = Pmax / (1 + exp(-k (eta_n - eta0)))            (paper eq. (10), nu = Pmax)
+
+It needs no channel knowledge: each access point applies it to its own plant's cost,
+either the plant's current eta (default) or the one the controller computes from the
+newest state it has received (``cost_source: controller``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.special import expit
+
+from cosim.schemes.base import Allocation, Scheme, SlotView
+
+
+def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float) -> np.ndarray:
+    """The CICA transmit power (mW) for LQR costs ``eta``."""
+    return p_max_mw * expit(k * (np.asarray(eta) - eta0))
+
+
+class Cica(Scheme):
+    kind = "cica"
+    PARAMS = {
+        "k": (float, 0.12, lambda v: v > 0, "must be > 0"),
+        "eta0": (float, 56.0, lambda v: v >= 0, "must be >= 0"),
+        "cost_source": (str, "plant", lambda v: v in ("plant", "controller"),
+                        "must be plant or controller"),
+    }
+
+    def allocate(self, view: SlotView) -> Allocation:
+        eta = view.eta_plant if self.params["cost_source"] == "plant" else view.eta_controller
+        p = cica_power(eta, self.params["k"], self.params["eta0"], view.p_max_mw)
+        return Allocation(p, view.nonempty)

@@ -1,0 +1,16 @@
+"""Fixed power: every sensor with data transmits at the same power (paper: 1 mW)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cosim.schemes.base import Allocation, Scheme, SlotView
+
+
+class FixedPower(Scheme):
+    kind = "fixed"
+    PARAMS = {"power_mw": (float, 1.0, lambda v: v > 0, "must be > 0 mW")}
+
+    def allocate(self, view: SlotView) -> Allocation:
+        p = min(self.params["power_mw"], view.p_max_mw)
+        return Allocation(np.full(view.nonempty.shape, p), view.nonempty)

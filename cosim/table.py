@@ -1,0 +1,41 @@
+"""Plain-text tables like the paper's Table II."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+COLUMNS = [
+    ("scheme", "scheme", "{}"),
+    ("p99_mean_lqr", "p99 LQR", "{:.3g}"),
+    ("median_mean_lqr", "median", "{:.3g}"),
+    ("mean_mean_lqr", "mean", "{:.3g}"),
+    ("failure_rate", "FR", "{:.2e}"),
+    ("mean_sinr_db", "SINR dB", "{:.1f}"),
+    ("delivered_share", "delivered", "{:.3f}"),
+    ("packets_dropped", "dropped", "{:d}"),
+]
+
+
+def format_table(rows: Sequence[dict[str, Any]], title: str = "",
+                 paper: dict[str, float] | None = None) -> str:
+    """Render summary rows; ``paper`` maps scheme name to the paper's p99, shown beside."""
+    cols = list(COLUMNS)
+    if paper:
+        cols.insert(2, ("paper_p99", "paper p99", "{:.3g}"))
+    cells = []
+    for r in rows:
+        r = dict(r)
+        if paper:
+            r["paper_p99"] = paper.get(r["scheme"], float("nan"))
+        cells.append([fmt.format(r[k]) for k, _, fmt in cols])
+    heads = [h for _, h, _ in cols]
+    widths = [max(len(h), *(len(c[i]) for c in cells)) for i, h in enumerate(heads)]
+    line = "  ".join(h.ljust(w) if i == 0 else h.rjust(w) for i, (h, w) in
+                     enumerate(zip(heads, widths, strict=True)))
+    out = [title] if title else []
+    out += [line, "-" * len(line)]
+    for c in cells:
+        out.append("  ".join(v.ljust(w) if i == 0 else v.rjust(w) for i, (v, w) in
+                             enumerate(zip(c, widths, strict=True))))
+    return "\n".join(out)

@@ -1,0 +1,65 @@
+# The paper's evaluation at N = 30 subnetworks (Table I, Sec. IV; shared/paper/conference.tex).
+# Every number of the model lives here; cosim has no hidden constants.
+name: n30
+episodes: 500            # Sec. IV-C: 500 evaluation episodes
+horizon_steps: 4000      # J = 4000 steps of 1 ms
+seed: 2024               # evaluation seed (tuning uses its own, see `cosim tune`)
+
+deployment:
+  subnetworks: 30
+  area_m: [20, 20]               # Table I: factory area
+  radius_m: 2                    # Table I: subnetwork radius
+  min_ap_distance_m: 2           # MODEL-NOTES 3: APs at least r apart
+  sensor_distance_m: [0.5, 2.0]  # MODEL-NOTES 3: sensor 0.5-2 m from its AP
+  placement_attempts: 20000      # rejection-sampling budget before a density is refused
+
+channel:
+  carrier_ghz: 6                 # Table I
+  clutter_density: 0.6           # Table I: InF-DL clutter density r
+  clutter_size_m: 2              # Table I: clutter size
+  los_mode: random               # 3GPP Bernoulli draw per link (authors' code: threshold)
+  shadowing_std_db_los: 4.0      # Table I
+  shadowing_std_db_nlos: 7.2     # Table I
+  shadowing_correlation_m: 10    # Table I: correlation distance
+  min_distance_m: 0.5            # links shorter than this use this distance in the path loss
+  fading: rayleigh               # h ~ CN(0, 1), static for the episode
+
+radio:
+  bandwidth_hz: 3.0e+6           # Table I
+  noise_figure_db: 10            # Table I
+  temperature_k: 290
+  p_max_dbm: 0                   # Table I: Pmax
+  tti_ms: 1                      # Table I
+
+traffic:
+  period_ms: 2                   # Table I: T_n
+  phase: random                  # per-plant sampling phase in [0, T)
+  packet_bytes: 128              # Table I: D_n
+  buffer_packets: 4              # L_n (the paper leaves it open; see README)
+
+plant:                           # Sec. IV-A2, eq. (7), MODEL-NOTES 1-3
+  A_c: [[0, 1, 0, 0], [0, 0, -1.78, 0], [0, 0, 0, 1], [0, 0, 106.91, 0]]
+  B_c: [[0], [1.97], [0], [-18.18]]
+  Q: [[1, 0, 0, 0], [0, 10, 0, 0], [0, 0, 10, 0], [0, 0, 0, 100]]
+  R: [[0.1]]
+  sampling_ms: 1
+  discretisation: euler          # A = I + A_c Ts, B = B_c Ts (or zoh)
+  gain: dlqr                     # K from dlqr on the 1 ms model (or lqr: continuous)
+  initial_state_spread: 0.2      # x0 ~ U[-0.2, 0.2] per component (authors' code)
+  measurement_noise: 0.05        # x~ = x + U[-0.05, 0.05] per component (authors' code)
+  process_noise_std: 0.0         # w ~ N(0, s^2 I); calibrated to 0, see README
+  state_bound: [100, 1000, 1000, 1000]  # divergence saturation of x, x', theta, theta'
+  force_bound: 1000              # actuator saturation (authors' code)
+
+metrics:
+  x_threshold_m: 0.68                       # Sec. IV-C failure thresholds
+  theta_threshold_rad: 0.17278759594743862  # 0.055 pi
+  histogram_bins: 140                       # CCDF histograms of |x| and |theta|
+  histogram_range_log10: [-4, 3]
+
+schemes:                         # Sec. IV-B: the benchmarks, and CICA
+  no_interference: {}
+  fixed: {power_mw: 1.0}
+  rr5: {kind: round_robin, subslots: 5}
+  rr10: {kind: round_robin, subslots: 10}
+  cica: {k: 0.12, eta0: 56, cost_source: plant}   # trained k*, eta0* (Sec. IV-A3)

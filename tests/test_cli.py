@@ -1,0 +1,127 @@
+"""End-to-end CLI runs and the one-line errors of bad input."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cosim.cli import main
+from cosim.scenario import ScenarioError, load_scenario, parse_override
+from tests.conftest import N30
+
+TINY = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=120", "--no-progress"]
+
+
+def test_run_writes_table_and_run_directory(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["run", str(N30), "--episodes", "3", "--schemes", "no_interference,fixed,rr5",
+                 "--seed", "7", "--out", str(out), *TINY])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "p99 LQR" in text and "rr5" in text and "paper p99" not in text  # N=4: no paper row
+    df = pd.read_csv(out / "mean_lqr.csv")
+    assert len(df) == 3 * 3 * 4 and set(df.scheme) == {"no_interference", "fixed", "rr5"}
+    summary = json.loads((out / "summary.json").read_text())
+    rows = {r["scheme"]: r for r in summary["schemes"]}
+    assert rows["fixed"]["p99_mean_lqr"] == pytest.approx(
+        df[df.scheme == "fixed"].mean_lqr.quantile(0.99))
+    assert sum(rows["rr5"]["hist_abs_theta"]) == 3 * 4 * 120
+    resolved = yaml.safe_load((out / "scenario.yaml").read_text())
+    assert resolved["deployment"]["subnetworks"] == 4 and resolved["horizon_steps"] == 120
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_console_script_runs(tmp_path):
+    out = tmp_path / "r"
+    proc = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(N30), "--episodes", "1",
+                           "--schemes", "cica", "--out", str(out), *TINY],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "cica" in proc.stdout and (out / "summary.json").exists()
+
+
+def write(tmp_path: Path, change) -> Path:
+    data = yaml.safe_load(N30.read_text())
+    change(data)
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+BAD = [
+    (lambda d: d["traffic"].update(colour="red"), "traffic.colour", "unknown key"),
+    (lambda d: d["traffic"].update(period_ms=-2), "traffic.period_ms", "positive"),
+    (lambda d: d["traffic"].update(period_ms="two"), "traffic.period_ms", "whole number"),
+    (lambda d: d["radio"].update(p_max_dbm=90), "radio.p_max_dbm", "sane"),
+    (lambda d: d["schemes"].update(magic={}), "schemes.magic.kind", "unknown scheme kind"),
+    (lambda d: d["schemes"]["cica"].update(k=-1), "schemes.cica.k", "> 0"),
+    (lambda d: d["deployment"].update(subnetworks=500), "deployment.subnetworks",
+     "cannot be placed"),
+    (lambda d: d.pop("episodes"), "episodes", "required"),
+]
+
+
+@pytest.mark.parametrize("change,key,words", BAD)
+def test_bad_scenario_is_one_line_and_exit_2(tmp_path, capsys, change, key, words):
+    path = write(tmp_path, change)
+    out = tmp_path / "never"
+    assert main(["run", str(path), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert str(path) in err and key in err and words in err
+    assert not out.exists() and [p.name for p in tmp_path.iterdir()] == ["bad.yaml"]
+
+
+def test_placement_failure_at_run_time_leaves_nothing(tmp_path, capsys):
+    # passes the packing bound but random placement jams: refused at run time, cleanly
+    out = tmp_path / "run"
+    code = main(["run", str(N30), "--out", str(out), "--episodes", "1", "--no-progress",
+                 "--set", "deployment.subnetworks=80",
+                 "--set", "deployment.placement_attempts=500"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "deployment.subnetworks" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["--schemes", "cica,warp"], "no scheme 'warp'"),
+    (["--episodes", "-3"], "must be >= 1"),
+    (["--seed", "-1"], "--seed"),
+    (["--set", "traffic.period_ms"], "section.key=value"),
+    (["--set", "nosuch.key=1"], "nosuch"),
+])
+def test_bad_flags_exit_2(tmp_path, capsys, argv, words):
+    code = main(["run", str(N30), "--out", str(tmp_path / "x"), "--no-progress", *argv])
+    assert code == 2 and words in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_missing_and_malformed_files(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "none.yaml")]) == 2
+    assert "cannot read" in capsys.readouterr().err
+    p = tmp_path / "broken.yaml"
+    p.write_text("name: [unclosed\n")
+    assert main(["run", str(p)]) == 2
+    assert "not valid YAML" in capsys.readouterr().err
+
+
+@settings(max_examples=60, deadline=None)
+@given(key=st.from_regex(r"[a-z_]{1,8}(\.[a-z_]{1,8}){0,2}", fullmatch=True),
+       value=st.one_of(st.integers(-10**6, 10**6), st.booleans(),
+                       st.text(alphabet="abcxyz", min_size=1, max_size=5)))
+def test_override_parser_round_trips(key, value):
+    k, v = parse_override(f"{key}={yaml.safe_dump(value).splitlines()[0]}")
+    assert k == key and v == value
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(-5, 0))
+def test_non_positive_periods_are_refused(period):
+    with pytest.raises(ScenarioError, match="traffic.period_ms"):
+        load_scenario(N30, overrides=[f"traffic.period_ms={period}"])

@@ -1,0 +1,37 @@
+"""An episode depends on (scenario, seed, episode index) only."""
+
+import numpy as np
+import pytest
+
+from cosim import simulate
+from tests.conftest import small
+
+
+@pytest.mark.parametrize("scheme", ["fixed", "cica", "rr5"])
+def test_batch_size_does_not_change_episodes(scheme):
+    sc = small("horizon_steps=200")
+    whole = simulate(sc, scheme, episodes=5, seed=11, batch_size=5)
+    ones = simulate(sc, scheme, episodes=5, seed=11, batch_size=1)
+    mixed = simulate(sc, scheme, episodes=5, seed=11, batch_size=3)
+    np.testing.assert_array_equal(whole.mean_lqr, ones.mean_lqr)
+    np.testing.assert_array_equal(whole.mean_lqr, mixed.mean_lqr)
+    np.testing.assert_array_equal(whole.dropped, mixed.dropped)
+    assert whole.summary()["failure_rate"] == mixed.summary()["failure_rate"]
+
+
+def test_episode_offset_and_process_count():
+    sc = small("horizon_steps=150")
+    full = simulate(sc, "cica", episodes=4, seed=3, batch_size=2)
+    tail = simulate(sc, "cica", episodes=2, seed=3, first_episode=2)
+    np.testing.assert_array_equal(full.mean_lqr[2:], tail.mean_lqr)
+    two = simulate(sc, "cica", episodes=4, seed=3, batch_size=1, jobs=2)
+    np.testing.assert_array_equal(full.mean_lqr, two.mean_lqr)
+
+
+def test_seed_changes_the_result_and_schemes_share_deployments():
+    sc = small("horizon_steps=100")
+    a = simulate(sc, "fixed", episodes=2, seed=1)
+    b = simulate(sc, "fixed", episodes=2, seed=2)
+    assert not np.array_equal(a.mean_lqr, b.mean_lqr)
+    c = simulate(sc, "cica", episodes=2, seed=1)
+    np.testing.assert_array_equal(a.ap, c.ap)
