@@ -30,4 +30,5 @@ class RoundRobin(Scheme):
         mine = np.zeros(n, dtype=bool)
         mine[owner(view.t, view.subslot, self.subslots, n)] = True
         active = view.nonempty & mine
-        return Allocation(np.where(active, view.p_max_mw, 0.0), active)
+        # one transmitter per sub-slot: nobody interferes, so the medium can skip the sum
+        return Allocation(np.where(active, view.p_max_mw, 0.0), active, isolated=True)
