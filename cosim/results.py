@@ -76,6 +76,7 @@ class SimulationResult(BatchResult):
     x_threshold_m: float = 0.0
     theta_threshold_rad: float = 0.0
     histogram_range_log10: tuple[float, float] = (0.0, 0.0)
+    diverged_cost: float = float("inf")
 
     @property
     def plant_steps(self) -> int:
@@ -98,6 +99,7 @@ class SimulationResult(BatchResult):
             "median_mean_lqr": float(np.median(m)),
             "mean_mean_lqr": float(np.mean(m)),
             "max_mean_lqr": float(np.max(m)),
+            "diverged_share": float(np.mean(m > self.diverged_cost)),
             "failure_rate": float(max(self.exceed_x.sum(), self.exceed_theta.sum()) / samples),
             "p_x_exceed": float(self.exceed_x.sum() / samples),
             "p_theta_exceed": float(self.exceed_theta.sum() / samples),
@@ -137,4 +139,5 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
         x_threshold_m=scenario.metrics.x_threshold_m,
         theta_threshold_rad=scenario.metrics.theta_threshold_rad,
         histogram_range_log10=scenario.metrics.histogram_range_log10,
+        diverged_cost=scenario.metrics.diverged_cost,
     )

@@ -206,11 +206,13 @@ class Metrics:
     theta_threshold_rad: float = 0.17278759594743862
     histogram_bins: int = 120
     histogram_range_log10: tuple[float, float] = (-4.0, 3.0)
+    diverged_cost: float = 1000.0
 
     def validate(self, p: str) -> None:
         _check(self.x_threshold_m > 0, f"{p}.x_threshold_m", "must be > 0")
         _check(self.theta_threshold_rad > 0, f"{p}.theta_threshold_rad", "must be > 0")
         _check(self.histogram_bins >= 1, f"{p}.histogram_bins", "must be >= 1")
+        _check(self.diverged_cost > 0, f"{p}.diverged_cost", "must be > 0")
         lo, hi = self.histogram_range_log10
         _check(lo < hi, f"{p}.histogram_range_log10", "must be [low, high] with low < high")
 
