@@ -64,3 +64,4 @@ schemes:                         # Sec. IV-B: the benchmarks, and CICA
   rr5: {kind: round_robin, subslots: 5}
   rr10: {kind: round_robin, subslots: 10}
   cica: {k: 0.12, eta0: 56, cost_source: plant}   # trained k*, eta0* (Sec. IV-A3)
+  mpr: {p_min_dbm: -40}                          # Max Prod Rate (Sec. IV-B); solver: docs/mpr.md

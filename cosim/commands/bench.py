@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import tempfile
 
 from cosim.commands.common import (
     add_scenario_args,
@@ -25,6 +26,8 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--steps", type=positive_int, help="horizon (default: the scenario's)")
     p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,
                    help=f"episodes per batch (default {DEFAULT_BATCH})")
+    p.add_argument("--record-overhead", action="store_true",
+                   help="also time recording one episode to Rerun (as cosim run --record does)")
     p.set_defaults(func=main)
 
 
@@ -44,4 +47,9 @@ def main(args: argparse.Namespace) -> int:
         rate = r.plant_steps / r.elapsed_s
         per500 = r.elapsed_s * 500 / args.episodes * 4000 / scenario.horizon_steps
         print(f"{name:>16} {r.elapsed_s:9.2f} {rate:14,.0f} {per500:13.1f}", flush=True)
+        if args.record_overhead:
+            from cosim.recording import format_overhead, measure_overhead
+
+            with tempfile.TemporaryDirectory() as tmp:
+                print(format_overhead(name, measure_overhead(scenario, name, tmp, args.seed)))
     return 0

@@ -8,6 +8,7 @@ import sys
 from datetime import datetime
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tqdm import tqdm
 
@@ -22,6 +23,10 @@ from cosim.commands.common import (
 )
 from cosim.engine import DEFAULT_BATCH, simulate
 from cosim.rundir import atomic_dir, write_run
+from cosim.scenario import Scenario
+
+if TYPE_CHECKING:  # pragma: no cover
+    from cosim.recording import RecordingInfo
 from cosim.table import format_table
 
 
@@ -35,6 +40,11 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,
                    help=f"episodes advanced together per process (default {DEFAULT_BATCH})")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.add_argument("--record", type=Path, metavar="FILE.rrd",
+                   help="also write a Rerun recording of the first episodes of every scheme "
+                   "(open it with `cosim view FILE.rrd`)")
+    p.add_argument("--record-episodes", type=positive_int, metavar="K",
+                   help="episodes 0..K-1 of each scheme go into the recording (default 1)")
     p.set_defaults(func=main)
 
 
@@ -50,6 +60,39 @@ def paper_p99(subnetworks: int) -> dict[str, float]:
     return {ours: t[theirs][i] for ours, theirs in names.items()}
 
 
+def check_record_args(args: argparse.Namespace, episodes: int) -> int:
+    """Validate ``--record``/``--record-episodes``; the number of episodes to record."""
+    if args.record is None:
+        if args.record_episodes is not None:
+            raise UsageError("--record-episodes: give --record FILE.rrd as well")
+        return 0
+    if args.record.suffix != ".rrd":
+        raise UsageError(f"--record: {args.record} should end in .rrd")
+    if args.record.exists():
+        raise UsageError(f"--record: {args.record} already exists; choose a new file")
+    k = args.record_episodes or 1
+    if k > episodes:
+        raise UsageError(f"--record-episodes: {k} is more than the {episodes} episodes run")
+    return k
+
+
+def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes: int, seed: int,
+                    args: argparse.Namespace) -> RecordingInfo:
+    """Re-simulate episodes 0..episodes-1 of each scheme with traces and record them.
+
+    A separate traced run keeps the main run trace-free (its memory does not grow with the
+    horizon); episodes depend on (scenario, seed, index) only, so they are the same episodes.
+    """
+    from cosim.recording import record
+
+    traced = []
+    for name in tqdm(schemes, desc=f"{'recording':>16}", unit="scheme", file=sys.stderr,
+                     disable=args.no_progress):
+        traced.append(simulate(scenario, name, episodes=episodes, seed=seed, trace=True,
+                               batch_size=args.batch))
+    return record(path, scenario, traced)
+
+
 def main(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     check_seed(args.seed)
@@ -60,6 +103,7 @@ def main(args: argparse.Namespace) -> int:
     out = args.out or Path("runs") / f"{scenario.name}-{stamp}"
     if out.exists():
         raise UsageError(f"--out: {out} already exists; choose a new directory")
+    record_episodes = check_record_args(args, episodes)
     results = []
     with placement_errors_as_scenario_errors(scenario), atomic_dir(out) as tmp:
         for name in schemes:
@@ -69,10 +113,20 @@ def main(args: argparse.Namespace) -> int:
                 res = simulate(scenario, name, episodes=episodes, seed=seed, jobs=args.jobs,
                                batch_size=args.batch, progress=bar.update)
             results.append(res)
-        write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
+        extra = {"seed": seed, "episodes": episodes}
+        if args.record is not None:
+            extra["recording"] = {"file": str(args.record), "episodes": record_episodes}
+        write_run(tmp, scenario, results, extra=extra)
+    info = None
+    if args.record is not None:  # after the run is safely saved
+        with placement_errors_as_scenario_errors(scenario):
+            info = write_recording(args.record, scenario, schemes, record_episodes, seed, args)
     rows = [r.summary() for r in results]
     title = (f"{scenario.name}: N = {scenario.deployment.subnetworks}, {episodes} episodes x "
              f"{scenario.horizon_steps} steps, seed {seed}")
     print(format_table(rows, title, paper=paper_p99(scenario.deployment.subnetworks)))
     print(f"\nsaved to {out}")
+    if info is not None:
+        print(f"recorded {len(info.recorded)} episode(s) to {info.path} "
+              f"({info.seconds:.1f} s); open it with: cosim view {info.path}")
     return 0

@@ -6,11 +6,12 @@ from __future__ import annotations
 from cosim.schemes.base import Allocation, Scheme, SlotView
 from cosim.schemes.cica import Cica, cica_power
 from cosim.schemes.fixed import FixedPower
+from cosim.schemes.mpr import MaxProdRate
 from cosim.schemes.no_interference import NoInterference
 from cosim.schemes.round_robin import RoundRobin
 
 SCHEME_KINDS: dict[str, type[Scheme]] = {
-    cls.kind: cls for cls in (NoInterference, FixedPower, RoundRobin, Cica)
+    cls.kind: cls for cls in (NoInterference, FixedPower, RoundRobin, Cica, MaxProdRate)
 }
 
 

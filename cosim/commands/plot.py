@@ -1,0 +1,41 @@
+"""``cosim plot``: the paper's figures (Table II, Fig. 3, Fig. 2) as PNGs from saved runs.
+
+Give one run directory per density (e.g. ``runs/n25 runs/n30 runs/n35``, written by
+``cosim run --out``); nothing is simulated. The PNGs go to ``--out`` (default: the first
+run directory's ``figures/``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cosim.commands import UsageError
+
+
+def add_parser(sub, name: str) -> None:
+    p = sub.add_parser(name, help="draw the paper's figures from saved run directories",
+                       description=__doc__)
+    p.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR",
+                   help="run directories written by cosim run (one per density)")
+    p.add_argument("--out", type=Path, help="folder for the PNGs (default RUN_DIR/figures)")
+    p.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    from viz.plots import RunDirError, load_runs, plot_all
+
+    try:
+        runs = load_runs(args.runs)
+    except RunDirError as exc:
+        raise UsageError(str(exc)) from None
+    dens = [r.subnetworks for r in runs]
+    if len(set(dens)) != len(dens):
+        raise UsageError(f"two run directories have the same density (N = {dens}); give one "
+                         "per density")
+    out = args.out or args.runs[0] / "figures"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} is not a directory")
+    for key, path in plot_all(runs, out).items():
+        print(f"{key:>7}: {path}")
+    return 0

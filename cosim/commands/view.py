@@ -1,0 +1,73 @@
+"""``cosim view``: open a recording (``cosim run --record FILE.rrd``) in the Rerun viewer.
+
+The viewer is the one shipped with the installed rerun-sdk. Without a display (no
+``DISPLAY``/``WAYLAND_DISPLAY`` on Linux), ``--web`` serves it to a browser instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from cosim.commands import UsageError
+
+
+def add_parser(sub, name: str) -> None:
+    p = sub.add_parser(name, help="open a .rrd recording in the Rerun viewer",
+                       description=__doc__)
+    p.add_argument("file", type=Path, help="a recording written by cosim run --record")
+    p.add_argument("--web", action="store_true",
+                   help="serve the web viewer over HTTP instead of opening a window")
+    p.add_argument("--port", type=int, default=9090,
+                   help="HTTP port of the web viewer (with --web; default 9090)")
+    p.add_argument("--grpc-port", type=int, default=9876,
+                   help="port of the viewer's data server (default 9876)")
+    p.add_argument("--dry-run", action="store_true",
+                   help="check the file and print the viewer command without starting it")
+    p.set_defaults(func=main)
+
+
+def has_display() -> bool:
+    """Whether a native viewer window can open here."""
+    if sys.platform.startswith("linux"):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+def viewer_command(file: Path, web: bool, port: int, grpc_port: int) -> list[str]:
+    """The command line of the installed rerun-sdk's viewer for ``file``."""
+    cmd = [sys.executable, "-m", "rerun_cli"]
+    if web:
+        cmd += ["--serve-web", "--web-viewer-port", str(port)]
+    return [*cmd, "--port", str(grpc_port), str(file)]
+
+
+def main(args: argparse.Namespace) -> int:
+    from cosim.recording import RecordingError, check_rrd
+
+    try:
+        check_rrd(args.file)
+    except RecordingError as exc:
+        raise UsageError(str(exc)) from None
+    for flag, port in (("--port", args.port), ("--grpc-port", args.grpc_port)):
+        if not 0 < port < 65536:
+            raise UsageError(f"{flag}: {port} is not a TCP port")
+    if not args.web and not has_display():
+        raise UsageError(f"no display to open the viewer on; serve it to a browser instead: "
+                         f"cosim view {args.file} --web [--port {args.port}], then open "
+                         f"http://localhost:{args.port} (forward the ports {args.port} and "
+                         f"{args.grpc_port} over ssh if the machine is remote)")
+    cmd = viewer_command(args.file, args.web, args.port, args.grpc_port)
+    if args.dry_run:
+        print(" ".join(cmd))
+        return 0
+    if args.web:
+        print(f"serving {args.file} at http://localhost:{args.port} (Ctrl-C to stop); the "
+              f"viewer prints the exact address to open below", file=sys.stderr)
+    try:
+        return subprocess.call(cmd)
+    except KeyboardInterrupt:
+        return 0

@@ -1,0 +1,378 @@
+"""Rerun recordings of traced episodes: pole angles, powers and the factory layout.
+
+One ``.rrd`` file holds, for every recorded scheme and episode, on the ``sim_time`` timeline
+(a duration timeline; trace step j is at j ms, the engine's 1 ms clock):
+
+* ``<scheme>/ep<e>/subnet/<nn>/{theta, x, force, eta, backlog_bits}``: one row per step;
+* ``<scheme>/ep<e>/subnet/<nn>/{power_dbm, sinr_db}``: one row per TTI in which subnetwork
+  ``nn`` transmits (a silent TTI has no power and no SINR, so it has no row);
+* ``<scheme>/ep<e>/layout/...``: the factory area, the access points, the sensors and the
+  subnetwork circles as static 2D geometry; the colours of the circles (the power of the
+  subnetwork's latest transmission) and of the sensors (the power in this TTI, grey when
+  silent) change over time;
+* ``<scheme>/ep<e>/mean_lqr``: a static markdown table of the per-plant mean LQR cost;
+* ``about``: what the recording holds, and the power colour scale.
+
+Everything time-varying is sent with Rerun's columnar API (:func:`rerun.send_columns`), one
+call per entity and episode, never a log call per step. The default blueprint
+(:func:`viz.blueprint.default_blueprint`) is embedded in the file.
+
+Rerun is imported lazily, so runs that do not record never pay for it.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from time import perf_counter
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from cosim.results import SimulationResult
+from cosim.scenario import Scenario
+
+if TYPE_CHECKING:  # pragma: no cover
+    import rerun as rr
+
+TIMELINE = "sim_time"
+"""The name of the simulation-time timeline (a duration; one trace step is 1 ms)."""
+
+APPLICATION_ID = "cosim"
+
+DENSE: dict[str, str] = {"theta": "theta", "x": "x", "force": "force", "eta": "eta",
+                         "backlog_bits": "backlog"}
+"""Entity leaf -> :class:`~cosim.results.Trace` field, logged at every step."""
+
+SPARSE: tuple[str, ...] = ("power_dbm", "sinr_db")
+"""Entity leaves logged only in the TTIs where the subnetwork transmits."""
+
+STYLED: tuple[str, ...] = ("theta", "power_dbm")
+"""Leaves given a static per-subnetwork colour and name (the others keep Rerun's defaults)."""
+
+UNITS: dict[str, str] = {"theta": "rad", "x": "m", "force": "N", "eta": "LQR cost",
+                         "backlog_bits": "bits", "power_dbm": "dBm", "sinr_db": "dB"}
+
+_SILENT_RGBA = np.array([90, 90, 90, 255], dtype=np.uint8)
+# Anchors of the viridis colour map (a display choice, not a model number).
+_CMAP = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]],
+                 dtype=float)
+
+
+class RecordingError(ValueError):
+    """A recording cannot be written or read (missing, corrupt, not a Rerun file)."""
+
+
+def entity_path(scheme: str, episode: int, *parts: str | int) -> str:
+    """``/<scheme>/ep<episode>/<parts...>``; an integer part is a subnetwork index ``%02d``."""
+    tail = [f"{p:02d}" if isinstance(p, int) else p for p in parts]
+    return "/" + "/".join([scheme, f"ep{episode}", *tail])
+
+
+@dataclass
+class RecordingInfo:
+    """What :func:`record` wrote, and how long it took."""
+
+    path: Path
+    recorded: list[tuple[str, int]]
+    rows: int
+    seconds: float
+    power_range_dbm: tuple[float, float]
+
+
+def power_dbm(power_mw: np.ndarray) -> np.ndarray:
+    """mW -> dBm, NaN where the power is 0 (silent)."""
+    with np.errstate(divide="ignore"):
+        return np.where(power_mw > 0, 10.0 * np.log10(np.where(power_mw > 0, power_mw, 1.0)),
+                        np.nan)
+
+
+def _lut(size: int = 256) -> np.ndarray:
+    pos = np.linspace(0.0, len(_CMAP) - 1, size)
+    i = np.minimum(pos.astype(np.int64), len(_CMAP) - 2)
+    f = (pos - i)[:, None]
+    lut = np.full((size + 1, 4), 255, dtype=np.uint8)
+    lut[:size, :3] = np.round(_CMAP[i] * (1.0 - f) + _CMAP[i + 1] * f).astype(np.uint8)
+    lut[size] = _SILENT_RGBA  # the last entry: silent
+    return lut
+
+
+_LUT = _lut()
+
+
+def power_colours(dbm: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """RGBA uint8 colours of powers in dBm on the viridis scale [lo, hi]; NaN -> grey."""
+    dbm = np.asarray(dbm, dtype=float)
+    size = len(_LUT) - 1
+    with np.errstate(invalid="ignore"):
+        u = np.clip((dbm - lo) * ((size - 1) / max(hi - lo, 1e-9)), 0.0, size - 1)
+    idx = np.where(np.isnan(dbm), size, np.rint(np.nan_to_num(u)).astype(np.int64))
+    return _LUT[idx]
+
+
+def _held(dbm: np.ndarray) -> np.ndarray:
+    """Each column's latest non-NaN value along axis 0 (NaN before the first one)."""
+    steps = np.arange(dbm.shape[0])[:, None]
+    idx = np.maximum.accumulate(np.where(np.isnan(dbm), -1, steps), axis=0)
+    held = np.take_along_axis(dbm, np.maximum(idx, 0), axis=0)
+    return np.where(idx >= 0, held, np.nan)
+
+
+def _subnet_colours(n: int) -> np.ndarray:
+    """``n`` distinguishable line colours (golden-ratio hues)."""
+    h = (np.arange(n) * 0.618033988749895) % 1.0
+    k = (np.array([5.0, 3.0, 1.0])[None, :] + h[:, None] * 6.0) % 6.0
+    rgb = 0.85 - 0.6 * np.clip(np.minimum(k, 4.0 - k), 0.0, 1.0)
+    return np.round(rgb * 255).astype(np.uint8)
+
+
+def _time(ms: np.ndarray) -> rr.TimeColumn:
+    import rerun as rr
+
+    return rr.TimeColumn(TIMELINE, duration=np.asarray(ms, dtype=np.int64).astype("m8[ms]"))
+
+
+def _circle(centre: np.ndarray, radius: float, points: int = 48) -> np.ndarray:
+    a = np.linspace(0.0, 2.0 * np.pi, points + 1)
+    return centre + radius * np.stack([np.cos(a), np.sin(a)], axis=1)
+
+
+def _mean_lqr_table(scheme: str, episode: int, mean_lqr: np.ndarray, theta: np.ndarray,
+                    dbm: np.ndarray) -> str:
+    tx = ~np.isnan(dbm)
+    lines = [f"### {scheme}, episode {episode}: per-plant mean LQR cost", "",
+             "| subnet | mean LQR cost | max abs(theta) (rad) | TTIs transmitting | "
+             "mean power (dBm) |", "|---:|---:|---:|---:|---:|"]
+    for n, cost in enumerate(mean_lqr):
+        p = f"{np.nanmean(dbm[:, n]):.1f}" if tx[:, n].any() else "-"
+        lines.append(f"| {n:02d} | {cost:.4g} | {np.max(np.abs(theta[:, n])):.3g} | "
+                     f"{int(tx[:, n].sum())} | {p} |")
+    return "\n".join(lines)
+
+
+def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationResult, i: int,
+                 lo: float, hi: float) -> int:
+    """Log episode ``i`` of ``res`` (its trace); return the number of rows sent."""
+    import rerun as rr
+
+    tr = res.trace
+    assert tr is not None
+    scheme, ep = res.scheme, int(res.episodes[i])
+    steps, n_sub = tr.theta.shape[1], tr.theta.shape[2]
+    ms = np.arange(steps)
+    every = _time(ms)
+    dbm = power_dbm(tr.power_mw[i])
+    tx = ~np.isnan(dbm)
+    colours = _subnet_colours(n_sub)
+    rows = 0
+    for n in range(n_sub):
+        base = entity_path(scheme, ep, "subnet", n)
+        for leaf, field in DENSE.items():
+            rec.send_columns(f"{base}/{leaf}", indexes=[every],
+                             columns=rr.Scalars.columns(scalars=getattr(tr, field)[i, :, n]),
+                             strict=True)
+            rows += steps
+        when = ms[tx[:, n]]
+        if when.size:
+            t_tx = _time(when)
+            rec.send_columns(f"{base}/power_dbm", indexes=[t_tx],
+                             columns=rr.Scalars.columns(scalars=dbm[tx[:, n], n]), strict=True)
+            rec.send_columns(f"{base}/sinr_db", indexes=[t_tx],
+                             columns=rr.Scalars.columns(scalars=tr.sinr_db[i, tx[:, n], n]),
+                             strict=True)
+            rows += 2 * when.size
+        for leaf in STYLED:  # one colour per subnetwork in the blueprint's two plots
+            rec.log(f"{base}/{leaf}", rr.SeriesLines(colors=colours[n], names=f"{n:02d}"),
+                    static=True)
+    # the layout: static geometry, colours over time
+    lay = entity_path(scheme, ep, "layout")
+    ap, sensor = res.ap[i], res.sensor[i]
+    w, h = scenario.deployment.area_m
+    r = scenario.deployment.radius_m
+    labels = [f"{n:02d}" for n in range(n_sub)]
+    rec.log(f"{lay}/area", rr.LineStrips2D([[[0, 0], [w, 0], [w, h], [0, h], [0, 0]]],
+                                           colors=[200, 200, 200]), static=True)
+    rec.log(f"{lay}/access_points", rr.Points2D(ap, radii=0.15, labels=labels,
+                                                colors=[230, 230, 230]), static=True)
+    rec.log(f"{lay}/links", rr.LineStrips2D(np.stack([ap, sensor], axis=1), radii=0.02,
+                                            colors=[150, 150, 150]), static=True)
+    rec.log(f"{lay}/subnets", rr.LineStrips2D([_circle(c, r) for c in ap], radii=0.05),
+            static=True)
+    rec.log(f"{lay}/sensors", rr.Points2D(sensor, radii=0.2), static=True)
+    sizes = np.full(steps, n_sub)
+    rec.send_columns(f"{lay}/subnets", indexes=[every], strict=True, columns=rr.LineStrips2D
+                     .columns(colors=power_colours(_held(dbm), lo, hi).reshape(-1, 4))
+                     .partition(sizes))
+    rec.send_columns(f"{lay}/sensors", indexes=[every], strict=True, columns=rr.Points2D
+                     .columns(colors=power_colours(dbm, lo, hi).reshape(-1, 4))
+                     .partition(sizes))
+    rows += 2 * steps
+    rec.log(entity_path(scheme, ep, "mean_lqr"),
+            rr.TextDocument(_mean_lqr_table(scheme, ep, res.mean_lqr[i], tr.theta[i], dbm),
+                            media_type=rr.MediaType.MARKDOWN), static=True)
+    return rows
+
+
+def _about(scenario: Scenario, recorded: Sequence[tuple[str, int]], lo: float,
+           hi: float) -> str:
+    return "\n".join([
+        f"## cosim recording: {scenario.name}",
+        "",
+        f"N = {scenario.deployment.subnetworks} subnetworks, {scenario.horizon_steps} steps "
+        f"of 1 ms on the `{TIMELINE}` timeline.",
+        "",
+        "Recorded: " + ", ".join(f"{s} episode {e}" for s, e in recorded) + ".",
+        "",
+        "Per subnetwork `<scheme>/ep<e>/subnet/<nn>/`: " + ", ".join(
+            f"`{k}` ({UNITS[k]})" for k in [*DENSE, *SPARSE]) + "; power and SINR only in "
+        "TTIs where the subnetwork transmits.",
+        "",
+        f"Layout colours: viridis from {lo:.1f} dBm (dark) to {hi:.1f} dBm (yellow); "
+        "circles show the power of the subnetwork's latest transmission, sensors the power "
+        "in the current TTI (grey: silent).",
+    ])
+
+
+def record(path: str | Path, scenario: Scenario, results: Sequence[SimulationResult],
+           blueprint: bool = True) -> RecordingInfo:
+    """Write the traces of ``results`` (simulated with ``trace=True``) to the .rrd ``path``.
+
+    The file is written next to ``path`` and renamed into place when complete.
+    """
+    import rerun as rr
+
+    start = perf_counter()
+    path = Path(path)
+    for res in results:
+        if res.trace is None:
+            raise ValueError(f"{res.scheme}: simulate with trace=True to record it")
+    recorded = [(res.scheme, int(e)) for res in results for e in res.episodes]
+    if not recorded:
+        raise ValueError("nothing to record")
+    hi = float(scenario.radio.p_max_dbm)
+    tx_dbm = [power_dbm(r.trace.power_mw[r.trace.power_mw > 0]) for r in results]
+    lows = [float(np.min(d)) for d in tx_dbm if d.size]
+    lo = min(lows) if lows else hi - 1.0
+    lo = min(lo, hi - 1.0)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.parent / f".{path.name}.tmp-{os.getpid()}"
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4(), send_properties=False)
+    bp = None
+    if blueprint:
+        from viz.blueprint import default_blueprint
+
+        bp = default_blueprint(recorded, scenario.deployment.subnetworks,
+                               scenario.deployment.area_m)
+    rows = 0
+    try:
+        rec.save(tmp, default_blueprint=bp)
+        rec.send_recording_name(f"{scenario.name}: " + ", ".join(r.scheme for r in results))
+        rec.log("about", rr.TextDocument(_about(scenario, recorded, lo, hi),
+                                         media_type=rr.MediaType.MARKDOWN), static=True)
+        for res in results:
+            for i in range(len(res.episodes)):
+                rows += _log_episode(rec, scenario, res, i, lo, hi)
+        rec.flush()
+        rec.disconnect()
+        os.replace(tmp, path)
+    except BaseException:
+        rec.disconnect()
+        tmp.unlink(missing_ok=True)
+        raise
+    return RecordingInfo(path, recorded, rows, perf_counter() - start, (lo, hi))
+
+
+# ---- reading back ------------------------------------------------------------------------
+def _reader(path: str | Path) -> Any:
+    import rerun as rr
+
+    path = Path(path)
+    if not path.is_file():
+        raise RecordingError(f"{path}: no such recording file")
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            reader = rr.chunk.RrdReader(path)
+            stores = reader.recordings()
+        if any("no footer" in str(w.message) for w in caught):
+            raise RecordingError(f"{path}: incomplete Rerun recording (no footer; was writing "
+                                 "it interrupted?)")
+        if not stores:
+            raise RecordingError(f"{path}: holds no Rerun recording")
+    except RecordingError:
+        raise
+    except Exception as exc:  # the SDK's own message says what is wrong with the file
+        raise RecordingError(f"{path}: not a readable Rerun .rrd file "
+                             f"({str(exc).splitlines()[0]})") from None
+    return reader
+
+
+def check_rrd(path: str | Path) -> list[str]:
+    """The recording ids in the .rrd ``path``; :class:`RecordingError` if it is not one."""
+    return [s.recording_id for s in _reader(path).recordings()]
+
+
+def read_series(path: str | Path, prefix: str = "/") -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Every scalar series under entity ``prefix`` in the recording: path -> (ms, values).
+
+    Reads with the SDK's chunk API (:class:`rerun.chunk.RrdReader`), no viewer needed.
+    """
+    import pyarrow as pa
+
+    reader = _reader(path)
+    prefix = "/" + prefix.strip("/")
+    parts: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    try:
+        for chunk in reader.stream().filter(content=f"{prefix.rstrip('/')}/**",
+                                            has_timeline=TIMELINE):
+            batch = chunk.to_record_batch()
+            names = batch.schema.names
+            if "Scalars:scalars" not in names:
+                continue
+            t = batch.column(names.index(TIMELINE)).cast(pa.int64()).to_numpy()
+            vals = batch.column(names.index("Scalars:scalars")).flatten().to_numpy()
+            parts.setdefault(chunk.entity_path, []).append((t // 1_000_000, vals))
+    except Exception as exc:
+        raise RecordingError(f"{path}: cannot be read ({str(exc).splitlines()[0]})") from None
+    out = {}
+    for ent, chunks in parts.items():
+        t = np.concatenate([c[0] for c in chunks])
+        v = np.concatenate([c[1] for c in chunks])
+        order = np.argsort(t, kind="stable")
+        out[ent] = (t[order], v[order])
+    return out
+
+
+# ---- cost ---------------------------------------------------------------------------------
+def measure_overhead(scenario: Scenario, scheme: str, directory: str | Path,
+                     seed: int | None = None) -> dict[str, float]:
+    """What recording one episode costs, against that episode's simulation time.
+
+    Simulates episode 0 of ``scheme`` without and with a trace, then records it twice into
+    ``directory``: the first recording of a process also pays one-time imports (rerun,
+    its blueprint module, pyarrow's pandas shim); the second is the steady cost. Returns
+    seconds (``simulate_s``, ``simulate_trace_s``, ``record_first_s``, ``record_s``) and
+    ``overhead`` = record_s / simulate_s, ``trace_overhead`` = simulate_trace_s / simulate_s - 1.
+    """
+    from cosim.engine import simulate
+
+    directory = Path(directory)
+    plain = simulate(scenario, scheme, episodes=1, seed=seed)
+    traced = simulate(scenario, scheme, episodes=1, seed=seed, trace=True)
+    first = record(directory / f"{scheme}-first.rrd", scenario, [traced]).seconds
+    steady = record(directory / f"{scheme}.rrd", scenario, [traced]).seconds
+    return {"simulate_s": plain.elapsed_s, "simulate_trace_s": traced.elapsed_s,
+            "record_first_s": first, "record_s": steady,
+            "overhead": steady / plain.elapsed_s,
+            "trace_overhead": traced.elapsed_s / plain.elapsed_s - 1.0}
+
+
+def format_overhead(scheme: str, m: dict[str, float]) -> str:
+    """One line for ``cosim bench --record-overhead``."""
+    return (f"{'':>16} recording 1 episode: {m['record_s']:.3f} s (first in process "
+            f"{m['record_first_s']:.3f} s) = {100 * m['overhead']:.1f}% of its simulation "
+            f"({m['simulate_s']:.3f} s; a traced run {m['simulate_trace_s']:.3f} s)")

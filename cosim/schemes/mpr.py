@@ -1,0 +1,166 @@
+"""Max product rate (MPR): at every TTI the sensors with data get the powers that maximise
+the product of their Shannon rates (paper Sec. IV-B, the "Max Prod Rate" benchmark).
+
+    p* = argmax_{p_lo <= p_n <= Pmax}  sum_{n in A} log R_n(p)               (eq. (4))
+
+The scheme knows the full channel gain matrix (CICA does not). The optimiser is the batched
+projected-Newton method of :mod:`cosim.schemes.mpr_solver`, which works in the log-power
+domain where the problem is concave, so its optimum is the global one.
+
+Two things keep it cheap inside the TTI loop:
+
+* the channel is static within an episode, so the optimum depends only on the active set A:
+  solutions are cached per (episode, A) and a repeated set costs one lookup;
+* a set not seen before is solved warm-started from the episode's previous TTI's powers.
+
+The cache key packs A into the bits of an integer, so it is used when the bit count of
+``N`` plus that of the batch size fits in 62 bits (N <= 55 for batches of 100); beyond that
+MPR solves every TTI. Each episode caches at most ``cache_per_episode`` sets, so an
+episode's result never depends on which other episodes share its batch.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cosim.medium import RadioMedium
+from cosim.radio import dbm_to_mw
+from cosim.schemes.base import Allocation, Scheme, SlotView
+from cosim.schemes.mpr_solver import SolverSettings, cross_gain_t, solve
+
+
+class _SetCache:
+    """Solutions keyed by an int64 (episode, active set) code: a sorted main array plus a
+    small sorted pending array merged in now and then, searched with ``searchsorted``."""
+
+    MERGE_AT = 4096
+
+    def __init__(self, n: int, episodes: int, per_episode: int) -> None:
+        self.n = n
+        self.per_episode = per_episode
+        self.count = np.zeros(episodes, dtype=np.int64)
+        self.keys = np.zeros(0, dtype=np.int64)
+        self.vals = np.zeros((0, n))
+        self.pkeys = np.zeros(0, dtype=np.int64)
+        self.pvals = np.zeros((0, n))
+
+    def lookup(self, codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Hit mask and cached log-powers (rows of misses are garbage) for ``codes``."""
+        hit = np.zeros(codes.size, dtype=bool)
+        out = np.zeros((codes.size, self.n))
+        for keys, vals in ((self.keys, self.vals), (self.pkeys, self.pvals)):
+            if keys.size == 0:
+                continue
+            pos = np.minimum(np.searchsorted(keys, codes), keys.size - 1)
+            found = ~hit & (keys[pos] == codes)
+            out[found] = vals[pos[found]]
+            hit |= found
+        return hit, out
+
+    def insert(self, codes: np.ndarray, episodes: np.ndarray, q: np.ndarray) -> None:
+        """Store new (distinct) codes, up to ``per_episode`` entries per episode."""
+        room = self.count[episodes] < self.per_episode
+        if not room.any():
+            return
+        codes, episodes, q = codes[room], episodes[room], q[room]
+        self.count[episodes] += 1  # episodes are distinct within one TTI
+        keys = np.concatenate([self.pkeys, codes])
+        vals = np.concatenate([self.pvals, q])
+        order = np.argsort(keys, kind="stable")
+        self.pkeys, self.pvals = keys[order], vals[order]
+        if self.pkeys.size >= self.MERGE_AT:
+            keys = np.concatenate([self.keys, self.pkeys])
+            vals = np.concatenate([self.vals, self.pvals])
+            order = np.argsort(keys, kind="stable")
+            self.keys, self.vals = keys[order], vals[order]
+            self.pkeys, self.pvals = self.pkeys[:0], self.pvals[:0]
+
+
+class MaxProdRate(Scheme):
+    """The MPR benchmark: per-TTI global optimum of the sum of log rates."""
+
+    kind = "mpr"
+    PARAMS = {
+        "p_min_dbm": (float, -40.0, lambda v: -200.0 < v < 100.0,
+                      "must be a power in dBm (the lower bound p_lo > 0; default -40 dBm)"),
+        "grad_tol": (float, 1e-6, lambda v: v > 0,
+                     "must be > 0 (projected-gradient stopping tolerance in log-power)"),
+        "max_iter": (int, 50, lambda v: v >= 1, "must be >= 1 (Newton iterations per solve)"),
+        "max_backtracks": (int, 30, lambda v: v >= 1,
+                           "must be >= 1 (step halvings per line search)"),
+        "armijo": (float, 1e-4, lambda v: 0 < v < 0.5, "must be in (0, 0.5)"),
+        "damping": (float, 1e-9, lambda v: v >= 0,
+                    "must be >= 0 (relative Levenberg damping of the Newton system)"),
+        "cache": (bool, True, None, "must be true or false"),
+        "cache_per_episode": (int, 4096, lambda v: v >= 0,
+                              "must be >= 0 (active sets cached per episode)"),
+    }
+
+    def __init__(self, name: str, params: dict[str, Any]) -> None:
+        super().__init__(name, params)
+        self._reset_stats()
+
+    def _reset_stats(self) -> None:
+        self._stats = {"solves": 0, "cache_hits": 0, "newton_iterations": 0, "fallbacks": 0}
+
+    def start_batch(self, medium: RadioMedium) -> None:
+        """Precompute the interference gains; reset warm starts, cache and counters."""
+        e, n = medium.direct.shape
+        self.cross_t = cross_gain_t(medium.gain)
+        self.direct = medium.direct
+        self.noise_mw = medium.noise_mw
+        self.q = None  # log-powers of the previous TTI, set at the first allocation
+        self.settings: SolverSettings | None = None
+        ep_bits = max(1, int(e - 1).bit_length())
+        use = self.params["cache"] and self.params["cache_per_episode"] > 0 and n + ep_bits <= 62
+        self.cache = _SetCache(n, e, self.params["cache_per_episode"]) if use else None
+        self.weights = (np.int64(1) << np.arange(n, dtype=np.int64)) if use else None
+        self.episodes = e
+        self._reset_stats()
+
+    def _settings(self, p_max_mw: float) -> SolverSettings:
+        pr = self.params
+        p_min = min(float(dbm_to_mw(pr["p_min_dbm"])), p_max_mw)
+        return SolverSettings(p_min_mw=p_min, p_max_mw=p_max_mw, grad_tol=pr["grad_tol"],
+                              max_iter=pr["max_iter"], armijo=pr["armijo"],
+                              max_backtracks=pr["max_backtracks"], damping=pr["damping"])
+
+    def optimise(self, active: np.ndarray, p_max_mw: float) -> np.ndarray:
+        """Optimal log-powers ``q[E, N]`` (log mW) for the active sets, from cache or solver."""
+        if self.settings is None or self.settings.p_max_mw != p_max_mw:
+            self.settings = self._settings(p_max_mw)
+            self.q = np.full(active.shape, np.log(p_max_mw))  # cold start: everyone at Pmax
+        q = self.q.copy()
+        busy = np.flatnonzero(active.any(axis=1))
+        todo = busy
+        codes = None
+        if self.cache is not None and busy.size:
+            # code = (bit pattern of A) * E + episode: unique per (episode, set)
+            codes = (active[busy].astype(np.int64) @ self.weights) * self.episodes + busy
+            hit, cached = self.cache.lookup(codes)
+            q[busy[hit]] = np.where(active[busy[hit]], cached[hit], q[busy[hit]])
+            self._stats["cache_hits"] += int(hit.sum())
+            todo, codes = busy[~hit], codes[~hit]
+        if todo.size:
+            res = solve(self.cross_t[todo], self.direct[todo], active[todo], self.noise_mw,
+                        q[todo], self.settings)
+            q[todo] = res.q
+            self._stats["solves"] += int(todo.size)
+            self._stats["newton_iterations"] += int(res.iterations.sum())
+            self._stats["fallbacks"] += int((~res.converged).sum())
+            if codes is not None:
+                # only converged optima are worth reusing; a fallback is solved afresh next time
+                ok = res.converged
+                self.cache.insert(codes[ok], todo[ok], res.q[ok])
+        self.q = q
+        return q
+
+    def allocate(self, view: SlotView) -> Allocation:
+        active = view.nonempty
+        q = self.optimise(active, view.p_max_mw)
+        return Allocation(np.where(active, np.exp(q), 0.0), active)
+
+    def stats(self) -> dict[str, Any]:
+        return dict(self._stats)

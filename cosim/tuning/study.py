@@ -1,0 +1,289 @@
+"""The tuning study: setup, storage, objective and the worker loop (paper Algorithm 1).
+
+The search (paper Sec. III-B, IV-A3): Optuna's :class:`~optuna.samplers.TPESampler` on a study
+with two minimised objectives is MOTPE (Ozaki et al. 2022, the paper's [Ozaki2022]); for
+multi-objective studies it samples every parameter independently, as Algorithm 1 does. Its
+``n_startup_trials`` is the paper's S and ``n_ei_candidates`` its C. A trial draws k from
+``k_range`` and eta0 from ``eta0_range`` (paper: K = (0, 1), Lambda = (0, 200)), simulates the
+trial's training episodes with CICA and returns (paper Sec. III-B, the equation after (11))
+
+    f1 = mean of the per-plant mean LQR costs  eta_bar_n = (1/J) sum_t eta_n(t),
+    f2 = max of them,
+
+pooled over all plants of all training episodes; the 99th percentile of the same values is
+recorded as the trial's user attribute ``p99`` (the paper's selection criterion).
+
+Training deployments: every trial simulates episodes 0 .. E-1 of the *training seed*, the same
+episodes for every trial (common random numbers make trials comparable). The training seed
+defaults to the scenario's evaluation seed + 1 and must differ from it, so the deployments,
+channels and noises of training never coincide with those ``cosim run`` evaluates on.
+
+Exactly ``trials`` complete trials: the storage (an SQLAlchemy URL; by default SQLite) keeps
+Optuna's heartbeat, so a worker killed mid-trial leaves a RUNNING trial that later workers
+mark FAIL once its heartbeat is older than the grace period. A worker only starts a trial while
+complete + live running trials < total, and a trial that nevertheless finds ``total`` complete
+or running trials with smaller numbers (two workers asked at the same instant) is pruned at
+once, before it samples anything. So several processes, on one machine or many, end with
+exactly ``total`` complete trials, none lost and none duplicated.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import socket
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from time import perf_counter
+from typing import Any
+
+import numpy as np
+import optuna
+from optuna.exceptions import ExperimentalWarning
+from optuna.storages import RDBStorage
+from optuna.trial import FrozenTrial, TrialState
+
+from cosim.deployment import place
+from cosim.engine import DEFAULT_BATCH, simulate
+from cosim.rng import Stream, generator
+from cosim.scenario import Scenario
+from cosim.tuning import paper_training, training_seed  # noqa: F401 - re-exported
+
+RDB_DIALECTS = ("sqlite", "postgresql", "mysql", "mariadb", "oracle", "mssql")
+"""URL schemes (before an optional ``+driver``) that Optuna's RDBStorage accepts."""
+
+OPEN_ATTEMPTS = 6
+"""Attempts at opening a storage whose tables another process may be creating right now."""
+
+POLL_S = 0.5
+"""How often an idle worker looks again at the storage (it waits for others' trials)."""
+
+SETUP_ATTR = "cosim_setup"
+SETUP_SHA_ATTR = "cosim_setup_sha256"
+
+
+class TuningError(ValueError):
+    """A tuning request that cannot be served (bad storage, mismatching study, ...)."""
+
+
+@dataclass(frozen=True)
+class TuneSetup:
+    """Everything one tuning worker needs; picklable, so it crosses process boundaries."""
+
+    scenario: Scenario
+    scheme: str
+    trials: int
+    episodes: int
+    train_seed: int
+    k_range: tuple[float, float]
+    eta0_range: tuple[float, float]
+    startup_trials: int
+    ei_candidates: int
+    storage_url: str
+    study_name: str
+    sampler_seed: int | None = None
+    batch_size: int = DEFAULT_BATCH
+    heartbeat_s: int = 10
+
+    def identity(self) -> dict[str, Any]:
+        """What makes two studies comparable: the scenario (less the tuned k, eta0 and the
+        evaluation episode count and seed), the training episodes, seed and search ranges."""
+        sc = self.scenario.to_dict()
+        for key in ("episodes", "seed"):
+            sc.pop(key)
+        params = dict(sc["schemes"][self.scheme])
+        for key in ("k", "eta0"):
+            params.pop(key, None)
+        sc["schemes"] = {self.scheme: params}
+        return {
+            "scenario": sc,
+            "scheme": self.scheme,
+            "episodes_per_trial": self.episodes,
+            "train_seed": self.train_seed,
+            "k_range": list(self.k_range),
+            "eta0_range": list(self.eta0_range),
+        }
+
+    def identity_sha(self) -> str:
+        text = json.dumps(self.identity(), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class TrialOutcome:
+    """The two objectives of one (k, eta0), the p99 beside them, and the time it took."""
+
+    f1: float
+    f2: float
+    p99: float
+    seconds: float
+
+
+def check_storage_url(url: str) -> str:
+    """The dialect of an Optuna RDB storage URL; :class:`TuningError` if it is not one."""
+    if "://" not in url:
+        raise TuningError(f"--storage: {url!r} is not a URL (e.g. sqlite:///study.db, "
+                          "postgresql://user@host/db)")
+    dialect = url.split("://", 1)[0].split("+", 1)[0].lower()
+    if dialect not in RDB_DIALECTS:
+        raise TuningError(f"--storage: unknown storage scheme {dialect!r} "
+                          f"(known: {', '.join(RDB_DIALECTS)})")
+    return dialect
+
+
+def open_storage(url: str, heartbeat_s: int) -> RDBStorage:
+    """Optuna's RDB storage at ``url`` with a heartbeat every ``heartbeat_s`` seconds and a
+    grace period of three heartbeats (after which a silent RUNNING trial is stale)."""
+    from sqlalchemy.exc import SQLAlchemyError
+
+    dialect = check_storage_url(url)
+    engine_kwargs = {"connect_args": {"timeout": 60}} if dialect == "sqlite" else {}
+    for attempt in range(OPEN_ATTEMPTS):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ExperimentalWarning)  # the heartbeat's warning
+            try:
+                return RDBStorage(url, engine_kwargs=engine_kwargs,
+                                  heartbeat_interval=heartbeat_s, grace_period=3 * heartbeat_s)
+            except SQLAlchemyError as exc:
+                # Two processes creating the tables of a new database at once: one of them
+                # fails ("table ... already exists"); its next attempt finds them made.
+                error: Exception = exc
+                time.sleep(0.2 * (attempt + 1))
+            except Exception as exc:  # a missing driver, a bad path, ...
+                error = exc
+                break
+    first = (str(error).strip().splitlines() or [type(error).__name__])[0]
+    raise TuningError(f"--storage: cannot open {url}: {first}") from None
+
+
+def make_sampler(setup: TuneSetup, seed: int | None) -> optuna.samplers.TPESampler:
+    """MOTPE with the paper's S start-up trials and C EI candidates (Algorithm 1)."""
+    return optuna.samplers.TPESampler(n_startup_trials=setup.startup_trials,
+                                      n_ei_candidates=setup.ei_candidates, seed=seed)
+
+
+def open_study(setup: TuneSetup, storage: RDBStorage | None = None, create: bool = True,
+               sampler_seed: int | None = None) -> optuna.Study:
+    """Create the study (two minimised objectives) or resume it; refuse a study of the same
+    name that was made for another scenario or training setup."""
+    storage = storage or open_storage(setup.storage_url, setup.heartbeat_s)
+    sampler = make_sampler(setup, sampler_seed)
+    if create:
+        study = optuna.create_study(storage=storage, study_name=setup.study_name,
+                                    directions=["minimize", "minimize"], sampler=sampler,
+                                    load_if_exists=True)
+    else:
+        try:
+            study = optuna.load_study(study_name=setup.study_name, storage=storage,
+                                      sampler=sampler)
+        except KeyError:
+            raise TuningError(f"no study {setup.study_name!r} in {setup.storage_url}; "
+                              "run with --trials N first") from None
+    if len(study.directions) != 2:
+        raise TuningError(f"study {setup.study_name!r} in {setup.storage_url} is not a "
+                          "two-objective study")
+    sha = setup.identity_sha()
+    stored = study.user_attrs.get(SETUP_SHA_ATTR)
+    if stored is None and create:
+        study.set_user_attr(SETUP_ATTR, setup.identity())
+        study.set_user_attr(SETUP_SHA_ATTR, sha)
+    elif stored != sha:
+        raise TuningError(f"study {setup.study_name!r} in {setup.storage_url} was made for a "
+                          "different scenario or training setup; give --study NAME for a new one")
+    return study
+
+
+def check_placeable(setup: TuneSetup) -> None:
+    """Place every training deployment once (cheap) so a hopeless density fails up front
+    (:class:`~cosim.deployment.PlacementError`) rather than inside every trial."""
+    for ep in range(setup.episodes):
+        place(setup.scenario.deployment, generator(setup.train_seed, ep, Stream.DEPLOYMENT))
+
+
+def evaluate_policy(scenario: Scenario, scheme: str, k: float, eta0: float, episodes: int,
+                    seed: int, batch_size: int = DEFAULT_BATCH) -> TrialOutcome:
+    """Simulate CICA with (k, eta0) on episodes 0 .. episodes-1 of ``seed``: f1, f2, p99."""
+    spec = scenario.scheme(scheme)
+    spec = replace(spec, params={**spec.params, "k": float(k), "eta0": float(eta0)})
+    start = perf_counter()
+    res = simulate(scenario, spec, episodes=episodes, seed=seed, batch_size=batch_size)
+    m = res.mean_lqr.ravel()
+    return TrialOutcome(f1=float(np.mean(m)), f2=float(np.max(m)),
+                        p99=float(np.percentile(m, 99)), seconds=perf_counter() - start)
+
+
+def count_trials(study: optuna.Study) -> tuple[int, int]:
+    """(complete, running) trials of the study."""
+    trials = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.RUNNING))
+    done = sum(t.state == TrialState.COMPLETE for t in trials)
+    return done, len(trials) - done
+
+
+def _ahead(trials: list[FrozenTrial], number: int) -> int:
+    return sum(t.number < number for t in trials)
+
+
+class Objective:
+    """Optuna objective of one worker: one (k, eta0) -> (f1, f2); p99 as a user attribute."""
+
+    def __init__(self, setup: TuneSetup) -> None:
+        self.setup = setup
+        self.worker = f"{socket.gethostname()}:{os.getpid()}"
+
+    def __call__(self, trial: optuna.Trial) -> tuple[float, float]:
+        s = self.setup
+        others = trial.study.get_trials(deepcopy=False,
+                                        states=(TrialState.COMPLETE, TrialState.RUNNING))
+        if _ahead(others, trial.number) >= s.trials:
+            trial.set_user_attr("surplus", True)
+            raise optuna.TrialPruned(f"{s.trials} trials are already complete or running")
+        k = trial.suggest_float("k", *s.k_range)
+        eta0 = trial.suggest_float("eta0", *s.eta0_range)
+        # K = (0, 1) is open: CICA needs k > 0, so a draw of exactly 0 uses the next float.
+        k_used = k if k > 0 else math.ulp(0.0)
+        out = evaluate_policy(s.scenario, s.scheme, k_used, eta0, s.episodes, s.train_seed,
+                              s.batch_size)
+        trial.set_user_attr("p99", out.p99)
+        trial.set_user_attr("seconds", out.seconds)
+        trial.set_user_attr("worker", self.worker)
+        if not (math.isfinite(out.f1) and math.isfinite(out.f2)):
+            raise RuntimeError(f"non-finite objectives f1={out.f1}, f2={out.f2}")
+        return out.f1, out.f2
+
+
+def worker_seed(sampler_seed: int | None, trials_before: int, worker: int) -> int | None:
+    """A sampler seed distinct per worker and per resumption (same seed -> same start-up
+    draws, which would repeat earlier trials); ``None`` keeps Optuna's random seeding."""
+    if sampler_seed is None:
+        return None
+    ss = np.random.SeedSequence([sampler_seed, trials_before, worker])
+    return int(ss.generate_state(1)[0])
+
+
+def run_worker(setup: TuneSetup, worker: int = 0,
+               on_trial: Callable[[optuna.Study], None] | None = None) -> int:
+    """Run trials until the study holds ``setup.trials`` complete ones; returns how many
+    trials this worker completed. Several workers may run this on one storage at once."""
+    storage = open_storage(setup.storage_url, setup.heartbeat_s)
+    probe = open_study(setup, storage)
+    seed = worker_seed(setup.sampler_seed, len(probe.get_trials(deepcopy=False)), worker)
+    study = open_study(setup, storage, sampler_seed=seed)
+    objective = Objective(setup)
+    while True:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ExperimentalWarning)
+            optuna.storages.fail_stale_trials(study)
+        done, running = count_trials(study)
+        if done >= setup.trials:
+            return sum(t.user_attrs.get("worker") == objective.worker
+                       for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+        if done + running >= setup.trials:  # others' trials may still finish (or go stale)
+            time.sleep(POLL_S)
+            continue
+        study.optimize(objective, n_trials=1, catch=(), gc_after_trial=False)
+        if on_trial is not None:
+            on_trial(study)

@@ -1,0 +1,179 @@
+"""``cosim plot``: the figures' data checked against the saved runs, and clear errors."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+from scipy.special import expit
+
+from cosim import load_scenario, simulate
+from cosim.cli import main
+from tests.conftest import N30, ROOT
+from viz.plots import (
+    FIGURES,
+    ccdf_from_histogram,
+    fig2_data,
+    fig3_data,
+    load_run,
+    load_runs,
+    plot_all,
+    table2_data,
+)
+
+SCHEMES = "no_interference,cica,fixed,rr10"
+TPLQR = ROOT.parent / "shared" / "paper" / "TPLQR.tex"
+
+
+def _run(out, subnetworks: int) -> None:
+    code = main(["run", str(N30), "--episodes", "2", "--schemes", SCHEMES, "--seed", "11",
+                 "--out", str(out), "--set", f"deployment.subnetworks={subnetworks}",
+                 "--set", "horizon_steps=150", "--no-progress"])
+    assert code == 0
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """Tiny saved runs at two of the paper's densities (so the paper's values apply)."""
+    base = tmp_path_factory.mktemp("runs")
+    for n in (30, 25):
+        _run(base / f"n{n}", n)
+    return base
+
+
+def _paper_table():
+    return json.loads((ROOT / "cosim" / "data" / "paper-results.json").read_text())
+
+
+def test_plot_command_writes_three_pngs(runs, tmp_path, capsys):
+    out = tmp_path / "figs"
+    assert main(["plot", str(runs / "n30"), str(runs / "n25"), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    for name in FIGURES.values():
+        png = out / name
+        assert png.stat().st_size > 10_000 and name in printed
+        img = imread(png)
+        assert img.ndim == 3 and img.shape[0] > 200 and img.shape[1] > 200
+        assert img[..., :3].std() > 0.05  # not a blank canvas
+
+
+def test_plot_default_out_is_first_run_figures(runs):
+    assert main(["plot", str(runs / "n25")]) == 0
+    assert sorted(p.name for p in (runs / "n25" / "figures").iterdir()) == sorted(
+        FIGURES.values())
+
+
+def test_table2_data_is_ours_and_the_papers(runs):
+    loaded = load_runs([runs / "n30", runs / "n25"])
+    data = table2_data(loaded)
+    assert data["densities"] == [25, 30]  # sorted by density
+    assert data["schemes"] == SCHEMES.split(",")
+    paper = _paper_table()["table2_p99_mean_lqr"]
+    for j, n in enumerate((25, 30)):
+        rows = {r["scheme"]: r for r in
+                json.loads((runs / f"n{n}" / "summary.json").read_text())["schemes"]}
+        for s in data["schemes"]:
+            assert data["ours"][s][j] == rows[s]["p99_mean_lqr"]
+        i = paper["densities"].index(n)
+        assert data["paper"]["cica"][j] == paper["cica"][i]
+        assert data["paper"]["fixed"][j] == paper["fixed_power"][i]
+        assert data["paper"]["rr10"][j] == paper["round_robin_I10"][i]
+        assert data["paper"]["no_interference"][j] == paper["no_interference"][i]
+
+
+def test_ccdf_curves_match_the_simulated_states(runs):
+    """The CCDF drawn from the saved histogram equals P(|v| >= z) of a traced re-run."""
+    run = load_run(runs / "n25")
+    data = fig3_data([run])
+    edges = np.asarray(run.summary["histogram_edges_log10"])
+    sc = load_scenario(runs / "n25" / "scenario.yaml")
+    res = simulate(sc, "cica", episodes=2, seed=run.summary["seed"], trace=True)
+    for q, values in (("x", res.trace.x), ("theta", res.trace.theta)):
+        z, p = data["curves"][0]["cica"][q]
+        np.testing.assert_allclose(z, 10.0 ** edges)
+        direct = np.array([np.mean(np.abs(values) >= zz) for zz in z])
+        np.testing.assert_allclose(p, direct, atol=2.0 / values.size)
+        assert np.all(np.diff(p) <= 0) and p[0] <= 1.0
+        # the exact exceedance of the threshold lies between the CCDF at the nearby edges
+        thr = data[f"{q}_threshold"][0]
+        k = np.searchsorted(z, thr)
+        exact = run.rows["cica"][f"p_{q}_exceed"]
+        assert p[k] <= exact + 1e-12 and exact <= p[k - 1] + 1e-12
+    assert data["x_threshold"] == [pytest.approx(0.68)]
+    assert data["theta_threshold"] == [pytest.approx(0.055 * np.pi)]
+    assert data["failure_rate"]["cica"] == [run.rows["cica"]["failure_rate"]]
+
+
+def test_ccdf_from_histogram_edges_and_flows():
+    edges = [-1.0, 0.0, 1.0]  # bins [0.1, 1), [1, 10) plus under/overflow
+    z, p = ccdf_from_histogram([1, 2, 3, 4], edges)
+    np.testing.assert_allclose(z, [0.1, 1.0, 10.0])
+    np.testing.assert_allclose(p, [9 / 10, 7 / 10, 4 / 10])
+    assert ccdf_from_histogram([0, 0, 0, 0], edges)[1].tolist() == [0, 0, 0]
+    with pytest.raises(ValueError):
+        ccdf_from_histogram([1, 2], edges)
+
+
+def test_fig2_curve_is_the_scenarios_cica_and_the_papers(runs):
+    run = load_run(runs / "n30")
+    data = fig2_data([run])
+    spec = run.scenario.scheme("cica").params
+    (ours,) = data["ours"]
+    assert (ours["k"], ours["eta0"]) == (spec["k"], spec["eta0"])
+    eta = data["eta"]
+    p_max = run.scenario.radio.p_max_dbm
+    want = p_max + 10 * np.log10(expit(spec["k"] * (eta - spec["eta0"])))
+    np.testing.assert_allclose(ours["power_dbm"], want, atol=1e-9)
+    assert np.interp(spec["eta0"], eta, ours["power_dbm"]) == pytest.approx(
+        p_max - 10 * np.log10(2), abs=1e-3)  # half of Pmax at eta0
+    assert eta[0] == 0 and eta[-1] >= 2 * spec["eta0"]
+
+
+@pytest.mark.skipif(not TPLQR.exists(), reason="the paper's Fig. 2 source is not available")
+def test_fig2_paper_curve_matches_the_papers_figure(runs):
+    text = TPLQR.read_text()
+    pts = np.array([[float(a), float(b)] for a, b in
+                    re.findall(r"^([\d.]+) ([\d.e-]+)$", text, flags=re.MULTILINE)])
+    assert len(pts) > 100
+    data = fig2_data([load_run(runs / "n30")])
+    ours = np.interp(pts[:, 0], data["eta"], data["paper"]["power_dbm"])
+    np.testing.assert_allclose(ours, 10 * np.log10(pts[:, 1]), atol=0.02)
+
+
+def test_plot_all_returns_paths(runs, tmp_path):
+    paths = plot_all(load_runs([runs / "n25"]), tmp_path / "f")
+    assert set(paths) == set(FIGURES) and all(p.is_file() for p in paths.values())
+
+
+def _error(capsys, *argv: str) -> str:
+    assert main(["plot", *argv]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and err.startswith("cosim: error:")
+    return err
+
+
+def test_plot_errors_are_one_line(runs, tmp_path, capsys):
+    assert "no such run directory" in _error(capsys, str(tmp_path / "nothing"))
+    (tmp_path / "empty").mkdir()
+    assert "not a run directory" in _error(capsys, str(tmp_path / "empty"))
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "scenario.yaml").write_text((runs / "n25" / "scenario.yaml").read_text())
+    (bad / "summary.json").write_text('{"schemes": [')
+    assert "corrupt JSON" in _error(capsys, str(bad))
+    (bad / "summary.json").write_text('{"subnetworks": 25}')
+    assert "not a cosim summary" in _error(capsys, str(bad))
+    summary = json.loads((runs / "n25" / "summary.json").read_text())
+    summary["schemes"][0]["hist_abs_x"] = [1, 2, 3]
+    (bad / "summary.json").write_text(json.dumps(summary))
+    assert "bins" in _error(capsys, str(bad))
+    del summary["schemes"][0]["hist_abs_x"]
+    (bad / "summary.json").write_text(json.dumps(summary))
+    assert "lacks hist_abs_x" in _error(capsys, str(bad))
+    (bad / "summary.json").write_text((runs / "n25" / "summary.json").read_text())
+    (bad / "scenario.yaml").write_text("horizon_steps: [\n")
+    assert "scenario.yaml" in _error(capsys, str(bad))
+    assert "same density" in _error(capsys, str(runs / "n25"), str(runs / "n25"))

@@ -1,0 +1,174 @@
+"""Rerun recordings: round trip of the logged values, the CLI flags, the viewer command."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from cosim import simulate
+from cosim.cli import main
+from cosim.commands.view import viewer_command
+from cosim.recording import (
+    DENSE,
+    RecordingError,
+    check_rrd,
+    entity_path,
+    power_colours,
+    power_dbm,
+    read_series,
+    record,
+)
+from tests.conftest import N30, small
+
+TINY = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=120", "--no-progress"]
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """Two schemes, two episodes each, of a 6-subnetwork 300-step scenario, recorded."""
+    sc = small()
+    results = [simulate(sc, s, episodes=2, seed=3, trace=True) for s in ("cica", "rr5")]
+    path = tmp_path_factory.mktemp("rec") / "small.rrd"
+    info = record(path, sc, results)
+    return sc, results, path, info
+
+
+def test_recording_round_trip_equals_trace(recorded):
+    sc, results, path, info = recorded
+    assert info.recorded == [("cica", 0), ("cica", 1), ("rr5", 0), ("rr5", 1)]
+    series = read_series(path)
+    steps, n_sub = sc.horizon_steps, sc.deployment.subnetworks
+    for res in results:
+        tr = res.trace
+        for i, ep in enumerate(res.episodes):
+            for n in range(n_sub):
+                base = entity_path(res.scheme, int(ep), "subnet", n)
+                for leaf, field in DENSE.items():
+                    t, v = series[f"{base}/{leaf}"]
+                    np.testing.assert_array_equal(t, np.arange(steps))  # sim_time in ms
+                    np.testing.assert_array_equal(v, getattr(tr, field)[i, :, n])
+                tx = tr.power_mw[i, :, n] > 0
+                t, v = series[f"{base}/power_dbm"]
+                np.testing.assert_array_equal(t, np.flatnonzero(tx))  # silent TTIs: no row
+                np.testing.assert_allclose(v, 10 * np.log10(tr.power_mw[i, tx, n]), rtol=0,
+                                           atol=1e-12)
+                t, v = series[f"{base}/sinr_db"]
+                np.testing.assert_array_equal(t, np.flatnonzero(tx))
+                np.testing.assert_array_equal(v, tr.sinr_db[i, tx, n])
+    # every subnet of every recorded episode, 7 quantities each, and nothing else scalar
+    assert len(series) == len(info.recorded) * n_sub * (len(DENSE) + 2)
+    assert [k for k in series if "/subnet/" not in k] == []
+
+
+def test_entity_paths_are_readable():
+    assert entity_path("cica", 0, "subnet", 7, "theta") == "/cica/ep0/subnet/07/theta"
+    assert entity_path("rr10", 12, "layout") == "/rr10/ep12/layout"
+
+
+def test_cica_transmits_below_pmax_and_colours_follow_power(recorded):
+    sc, results, _, info = recorded
+    lo, hi = info.power_range_dbm
+    assert hi == sc.radio.p_max_dbm and lo < hi
+    dbm = power_dbm(results[0].trace.power_mw)
+    assert np.nanmax(dbm) <= hi + 1e-9 and np.nanmin(dbm) >= lo - 1e-9
+    c = power_colours(np.array([lo, hi, np.nan]), lo, hi)
+    assert c.dtype == np.uint8 and c.shape == (3, 4)
+    assert c[0].tolist() != c[1].tolist() and c[2, 0] == c[2, 1] == c[2, 2]  # silent: grey
+
+
+def test_record_refuses_untraced_results(tmp_path):
+    sc = small()
+    res = simulate(sc, "fixed", episodes=1, seed=1)
+    with pytest.raises(ValueError, match="trace=True"):
+        record(tmp_path / "x.rrd", sc, [res])
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_check_rrd_errors(tmp_path, recorded):
+    path = recorded[2]
+    assert len(check_rrd(path)) == 1
+    with pytest.raises(RecordingError, match="no such recording"):
+        check_rrd(tmp_path / "missing.rrd")
+    bad = tmp_path / "bad.rrd"
+    bad.write_text("not a recording\n")
+    with pytest.raises(RecordingError, match="not a readable Rerun"):
+        check_rrd(bad)
+    cut = tmp_path / "cut.rrd"
+    cut.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(RecordingError):
+        check_rrd(cut)
+
+
+def test_run_record_flag_writes_recording(tmp_path, capsys):
+    out, rrd = tmp_path / "run", tmp_path / "rec.rrd"
+    code = main(["run", str(N30), "--episodes", "3", "--schemes", "cica,fixed", "--seed", "5",
+                 "--out", str(out), "--record", str(rrd), "--record-episodes", "2", *TINY])
+    assert code == 0
+    assert "cosim view" in capsys.readouterr().out
+    series = read_series(rrd)
+    recorded = {tuple(k.split("/")[1:3]) for k in series}
+    assert recorded == {(s, f"ep{e}") for s in ("cica", "fixed") for e in (0, 1)}
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["recording"] == {"file": str(rrd), "episodes": 2}
+    # the recorded episodes are the main run's episodes: same mean LQR cost
+    t, eta = series["/cica/ep1/subnet/03/eta"]
+    cica = next(r for r in summary["schemes"] if r["scheme"] == "cica")
+    assert len(t) == 120 and cica["episodes"] == 3
+    import pandas as pd
+
+    df = pd.read_csv(out / "mean_lqr.csv")
+    ref = df[(df.scheme == "cica") & (df.episode == 1) & (df.plant == 3)].mean_lqr.item()
+    assert eta.mean() == pytest.approx(ref, rel=1e-12)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--record-episodes", "2"], "give --record"),
+    (["--record", "x.txt"], "should end in .rrd"),
+    (["--record", "{tmp}/r.rrd", "--record-episodes", "9"], "more than the 3 episodes"),
+])
+def test_run_record_flag_errors(tmp_path, capsys, flags, message):
+    flags = [f.replace("{tmp}", str(tmp_path)) for f in flags]
+    code = main(["run", str(N30), "--episodes", "3", "--schemes", "fixed",
+                 "--out", str(tmp_path / "run"), *flags, *TINY])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "run").exists()
+
+
+def test_view_errors_are_one_line(tmp_path, capsys, monkeypatch, recorded):
+    bad = tmp_path / "bad.rrd"
+    bad.write_bytes(b"\x00" * 64)
+    for f, message in ((tmp_path / "none.rrd", "no such recording"),
+                       (bad, "not a readable Rerun")):
+        assert main(["view", str(f)]) == 2
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr("sys.platform", "linux")
+    assert main(["view", str(recorded[2])]) == 2
+    err = capsys.readouterr().err
+    assert "--web" in err and len(err.strip().splitlines()) == 1
+    assert main(["view", str(recorded[2]), "--web", "--dry-run", "--port", "9123"]) == 0
+    assert "--serve-web --web-viewer-port 9123" in capsys.readouterr().out
+
+
+def test_viewer_command_uses_installed_sdk(tmp_path):
+    cmd = viewer_command(tmp_path / "a.rrd", web=False, port=9090, grpc_port=9876)
+    assert cmd[1:3] == ["-m", "rerun_cli"] and cmd[-1].endswith("a.rrd")
+    assert "--serve-web" not in cmd
+
+
+def test_blueprint_lists_every_subnet():
+    from viz.blueprint import default_blueprint, episode_tab
+
+    tab = episode_tab("cica", 0, 3, (20.0, 20.0))
+    theta_view = tab.contents[0].contents[0]
+    assert theta_view.origin == "/cica/ep0/subnet"
+    assert theta_view.contents == [f"$origin/{n:02d}/theta" for n in range(3)]
+    default_blueprint([("cica", 0), ("rr5", 0)], 3, (20.0, 20.0))
+    with pytest.raises(ValueError):
+        default_blueprint([], 3, (20.0, 20.0))

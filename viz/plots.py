@@ -1,0 +1,346 @@
+"""The paper's figures drawn from saved runs (``summary.json`` + ``scenario.yaml``), no simulation.
+
+* :func:`plot_table2`: Table II, the 99th percentile of the per-plant mean LQR cost per scheme
+  and density on a log scale, the paper's values marked beside ours;
+* :func:`plot_fig3`: Fig. 3, the CCDFs of |cart position| and |pole angle| per scheme (from the
+  run's fixed-bin histograms) with the failure thresholds drawn, and a table of failure rates
+  per scheme and density;
+* :func:`plot_fig2`: Fig. 2, the CICA transmit power (dBm) against the LQR cost eta for the
+  scenario's k, eta0 and Pmax, beside the paper's trained policy.
+
+Every function returns the arrays it drew, so tests (and readers) can check the curves.
+The matplotlib backend is Agg: no display is needed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from cosim.commands.run import paper_p99  # noqa: E402
+from cosim.scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
+from cosim.schemes.cica import Cica, cica_power  # noqa: E402
+
+FIGURES = {"table2": "table2_p99_mean_lqr.png", "fig3": "fig3_ccdf_failure_rate.png",
+           "fig2": "fig2_cica_power.png"}
+"""Figure key -> PNG file name written by :func:`plot_all`."""
+
+_SUMMARY_KEYS = ("subnetworks", "histogram_edges_log10", "schemes")
+_ROW_KEYS = ("scheme", "p99_mean_lqr", "failure_rate", "p_x_exceed", "p_theta_exceed",
+             "hist_abs_x", "hist_abs_theta")
+
+
+class RunDirError(ValueError):
+    """A run directory is missing, incomplete or corrupt."""
+
+
+@dataclass
+class Run:
+    """What the figures need from one saved run."""
+
+    path: Path
+    summary: dict[str, Any]
+    scenario: Scenario
+
+    @property
+    def subnetworks(self) -> int:
+        return int(self.summary["subnetworks"])
+
+    @property
+    def rows(self) -> dict[str, dict[str, Any]]:
+        """Scheme name -> its summary row, in run order."""
+        return {r["scheme"]: r for r in self.summary["schemes"]}
+
+    @property
+    def label(self) -> str:
+        return f"N = {self.subnetworks}"
+
+
+def load_run(path: str | Path) -> Run:
+    """Read ``summary.json`` and ``scenario.yaml`` of a run directory written by ``cosim run``."""
+    path = Path(path)
+    if not path.is_dir():
+        raise RunDirError(f"{path}: no such run directory")
+    summary_file, scenario_file = path / "summary.json", path / "scenario.yaml"
+    for f in (summary_file, scenario_file):
+        if not f.is_file():
+            raise RunDirError(f"{path}: not a run directory (no {f.name}; write one with "
+                              f"cosim run --out {path})")
+    try:
+        summary = json.loads(summary_file.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise RunDirError(f"{summary_file}: corrupt JSON ({exc})") from None
+    if not isinstance(summary, dict) or any(k not in summary for k in _SUMMARY_KEYS):
+        raise RunDirError(f"{summary_file}: not a cosim summary (needs "
+                          f"{', '.join(_SUMMARY_KEYS)})")
+    if not isinstance(summary["schemes"], list) or not summary["schemes"]:
+        raise RunDirError(f"{summary_file}: holds no scheme results")
+    nbins = len(summary["histogram_edges_log10"]) + 1  # bins + underflow + overflow
+    for row in summary["schemes"]:
+        missing = [k for k in _ROW_KEYS if not isinstance(row, dict) or k not in row]
+        if missing:
+            raise RunDirError(f"{summary_file}: a scheme row lacks {', '.join(missing)}")
+        for k in ("hist_abs_x", "hist_abs_theta"):
+            if len(row[k]) != nbins:
+                raise RunDirError(f"{summary_file}: {row['scheme']}.{k} has {len(row[k])} "
+                                  f"bins, the edges need {nbins}")
+    try:
+        scenario = load_scenario(scenario_file)
+    except ScenarioError as exc:
+        raise RunDirError(f"{scenario_file}: {exc}") from None
+    return Run(path, summary, scenario)
+
+
+def load_runs(paths: Sequence[str | Path]) -> list[Run]:
+    """Load several run directories, ordered by density."""
+    if not paths:
+        raise RunDirError("give at least one run directory")
+    runs = [load_run(p) for p in paths]
+    return sorted(runs, key=lambda r: r.subnetworks)
+
+
+def _schemes(runs: Sequence[Run]) -> list[str]:
+    names: list[str] = []
+    for run in runs:
+        names += [s for s in run.rows if s not in names]
+    return names
+
+
+def _runs_note(runs: Sequence[Run]) -> str:
+    """'cosim: 500 episodes x 4000 steps' (per density where they differ)."""
+    notes = [f"{r.summary.get('episodes', '?')} episodes x {r.summary.get('horizon_steps', '?')} "
+             "steps" for r in runs]
+    if len(set(notes)) == 1:
+        return f"cosim: {notes[0]}"
+    return "cosim: " + ", ".join(f"{r.label}: {n}" for r, n in zip(runs, notes, strict=True))
+
+
+def _paper() -> dict[str, Any]:
+    return json.loads(resources.files("cosim.data").joinpath("paper-results.json").read_text())
+
+
+# ---- Table II ------------------------------------------------------------------------------
+def table2_data(runs: Sequence[Run]) -> dict[str, Any]:
+    """p99 of the mean LQR cost: ``ours[scheme][i]`` and ``paper[scheme][i]`` for density i
+    (NaN where a run lacks the scheme or the paper has no value)."""
+    schemes = _schemes(runs)
+    ours = {s: [float(r.rows[s]["p99_mean_lqr"]) if s in r.rows else math.nan for r in runs]
+            for s in schemes}
+    papers = [paper_p99(r.subnetworks) for r in runs]
+    paper = {s: [float(p.get(s, math.nan)) for p in papers] for s in schemes}
+    return {"densities": [r.subnetworks for r in runs], "schemes": schemes, "ours": ours,
+            "paper": paper}
+
+
+def plot_table2(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
+    """Grouped log-scale bars of our p99 per scheme and density, the paper's as black marks
+    on each bar, and the numbers in a table below."""
+    data = table2_data(runs)
+    schemes, dens = data["schemes"], data["densities"]
+    width = 0.8 / len(dens)
+    fig = plt.figure(figsize=(max(7.5, 1.5 * len(schemes)), 5.0 + 0.22 * len(schemes)))
+    grid = fig.add_gridspec(2, 1, height_ratios=[4.0, 0.5 + 0.22 * len(schemes)])
+    ax = fig.add_subplot(grid[0])
+    colours = plt.get_cmap("viridis")(np.linspace(0.2, 0.8, len(dens)))
+    for j, n in enumerate(dens):
+        xs = np.arange(len(schemes)) + (j - (len(dens) - 1) / 2) * width
+        ours = np.array([data["ours"][s][j] for s in schemes])
+        paper = np.array([data["paper"][s][j] for s in schemes])
+        ax.bar(xs, ours, width * 0.9, color=colours[j], label=f"cosim, N = {n}")
+        ok = ~np.isnan(paper)
+        ax.scatter(xs[ok], paper[ok], marker="D", s=28, facecolor="white", edgecolor="black",
+                   linewidths=1.2, zorder=3, label="paper, Table II" if j == 0 else None)
+    ax.set_yscale("log")
+    ax.set_xticks(np.arange(len(schemes)), schemes)
+    ax.set_ylabel("99th percentile of mean LQR cost")
+    ax.set_title(f"Table II: p99 of the per-plant mean LQR cost ({_runs_note(runs)})",
+                 fontsize=10)
+    ax.grid(axis="y", which="major", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    tab = fig.add_subplot(grid[1])
+    tab.axis("off")
+
+    def cell(v: float) -> str:
+        return f"{v:.3g}" if np.isfinite(v) else "-"
+
+    cells = [[x for j in range(len(dens)) for x in (cell(data["ours"][s][j]),
+                                                    cell(data["paper"][s][j]))]
+             for s in schemes]
+    cols = [x for n in dens for x in (f"N = {n} cosim", f"N = {n} paper")]
+    table = tab.table(cellText=cells, rowLabels=schemes, colLabels=cols, loc="center",
+                      cellLoc="center")
+    table.auto_set_font_size(False)
+    table.set_fontsize(8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return data
+
+
+# ---- Fig. 3 --------------------------------------------------------------------------------
+def ccdf_from_histogram(counts: Sequence[int], edges_log10: Sequence[float]
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """P(|v| > z) at z = 10**edge for every bin edge, from fixed log10-bin counts whose first
+    entry is the underflow bin (below the first edge) and last the overflow bin."""
+    c = np.asarray(counts, dtype=float)
+    edges = np.asarray(edges_log10, dtype=float)
+    if c.size != edges.size + 1:
+        raise ValueError(f"{c.size} counts do not fit {edges.size} edges (+ under/overflow)")
+    total = c.sum()
+    if total <= 0:
+        return 10.0 ** edges, np.zeros(edges.size)
+    above = np.cumsum(c[::-1])[::-1]  # above[i] = sum(c[i:])
+    return 10.0 ** edges, above[1:] / total
+
+
+def fig3_data(runs: Sequence[Run]) -> dict[str, Any]:
+    """Per run and scheme the CCDF curves of |x| and |theta|, the thresholds and the
+    failure rates (``failure_rate[scheme][i]`` for density i)."""
+    schemes = _schemes(runs)
+    curves: list[dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]] = []
+    for run in runs:
+        edges = run.summary["histogram_edges_log10"]
+        curves.append({s: {"x": ccdf_from_histogram(row["hist_abs_x"], edges),
+                           "theta": ccdf_from_histogram(row["hist_abs_theta"], edges)}
+                       for s, row in run.rows.items()})
+    fr = {s: [float(r.rows[s]["failure_rate"]) if s in r.rows else math.nan for r in runs]
+          for s in schemes}
+    return {"densities": [r.subnetworks for r in runs], "schemes": schemes, "curves": curves,
+            "x_threshold": [r.scenario.metrics.x_threshold_m for r in runs],
+            "theta_threshold": [r.scenario.metrics.theta_threshold_rad for r in runs],
+            "failure_rate": fr}
+
+
+def plot_fig3(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
+    """CCDFs of |x| and |theta| (one row of panels per density) and a failure-rate table."""
+    data = fig3_data(runs)
+    schemes = data["schemes"]
+    colour = dict(zip(schemes, plt.get_cmap("tab10")(np.arange(len(schemes)) % 10),
+                      strict=True))
+    style = dict(zip(schemes, ["-", "--", "-.", ":"] * len(schemes), strict=False))
+    rows = len(runs)
+    table_h = 0.25 * len(schemes) + 0.6
+    fig = plt.figure(figsize=(10, 3.2 * rows + table_h + 0.6))
+    grid = fig.add_gridspec(rows + 1, 2, height_ratios=[3.2] * rows + [table_h])
+    for i, run in enumerate(runs):
+        for j, (q, sym, unit) in enumerate((("x", "|x|", "m"), ("theta", "|θ|", "rad"))):
+            ax = fig.add_subplot(grid[i, j])
+            thr = data[f"{q}_threshold"][i]
+            for s, c in data["curves"][i].items():
+                z, p = c[q]
+                ok = p > 0
+                ax.step(z[ok], p[ok], where="post", color=colour[s], ls=style[s], label=s,
+                        lw=1.4)
+                exact = run.rows[s][f"p_{q}_exceed"]
+                if exact > 0:
+                    ax.plot([thr], [exact], "o", color=colour[s], ms=4)
+            ax.axvline(thr, color="black", ls="--", lw=1)
+            ax.annotate(f" {sym} = {thr:.3g} {unit}", (thr, 1.0), fontsize=7, va="top")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel(f"{sym} ({unit})")
+            ax.set_ylabel(f"P({sym} > z)")
+            ax.set_title(f"{run.label}: CCDF of {sym}", fontsize=10)
+            ax.grid(which="major", alpha=0.3)
+            if i == 0 and j == 0:
+                ax.legend(fontsize=7, loc="lower left")
+    tab = fig.add_subplot(grid[rows, :])
+    tab.axis("off")
+    cells = [[f"{v:.2e}" if np.isfinite(v) else "-" for v in data["failure_rate"][s]]
+             for s in schemes]
+    table = tab.table(cellText=cells, rowLabels=schemes,
+                      colLabels=[f"FR, N = {n}" for n in data["densities"]], loc="center",
+                      cellLoc="center")
+    table.auto_set_font_size(False)
+    table.set_fontsize(8)
+    tab.set_title("Failure rate FR = max(P(|x| > x_thr), P(|θ| > θ_thr)) over all steps, "
+                  "plants and episodes", fontsize=9)
+    fig.suptitle(f"Fig. 3: CCDF of the cart position and pole angle ({_runs_note(runs)}; "
+                 "vertical: thresholds; dots: exact exceedance)", fontsize=10)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.98))
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return data
+
+
+# ---- Fig. 2 --------------------------------------------------------------------------------
+def _cica_specs(runs: Sequence[Run]) -> list[dict[str, Any]]:
+    """Distinct (k, eta0, Pmax) of the CICA schemes of the runs' scenarios."""
+    seen: list[dict[str, Any]] = []
+    for run in runs:
+        for spec in run.scenario.schemes:
+            if spec.kind != "cica":
+                continue
+            p = Cica.validate_params(spec.params, spec.name)
+            item = {"scheme": spec.name, "k": float(p["k"]), "eta0": float(p["eta0"]),
+                    "p_max_dbm": float(run.scenario.radio.p_max_dbm)}
+            if not any(all(item[k] == s[k] for k in ("k", "eta0", "p_max_dbm")) for s in seen):
+                seen.append(item)
+    return seen
+
+
+def fig2_data(runs: Sequence[Run], points: int = 1001) -> dict[str, Any]:
+    """The CICA power curves p(eta) in dBm, ours (per distinct parameters) and the paper's."""
+    specs = _cica_specs(runs)
+    paper = _paper()
+    trained = {"scheme": "paper", "k": float(paper["trained_cica"]["k"]),
+               "eta0": float(paper["trained_cica"]["eta0"]),
+               "p_max_dbm": float(paper["table1"]["p_max_dbm"])}
+    eta_max = 10.0 * math.ceil(2.0 * max(s["eta0"] for s in [*specs, trained]) / 10.0)
+    eta = np.linspace(0.0, eta_max, points)
+
+    def curve(s: dict[str, Any]) -> np.ndarray:
+        p_mw = cica_power(eta, s["k"], s["eta0"], 10.0 ** (s["p_max_dbm"] / 10.0))
+        return 10.0 * np.log10(p_mw)
+
+    return {"eta": eta, "ours": [{**s, "power_dbm": curve(s)} for s in specs],
+            "paper": {**trained, "power_dbm": curve(trained)}}
+
+
+def plot_fig2(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
+    """Transmit power (dBm) against eta for the runs' CICA parameters; the paper's dashed."""
+    data = fig2_data(runs)
+    eta = data["eta"]
+    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    for s in data["ours"]:
+        ax.plot(eta, s["power_dbm"], lw=2.2, label=f"cosim {s['scheme']}: k = {s['k']:g}, "
+                f"η0 = {s['eta0']:g}, Pmax = {s['p_max_dbm']:g} dBm")
+    pp = data["paper"]
+    ax.plot(eta, pp["power_dbm"], "k--", lw=1.2, label=f"paper: k* = {pp['k']:g}, "
+            f"η0* = {pp['eta0']:g}")
+    ax.set_xlabel("instantaneous LQR cost η")
+    ax.set_ylabel("transmit power (dBm)")
+    ax.set_xlim(eta[0], eta[-1])
+    ax.set_title("Fig. 2: CICA power p = Pmax / (1 + exp(-k (η - η0)))", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    if not data["ours"]:
+        ax.text(0.02, 0.95, "(no CICA scheme in these runs)", transform=ax.transAxes,
+                fontsize=8, va="top")
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return data
+
+
+def plot_all(runs: Sequence[Run], out_dir: str | Path) -> dict[str, Path]:
+    """Write the three figures into ``out_dir``; figure key -> PNG path."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = {k: out_dir / name for k, name in FIGURES.items()}
+    plot_table2(runs, paths["table2"])
+    plot_fig3(runs, paths["fig3"])
+    plot_fig2(runs, paths["fig2"])
+    return paths
