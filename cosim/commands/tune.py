@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing
+import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -171,6 +173,7 @@ def _optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> i
             bar.refresh()
 
         refresh(study)
+        jobs = min(jobs, max(1, setup.trials - done0))  # no idle worker racing for the last
         if jobs == 1:
             run_worker(setup, 0, on_trial=refresh)
             return 0
@@ -183,6 +186,14 @@ def _optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> i
             while any(pr.is_alive() for pr in procs):
                 time.sleep(1.0)
                 refresh(study)
+        except KeyboardInterrupt:
+            # Ctrl-C at a terminal reaches the workers too; a `kill -INT` of this process
+            # alone does not, so pass it on: each worker marks its running trial FAIL.
+            for pr in procs:
+                pr.join(timeout=2)
+                if pr.is_alive() and pr.pid is not None:
+                    os.kill(pr.pid, signal.SIGINT)
+            raise
         finally:
             for pr in procs:
                 pr.join(timeout=30)
