@@ -64,8 +64,23 @@ def link_shadowing_db(field_tx: np.ndarray, field_rx: np.ndarray, d: np.ndarray,
     return std_db * scale * (field_tx[:, None] + field_rx[None, :])
 
 
+def rayleigh_power(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+    """|h|^2 for h ~ CN(0, 1) (paper Sec. IV-A1): exponentially distributed with mean 1."""
+    h = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)) / np.sqrt(2.0)
+    return np.abs(h) ** 2
+
+
 def gain_matrix(layout: Layout, cfg: Channel, rng: np.random.Generator) -> np.ndarray:
-    """Power gains |gamma_{m,n}|^2, shape [N, N], from sensor m to access point n."""
+    """Power gains |gamma_{m,n}|^2, shape [N, N], from sensor m to access point n, with
+    the episode-static Rayleigh fading (``fading: rayleigh``) or none."""
+    large = large_scale_gain(layout, cfg, rng)
+    if cfg.fading == "rayleigh":
+        return rayleigh_power(rng, large.shape) * large
+    return large
+
+
+def large_scale_gain(layout: Layout, cfg: Channel, rng: np.random.Generator) -> np.ndarray:
+    """10^(-(PL + S)/10) of every sensor-to-AP link: path loss and shadowing, no fading."""
     n = len(layout.ap)
     d = np.maximum(_pairwise(layout.sensor, layout.ap), cfg.min_distance_m)
     p_los = los_probability(d, cfg.clutter_density, cfg.clutter_size_m)
@@ -78,9 +93,4 @@ def gain_matrix(layout: Layout, cfg: Channel, rng: np.random.Generator) -> np.nd
                          rng)
     std = np.where(los, cfg.shadowing_std_db_los, cfg.shadowing_std_db_nlos)
     s = link_shadowing_db(z[:n], z[n:], d, std, cfg.shadowing_correlation_m)
-    if cfg.fading == "rayleigh":  # h ~ CN(0, 1): |h|^2 ~ Exp(1)
-        h = (rng.standard_normal((n, n)) + 1j * rng.standard_normal((n, n))) / np.sqrt(2.0)
-        fading = np.abs(h) ** 2
-    else:
-        fading = np.ones((n, n))
-    return fading * 10.0 ** (-(pl + s) / 10.0)
+    return 10.0 ** (-(pl + s) / 10.0)

@@ -28,7 +28,7 @@ import simpy
 from simpy.events import Event
 
 from cosim.buffers import PacketBuffers
-from cosim.episodes import NoiseSource, draw_setup
+from cosim.episodes import FadingSource, NoiseSource, draw_setup
 from cosim.medium import RadioMedium
 from cosim.plant import PlantModel, build_plant, control_force, lqr_cost, step
 from cosim.radio import dbm_to_mw, noise_power_mw
@@ -94,6 +94,9 @@ class BatchSimulation:
                                        scenario.plant.measurement_noise)
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
                                    scenario.plant.process_noise_std)
+        ch = scenario.channel
+        self.coherence = ch.fading_coherence_ms if ch.fading == "rayleigh" else 0
+        self.fading = FadingSource(seed, episodes, n, self.coherence) if self.coherence else None
         # plant and controller state, component-major [4, E, N]
         self.x = setup.x0.copy()
         self.u = np.zeros(self.shape)
@@ -164,6 +167,10 @@ class BatchSimulation:
             for j in range(self.I):
                 yield self.at(t, TTI, j)
                 if j == 0:  # the controller has consumed what TTI t-1 delivered
+                    if self.fading is not None and t % self.coherence == 0:
+                        # block fading: gamma = h sqrt(10^(-(PL+S)/10)), h redrawn (Sec. IV-A1)
+                        self.medium.set_gain(self.setup.large_scale * self.fading.at(t))
+                        self.scheme.channel_changed(self.medium)
                     self.got[:] = False
                     self.tti_power[:] = 0.0
                     self.tti_sinr_db[:] = np.nan

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.channel import gain_matrix
+from cosim.channel import large_scale_gain, rayleigh_power
 from cosim.deployment import Layout, place
 from cosim.rng import Stream, generator
 from cosim.scenario import Scenario
@@ -23,11 +23,13 @@ NOISE_CHUNK_STEPS = 250  # fixed: the draw order must not depend on batch or hor
 
 @dataclass
 class BatchSetup:
-    """Static data of a batch: ``gain[e, m, n]``, ``phase[e, n]``, ``x0[:, e, n]``."""
+    """Static data of a batch: ``gain[e, m, n]`` (with the episode-static fading),
+    ``large_scale[e, m, n]`` (path loss and shadowing only), ``phase[e, n]``, ``x0[:, e, n]``."""
 
     episodes: np.ndarray
     layouts: list[Layout]
     gain: np.ndarray
+    large_scale: np.ndarray
     phase: np.ndarray
     x0: np.ndarray
 
@@ -35,11 +37,15 @@ class BatchSetup:
 def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchSetup:
     """Deployment, channel, phases and initial states of ``episodes`` (setup, not hot path)."""
     n = scenario.deployment.subnetworks
-    layouts, gains, phases, x0 = [], [], [], []
+    layouts, gains, larges, phases, x0 = [], [], [], [], []
     for ep in episodes:
         layout = place(scenario.deployment, generator(seed, ep, Stream.DEPLOYMENT))
         layouts.append(layout)
-        gains.append(gain_matrix(layout, scenario.channel, generator(seed, ep, Stream.CHANNEL)))
+        rng = generator(seed, ep, Stream.CHANNEL)
+        large = large_scale_gain(layout, scenario.channel, rng)
+        larges.append(large)
+        static = rayleigh_power(rng, large.shape) if scenario.channel.fading == "rayleigh" else 1.0
+        gains.append(static * large)
         if scenario.traffic.phase == "random":
             rng = generator(seed, ep, Stream.PHASE)
             phases.append(rng.integers(0, scenario.traffic.period_ms, n))
@@ -51,6 +57,7 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchS
         episodes=np.asarray(episodes, dtype=np.int64),
         layouts=layouts,
         gain=np.stack(gains),
+        large_scale=np.stack(larges),
         phase=np.stack(phases),
         x0=np.stack(x0, axis=1),
     )
@@ -82,3 +89,27 @@ class NoiseSource:
             # one call per episode and chunk (every 250 steps), then [step, comp, episode, n]
             self.chunk = np.stack([self._draw(g) for g in self.gens], axis=2)
         return self.chunk[t - self.chunk_start]
+
+
+class FadingSource:
+    """Block Rayleigh fading: |h|^2 of every link redrawn every ``block_ms`` TTIs.
+
+    ``at(t)`` gives the [E, N, N] fading of the block holding TTI t (t increasing). Each
+    episode draws from its own ``FADING`` stream, 16 blocks at a time.
+    """
+
+    CHUNK_BLOCKS = 16
+
+    def __init__(self, seed: int, episodes: Sequence[int], n: int, block_ms: int) -> None:
+        self.gens = [generator(seed, ep, Stream.FADING) for ep in episodes]
+        self.n, self.block_ms = n, block_ms
+        self.chunk_start = -self.CHUNK_BLOCKS
+        self.chunk: np.ndarray | None = None
+
+    def at(self, t: int) -> np.ndarray:
+        block = t // self.block_ms
+        while block >= self.chunk_start + self.CHUNK_BLOCKS:
+            self.chunk_start += self.CHUNK_BLOCKS
+            shape = (self.CHUNK_BLOCKS, self.n, self.n)
+            self.chunk = np.stack([rayleigh_power(g, shape) for g in self.gens], axis=1)
+        return self.chunk[block - self.chunk_start]

@@ -21,10 +21,14 @@ class RadioMedium:
     """
 
     def __init__(self, gain: np.ndarray, noise_mw: float, bandwidth_hz: float) -> None:
-        self.gain = gain
-        self.direct = np.ascontiguousarray(np.diagonal(gain, axis1=1, axis2=2))
+        self.set_gain(gain)
         self.noise_mw = noise_mw
         self.bandwidth_hz = bandwidth_hz
+
+    def set_gain(self, gain: np.ndarray) -> None:
+        """Replace the channel (block fading redraws it every coherence time)."""
+        self.gain = gain
+        self.direct = np.ascontiguousarray(np.diagonal(gain, axis1=1, axis2=2))
 
     def sinr(self, power_mw: np.ndarray, active: np.ndarray, isolated: bool = False) -> np.ndarray:
         """SINR (linear) of every link; 0 where the sensor does not transmit.

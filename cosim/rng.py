@@ -21,6 +21,7 @@ class Stream(IntEnum):
     INITIAL_STATE = 3
     MEASUREMENT = 4
     PROCESS = 5
+    FADING = 6
 
 
 def generator(seed: int, episode: int, stream: Stream) -> np.random.Generator:

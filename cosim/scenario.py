@@ -95,6 +95,8 @@ class Channel:
     shadowing_correlation_m: float = 10.0
     min_distance_m: float = 0.5
     fading: Literal["rayleigh", "none"] = "rayleigh"
+    fading_coherence_ms: int = 0
+
 
     def validate(self, p: str) -> None:
         _check(0.5 <= self.carrier_ghz <= 100, f"{p}.carrier_ghz", "must be in [0.5, 100] GHz")
@@ -104,6 +106,8 @@ class Channel:
         _check(self.shadowing_std_db_nlos >= 0, f"{p}.shadowing_std_db_nlos", "must be >= 0")
         _check(self.shadowing_correlation_m > 0, f"{p}.shadowing_correlation_m", "must be > 0")
         _check(self.min_distance_m > 0, f"{p}.min_distance_m", "must be > 0")
+        _check(self.fading_coherence_ms >= 0, f"{p}.fading_coherence_ms",
+               "must be >= 0 (0: fading static for the episode)")
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ channel:
   shadowing_correlation_m: 10    # Table I: correlation distance
   min_distance_m: 0.5            # links shorter than this use this distance in the path loss
   fading: rayleigh               # h ~ CN(0, 1), static for the episode
+  fading_coherence_ms: 0         # 0: static for the episode; k > 0: redrawn every k TTIs
 
 radio:
   bandwidth_hz: 3.0e+6           # Table I

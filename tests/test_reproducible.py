@@ -35,3 +35,22 @@ def test_seed_changes_the_result_and_schemes_share_deployments():
     assert not np.array_equal(a.mean_lqr, b.mean_lqr)
     c = simulate(sc, "cica", episodes=2, seed=1)
     np.testing.assert_array_equal(a.ap, c.ap)
+
+
+def test_block_fading_is_batch_independent_and_changes_over_time():
+    # tiny packets, common phase: every sensor sends at every even TTI, alone in none
+    sc = small("horizon_steps=120", "channel.fading_coherence_ms=7", "traffic.phase=zero",
+               "traffic.packet_bytes=4")
+    whole = simulate(sc, "fixed", episodes=3, seed=4, batch_size=3, trace=True)
+    ones = simulate(sc, "fixed", episodes=3, seed=4, batch_size=1, trace=True)
+    np.testing.assert_array_equal(whole.mean_lqr, ones.mean_lqr)
+    np.testing.assert_array_equal(whole.trace.sinr_db, ones.trace.sinr_db)
+    sinr = whole.trace.sinr_db[0, :, 0]
+    assert np.isfinite(sinr[::2]).all() and np.isnan(sinr[1::2]).all()
+    per_block = [np.unique(sinr[k:k + 7][np.isfinite(sinr[k:k + 7])]) for k in range(0, 119, 7)]
+    assert all(v.size == 1 for v in per_block)  # constant within a coherence block
+    assert np.unique(np.concatenate(per_block)).size == len(per_block)  # new draw per block
+    static = simulate(small("horizon_steps=120", "traffic.phase=zero", "traffic.packet_bytes=4"),
+                      "fixed", episodes=1, seed=4, trace=True)
+    s = static.trace.sinr_db[0, :, 0]
+    assert np.unique(s[np.isfinite(s)]).size == 1  # static channel, same active set

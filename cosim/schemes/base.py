@@ -88,6 +88,9 @@ class Scheme(ABC):
     def start_batch(self, medium: RadioMedium) -> None:  # noqa: B027 - optional hook
         """Called once per episode batch before the first TTI."""
 
+    def channel_changed(self, medium: RadioMedium) -> None:  # noqa: B027 - optional hook
+        """Called when block fading has redrawn the gains (``channel.fading_coherence_ms``)."""
+
     @abstractmethod
     def allocate(self, view: SlotView) -> Allocation:
         """Powers and transmitting set of one (sub-)slot."""

@@ -120,6 +120,15 @@ class MaxProdRate(Scheme):
         self.episodes = e
         self._reset_stats()
 
+    def channel_changed(self, medium: RadioMedium) -> None:
+        """Block fading redrew the gains: new interference gains and an empty cache (the
+        cached optima belong to the old channel); the warm start is kept."""
+        self.cross_t = cross_gain_t(medium.gain)
+        self.direct = medium.direct
+        if self.cache is not None:
+            e, n = medium.direct.shape
+            self.cache = _SetCache(n, e, self.params["cache_per_episode"])
+
     def _settings(self, p_max_mw: float) -> SolverSettings:
         pr = self.params
         p_min = min(float(dbm_to_mw(pr["p_min_dbm"])), p_max_mw)
