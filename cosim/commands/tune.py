@@ -23,6 +23,7 @@ from tqdm import tqdm
 
 from cosim.commands import UsageError
 from cosim.commands.common import (
+    nonnegative_int,
     placement_errors_as_scenario_errors,
     positive_int,
     scenario_from_args,
@@ -34,16 +35,6 @@ if TYPE_CHECKING:  # optuna and matplotlib load only when `cosim tune` runs
     import optuna
 
     from cosim.tuning.study import TuneSetup
-
-
-def nonnegative_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, not {v}")
-    return v
 
 
 def add_parser(sub, name: str) -> None:
