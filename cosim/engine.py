@@ -20,7 +20,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
 from time import perf_counter
 
 import numpy as np
@@ -28,9 +27,11 @@ import simpy
 from simpy.events import Event
 
 from cosim.buffers import PacketBuffers
+from cosim.controller import Controllers
 from cosim.episodes import FadingSource, NoiseSource, draw_setup
 from cosim.medium import RadioMedium
-from cosim.plant import PlantModel, build_plant, control_force, lqr_cost, step
+from cosim.metrics import Meter
+from cosim.plant import PlantModel, build_plant, lqr_cost, step
 from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
 from cosim.rng import Stream
@@ -48,26 +49,6 @@ class At(Event):
         self._ok = True
         self._value = None
         env.schedule(self, phase, when - env.now)
-
-
-@dataclass
-class _Histogram:
-    """Fixed log10 bins of |value| with an underflow and an overflow bin."""
-
-    lo: float
-    hi: float
-    bins: int
-    counts: np.ndarray = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.counts = np.zeros(self.bins + 2, dtype=np.int64)
-        self._scale = self.bins / (self.hi - self.lo)
-
-    def add(self, v: np.ndarray) -> None:
-        with np.errstate(divide="ignore"):
-            idx = np.floor((np.log10(np.abs(v)) - self.lo) * self._scale)
-        idx = np.clip(idx, -1, self.bins).astype(np.int64) + 1
-        self.counts += np.bincount(idx.ravel(), minlength=self.bins + 2)
 
 
 class BatchSimulation:
@@ -97,27 +78,12 @@ class BatchSimulation:
         ch = scenario.channel
         self.coherence = ch.fading_coherence_ms if ch.fading == "rayleigh" else 0
         self.fading = FadingSource(seed, episodes, n, self.coherence) if self.coherence else None
-        # plant and controller state, component-major [4, E, N]
+        # plant state, component-major [4, E, N]; its cost, true and as the controller sees it
         self.x = setup.x0.copy()
-        self.u = np.zeros(self.shape)
-        self.x_view = np.zeros((4, *self.shape))
         self.eta = np.zeros(self.shape)
         self.eta_view = np.zeros(self.shape)
-        # what TTI t delivered, read by the controller at t + 1
-        self.got = np.zeros(self.shape, dtype=bool)
-        self.got_state = np.zeros((4, *self.shape))
-        self.got_time = np.zeros(self.shape, dtype=np.int64)
-        # accumulators
-        self.cost_sum = np.zeros(self.shape)
-        self.exceed_x = np.zeros(e, dtype=np.int64)
-        self.exceed_theta = np.zeros(e, dtype=np.int64)
-        self.sinr_db_sum = np.zeros(e)
-        self.tx_count = np.zeros(e, dtype=np.int64)
-        self.age_sum = np.zeros(e)
-        self.updates = np.zeros(e, dtype=np.int64)
-        m = scenario.metrics
-        self.hist_x = _Histogram(*m.histogram_range_log10, m.histogram_bins)
-        self.hist_theta = _Histogram(*m.histogram_range_log10, m.histogram_bins)
+        self.ctrl = Controllers(self.model, self.shape)
+        self.meter = Meter(scenario.metrics, e, n)
         self.trace = Trace.empty(e, self.J, n) if trace else None
         self.tti_power = np.zeros(self.shape)
         self.tti_sinr_db = np.full(self.shape, np.nan)
@@ -128,26 +94,22 @@ class BatchSimulation:
 
     def plant_process(self):
         """Cost at every ms, then the state update to the next ms (1 ms sampling)."""
-        thr_x, thr_th = self.sc.metrics.x_threshold_m, self.sc.metrics.theta_threshold_rad
         tick = max(1, self.J // 50)
+        ctrl = self.ctrl
         for t in range(self.J):
             yield self.at(t, COST)
-            x, th = self.x[0], self.x[2]
-            self.eta = lqr_cost(self.model, self.x, self.u)
-            self.eta_view = lqr_cost(self.model, self.x_view, self.u)
-            self.cost_sum += self.eta
-            self.exceed_x += np.count_nonzero(np.abs(x) > thr_x, axis=1)
-            self.exceed_theta += np.count_nonzero(np.abs(th) > thr_th, axis=1)
-            self.hist_x.add(x)
-            self.hist_theta.add(th)
+            self.eta = lqr_cost(self.model, self.x, ctrl.u)
+            self.eta_view = lqr_cost(self.model, ctrl.x_view, ctrl.u)
+            self.meter.plant_step(self.x, self.eta)
             if self.trace is not None:
                 tr = self.trace
-                tr.eta[:, t], tr.x[:, t], tr.theta[:, t], tr.force[:, t] = self.eta, x, th, self.u
+                tr.eta[:, t], tr.x[:, t], tr.theta[:, t] = self.eta, self.x[0], self.x[2]
+                tr.force[:, t] = ctrl.u
             if self.progress is not None and (t + 1) % tick == 0:
                 self.progress(tick / self.J)
             if t + 1 < self.J:
                 yield self.at(t + 1, ADVANCE)
-                self.x = step(self.model, self.x, self.u, self.process.at(t))
+                self.x = step(self.model, self.x, ctrl.u, self.process.at(t))
 
     def sensor_process(self, offset: int):
         """Sensors whose phase is ``offset`` sample their plant every T ms."""
@@ -171,7 +133,7 @@ class BatchSimulation:
                         # block fading: gamma = h sqrt(10^(-(PL+S)/10)), h redrawn (Sec. IV-A1)
                         self.medium.set_gain(self.setup.large_scale * self.fading.at(t))
                         self.scheme.channel_changed(self.medium)
-                    self.got[:] = False
+                    self.ctrl.new_tti()
                     self.tti_power[:] = 0.0
                     self.tti_sinr_db[:] = np.nan
                 view = SlotView(t, j, self.buffers.nonempty, self.eta, self.eta_view,
@@ -180,15 +142,10 @@ class BatchSimulation:
                 active = alloc.active & view.nonempty
                 sinr = self.medium.sinr(alloc.power_mw, active, alloc.isolated)
                 bits = np.where(active, self.medium.rate(sinr) * dur_s, 0.0)
-                delivery = self.buffers.transmit(bits)
-                came = delivery.count > 0
-                self.got |= came
-                self.got_state = np.where(came, delivery.state, self.got_state)
-                self.got_time = np.where(came, delivery.sampled_at, self.got_time)
+                self.ctrl.receive(self.buffers.transmit(bits))
                 with np.errstate(divide="ignore"):
                     sinr_db = 10.0 * np.log10(sinr)
-                self.sinr_db_sum += np.sum(np.where(active, sinr_db, 0.0), axis=1)
-                self.tx_count += np.count_nonzero(active, axis=1)
+                self.meter.transmissions(active, sinr_db)
                 self.tti_power = np.maximum(self.tti_power, np.where(active, alloc.power_mw, 0))
                 self.tti_sinr_db = np.where(active, sinr_db, self.tti_sinr_db)
             if self.trace is not None:
@@ -200,11 +157,7 @@ class BatchSimulation:
         """At t + 1 the controller uses the newest packet completed in TTI t, if any."""
         for t in range(1, self.J):
             yield self.at(t, CONTROL)
-            self.u = np.where(self.got, control_force(self.model, self.got_state), self.u)
-            self.x_view = np.where(self.got, self.got_state, self.x_view)
-            # age of the state behind the new control action: t - sampling time
-            self.age_sum += np.sum(np.where(self.got, t - self.got_time, 0), axis=1)
-            self.updates += np.count_nonzero(self.got, axis=1)
+            self.meter.control_updates(*self.ctrl.update(t))
 
     # ---- running ------------------------------------------------------------------------
     def run(self) -> BatchResult:
@@ -220,18 +173,10 @@ class BatchSimulation:
         b = self.buffers
         return BatchResult(
             episodes=self.setup.episodes,
-            mean_lqr=self.cost_sum / self.J,
-            exceed_x=self.exceed_x,
-            exceed_theta=self.exceed_theta,
-            sinr_db_sum=self.sinr_db_sum,
-            tx_count=self.tx_count,
-            age_sum=self.age_sum,
-            updates=self.updates,
+            **self.meter.totals(self.J),
             generated=b.generated.copy(),
             delivered=b.delivered.copy(),
             dropped=b.dropped.copy(),
-            hist_x=self.hist_x.counts,
-            hist_theta=self.hist_theta.counts,
             trace=self.trace,
             stats=self.scheme.stats(),
             elapsed_s=perf_counter() - start,
