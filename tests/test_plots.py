@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,7 +25,7 @@ from viz.plots import (
 )
 
 SCHEMES = "no_interference,cica,fixed,rr10"
-TPLQR = ROOT.parent / "shared" / "paper" / "TPLQR.tex"
+FIG2_POINTS = Path(__file__).parent / "data" / "paper_fig2_points.txt"
 
 
 def _run(out, subnetworks: int) -> None:
@@ -132,11 +132,9 @@ def test_fig2_curve_is_the_scenarios_cica_and_the_papers(runs):
     assert eta[0] == 0 and eta[-1] >= 2 * spec["eta0"]
 
 
-@pytest.mark.skipif(not TPLQR.exists(), reason="the paper's Fig. 2 source is not available")
 def test_fig2_paper_curve_matches_the_papers_figure(runs):
-    text = TPLQR.read_text()
-    pts = np.array([[float(a), float(b)] for a, b in
-                    re.findall(r"^([\d.]+) ([\d.e-]+)$", text, flags=re.MULTILINE)])
+    # the points of the paper's TPLQR.tex, copied to tests/data so the test never skips
+    pts = np.loadtxt(FIG2_POINTS)
     assert len(pts) > 100
     data = fig2_data([load_run(runs / "n30")])
     ours = np.interp(pts[:, 0], data["eta"], data["paper"]["power_dbm"])
