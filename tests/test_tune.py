@@ -28,6 +28,7 @@ from cosim.tuning import (
     select_lowest_p99,
 )
 from cosim.tuning.report import yaml_float
+from cosim.tuning.study import TuningError
 from tests.conftest import N30, ROOT
 
 SMALL = ["--set", "deployment.subnetworks=3", "--set", "horizon_steps=40"]
@@ -196,3 +197,19 @@ def test_scenario_without_cica_gives_one_line_and_exit_2(tmp_path, capsys):
     code = main(["tune", str(path), "--out", str(tmp_path / "s"), *TINY])
     err = capsys.readouterr().err
     assert code == 2 and "no scheme 'cica'" in err and len(err.strip().splitlines()) == 1
+
+
+def test_study_from_before_a_new_default_option_still_resumes(tmp_path):
+    # a study made before channel.fading_coherence_ms existed resumes at its default (0) ...
+    setup = _setup(tmp_path, trials=1)
+    study = open_study(setup)
+    old = setup.identity()
+    del old["scenario"]["channel"]["fading_coherence_ms"]
+    study.set_user_attr("cosim_setup", old)
+    study.set_user_attr("cosim_setup_sha256", "sha-of-an-older-cosim")
+    assert open_study(setup).study_name == study.study_name
+    # ... but not once the new option is set to anything else
+    moved = TuneSetup(**{**setup.__dict__, "scenario": with_changes(
+        setup.scenario, ["channel.fading_coherence_ms=10"])})
+    with pytest.raises(TuningError, match="different scenario"):
+        open_study(moved)

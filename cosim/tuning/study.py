@@ -29,6 +29,7 @@ exactly ``total`` complete trials, none lost and none duplicated.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -191,10 +192,40 @@ def open_study(setup: TuneSetup, storage: RDBStorage | None = None, create: bool
     if stored is None and create:
         study.set_user_attr(SETUP_ATTR, setup.identity())
         study.set_user_attr(SETUP_SHA_ATTR, sha)
-    elif stored != sha:
+    elif stored != sha and not same_setup(study.user_attrs.get(SETUP_ATTR), setup.identity()):
         raise TuningError(f"study {setup.study_name!r} in {setup.storage_url} was made for a "
                           "different scenario or training setup; give --study NAME for a new one")
     return study
+
+
+def same_setup(stored: Any, current: Any, path: tuple[str, ...] = ()) -> bool:
+    """Whether a study made for ``stored`` (its identity) may continue with ``current``.
+
+    Equal values everywhere, except that a scenario key that did not exist when the study
+    was made (a newer cosim) is accepted at its schema default: the model it describes is
+    the one the study was made with.
+    """
+    if isinstance(stored, dict) and isinstance(current, dict):
+        for key in set(stored) | set(current):
+            if key not in current:
+                return False
+            if key not in stored:
+                if not _is_schema_default((*path, key), current[key]):
+                    return False
+            elif not same_setup(stored[key], current[key], (*path, key)):
+                return False
+        return True
+    return stored == current
+
+
+def _is_schema_default(path: tuple[str, ...], value: Any) -> bool:
+    from cosim.scenario import _SECTIONS, _plain
+
+    if len(path) != 3 or path[0] != "scenario" or path[1] not in _SECTIONS:
+        return False
+    fields = {f.name: f for f in dataclasses.fields(_SECTIONS[path[1]])}
+    f = fields.get(path[2])
+    return f is not None and f.default is not dataclasses.MISSING and _plain(f.default) == value
 
 
 def check_placeable(setup: TuneSetup) -> None:
