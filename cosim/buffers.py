@@ -19,12 +19,28 @@ import numpy as np
 
 @dataclass
 class Delivery:
-    """What one transmission delivered: ``count[e, n]`` packets, of which the newest
-    carried ``state[:, e, n]`` sampled at ``sampled_at[e, n]`` (valid where count > 0)."""
+    """What one transmission delivered: ``count[e, n]`` packets per buffer. For the buffers
+    that delivered (``where = (e, n)`` index arrays, k of them) the newest packet carried
+    ``newest_state[:, k]``, sampled at ``newest_sampled_at[k]``."""
 
     count: np.ndarray
-    state: np.ndarray
-    sampled_at: np.ndarray
+    where: tuple[np.ndarray, np.ndarray]
+    newest_state: np.ndarray
+    newest_sampled_at: np.ndarray
+
+    @property
+    def state(self) -> np.ndarray:
+        """The newest delivered state as a dense [4, E, N] array (zero where none came)."""
+        out = np.zeros((self.newest_state.shape[0], *self.count.shape))
+        out[:, self.where[0], self.where[1]] = self.newest_state
+        return out
+
+    @property
+    def sampled_at(self) -> np.ndarray:
+        """Sampling time of the newest delivered packet, dense [E, N] (0 where none came)."""
+        out = np.zeros(self.count.shape, dtype=np.int64)
+        out[self.where] = self.newest_sampled_at
+        return out
 
 
 class PacketBuffers:
@@ -78,11 +94,12 @@ class PacketBuffers:
         # packets still (partly) queued: ceil(left / D), with a tolerance for rounding
         remaining = np.where(left > 1e-9 * d, np.ceil(left / d - 1e-9), 0).astype(np.int64)
         done = self.count - remaining
-        newest = (self.head + done - 1) % self.capacity
-        state = self.ring[:, self._e, self._n, newest]
-        sampled_at = self.ring_time[self._e, self._n, newest]
+        e, n = np.nonzero(done)  # gather only the buffers that delivered
+        newest = (self.head[e, n] + done[e, n] - 1) % self.capacity
+        delivery = Delivery(count=done, where=(e, n), newest_state=self.ring[:, e, n, newest],
+                            newest_sampled_at=self.ring_time[e, n, newest])
         self.head = (self.head + done) % self.capacity
         self.count = remaining
         self.head_bits = np.where(remaining > 0, left - (remaining - 1) * d, d)
         self.delivered += done
-        return Delivery(count=done, state=state, sampled_at=sampled_at)
+        return delivery

@@ -28,10 +28,10 @@ class Controllers:
     def receive(self, delivery: Delivery) -> None:
         """Keep the newest packet of each buffer delivered in this TTI (a later sub-slot
         carries a newer packet, FIFO)."""
-        came = delivery.count > 0
-        self.got |= came
-        self.got_state = np.where(came, delivery.state, self.got_state)
-        self.got_time = np.where(came, delivery.sampled_at, self.got_time)
+        e, n = delivery.where
+        self.got[e, n] = True
+        self.got_state[:, e, n] = delivery.newest_state
+        self.got_time[e, n] = delivery.newest_sampled_at
 
     def update(self, t: int) -> tuple[np.ndarray, np.ndarray]:
         """At t: u(t) = -K x~ where the last TTI delivered a state, else u(t) = u(t-1).
