@@ -73,7 +73,11 @@ def rayleigh_power(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarr
 def gain_matrix(layout: Layout, cfg: Channel, rng: np.random.Generator) -> np.ndarray:
     """Power gains |gamma_{m,n}|^2, shape [N, N], from sensor m to access point n, with
     the episode-static Rayleigh fading (``fading: rayleigh``) or none."""
-    large = large_scale_gain(layout, cfg, rng)
+    return with_static_fading(large_scale_gain(layout, cfg, rng), cfg, rng)
+
+
+def with_static_fading(large: np.ndarray, cfg: Channel, rng: np.random.Generator) -> np.ndarray:
+    """Large-scale gains times one episode-static Rayleigh draw (or none, ``fading: none``)."""
     if cfg.fading == "rayleigh":
         return rayleigh_power(rng, large.shape) * large
     return large

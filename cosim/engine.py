@@ -85,8 +85,6 @@ class BatchSimulation:
         self.ctrl = Controllers(self.model, self.shape)
         self.meter = Meter(scenario.metrics, e, n)
         self.trace = Trace.empty(e, self.J, n) if trace else None
-        self.tti_power = np.zeros(self.shape)
-        self.tti_sinr_db = np.full(self.shape, np.nan)
 
     # ---- the event streams -------------------------------------------------------------
     def at(self, t_ms: int, phase: int, subslot: int = 0) -> At:
@@ -134,8 +132,9 @@ class BatchSimulation:
                         self.medium.set_gain(self.setup.large_scale * self.fading.at(t))
                         self.scheme.channel_changed(self.medium)
                     self.ctrl.new_tti()
-                    self.tti_power[:] = 0.0
-                    self.tti_sinr_db[:] = np.nan
+                    if self.trace is not None:  # what the trace shows of this TTI
+                        tti_power = np.zeros(self.shape)
+                        tti_sinr_db = np.full(self.shape, np.nan)
                 view = SlotView(t, j, self.buffers.nonempty, self.eta, self.eta_view,
                                 self.medium, self.p_max_mw)
                 alloc = self.scheme.allocate(view)
@@ -146,11 +145,12 @@ class BatchSimulation:
                 with np.errstate(divide="ignore"):
                     sinr_db = 10.0 * np.log10(sinr)
                 self.meter.transmissions(active, sinr_db)
-                self.tti_power = np.maximum(self.tti_power, np.where(active, alloc.power_mw, 0))
-                self.tti_sinr_db = np.where(active, sinr_db, self.tti_sinr_db)
+                if self.trace is not None:
+                    tti_power = np.maximum(tti_power, np.where(active, alloc.power_mw, 0))
+                    tti_sinr_db = np.where(active, sinr_db, tti_sinr_db)
             if self.trace is not None:
                 tr = self.trace
-                tr.power_mw[:, t], tr.sinr_db[:, t] = self.tti_power, self.tti_sinr_db
+                tr.power_mw[:, t], tr.sinr_db[:, t] = tti_power, tti_sinr_db
                 tr.backlog[:, t] = self.buffers.backlog_bits
 
     def controller_process(self):

@@ -8,12 +8,12 @@ numbers never depend on which other episodes share its batch.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.channel import large_scale_gain, rayleigh_power
+from cosim.channel import large_scale_gain, rayleigh_power, with_static_fading
 from cosim.deployment import Layout, place
 from cosim.rng import Stream, generator
 from cosim.scenario import Scenario
@@ -44,8 +44,7 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchS
         rng = generator(seed, ep, Stream.CHANNEL)
         large = large_scale_gain(layout, scenario.channel, rng)
         larges.append(large)
-        static = rayleigh_power(rng, large.shape) if scenario.channel.fading == "rayleigh" else 1.0
-        gains.append(static * large)
+        gains.append(with_static_fading(large, scenario.channel, rng))
         if scenario.traffic.phase == "random":
             rng = generator(seed, ep, Stream.PHASE)
             phases.append(rng.integers(0, scenario.traffic.period_ms, n))
@@ -63,32 +62,44 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchS
     )
 
 
+class _ChunkedDraws:
+    """Rows of per-episode random draws, made ``chunk`` rows at a time from each episode's
+    own generator (one call per episode and chunk) and stacked on ``axis``; rows must be
+    asked for in increasing order. The draw order depends on neither batch nor horizon."""
+
+    def __init__(self, gens: list[np.random.Generator], chunk: int, axis: int,
+                 draw: Callable[[np.random.Generator], np.ndarray]) -> None:
+        self.gens, self.size, self.axis, self.draw = gens, chunk, axis, draw
+        self.start = -chunk
+        self.chunk: np.ndarray | None = None
+
+    def row(self, i: int) -> np.ndarray:
+        while i >= self.start + self.size:
+            self.start += self.size
+            self.chunk = np.stack([self.draw(g) for g in self.gens], axis=self.axis)
+        return self.chunk[i - self.start]
+
+
 class NoiseSource:
     """Per-step noise of a batch, component-major: ``at(t)`` has shape [4, E, N]."""
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
                  kind: str, scale: float) -> None:
-        self.gens = [generator(seed, ep, stream) for ep in episodes]
-        self.n, self.kind, self.scale = n, kind, scale
-        self.chunk_start = -NOISE_CHUNK_STEPS
-        self.chunk: np.ndarray | None = None
+        shape = (NOISE_CHUNK_STEPS, 4, n)
+        if kind == "uniform":
+            def draw(g: np.random.Generator) -> np.ndarray:
+                return g.uniform(-scale, scale, shape)
+        else:
+            def draw(g: np.random.Generator) -> np.ndarray:
+                return g.normal(0.0, scale, shape)
         self.active = scale > 0
-
-    def _draw(self, g: np.random.Generator) -> np.ndarray:
-        shape = (NOISE_CHUNK_STEPS, 4, self.n)
-        if self.kind == "uniform":
-            return g.uniform(-self.scale, self.scale, shape)
-        return g.normal(0.0, self.scale, shape)
+        # stacked as [step, component, episode, n]
+        self._rows = _ChunkedDraws([generator(seed, ep, stream) for ep in episodes],
+                                   NOISE_CHUNK_STEPS, 2, draw)
 
     def at(self, t: int) -> np.ndarray | None:
         """The noise of step ``t`` (steps must be asked for in increasing order)."""
-        if not self.active:
-            return None
-        while t >= self.chunk_start + NOISE_CHUNK_STEPS:
-            self.chunk_start += NOISE_CHUNK_STEPS
-            # one call per episode and chunk (every 250 steps), then [step, comp, episode, n]
-            self.chunk = np.stack([self._draw(g) for g in self.gens], axis=2)
-        return self.chunk[t - self.chunk_start]
+        return self._rows.row(t) if self.active else None
 
 
 class FadingSource:
@@ -101,15 +112,10 @@ class FadingSource:
     CHUNK_BLOCKS = 16
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, block_ms: int) -> None:
-        self.gens = [generator(seed, ep, Stream.FADING) for ep in episodes]
-        self.n, self.block_ms = n, block_ms
-        self.chunk_start = -self.CHUNK_BLOCKS
-        self.chunk: np.ndarray | None = None
+        shape = (self.CHUNK_BLOCKS, n, n)
+        self.block_ms = block_ms
+        self._rows = _ChunkedDraws([generator(seed, ep, Stream.FADING) for ep in episodes],
+                                   self.CHUNK_BLOCKS, 1, lambda g: rayleigh_power(g, shape))
 
     def at(self, t: int) -> np.ndarray:
-        block = t // self.block_ms
-        while block >= self.chunk_start + self.CHUNK_BLOCKS:
-            self.chunk_start += self.CHUNK_BLOCKS
-            shape = (self.CHUNK_BLOCKS, self.n, self.n)
-            self.chunk = np.stack([rayleigh_power(g, shape) for g in self.gens], axis=1)
-        return self.chunk[block - self.chunk_start]
+        return self._rows.row(t // self.block_ms)
