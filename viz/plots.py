@@ -18,7 +18,6 @@ import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cosim.commands.run import paper_p99  # noqa: E402
+from cosim.paper import paper_p99, paper_results  # noqa: E402
 from cosim.scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
 from cosim.schemes.cica import Cica, cica_power  # noqa: E402
 
@@ -125,10 +124,6 @@ def _runs_note(runs: Sequence[Run]) -> str:
     if len(set(notes)) == 1:
         return f"cosim: {notes[0]}"
     return "cosim: " + ", ".join(f"{r.label}: {n}" for r, n in zip(runs, notes, strict=True))
-
-
-def _paper() -> dict[str, Any]:
-    return json.loads(resources.files("cosim.data").joinpath("paper-results.json").read_text())
 
 
 # ---- Table II ------------------------------------------------------------------------------
@@ -294,7 +289,7 @@ def _cica_specs(runs: Sequence[Run]) -> list[dict[str, Any]]:
 def fig2_data(runs: Sequence[Run], points: int = 1001) -> dict[str, Any]:
     """The CICA power curves p(eta) in dBm, ours (per distinct parameters) and the paper's."""
     specs = _cica_specs(runs)
-    paper = _paper()
+    paper = paper_results()
     trained = {"scheme": "paper", "k": float(paper["trained_cica"]["k"]),
                "eta0": float(paper["trained_cica"]["eta0"]),
                "p_max_dbm": float(paper["table1"]["p_max_dbm"])}

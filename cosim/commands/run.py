@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from datetime import datetime
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -22,6 +20,7 @@ from cosim.commands.common import (
     selected_schemes,
 )
 from cosim.engine import DEFAULT_BATCH, simulate
+from cosim.paper import paper_p99
 from cosim.rundir import atomic_dir, write_run
 from cosim.scenario import Scenario
 
@@ -46,18 +45,6 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--record-episodes", type=positive_int, metavar="K",
                    help="episodes 0..K-1 of each scheme go into the recording (default 1)")
     p.set_defaults(func=main)
-
-
-def paper_p99(subnetworks: int) -> dict[str, float]:
-    """The paper's Table II p99 column for this density, keyed by our scheme names."""
-    data = json.loads(resources.files("cosim.data").joinpath("paper-results.json").read_text())
-    t = data["table2_p99_mean_lqr"]
-    if subnetworks not in t["densities"]:
-        return {}
-    i = t["densities"].index(subnetworks)
-    names = {"no_interference": "no_interference", "cica": "cica", "fixed": "fixed_power",
-             "rr5": "round_robin_I5", "rr10": "round_robin_I10", "mpr": "max_product_rate"}
-    return {ours: t[theirs][i] for ours, theirs in names.items()}
 
 
 def check_record_args(args: argparse.Namespace, episodes: int) -> int:

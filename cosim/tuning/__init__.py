@@ -13,10 +13,9 @@ parser does not import them; the names below are loaded from the submodules on f
 from __future__ import annotations
 
 import importlib
-import json
-from importlib import resources
 from typing import Any
 
+from cosim.paper import paper_results
 from cosim.scenario import Scenario
 
 _LAZY = {
@@ -34,7 +33,7 @@ def paper_training() -> dict[str, Any]:
     """The paper's training specification (Sec. IV-A3; trials T, start-up trials S, EI
     candidates C, episodes, ranges K and Lambda) and its learned k*, eta0* (``trained_cica``),
     from ``cosim/data/paper-results.json``."""
-    data = json.loads(resources.files("cosim.data").joinpath("paper-results.json").read_text())
+    data = paper_results()
     return {**data["training"], "trained_cica": data["trained_cica"]}
 
 
