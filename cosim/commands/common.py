@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from contextlib import contextmanager
 
 from cosim.commands import UsageError
@@ -69,7 +69,3 @@ def selected_schemes(scenario: Scenario, names: str | None) -> list[str]:
 def check_seed(seed: int | None) -> None:
     if seed is not None and seed < 0:
         raise UsageError(f"--seed: must be >= 0, not {seed}")
-
-
-def names(xs: Sequence[str]) -> str:
-    return ", ".join(xs)

@@ -18,13 +18,6 @@ import numpy as np
 from cosim.medium import RadioMedium
 
 
-class ParamError(Exception):
-    """A scheme parameter is wrong; carries the dotted key."""
-
-    def __init__(self, key: str, message: str) -> None:
-        self.key, self.message = key, message
-
-
 @dataclass
 class SlotView:
     """What a scheme may look at when it decides the powers of one (sub-)slot.
