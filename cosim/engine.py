@@ -1,15 +1,26 @@
 """The co-simulation engine: SimPy event streams that advance whole batches of episodes.
 
 Time is counted in ticks of 1/I ms (I = the scheme's sub-slots per TTI). Within one
-integer millisecond t the streams fire in this order (the SimPy event priority):
+integer millisecond t the streams fire in this order (the SimPy event priority), for a
+loop delay of d = ``plant.control_delay_ms`` milliseconds:
 
 1. ``ADVANCE``  plant:      x(t) = A x(t-1) + B u(t-1) + w(t-1)            (eq. (1))
-2. ``CONTROL``  controller: newest packet completed in TTI t-1 -> u(t) = -K x~,
-                else u(t) = u(t-1) (open loop; eq. (2))
+2. ``ACTUATE``  controller: (d >= 1) u(t) = -K x~ from the newest packet completed in
+                TTI t-d, else u(t) = u(t-1) (held; eq. (2))
 3. ``SENSE``    sensors:    every T ms (per-plant phase) enqueue x(t) + noise
-4. ``COST``     plant:      eta(t) = x'Qx + u'Ru, accumulated into the mean cost
-5. ``TTI``      radio:      for each sub-slot j at t + j/I: the scheme sets powers,
-                the shared medium resolves the SINR, buffers drain rate x duration
+4. ``COST``     plant:      (d >= 1) eta(t) = x'Qx + u'Ru, accumulated into the mean cost
+5. ``TTI``      radio:      for each sub-slot j at t + j/I: the channel state gives the
+                gains of TTI t, the scheme sets powers, the shared medium resolves the
+                SINR, buffers drain rate x duration
+6. ``DECIDE``   controller: takes the newest packet completed in TTI t (any sub-slot);
+                with d = 0 it sets u(t) = -K x~ at once (the paper's loop, MODEL-NOTES 5),
+                with d >= 1 the force is queued for t + d
+7. ``COST``     plant:      (d = 0) eta(t) = x'Qx + u'Ru with the force just set
+
+A scheme sees the newest cost computed before its TTI: eta(t) for d >= 1, eta(t-1) for
+d = 0 (eta(-1) = x(0)'Q x(0)). A packet completed in any sub-slot of TTI t counts as
+delivered in TTI t: the plant is a 1 ms discrete-time model, so its force changes only at
+millisecond boundaries.
 
 Every event advances arrays of shape [episode batch, subnetwork]; there is no Python
 loop over plants or episodes. Episodes are independent given their random streams
@@ -28,7 +39,8 @@ from simpy.events import Event
 
 from cosim.buffers import PacketBuffers
 from cosim.controller import Controllers
-from cosim.episodes import FadingSource, NoiseSource, draw_setup
+from cosim.episodes import NoiseSource, draw_setup
+from cosim.fading import ChannelState
 from cosim.medium import RadioMedium
 from cosim.metrics import Meter
 from cosim.plant import PlantModel, build_plant, lqr_cost, step
@@ -38,7 +50,7 @@ from cosim.rng import Stream
 from cosim.scenario import Scenario, SchemeSpec
 from cosim.schemes import Scheme, SlotView, make_scheme
 
-ADVANCE, CONTROL, SENSE, COST, TTI = range(5)
+ADVANCE, ACTUATE, SENSE, COST_EARLY, TTI, DECIDE, COST_LATE = range(7)
 
 
 class At(Event):
@@ -67,22 +79,23 @@ class BatchSimulation:
         self.model: PlantModel = build_plant(scenario.plant)
         radio = scenario.radio
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
-        self.medium = RadioMedium(setup.gain, noise_power_mw(radio.bandwidth_hz,
-                                  radio.noise_figure_db, radio.temperature_k), radio.bandwidth_hz)
+        self.channel = ChannelState(scenario.channel, setup.large_scale, setup.gain, seed,
+                                    episodes, 1e-3 * radio.tti_ms)
+        self.medium = RadioMedium(self.channel.gain_at(0), noise_power_mw(
+            radio.bandwidth_hz, radio.noise_figure_db, radio.temperature_k), radio.bandwidth_hz)
         self.buffers = PacketBuffers(self.shape, scenario.traffic.buffer_packets,
                                      8 * scenario.traffic.packet_bytes)
         self.measurement = NoiseSource(seed, episodes, n, Stream.MEASUREMENT, "uniform",
                                        scenario.plant.measurement_noise)
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
                                    scenario.plant.process_noise_std)
-        ch = scenario.channel
-        self.coherence = ch.fading_coherence_ms if ch.fading == "rayleigh" else 0
-        self.fading = FadingSource(seed, episodes, n, self.coherence) if self.coherence else None
+        self.delay = scenario.plant.control_delay_ms
+        self.cost_phase = COST_LATE if self.delay == 0 else COST_EARLY
         # plant state, component-major [4, E, N]; its cost, true and as the controller sees it
         self.x = setup.x0.copy()
-        self.eta = np.zeros(self.shape)
+        self.ctrl = Controllers(self.model, self.shape, self.delay)
+        self.eta = lqr_cost(self.model, self.x, self.ctrl.u)  # eta(-1): x(0), no force yet
         self.eta_view = np.zeros(self.shape)
-        self.ctrl = Controllers(self.model, self.shape)
         self.meter = Meter(scenario.metrics, e, n)
         self.trace = Trace.empty(e, self.J, n) if trace else None
 
@@ -95,7 +108,7 @@ class BatchSimulation:
         tick = max(1, self.J // 50)
         ctrl = self.ctrl
         for t in range(self.J):
-            yield self.at(t, COST)
+            yield self.at(t, self.cost_phase, self.I - 1 if self.delay == 0 else 0)
             self.eta = lqr_cost(self.model, self.x, ctrl.u)
             self.eta_view = lqr_cost(self.model, ctrl.x_view, ctrl.u)
             self.meter.plant_step(self.x, self.eta)
@@ -127,9 +140,9 @@ class BatchSimulation:
             for j in range(self.I):
                 yield self.at(t, TTI, j)
                 if j == 0:  # the controller has consumed what TTI t-1 delivered
-                    if self.fading is not None and t % self.coherence == 0:
-                        # block fading: gamma = h sqrt(10^(-(PL+S)/10)), h redrawn (Sec. IV-A1)
-                        self.medium.set_gain(self.setup.large_scale * self.fading.at(t))
+                    gain = self.channel.gain_at(t) if t > 0 else None  # t = 0: in __init__
+                    if gain is not None:  # the fading moved (Sec. IV-A1, fading.py)
+                        self.medium.set_gain(gain)
                         self.scheme.channel_changed(self.medium)
                     self.ctrl.new_tti()
                     if self.trace is not None:  # what the trace shows of this TTI
@@ -154,10 +167,17 @@ class BatchSimulation:
                 tr.backlog[:, t] = self.buffers.backlog_bits
 
     def controller_process(self):
-        """At t + 1 the controller uses the newest packet completed in TTI t, if any."""
-        for t in range(1, self.J):
-            yield self.at(t, CONTROL)
-            self.meter.control_updates(*self.ctrl.update(t))
+        """After TTI t the controller takes the newest packet it delivered; the force it
+        computes acts from t + d (at once for d = 0, else at ACTUATE of t + d)."""
+        d, last = self.delay, self.I - 1
+        for t in range(self.J):
+            if d >= 1 and t >= d:
+                yield self.at(t, ACTUATE)
+                self.meter.control_updates(*self.ctrl.actuate(t))
+            yield self.at(t, DECIDE, last)
+            self.ctrl.decide(t)
+            if d == 0:
+                self.meter.control_updates(*self.ctrl.actuate(t))
 
     # ---- running ------------------------------------------------------------------------
     def run(self) -> BatchResult:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.channel import large_scale_gain, rayleigh_power, with_static_fading
+from cosim.channel import large_scale_gain, with_static_fading
 from cosim.deployment import Layout, place
 from cosim.rng import Stream, generator
 from cosim.scenario import Scenario
@@ -62,7 +62,7 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchS
     )
 
 
-class _ChunkedDraws:
+class ChunkedDraws:
     """Rows of per-episode random draws, made ``chunk`` rows at a time from each episode's
     own generator (one call per episode and chunk) and stacked on ``axis``; rows must be
     asked for in increasing order. The draw order depends on neither batch nor horizon."""
@@ -94,28 +94,9 @@ class NoiseSource:
                 return g.normal(0.0, scale, shape)
         self.active = scale > 0
         # stacked as [step, component, episode, n]
-        self._rows = _ChunkedDraws([generator(seed, ep, stream) for ep in episodes],
+        self._rows = ChunkedDraws([generator(seed, ep, stream) for ep in episodes],
                                    NOISE_CHUNK_STEPS, 2, draw)
 
     def at(self, t: int) -> np.ndarray | None:
         """The noise of step ``t`` (steps must be asked for in increasing order)."""
         return self._rows.row(t) if self.active else None
-
-
-class FadingSource:
-    """Block Rayleigh fading: |h|^2 of every link redrawn every ``block_ms`` TTIs.
-
-    ``at(t)`` gives the [E, N, N] fading of the block holding TTI t (t increasing). Each
-    episode draws from its own ``FADING`` stream, 16 blocks at a time.
-    """
-
-    CHUNK_BLOCKS = 16
-
-    def __init__(self, seed: int, episodes: Sequence[int], n: int, block_ms: int) -> None:
-        shape = (self.CHUNK_BLOCKS, n, n)
-        self.block_ms = block_ms
-        self._rows = _ChunkedDraws([generator(seed, ep, Stream.FADING) for ep in episodes],
-                                   self.CHUNK_BLOCKS, 1, lambda g: rayleigh_power(g, shape))
-
-    def at(self, t: int) -> np.ndarray:
-        return self._rows.row(t // self.block_ms)

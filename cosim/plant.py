@@ -26,8 +26,9 @@ class PlantModel:
     Q: np.ndarray
     R: float
     K: np.ndarray  # shape [4]: u = -K x
-    state_bound: np.ndarray
+    state_bound: np.ndarray  # +inf: unbounded
     force_bound: float
+    wrap_angle: bool = False
 
 
 def discretise(cfg: Plant) -> tuple[np.ndarray, np.ndarray]:
@@ -54,7 +55,7 @@ def build_plant(cfg: Plant) -> PlantModel:
     a, b = discretise(cfg)
     return PlantModel(A=a, B=b[:, 0], Q=np.array(cfg.Q), R=float(cfg.R[0][0]),
                       K=lqr_gain(cfg, a, b), state_bound=np.array(cfg.state_bound),
-                      force_bound=cfg.force_bound)
+                      force_bound=cfg.force_bound, wrap_angle=cfg.wrap_angle)
 
 
 def linear_map(m: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -78,7 +79,9 @@ def lqr_cost(model: PlantModel, x: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 def step(model: PlantModel, x: np.ndarray, u: np.ndarray, w: np.ndarray | None) -> np.ndarray:
     """x(t+1) = A x(t) + B u(t) + w(t) (paper eq. (1)), each state clipped to its bound
-    so that a fallen plant saturates instead of overflowing (MODEL-NOTES 3)."""
+    so that a fallen plant saturates instead of overflowing (MODEL-NOTES 3); with
+    ``wrap_angle`` the pole angle is taken modulo 2 pi into [-pi, pi) (the authors' code,
+    MODEL-NOTES 6)."""
     nxt = linear_map(model.A, x)
     for i in range(4):
         if model.B[i] != 0.0:
@@ -86,6 +89,8 @@ def step(model: PlantModel, x: np.ndarray, u: np.ndarray, w: np.ndarray | None) 
         if w is not None:
             nxt[i] += w[i]
         np.clip(nxt[i], -model.state_bound[i], model.state_bound[i], out=nxt[i])
+    if model.wrap_angle:
+        nxt[2] = np.mod(nxt[2] + np.pi, 2.0 * np.pi) - np.pi
     return nxt
 
 

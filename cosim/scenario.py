@@ -95,8 +95,9 @@ class Channel:
     shadowing_correlation_m: float = 10.0
     min_distance_m: float = 0.5
     fading: Literal["rayleigh", "none"] = "rayleigh"
+    fading_model: Literal["static", "block", "ar1"] = "static"
     fading_coherence_ms: int = 0
-
+    doppler_hz: float = 0.0
 
     def validate(self, p: str) -> None:
         _check(0.5 <= self.carrier_ghz <= 100, f"{p}.carrier_ghz", "must be in [0.5, 100] GHz")
@@ -108,6 +109,23 @@ class Channel:
         _check(self.min_distance_m > 0, f"{p}.min_distance_m", "must be > 0")
         _check(self.fading_coherence_ms >= 0, f"{p}.fading_coherence_ms",
                "must be >= 0 (0: fading static for the episode)")
+        if self.fading_model == "block":
+            _check(self.fading_coherence_ms >= 1, f"{p}.fading_coherence_ms",
+                   "fading_model block redraws h every k >= 1 TTIs; give k")
+        else:
+            _check(self.fading_coherence_ms == 0, f"{p}.fading_coherence_ms",
+                   f"only fading_model block uses a coherence time (here: "
+                   f"{self.fading_model}); set it to 0 or use fading_model: block")
+        _check(0 <= self.doppler_hz <= 10_000, f"{p}.doppler_hz", "must be in [0, 10000] Hz")
+        if self.fading_model == "ar1":
+            _check(self.doppler_hz > 0, f"{p}.doppler_hz",
+                   "fading_model ar1 needs a Doppler frequency f_d > 0 (f_d = v fc / c)")
+        else:
+            _check(self.doppler_hz == 0, f"{p}.doppler_hz",
+                   "only fading_model ar1 uses a Doppler frequency; set it to 0")
+        if self.fading == "none":
+            _check(self.fading_model == "static", f"{p}.fading_model",
+                   "fading: none has no fading to evolve; use fading_model: static")
 
 
 @dataclass(frozen=True)
@@ -147,6 +165,10 @@ class Traffic:
         _check(self.buffer_packets >= 1, f"{p}.buffer_packets", "must be >= 1")
 
 
+class Bound(float):
+    """A saturation bound: a number > 0, or ``.inf`` for none."""
+
+
 def _square(m: Any, n: int) -> bool:
     return len(m) == n and all(len(r) == n for r in m)
 
@@ -175,8 +197,10 @@ class Plant:
     initial_state_spread: float = 0.2
     measurement_noise: float = 0.05
     process_noise_std: float = 0.0
-    state_bound: tuple[float, float, float, float] = (100.0, 1000.0, 1000.0, 1000.0)
+    state_bound: tuple[Bound, Bound, Bound, Bound] = (100.0, 1000.0, 1000.0, 1000.0)
     force_bound: float = 1000.0
+    wrap_angle: bool = False
+    control_delay_ms: int = 0
 
     def validate(self, p: str) -> None:
         _check(_square(self.A_c, 4), f"{p}.A_c", "must be a 4 x 4 matrix")
@@ -191,6 +215,8 @@ class Plant:
         _check(self.process_noise_std >= 0, f"{p}.process_noise_std", "must be >= 0")
         _check(all(b > 0 for b in self.state_bound), f"{p}.state_bound", "bounds must be > 0")
         _check(self.force_bound > 0, f"{p}.force_bound", "must be > 0")
+        _check(0 <= self.control_delay_ms <= 1000, f"{p}.control_delay_ms",
+               "must be a whole number of ms in [0, 1000] (0: the paper's loop)")
 
 
 @dataclass(frozen=True)
@@ -306,6 +332,10 @@ def _coerce(value: Any, tp: Any, key: str) -> Any:
         ok = isinstance(value, int) and not isinstance(value, bool)
         _check(ok, key, f"must be a whole number, not {value!r}")
         return value
+    if tp is Bound:
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        _check(ok and not math.isnan(value), key, f"must be a number or .inf, not {value!r}")
+        return float(value)
     if tp is float:
         ok = isinstance(value, int | float) and not isinstance(value, bool)
         _check(ok, key, f"must be a number, not {value!r}")
@@ -397,12 +427,23 @@ def scenario_from_dict(data: Any, source: str = "<scenario>",
         _check(top["episodes"] >= 1, "episodes", "must be >= 1")
         _check(top["horizon_steps"] >= 1, "horizon_steps", "must be >= 1")
         _check(top["seed"] >= 0, "seed", "must be >= 0")
+        _legacy_fading_model(data)
         sections = {k: _build(cls, data.get(k, {}) or {}, k) for k, cls in _SECTIONS.items()}
         _check("schemes" in data, "schemes", "is required")
         schemes = _parse_schemes(data["schemes"])
     except _KeyError as exc:
         raise ScenarioError(source, exc.key, exc.message) from None
     return Scenario(**top, **sections, schemes=schemes, source=source)
+
+
+def _legacy_fading_model(data: dict[str, Any]) -> None:
+    """Scenarios saved before ``channel.fading_model`` existed gave block fading by a
+    coherence time alone: ``fading_coherence_ms: k > 0`` without a model means ``block``."""
+    ch = data.get("channel")
+    if isinstance(ch, dict) and "fading_model" not in ch:
+        k = ch.get("fading_coherence_ms", 0)
+        if isinstance(k, int) and not isinstance(k, bool) and k > 0:
+            ch["fading_model"] = "block"
 
 
 def _deepcopy(v: Any) -> Any:

@@ -22,8 +22,10 @@ channel:
   shadowing_std_db_nlos: 7.2     # Table I
   shadowing_correlation_m: 10    # Table I: correlation distance
   min_distance_m: 0.5            # links shorter than this use this distance in the path loss
-  fading: rayleigh               # h ~ CN(0, 1), static for the episode
-  fading_coherence_ms: 0         # 0: static for the episode; k > 0: redrawn every k TTIs
+  fading: rayleigh               # h ~ CN(0, 1) (Sec. IV-A1)
+  fading_model: static           # Sec. IV-A1 "the channel is static" (or block, ar1)
+  fading_coherence_ms: 0         # block only: h redrawn every k TTIs
+  doppler_hz: 0                  # ar1 only: rho = J0(2 pi f_d T), f_d = v fc / c
 
 radio:
   bandwidth_hz: 3.0e+6           # Table I
@@ -51,6 +53,8 @@ plant:                           # Sec. IV-A2, eq. (7), MODEL-NOTES 1-3
   process_noise_std: 0.0         # w ~ N(0, s^2 I); calibrated to 0, see README
   state_bound: [100, 1000, 1000, 1000]  # divergence saturation of x, x', theta, theta'
   force_bound: 1000              # actuator saturation (authors' code)
+  wrap_angle: false              # the authors' code wraps theta into [-pi, pi)
+  control_delay_ms: 0            # eq. (2): a state delivered in TTI t sets u over [t, t+1)
 
 metrics:
   x_threshold_m: 0.68                       # Sec. IV-C failure thresholds

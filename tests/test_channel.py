@@ -78,16 +78,3 @@ def test_placement_gives_up_instead_of_hanging():
     cfg = Deployment(subnetworks=90, placement_attempts=3000)
     with pytest.raises(PlacementError, match="too dense"):
         place(cfg, np.random.default_rng(0))
-
-
-def test_block_fading_has_unit_mean_and_follows_its_blocks():
-    from cosim.episodes import FadingSource
-
-    src = FadingSource(seed=1, episodes=[0, 1], n=3, block_ms=5)
-    a, b, c = src.at(0), src.at(4), src.at(5)
-    assert a.shape == (2, 3, 3) and np.array_equal(a, b) and not np.array_equal(a, c)
-    many = np.stack([src.at(t) for t in range(10, 5000, 5)])
-    assert many.mean() == pytest.approx(1.0, rel=0.05)  # E|h|^2 = 1 for h ~ CN(0, 1)
-    assert np.mean(many < 0.1) == pytest.approx(1 - math.exp(-0.1), abs=0.01)  # Exp(1) CDF
-    one = FadingSource(seed=1, episodes=[1], n=3, block_ms=5)
-    np.testing.assert_array_equal(one.at(0)[0], a[1])

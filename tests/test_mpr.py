@@ -216,14 +216,17 @@ def test_mpr_is_a_default_scheme_and_params_are_checked():
 def test_block_fading_reoptimises_for_the_current_channel():
     """With fading redrawn every 5 TTIs the cached optima are dropped: the powers MPR uses
     at TTI 12 (all sensors active) are the optimum of that block's channel."""
-    from cosim.episodes import FadingSource
+    from cosim.fading import ChannelState
 
-    sc = small("horizon_steps=14", "deployment.subnetworks=4", "channel.fading_coherence_ms=5",
+    sc = small("horizon_steps=14", "deployment.subnetworks=4", "channel.fading_model=block",
+               "channel.fading_coherence_ms=5",
                "traffic.phase=zero", "traffic.packet_bytes=4")
     res = simulate(sc, "mpr", episodes=1, seed=9, trace=True)
     p = res.trace.power_mw[0, 12]
     assert (p > 0).all()
-    g = draw_setup(sc, 9, [0]).large_scale[0] * FadingSource(9, [0], 4, 5).at(12)[0]
+    setup = draw_setup(sc, 9, [0])
+    ch = ChannelState(sc.channel, setup.large_scale, setup.gain, 9, [0], 1e-3)
+    g = [ch.gain_at(t) for t in range(13)][10][0]  # the block of TTIs 10-14
     lo = float(10 ** (sc.scheme("mpr").params["p_min_dbm"] / 10))
     best = reference_optimum(g, lo, 1.0, 4, np.random.default_rng(0))
     assert reference_objective(p[None], g)[0] == pytest.approx(best, rel=1e-6)

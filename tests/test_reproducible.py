@@ -39,8 +39,8 @@ def test_seed_changes_the_result_and_schemes_share_deployments():
 
 def test_block_fading_is_batch_independent_and_changes_over_time():
     # tiny packets, common phase: every sensor sends at every even TTI, alone in none
-    sc = small("horizon_steps=120", "channel.fading_coherence_ms=7", "traffic.phase=zero",
-               "traffic.packet_bytes=4")
+    sc = small("horizon_steps=120", "channel.fading_model=block", "channel.fading_coherence_ms=7",
+               "traffic.phase=zero", "traffic.packet_bytes=4")
     whole = simulate(sc, "fixed", episodes=3, seed=4, batch_size=3, trace=True)
     ones = simulate(sc, "fixed", episodes=3, seed=4, batch_size=1, trace=True)
     np.testing.assert_array_equal(whole.mean_lqr, ones.mean_lqr)

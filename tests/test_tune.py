@@ -200,16 +200,16 @@ def test_scenario_without_cica_gives_one_line_and_exit_2(tmp_path, capsys):
 
 
 def test_study_from_before_a_new_default_option_still_resumes(tmp_path):
-    # a study made before channel.fading_coherence_ms existed resumes at its default (0) ...
+    # a study made before channel.doppler_hz existed resumes at its default (0) ...
     setup = _setup(tmp_path, trials=1)
     study = open_study(setup)
     old = setup.identity()
-    del old["scenario"]["channel"]["fading_coherence_ms"]
+    del old["scenario"]["channel"]["doppler_hz"]
     study.set_user_attr("cosim_setup", old)
     study.set_user_attr("cosim_setup_sha256", "sha-of-an-older-cosim")
     assert open_study(setup).study_name == study.study_name
     # ... but not once the new option is set to anything else
     moved = TuneSetup(**{**setup.__dict__, "scenario": with_changes(
-        setup.scenario, ["channel.fading_coherence_ms=10"])})
+        setup.scenario, ["channel.fading_model=ar1", "channel.doppler_hz=60"])})
     with pytest.raises(TuningError, match="different scenario"):
         open_study(moved)

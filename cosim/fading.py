@@ -1,0 +1,83 @@
+"""How the channel of a batch evolves over the episode: the small-scale fading over time.
+
+The power gain of link m -> n at TTI t is |gamma_mn(t)|^2 = |h_mn(t)|^2 G_mn, with G the
+large-scale part (path loss and shadowing, :func:`cosim.channel.large_scale_gain`) and
+h ~ CN(0, 1) Rayleigh fading (paper Sec. IV-A1). ``channel.fading_model`` says how h moves:
+
+* ``static``: one draw for the whole episode (the paper: "we assume that the channel is
+  static"); the draw is part of the episode's setup (:func:`cosim.episodes.draw_setup`).
+* ``block``: h redrawn independently every ``fading_coherence_ms`` TTIs (block fading).
+* ``ar1``: a first-order Gauss-Markov process, h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t),
+  w ~ CN(0, 1) i.i.d., h(0) ~ CN(0, 1), so the marginal stays CN(0, 1) and the lag-k
+  correlation is rho^k. rho = J0(2 pi f_d T) is Jakes' correlation over one TTI T
+  (Clarke/Jakes; the authors' code, MODEL-NOTES 6), with f_d = ``doppler_hz`` = v fc / c.
+
+Each episode draws its fading from its own ``FADING`` stream in fixed chunks, so an episode's
+channel does not depend on which other episodes share its batch. The engine only asks
+:meth:`ChannelState.gain_at` for the gains of each TTI.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.special import j0
+
+from cosim.episodes import ChunkedDraws
+from cosim.rng import Stream, generator
+from cosim.scenario import Channel
+
+FADING_CHUNK = 16  # draws made per episode at a time (fixed: part of the draw order)
+
+
+def jakes_correlation(doppler_hz: float, interval_s: float) -> float:
+    """rho = J0(2 pi f_d T): Clarke/Jakes autocorrelation of h over one interval T."""
+    return float(j0(2.0 * np.pi * doppler_hz * interval_s))
+
+
+def complex_normal(g: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+    """h ~ CN(0, 1): real and imaginary parts N(0, 1/2) (one draw of shape [2, ...])."""
+    z = g.standard_normal((2, *shape))
+    return (z[0] + 1j * z[1]) / np.sqrt(2.0)
+
+
+class ChannelState:
+    """The gains of a batch over time: ``gain_at(t)`` for TTIs t = 0, 1, 2, ... in order.
+
+    ``large[e, m, n]`` is the large-scale gain and ``static[e, m, n]`` the episode-static gain
+    of the setup (used by ``fading_model: static``). ``gain_at`` returns the gain matrix of
+    TTI t when it differs from that of TTI t - 1 (always at t = 0), else ``None``.
+    """
+
+    def __init__(self, cfg: Channel, large: np.ndarray, static: np.ndarray, seed: int,
+                 episodes: Sequence[int], tti_s: float) -> None:
+        self.large, self.static = large, static
+        self.model = cfg.fading_model if cfg.fading == "rayleigh" else "static"
+        n = large.shape[-1]
+        gens = [generator(seed, ep, Stream.FADING) for ep in episodes]
+        if self.model == "block":
+            self.block = cfg.fading_coherence_ms
+            shape = (FADING_CHUNK, n, n)
+            self._draws = ChunkedDraws(gens, FADING_CHUNK, 1,
+                                       lambda g: np.abs(complex_normal(g, shape)) ** 2)
+        elif self.model == "ar1":
+            self.rho = jakes_correlation(cfg.doppler_hz, tti_s)
+            self._innovation = np.sqrt(1.0 - self.rho ** 2)
+            shape = (FADING_CHUNK, n, n)
+            # row 0 of the stream is h(0); row t >= 1 is the innovation w(t)
+            self._draws = ChunkedDraws(gens, FADING_CHUNK, 1, lambda g: complex_normal(g, shape))
+            self.h: np.ndarray | None = None
+
+    def gain_at(self, t: int) -> np.ndarray | None:
+        """|gamma(t)|^2 of every link, [E, M, N], if it changed at TTI t; else ``None``."""
+        if self.model == "static":
+            return self.static if t == 0 else None
+        if self.model == "block":
+            if t % self.block:
+                return None
+            return self.large * self._draws.row(t // self.block)
+        w = self._draws.row(t)
+        # AR(1) Gauss-Markov fading (Jakes' rho): h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t)
+        self.h = w if t == 0 else self.rho * self.h + self._innovation * w
+        return self.large * (self.h.real ** 2 + self.h.imag ** 2)

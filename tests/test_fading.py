@@ -1,0 +1,68 @@
+"""The channel over time (cosim/fading.py): block and AR(1) Rayleigh fading."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.special import j0
+
+from cosim.fading import ChannelState, jakes_correlation
+from cosim.scenario import Channel
+
+
+def state(episodes, n=3, **cfg) -> ChannelState:
+    ones = np.ones((len(episodes), n, n))
+    return ChannelState(Channel(**cfg), ones, 0.5 * ones, seed=1, episodes=episodes, tti_s=1e-3)
+
+
+def test_static_fading_is_the_setup_gain_and_never_changes():
+    s = state([0, 1])
+    np.testing.assert_array_equal(s.gain_at(0), 0.5)
+    assert all(s.gain_at(t) is None for t in range(1, 50))
+
+
+def test_block_fading_has_unit_mean_and_follows_its_blocks():
+    src = state([0, 1], fading_model="block", fading_coherence_ms=5)
+    gains = [src.gain_at(t) for t in range(5000)]
+    assert gains[0].shape == (2, 3, 3)
+    assert all(g is None for t, g in enumerate(gains) if t % 5)
+    assert not np.array_equal(gains[0], gains[5])
+    many = np.stack([g for g in gains[10:] if g is not None])
+    assert many.mean() == pytest.approx(1.0, rel=0.05)  # E|h|^2 = 1 for h ~ CN(0, 1)
+    assert np.mean(many < 0.1) == pytest.approx(1 - math.exp(-0.1), abs=0.01)  # Exp(1) CDF
+    one = state([1], fading_model="block", fading_coherence_ms=5)
+    np.testing.assert_array_equal(one.gain_at(0)[0], gains[0][1])
+
+
+def test_jakes_correlation_of_the_authors_setting():
+    # 3 m/s at 10 GHz: f_d = v fc / c = 100 Hz; T = 1 ms -> rho = J0(0.2 pi) = 0.9037
+    assert jakes_correlation(100.0, 1e-3) == pytest.approx(0.9037, abs=1e-4)
+    assert jakes_correlation(100.0, 1e-3) == pytest.approx(j0(2 * math.pi * 0.1))
+
+
+def test_ar1_fading_has_unit_power_and_lag_one_correlation_rho():
+    steps = 6000
+    src = state([0, 1, 2], n=4, fading_model="ar1", doppler_hz=100.0)
+    rho = src.rho
+    h = []
+    for t in range(steps):
+        src.gain_at(t)
+        h.append(src.h.copy())
+    h = np.stack(h)  # [t, e, m, n] complex
+    p = np.abs(h) ** 2
+    # 48 links x 6000 steps, correlated in time: mean within a few % of 1
+    assert p.mean() == pytest.approx(1.0, abs=0.05)
+    lag1 = np.mean(h[1:] * np.conj(h[:-1])) / np.mean(np.abs(h) ** 2)
+    assert lag1.real == pytest.approx(rho, abs=0.01)
+    assert abs(lag1.imag) < 0.01
+    # |h|^2 is Exp(1) marginally
+    assert np.mean(p < 0.1) == pytest.approx(1 - math.exp(-0.1), abs=0.015)
+
+
+def test_ar1_fading_changes_every_tti_and_is_batch_independent():
+    both = state([0, 1], fading_model="ar1", doppler_hz=60.0)
+    alone = state([1], fading_model="ar1", doppler_hz=60.0)
+    for t in range(40):
+        g2, g1 = both.gain_at(t), alone.gain_at(t)
+        assert g2 is not None
+        np.testing.assert_array_equal(g2[1], g1[0])
