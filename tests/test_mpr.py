@@ -12,9 +12,16 @@ from cosim.episodes import draw_setup
 from cosim.medium import RadioMedium
 from cosim.radio import noise_power_mw
 from cosim.schemes import SlotView, make_scheme
-from cosim.schemes.mpr_solver import SolverSettings, cross_gain_t, log_rate_sum, solve
+from cosim.schemes.mpr_solver import (
+    SolverSettings,
+    cross_gain_t,
+    log_rate_sum,
+    solve,
+    solve_compiled,
+)
 from tests.conftest import small
 
+SOLVERS = pytest.mark.parametrize("solver", [solve, solve_compiled], ids=["numpy", "compiled"])
 BANDWIDTH = 3e6  # Table I
 NOISE = noise_power_mw(BANDWIDTH, 10.0, 290.0)  # Table I: NF 10 dB, 290 K
 
@@ -72,7 +79,8 @@ def deployments() -> list[tuple[str, np.ndarray, float]]:
     return out
 
 
-def test_optimum_matches_multistart_reference():
+@SOLVERS
+def test_optimum_matches_multistart_reference(solver):
     problems = deployments()
     assert len(problems) >= 50
     # all problems of one N in one batched call, as inside the simulator
@@ -85,7 +93,7 @@ def test_optimum_matches_multistart_reference():
             sel = [i for i, p in enumerate(group) if p[2] == lo]
             gs = gain[sel]
             act = np.ones((len(sel), n), dtype=bool)
-            res = solve(cross_gain_t(gs), np.diagonal(gs, axis1=1, axis2=2).copy(), act,
+            res = solver(cross_gain_t(gs), np.diagonal(gs, axis1=1, axis2=2).copy(), act,
                         NOISE, np.zeros((len(sel), n)), SolverSettings(lo, 1.0))
             assert res.converged.all()
             p = np.exp(res.q)
@@ -106,7 +114,8 @@ def test_optimum_matches_multistart_reference():
           f"best {min(gaps):.2e}")
 
 
-def test_exhaustive_grid_for_two_links():
+@SOLVERS
+def test_exhaustive_grid_for_two_links(solver):
     """N = 2: no point of a fine log-power grid beats the solver."""
     sc = small("deployment.subnetworks=2", "deployment.area_m=[9, 9]")
     gains = draw_setup(sc, 3, range(5)).gain
@@ -114,11 +123,26 @@ def test_exhaustive_grid_for_two_links():
     axis = np.exp(np.linspace(np.log(lo), 0.0, 400))
     grid = np.stack(np.meshgrid(axis, axis, indexing="ij"), axis=-1).reshape(-1, 2)
     act = np.ones((5, 2), dtype=bool)
-    res = solve(cross_gain_t(gains), np.diagonal(gains, axis1=1, axis2=2).copy(), act, NOISE,
+    res = solver(cross_gain_t(gains), np.diagonal(gains, axis1=1, axis2=2).copy(), act, NOISE,
                 np.zeros((5, 2)), SolverSettings(lo, 1.0))
     mine = log_rate_sum(np.exp(res.q), gains, act, NOISE, BANDWIDTH)
     for i, g in enumerate(gains):
         assert reference_objective(grid, g).max() <= mine[i] * (1 + 1e-12)
+
+
+def test_compiled_solver_equals_the_numpy_reference_on_partial_active_sets():
+    sc = small("deployment.subnetworks=12", "deployment.area_m=[13, 13]")
+    g = draw_setup(sc, 4, range(8)).gain
+    act = np.random.default_rng(3).random((8, 12)) < 0.6
+    act[0] = False  # nobody active
+    ct, dr = cross_gain_t(g), np.diagonal(g, axis1=1, axis2=2).copy()
+    start = np.random.default_rng(4).uniform(np.log(1e-4), 0.0, (8, 12))
+    a = solve(ct, dr, act, NOISE, start, SolverSettings(1e-4, 1.0))
+    b = solve_compiled(ct, dr, act, NOISE, start, SolverSettings(1e-4, 1.0))
+    assert a.converged.all() and b.converged.all()
+    np.testing.assert_allclose(b.objective, a.objective, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(b.q[act], a.q[act], atol=1e-6)
+    np.testing.assert_array_equal(b.q[~act], start[~act])  # inactive entries untouched
 
 
 def scheme(**params):
@@ -168,13 +192,14 @@ def test_nobody_active_and_cache_reuse():
     assert st["solves"] == 6 and st["cache_hits"] == 3 and st["fallbacks"] == 0
 
 
-def test_fallback_returns_best_feasible_and_is_counted():
+@SOLVERS
+def test_fallback_returns_best_feasible_and_is_counted(solver):
     sc = small("deployment.subnetworks=10", "deployment.area_m=[12, 12]")
     g = draw_setup(sc, 2, range(4)).gain
     act = np.ones((4, 10), dtype=bool)
     ct, dr = cross_gain_t(g), np.diagonal(g, axis1=1, axis2=2).copy()
     start = np.full((4, 10), np.log(1e-3))
-    res = solve(ct, dr, act, NOISE, start, SolverSettings(1e-4, 1.0, max_iter=1))
+    res = solver(ct, dr, act, NOISE, start, SolverSettings(1e-4, 1.0, max_iter=1))
     assert not res.converged.any()
     f0 = log_rate_sum(np.exp(start), g, act, NOISE, BANDWIDTH)
     f1 = log_rate_sum(np.exp(res.q), g, act, NOISE, BANDWIDTH)
@@ -182,7 +207,7 @@ def test_fallback_returns_best_feasible_and_is_counted():
     # garbage input: no crash, a feasible (start) point, flagged
     bad = g.copy()
     bad[0] = np.nan
-    res = solve(cross_gain_t(bad), np.diagonal(bad, axis1=1, axis2=2).copy(), act, NOISE,
+    res = solver(cross_gain_t(bad), np.diagonal(bad, axis1=1, axis2=2).copy(), act, NOISE,
                 np.zeros((4, 10)), SolverSettings(1e-4, 1.0))
     assert not res.converged[0] and res.converged[1:].all()
     assert np.all(np.isfinite(res.q)) and np.all(res.q <= 0.0)

@@ -28,7 +28,7 @@ import numpy as np
 from cosim.medium import RadioMedium
 from cosim.radio import dbm_to_mw
 from cosim.schemes.base import Allocation, Scheme, SlotView
-from cosim.schemes.mpr_solver import SolverSettings, cross_gain_t, solve
+from cosim.schemes.mpr_solver import SolverSettings, cross_gain_t, solve, solve_compiled
 
 
 class _SetCache:
@@ -93,6 +93,9 @@ class MaxProdRate(Scheme):
         "armijo": (float, 1e-4, lambda v: 0 < v < 0.5, "must be in (0, 0.5)"),
         "damping": (float, 1e-9, lambda v: v >= 0,
                     "must be >= 0 (relative Levenberg damping of the Newton system)"),
+        "solver": (str, "compiled", lambda v: v in ("compiled", "numpy"),
+                   "must be compiled (per-problem kernel on the active set) or numpy "
+                   "(the batched reference)"),
         "cache": (bool, True, None, "must be true or false"),
         "cache_per_episode": (int, 4096, lambda v: v >= 0,
                               "must be >= 0 (active sets cached per episode)"),
@@ -153,8 +156,9 @@ class MaxProdRate(Scheme):
             self._stats["cache_hits"] += int(hit.sum())
             todo, codes = busy[~hit], codes[~hit]
         if todo.size:
-            res = solve(self.cross_t[todo], self.direct[todo], active[todo], self.noise_mw,
-                        q[todo], self.settings)
+            solver = solve_compiled if self.params["solver"] == "compiled" else solve
+            res = solver(self.cross_t[todo], self.direct[todo], active[todo], self.noise_mw,
+                         q[todo], self.settings)
             q[todo] = res.q
             self._stats["solves"] += int(todo.size)
             self._stats["newton_iterations"] += int(res.iterations.sum())

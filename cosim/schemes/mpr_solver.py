@@ -211,3 +211,18 @@ def solve(gain_cross_t: np.ndarray, direct: np.ndarray, active: np.ndarray, nois
             run = run[~stalled]
     # the best feasible point met is what is returned (equal to the last iterate unless failed)
     return SolveResult(q=best_q, objective=best_f, iterations=iters, converged=converged)
+
+
+def solve_compiled(gain_cross_t: np.ndarray, direct: np.ndarray, active: np.ndarray,
+                   noise_mw: float, q0: np.ndarray, settings: SolverSettings) -> SolveResult:
+    """:func:`solve` by the compiled per-problem kernel of :mod:`cosim.schemes.mpr_kernel`
+    (same method and stopping rules, k x k systems on each problem's active set)."""
+    from cosim.schemes.mpr_kernel import solve_batch
+
+    lo, hi = float(np.log(settings.p_min_mw)), float(np.log(settings.p_max_mw))
+    q, f, it, conv = solve_batch(
+        np.ascontiguousarray(gain_cross_t), np.ascontiguousarray(direct),
+        np.ascontiguousarray(active), float(noise_mw), np.ascontiguousarray(q0, dtype=float),
+        lo, hi, settings.grad_tol, settings.max_iter, settings.armijo, settings.max_backtracks,
+        settings.damping)
+    return SolveResult(q=q, objective=f, iterations=it, converged=conv)

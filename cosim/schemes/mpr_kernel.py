@@ -1,0 +1,212 @@
+"""The MPR projected-Newton solver compiled per problem (numba), on the active set only.
+
+Same problem, method and stopping rules as :func:`cosim.schemes.mpr_solver.solve` (read its
+module docstring for the maths); the numpy version there stays the reference. Working per
+problem lets the solver shrink every matrix to the k sensors of the active set A (k^3 work
+instead of N^3) and lets each problem stop on its own, which is what makes re-solving every
+TTI affordable when the fading moves (``channel.fading_model: ar1``).
+
+The Hessian is assembled as (with V = diag(v), W = diag(w), D = I - pi)
+
+    H = D' V D + pi' W pi - diag(pi' w)
+      = V - V pi - pi' V + pi' (V + W) pi - diag(pi' w),
+
+one k x k x k product instead of two.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _objective(q, c, d, noise, p, inr, s):
+    """F(q) = sum_i log ln(1 + SINR_i) on the compacted problem; fills p, inr, s."""
+    k = q.size
+    for i in range(k):
+        p[i] = math.exp(q[i])
+    f = 0.0
+    for i in range(k):
+        acc = noise
+        for j in range(k):
+            acc += c[i, j] * p[j]
+        inr[i] = acc
+        s[i] = p[i] * d[i] / acc
+        f += math.log(math.log1p(s[i]))
+    return f
+
+
+@njit(cache=True)
+def _solve_linear(m, b, x):
+    """Gaussian elimination with partial pivoting of m x = b (m, b overwritten); False if
+    the system is singular or not finite."""
+    k = b.size
+    for col in range(k):
+        piv = col
+        best = abs(m[col, col])
+        for r in range(col + 1, k):
+            if abs(m[r, col]) > best:
+                best, piv = abs(m[r, col]), r
+        if not best > 0.0 or not math.isfinite(best):
+            return False
+        if piv != col:
+            for j in range(k):
+                m[col, j], m[piv, j] = m[piv, j], m[col, j]
+            b[col], b[piv] = b[piv], b[col]
+        inv = 1.0 / m[col, col]
+        for r in range(col + 1, k):
+            fac = m[r, col] * inv
+            if fac != 0.0:
+                for j in range(col, k):
+                    m[r, j] -= fac * m[col, j]
+                b[r] -= fac * b[col]
+    for r in range(k - 1, -1, -1):
+        acc = b[r]
+        for j in range(r + 1, k):
+            acc -= m[r, j] * x[j]
+        x[r] = acc / m[r, r]
+    return True
+
+
+@njit(cache=True)
+def _solve_one(c, d, noise, q, lo, hi, grad_tol, max_iter, armijo, max_backtracks, damping,
+               best_q):
+    """Projected Newton on one compacted problem from q (overwritten). Returns (F, iterations,
+    converged); the best feasible point met is left in best_q."""
+    k = q.size
+    p, inr, s = np.empty(k), np.empty(k), np.empty(k)
+    pi = np.empty((k, k))
+    w, v, piw, grad = np.empty(k), np.empty(k), np.empty(k), np.empty(k)
+    h = np.empty((k, k))
+    m = np.empty((k, k))
+    rhs, step, cand = np.empty(k), np.empty(k), np.empty(k)
+    cp, cinr, cs = np.empty(k), np.empty(k), np.empty(k)
+    free = np.empty(k, dtype=np.bool_)
+    eps = 1e-9 * max(1.0, hi - lo)
+    best_f = -np.inf
+    iters = 0
+    converged = False
+    for i in range(k):
+        q[i] = min(max(q[i], lo), hi)
+    while True:
+        f = _objective(q, c, d, noise, p, inr, s)
+        ok = math.isfinite(f)
+        for i in range(k):
+            for j in range(k):
+                pi[i, j] = c[i, j] * p[j] / inr[i]
+            ln1p = math.log1p(s[i])
+            sig = s[i] / (1.0 + s[i])
+            w[i] = sig / ln1p  # h'(y)
+            v[i] = sig * (1.0 - sig) / ln1p - w[i] * w[i]  # h''(y)
+        pg = 0.0
+        for j in range(k):
+            acc = 0.0
+            for i in range(k):
+                acc += w[i] * pi[i, j]
+            piw[j] = acc
+            grad[j] = w[j] - acc
+            if not math.isfinite(grad[j]):
+                ok = False
+            pg = max(pg, abs(min(max(q[j] + grad[j], lo), hi) - q[j]))
+        if ok and f > best_f:
+            best_f = f
+            best_q[:] = q
+        if not ok:
+            break
+        if pg <= grad_tol:
+            converged = True
+            break
+        if iters >= max_iter:
+            break
+        iters += 1
+        # Hessian H = V - V pi - pi'V + pi'(V + W) pi - diag(pi'w)   (module docstring)
+        for a in range(k):
+            for b in range(a, k):
+                acc = 0.0
+                for i in range(k):
+                    acc += pi[i, a] * (v[i] + w[i]) * pi[i, b]
+                acc -= v[a] * pi[a, b] + pi[b, a] * v[b]
+                if a == b:
+                    acc += v[a] - piw[a]
+                h[a, b] = acc
+                h[b, a] = acc
+        # free variables: not held at a bound by an outward-pointing gradient
+        for i in range(k):
+            held = (q[i] >= hi - eps and grad[i] > 0) or (q[i] <= lo + eps and grad[i] < 0)
+            free[i] = not held
+        dmax = 0.0
+        for i in range(k):
+            if free[i]:
+                dmax = max(dmax, abs(h[i, i]))
+        mu = damping * (1.0 + dmax)
+        for i in range(k):
+            for j in range(k):
+                m[i, j] = -h[i, j] if (free[i] and free[j]) else 0.0
+            m[i, i] += mu if free[i] else 1.0
+            rhs[i] = grad[i] if free[i] else 0.0
+            cand[i] = rhs[i]  # solve overwrites its right-hand side
+        solved = _solve_linear(m, cand, step)
+        descent = 0.0
+        if solved:
+            for i in range(k):
+                if not math.isfinite(step[i]):
+                    solved = False
+                descent += step[i] * rhs[i]
+        if not solved or not descent > 0.0:
+            step[:] = rhs  # fall back to the gradient direction
+        # Armijo backtracking along the projection arc q(t) = clip(q + t d)
+        t = 1.0
+        accepted = False
+        for _ in range(max_backtracks):
+            lin = 0.0
+            for i in range(k):
+                cand[i] = min(max(q[i] + t * step[i], lo), hi)
+                lin += grad[i] * (cand[i] - q[i])
+            fc = _objective(cand, c, d, noise, cp, cinr, cs)
+            if math.isfinite(fc) and fc >= f + armijo * max(lin, 0.0) and fc >= f:
+                accepted = True
+                break
+            t *= 0.5
+        if not accepted:
+            break  # a stalled line search cannot improve further
+        q[:] = cand
+    return best_f, iters, converged
+
+
+@njit(cache=True)
+def solve_batch(cross_t, direct, active, noise, q0, lo, hi, grad_tol, max_iter, armijo,
+                max_backtracks, damping):
+    """Solve every problem e of the batch on its active set; returns (q, F, iterations,
+    converged) shaped like :class:`~cosim.schemes.mpr_solver.SolveResult`'s fields."""
+    n_prob, n = active.shape
+    q_out = q0.copy()
+    f_out = np.zeros(n_prob)
+    it_out = np.zeros(n_prob, dtype=np.int64)
+    conv = np.ones(n_prob, dtype=np.bool_)
+    idx = np.empty(n, dtype=np.int64)
+    for e in range(n_prob):
+        k = 0
+        for j in range(n):
+            if active[e, j]:
+                idx[k] = j
+                k += 1
+        if k == 0:
+            continue  # nothing to choose: F = 0, converged
+        c = np.empty((k, k))
+        d = np.empty(k)
+        q = np.empty(k)
+        for a in range(k):
+            d[a] = direct[e, idx[a]]
+            q[a] = q0[e, idx[a]]
+            for b in range(k):
+                c[a, b] = cross_t[e, idx[a], idx[b]]
+        best_q = q.copy()
+        f, iters, ok = _solve_one(c, d, noise, q, lo, hi, grad_tol, max_iter, armijo,
+                                  max_backtracks, damping, best_q)
+        for a in range(k):
+            q_out[e, idx[a]] = best_q[a]
+        f_out[e], it_out[e], conv[e] = f, iters, ok
+    return q_out, f_out, it_out, conv
