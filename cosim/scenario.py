@@ -109,20 +109,18 @@ class Channel:
         _check(self.min_distance_m > 0, f"{p}.min_distance_m", "must be > 0")
         _check(self.fading_coherence_ms >= 0, f"{p}.fading_coherence_ms",
                "must be >= 0 (0: fading static for the episode)")
+        # each model reads only its own parameter (block: the coherence, ar1: the Doppler)
         if self.fading_model == "block":
             _check(self.fading_coherence_ms >= 1, f"{p}.fading_coherence_ms",
                    "fading_model block redraws h every k >= 1 TTIs; give k")
-        else:
+        if self.fading_model == "static":  # the legacy meaning of k > 0 was block fading
             _check(self.fading_coherence_ms == 0, f"{p}.fading_coherence_ms",
-                   f"only fading_model block uses a coherence time (here: "
-                   f"{self.fading_model}); set it to 0 or use fading_model: block")
+                   "the fading is static (fading_model: static); to redraw it every k TTIs "
+                   "set channel.fading_model=block as well")
         _check(0 <= self.doppler_hz <= 10_000, f"{p}.doppler_hz", "must be in [0, 10000] Hz")
         if self.fading_model == "ar1":
             _check(self.doppler_hz > 0, f"{p}.doppler_hz",
                    "fading_model ar1 needs a Doppler frequency f_d > 0 (f_d = v fc / c)")
-        else:
-            _check(self.doppler_hz == 0, f"{p}.doppler_hz",
-                   "only fading_model ar1 uses a Doppler frequency; set it to 0")
         if self.fading == "none":
             _check(self.fading_model == "static", f"{p}.fading_model",
                    "fading: none has no fading to evolve; use fading_model: static")
