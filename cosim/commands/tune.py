@@ -3,9 +3,12 @@
 The study lives in an Optuna storage (default: SQLite file ``runs/tune-<study>/study.db``) and
 is named after the scenario, so the same command again resumes it up to ``--trials`` complete
 trials; ``--jobs`` worker processes, or commands on several machines sharing ``--storage URL``,
-work on one study. At the end (or at once with ``--trials 0``) it prints the Pareto front, the
-trial with the lowest p99 on it (k*, eta0*) and the ``cosim run`` line evaluating them, and
-writes chosen.yaml, pareto.png and policy.png into the study's folder.
+work on one study. At the end (or at once with ``--trials 0``) it prints the Pareto front and
+the trial with the lowest training p99 on it (the paper's rule), validates the front, the
+paper's policy and fixed power on held-out episodes (``--validation-episodes`` of
+``--validation-seed``), chooses (k*, eta0*) from that validation, prints the ``cosim run``
+line evaluating them, and writes chosen.yaml, validation.csv, pareto.png and policy.png into
+the study's folder.
 """
 
 from __future__ import annotations
@@ -30,6 +33,8 @@ from cosim.commands.common import (
 )
 from cosim.engine import DEFAULT_BATCH
 from cosim.tuning import paper_training, training_seed
+from cosim.tuning.objectives import DEFAULT_OBJECTIVES, OBJECTIVE_SETS
+from cosim.tuning.validation import DEFAULT_EPISODES as VALIDATION_EPISODES
 
 if TYPE_CHECKING:  # optuna and matplotlib load only when `cosim tune` runs
     import optuna
@@ -80,6 +85,19 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--heartbeat", type=positive_int, default=10, metavar="SECONDS",
                    help="trial heartbeat; a silent trial is stale after 3 of them (default 10)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.add_argument("--objectives", choices=list(OBJECTIVE_SETS), default=DEFAULT_OBJECTIVES,
+                   help="the two minimised objectives (default paper: f1 = mean, f2 = max of "
+                   "the per-plant mean LQR costs; fallen-then-cost: fallen share, mean cost of "
+                   "the plants that did not fall; log-cost: mean, max of log10 of the costs); "
+                   "part of the study's identity")
+    p.add_argument("--validation-episodes", type=nonnegative_int,
+                   default=VALIDATION_EPISODES,
+                   help="held-out episodes on which the Pareto front, the paper's policy and "
+                   f"fixed power are compared and the policy is chosen (default "
+                   f"{VALIDATION_EPISODES}; 0: no validation, training's choice stands)")
+    p.add_argument("--validation-seed", type=int,
+                   help="seed of the validation episodes (default: the scenario's seed + 2; "
+                   "must differ from the training and the evaluation seed)")
     p.set_defaults(func=main)
 
 
@@ -120,8 +138,25 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
                       eta0_range=eta0_range, startup_trials=args.startup_trials,
                       ei_candidates=args.ei_candidates, storage_url=url, study_name=name,
                       sampler_seed=args.sampler_seed, batch_size=args.batch,
-                      heartbeat_s=args.heartbeat)
+                      heartbeat_s=args.heartbeat, objectives=args.objectives)
     return setup, folder
+
+
+def validation_seed_from_args(args: argparse.Namespace, setup: TuneSetup) -> int:
+    """The validated ``--validation-seed`` (default: the scenario's seed + 2)."""
+    from cosim.tuning.validation import (
+        ValidationError,
+        check_validation_seed,
+        default_validation_seed,
+    )
+
+    sc = setup.scenario
+    if args.validation_seed is None:
+        return default_validation_seed(sc, setup.train_seed)
+    try:
+        return check_validation_seed(args.validation_seed, sc, setup.train_seed)
+    except ValidationError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def _worker_entry(setup: TuneSetup, index: int) -> None:
@@ -207,6 +242,7 @@ def main(args: argparse.Namespace) -> int:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     setup, folder = setup_from_args(args)
+    args.validation_seed = validation_seed_from_args(args, setup)
     if not args.storage and args.trials == 0 and not (folder / "study.db").exists():
         raise UsageError(f"no study {setup.study_name!r} in {folder}; run with --trials N first")
     rc = 0
@@ -228,35 +264,19 @@ def main(args: argparse.Namespace) -> int:
 
 def report(setup: TuneSetup, study: optuna.Study, folder: Path,
            args: argparse.Namespace) -> None:
-    """Print the Pareto front, k*, eta0* and the ``cosim run`` line; write the files."""
-    from cosim.tuning.report import (
-        format_front,
-        pareto_front,
-        run_command,
-        select_lowest_p99,
-        write_report,
-    )
+    """Print the Pareto front, the validation table, k*, eta0* and the ``cosim run`` line;
+    write the files (:func:`cosim.tuning.report.report_study`)."""
+    from cosim.tuning.objectives import objective_set
+    from cosim.tuning.report import report_study
     from cosim.tuning.study import count_trials
 
     sc = setup.scenario
     done, running = count_trials(study)
     print(f"study {study.study_name} ({setup.storage_url}): {done} complete trials "
           f"(requested {setup.trials or done}{f', {running} running' if running else ''})")
-    print(f"f1 = mean, f2 = max of the per-plant mean LQR costs over {setup.episodes} training "
-          f"episodes x {sc.horizon_steps} steps, N = {sc.deployment.subnetworks}, "
-          f"training seed {setup.train_seed}")
-    front = pareto_front(study)
-    if not front:
-        print("no complete trials yet: nothing to choose from")
-        return
-    chosen = select_lowest_p99(front)
-    paper = paper_training()["trained_cica"]
-    k, eta0 = float(chosen.params["k"]), float(chosen.params["eta0"])
-    print(f"\nPareto front ({len(front)} trials; * = lowest p99, the paper's rule):")
-    print(format_front(front, chosen))
-    print(f"\nk* = {k:.6g}, eta0* = {eta0:.6g}   (trial {chosen.number}, training p99 "
-          f"{chosen.user_attrs['p99']:.4g}; paper: k* = {paper['k']}, eta0* = {paper['eta0']})")
-    command = run_command(args.scenario, args.overrides, setup.scheme, k, eta0)
-    print(f"evaluate with:\n  {command}")
-    paths = write_report(folder, study, setup, front, chosen, command, paper)
-    print(f"\nsaved {', '.join(str(p) for p in paths)}")
+    print(f"objectives {setup.objectives}: {objective_set(setup.objectives).description}; "
+          f"over {setup.episodes} training episodes x {sc.horizon_steps} steps, "
+          f"N = {sc.deployment.subnetworks}, training seed {setup.train_seed}")
+    report_study(setup, study, folder, args.scenario, args.overrides,
+                 paper_training()["trained_cica"], args.validation_episodes,
+                 args.validation_seed, jobs=args.jobs)

@@ -1,8 +1,16 @@
 """What a tuning study yields: its Pareto front, the chosen (k*, eta0*) and the files about it.
 
-Selection rule (paper Sec. III-B, last paragraph of "Proposed Solution"): of the non-dominated
-trials (the Pareto front of f1, f2), take the one with the lowest 99th percentile of the
-per-plant mean LQR cost; ties go to the earlier trial.
+Training's rule (paper Sec. III-B, last paragraph of "Proposed Solution"): of the
+non-dominated trials (the Pareto front of f1, f2), take the one with the lowest 99th percentile
+of the per-plant mean LQR cost; ties go to the earlier trial (:func:`select_lowest_p99`). It is
+reported as the study's *training choice*. The policy the study *chooses* comes from held-out
+validation (:mod:`cosim.tuning.validation`): the front and the paper's policy on episodes of a
+seed used neither for training nor for evaluation; with ``--validation-episodes 0`` the
+training choice stands (and the report says so).
+
+Paths: ``chosen.yaml`` and the printed ``cosim run`` line hold no absolute path of the
+machine; every path in them is relative to the directory ``cosim tune`` ran in (the
+repository root in the README's commands), see :func:`portable_path`.
 
 The learned policy is drawn as the paper's Fig. 2 draws it: the CICA power (paper eq. (10),
 nu = Pmax) in dBm against eta, beside the paper's learned curve k = 0.12, eta0 = 56 (the
@@ -15,6 +23,7 @@ import math
 import os
 import shlex
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +35,46 @@ from matplotlib.figure import Figure
 from optuna.trial import FrozenTrial, TrialState
 from scipy.special import log_expit
 
+from cosim.tuning.objectives import Saturation, objective_set, saturation
 from cosim.tuning.study import TuneSetup, TuningError
+from cosim.tuning.validation import (
+    SELECTION_RULE,
+    Candidate,
+    Evaluator,
+    ValidationRow,
+    format_table,
+    make_candidates,
+    select_on_validation,
+    table_csv,
+    validate,
+)
+
+PATHS_NOTE = "relative to the directory cosim tune ran in"
+
+
+def portable_path(path: str | os.PathLike[str], base: str | os.PathLike[str] | None = None) -> str:
+    """``path`` as it can be written into a result: a relative path stays as it is, an
+    absolute one becomes relative to ``base`` (default: the current directory)."""
+    p = os.fspath(path)
+    if not os.path.isabs(p):
+        return p
+    return os.path.relpath(p, os.fspath(base) if base is not None else os.getcwd())
+
+
+def portable_url(url: str, base: str | os.PathLike[str] | None = None) -> str:
+    """A storage URL without machine specifics: an SQLite file path relative to ``base``
+    (:func:`portable_path`), a password of any other URL hidden."""
+    if url.startswith("sqlite:///"):
+        path = url[len("sqlite:///"):]
+        if path and not path.startswith(":memory:"):
+            return "sqlite:///" + portable_path(path, base)
+        return url
+    try:
+        from sqlalchemy.engine import make_url
+
+        return make_url(url).render_as_string(hide_password=True)
+    except Exception:  # not a URL sqlalchemy parses: nothing to hide in it
+        return url
 
 
 def pareto_front(study: optuna.Study) -> list[FrozenTrial]:
@@ -71,18 +119,20 @@ def policy_dbm(eta: np.ndarray, k: float, eta0: float, p_max_dbm: float) -> np.n
 
 def _row(t: FrozenTrial) -> dict[str, Any]:
     return {"trial": t.number, "k": t.params["k"], "eta0": t.params["eta0"],
-            "f1_mean": t.values[0], "f2_max": t.values[1], "p99": t.user_attrs["p99"]}
+            "f1": t.values[0], "f2": t.values[1], "p99": t.user_attrs["p99"],
+            "fallen": t.user_attrs.get("fallen")}
 
 
 def format_front(front: Sequence[FrozenTrial], chosen: FrozenTrial) -> str:
-    """The Pareto front as a text table; ``*`` marks the chosen trial."""
-    lines = [f"  {'trial':>5}  {'k':>10}  {'eta0':>9}  {'f1 (mean)':>11}  {'f2 (max)':>11}"
-             f"  {'p99':>11}"]
+    """The Pareto front as a text table; ``*`` marks ``chosen`` (training's rule)."""
+    lines = [f"  {'trial':>5}  {'k':>10}  {'eta0':>9}  {'f1':>11}  {'f2':>11}"
+             f"  {'p99':>11}  {'fallen':>7}"]
     for t in front:
         r = _row(t)
         mark = "*" if t.number == chosen.number else " "
+        fallen = "" if r["fallen"] is None else f"{r['fallen']:.2%}"
         lines.append(f"{mark} {r['trial']:>5}  {r['k']:>10.5f}  {r['eta0']:>9.3f}  "
-                     f"{r['f1_mean']:>11.4g}  {r['f2_max']:>11.4g}  {r['p99']:>11.4g}")
+                     f"{r['f1']:>11.4g}  {r['f2']:>11.4g}  {r['p99']:>11.4g}  {fallen:>7}")
     return "\n".join(lines)
 
 
@@ -100,8 +150,11 @@ def _save(fig: Figure, path: Path) -> None:
 
 
 def plot_front(study: optuna.Study, front: Sequence[FrozenTrial], chosen: FrozenTrial,
-               path: Path) -> None:
-    """All complete trials in the (f1, f2) plane (log axes), the front, the chosen trial."""
+               path: Path, objectives: str = "paper",
+               validated: FrozenTrial | None = None) -> None:
+    """All complete trials in the (f1, f2) plane, the front, training's choice ``chosen``
+    and, when it is a trial, the validation's choice ``validated``."""
+    obj = objective_set(objectives)
     done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     fig = Figure(figsize=(6.4, 4.6))
     ax = fig.add_subplot()
@@ -110,13 +163,17 @@ def plot_front(study: optuna.Study, front: Sequence[FrozenTrial], chosen: Frozen
     ax.plot([t.values[0] for t in front], [t.values[1] for t in front], "o-", c="tab:blue",
             ms=5, label=f"Pareto front ({len(front)})")
     ax.plot([chosen.values[0]], [chosen.values[1]], "*", c="tab:red", ms=16,
-            label=f"chosen: trial {chosen.number}, k={chosen.params['k']:.3g}, "
+            label=f"training's choice: trial {chosen.number}, k={chosen.params['k']:.3g}, "
                   f"eta0={chosen.params['eta0']:.3g}")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("f1: mean of per-plant mean LQR cost")
-    ax.set_ylabel("f2: max of per-plant mean LQR cost")
-    ax.set_title(f"study {study.study_name}: Pareto front")
+    if validated is not None:
+        ax.plot([validated.values[0]], [validated.values[1]], "D", mfc="none", c="tab:green",
+                ms=12, mew=2, label=f"validation's choice: trial {validated.number}")
+    if obj.log_axes:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    ax.set_xlabel(obj.f1_label)
+    ax.set_ylabel(obj.f2_label)
+    ax.set_title(f"study {study.study_name}: Pareto front ({obj.name} objectives)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -145,39 +202,174 @@ def plot_policy(k: float, eta0: float, paper_k: float, paper_eta0: float, p_max_
     _save(fig, path)
 
 
-def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, front: list[FrozenTrial],
-                 chosen: FrozenTrial, command: str, paper: dict[str, Any]) -> list[Path]:
-    """Write ``chosen.yaml``, ``pareto.png`` and ``policy.png`` into ``folder`` (each file
-    written whole, then renamed into place); returns their paths."""
+@dataclass
+class StudyReport:
+    """What the report of a study found: its front, training's choice (the paper's rule),
+    the validation table and the choice made from it, and the policy finally chosen."""
+
+    front: list[FrozenTrial]
+    training_choice: FrozenTrial
+    rows: list[ValidationRow]
+    validated: ValidationRow | None
+    k: float
+    eta0: float
+    trial: int | None
+    policy: str
+    saturation: Saturation
+    command: str
+    warnings: list[str] = field(default_factory=list)
+
+
+def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
+                 overrides: Sequence[str], paper: dict[str, Any], validation_episodes: int,
+                 validation_seed: int, evaluate: Evaluator | None = None,
+                 jobs: int = 1) -> StudyReport | None:
+    """Choose the study's policy: the front, training's choice, validation of the front and
+    the paper's policy on ``validation_episodes`` episodes of ``validation_seed`` (none with
+    0: training's choice stands) and the saturation count. ``None`` without complete trials.
+    ``evaluate`` replaces the validation simulation (see :func:`validate`)."""
+    front = pareto_front(study)
+    if not front:
+        return None
+    sc = setup.scenario
+    trained = select_lowest_p99(front)
+    done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    sat = saturation([t.user_attrs for t in done], sc.metrics.diverged_cost)
+    warnings = [m for m in [sat.message()] if m]
+    rows: list[ValidationRow] = []
+    picked: ValidationRow | None = None
+    if validation_episodes > 0:
+        cands = make_candidates(sc, setup.scheme,
+                                [(t.number, t.params["k"], t.params["eta0"]) for t in front],
+                                (paper["k"], paper["eta0"]))
+        rows = validate(sc, cands, validation_episodes, validation_seed, evaluate=evaluate,
+                        batch_size=setup.batch_size, jobs=jobs)
+        picked = select_on_validation(rows)
+        c: Candidate = picked.candidate
+        assert c.k is not None and c.eta0 is not None  # every selectable candidate is CICA
+        k, eta0, trial, policy = c.k, c.eta0, c.trial, c.label
+        if picked.p99 > sc.metrics.diverged_cost:
+            warnings.append(f"the chosen policy's validation p99 ({picked.p99:.4g}) is above "
+                            f"diverged_cost = {sc.metrics.diverged_cost:g}: more than 1 % of "
+                            "its plants fall on the validation episodes")
+    else:
+        k, eta0 = float(trained.params["k"]), float(trained.params["eta0"])
+        trial, policy = trained.number, f"trial {trained.number}"
+        warnings.append("no validation (--validation-episodes 0): the policy is training's "
+                        "choice, ranked on the training episodes only")
+    command = run_command(portable_path(scenario_path), overrides, setup.scheme, k, eta0)
+    return StudyReport(front, trained, rows, picked, k, eta0, trial, policy, sat, command,
+                       warnings)
+
+
+def print_report(setup: TuneSetup, study: optuna.Study, rep: StudyReport,
+                 paper: dict[str, Any], validation_episodes: int,
+                 validation_seed: int) -> None:
+    """Print the front, training's choice, the validation table, the chosen policy, the
+    warnings and the ``cosim run`` line."""
+    obj = objective_set(setup.objectives)
+    print(f"\nPareto front ({len(rep.front)} trials; f1, f2: {obj.name} objectives; "
+          "* = lowest training p99, the paper's rule):")
+    print(format_front(rep.front, rep.training_choice))
+    t = rep.training_choice
+    print(f"training's choice: trial {t.number}, k = {t.params['k']:.6g}, "
+          f"eta0 = {t.params['eta0']:.6g} (training p99 {t.user_attrs['p99']:.4g})")
+    if rep.rows:
+        print(f"\nvalidation: {validation_episodes} episodes of seed {validation_seed} "
+              f"(training seed {setup.train_seed}, evaluation seed {setup.scenario.seed}); "
+              f"* = chosen ({SELECTION_RULE}):")
+        print(format_table(rep.rows, rep.validated))
+    print(f"\nk* = {rep.k:.6g}, eta0* = {rep.eta0:.6g}   ({rep.policy}"
+          f"{', from validation' if rep.rows else ''}; paper: k* = {paper['k']}, "
+          f"eta0* = {paper['eta0']})")
+    for w in rep.warnings:
+        print(f"WARNING: {w}")
+    print(f"evaluate with:\n  {rep.command}")
+
+
+def _trial_by_number(front: Sequence[FrozenTrial], number: int | None) -> FrozenTrial | None:
+    return next((t for t in front if t.number == number), None)
+
+
+def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: StudyReport,
+                 paper: dict[str, Any], validation_episodes: int,
+                 validation_seed: int) -> list[Path]:
+    """Write ``chosen.yaml``, ``validation.csv`` (when validated), ``pareto.png`` and
+    ``policy.png`` into ``folder`` (each written whole, then renamed into place); returns
+    their paths. No absolute path goes into the files (:func:`portable_url`)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     sc = setup.scenario
-    data = {
+    obj = objective_set(setup.objectives)
+    chosen_trial = _trial_by_number(rep.front, rep.trial)
+    t = rep.training_choice
+    data: dict[str, Any] = {
         "study": study.study_name,
-        "storage": setup.storage_url,
+        "storage": portable_url(setup.storage_url),
+        "paths": PATHS_NOTE,
         "scheme": setup.scheme,
-        "trial": chosen.number,
-        "k": float(chosen.params["k"]),
-        "eta0": float(chosen.params["eta0"]),
-        "p99_training": float(chosen.user_attrs["p99"]),
-        "f1_mean": float(chosen.values[0]),
-        "f2_max": float(chosen.values[1]),
+        "objectives": obj.name,
+        "objectives_description": obj.description,
+        "policy": rep.policy,
+        "trial": rep.trial,
+        "k": rep.k,
+        "eta0": rep.eta0,
+        "selection": SELECTION_RULE if rep.rows else "lowest training p99 on the Pareto front "
+                     "(the paper's rule; not validated)",
+        "validation": None,
+        "training_choice": {"rule": "lowest training p99 on the Pareto front (the paper's)",
+                            "trial": t.number, "k": float(t.params["k"]),
+                            "eta0": float(t.params["eta0"]),
+                            "p99_training": float(t.user_attrs["p99"])},
+        "p99_training": None if chosen_trial is None else float(chosen_trial.user_attrs["p99"]),
+        "f1": None if chosen_trial is None else float(chosen_trial.values[0]),
+        "f2": None if chosen_trial is None else float(chosen_trial.values[1]),
         "complete_trials": len(done),
-        "selection": "lowest p99 on the Pareto front of (f1 mean, f2 max)",
-        "training": {"scenario": sc.source, "subnetworks": sc.deployment.subnetworks,
+        "saturation": rep.saturation.to_dict(),
+        "warnings": list(rep.warnings),
+        "training": {"scenario": portable_path(sc.source),
+                     "subnetworks": sc.deployment.subnetworks,
                      "horizon_steps": sc.horizon_steps, "episodes": setup.episodes,
                      "seed": setup.train_seed, "k_range": list(setup.k_range),
                      "eta0_range": list(setup.eta0_range),
                      "startup_trials": setup.startup_trials,
                      "ei_candidates": setup.ei_candidates},
         "paper": {"k": paper["k"], "eta0": paper["eta0"]},
-        "cosim_run": command,
-        "pareto_front": [_row(t) for t in front],
+        "cosim_run": rep.command,
+        "pareto_front": [_row(tr) for tr in rep.front],
     }
-    paths = [folder / "chosen.yaml", folder / "pareto.png", folder / "policy.png"]
+    paths = [folder / "chosen.yaml"]
+    if rep.rows:
+        data["validation"] = {
+            "seed": validation_seed, "episodes": validation_episodes,
+            "table": "validation.csv",
+            "chosen": rep.validated.to_dict() if rep.validated else None,
+            "rows": [r.to_dict() for r in rep.rows],
+        }
+        paths.append(folder / "validation.csv")
+        _atomic_write_bytes(paths[-1], table_csv(rep.rows, rep.validated).encode())
     _atomic_write_bytes(paths[0], yaml.safe_dump(data, sort_keys=False).encode())
-    plot_front(study, front, chosen, paths[1])
-    plot_policy(data["k"], data["eta0"], float(paper["k"]), float(paper["eta0"]),
-                sc.radio.p_max_dbm, max(100.0, setup.eta0_range[1]), paths[2])
+    paths += [folder / "pareto.png", folder / "policy.png"]
+    plot_front(study, rep.front, t, paths[-2], setup.objectives,
+               chosen_trial if chosen_trial is not None and chosen_trial.number != t.number
+               else None)
+    plot_policy(rep.k, rep.eta0, float(paper["k"]), float(paper["eta0"]),
+                sc.radio.p_max_dbm, max(100.0, setup.eta0_range[1]), paths[-1])
     return paths
+
+
+def report_study(setup: TuneSetup, study: optuna.Study, folder: Path, scenario_path: str,
+                 overrides: Sequence[str], paper: dict[str, Any], validation_episodes: int,
+                 validation_seed: int, jobs: int = 1,
+                 evaluate: Evaluator | None = None) -> StudyReport | None:
+    """Build, print and write the report of a study (see :func:`build_report`)."""
+    rep = build_report(setup, study, scenario_path, overrides, paper, validation_episodes,
+                       validation_seed, evaluate=evaluate, jobs=jobs)
+    if rep is None:
+        print("no complete trials yet: nothing to choose from")
+        return None
+    print_report(setup, study, rep, paper, validation_episodes, validation_seed)
+    paths = write_report(folder, study, setup, rep, paper, validation_episodes, validation_seed)
+    print(f"\nsaved {', '.join(str(p) for p in paths)}")
+    return rep

@@ -10,8 +10,10 @@ trial's training episodes with CICA and returns (paper Sec. III-B, the equation 
     f1 = mean of the per-plant mean LQR costs  eta_bar_n = (1/J) sum_t eta_n(t),
     f2 = max of them,
 
-pooled over all plants of all training episodes; the 99th percentile of the same values is
-recorded as the trial's user attribute ``p99`` (the paper's selection criterion).
+pooled over all plants of all training episodes (the default ``objectives="paper"``; the
+other choices are in :mod:`cosim.tuning.objectives`); the 99th percentile of the same values
+is recorded as the trial's user attribute ``p99`` (the paper's selection criterion) and the
+share of plants that fell (mean LQR cost above ``metrics.diverged_cost``) as ``fallen``.
 
 Training deployments: every trial simulates episodes 0 .. E-1 of the *training seed*, the same
 episodes for every trial (common random numbers make trials comparable). The training seed
@@ -53,6 +55,12 @@ from cosim.engine import DEFAULT_BATCH, simulate
 from cosim.rng import Stream, generator
 from cosim.scenario import Scenario
 from cosim.tuning import paper_training, training_seed  # noqa: F401 - re-exported
+from cosim.tuning.objectives import (
+    DEFAULT_OBJECTIVES,
+    OBJECTIVES_ATTR,
+    fallen_share,
+    objective_values,
+)
 
 RDB_DIALECTS = ("sqlite", "postgresql", "mysql", "mariadb", "oracle", "mssql")
 """URL schemes (before an optional ``+driver``) that Optuna's RDBStorage accepts."""
@@ -89,10 +97,14 @@ class TuneSetup:
     sampler_seed: int | None = None
     batch_size: int = DEFAULT_BATCH
     heartbeat_s: int = 10
+    objectives: str = DEFAULT_OBJECTIVES
 
     def identity(self) -> dict[str, Any]:
         """What makes two studies comparable: the scenario (less the tuned k, eta0 and the
-        evaluation episode count and seed), the training episodes, seed and search ranges."""
+        evaluation episode count and seed), the training episodes, seed and search ranges.
+        The objectives are part of a study's identity too, but kept in their own user
+        attribute (:data:`~cosim.tuning.objectives.OBJECTIVES_ATTR`), so that the identity
+        and SHA-256 of studies made before ``--objectives`` existed stay what they were."""
         sc = self.scenario.to_dict()
         for key in ("episodes", "seed"):
             sc.pop(key)
@@ -116,12 +128,14 @@ class TuneSetup:
 
 @dataclass(frozen=True)
 class TrialOutcome:
-    """The two objectives of one (k, eta0), the p99 beside them, and the time it took."""
+    """The two objectives of one (k, eta0), the p99 and fallen share beside them, and the
+    time it took."""
 
     f1: float
     f2: float
     p99: float
     seconds: float
+    fallen: float = float("nan")
 
 
 def check_storage_url(url: str) -> str:
@@ -189,9 +203,18 @@ def open_study(setup: TuneSetup, storage: RDBStorage | None = None, create: bool
                           "two-objective study")
     sha = setup.identity_sha()
     stored = study.user_attrs.get(SETUP_SHA_ATTR)
+    # A study made before --objectives existed (no attribute) was made with the paper's.
+    made_with = study.user_attrs.get(OBJECTIVES_ATTR,
+                                     None if stored is None else DEFAULT_OBJECTIVES)
+    if made_with is not None and made_with != setup.objectives:
+        raise TuningError(f"study {setup.study_name!r} in {setup.storage_url} was made with "
+                          f"--objectives {made_with}, not {setup.objectives}; give --study NAME "
+                          "for a new one")
     if stored is None and create:
         study.set_user_attr(SETUP_ATTR, setup.identity())
         study.set_user_attr(SETUP_SHA_ATTR, sha)
+    if made_with is None and create:
+        study.set_user_attr(OBJECTIVES_ATTR, setup.objectives)
     elif stored != sha and not same_setup(study.user_attrs.get(SETUP_ATTR), setup.identity()):
         raise TuningError(f"study {setup.study_name!r} in {setup.storage_url} was made for a "
                           "different scenario or training setup; give --study NAME for a new one")
@@ -236,15 +259,19 @@ def check_placeable(setup: TuneSetup) -> None:
 
 
 def evaluate_policy(scenario: Scenario, scheme: str, k: float, eta0: float, episodes: int,
-                    seed: int, batch_size: int = DEFAULT_BATCH) -> TrialOutcome:
-    """Simulate CICA with (k, eta0) on episodes 0 .. episodes-1 of ``seed``: f1, f2, p99."""
+                    seed: int, batch_size: int = DEFAULT_BATCH,
+                    objectives: str = DEFAULT_OBJECTIVES) -> TrialOutcome:
+    """Simulate CICA with (k, eta0) on episodes 0 .. episodes-1 of ``seed``: the objectives
+    f1, f2 of ``objectives`` (:mod:`cosim.tuning.objectives`), the p99 and the fallen share."""
     spec = scenario.scheme(scheme)
     spec = replace(spec, params={**spec.params, "k": float(k), "eta0": float(eta0)})
     start = perf_counter()
     res = simulate(scenario, spec, episodes=episodes, seed=seed, batch_size=batch_size)
     m = res.mean_lqr.ravel()
-    return TrialOutcome(f1=float(np.mean(m)), f2=float(np.max(m)),
-                        p99=float(np.percentile(m, 99)), seconds=perf_counter() - start)
+    diverged = scenario.metrics.diverged_cost
+    f1, f2 = objective_values(objectives, m, diverged)
+    return TrialOutcome(f1=f1, f2=f2, p99=float(np.percentile(m, 99)),
+                        seconds=perf_counter() - start, fallen=fallen_share(m, diverged))
 
 
 def count_trials(study: optuna.Study) -> tuple[int, int]:
@@ -259,7 +286,8 @@ def _ahead(trials: list[FrozenTrial], number: int) -> int:
 
 
 class Objective:
-    """Optuna objective of one worker: one (k, eta0) -> (f1, f2); p99 as a user attribute."""
+    """Optuna objective of one worker: one (k, eta0) -> (f1, f2) of the setup's objectives;
+    p99 and fallen share as user attributes."""
 
     def __init__(self, setup: TuneSetup) -> None:
         self.setup = setup
@@ -277,8 +305,9 @@ class Objective:
         # K = (0, 1) is open: CICA needs k > 0, so a draw of exactly 0 uses the next float.
         k_used = k if k > 0 else math.ulp(0.0)
         out = evaluate_policy(s.scenario, s.scheme, k_used, eta0, s.episodes, s.train_seed,
-                              s.batch_size)
+                              s.batch_size, s.objectives)
         trial.set_user_attr("p99", out.p99)
+        trial.set_user_attr("fallen", out.fallen)
         trial.set_user_attr("seconds", out.seconds)
         trial.set_user_attr("worker", self.worker)
         if not (math.isfinite(out.f1) and math.isfinite(out.f2)):

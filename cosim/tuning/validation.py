@@ -1,0 +1,207 @@
+"""Held-out validation of a study's candidates, and the choice of the policy from it.
+
+Training ranks policies on the training episodes (the training seed); a study whose
+objectives saturate ranks them by noise there. So after the search, every study evaluates
+
+- the candidates: the Pareto front of the study (each (k, eta0) of it) and the paper's learned
+  policy (k = 0.12, eta0 = 56; a point of the search space, the one a study starts from), and
+- a reference that is never chosen: fixed power (the scenario's ``fixed`` scheme, or Pmax),
+
+on ``--validation-episodes`` episodes (default :data:`DEFAULT_EPISODES`) of the *validation
+seed*, which is neither the training seed nor the scenario's evaluation seed (default: the
+scenario's seed + 2, see :func:`default_validation_seed`). Each row reports the p99, median and
+mean of the per-plant mean LQR costs, the fallen share (plants whose mean LQR cost exceeds
+``metrics.diverged_cost``) and the failure rate (paper Sec. IV-C), all from
+:meth:`~cosim.results.SimulationResult.summary`.
+
+The rule (:data:`SELECTION_RULE`): of the candidates, the one with the lowest validation fallen
+share; ties go to the lowest validation p99, then the lowest validation median, then to the
+earlier candidate (the front in the order of its f1, then the paper's policy). The chosen policy and the report come from this
+table, not from training.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from cosim.engine import DEFAULT_BATCH, simulate
+from cosim.scenario import Scenario, SchemeSpec
+
+DEFAULT_EPISODES = 60
+"""Validation episodes per candidate (60 x N = 30 = 1800 plants: a fallen share resolves to
+0.06 %)."""
+
+SEED_OFFSET = 2
+"""Default validation seed = the scenario's (evaluation) seed + 2 (training: + 1)."""
+
+SELECTION_RULE = ("lowest validation fallen share among the Pareto front and the paper's "
+                  "policy; ties: lowest validation p99, then lowest validation median, then "
+                  "the earlier candidate")
+
+FRONT, PAPER, FIXED = "front", "paper", "fixed"
+
+
+class ValidationError(ValueError):
+    """A validation request that cannot be served (a seed that is not held out, ...)."""
+
+
+def default_validation_seed(scenario: Scenario, train_seed: int) -> int:
+    """The scenario's seed + 2, or the next seed above it that is not the training seed."""
+    seed = scenario.seed + SEED_OFFSET
+    while seed in (scenario.seed, train_seed):
+        seed += 1
+    return seed
+
+
+def check_validation_seed(seed: int, scenario: Scenario, train_seed: int) -> int:
+    """``seed`` if it is held out (>= 0, neither the evaluation nor the training seed)."""
+    if seed < 0:
+        raise ValidationError(f"--validation-seed: must be >= 0, not {seed}")
+    if seed == scenario.seed:
+        raise ValidationError(f"--validation-seed: {seed} is the scenario's evaluation seed; "
+                              "validation must use other episodes")
+    if seed == train_seed:
+        raise ValidationError(f"--validation-seed: {seed} is the training seed; validation "
+                              "must use other episodes")
+    return seed
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One policy of the validation table. ``kind`` is :data:`FRONT` (a trial of the Pareto
+    front), :data:`PAPER` (the paper's k, eta0) or :data:`FIXED` (reference, never chosen)."""
+
+    label: str
+    kind: str
+    spec: SchemeSpec
+    trial: int | None = None
+    k: float | None = None
+    eta0: float | None = None
+
+    @property
+    def selectable(self) -> bool:
+        return self.kind != FIXED
+
+
+def _cica(scenario: Scenario, scheme: str, k: float, eta0: float) -> SchemeSpec:
+    spec = scenario.scheme(scheme)
+    k_used = k if k > 0 else math.ulp(0.0)  # K = (0, 1) is open, as in training
+    return SchemeSpec(spec.name, spec.kind, {**spec.params, "k": float(k_used),
+                                             "eta0": float(eta0)})
+
+
+def fixed_reference(scenario: Scenario) -> SchemeSpec:
+    """The scenario's ``fixed`` scheme if it has one of kind fixed, else fixed power at Pmax."""
+    for s in scenario.schemes:
+        if s.name == "fixed" and s.kind == "fixed":
+            return s
+    return SchemeSpec("fixed", "fixed", {"power_mw": 10 ** (scenario.radio.p_max_dbm / 10)})
+
+
+def make_candidates(scenario: Scenario, scheme: str,
+                    front: Sequence[tuple[int, float, float]],
+                    paper: tuple[float, float]) -> list[Candidate]:
+    """The validation candidates: ``front`` as (trial number, k, eta0) in its order, then the
+    paper's (k, eta0), then the fixed-power reference."""
+    out = [Candidate(f"trial {n}", FRONT, _cica(scenario, scheme, k, eta0), n, float(k),
+                     float(eta0)) for n, k, eta0 in front]
+    pk, pe = float(paper[0]), float(paper[1])
+    out.append(Candidate(f"paper ({pk:g}, {pe:g})", PAPER, _cica(scenario, scheme, pk, pe),
+                         None, pk, pe))
+    fixed = fixed_reference(scenario)
+    mw = fixed.params.get("power_mw", 1.0)
+    out.append(Candidate(f"fixed {mw:g} mW", FIXED, fixed))
+    return out
+
+
+@dataclass(frozen=True)
+class ValidationRow:
+    """One candidate's numbers on the validation episodes."""
+
+    candidate: Candidate
+    episodes: int
+    seed: int
+    p99: float
+    median: float
+    mean: float
+    fallen: float
+    failure_rate: float
+
+    def to_dict(self) -> dict[str, Any]:
+        c = self.candidate
+        return {"policy": c.label, "kind": c.kind, "trial": c.trial, "k": c.k,
+                "eta0": c.eta0, "episodes": self.episodes, "seed": self.seed,
+                "p99": self.p99, "median": self.median, "mean": self.mean,
+                "fallen_share": self.fallen, "failure_rate": self.failure_rate}
+
+
+Evaluator = Callable[[Scenario, Candidate, int, int], ValidationRow]
+"""(scenario, candidate, episodes, seed) -> its :class:`ValidationRow`."""
+
+
+def simulate_candidate(scenario: Scenario, candidate: Candidate, episodes: int, seed: int,
+                       batch_size: int = DEFAULT_BATCH, jobs: int = 1) -> ValidationRow:
+    """Simulate ``candidate`` on episodes 0 .. episodes-1 of ``seed`` and summarise it."""
+    res = simulate(scenario, candidate.spec, episodes=episodes, seed=seed,
+                   batch_size=batch_size, jobs=jobs)
+    s = res.summary()
+    return ValidationRow(candidate, episodes, seed, p99=s["p99_mean_lqr"],
+                         median=s["median_mean_lqr"], mean=s["mean_mean_lqr"],
+                         fallen=s["diverged_share"], failure_rate=s["failure_rate"])
+
+
+def validate(scenario: Scenario, candidates: Sequence[Candidate], episodes: int, seed: int,
+             evaluate: Evaluator | None = None, batch_size: int = DEFAULT_BATCH,
+             jobs: int = 1) -> list[ValidationRow]:
+    """Every candidate on the same validation episodes (common random numbers), in order.
+    ``evaluate`` replaces the simulation (tests feed their own numbers)."""
+    if episodes < 1:
+        raise ValidationError(f"--validation-episodes: must be >= 1, not {episodes}")
+    if evaluate is None:
+        def evaluate(sc: Scenario, c: Candidate, e: int, s: int) -> ValidationRow:
+            return simulate_candidate(sc, c, e, s, batch_size, jobs)
+    return [evaluate(scenario, c, episodes, seed) for c in candidates]
+
+
+def select_on_validation(rows: Sequence[ValidationRow]) -> ValidationRow:
+    """The row chosen by :data:`SELECTION_RULE` (fixed power is never chosen)."""
+    pool = [(r.fallen, r.p99, r.median, i, r) for i, r in enumerate(rows)
+            if r.candidate.selectable]
+    if not pool:
+        raise ValidationError("no candidate to choose from")
+    return min(pool, key=lambda x: x[:4])[4]
+
+
+def format_table(rows: Sequence[ValidationRow], chosen: ValidationRow | None) -> str:
+    """The validation table as text; ``*`` marks the chosen row."""
+    lines = [f"  {'policy':<20} {'k':>9} {'eta0':>9} {'fallen':>8} {'p99':>10} "
+             f"{'median':>10} {'failure':>9}"]
+    for r in rows:
+        c = r.candidate
+        mark = "*" if r is chosen else " "
+        k = "" if c.k is None else f"{c.k:.4g}"
+        e = "" if c.eta0 is None else f"{c.eta0:.4g}"
+        lines.append(f"{mark} {c.label:<20} {k:>9} {e:>9} {r.fallen:>8.2%} {r.p99:>10.4g} "
+                     f"{r.median:>10.4g} {r.failure_rate:>9.3g}")
+    return "\n".join(lines)
+
+
+CSV_FIELDS = ["policy", "kind", "trial", "k", "eta0", "episodes", "seed", "p99", "median",
+              "mean", "fallen_share", "failure_rate", "chosen"]
+
+
+def table_csv(rows: Sequence[ValidationRow], chosen: ValidationRow | None) -> str:
+    """The validation table as CSV text (one row per policy, ``chosen`` 1 or 0)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        d = {k: ("" if v is None else (repr(v) if isinstance(v, float) else v))
+             for k, v in r.to_dict().items()}
+        w.writerow({**d, "chosen": int(r is chosen)})
+    return buf.getvalue()
