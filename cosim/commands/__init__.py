@@ -9,5 +9,6 @@ class UsageError(ValueError):
     """A flag or argument is wrong (printed as one line, exit code 2)."""
 
 
-_NAMES = ["run", "bench", "tune", "view", "plot", "rates"]
-COMMANDS = {name: importlib.import_module(f"cosim.commands.{name}") for name in _NAMES}
+_NAMES = ["run", "bench", "tune", "tune_report", "view", "plot", "rates"]
+COMMANDS = {name.replace("_", "-"): importlib.import_module(f"cosim.commands.{name}")
+            for name in _NAMES}

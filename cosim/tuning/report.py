@@ -218,6 +218,7 @@ class StudyReport:
     saturation: Saturation
     command: str
     warnings: list[str] = field(default_factory=list)
+    overrides: list[str] = field(default_factory=list)
 
 
 def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
@@ -259,7 +260,7 @@ def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
                         "choice, ranked on the training episodes only")
     command = run_command(portable_path(scenario_path), overrides, setup.scheme, k, eta0)
     return StudyReport(front, trained, rows, picked, k, eta0, trial, policy, sat, command,
-                       warnings)
+                       warnings, list(overrides))
 
 
 def print_report(setup: TuneSetup, study: optuna.Study, rep: StudyReport,
@@ -328,7 +329,7 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
         "complete_trials": len(done),
         "saturation": rep.saturation.to_dict(),
         "warnings": list(rep.warnings),
-        "training": {"scenario": portable_path(sc.source),
+        "training": {"scenario": portable_path(sc.source), "overrides": list(rep.overrides),
                      "subnetworks": sc.deployment.subnetworks,
                      "horizon_steps": sc.horizon_steps, "episodes": setup.episodes,
                      "seed": setup.train_seed, "k_range": list(setup.k_range),

@@ -16,8 +16,8 @@ mean of the per-plant mean LQR costs, the fallen share (plants whose mean LQR co
 
 The rule (:data:`SELECTION_RULE`): of the candidates, the one with the lowest validation fallen
 share; ties go to the lowest validation p99, then the lowest validation median, then to the
-earlier candidate (the front in the order of its f1, then the paper's policy). The chosen policy and the report come from this
-table, not from training.
+earlier candidate (the front in the order of its f1, then the paper's policy). The chosen
+policy and the report come from this table, not from training.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 study: n30-coh10
-storage: sqlite:////work/main/runs/tune-n30-coh10/study.db
+storage: sqlite:///runs/tune-n30-coh10/study.db
 scheme: cica
 trial: 52
 k: 0.18198771635273997

@@ -1,5 +1,5 @@
 study: n30
-storage: sqlite:////work/main/runs/tune-n30/study.db
+storage: sqlite:///runs/tune-n30/study.db
 scheme: cica
 trial: 194
 k: 0.60276017938016

@@ -1,0 +1,83 @@
+"""``cosim tune-report``: compare what several tuning studies chose (e.g. one per
+``--objectives``) and how each choice does on validation, from their chosen.yaml files; with
+``--unseen-seed`` also simulate each choice, the paper's policy and fixed power on episodes of
+a seed that no study used (the acceptance measurement of issue 12).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cosim.commands import UsageError
+from cosim.commands.common import positive_int
+
+
+def add_parser(sub, name: str) -> None:
+    p = sub.add_parser(name, help="compare tuning studies' choices on validation",
+                       description=__doc__)
+    p.add_argument("folders", nargs="+", type=Path, metavar="DIR",
+                   help="study folders (cosim tune --out DIR), each with a chosen.yaml")
+    p.add_argument("--unseen-seed", type=int,
+                   help="also simulate every choice, the paper's policy and fixed power on "
+                   "episodes of this seed (must be no study's training or validation seed)")
+    p.add_argument("--unseen-episodes", type=positive_int, default=60,
+                   help="episodes of --unseen-seed (default 60)")
+    p.add_argument("--jobs", type=positive_int, default=1,
+                   help="worker processes for the --unseen-seed simulations (default 1)")
+    p.add_argument("--markdown", action="store_true",
+                   help="print the tables as Markdown (for the README)")
+    p.add_argument("--csv", type=Path, metavar="FILE",
+                   help="also write the comparison (and unseen) table as CSV")
+    p.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    from cosim.tuning.compare import (
+        COLUMNS,
+        UNSEEN_COLUMNS,
+        CompareError,
+        comparability,
+        compare_rows,
+        format_rows,
+        load_choice,
+        rows_csv,
+        unseen_rows,
+        used_seeds,
+    )
+
+    if args.unseen_seed is not None and args.unseen_seed < 0:
+        raise UsageError(f"--unseen-seed: must be >= 0, not {args.unseen_seed}")
+    try:
+        choices = [load_choice(f) for f in args.folders]
+        if args.unseen_seed is not None and args.unseen_seed in used_seeds(choices):
+            raise CompareError(f"--unseen-seed: {args.unseen_seed} is a training or "
+                               "validation seed of one of the studies; give a seed no study "
+                               "used")
+        rows = compare_rows(choices)
+        print("validation (each study's own validation episodes; chosen policy per study, "
+              "then the references):")
+        print(format_rows(rows, COLUMNS, args.markdown))
+        for note in comparability(choices):
+            print(f"NOTE: {note}")
+        for c in choices:
+            for w in c.data.get("warnings", []) or []:
+                print(f"WARNING: {c.name}: {w}")
+        unseen = []
+        if args.unseen_seed is not None:
+            unseen = unseen_rows(choices, args.unseen_seed, args.unseen_episodes,
+                                 jobs=args.jobs)
+            print(f"\nunseen: {args.unseen_episodes} episodes of seed {args.unseen_seed} "
+                  "(no study trained or validated on it):")
+            print(format_rows(unseen, UNSEEN_COLUMNS, args.markdown))
+    except CompareError as exc:
+        raise UsageError(str(exc)) from None
+    if args.csv:
+        text = rows_csv([{**r, "table": "validation"} for r in rows], ["table", *COLUMNS])
+        if unseen:
+            body = rows_csv([{**r, "table": f"unseen seed {args.unseen_seed}"}
+                             for r in unseen], ["table", *COLUMNS])
+            text += body.split("\n", 1)[1]
+        args.csv.write_text(text)
+        print(f"\nsaved {args.csv}")
+    return 0

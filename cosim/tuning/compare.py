@@ -1,0 +1,248 @@
+"""Side by side: what several studies (e.g. one per ``--objectives``) chose, and how it does.
+
+Reads the ``chosen.yaml`` of each study folder (no simulation) and lays out, per study, its
+objectives, the chosen policy, its validation numbers (p99, median, fallen share, failure rate),
+training's choice (the paper's rule) and the saturation warning; the paper's policy and fixed
+power come from the validation tables too. Studies are only comparable on the same validation
+episodes: :func:`comparability` says where their scenario or validation differ.
+
+Optionally (``unseen_seed``) every chosen policy, the paper's and fixed power are simulated
+again on episodes of a seed that no study used (neither a training nor a validation seed): the
+acceptance measurement of issue 12.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import shlex
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from cosim.scenario import Scenario, load_scenario
+from cosim.tuning.validation import (
+    FIXED,
+    PAPER,
+    Candidate,
+    ValidationRow,
+    make_candidates,
+    simulate_candidate,
+)
+
+
+class CompareError(ValueError):
+    """A study folder that cannot be compared (no chosen.yaml, no validation, ...)."""
+
+
+@dataclass(frozen=True)
+class StudyChoice:
+    """One study's chosen.yaml, as read."""
+
+    folder: Path
+    data: dict[str, Any]
+
+    @property
+    def name(self) -> str:
+        return str(self.data.get("study", self.folder.name))
+
+    @property
+    def objectives(self) -> str:
+        return str(self.data.get("objectives", "paper"))  # chosen.yaml from before issue 12
+
+    @property
+    def validation(self) -> dict[str, Any] | None:
+        return self.data.get("validation")
+
+    def reference(self, kind: str) -> dict[str, Any] | None:
+        """The validation row of the paper's policy (``PAPER``) or fixed power (``FIXED``)."""
+        v = self.validation or {}
+        return next((r for r in v.get("rows", []) if r.get("kind") == kind), None)
+
+
+def load_choice(folder: str | Path) -> StudyChoice:
+    """``folder/chosen.yaml``; :class:`CompareError` if it is missing or not a mapping."""
+    path = Path(folder) / "chosen.yaml"
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise CompareError(f"{folder}: no chosen.yaml (run cosim tune --out {folder})") from None
+    except yaml.YAMLError as exc:
+        raise CompareError(f"{path}: not YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(data, dict) or "k" not in data:
+        raise CompareError(f"{path}: not a cosim tune chosen.yaml")
+    return StudyChoice(Path(folder), data)
+
+
+def comparability(choices: Sequence[StudyChoice]) -> list[str]:
+    """Sentences naming what differs between the studies' scenarios or validations (empty
+    when they were validated on the same episodes of the same scenario)."""
+    notes = []
+    for c in choices:
+        if c.validation is None:
+            notes.append(f"{c.name}: not validated (made before validation existed or with "
+                         "--validation-episodes 0); re-run cosim tune --trials 0 on it")
+
+    def key(c: StudyChoice) -> tuple[Any, ...]:
+        t = c.data.get("training", {})
+        v = c.validation or {}
+        return (t.get("scenario"), tuple(study_overrides(c)), t.get("subnetworks"),
+                t.get("horizon_steps"), v.get("seed"), v.get("episodes"))
+
+    if len({key(c) for c in choices}) > 1:
+        notes.append("the studies differ in scenario, overrides or validation seed/episodes: "
+                     "their validation numbers are not on the same episodes")
+    return notes
+
+
+COLUMNS = ["study", "objectives", "policy", "k", "eta0", "fallen_share", "p99", "median",
+           "failure_rate", "training_choice", "saturated"]
+
+
+def compare_rows(choices: Sequence[StudyChoice]) -> list[dict[str, Any]]:
+    """One row per study (its chosen policy on validation), then the paper's policy and fixed
+    power from the first validated study."""
+    rows = []
+    for c in choices:
+        v = (c.validation or {}).get("chosen") or {}
+        t = c.data.get("training_choice") or {}
+        sat = c.data.get("saturation") or {}
+        rows.append({
+            "study": c.name, "objectives": c.objectives, "policy": c.data.get("policy", ""),
+            "k": c.data["k"], "eta0": c.data["eta0"], "fallen_share": v.get("fallen_share"),
+            "p99": v.get("p99"), "median": v.get("median"),
+            "failure_rate": v.get("failure_rate"),
+            "training_choice": (f"trial {t['trial']} ({t['k']:.3g}, {t['eta0']:.3g})"
+                                if t else ""),
+            "saturated": (f"{sat['saturated_trials']}/{sat['complete_trials']}"
+                          f"{' WARNING' if sat.get('warning') else ''}" if sat else ""),
+        })
+    first = next((c for c in choices if c.validation), None)
+    if first is not None:
+        for kind in (PAPER, FIXED):
+            r = first.reference(kind)
+            if r is not None:
+                rows.append({"study": "(reference)", "objectives": "", "policy": r["policy"],
+                             "k": r["k"], "eta0": r["eta0"], "fallen_share": r["fallen_share"],
+                             "p99": r["p99"], "median": r["median"],
+                             "failure_rate": r["failure_rate"], "training_choice": "",
+                             "saturated": ""})
+    return rows
+
+
+def _cell(key: str, v: Any) -> str:
+    if v is None or v == "":
+        return "" if v == "" else "-"
+    if key == "fallen_share":
+        return f"{v:.2%}"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def format_rows(rows: Sequence[dict[str, Any]], columns: Sequence[str] = COLUMNS,
+                markdown: bool = False) -> str:
+    """The rows as an aligned text table, or as a Markdown table (for the README)."""
+    cells = [[_cell(k, r.get(k)) for k in columns] for r in rows]
+    if markdown:
+        out = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+        out += ["| " + " | ".join(c) + " |" for c in cells]
+        return "\n".join(out)
+    widths = [max(len(h), *(len(c[i]) for c in cells)) if cells else len(h)
+              for i, h in enumerate(columns)]
+    out = ["  ".join(h.ljust(w) for h, w in zip(columns, widths, strict=True))]
+    out += ["  ".join(v.ljust(w) for v, w in zip(c, widths, strict=True)) for c in cells]
+    return "\n".join(out)
+
+
+def rows_csv(rows: Sequence[dict[str, Any]], columns: Sequence[str] = COLUMNS) -> str:
+    """The rows as CSV text (floats at full precision)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n",
+                       extrasaction="ignore")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if r.get(k) is None else
+                        repr(r[k]) if isinstance(r.get(k), float) else r[k]) for k in columns})
+    return buf.getvalue()
+
+
+def used_seeds(choices: Sequence[StudyChoice]) -> set[int]:
+    """Every training and validation seed of the studies."""
+    seeds = set()
+    for c in choices:
+        if "seed" in c.data.get("training", {}):
+            seeds.add(int(c.data["training"]["seed"]))
+        if c.validation is not None:
+            seeds.add(int(c.validation["seed"]))
+    return seeds
+
+
+def study_overrides(c: StudyChoice) -> list[str]:
+    """The study's ``--set`` overrides: ``training.overrides``, or, in a chosen.yaml from
+    before it was written, those of its ``cosim_run`` line (less the tuned k and eta0)."""
+    t = c.data.get("training", {})
+    if "overrides" in t:
+        return [str(o) for o in t["overrides"] or []]
+    argv = shlex.split(str(c.data.get("cosim_run", "")))
+    scheme = str(c.data.get("scheme", "cica"))
+    tuned = {f"schemes.{scheme}.k", f"schemes.{scheme}.eta0"}
+    sets = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--set"]
+    return [o for o in sets if o.split("=", 1)[0].strip() not in tuned]
+
+
+def study_scenario(c: StudyChoice) -> Scenario:
+    """The study's scenario: its file (relative to the current directory, as written) with
+    its overrides."""
+    t = c.data.get("training", {})
+    if "scenario" not in t:
+        raise CompareError(f"{c.folder}/chosen.yaml: no training.scenario")
+    return load_scenario(t["scenario"], overrides=study_overrides(c))
+
+
+Simulator = Callable[[Scenario, Candidate, int, int], ValidationRow]
+
+
+def _scenario_key(c: StudyChoice) -> tuple[Any, ...]:
+    return (c.data.get("training", {}).get("scenario"), tuple(study_overrides(c)))
+
+
+def unseen_rows(choices: Sequence[StudyChoice], seed: int, episodes: int,
+                simulate: Simulator | None = None, jobs: int = 1) -> list[dict[str, Any]]:
+    """Each study's chosen policy, then the paper's policy and fixed power (once per distinct
+    scenario), on episodes 0 .. episodes-1 of ``seed``, a seed no study used for training or
+    validation (:class:`CompareError` otherwise)."""
+    if seed in used_seeds(choices):
+        raise CompareError(f"--unseen-seed: {seed} is a training or validation seed of one of "
+                           "the studies; give a seed no study used")
+    if simulate is None:
+        def simulate(sc: Scenario, cand: Candidate, e: int, s: int) -> ValidationRow:
+            return simulate_candidate(sc, cand, e, s, jobs=jobs)
+
+    def row(study: str, objectives: str, policy: str, r: ValidationRow) -> dict[str, Any]:
+        return {"study": study, "objectives": objectives, "policy": policy,
+                "k": r.candidate.k, "eta0": r.candidate.eta0, "fallen_share": r.fallen,
+                "p99": r.p99, "median": r.median, "failure_rate": r.failure_rate}
+
+    rows: list[dict[str, Any]] = []
+    refs: dict[tuple[Any, ...], list[tuple[Scenario, Candidate]]] = {}
+    for c in choices:
+        sc = study_scenario(c)
+        paper = c.data.get("paper", {"k": 0.12, "eta0": 56})
+        cands = make_candidates(sc, str(c.data.get("scheme", "cica")),
+                                [(-1, float(c.data["k"]), float(c.data["eta0"]))],
+                                (paper["k"], paper["eta0"]))
+        refs.setdefault(_scenario_key(c), [(sc, x) for x in cands[1:]])
+        rows.append(row(c.name, c.objectives, str(c.data.get("policy", "")),
+                        simulate(sc, cands[0], episodes, seed)))
+    for pairs in refs.values():
+        for sc, cand in pairs:
+            rows.append(row("(reference)", "", cand.label, simulate(sc, cand, episodes, seed)))
+    return rows
+
+
+UNSEEN_COLUMNS = ["study", "objectives", "policy", "k", "eta0", "fallen_share", "p99",
+                  "median", "failure_rate"]
