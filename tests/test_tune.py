@@ -1,5 +1,6 @@
-"""``cosim tune``: the study runs, resumes, shares one storage between processes, picks the
-lowest-p99 trial of the Pareto front, and refuses bad input with one line and exit code 2."""
+"""``cosim tune``: the study runs, resumes, shares one storage between processes, reports the
+lowest-p99 trial of the Pareto front (training's choice; the validated choice is tested in
+test_validation.py), and refuses bad input with one line and exit code 2."""
 
 from __future__ import annotations
 
@@ -60,7 +61,8 @@ def test_study_runs_reports_front_and_writes_files(tmp_path, capsys):
     assert (out / "pareto.png").stat().st_size > 0 and (out / "policy.png").stat().st_size > 0
     study = optuna.load_study(study_name="n30", storage=f"sqlite:///{out / 'study.db'}")
     front = pareto_front(study)
-    assert front and chosen["trial"] == select_lowest_p99(front).number
+    assert front and chosen["training_choice"]["trial"] == select_lowest_p99(front).number
+    assert chosen["trial"] == chosen["validation"]["chosen"]["trial"]  # chosen on validation
     assert {t["trial"] for t in chosen["pareto_front"]} == {t.number for t in front}
     # training seed differs from the evaluation seed of `cosim run`
     assert chosen["training"]["seed"] != load_scenario(N30).seed
