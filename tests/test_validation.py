@@ -338,7 +338,7 @@ def test_tune_report_compares_studies_and_evaluates_on_an_unseen_seed(tmp_path, 
     rows = compare_rows([a, b])
     assert [(r["study"], r["objectives"], r["fallen_share"]) for r in rows[:2]] == [
         ("a", "paper", 0.05), ("b", "fallen-then-cost", 0.02)]
-    assert rows[2]["policy"] == "paper (0.12, 56)" and rows[2]["study"] == "(reference)"
+    assert rows[2]["policy"] == "paper (0.12, 56)" and rows[2]["study"] == "(reference, a)"
     assert rows[0]["saturated"] == "4/5 WARNING"
     evaluate, seen = _fed({"trial -1": (0.01, 20.0), "paper (0.12, 56)": (0.03, 30.0),
                            "fixed 1 mW": (0.06, 1e8)})

@@ -54,6 +54,11 @@ class StudyChoice:
         return str(self.data.get("objectives", "paper"))  # chosen.yaml from before issue 12
 
     @property
+    def policy(self) -> str:
+        """``trial N`` or ``paper (k, eta0)``; for an older chosen.yaml, its trial."""
+        return str(self.data.get("policy") or f"trial {self.data.get('trial')}")
+
+    @property
     def validation(self) -> dict[str, Any] | None:
         return self.data.get("validation")
 
@@ -111,7 +116,7 @@ def compare_rows(choices: Sequence[StudyChoice]) -> list[dict[str, Any]]:
         t = c.data.get("training_choice") or {}
         sat = c.data.get("saturation") or {}
         rows.append({
-            "study": c.name, "objectives": c.objectives, "policy": c.data.get("policy", ""),
+            "study": c.name, "objectives": c.objectives, "policy": c.policy,
             "k": c.data["k"], "eta0": c.data["eta0"], "fallen_share": v.get("fallen_share"),
             "p99": v.get("p99"), "median": v.get("median"),
             "failure_rate": v.get("failure_rate"),
@@ -125,7 +130,8 @@ def compare_rows(choices: Sequence[StudyChoice]) -> list[dict[str, Any]]:
         for kind in (PAPER, FIXED):
             r = first.reference(kind)
             if r is not None:
-                rows.append({"study": "(reference)", "objectives": "", "policy": r["policy"],
+                rows.append({"study": f"(reference, {first.name})", "objectives": "",
+                             "policy": r["policy"],
                              "k": r["k"], "eta0": r["eta0"], "fallen_share": r["fallen_share"],
                              "p99": r["p99"], "median": r["median"],
                              "failure_rate": r["failure_rate"], "training_choice": "",
@@ -228,19 +234,20 @@ def unseen_rows(choices: Sequence[StudyChoice], seed: int, episodes: int,
                 "p99": r.p99, "median": r.median, "failure_rate": r.failure_rate}
 
     rows: list[dict[str, Any]] = []
-    refs: dict[tuple[Any, ...], list[tuple[Scenario, Candidate]]] = {}
+    refs: dict[tuple[Any, ...], list[tuple[str, Scenario, Candidate]]] = {}
     for c in choices:
         sc = study_scenario(c)
         paper = c.data.get("paper", {"k": 0.12, "eta0": 56})
         cands = make_candidates(sc, str(c.data.get("scheme", "cica")),
                                 [(-1, float(c.data["k"]), float(c.data["eta0"]))],
                                 (paper["k"], paper["eta0"]))
-        refs.setdefault(_scenario_key(c), [(sc, x) for x in cands[1:]])
-        rows.append(row(c.name, c.objectives, str(c.data.get("policy", "")),
+        refs.setdefault(_scenario_key(c), [(c.name, sc, x) for x in cands[1:]])
+        rows.append(row(c.name, c.objectives, c.policy,
                         simulate(sc, cands[0], episodes, seed)))
-    for pairs in refs.values():
-        for sc, cand in pairs:
-            rows.append(row("(reference)", "", cand.label, simulate(sc, cand, episodes, seed)))
+    for triples in refs.values():  # once per distinct scenario, named by its first study
+        for name, sc, cand in triples:
+            rows.append(row(f"(reference, {name})", "", cand.label,
+                            simulate(sc, cand, episodes, seed)))
     return rows
 
 
