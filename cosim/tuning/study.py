@@ -213,7 +213,7 @@ def open_study(setup: TuneSetup, storage: RDBStorage | None = None, create: bool
     if stored is None and create:
         study.set_user_attr(SETUP_ATTR, setup.identity())
         study.set_user_attr(SETUP_SHA_ATTR, sha)
-    if made_with is None and create:
+    if OBJECTIVES_ATTR not in study.user_attrs and create:
         study.set_user_attr(OBJECTIVES_ATTR, setup.objectives)
     elif stored != sha and not same_setup(study.user_attrs.get(SETUP_ATTR), setup.identity()):
         raise TuningError(f"study {setup.study_name!r} in {setup.storage_url} was made for a "
