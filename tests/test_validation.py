@@ -96,6 +96,8 @@ def test_saturation_warns_when_most_trials_lose_more_than_one_percent():
     s = saturation(many, 1000.0)
     assert (s.saturated_trials, s.complete_trials, s.warn) == (3, 4, True)
     assert "objectives saturate: 3 of 4" in s.message()
+    s = saturation(many, 1000.0, "fallen-then-cost")
+    assert s.warn and s.message().startswith("training p99 saturates: 3 of 4")
     few = [{"fallen": 0.05, "p99": 1e8}] + [{"fallen": SATURATION_SHARE, "p99": 900.0}] * 2
     s = saturation(few, 1000.0)  # exactly 1 % is not above it
     assert (s.saturated_trials, s.warn, s.message()) == (1, False, None)
@@ -182,6 +184,7 @@ def test_chosen_policy_comes_from_validation_not_training(tmp_path):
     assert data["validation"]["chosen"]["policy"] == "trial 0"
     assert data["validation"]["seed"] == 2026 and data["validation"]["episodes"] == 5
     assert data["saturation"]["warning"].startswith("objectives saturate")
+    assert data["saturation"]["saturated_trials"] == 3
     assert data["warnings"] == rep.warnings
     csv_lines = (tmp_path / "validation.csv").read_text().splitlines()
     assert len(csv_lines) == 5 and csv_lines[1].startswith("trial 0,front,0,")

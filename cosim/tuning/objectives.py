@@ -121,6 +121,7 @@ class Saturation:
     complete_trials: int
     share_threshold: float
     diverged_cost: float
+    objectives: str = DEFAULT_OBJECTIVES
 
     @property
     def warn(self) -> bool:
@@ -131,21 +132,29 @@ class Saturation:
         """The warning sentence, or ``None`` when the objectives do not saturate."""
         if not self.warn:
             return None
-        return (f"objectives saturate: {self.saturated_trials} of {self.complete_trials} "
-                f"complete trials lost more than {self.share_threshold:.0%} of their plants "
-                f"(mean LQR cost > diverged_cost = {self.diverged_cost:g}); their p99 is a "
-                "fallen plant's cost and the training landscape is flat: trust the validation "
+        head = (f"{self.saturated_trials} of {self.complete_trials} complete trials lost more "
+                f"than {self.share_threshold:.0%} of their plants (mean LQR cost > "
+                f"diverged_cost = {self.diverged_cost:g}), so their p99 is a fallen plant's "
+                "cost")
+        if self.objectives == "fallen-then-cost":
+            return (f"training p99 saturates: {head}; the fallen-then-cost objectives do not, "
+                    "but training's choice (lowest p99) is noise: trust the validation table")
+        return (f"objectives saturate: {head} and f1, f2 ({self.objectives}) are dominated by "
+                "the fallen plants; the training landscape is flat: trust the validation "
                 "table, not the training ranking")
 
     def to_dict(self) -> dict[str, Any]:
-        return {"saturated_trials": self.saturated_trials,
+        return {"objectives": self.objectives,
+                "saturated_trials": self.saturated_trials,
                 "complete_trials": self.complete_trials,
                 "share_threshold": self.share_threshold,
                 "diverged_cost": self.diverged_cost,
                 "warning": self.message()}
 
 
-def saturation(trials_attrs: list[dict[str, Any]], diverged_cost: float) -> Saturation:
-    """Count the saturated trials among the user attributes of the complete trials."""
+def saturation(trials_attrs: list[dict[str, Any]], diverged_cost: float,
+               objectives: str = DEFAULT_OBJECTIVES) -> Saturation:
+    """Count the saturated trials among the user attributes of the complete trials of a study
+    made with ``objectives`` (which only words the warning)."""
     n = sum(trial_saturated(a, diverged_cost) for a in trials_attrs)
-    return Saturation(n, len(trials_attrs), SATURATION_SHARE, float(diverged_cost))
+    return Saturation(n, len(trials_attrs), SATURATION_SHARE, float(diverged_cost), objectives)

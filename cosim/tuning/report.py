@@ -235,7 +235,7 @@ def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
     sc = setup.scenario
     trained = select_lowest_p99(front)
     done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    sat = saturation([t.user_attrs for t in done], sc.metrics.diverged_cost)
+    sat = saturation([t.user_attrs for t in done], sc.metrics.diverged_cost, setup.objectives)
     warnings = [m for m in [sat.message()] if m]
     rows: list[ValidationRow] = []
     picked: ValidationRow | None = None
