@@ -182,14 +182,14 @@ def plot_front(study: optuna.Study, front: Sequence[FrozenTrial], chosen: Frozen
 
 def plot_policy(k: float, eta0: float, paper_k: float, paper_eta0: float, p_max_dbm: float,
                 eta_max: float, path: Path) -> None:
-    """The learned CICA curve in dBm against eta beside the paper's (its Fig. 2)."""
+    """The chosen CICA curve in dBm against eta beside the paper's (its Fig. 2)."""
     eta = np.linspace(0.0, eta_max, 2001)
     ours = policy_dbm(eta, k, eta0, p_max_dbm)
     paper = policy_dbm(eta, paper_k, paper_eta0, p_max_dbm)
     fig = Figure(figsize=(6.4, 3.6))
     ax = fig.add_subplot()
     ax.plot(eta, paper, c="tab:blue", lw=2, label=f"paper: k={paper_k:g}, eta0={paper_eta0:g}")
-    ax.plot(eta, ours, c="tab:red", lw=2, ls="--", label=f"learned: k={k:.4g}, eta0={eta0:.4g}")
+    ax.plot(eta, ours, c="tab:red", lw=2, ls="--", label=f"chosen: k={k:.4g}, eta0={eta0:.4g}")
     low = max(-60.0, float(min(ours.min(), paper.min())))
     ax.set_ylim(low - 2.0, p_max_dbm + 2.0)
     ax.set_xlim(0.0, eta_max)
