@@ -9,5 +9,5 @@ class UsageError(ValueError):
     """A flag or argument is wrong (printed as one line, exit code 2)."""
 
 
-_NAMES = ["run", "bench", "tune", "view", "plot", "rates"]
+_NAMES = ["run", "bench", "tune", "view", "plot", "rates", "sweep"]
 COMMANDS = {name: importlib.import_module(f"cosim.commands.{name}") for name in _NAMES}

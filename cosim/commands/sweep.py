@@ -1,0 +1,87 @@
+"""``cosim sweep``: a parameter study from a spec file, on Dask distributed, resumable.
+
+The spec (YAML; format in ``cosim/sweep/spec.py`` and the README) names a scenario, schemes and
+the axes to vary (``grid``: cartesian product of ``--set`` values; ``zip``: keys that vary
+together; named ``cells``; learned or fixed CICA ``policies``). Tasks (one episode batch of one
+scheme at one point) run on an embedded Dask LocalCluster (``--workers K``, default one process
+per core) or on an existing cluster (``--scheduler tcp://host:8786``). Every finished task is
+stored at once in DIR/store.sqlite; the same command again computes only what is missing. DIR
+gets results.parquet and results.csv (one row per point and scheme) and spec.yaml; ``cosim plot
+DIR`` draws every metric against every axis.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from cosim.commands import UsageError
+from cosim.commands.common import positive_int
+
+_SHOW = ("p99_mean_lqr", "median_mean_lqr", "diverged_share", "failure_rate", "wall_s")
+
+
+def add_parser(sub, name: str) -> None:
+    p = sub.add_parser(name, help="run a parameter sweep from a spec file on Dask (resumable)",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("spec", help="sweep spec YAML file (e.g. sweeps/fading-coherence.yaml)")
+    p.add_argument("--out", type=Path,
+                   help="sweep directory (default runs/sweep-<name>, or runs/sweep-<name>-smoke); "
+                   "an existing one of the same spec is resumed")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=positive_int, metavar="K",
+                       help="worker processes of the embedded LocalCluster (default: one per "
+                       "core)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="use the Dask cluster of this scheduler, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
+                   help="how long to try to reach --scheduler (default 10)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario value at every point (and training), "
+                   "e.g. --set horizon_steps=200 (repeatable; part of the spec's identity)")
+    p.add_argument("--smoke", action="store_true",
+                   help="a run of seconds through the whole spec: 2 episodes x 50 steps per "
+                   "point, learned policies 2 trials x 1 episode")
+    p.add_argument("--check", action="store_true",
+                   help="only validate the spec and print its size (points, rows, tasks)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    from cosim.sweep.execute import SweepError, run_sweep
+    from cosim.sweep.plan import make_plan
+    from cosim.sweep.spec import load_spec
+
+    if args.timeout <= 0:
+        raise UsageError(f"--timeout: must be > 0, not {args.timeout:g}")
+    spec = load_spec(args.spec, extra=args.overrides, smoke=args.smoke)
+    plan = make_plan(spec)
+    eps = sum(t.n for t in plan.tasks)
+    steps = sum(t.n * plan.points[t.point].scenario.horizon_steps *
+                plan.points[t.point].scenario.deployment.subnetworks for t in plan.tasks)
+    print(f"{spec.name}: {len(plan.points)} points, {len(plan.rows)} rows, {len(plan.tasks)} "
+          f"tasks ({eps} episodes, {steps:.3g} plant-steps), {len(plan.trainings)} trainings")
+    if args.check:
+        return 0
+    out = args.out or Path("runs") / f"sweep-{spec.name}{'-smoke' if args.smoke else ''}"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} is not a directory")
+    try:
+        res = run_sweep(plan, out, workers=args.workers, scheduler=args.scheduler,
+                        timeout_s=args.timeout, progress=not args.no_progress)
+    except SweepError as exc:
+        raise UsageError(str(exc)) from None
+    cols = [c for c in (*plan.axis_columns, "scheme", *_SHOW) if c in res.table.columns]
+    import pandas as pd
+
+    with pd.option_context("display.width", 200, "display.max_rows", 200,
+                           "display.float_format", "{:.4g}".format):
+        print(res.table[cols].to_string(index=False))
+    print(f"\ncomputed {res.computed} of {res.tasks} tasks ({res.tasks - res.computed} were "
+          f"stored) and {res.trained} of {res.trainings} trainings in {res.seconds:.1f} s")
+    print(f"saved {out / 'results.parquet'}, {out / 'results.csv'}, {out / 'spec.yaml'}; "
+          f"plot with: cosim plot {out}")
+    sys.stdout.flush()
+    return 0

@@ -1,0 +1,39 @@
+"""``cosim sweep``: parameter studies over scenario overrides, run on Dask distributed.
+
+One job per module:
+
+- :mod:`cosim.sweep.spec`: reads and validates a sweep spec (YAML) into a :class:`SweepSpec`:
+  scenario file(s), schemes, ``set``, ``grid`` (cartesian), ``zip`` (axes that vary together),
+  named ``cells`` and ``policies`` (fixed or learned CICA parameters);
+- :mod:`cosim.sweep.plan`: expands the spec into points (one resolved scenario each), rows
+  (point x scheme), training jobs and tasks (row x episode batch);
+- :mod:`cosim.sweep.store`: the SQLite store under the output directory that persists each
+  finished task and training as it completes (what makes a sweep resumable);
+- :mod:`cosim.sweep.execute`: runs the missing tasks on a Dask cluster (embedded
+  ``LocalCluster`` or an existing scheduler) and persists them as they complete;
+- :mod:`cosim.sweep.table`: merges the stored per-episode results of each row in episode order
+  into the results table (Table II fields from :meth:`SimulationResult.summary`).
+
+Importing this package is light (no dask); the submodules load what they need.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_LAZY = {
+    "SweepSpec": "spec", "load_spec": "spec", "spec_from_dict": "spec",
+    "Plan": "plan", "make_plan": "plan",
+    "Store": "store",
+    "run_sweep": "execute", "SweepOutcome": "execute",
+    "results_table": "table", "write_table": "table",
+}
+
+__all__ = list(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(f"cosim.sweep.{_LAZY[name]}"), name)
+    raise AttributeError(f"module 'cosim.sweep' has no attribute {name!r}")

@@ -1,0 +1,263 @@
+"""From a spec to work: points, rows (point x scheme), trainings and tasks (row x episodes).
+
+A *point* is one combination of axis values of one block (named cell): its scenario file with
+the block's overrides, the point's axis values and the command line's overrides applied and
+validated, so every bad key or value is found here, before anything runs. A *row* of the
+results table is a (point, scheme); a *task* is one batch of consecutive episodes of a row
+(``task_episodes`` at a time), the unit that Dask places on a worker. Episode i of a row is a
+function of (scenario, seed, i) only, so the table does not depend on how tasks are placed.
+
+A learned policy is one *training* (a :mod:`cosim.tuning` study) per training configuration:
+once for ``train: {...}``, once per point that uses it for ``train: cell``; the tasks of rows
+that use it wait for it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass
+from typing import Any
+
+import yaml
+
+from cosim.scenario import Scenario, ScenarioError, scenario_from_dict
+from cosim.sweep.spec import Block, Override, Policy, SweepSpec
+
+SCHEMA_VERSION = 1
+"""Bumped when the store's layout or the meaning of its payloads changes."""
+
+
+@dataclass(frozen=True)
+class Point:
+    """One grid point: where it comes from, its axis values and its resolved scenario."""
+
+    index: int
+    cell: str | None
+    scenario_file: str
+    coords: dict[str, Any]
+    scenario: Scenario
+    schemes: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Training:
+    """One study learning a policy's (k, eta0) on ``scenario`` (see :mod:`cosim.tuning`)."""
+
+    key: str
+    policy: Policy
+    scenario: Scenario
+    train_seed: int
+
+    def identity(self) -> dict[str, Any]:
+        p = self.policy
+        return {"key": self.key, "scenario": _scenario_identity(self.scenario),
+                "scheme": p.scheme, "trials": p.trials, "episodes": p.episodes,
+                "train_seed": self.train_seed, "k_range": list(p.k_range),
+                "eta0_range": list(p.eta0_range), "startup_trials": p.startup_trials,
+                "ei_candidates": p.ei_candidates, "sampler_seed": p.sampler_seed}
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of the results table: a scheme at a point; ``training`` is the key of the
+    training whose (k, eta0) it uses (a learned policy), else ``None``."""
+
+    point: int
+    scheme: str
+    training: str | None
+
+
+@dataclass(frozen=True)
+class Task:
+    """Episodes ``first .. first + n - 1`` of one row."""
+
+    key: str
+    point: int
+    scheme: str
+    first: int
+    n: int
+    training: str | None
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Everything a sweep computes, in table order, with the hash that identifies it."""
+
+    spec: SweepSpec
+    points: tuple[Point, ...]
+    rows: tuple[Row, ...]
+    trainings: dict[str, Training]
+    tasks: tuple[Task, ...]
+    axis_columns: tuple[str, ...]
+    sha: str
+
+
+def _scenario_identity(sc: Scenario) -> dict[str, Any]:
+    d = sc.to_dict()
+    d.pop("name", None)
+    return d
+
+
+def _spec_error(spec: SweepSpec, exc: ScenarioError, overrides: list[Override],
+                where: str) -> ScenarioError:
+    """Name the spec key behind a scenario validation failure."""
+    for o in reversed(overrides):
+        if exc.key == o.key or exc.key.startswith(o.key + ".") or o.key.startswith(exc.key + "."):
+            return ScenarioError(spec.path, o.origin, f"{exc.message} ({where})")
+    if exc.key in ("<file>",) or exc.key.startswith("line "):
+        return ScenarioError(spec.path, "scenario", str(exc))
+    return ScenarioError(spec.path, "scenario", f"{where}: {exc.key}: {exc.message}")
+
+
+class _Files:
+    """Scenario files read once each."""
+
+    def __init__(self, spec: SweepSpec) -> None:
+        self.spec, self.data = spec, {}
+
+    def build(self, given: str, overrides: list[Override], where: str) -> Scenario:
+        spec = self.spec
+        path = spec.scenario_path(given)
+        if given not in self.data:
+            try:
+                self.data[given] = yaml.safe_load(path.read_text())
+            except OSError as exc:
+                raise ScenarioError(spec.path, "scenario",
+                                    f"{given}: cannot read: {exc.strerror}") from None
+            except yaml.YAMLError as exc:
+                raise ScenarioError(spec.path, "scenario",
+                                    f"{given}: not valid YAML: {exc}") from None
+        texts = [o.text() for o in overrides] + list(spec.extra)
+        all_over = overrides + [Override(t.split("=", 1)[0].strip(), None, "--set " + t)
+                                for t in spec.extra]
+        try:
+            return scenario_from_dict(self.data[given], source=str(given), overrides=texts)
+        except ScenarioError as exc:
+            raise _spec_error(spec, exc, all_over, where) from None
+
+
+def _policy_overrides(p: Policy, base: Scenario, origin: str) -> list[Override]:
+    """The scheme entry of a fixed policy: the base CICA scheme's parameters with its k, eta0."""
+    params = {**dict(base.scheme(p.scheme).params), "k": p.k, "eta0": p.eta0}
+    return [Override(f"schemes.{p.name}.kind", "cica", origin)] + [
+        Override(f"schemes.{p.name}.{k}", v, origin) for k, v in params.items()]
+
+
+def _check_base(spec: SweepSpec, p: Policy, sc: Scenario) -> None:
+    key = f"policies.{p.name}.scheme"
+    try:
+        base = sc.scheme(p.scheme)
+    except ScenarioError as exc:
+        raise ScenarioError(spec.path, key, exc.message) from None
+    if base.kind != "cica":
+        raise ScenarioError(spec.path, key, f"{p.scheme!r} is a {base.kind} scheme, not cica")
+    if p.name in {s.name for s in sc.schemes}:
+        raise ScenarioError(spec.path, f"policies.{p.name}",
+                            f"the scenario already has a scheme {p.name!r}; rename the policy")
+
+
+def _label(block: Block, given: str, coords: dict[str, Any]) -> str:
+    parts = ([f"cell {block.name}"] if block.name else []) + [given]
+    parts += [f"{k}={v}" for k, v in coords.items() if k not in ("cell", "scenario")]
+    return ", ".join(parts)
+
+
+def _training(spec: SweepSpec, p: Policy, sc: Scenario, key: str) -> Training:
+    from cosim.tuning import training_seed
+
+    seed = training_seed(sc) if p.train_seed is None else p.train_seed
+    if seed == sc.seed:
+        raise ScenarioError(spec.path, f"policies.{p.name}.train_seed", f"{seed} is the "
+                            "evaluation seed of its training scenario; training must use other "
+                            "deployments")
+    return Training(key, p, sc, seed)
+
+
+def make_plan(spec: SweepSpec) -> Plan:
+    """Expand and validate every point, row, training and task of ``spec``."""
+    files = _Files(spec)
+    points: list[Point] = []
+    rows: list[Row] = []
+    trainings: dict[str, Training] = {}
+    columns: list[str] = []
+    if any(len(b.scenarios) > 1 for b in spec.blocks) or len(
+            {s for b in spec.blocks for s in b.scenarios}) > 1:
+        columns.append("scenario")
+    if any(b.name for b in spec.blocks):
+        columns.append("cell")
+    for b in spec.blocks:
+        for ax in b.axes:
+            columns += [k for k in ax.keys if k not in columns]
+    for b in spec.blocks:
+        sch_key = f"cells.{b.name}.schemes" if b.name else "schemes"
+        for given in b.scenarios:
+            for combo in itertools.product(*[range(len(ax.values)) for ax in b.axes]):
+                coords: dict[str, Any] = {}
+                if "scenario" in columns:
+                    coords["scenario"] = given
+                if b.name:
+                    coords["cell"] = b.name
+                over = list(b.overrides)
+                for ax, i in zip(b.axes, combo, strict=True):
+                    for k, v in zip(ax.keys, ax.values[i], strict=True):
+                        coords[k] = v
+                        over.append(Override(k, v, ax.origin))
+                where = _label(b, given, coords)
+                sc = files.build(given, over, where)
+                index = len(points)
+                for name in b.schemes:
+                    p = spec.policies.get(name)
+                    if p is None:
+                        try:
+                            sc.scheme(name)
+                        except ScenarioError as exc:
+                            pols = f"; policies: {', '.join(spec.policies)}" if \
+                                spec.policies else ""
+                            raise ScenarioError(spec.path, sch_key,
+                                                f"{exc.message[:-1]}{pols}) at {where}") from None
+                        continue
+                    _check_base(spec, p, sc)
+                if any(not spec.policies[n].learned for n in b.schemes if n in spec.policies):
+                    fixed = [spec.policies[n] for n in b.schemes
+                             if n in spec.policies and not spec.policies[n].learned]
+                    extra = [o for p in fixed for o in _policy_overrides(p, sc,
+                                                                         f"policies.{p.name}")]
+                    sc = files.build(given, over + extra, where)
+                points.append(Point(index, b.name, given, coords, sc, b.schemes))
+                for name in b.schemes:
+                    p = spec.policies.get(name)
+                    tkey = None
+                    if p is not None and p.learned:
+                        if p.train_at == "cell":
+                            tkey = f"{p.name}@p{index}"
+                            if tkey not in trainings:
+                                trainings[tkey] = _training(spec, p, sc, tkey)
+                        else:
+                            tkey = p.name
+                            if tkey not in trainings:
+                                tsc = files.build(
+                                    p.train_scenario or spec.scenarios[0],
+                                    list(spec.top_overrides) + list(p.train_overrides),
+                                    f"training of policy {p.name}")
+                                _check_base(spec, p, tsc)
+                                trainings[tkey] = _training(spec, p, tsc, tkey)
+                    rows.append(Row(index, name, tkey))
+    tasks = []
+    for r in rows:
+        sc = points[r.point].scenario
+        for first in range(0, sc.episodes, spec.task_episodes):
+            n = min(spec.task_episodes, sc.episodes - first)
+            tasks.append(Task(f"p{r.point}/{r.scheme}/{first}", r.point, r.scheme, first, n,
+                              r.training))
+    identity = {
+        "schema": SCHEMA_VERSION,
+        "spec": spec.resolved,
+        "points": [{"coords": p.coords, "scenario": _scenario_identity(p.scenario)}
+                   for p in points],
+        "trainings": [t.identity() for t in trainings.values()],
+    }
+    sha = hashlib.sha256(json.dumps(identity, sort_keys=True, default=str).encode()).hexdigest()
+    return Plan(spec, tuple(points), tuple(rows), trainings, tuple(tasks), tuple(columns), sha)
+

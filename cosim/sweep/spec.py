@@ -1,0 +1,452 @@
+"""Reading and checking a sweep spec (YAML) into a :class:`SweepSpec`.
+
+The format (every key but ``scenario`` and ``schemes`` is optional)::
+
+    name: load-halving              # default: the spec file's name without .yaml
+    scenario: scenarios/n30.yaml    # or a list of files: then `scenario` is an axis
+    schemes: [fixed, cica]          # scheme names of the scenario, or of `policies`
+    episodes: 60                    # = set {episodes: 60}; default: the scenario's
+    seed: 7                         # = set {seed: 7}; default: the scenario's
+    task_episodes: 25               # episodes per Dask task (default 25)
+    set: {horizon_steps: 300}       # --set overrides applied to every point
+    grid:                           # cartesian product of --set values
+      deployment.subnetworks: [8, 16]
+      traffic.packet_bytes: [64, 128]
+    zip:                            # axes that vary together (equal-length lists)
+      - {traffic.period_ms: [1, 2], episodes: [40, 20]}
+    cells:                          # named cells: each adds its own set/grid/zip/schemes
+      default: {}                   # to the top-level ones (which every cell inherits)
+      small_packets: {set: {traffic.packet_bytes: 64}, schemes: [cica]}
+    policies:                       # CICA parameters, used as scheme names above
+      paper: {k: 0.12, eta0: 56}
+      learned: {train: {set: {deployment.subnetworks: 30}}, trials: 200, episodes: 20}
+      relearned: {train: cell, trials: 30, episodes: 10}   # learned at each point it is used
+
+Every override key and value goes through the scenario validator (as ``--set`` does). Errors
+raise :class:`~cosim.scenario.ScenarioError` naming the spec file and the spec key, so the
+CLI prints ``cosim: error: SPEC: key: what is wrong`` and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from cosim.scenario import ScenarioError
+
+DEFAULT_TASK_EPISODES = 25
+"""Episodes per task unless the spec says ``task_episodes``: small enough that one big cell
+spreads over the workers, big enough that a task's overhead (pickling, store) is negligible."""
+
+SMOKE_SET = ("horizon_steps=50", "episodes=2")
+"""What ``--smoke`` appends to every point: a run of seconds that exercises the whole spec."""
+
+_TOP_KEYS = ("name", "scenario", "schemes", "episodes", "seed", "task_episodes", "set", "grid",
+             "zip", "cells", "policies")
+_CELL_KEYS = ("scenario", "schemes", "episodes", "seed", "set", "grid", "zip")
+_FIXED_POLICY_KEYS = ("scheme", "k", "eta0")
+_LEARNED_POLICY_KEYS = ("scheme", "train", "trials", "episodes", "startup_trials",
+                        "ei_candidates", "k_range", "eta0_range", "train_seed", "sampler_seed")
+
+
+class _SpecError(Exception):
+    def __init__(self, key: str, message: str) -> None:
+        self.key, self.message = key, message
+
+
+def _check(cond: bool, key: str, message: str) -> None:
+    if not cond:
+        raise _SpecError(key, message)
+
+
+def yaml_value(v: Any) -> str:
+    """``v`` as the text of a ``--set key=value`` that reads back as ``v`` (YAML 1.1: a float
+    like ``1e-05`` needs a ``.0`` in its mantissa, strings are quoted)."""
+    if isinstance(v, bool) or v is None:
+        return json.dumps(v)
+    if isinstance(v, float):
+        s = repr(v)
+        if "e" in s and "." not in s.split("e")[0]:
+            mantissa, exp = s.split("e")
+            s = f"{mantissa}.0e{exp}"
+        return s
+    if isinstance(v, int | str):
+        return json.dumps(v)
+    if isinstance(v, Sequence):
+        return "[" + ", ".join(yaml_value(x) for x in v) + "]"
+    if isinstance(v, Mapping):
+        return "{" + ", ".join(f"{json.dumps(str(k))}: {yaml_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(f"cannot write {v!r} as an override")
+
+
+@dataclass(frozen=True)
+class Override:
+    """One ``key=value`` override and where in the spec it comes from (for error messages)."""
+
+    key: str
+    value: Any
+    origin: str
+
+    def text(self) -> str:
+        return f"{self.key}={yaml_value(self.value)}"
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One axis of a block: a grid key (one key), a zip group (several keys varying together)
+    or the list of scenario files (key ``scenario``); ``values[i]`` holds one value per key."""
+
+    keys: tuple[str, ...]
+    values: tuple[tuple[Any, ...], ...]
+    origin: str
+
+
+@dataclass(frozen=True)
+class Block:
+    """The points of one named cell (or of the whole spec when it has none): the cartesian
+    product of its axes, each with its scenario file, overrides and schemes."""
+
+    name: str | None
+    scenarios: tuple[str, ...]
+    schemes: tuple[str, ...]
+    overrides: tuple[Override, ...]
+    axes: tuple[Axis, ...]
+
+
+@dataclass(frozen=True)
+class Policy:
+    """CICA parameters used as a scheme: fixed (``k``, ``eta0``) or learned with
+    :mod:`cosim.tuning` on a training configuration (``train_at`` ``"spec"``: the spec's first
+    scenario with the top-level ``set`` and ``train_overrides``; ``"cell"``: each point where
+    the policy is used)."""
+
+    name: str
+    scheme: str = "cica"
+    k: float | None = None
+    eta0: float | None = None
+    train_at: str | None = None
+    train_scenario: str | None = None
+    train_overrides: tuple[Override, ...] = ()
+    trials: int = 200
+    episodes: int = 20
+    startup_trials: int = 10
+    ei_candidates: int = 24
+    k_range: tuple[float, float] = (0.0, 1.0)
+    eta0_range: tuple[float, float] = (0.0, 200.0)
+    train_seed: int | None = None
+    sampler_seed: int = 1
+
+    @property
+    def learned(self) -> bool:
+        return self.train_at is not None
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep spec. ``resolved`` is its normal form (defaults filled in), written
+    to ``DIR/spec.yaml``; ``extra`` are the command line's overrides (``--set``, ``--smoke``)
+    applied last to every point and training configuration."""
+
+    path: str
+    name: str
+    blocks: tuple[Block, ...]
+    policies: dict[str, Policy]
+    top_overrides: tuple[Override, ...]
+    scenarios: tuple[str, ...]
+    task_episodes: int
+    resolved: dict[str, Any]
+    extra: tuple[str, ...] = ()
+    smoke: bool = False
+    base_dir: Path = field(default_factory=Path.cwd)
+
+    def scenario_path(self, given: str) -> Path:
+        """A scenario file of the spec: as given if it exists (relative to the working
+        directory), else relative to the spec file's folder or its parent."""
+        p = Path(given)
+        if p.is_absolute() or p.exists():
+            return p
+        for root in (self.base_dir, self.base_dir.parent):
+            if (root / p).exists():
+                return root / p
+        return p
+
+
+def _mapping(v: Any, key: str) -> Mapping[str, Any]:
+    v = {} if v is None else v
+    _check(isinstance(v, Mapping), key, "must be a mapping")
+    for k in v:
+        _check(isinstance(k, str) and k.strip() != "" and all(k.split(".")), f"{key}.{k}",
+               "keys are dotted scenario keys such as traffic.packet_bytes")
+    return v
+
+
+def _int(v: Any, key: str, low: int) -> int:
+    _check(isinstance(v, int) and not isinstance(v, bool), key, f"must be a whole number, "
+           f"not {v!r}")
+    _check(v >= low, key, f"must be >= {low}, not {v}")
+    return int(v)
+
+
+def _names(v: Any, key: str) -> tuple[str, ...]:
+    if isinstance(v, str):
+        v = [s.strip() for s in v.split(",")]
+    _check(isinstance(v, list) and len(v) > 0, key, "must be a non-empty list of names")
+    for i, s in enumerate(v):
+        _check(isinstance(s, str) and s != "", f"{key}[{i}]", f"must be a name, not {s!r}")
+    _check(len(set(v)) == len(v), key, "names must not repeat")
+    return tuple(v)
+
+
+def _scenarios(v: Any, key: str) -> tuple[str, ...]:
+    v = [v] if isinstance(v, str) else v
+    _check(isinstance(v, list) and len(v) > 0 and all(isinstance(s, str) and s for s in v), key,
+           "must be a scenario file or a non-empty list of them")
+    _check(len(set(v)) == len(v), key, "files must not repeat")
+    return tuple(v)
+
+
+def _overrides(v: Any, key: str) -> list[Override]:
+    return [Override(k, x, f"{key}.{k}") for k, x in _mapping(v, key).items()]
+
+
+def _grid(v: Any, key: str) -> list[Axis]:
+    _check(isinstance(v, Mapping), key, "must be a mapping of scenario keys to lists of values")
+    _check(len(v) > 0, key, "empty grid: give at least one key with a list of values")
+    axes = []
+    for k, values in _mapping(v, key).items():
+        _check(isinstance(values, list), f"{key}.{k}", "must be a list of values")
+        _check(len(values) > 0, f"{key}.{k}", "empty list: give at least one value")
+        _check(len({json.dumps(x, sort_keys=True) for x in values}) == len(values), f"{key}.{k}",
+               "values must not repeat")
+        axes.append(Axis((k,), tuple((x,) for x in values), f"{key}.{k}"))
+    return axes
+
+
+def _zip(v: Any, key: str) -> list[Axis]:
+    groups = [v] if isinstance(v, Mapping) else v
+    _check(isinstance(groups, list) and len(groups) > 0, key,
+           "must be a mapping of keys to equal-length lists, or a list of such mappings")
+    axes = []
+    for i, g in enumerate(groups):
+        gk = f"{key}[{i}]" if not isinstance(v, Mapping) else key
+        _check(isinstance(g, Mapping) and len(g) > 0, gk,
+               "must be a non-empty mapping of keys to equal-length lists")
+        g = _mapping(g, gk)
+        lengths = set()
+        for k, values in g.items():
+            _check(isinstance(values, list) and len(values) > 0, f"{gk}.{k}",
+                   "must be a non-empty list of values")
+            lengths.add(len(values))
+        _check(len(lengths) == 1, gk, f"lists of a zip group must have equal lengths, not "
+               f"{sorted(lengths)}")
+        n = lengths.pop()
+        keys = tuple(g)
+        axes.append(Axis(keys, tuple(tuple(g[k][j] for k in keys) for j in range(n)), gk))
+    return axes
+
+
+def _top_like(data: Mapping[str, Any], key: str) -> tuple[list[Override], list[Axis]]:
+    """Overrides (episodes, seed, set) and axes (grid, zip) of the top level or of a cell."""
+    pre = f"{key}." if key else ""
+    over = []
+    for k in ("episodes", "seed"):
+        if k in data:
+            over.append(Override(k, _int(data[k], f"{pre}{k}", 1 if k == "episodes" else 0),
+                                 f"{pre}{k}"))
+    over += _overrides(data.get("set"), f"{pre}set")
+    axes = []
+    if "grid" in data:
+        axes += _grid(data["grid"], f"{pre}grid")
+    if "zip" in data:
+        axes += _zip(data["zip"], f"{pre}zip")
+    return over, axes
+
+
+def _range(v: Any, key: str, default: tuple[float, float]) -> tuple[float, float]:
+    if v is None:
+        return default
+    ok = (isinstance(v, list) and len(v) == 2
+          and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v))
+    _check(ok and math.isfinite(v[0]) and math.isfinite(v[1]) and 0 <= v[0] < v[1], key,
+           "must be [low, high] with 0 <= low < high")
+    return float(v[0]), float(v[1])
+
+
+def _policy(name: str, v: Any, key: str) -> Policy:
+    from cosim.tuning import paper_training
+
+    _check(isinstance(name, str) and name.replace("_", "").isalnum(), key,
+           "policy names are letters, digits and underscores")
+    _check(isinstance(v, Mapping), key, "must be a mapping: {k, eta0} or {train, trials, ...}")
+    scheme = v.get("scheme", "cica")
+    _check(isinstance(scheme, str) and scheme != "", f"{key}.scheme",
+           "must be the name of the scenario's CICA scheme")
+    if "train" not in v:
+        for k in v:
+            _check(k in _FIXED_POLICY_KEYS, f"{key}.{k}", "unknown key (known: "
+                   f"{', '.join(_FIXED_POLICY_KEYS)}; or give train: ... for a learned policy)")
+        vals = {}
+        for k in ("k", "eta0"):
+            x = v.get(k)
+            _check(isinstance(x, int | float) and not isinstance(x, bool), f"{key}.{k}",
+                   f"must be a number, not {x!r}" if k in v else "is required (or give train:)")
+            vals[k] = float(x)
+        _check(vals["k"] > 0, f"{key}.k", "must be > 0")
+        _check(vals["eta0"] >= 0, f"{key}.eta0", "must be >= 0")
+        return Policy(name, scheme, k=vals["k"], eta0=vals["eta0"])
+    for k in v:
+        _check(k in _LEARNED_POLICY_KEYS, f"{key}.{k}",
+               f"unknown key (known: {', '.join(_LEARNED_POLICY_KEYS)})")
+    paper = paper_training()
+    train = v["train"]
+    if train == "cell":
+        at, scen, over = "cell", None, ()
+    else:
+        _check(isinstance(train, Mapping), f"{key}.train",
+               "must be `cell` (learn at each point) or a mapping {scenario, set}")
+        for k in train:
+            _check(k in ("scenario", "set"), f"{key}.train.{k}",
+                   "unknown key (known: scenario, set)")
+        scen = train.get("scenario")
+        _check(scen is None or (isinstance(scen, str) and scen != ""), f"{key}.train.scenario",
+               "must be a scenario file")
+        at, over = "spec", tuple(_overrides(train.get("set"), f"{key}.train.set"))
+    seed = v.get("train_seed")
+    return Policy(
+        name, scheme, train_at=at, train_scenario=scen, train_overrides=over,
+        trials=_int(v.get("trials", paper["trials"]), f"{key}.trials", 1),
+        episodes=_int(v.get("episodes", paper["episodes_per_trial"]), f"{key}.episodes", 1),
+        startup_trials=_int(v.get("startup_trials", paper["startup_trials"]),
+                            f"{key}.startup_trials", 0),
+        ei_candidates=_int(v.get("ei_candidates", paper["ei_candidates"]),
+                           f"{key}.ei_candidates", 1),
+        k_range=_range(v.get("k_range"), f"{key}.k_range", tuple(paper["k_range"])),
+        eta0_range=_range(v.get("eta0_range"), f"{key}.eta0_range", tuple(paper["eta0_range"])),
+        train_seed=None if seed is None else _int(seed, f"{key}.train_seed", 0),
+        sampler_seed=_int(v.get("sampler_seed", 1), f"{key}.sampler_seed", 0),
+    )
+
+
+def _smoke_policy(p: Policy) -> Policy:
+    if not p.learned:
+        return p
+    from dataclasses import replace
+
+    return replace(p, trials=min(p.trials, 2), startup_trials=min(p.startup_trials, 2),
+                   episodes=1)
+
+
+def spec_from_dict(data: Any, path: str = "<spec>", extra: Sequence[str] = (),
+                   smoke: bool = False) -> SweepSpec:
+    """Validate a sweep spec read from YAML. ``extra`` are ``key=value`` overrides appended to
+    every point and training configuration (the command line's ``--set``); ``smoke`` appends
+    :data:`SMOKE_SET` and cuts learned policies to 2 trials of 1 episode."""
+    try:
+        _check(isinstance(data, Mapping), "<top>", "the file must hold a mapping")
+        for k in data:
+            _check(k in _TOP_KEYS, str(k), f"unknown key (known: {', '.join(_TOP_KEYS)})")
+        _check("scenario" in data, "scenario", "is required")
+        _check("schemes" in data or "cells" in data, "schemes", "is required")
+        name = data.get("name", Path(path).stem)
+        _check(isinstance(name, str) and name.replace("_", "").replace("-", "").isalnum(),
+               "name", "must be letters, digits, - and _")
+        scenarios = _scenarios(data["scenario"], "scenario")
+        schemes = _names(data["schemes"], "schemes") if "schemes" in data else None
+        task_eps = _int(data.get("task_episodes", DEFAULT_TASK_EPISODES), "task_episodes", 1)
+        top_over, top_axes = _top_like(data, "")
+        cells_data = data.get("cells")
+        blocks = []
+        if cells_data is None:
+            blocks.append(Block(None, scenarios, schemes or (), tuple(top_over), tuple(top_axes)))
+        else:
+            _check(isinstance(cells_data, Mapping) and len(cells_data) > 0, "cells",
+                   "must be a non-empty mapping of cell name to {set, grid, zip, schemes}")
+            for cname, cell in cells_data.items():
+                ck = f"cells.{cname}"
+                _check(isinstance(cname, str) and cname.replace("_", "").replace("-", "")
+                       .isalnum(), ck, "cell names are letters, digits, - and _")
+                cell = {} if cell is None else cell
+                _check(isinstance(cell, Mapping), ck, "must be a mapping")
+                for k in cell:
+                    _check(k in _CELL_KEYS, f"{ck}.{k}",
+                           f"unknown key (known: {', '.join(_CELL_KEYS)})")
+                c_over, c_axes = _top_like(cell, ck)
+                c_scen = (_scenarios(cell["scenario"], f"{ck}.scenario") if "scenario" in cell
+                          else scenarios)
+                c_schemes = _names(cell["schemes"], f"{ck}.schemes") if "schemes" in cell \
+                    else schemes
+                _check(c_schemes is not None, f"{ck}.schemes",
+                       "is required (no top-level schemes to inherit)")
+                blocks.append(Block(cname, c_scen, c_schemes, tuple(top_over + c_over),
+                                    tuple(top_axes + c_axes)))
+        for b in blocks:
+            seen: dict[str, str] = {}
+            for ax in b.axes:
+                for k in ax.keys:
+                    _check(k not in seen, ax.origin, f"key {k} is already an axis ({seen.get(k)})")
+                    _check(k not in ("scheme", "scenario", "cell"), ax.origin,
+                           f"{k!r} is a column of its own; use another key")
+                    seen[k] = ax.origin
+        pol_data = data.get("policies") or {}
+        _check(isinstance(pol_data, Mapping), "policies", "must be a mapping of policy name to "
+               "{k, eta0} or {train, trials, episodes, ...}")
+        policies = {n: _policy(n, v, f"policies.{n}") for n, v in pol_data.items()}
+        if smoke:
+            policies = {n: _smoke_policy(p) for n, p in policies.items()}
+        used = {s for b in blocks for s in b.schemes}
+        for n in policies:
+            _check(n in used, f"policies.{n}", "is not used by any schemes list")
+    except _SpecError as exc:
+        raise ScenarioError(path, exc.key, exc.message) from None
+    resolved = _resolve(data, name, task_eps, policies)
+    extra = tuple(extra) + (SMOKE_SET if smoke else ())
+    if extra:
+        resolved["command_line_set"] = list(extra)
+    return SweepSpec(path=path, name=name, blocks=tuple(blocks), policies=policies,
+                     top_overrides=tuple(top_over), scenarios=scenarios, task_episodes=task_eps, resolved=resolved, extra=extra, smoke=smoke,
+                     base_dir=Path(path).resolve().parent)
+
+
+def _resolve(data: Mapping[str, Any], name: str, task_eps: int,
+             policies: dict[str, Policy]) -> dict[str, Any]:
+    out = {"name": name, **{k: data[k] for k in _TOP_KEYS if k in data and k != "name"}}
+    out["task_episodes"] = task_eps
+    if policies:
+        pol = {}
+        for n, p in policies.items():
+            if p.learned:
+                train: Any = "cell" if p.train_at == "cell" else {
+                    **({"scenario": p.train_scenario} if p.train_scenario else {}),
+                    "set": {o.key: o.value for o in p.train_overrides}}
+                pol[n] = {"scheme": p.scheme, "train": train, "trials": p.trials,
+                          "episodes": p.episodes, "startup_trials": p.startup_trials,
+                          "ei_candidates": p.ei_candidates, "k_range": list(p.k_range),
+                          "eta0_range": list(p.eta0_range), "train_seed": p.train_seed,
+                          "sampler_seed": p.sampler_seed}
+            else:
+                pol[n] = {"scheme": p.scheme, "k": p.k, "eta0": p.eta0}
+        out["policies"] = pol
+    return json.loads(json.dumps(out))
+
+
+def load_spec(path: str | Path, extra: Sequence[str] = (), smoke: bool = False) -> SweepSpec:
+    """Read and validate a sweep spec file (see the module docstring for the format)."""
+    source = str(path)
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ScenarioError(source, "<file>", f"cannot read: {exc.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else "<file>"
+        raise ScenarioError(source, where, f"not valid YAML: "
+                            f"{getattr(exc, 'problem', exc)}") from None
+    return spec_from_dict(data, source, extra, smoke)

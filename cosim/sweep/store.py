@@ -1,0 +1,161 @@
+"""The sweep's store: one SQLite file, ``DIR/store.sqlite``, that makes a sweep resumable.
+
+Each finished task (the raw per-episode accumulators of one episode batch, as
+:class:`~cosim.results.BatchResult` arrays) and each finished training (the learned k, eta0)
+is inserted in its own transaction as soon as it completes, so a killed sweep loses only the
+tasks that were running. The store remembers the SHA-256 of the plan it was made for (the
+resolved spec plus every point's resolved scenario); opening it with another plan is refused.
+Only the process running ``cosim sweep`` writes to it; workers return results over Dask.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import sqlite3
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim.results import BatchResult
+
+STORE_NAME = "store.sqlite"
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS tasks (
+    key TEXT PRIMARY KEY, point INTEGER NOT NULL, scheme TEXT NOT NULL,
+    first_episode INTEGER NOT NULL, episodes INTEGER NOT NULL, wall_s REAL NOT NULL,
+    worker TEXT, finished REAL NOT NULL, payload BLOB NOT NULL);
+CREATE TABLE IF NOT EXISTS trainings (
+    key TEXT PRIMARY KEY, k REAL NOT NULL, eta0 REAL NOT NULL, info TEXT NOT NULL,
+    finished REAL NOT NULL);
+"""
+
+
+class StoreMismatch(ValueError):
+    """The store under DIR was made for another spec (or is not a sweep store)."""
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_plain(x) for x in v]
+    return v
+
+
+def encode_result(res: BatchResult) -> bytes:
+    """The per-episode arrays, histograms, scheme stats and time of a batch as bytes (npz; no
+    pickle), independent of the class that produced them."""
+    arrays, meta = {}, {}
+    for f in dataclasses.fields(BatchResult):
+        v = getattr(res, f.name)
+        if isinstance(v, np.ndarray):
+            arrays[f.name] = v
+        elif f.name != "trace":
+            meta[f.name] = _plain(v)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, __meta__=np.array(json.dumps(meta)), **arrays)
+    return buf.getvalue()
+
+
+def decode_result(payload: bytes) -> BatchResult:
+    """The :class:`BatchResult` of :func:`encode_result` (without a trace)."""
+    with np.load(io.BytesIO(payload), allow_pickle=False) as z:
+        meta = json.loads(str(z["__meta__"]))
+        arrays = {k: z[k] for k in z.files if k != "__meta__"}
+    names = {f.name for f in dataclasses.fields(BatchResult)}
+    fields = {**arrays, **meta, "trace": None}
+    missing = names - set(fields)
+    if missing:
+        raise StoreMismatch(f"a stored task lacks {', '.join(sorted(missing))} (made by another "
+                            "cosim version)")
+    return BatchResult(**{k: v for k, v in fields.items() if k in names})
+
+
+class Store:
+    """Finished tasks and trainings of one sweep, in ``DIR/store.sqlite``."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.db = sqlite3.connect(self.path, timeout=60)
+        self.db.executescript(_SCHEMA)
+        self.db.commit()
+
+    @classmethod
+    def open(cls, directory: Path, sha: str, spec: dict[str, Any]) -> Store:
+        """Open (or create) the store of ``directory`` for the plan ``sha``; refuse a store
+        made for another plan with a message naming what differs."""
+        directory = Path(directory)
+        path = directory / STORE_NAME
+        if directory.exists() and not path.exists() and any(directory.iterdir()):
+            raise StoreMismatch(f"{directory} exists and is not a sweep directory (no "
+                                f"{STORE_NAME}); give a new --out")
+        directory.mkdir(parents=True, exist_ok=True)
+        store = cls(path)
+        stored = store.meta("sha256")
+        if stored is None:
+            store.set_meta("sha256", sha)
+            store.set_meta("spec", json.dumps(spec))
+            store.set_meta("created", time.strftime("%Y-%m-%d %H:%M:%S"))
+        elif stored != sha:
+            old = json.loads(store.meta("spec") or "{}")
+            diff = [k for k in sorted(set(old) | set(spec)) if old.get(k) != spec.get(k)]
+            what = (f"its spec differs in {', '.join(diff)}" if diff else
+                    "a scenario file it uses (or the cosim version) changed")
+            store.close()
+            raise StoreMismatch(f"{directory} holds a sweep of another spec ({what}); give a "
+                                f"new --out, or delete {directory} to start over")
+        return store
+
+    def close(self) -> None:
+        self.db.close()
+
+    def meta(self, key: str) -> str | None:
+        row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        return None if row is None else row[0]
+
+    def set_meta(self, key: str, value: str) -> None:
+        with self.db:
+            self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, value))
+
+    # ---- tasks ---------------------------------------------------------------------------
+    def done_tasks(self) -> set[str]:
+        return {r[0] for r in self.db.execute("SELECT key FROM tasks")}
+
+    def put_task(self, key: str, point: int, scheme: str, first: int, n: int, wall_s: float,
+                 worker: str, payload: bytes) -> None:
+        """Persist one finished task (one transaction: all of it or nothing)."""
+        with self.db:
+            self.db.execute("INSERT OR REPLACE INTO tasks VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                            (key, point, scheme, first, n, wall_s, worker, time.time(),
+                             payload))
+
+    def delete_task(self, key: str) -> None:
+        with self.db:
+            self.db.execute("DELETE FROM tasks WHERE key = ?", (key,))
+
+    def row_parts(self, point: int, scheme: str) -> list[tuple[int, int, float, bytes]]:
+        """(first episode, episodes, wall seconds, payload) of a row's tasks, in episode order."""
+        return list(self.db.execute(
+            "SELECT first_episode, episodes, wall_s, payload FROM tasks WHERE point = ? AND "
+            "scheme = ? ORDER BY first_episode", (point, scheme)))
+
+    # ---- trainings -----------------------------------------------------------------------
+    def trainings(self) -> dict[str, dict[str, Any]]:
+        """Training key -> {k, eta0, ...} of the finished trainings."""
+        return {key: {"k": k, "eta0": eta0, **json.loads(info)} for key, k, eta0, info in
+                self.db.execute("SELECT key, k, eta0, info FROM trainings")}
+
+    def put_training(self, key: str, result: dict[str, Any]) -> None:
+        info = {k: v for k, v in result.items() if k not in ("k", "eta0")}
+        with self.db:
+            self.db.execute("INSERT OR REPLACE INTO trainings VALUES (?, ?, ?, ?, ?)",
+                            (key, float(result["k"]), float(result["eta0"]),
+                             json.dumps(_plain(info)), time.time()))

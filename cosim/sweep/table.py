@@ -1,0 +1,104 @@
+"""The results table of a sweep: one row per (point, scheme), built from the store.
+
+A row's tasks are merged in episode order with :func:`cosim.results.merge` and summarised with
+:meth:`~cosim.results.SimulationResult.summary`, so its fields are exactly those of
+``cosim run`` (the Table II row: ``p99_mean_lqr``, ``median_mean_lqr``, ``mean_mean_lqr``,
+``diverged_share``, ``failure_rate``, ``mean_sinr_db``, ``delivered_share``, ``mean_age_ms``,
+...). Columns: the axes (``scenario`` and ``cell`` when the spec has several, then one per
+grid/zip key, named by its dotted key), ``scheme``, the summary fields, ``k`` and ``eta0`` for
+CICA rows, and ``wall_s`` (the summed wall time of the row's tasks).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from cosim.results import merge
+from cosim.sweep.plan import Plan
+from cosim.sweep.store import Store, decode_result
+
+RESULTS_PARQUET = "results.parquet"
+RESULTS_CSV = "results.csv"
+
+METRICS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "diverged_share",
+           "failure_rate", "mean_sinr_db", "delivered_share", "mean_age_ms")
+"""The Table II fields that ``cosim plot`` draws against each axis."""
+
+
+def _cell_value(v: Any) -> Any:
+    """A table cell: scalars as they are, lists and mappings as compact JSON."""
+    if isinstance(v, list | tuple | dict):
+        return json.dumps(v)
+    return v
+
+
+def policy_params(plan: Plan, scheme: str, point: int,
+                  trainings: dict[str, dict[str, Any]], training: str | None) -> dict[str, Any]:
+    """k and eta0 of a CICA row (learned ones from the store), else an empty mapping."""
+    if training is not None:
+        t = trainings[training]
+        return {"k": float(t["k"]), "eta0": float(t["eta0"])}
+    spec = plan.points[point].scenario.scheme(scheme)
+    if spec.kind == "cica":
+        return {"k": float(spec.params["k"]), "eta0": float(spec.params["eta0"])}
+    return {}
+
+
+def results_table(plan: Plan, store: Store) -> pd.DataFrame:
+    """Merge every row's stored tasks into its summary; one DataFrame row per plan row."""
+    trainings = store.trainings()
+    records = []
+    for row in plan.rows:
+        point = plan.points[row.point]
+        parts = store.row_parts(row.point, row.scheme)
+        expected = sum(t.n for t in plan.tasks if t.point == row.point
+                       and t.scheme == row.scheme)
+        got = sum(n for _, n, _, _ in parts)
+        if got != expected:
+            raise ValueError(f"row p{row.point}/{row.scheme}: {got} of {expected} episodes "
+                             "stored; run the sweep again to finish it")
+        wall = float(sum(w for _, _, w, _ in parts))
+        sc = point.scenario
+        kind = "cica" if row.training is not None else sc.scheme(row.scheme).kind
+        res = merge(row.scheme, kind, [decode_result(p) for *_, p in parts], sc, wall)
+        summary = res.summary()
+        summary.pop("scheme")
+        summary.pop("elapsed_s")
+        rec = {c: _cell_value(point.coords.get(c)) for c in plan.axis_columns}
+        rec["scheme"] = row.scheme
+        rec.update(summary)
+        rec.update(policy_params(plan, row.scheme, row.point, trainings, row.training))
+        rec["wall_s"] = wall
+        records.append(rec)
+    df = pd.DataFrame.from_records(records)
+    first = [*plan.axis_columns, "scheme"]
+    rest = [c for c in df.columns if c not in first and c not in ("k", "eta0", "wall_s")]
+    tail = [c for c in ("k", "eta0") if c in df.columns] + ["wall_s"]
+    df = df[first + rest + tail]
+    for c in plan.axis_columns:  # a column of mixed types (e.g. 64 and "64") reads as text
+        kinds = {type(v) for v in df[c] if v is not None and not
+                 (isinstance(v, float) and np.isnan(v))}
+        if len(kinds) > 1 and not kinds <= {int, float}:
+            df[c] = df[c].map(lambda v: None if v is None else str(v))
+    return df
+
+
+def write_table(df: pd.DataFrame, directory: Path) -> tuple[Path, Path]:
+    """Write ``results.parquet`` and ``results.csv`` into ``directory``, each to a temporary
+    name first and renamed into place, so a reader never sees a half-written file."""
+    directory = Path(directory)
+    out = []
+    for name, write in ((RESULTS_PARQUET, lambda p: df.to_parquet(p, index=False)),
+                        (RESULTS_CSV, lambda p: df.to_csv(p, index=False))):
+        final = directory / name
+        tmp = directory / f".{name}.tmp-{os.getpid()}"
+        write(tmp)
+        os.replace(tmp, final)
+        out.append(final)
+    return out[0], out[1]
