@@ -339,3 +339,127 @@ def plot_all(runs: Sequence[Run], out_dir: str | Path) -> dict[str, Path]:
     plot_fig3(runs, paths["fig3"])
     plot_fig2(runs, paths["fig2"])
     return paths
+
+
+# ---- sweeps (``cosim sweep`` directories) ---------------------------------------------------
+SWEEP_METRICS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "diverged_share",
+                 "failure_rate", "mean_sinr_db", "delivered_share", "mean_age_ms")
+"""What :func:`plot_sweep` draws against each axis (the Table II fields of the results)."""
+
+_NOT_AXES = ("scheme", "kind", "episodes")
+
+
+def is_sweep_dir(path: str | Path) -> bool:
+    """Whether ``path`` is a directory written by ``cosim sweep`` (results + spec)."""
+    path = Path(path)
+    return (path / "results.parquet").is_file() and (path / "spec.yaml").is_file()
+
+
+def load_sweep(path: str | Path) -> tuple[Any, list[str]]:
+    """The results table of a sweep directory (pandas) and its axis columns, in order."""
+    import pandas as pd
+
+    path = Path(path)
+    try:
+        df = pd.read_parquet(path / "results.parquet")
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is the directory's fault
+        raise RunDirError(f"{path / 'results.parquet'}: cannot read ({exc})") from None
+    if "scheme" not in df.columns or df.empty:
+        raise RunDirError(f"{path / 'results.parquet'}: not a sweep results table")
+    axes = list(df.columns[: list(df.columns).index("scheme")])
+    return df, [a for a in axes if a not in _NOT_AXES]
+
+
+def _spans_decades(values: np.ndarray) -> bool:
+    v = values[np.isfinite(values) & (values > 0)]
+    return v.size > 1 and v.max() / v.min() >= 100
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
+
+
+def sweep_data(df: Any, axis: str, metric: str) -> list[dict[str, Any]]:
+    """The lines of one panel: for each scheme and each combination of the other axes that
+    varies along ``axis``, the x values (sorted when numeric) and the metric."""
+    sub = df[df[axis].notna()]
+    others = [c for c in df.columns[: list(df.columns).index("scheme")]
+              if c != axis and c not in _NOT_AXES and sub[c].notna().any()
+              and sub[c].astype(str).nunique() > 1]
+    lines = []
+    keys = ["scheme", *others]
+    for group, part in sub.groupby([sub[k].astype(str) for k in keys], sort=False):
+        xs = list(part[axis])
+        numeric = all(_is_number(x) for x in xs)
+        order = np.argsort(np.asarray(xs, dtype=float)) if numeric else np.arange(len(xs))
+        ys = np.asarray(part[metric], dtype=float)[order]
+        label = group[0] + "".join(f", {k}={v}" for k, v in zip(others, group[1:], strict=True))
+        lines.append({"scheme": group[0], "label": label, "x": [xs[i] for i in order],
+                      "y": ys, "numeric": numeric})
+    return lines
+
+
+def plot_sweep(path: str | Path, out_dir: str | Path | None = None) -> dict[str, Path]:
+    """One PNG per axis of a sweep directory: every metric of :data:`SWEEP_METRICS` against
+    that axis, one line per scheme (and per value of the other axes); log axes where the
+    values span two decades or more. Axis -> PNG path (``sweep_<axis>.png``)."""
+    df, axes = load_sweep(path)
+    out_dir = Path(out_dir) if out_dir is not None else Path(path) / "figures"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    metrics = [m for m in SWEEP_METRICS if m in df.columns]
+    schemes = list(dict.fromkeys(df["scheme"]))
+    colours = dict(zip(schemes, plt.get_cmap("tab10")(np.arange(len(schemes)) % 10),
+                       strict=True))
+    styles = ["-", "--", ":", "-."]
+    paths = {}
+    for axis in axes:
+        if df[axis].astype(str)[df[axis].notna()].nunique() < 2:
+            continue
+        ncol = 2
+        nrow = math.ceil(len(metrics) / ncol)
+        fig, grid = plt.subplots(nrow, ncol, figsize=(11, 2.6 * nrow + 0.8), squeeze=False)
+        for ax, metric in zip(grid.flat, metrics, strict=False):
+            lines = sweep_data(df, axis, metric)
+            seen: dict[str, int] = {}
+            cats: list[str] = []
+            for line in lines:
+                k = seen[line["scheme"]] = seen.get(line["scheme"], -1) + 1
+                if line["numeric"]:
+                    x = np.asarray(line["x"], dtype=float)
+                else:
+                    for v in map(str, line["x"]):
+                        if v not in cats:
+                            cats.append(v)
+                    x = np.array([cats.index(str(v)) for v in line["x"]], dtype=float)
+                ax.plot(x, line["y"], styles[k % len(styles)], marker="o", ms=3,
+                        color=colours[line["scheme"]], label=line["label"])
+            if cats:
+                ax.set_xticks(range(len(cats)), cats, fontsize=7, rotation=20)
+            elif lines and _spans_decades(np.concatenate([np.asarray(ln["x"], float)
+                                                          for ln in lines])):
+                ax.set_xscale("log")
+            ys = np.concatenate([ln["y"] for ln in lines]) if lines else np.array([])
+            if _spans_decades(ys):
+                v = ys[np.isfinite(ys) & (ys > 0)]
+                ax.set_yscale("log" if (ys[np.isfinite(ys)] > 0).all() else "symlog")
+                if ax.get_yscale() == "symlog":
+                    ax.set_yscale("symlog", linthresh=float(v.min()))
+            ax.set_title(metric, fontsize=9)
+            ax.set_xlabel(axis, fontsize=8)
+            ax.grid(True, which="major", alpha=0.3)
+            ax.tick_params(labelsize=7)
+        for ax in list(grid.flat)[len(metrics):]:
+            ax.axis("off")
+        handles, labels = grid.flat[0].get_legend_handles_labels()
+        height = fig.get_figheight()
+        rows = math.ceil(len(labels) / 4)
+        fig.suptitle(f"sweep {Path(path).name}: metrics against {axis}", fontsize=10,
+                     y=1 - 0.08 / height)
+        fig.legend(handles, labels, loc="upper center", ncol=min(4, max(1, len(labels))),
+                   fontsize=7, frameon=False, bbox_to_anchor=(0.5, 1 - 0.3 / height))
+        fig.tight_layout(rect=(0, 0, 1, 1 - (0.35 + 0.2 * rows) / height))
+        name = "sweep_" + "".join(c if c.isalnum() or c in "-_" else "_" for c in axis) + ".png"
+        fig.savefig(out_dir / name, dpi=110)
+        plt.close(fig)
+        paths[axis] = out_dir / name
+    return paths

@@ -3,6 +3,9 @@
 Give one run directory per density (e.g. ``runs/n25 runs/n30 runs/n35``, written by
 ``cosim run --out``); nothing is simulated. The PNGs go to ``--out`` (default: the first
 run directory's ``figures/``).
+
+Given a sweep directory (written by ``cosim sweep``), it draws every Table II metric against
+every axis of the sweep, one line per scheme, into ``DIR/figures/sweep_<axis>.png``.
 """
 
 from __future__ import annotations
@@ -17,14 +20,17 @@ def add_parser(sub, name: str) -> None:
     p = sub.add_parser(name, help="draw the paper's figures from saved run directories",
                        description=__doc__)
     p.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR",
-                   help="run directories written by cosim run (one per density)")
+                   help="run directories written by cosim run (one per density), or one "
+                   "sweep directory written by cosim sweep")
     p.add_argument("--out", type=Path, help="folder for the PNGs (default RUN_DIR/figures)")
     p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:
-    from viz.plots import RunDirError, load_runs, plot_all
+    from viz.plots import RunDirError, is_sweep_dir, load_runs, plot_all, plot_sweep
 
+    if any(is_sweep_dir(p) for p in args.runs):
+        return _plot_sweeps(args, plot_sweep, RunDirError)
     try:
         runs = load_runs(args.runs)
     except RunDirError as exc:
@@ -38,4 +44,22 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(f"--out: {out} is not a directory")
     for key, path in plot_all(runs, out).items():
         print(f"{key:>7}: {path}")
+    return 0
+
+
+def _plot_sweeps(args: argparse.Namespace, plot_sweep, error: type[Exception]) -> int:
+    """Sweep directories (``cosim sweep``): every metric against every axis, per scheme."""
+    if len(args.runs) > 1:
+        raise UsageError("give one sweep directory at a time")
+    out = args.out or args.runs[0] / "figures"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} is not a directory")
+    try:
+        paths = plot_sweep(args.runs[0], out)
+    except error as exc:
+        raise UsageError(str(exc)) from None
+    if not paths:
+        raise UsageError(f"{args.runs[0]}: the sweep has no axis with two or more values")
+    for axis, path in paths.items():
+        print(f"{axis}: {path}")
     return 0

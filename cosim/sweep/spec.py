@@ -409,7 +409,8 @@ def spec_from_dict(data: Any, path: str = "<spec>", extra: Sequence[str] = (),
     if extra:
         resolved["command_line_set"] = list(extra)
     return SweepSpec(path=path, name=name, blocks=tuple(blocks), policies=policies,
-                     top_overrides=tuple(top_over), scenarios=scenarios, task_episodes=task_eps, resolved=resolved, extra=extra, smoke=smoke,
+                     top_overrides=tuple(top_over), scenarios=scenarios,
+                     task_episodes=task_eps, resolved=resolved, extra=extra, smoke=smoke,
                      base_dir=Path(path).resolve().parent)
 
 
