@@ -1,0 +1,292 @@
+"""``cosim sweep``: grids on Dask equal single runs, resumption, real scheduler/worker processes,
+one-line spec errors, the committed specs, policies and the sweep plots."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import time
+from functools import cache
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from cosim.cli import main
+from cosim.engine import simulate
+from cosim.scenario import ScenarioError, load_scenario
+from cosim.sweep.execute import run_sweep
+from cosim.sweep.plan import make_plan
+from cosim.sweep.spec import load_spec, spec_from_dict
+from cosim.sweep.store import STORE_NAME, Store
+from tests.conftest import N30, ROOT
+
+# the Table II fields compared with single runs (wall times excluded)
+FIELDS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "max_mean_lqr", "diverged_share",
+          "failure_rate", "mean_sinr_db", "delivered_share", "mean_age_ms", "packets_generated",
+          "packets_delivered", "packets_dropped", "episodes")
+TIMES = ["wall_s", "plant_steps_per_s"]
+GRID = {"deployment.subnetworks": [4, 8], "traffic.packet_bytes": [64, 128]}
+BASE = {"scenario": str(N30), "schemes": ["fixed", "cica"], "episodes": 3, "seed": 7,
+        "task_episodes": 2, "set": {"horizon_steps": 80}, "grid": GRID}
+
+
+def write_spec(tmp_path: Path, name: str = "grid", **changes) -> Path:
+    data = {**BASE, **changes}
+    data = {k: v for k, v in data.items() if v is not None}
+    p = tmp_path / f"{name}.yaml"
+    p.write_text(yaml.safe_dump(data, sort_keys=False))
+    return p
+
+
+@cache
+def expected_rows() -> pd.DataFrame:
+    """The 8 rows from single `simulate` calls, as `cosim run` computes them."""
+    rows = []
+    for n in GRID["deployment.subnetworks"]:
+        for b in GRID["traffic.packet_bytes"]:
+            sc = load_scenario(N30, [f"deployment.subnetworks={n}", f"traffic.packet_bytes={b}",
+                                     "horizon_steps=80"])
+            for scheme in BASE["schemes"]:
+                s = simulate(sc, scheme, episodes=3, seed=7).summary()
+                rows.append({"deployment.subnetworks": n, "traffic.packet_bytes": b,
+                             "scheme": scheme, **{k: s[k] for k in FIELDS}})
+    return pd.DataFrame(rows)
+
+
+def assert_same_as_single_runs(df: pd.DataFrame) -> None:
+    exp = expected_rows()
+    assert list(df.columns[:3]) == ["deployment.subnetworks", "traffic.packet_bytes", "scheme"]
+    assert len(df) == 8
+    pd.testing.assert_frame_equal(df[list(exp.columns)].reset_index(drop=True), exp,
+                                  check_dtype=False)
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """One 2-worker LocalCluster shared by the tests that pass --scheduler (saves start-ups)."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=":0") as c:
+        yield c
+
+
+def test_grid_on_local_cluster_equals_single_runs(tmp_path, capsys):
+    spec = write_spec(tmp_path)
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "2", "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "computed 16 of 16 tasks" in text and "2 Dask workers" in text
+    df = pd.read_parquet(out / "results.parquet")
+    assert_same_as_single_runs(df)
+    csv = pd.read_csv(out / "results.csv")
+    pd.testing.assert_frame_equal(csv[list(expected_rows().columns)],
+                                  df[list(expected_rows().columns)], check_dtype=False)
+    assert {"wall_s", "k", "eta0"} <= set(df.columns)
+    assert df[df.scheme == "cica"].k.eq(0.12).all() and df[df.scheme == "fixed"].k.isna().all()
+    resolved = yaml.safe_load((out / "spec.yaml").read_text())
+    assert resolved["grid"] == GRID and resolved["task_episodes"] == 2
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+    # cosim plot on the sweep directory: every metric against each axis, a line per scheme
+    assert main(["plot", str(out)]) == 0
+    figs = sorted(p.name for p in (out / "figures").iterdir())
+    assert figs == ["sweep_deployment_subnetworks.png", "sweep_traffic_packet_bytes.png"]
+    from viz.plots import sweep_data
+
+    lines = sweep_data(df, "deployment.subnetworks", "p99_mean_lqr")
+    assert len(lines) == 4 and all(ln["x"] == [4, 8] for ln in lines)
+
+
+def test_resume_computes_only_missing_and_refuses_another_spec(tmp_path, cluster, capsys):
+    spec = write_spec(tmp_path)
+    plan = make_plan(load_spec(spec))
+    out = tmp_path / "out"
+    first = run_sweep(plan, out, scheduler=cluster.scheduler_address, progress=False,
+                      log=lambda s: None)
+    assert (first.tasks, first.computed) == (16, 16)
+    store = Store(out / STORE_NAME)
+    for key in ("p0/fixed/0", "p3/cica/2"):  # as if the sweep had been killed before them
+        store.delete_task(key)
+    store.close()
+    again = run_sweep(plan, out, scheduler=cluster.scheduler_address, progress=False,
+                      log=lambda s: None)
+    assert again.computed == 2
+    pd.testing.assert_frame_equal(again.table.drop(columns=TIMES),
+                                  first.table.drop(columns=TIMES))
+    assert_same_as_single_runs(again.table)
+    # nothing missing: no cluster needed at all
+    assert run_sweep(plan, out, scheduler="tcp://127.0.0.1:1", progress=False).computed == 0
+    # a changed spec under the same directory is refused, in one line
+    changed = write_spec(tmp_path, episodes=4)
+    assert main(["sweep", str(changed), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "holds a sweep of another spec" in err and "episodes" in err
+
+
+def _stored(out: Path) -> int:
+    try:
+        with sqlite3.connect(out / STORE_NAME, timeout=5) as db:
+            return db.execute("SELECT COUNT(*) FROM tasks").fetchone()[0]
+    except sqlite3.OperationalError:  # not created yet
+        return 0
+
+
+def test_killed_sweep_resumes_without_recomputing(tmp_path, cluster):
+    spec = write_spec(tmp_path, "slow", episodes=6, task_episodes=1,
+                      set={"horizon_steps": 600})
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "cosim.cli", "sweep", str(spec), "--out", str(out),
+           "--scheduler", cluster.scheduler_address, "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.monotonic() + 60
+    while _stored(out) < 3 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = _stored(out)
+    assert before >= 3
+    plan = make_plan(load_spec(spec))
+    res = run_sweep(plan, out, scheduler=cluster.scheduler_address, progress=False,
+                    log=lambda s: None)
+    assert res.tasks == 48 and res.computed == 48 - before
+    assert len(res.table) == 8
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_real_dask_scheduler_and_worker_processes(tmp_path):
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]
+    try:
+        procs.append(subprocess.Popen(["dask", "worker", address, "--nworkers", "2",
+                                       "--nthreads", "1", "--no-dashboard"],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(2, timeout=60)
+        out = tmp_path / "out"
+        assert main(["sweep", str(write_spec(tmp_path)), "--out", str(out), "--scheduler",
+                     address, "--no-progress"]) == 0
+        assert_same_as_single_runs(pd.read_parquet(out / "results.parquet"))
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+BAD = [
+    ({"colour": "red"}, "bad.yaml: colour: unknown key"),
+    ({"grid": {}}, "bad.yaml: grid: empty grid"),
+    ({"grid": {"traffic.packet_bytes": []}}, "bad.yaml: grid.traffic.packet_bytes: empty list"),
+    ({"schemes": ["fixed", "nope"]}, "bad.yaml: schemes: no scheme 'nope'"),
+    ({"grid": {"traffic.colour": [1, 2]}}, "bad.yaml: grid.traffic.colour: unknown key"),
+    ({"grid": {"traffic.packet_bytes": [64, -1]}}, "bad.yaml: grid.traffic.packet_bytes: must "
+     "be >= 1"),
+    ({"set": {"traffic.period_ms": "often"}}, "bad.yaml: set.traffic.period_ms: must be a whole"),
+    ({"zip": {"traffic.packet_bytes": [64, 128], "episodes": [1]}}, "bad.yaml: zip: lists of a "
+     "zip group must have equal lengths"),
+    ({"policies": {"p": {"k": 0.1}}, "schemes": ["p"]}, "bad.yaml: policies.p.eta0: is required"),
+    ({"cells": {"a": {"grid": {"deployment.subnetworks": [4]}}}},
+     "bad.yaml: cells.a.grid.deployment.subnetworks: key deployment.subnetworks is already an axis"),
+]
+
+
+@pytest.mark.parametrize(("change", "message"), BAD)
+def test_bad_spec_is_one_line_and_exit_2(tmp_path, capsys, change, message):
+    spec = write_spec(tmp_path, "bad", **change)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("cosim: error: ")
+    assert message in err, err
+    assert not (tmp_path / "o").exists()
+
+
+def test_unreachable_scheduler_is_one_line_and_exit_2(tmp_path, capsys):
+    port = _free_port()
+    assert main(["sweep", str(write_spec(tmp_path)), "--out", str(tmp_path / "o"), "--scheduler",
+                 f"tcp://127.0.0.1:{port}", "--timeout", "1", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--scheduler: cannot reach tcp://127.0.0.1:{port}" in err
+
+
+def test_zip_cells_and_scenario_lists_plan(tmp_path):
+    spec = spec_from_dict({
+        "scenario": [str(N30), str(ROOT / "scenarios" / "n25.yaml")], "schemes": ["fixed"],
+        "set": {"horizon_steps": 50}, "task_episodes": 3,
+        "zip": {"traffic.period_ms": [1, 2], "episodes": [4, 2]},
+        "cells": {"a": {}, "b": {"schemes": ["cica", "rr5"],
+                                 "grid": {"traffic.buffer_packets": [1, 2]}}},
+    }, path=str(tmp_path / "s.yaml"))
+    plan = make_plan(spec)
+    assert plan.axis_columns == ("scenario", "cell", "traffic.period_ms", "episodes",
+                                 "traffic.buffer_packets")
+    assert len(plan.points) == 2 * (2 + 2 * 2) and len(plan.rows) == 2 * (2 + 2 * 2 * 2)
+    p = plan.points[-1]
+    assert p.coords == {"scenario": str(ROOT / "scenarios" / "n25.yaml"), "cell": "b",
+                        "traffic.period_ms": 2, "episodes": 2, "traffic.buffer_packets": 2}
+    assert (p.scenario.traffic.period_ms, p.scenario.episodes, p.scenario.traffic.buffer_packets,
+            p.scenario.deployment.subnetworks) == (2, 2, 2, 25)
+    # tasks: 4 episodes in batches of 3 -> 2 tasks; 2 episodes -> 1
+    assert [t.n for t in plan.tasks if t.point == 0] == [3, 1]
+    assert make_plan(spec).sha == plan.sha
+    other = spec_from_dict({**spec.resolved, "task_episodes": 2}, path=spec.path)
+    assert make_plan(other).sha != plan.sha
+
+
+def test_fixed_and_learned_policies(tmp_path, cluster):
+    spec = write_spec(tmp_path, "pol", schemes=["paper", "learned", "cica"], episodes=2,
+                      grid={"deployment.subnetworks": [4]}, set={"horizon_steps": 50},
+                      policies={"paper": {"k": 0.12, "eta0": 56},
+                                "learned": {"train": {"set": {"deployment.subnetworks": 5}},
+                                            "trials": 2, "episodes": 1, "startup_trials": 2}})
+    plan = make_plan(load_spec(spec))
+    assert list(plan.trainings) == ["learned"]
+    assert plan.trainings["learned"].scenario.deployment.subnetworks == 5
+    out = tmp_path / "out"
+    res = run_sweep(plan, out, scheduler=cluster.scheduler_address, progress=False,
+                    log=lambda s: None)
+    assert res.trained == 1
+    df = res.table.set_index("scheme")
+    # the paper's (0.12, 56) as a policy is the scenario's cica scheme: same numbers
+    for f in FIELDS:
+        assert df.loc["paper", f] == df.loc["cica", f]
+    learned = Store(out / STORE_NAME).trainings()["learned"]
+    assert df.loc["learned", "k"] == learned["k"] and learned["trials"] == 2
+    assert df.loc["learned", "kind"] == "cica"
+    assert (out / "studies" / "learned.db").exists()
+
+
+def _committed_specs() -> list[Path]:
+    return sorted((ROOT / "sweeps").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", _committed_specs(), ids=lambda p: p.name)
+def test_committed_specs_validate(path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    try:
+        plan = make_plan(load_spec(path.relative_to(ROOT), smoke=True))
+    except ScenarioError as exc:
+        if any(k in exc.message for k in ("fading_model", "doppler_hz", "control_delay_ms")):
+            pytest.skip(f"needs scenario keys this cosim lacks yet: {exc}")
+        raise
+    assert plan.tasks and all(t.n <= 2 for t in plan.tasks)
