@@ -27,7 +27,9 @@ policies:
     sampler_seed: 1
 cells:
   density:
-    grid: {deployment.subnetworks: [20, 25, 30, 35, 40, 45, 50]}
+    grid: {deployment.subnetworks: [20, 25, 30, 35, 40, 45]}
+  density_50:                    # 50 APs 2 m apart do not fit by sequential rejection sampling
+    set: {deployment.subnetworks: 50, deployment.min_ap_distance_m: 1.8}  # (27 % of episodes fail)
   fading_model:                  # block: redrawn every 10 ms; ar1: Doppler 10 Hz
     set: {channel.fading_coherence_ms: 10, channel.doppler_hz: 10.0}
     grid: {channel.fading_model: [static, block, ar1]}
@@ -41,7 +43,7 @@ cells:
     grid: {traffic.packet_bytes: [64, 128, 256]}
   relearned_density:
     schemes: [relearned, learned, paper]
-    grid: {deployment.subnetworks: [20, 50]}
+    grid: {deployment.subnetworks: [20, 45]}
   relearned_ar1:
     schemes: [relearned, learned, paper]
     set: {channel.fading_model: ar1, channel.doppler_hz: 50.0}

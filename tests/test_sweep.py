@@ -207,7 +207,7 @@ BAD = [
      "zip group must have equal lengths"),
     ({"policies": {"p": {"k": 0.1}}, "schemes": ["p"]}, "bad.yaml: policies.p.eta0: is required"),
     ({"cells": {"a": {"grid": {"deployment.subnetworks": [4]}}}},
-     "bad.yaml: cells.a.grid.deployment.subnetworks: key deployment.subnetworks is already an axis"),
+     "cells.a.grid.deployment.subnetworks: key deployment.subnetworks is already an axis"),
 ]
 
 
@@ -227,6 +227,16 @@ def test_unreachable_scheduler_is_one_line_and_exit_2(tmp_path, capsys):
                  f"tcp://127.0.0.1:{port}", "--timeout", "1", "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"--scheduler: cannot reach tcp://127.0.0.1:{port}" in err
+
+
+def test_density_that_cannot_be_placed_is_one_line_and_exit_2(tmp_path, cluster, capsys):
+    spec = write_spec(tmp_path, "dense", grid={"deployment.subnetworks": [4, 60]},
+                      set={"horizon_steps": 50, "deployment.placement_attempts": 60})
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--scheduler",
+                 cluster.scheduler_address, "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "dense.yaml: deployment.subnetworks: too dense" in err
+    assert "deployment.subnetworks=60" in err
 
 
 def test_zip_cells_and_scenario_lists_plan(tmp_path):

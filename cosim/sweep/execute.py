@@ -64,20 +64,33 @@ def _worker_name() -> str:
         return f"{socket.gethostname()}:{os.getpid()}"
 
 
+@dataclass(frozen=True)
+class _Failed:
+    """What a task returns when its point cannot be simulated (a density that cannot be
+    placed): the client reports it as the spec's error."""
+
+    message: str
+
+
 def run_task(scenario: Scenario, scheme: str, policy: dict[str, Any] | None, base: str | None,
-             first: int, n: int) -> tuple[bytes, float, str]:
+             first: int, n: int) -> tuple[bytes, float, str] | _Failed:
     """Simulate episodes ``first .. first + n - 1`` of one row on a worker: the encoded batch
     result, its wall time and the worker's name. ``policy`` ({k, eta0}, learned) turns
     ``scheme`` into the CICA scheme ``base`` with those parameters."""
     start = time.perf_counter()
+    if policy is not None and "failed" in policy:  # its training could not place a deployment
+        return _Failed(policy["failed"])
     if policy is not None:
         b = scenario.scheme(base or "cica")
         spec: str | SchemeSpec = SchemeSpec(scheme, "cica", {**dict(b.params), "k": policy["k"],
                                                              "eta0": policy["eta0"]})
     else:
         spec = scheme
-    res = simulate(scenario, spec, episodes=n, seed=scenario.seed, first_episode=first,
-                   batch_size=min(n, DEFAULT_BATCH))
+    try:
+        res = simulate(scenario, spec, episodes=n, seed=scenario.seed, first_episode=first,
+                       batch_size=min(n, DEFAULT_BATCH))
+    except PlacementError as exc:  # the spec's fault: a value, not a worker traceback
+        return _Failed(str(exc))
     return encode_result(res), time.perf_counter() - start, _worker_name()
 
 
@@ -101,7 +114,10 @@ def run_training(training: Training, study_file: str) -> dict[str, Any]:
                       ei_candidates=p.ei_candidates, storage_url=f"sqlite:///{path.resolve()}",
                       study_name=training.key.replace("@", "-"), sampler_seed=p.sampler_seed)
     start = time.perf_counter()
-    run_worker(setup)
+    try:
+        run_worker(setup)
+    except PlacementError as exc:
+        return {"failed": str(exc)}
     study = open_study(setup, create=False)
     chosen = select_lowest_p99(pareto_front(study))
     return {"k": float(chosen.params["k"]), "eta0": float(chosen.params["eta0"]),
@@ -148,14 +164,11 @@ def _write_spec(directory: Path, plan: Plan) -> None:
     os.replace(tmp, final)
 
 
-def _raise_task_error(plan: Plan, task: Task | None, training: Training | None,
-                      exc: BaseException) -> None:
-    if isinstance(exc, PlacementError):
-        where = (f"training of {training.key}" if training is not None else
-                 ", ".join(f"{k}={v}" for k, v in plan.points[task.point].coords.items()))
-        raise ScenarioError(plan.spec.path, "deployment.subnetworks",
-                            f"{exc} ({where})") from None
-    raise exc
+def _placement_error(plan: Plan, task: Task | None, training: Training | None,
+                     message: str) -> ScenarioError:
+    where = (f"training of policy {training.key}" if training is not None else
+             ", ".join(f"{k}={v}" for k, v in plan.points[task.point].coords.items()))
+    return ScenarioError(plan.spec.path, "deployment.subnetworks", f"{message} ({where})")
 
 
 def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
@@ -238,16 +251,20 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
         try:
             for fut in as_completed(futures):
                 task, training = owner[fut.key]
-                if fut.status != "finished":
-                    exc = fut.exception()
+                result = fut.result() if fut.status == "finished" else None
+                failed = (result.message if isinstance(result, _Failed) else
+                          result.get("failed") if isinstance(result, dict) else None)
+                if fut.status != "finished" or failed is not None:
                     for other in futures:
                         other.cancel()
-                    _raise_task_error(plan, task, training, exc)
+                    if failed is not None:
+                        raise _placement_error(plan, task, training, failed)
+                    raise fut.exception()
                 if training is not None:
-                    store.put_training(training.key, fut.result())
+                    store.put_training(training.key, result)
                     n_tr += 1
                 else:
-                    payload, wall, worker = fut.result()
+                    payload, wall, worker = result
                     store.put_task(task.key, task.point, task.scheme, task.first, task.n, wall,
                                    worker, payload)
                     n_tasks += 1
