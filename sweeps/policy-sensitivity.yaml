@@ -28,8 +28,9 @@ policies:
 cells:
   density:
     grid: {deployment.subnetworks: [20, 25, 30, 35, 40, 45]}
-  density_50:                    # 50 APs 2 m apart do not fit by sequential rejection sampling
-    set: {deployment.subnetworks: 50, deployment.min_ap_distance_m: 1.8}  # (27 % of episodes fail)
+  density_50:                    # 50 APs 2 m apart do not fit by sequential rejection
+    set: {deployment.min_ap_distance_m: 1.8}   # sampling (27 % of the episodes fail): 1.8 m
+    grid: {deployment.subnetworks: [50]}
   fading_model:                  # block: redrawn every 10 ms; ar1: Doppler 10 Hz
     set: {channel.fading_coherence_ms: 10, channel.doppler_hz: 10.0}
     grid: {channel.fading_model: [static, block, ar1]}

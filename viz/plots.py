@@ -439,11 +439,12 @@ def plot_sweep(path: str | Path, out_dir: str | Path | None = None) -> dict[str,
                                                           for ln in lines])):
                 ax.set_xscale("log")
             ys = np.concatenate([ln["y"] for ln in lines]) if lines else np.array([])
-            if _spans_decades(ys):
-                v = ys[np.isfinite(ys) & (ys > 0)]
-                ax.set_yscale("log" if (ys[np.isfinite(ys)] > 0).all() else "symlog")
-                if ax.get_yscale() == "symlog":
-                    ax.set_yscale("symlog", linthresh=float(v.min()))
+            finite = ys[np.isfinite(ys)]
+            if (finite >= 0).all() and _spans_decades(finite):  # dB values stay linear
+                if (finite > 0).all():
+                    ax.set_yscale("log")
+                else:  # zeros (e.g. no plant diverged) next to values decades apart
+                    ax.set_yscale("symlog", linthresh=float(finite[finite > 0].min()))
             ax.set_title(metric, fontsize=9)
             ax.set_xlabel(axis, fontsize=8)
             ax.grid(True, which="major", alpha=0.3)
