@@ -32,8 +32,10 @@ cells:
     set: {deployment.min_ap_distance_m: 1.8}   # sampling (27 % of the episodes fail): 1.8 m
     grid: {deployment.subnetworks: [50]}
   fading_model:                  # block: redrawn every 10 ms; ar1: Doppler 10 Hz
-    set: {channel.fading_coherence_ms: 10, channel.doppler_hz: 10.0}
-    grid: {channel.fading_model: [static, block, ar1]}
+    zip:
+      channel.fading_model: [static, block, ar1]
+      channel.fading_coherence_ms: [0, 10, 0]
+      channel.doppler_hz: [0.0, 0.0, 10.0]
   doppler:
     set: {channel.fading_model: ar1}
     grid: {channel.doppler_hz: [1.0, 10.0, 50.0, 200.0]}
