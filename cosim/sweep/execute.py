@@ -268,8 +268,9 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
                     store.put_task(task.key, task.point, task.scheme, task.first, task.n, wall,
                                    worker, payload)
                     n_tasks += 1
+                fut.release()  # stored: the cluster may forget it
                 bar.update(1)
-        except KeyboardInterrupt:
+        except (KeyboardInterrupt, SystemExit):  # Ctrl-C, or SIGTERM (cosim.cli)
             stored = len(store.done_tasks())
             print(f"\ncosim: sweep interrupted: {stored} of {len(plan.tasks)} tasks stored; "
                   "run the same command again to resume", file=sys.stderr)
