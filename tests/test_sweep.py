@@ -296,7 +296,8 @@ def test_committed_specs_validate(path, monkeypatch):
     try:
         plan = make_plan(load_spec(path.relative_to(ROOT), smoke=True))
     except ScenarioError as exc:
-        if any(k in exc.message for k in ("fading_model", "doppler_hz", "control_delay_ms")):
+        if "unknown key" in exc.message and any(
+                k in exc.key for k in ("fading_model", "doppler_hz", "control_delay_ms")):
             pytest.skip(f"needs scenario keys this cosim lacks yet: {exc}")
         raise
     assert plan.tasks and all(t.n <= 2 for t in plan.tasks)

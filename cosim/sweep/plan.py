@@ -203,7 +203,8 @@ def make_plan(spec: SweepSpec) -> Plan:
                 for ax, i in zip(b.axes, combo, strict=True):
                     for k, v in zip(ax.keys, ax.values[i], strict=True):
                         coords[k] = v
-                        over.append(Override(k, v, ax.origin))
+                        origin = f"{ax.origin}.{k}" if len(ax.keys) > 1 else ax.origin
+                        over.append(Override(k, v, origin))
                 where = _label(b, given, coords)
                 sc = files.build(given, over, where)
                 index = len(points)
