@@ -23,7 +23,7 @@ from cosim.scenario import ScenarioError, load_scenario
 from cosim.sweep.execute import run_sweep
 from cosim.sweep.plan import make_plan
 from cosim.sweep.spec import load_spec, spec_from_dict
-from cosim.sweep.store import STORE_NAME, Store
+from cosim.sweep.store import STORE_NAME, Store, StoreMismatch
 from tests.conftest import N30, ROOT
 
 # the Table II fields compared with single runs (wall times excluded)
@@ -127,6 +127,19 @@ def test_resume_computes_only_missing_and_refuses_another_spec(tmp_path, cluster
     assert main(["sweep", str(changed), "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "holds a sweep of another spec" in err and "episodes" in err
+
+
+def test_store_refuses_another_plan_once_something_is_stored(tmp_path):
+    Store.open(tmp_path / "d", "a" * 64, {"episodes": 3}).close()
+    store = Store.open(tmp_path / "d", "b" * 64, {"episodes": 4})  # empty: takes the new plan
+    store.put_training("t", {"k": 0.1, "eta0": 5.0})
+    store.close()
+    with pytest.raises(StoreMismatch, match="differs in episodes"):
+        Store.open(tmp_path / "d", "c" * 64, {"episodes": 5})
+    (tmp_path / "e").mkdir()
+    (tmp_path / "e" / "x.txt").write_text("not a sweep")
+    with pytest.raises(StoreMismatch, match="not a sweep directory"):
+        Store.open(tmp_path / "e", "a" * 64, {})
 
 
 def _stored(out: Path) -> int:

@@ -4,7 +4,8 @@ Each finished task (the raw per-episode accumulators of one episode batch, as
 :class:`~cosim.results.BatchResult` arrays) and each finished training (the learned k, eta0)
 is inserted in its own transaction as soon as it completes, so a killed sweep loses only the
 tasks that were running. The store remembers the SHA-256 of the plan it was made for (the
-resolved spec plus every point's resolved scenario); opening it with another plan is refused.
+resolved spec plus every point's resolved scenario); opening it with another plan is refused
+once anything is stored (an empty store simply takes the new plan).
 Only the process running ``cosim sweep`` writes to it; workers return results over Dask.
 """
 
@@ -104,6 +105,9 @@ class Store:
             store.set_meta("sha256", sha)
             store.set_meta("spec", json.dumps(spec))
             store.set_meta("created", time.strftime("%Y-%m-%d %H:%M:%S"))
+        elif stored != sha and store.empty():  # nothing computed yet (e.g. a failed start)
+            store.set_meta("sha256", sha)
+            store.set_meta("spec", json.dumps(spec))
         elif stored != sha:
             old = json.loads(store.meta("spec") or "{}")
             diff = [k for k in sorted(set(old) | set(spec)) if old.get(k) != spec.get(k)]
@@ -113,6 +117,11 @@ class Store:
             raise StoreMismatch(f"{directory} holds a sweep of another spec ({what}); give a "
                                 f"new --out, or delete {directory} to start over")
         return store
+
+    def empty(self) -> bool:
+        """Whether no task and no training is stored yet."""
+        return (self.db.execute("SELECT COUNT(*) FROM tasks").fetchone()[0] == 0 and
+                self.db.execute("SELECT COUNT(*) FROM trainings").fetchone()[0] == 0)
 
     def close(self) -> None:
         self.db.close()
