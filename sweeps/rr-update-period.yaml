@@ -10,6 +10,6 @@ set:
   schemes.rr1.subslots: 1
 zip:                             # P and the episodes that make 3000 plants
   deployment.subnetworks: [3, 4, 5, 6, 7]
-  episodes: [1000, 750, 600, 500, 429]
+  episodes: [1000, 750, 600, 500, 428]   # $((3000 / P)), as the README command
 grid:
   traffic.period_ms: [1, 2]
