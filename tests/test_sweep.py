@@ -240,6 +240,7 @@ def test_unreachable_scheduler_is_one_line_and_exit_2(tmp_path, capsys):
                  f"tcp://127.0.0.1:{port}", "--timeout", "1", "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"--scheduler: cannot reach tcp://127.0.0.1:{port}" in err
+    assert not (tmp_path / "o").exists()
 
 
 def test_density_that_cannot_be_placed_is_one_line_and_exit_2(tmp_path, cluster, capsys):

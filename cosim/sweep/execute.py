@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import os
+import shutil
 import socket
 import sys
 import tempfile
@@ -177,9 +178,11 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
     """Compute what the store under ``directory`` lacks of ``plan``, persisting each training
     and task as it completes, then write ``results.parquet``, ``results.csv`` and
     ``spec.yaml``. Raises :class:`SweepError` for a store of another spec or an unreachable
-    scheduler; a failing task's exception after every finished one is stored."""
+    scheduler (a directory this call created is removed again); a failing task raises its
+    exception, and the tasks finished before it stay stored."""
     start = time.perf_counter()
     directory = Path(directory)
+    created = not directory.exists()
     try:
         store = Store.open(directory, plan.sha, plan.spec.resolved)
     except StoreMismatch as exc:
@@ -193,7 +196,13 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
         n_tr = n_tasks = 0
         dashboard = None
         if todo or todo_tr:
-            client, cluster = _client(workers, scheduler, timeout_s)
+            try:
+                client, cluster = _client(workers, scheduler, timeout_s)
+            except SweepError:
+                if created:
+                    store.close()
+                    shutil.rmtree(directory, ignore_errors=True)
+                raise
             try:
                 dashboard = dashboard_of(client)
                 nw = len(client.scheduler_info().get("workers", {}))
