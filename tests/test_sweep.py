@@ -277,6 +277,30 @@ def test_zip_cells_and_scenario_lists_plan(tmp_path):
     assert make_plan(other).sha != plan.sha
 
 
+def test_per_axis_scheme_lists(tmp_path):
+    spec = spec_from_dict({
+        "scenario": str(N30), "schemes": ["fixed", "cica"], "set": {"horizon_steps": 50},
+        "grid": {"deployment.subnetworks": [4, 6],
+                 "schemes.cica.k": {"values": [0.06, 0.12], "schemes": ["cica"]}},
+        "zip": {"traffic.packet_bytes": [64, 128], "traffic.buffer_packets": [1, 2],
+                "schemes": ["fixed"]},
+    }, path=str(tmp_path / "s.yaml"))
+    plan = make_plan(spec)
+    assert spec.name == "s"
+    rows = [(plan.points[r.point].coords, r.scheme) for r in plan.rows]
+    fixed = [c for c, s in rows if s == "fixed"]
+    cica = [c for c, s in rows if s == "cica"]
+    assert len(fixed) == 4 and all("schemes.cica.k" not in c for c in fixed)
+    assert {(c["deployment.subnetworks"], c["traffic.packet_bytes"]) for c in fixed} == {
+        (4, 64), (4, 128), (6, 64), (6, 128)}
+    assert len(cica) == 4 and all("traffic.packet_bytes" not in c for c in cica)
+    assert sorted(plan.points[r.point].scenario.scheme("cica").params["k"]
+                  for r in plan.rows if r.scheme == "cica") == [0.06, 0.06, 0.12, 0.12]
+    with pytest.raises(ScenarioError, match=r"grid.schemes.cica.k.schemes\[0\]: 'rr5' is not"):
+        spec_from_dict({**spec.resolved, "grid": {"schemes.cica.k": {
+            "values": [0.1], "schemes": ["rr5"]}}}, path=spec.path)
+
+
 def test_fixed_and_learned_policies(tmp_path, cluster):
     spec = write_spec(tmp_path, "pol", schemes=["paper", "learned", "cica"], episodes=2,
                       grid={"deployment.subnetworks": [4]}, set={"horizon_steps": 50},

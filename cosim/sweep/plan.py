@@ -38,7 +38,6 @@ class Point:
     scenario_file: str
     coords: dict[str, Any]
     scenario: Scenario
-    schemes: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -175,6 +174,32 @@ def _training(spec: SweepSpec, p: Policy, sc: Scenario, key: str) -> Training:
     return Training(key, p, sc, seed)
 
 
+def _point(spec: SweepSpec, files: _Files, b: Block, given: str, columns: list[str],
+           pkey: tuple[tuple[int, int], ...], fixed: list[Policy], index: int) -> Point:
+    """The point of block ``b`` at the values ``pkey`` ((axis, value index) pairs) of its
+    active axes, with the scheme entries of the block's fixed policies added."""
+    coords: dict[str, Any] = {}
+    if "scenario" in columns:
+        coords["scenario"] = given
+    if b.name:
+        coords["cell"] = b.name
+    over = list(b.overrides)
+    for a, i in pkey:
+        ax = b.axes[a]
+        for k, v in zip(ax.keys, ax.values[i], strict=True):
+            coords[k] = v
+            origin = f"{ax.origin}.{k}" if len(ax.keys) > 1 else ax.origin
+            over.append(Override(k, v, origin))
+    where = _label(b, given, coords)
+    sc = files.build(given, over, where)
+    if fixed:
+        for p in fixed:
+            _check_base(spec, p, sc)
+        extra = [o for p in fixed for o in _policy_overrides(p, sc, f"policies.{p.name}")]
+        sc = files.build(given, over + extra, where)
+    return Point(index, b.name, given, coords, sc)
+
+
 def make_plan(spec: SweepSpec) -> Plan:
     """Expand and validate every point, row, training and task of ``spec``."""
     files = _Files(spec)
@@ -192,23 +217,27 @@ def make_plan(spec: SweepSpec) -> Plan:
             columns += [k for k in ax.keys if k not in columns]
     for b in spec.blocks:
         sch_key = f"cells.{b.name}.schemes" if b.name else "schemes"
+        fixed = [spec.policies[n] for n in b.schemes
+                 if n in spec.policies and not spec.policies[n].learned]
         for given in b.scenarios:
+            made: dict[tuple[Any, ...], int] = {}  # (active axes, their values) -> point index
+            seen_rows: set[tuple[int, str]] = set()
             for combo in itertools.product(*[range(len(ax.values)) for ax in b.axes]):
-                coords: dict[str, Any] = {}
-                if "scenario" in columns:
-                    coords["scenario"] = given
-                if b.name:
-                    coords["cell"] = b.name
-                over = list(b.overrides)
-                for ax, i in zip(b.axes, combo, strict=True):
-                    for k, v in zip(ax.keys, ax.values[i], strict=True):
-                        coords[k] = v
-                        origin = f"{ax.origin}.{k}" if len(ax.keys) > 1 else ax.origin
-                        over.append(Override(k, v, origin))
-                where = _label(b, given, coords)
-                sc = files.build(given, over, where)
-                index = len(points)
                 for name in b.schemes:
+                    # the axes of this scheme (an axis with a scheme list skips the others)
+                    active = tuple(a for a, ax in enumerate(b.axes)
+                                   if ax.schemes is None or name in ax.schemes)
+                    pkey = tuple((a, combo[a]) for a in active)
+                    if pkey not in made:
+                        made[pkey] = len(points)
+                        points.append(_point(spec, files, b, given, columns, pkey, fixed,
+                                             len(points)))
+                    index = made[pkey]
+                    if (index, name) in seen_rows:
+                        continue
+                    seen_rows.add((index, name))
+                    point = points[index]
+                    sc, where = point.scenario, _label(b, given, point.coords)
                     p = spec.policies.get(name)
                     if p is None:
                         try:
@@ -218,17 +247,8 @@ def make_plan(spec: SweepSpec) -> Plan:
                                 spec.policies else ""
                             raise ScenarioError(spec.path, sch_key,
                                                 f"{exc.message[:-1]}{pols}) at {where}") from None
-                        continue
-                    _check_base(spec, p, sc)
-                if any(not spec.policies[n].learned for n in b.schemes if n in spec.policies):
-                    fixed = [spec.policies[n] for n in b.schemes
-                             if n in spec.policies and not spec.policies[n].learned]
-                    extra = [o for p in fixed for o in _policy_overrides(p, sc,
-                                                                         f"policies.{p.name}")]
-                    sc = files.build(given, over + extra, where)
-                points.append(Point(index, b.name, given, coords, sc, b.schemes))
-                for name in b.schemes:
-                    p = spec.policies.get(name)
+                    elif p.learned:  # (fixed policies were checked when the point was made)
+                        _check_base(spec, p, sc)
                     tkey = None
                     if p is not None and p.learned:
                         if p.train_at == "cell":

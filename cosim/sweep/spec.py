@@ -12,8 +12,9 @@ The format (every key but ``scenario`` and ``schemes`` is optional)::
     grid:                           # cartesian product of --set values
       deployment.subnetworks: [8, 16]
       traffic.packet_bytes: [64, 128]
+      schemes.cica.k: {values: [0.06, 0.12], schemes: [cica]}  # an axis of some schemes only
     zip:                            # axes that vary together (equal-length lists)
-      - {traffic.period_ms: [1, 2], episodes: [40, 20]}
+      - {traffic.period_ms: [1, 2], episodes: [40, 20]}     # (may hold schemes: [...] too)
     cells:                          # named cells: each adds its own set/grid/zip/schemes
       default: {}                   # to the top-level ones (which every cell inherits)
       small_packets: {set: {traffic.packet_bytes: 64}, schemes: [cica]}
@@ -105,6 +106,8 @@ class Axis:
     keys: tuple[str, ...]
     values: tuple[tuple[Any, ...], ...]
     origin: str
+    schemes: tuple[str, ...] | None = None
+    """The schemes this axis applies to (``None``: all); the others run once, without it."""
 
 
 @dataclass(frozen=True)
@@ -220,11 +223,20 @@ def _grid(v: Any, key: str) -> list[Axis]:
     _check(len(v) > 0, key, "empty grid: give at least one key with a list of values")
     axes = []
     for k, values in _mapping(v, key).items():
+        schemes = None
+        if isinstance(values, Mapping):  # long form: {values: [...], schemes: [...]}
+            for kk in values:
+                _check(kk in ("values", "schemes"), f"{key}.{k}.{kk}",
+                       "unknown key (known: values, schemes)")
+            _check("values" in values, f"{key}.{k}.values", "is required")
+            if "schemes" in values:
+                schemes = _names(values["schemes"], f"{key}.{k}.schemes")
+            values = values["values"]
         _check(isinstance(values, list), f"{key}.{k}", "must be a list of values")
         _check(len(values) > 0, f"{key}.{k}", "empty list: give at least one value")
         _check(len({json.dumps(x, sort_keys=True) for x in values}) == len(values), f"{key}.{k}",
                "values must not repeat")
-        axes.append(Axis((k,), tuple((x,) for x in values), f"{key}.{k}"))
+        axes.append(Axis((k,), tuple((x,) for x in values), f"{key}.{k}", schemes))
     return axes
 
 
@@ -237,6 +249,9 @@ def _zip(v: Any, key: str) -> list[Axis]:
         gk = f"{key}[{i}]" if not isinstance(v, Mapping) else key
         _check(isinstance(g, Mapping) and len(g) > 0, gk,
                "must be a non-empty mapping of keys to equal-length lists")
+        g = dict(g)
+        schemes = _names(g.pop("schemes"), f"{gk}.schemes") if "schemes" in g else None
+        _check(len(g) > 0, gk, "must be a non-empty mapping of keys to equal-length lists")
         g = _mapping(g, gk)
         lengths = set()
         for k, values in g.items():
@@ -247,7 +262,8 @@ def _zip(v: Any, key: str) -> list[Axis]:
                f"{sorted(lengths)}")
         n = lengths.pop()
         keys = tuple(g)
-        axes.append(Axis(keys, tuple(tuple(g[k][j] for k in keys) for j in range(n)), gk))
+        axes.append(Axis(keys, tuple(tuple(g[k][j] for k in keys) for j in range(n)), gk,
+                         schemes))
     return axes
 
 
@@ -388,6 +404,9 @@ def spec_from_dict(data: Any, path: str = "<spec>", extra: Sequence[str] = (),
         for b in blocks:
             seen: dict[str, str] = {}
             for ax in b.axes:
+                for i, scheme in enumerate(ax.schemes or ()):
+                    _check(scheme in b.schemes, f"{ax.origin}.schemes[{i}]",
+                           f"{scheme!r} is not in the schemes list ({', '.join(b.schemes)})")
                 for k in ax.keys:
                     _check(k not in seen, ax.origin, f"key {k} is already an axis ({seen.get(k)})")
                     _check(k not in ("scheme", "scenario", "cell"), ax.origin,
