@@ -393,7 +393,8 @@ def sweep_data(df: Any, axis: str, metric: str) -> list[dict[str, Any]]:
         numeric = all(_is_number(x) for x in xs)
         order = np.argsort(np.asarray(xs, dtype=float)) if numeric else np.arange(len(xs))
         ys = np.asarray(part[metric], dtype=float)[order]
-        label = group[0] + "".join(f", {k}={v}" for k, v in zip(others, group[1:], strict=True))
+        label = group[0] + "".join(f", {k}={v}" for k, v in zip(others, group[1:], strict=True)
+                                   if v not in ("nan", "None"))  # an axis not of this scheme
         lines.append({"scheme": group[0], "label": label, "x": [xs[i] for i in order],
                       "y": ys, "numeric": numeric})
     return lines
