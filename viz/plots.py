@@ -388,7 +388,7 @@ def sweep_data(df: Any, axis: str, metric: str) -> list[dict[str, Any]]:
               and sub[c].astype(str).nunique() > 1]
     lines = []
     keys = ["scheme", *others]
-    for group, part in sub.groupby([sub[k].astype(str) for k in keys], sort=False):
+    for group, part in sub.groupby([sub[k].map(str) for k in keys], sort=False):  # NaN: "nan"
         xs = list(part[axis])
         numeric = all(_is_number(x) for x in xs)
         order = np.argsort(np.asarray(xs, dtype=float)) if numeric else np.arange(len(xs))
