@@ -296,6 +296,15 @@ def test_per_axis_scheme_lists(tmp_path):
     assert len(cica) == 4 and all("traffic.packet_bytes" not in c for c in cica)
     assert sorted(plan.points[r.point].scenario.scheme("cica").params["k"]
                   for r in plan.rows if r.scheme == "cica") == [0.06, 0.06, 0.12, 0.12]
+    from viz.plots import sweep_data
+
+    df = pd.DataFrame({"deployment.subnetworks": [6, 6, 6, 4, 4, 4],
+                       "schemes.cica.k": [None, 0.06, 0.12] * 2,
+                       "scheme": ["fixed", "cica", "cica"] * 2, "p99_mean_lqr": range(6)})
+    lines = sweep_data(df, "deployment.subnetworks", "p99_mean_lqr")
+    assert [ln["label"] for ln in lines] == ["fixed", "cica, schemes.cica.k=0.06",
+                                             "cica, schemes.cica.k=0.12"]
+    assert lines[0]["x"] == [4, 6] and list(lines[0]["y"]) == [3, 0]
     with pytest.raises(ScenarioError, match=r"grid.schemes.cica.k.schemes\[0\]: 'rr5' is not"):
         spec_from_dict({**spec.resolved, "grid": {"schemes.cica.k": {
             "values": [0.1], "schemes": ["rr5"]}}}, path=spec.path)
