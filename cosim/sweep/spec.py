@@ -72,6 +72,8 @@ def yaml_value(v: Any) -> str:
     if isinstance(v, bool) or v is None:
         return json.dumps(v)
     if isinstance(v, float):
+        if math.isinf(v):
+            return ".inf" if v > 0 else "-.inf"
         s = repr(v)
         if "e" in s and "." not in s.split("e")[0]:
             mantissa, exp = s.split("e")
