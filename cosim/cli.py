@@ -1,18 +1,32 @@
 """The ``cosim`` command: one sub-command per module in :mod:`cosim.commands`.
 
 Errors in what the user gave (scenario file, flags) end with one line on stderr and
-exit code 2; nothing half-written is left behind.
+exit code 2; nothing half-written is left behind. Ctrl-C (SIGINT) and SIGTERM/SIGHUP stop
+cosim and its worker processes promptly, with one line saying what was kept
+(exit 130, 143, 129).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import signal
 import sys
 from collections.abc import Sequence
 
 from cosim.commands import COMMANDS, UsageError
 from cosim.scenario import ScenarioError
+from cosim.workers import Terminated, raise_interrupt, raise_terminated
+
+_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
+
+
+def plain_text(doc: str | None) -> str | None:
+    """A docstring as plain text for ``--help``: ``:mod:`x``` -> x, ````x```` -> x."""
+    if doc is None:
+        return None
+    return _ROLE.sub(r"\1", doc).replace("``", "")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -21,31 +35,55 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="cosim", description=__doc__.splitlines()[0])
+    """The argument parser of ``cosim`` and all its sub-commands (help texts as plain text)."""
+    parser = _Parser(prog="cosim", description=plain_text(__doc__.splitlines()[0]))
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, module in COMMANDS.items():
         module.add_parser(sub, name)
+    for p in sub.choices.values():
+        p.description = plain_text(p.description)
+        p.formatter_class = argparse.RawDescriptionHelpFormatter
     return parser
 
 
-def _terminate(signum: int, frame: object) -> None:
-    raise SystemExit(128 + signum)  # unwinds like Ctrl-C: temporary outputs are removed
+def _interrupted(exc: KeyboardInterrupt) -> int:
+    """One line for a Ctrl-C or SIGTERM: what stopped cosim and what was kept."""
+    signum = exc.signum if isinstance(exc, Terminated) else signal.SIGINT
+    name = signal.Signals(signum).name
+    kept = getattr(exc, "kept", None) or "nothing half-written was left behind"
+    print(f"cosim: stopped by {name}; {kept}", file=sys.stderr)
+    return 128 + signum
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``cosim`` with ``argv`` (default: the command line); returns the exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser()
+    if not argv:
+        parser.print_help(sys.stderr)
+        return 2
     try:
-        args = build_parser().parse_args(argv)
+        args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2, already printed)
         return int(exc.code or 0)
-    signal.signal(signal.SIGTERM, _terminate)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, raise_terminated)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, raise_interrupt)
     try:
         return int(args.func(args) or 0)
     except (ScenarioError, UsageError) as exc:
         print(f"cosim: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("cosim: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        return _interrupted(exc)
+    except BrokenPipeError:
+        # `cosim run ... | head -1`: the reader left; results are already saved
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        print("cosim: error: standard output was closed (broken pipe); output was cut short",
+              file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -19,7 +19,6 @@ loop over plants or episodes. Episodes are independent given their random stream
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from time import perf_counter
 
 import numpy as np
@@ -186,9 +185,13 @@ class BatchSimulation:
 
 
 def _run_batch(args: tuple[Scenario, SchemeSpec, int, list[int], bool]) -> BatchResult:
+    """One batch in a worker process; its progress goes to the parent (episodes done)."""
+    from cosim.workers import report_progress
+
     scenario, spec, seed, episodes, trace = args
     scheme = make_scheme(spec.name, spec.kind, spec.params)
-    return BatchSimulation(scenario, scheme, seed, episodes, trace).run()
+    return BatchSimulation(scenario, scheme, seed, episodes, trace,
+                           _scaled(report_progress, len(episodes))).run()
 
 
 DEFAULT_BATCH = 100
@@ -225,11 +228,10 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None 
         for batch in batches:
             per_ep = None if progress is None else _scaled(progress, len(batch))
             parts.append(BatchSimulation(scenario, scheme_obj, seed, batch, trace, per_ep).run())
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            for part in pool.map(_run_batch, [(scenario, spec, seed, b, trace) for b in batches]):
-                parts.append(part)
-                if progress is not None:
-                    progress(float(len(part.episodes)))
+    else:  # worker processes that die with us and stop at once on Ctrl-C / SIGTERM
+        from cosim.workers import run_parallel
+
+        parts = run_parallel(_run_batch, [(scenario, spec, seed, b, trace) for b in batches],
+                             jobs, on_progress=progress)
     return merge(spec.name, spec.kind, parts, scenario, perf_counter() - start)
 

@@ -2,13 +2,23 @@
 
 Everything goes into a temporary sibling directory that is renamed into place only
 when complete, so an interrupted or failed run never leaves a half-written folder.
+
+Run ids are unique: a default run folder is ``<scenario>-<YYYYmmdd-HHMMSS>-<4 hex>`` and
+every target folder is claimed up front with an ``O_EXCL`` lock file ``.<name>.lock``
+beside it, so concurrent runs never race for one folder (the loser is refused before it
+simulates). Temporary folders and locks of processes that no longer exist (a ``kill -9``)
+are removed by the next run writing into the same parent folder. ``summary.json`` is strict
+JSON: non-finite numbers are written as ``null``.
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import math
 import os
+import re
+import secrets
 import shutil
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -22,22 +32,131 @@ from cosim.results import SimulationResult
 from cosim.scenario import Scenario
 
 
+class OutputError(OSError):
+    """An output folder that cannot be created or is taken (its message is one line)."""
+
+
+_STALE = re.compile(r"^\.(?P<name>.+)\.(?:tmp-(?P<pid>\d+)|lock)$")
+
+
+def run_id(name: str) -> str:
+    """A fresh run id: ``<name>-<YYYYmmdd-HHMMSS>-<4 random hex digits>``."""
+    from datetime import datetime
+
+    return f"{name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}-{secrets.token_hex(2)}"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
+
+
+def clean_stale(parent: Path) -> list[Path]:
+    """Remove ``.<name>.tmp-<pid>`` folders and ``.<name>.lock`` files in ``parent`` whose
+    process is gone (killed cosim runs); returns what was removed."""
+    removed = []
+    try:
+        entries = list(Path(parent).iterdir())
+    except OSError:
+        return removed
+    for p in entries:
+        m = _STALE.match(p.name)
+        if not m:
+            continue
+        if m["pid"] is not None:
+            pid = int(m["pid"])
+        else:
+            try:
+                pid = int(p.read_text().split()[0])
+            except (OSError, ValueError, IndexError):
+                continue
+        if pid == os.getpid() or _pid_alive(pid):
+            continue
+        if p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)
+        removed.append(p)
+    return removed
+
+
+def _lock(final: Path) -> Path:
+    """Claim ``final`` with an O_EXCL lock file beside it (holding our pid)."""
+    lock = final.parent / f".{final.name}.lock"
+    try:
+        fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    except FileExistsError:
+        raise OutputError(f"{final} is being written by another cosim process") from None
+    with os.fdopen(fd, "w") as fh:
+        fh.write(f"{os.getpid()}\n")
+    return lock
+
+
+def _mkdirs(path: Path) -> None:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create {path}: {exc.strerror or exc}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write into {path}: permission denied")
+
+
 @contextmanager
 def atomic_dir(final: Path) -> Iterator[Path]:
-    """Yield a temporary directory that becomes ``final`` only if the block succeeds."""
+    """Yield a temporary directory that becomes ``final`` only if the block succeeds.
+
+    ``final`` is claimed on entry (lock file), so a second process asking for the same folder
+    fails at once with :class:`OutputError`, as does an uncreatable or unwritable parent.
+    """
     final = Path(final)
     if final.exists():
-        raise FileExistsError(f"{final} already exists")
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.parent / f".{final.name}.tmp-{os.getpid()}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
+        raise OutputError(f"{final} already exists; choose a new directory")
+    _mkdirs(final.parent)
+    clean_stale(final.parent)
+    lock = _lock(final)
     try:
-        yield tmp
-    except BaseException:
+        if final.exists():
+            raise OutputError(f"{final} already exists; choose a new directory")
+        tmp = final.parent / f".{final.name}.tmp-{os.getpid()}"
         shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    os.replace(tmp, final)
+        try:
+            tmp.mkdir()
+        except OSError as exc:
+            raise OutputError(f"cannot create {tmp}: {exc.strerror or exc}") from None
+        try:
+            yield tmp
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        os.replace(tmp, final)
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def strict_json(v: Any) -> Any:
+    """``v`` with every non-finite float (NaN, inf) replaced by ``None`` (JSON ``null``)."""
+    if isinstance(v, float | np.floating):
+        return float(v) if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {k: strict_json(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [strict_json(x) for x in v]
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
+
+
+def write_json(path: Path, data: Any) -> None:
+    """Write ``data`` as strict JSON (``null`` for non-finite numbers), atomically."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(json.dumps(strict_json(data), indent=1, allow_nan=False))
+    os.replace(tmp, path)
 
 
 def write_run(directory: Path, scenario: Scenario, results: Sequence[SimulationResult],
@@ -64,7 +183,7 @@ def write_run(directory: Path, scenario: Scenario, results: Sequence[SimulationR
             for r in results
         ],
     }
-    (directory / "summary.json").write_text(json.dumps(summary, indent=1))
+    write_json(directory / "summary.json", summary)
     with open(directory / "mean_lqr.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["scheme", "episode", "plant", "mean_lqr"])

@@ -14,7 +14,7 @@ import dataclasses
 import math
 import types
 import typing
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -413,25 +413,166 @@ def _deepcopy(v: Any) -> Any:
     return v
 
 
-def load_scenario(path: str | Path, overrides: Sequence[str] = ()) -> Scenario:
-    """Read, override and validate a scenario YAML file.
+MAX_FILE_BYTES = 1_000_000
+"""A scenario file is a page of YAML; anything bigger than this is refused unread."""
 
-    ``overrides`` are ``section.key=value`` strings (the CLI's ``--set``), applied
-    before validation so they are checked like the file itself.
-    """
+MAX_NODES = 100_000
+"""Values (after expanding YAML aliases) a scenario may hold: refuses 'billion laughs'."""
+
+LIMITS = {
+    "episodes": 10_000_000,
+    "horizon_steps": 100_000_000,
+    "deployment.subnetworks": 2_000,
+    "deployment.placement_attempts": 10_000_000,
+    "traffic.buffer_packets": 100_000,
+    "traffic.period_ms": 1_000_000,
+    "traffic.packet_bytes": 1_000_000_000,
+    "metrics.histogram_bins": 1_000_000,
+}
+"""Upper bounds of the sizes that set a simulation's time and memory (far above any real
+study, low enough that a hostile file is refused at once instead of exhausting the machine)."""
+
+MAX_WORK = 1e13
+"""Upper bound of episodes x horizon_steps x subnetworks^2 (the paper's N = 35 evaluation is
+2.5e9): beyond it a run would take years, so it is refused."""
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader that refuses duplicate keys (naming their line) and counts the
+    values built, aliases included, so an alias bomb stops early."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self.nodes = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self.nodes += 1
+        if self.nodes > MAX_NODES:
+            raise _KeyError("<file>", f"more than {MAX_NODES} values; not a scenario")
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[Any, int] = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                line = key_node.start_mark.line + 1
+                if isinstance(key, typing.Hashable) and key in seen:
+                    raise _KeyError(f"line {line}", f"duplicate key {key!r} (first on line "
+                                    f"{seen[key]}); give each key once")
+                if isinstance(key, typing.Hashable):
+                    seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+def _count_values(v: Any, budget: list[int]) -> None:
+    """Count the values of ``v`` as if aliases were copied; stop past :data:`MAX_NODES`."""
+    budget[0] -= 1
+    if budget[0] < 0:
+        raise _KeyError("<file>", f"more than {MAX_NODES} values once its aliases are "
+                        "expanded; not a scenario")
+    if isinstance(v, Mapping):
+        for x in v.values():
+            _count_values(x, budget)
+    elif isinstance(v, list):
+        for x in v:
+            _count_values(x, budget)
+
+
+def read_yaml(path: str | Path) -> Any:
+    """The YAML document of a scenario file, read defensively: at most
+    :data:`MAX_FILE_BYTES`, UTF-8, no duplicate keys, at most :data:`MAX_NODES` values.
+    Raises :class:`ScenarioError` naming the file (and line) otherwise."""
     source = str(path)
     try:
-        text = Path(path).read_text()
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise ScenarioError(source, "<file>", f"cannot read: {exc.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ScenarioError(source, "<file>", f"larger than {MAX_FILE_BYTES // 1000} kB; "
+                            "not a scenario")
     try:
-        data = yaml.safe_load(text)
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise ScenarioError(source, f"line {line}", f"not UTF-8 text (byte "
+                            f"0x{raw[exc.start]:02x})") from None
+    loader = _Loader(text)
+    try:
+        data = loader.get_single_data()
+        _count_values(data, [MAX_NODES])
+    except _KeyError as exc:
+        raise ScenarioError(source, exc.key, exc.message) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else "<file>"
         raise ScenarioError(source, where, f"not valid YAML: "
                             f"{getattr(exc, 'problem', exc)}") from None
-    return scenario_from_dict(data, source=source, overrides=overrides)
+    except RecursionError:
+        raise ScenarioError(source, "<file>", "nested too deeply; not a scenario") from None
+    finally:
+        loader.dispose()
+    return data
+
+
+def missing_defaults(data: Any) -> list[str]:
+    """Dotted keys of the model sections that ``data`` leaves out (filled with the
+    dataclasses' defaults); a missing section counts as one key."""
+    if not isinstance(data, Mapping):
+        return []
+    out = []
+    for sec, cls in _SECTIONS.items():
+        given = data.get(sec)
+        if not given:
+            out.append(sec)
+        elif isinstance(given, Mapping):
+            out += [f"{sec}.{f.name}" for f in dataclasses.fields(cls) if f.name not in given]
+    return out
+
+
+def check_limits(scenario: Scenario) -> None:
+    """Refuse sizes beyond :data:`LIMITS` and :data:`MAX_WORK` (:class:`ScenarioError`)."""
+    for key, top in LIMITS.items():
+        obj: Any = scenario
+        for part in key.split("."):
+            obj = getattr(obj, part)
+        if obj > top:
+            raise ScenarioError(scenario.source, key, f"{obj} is beyond cosim's limit of {top}")
+    n = scenario.deployment.subnetworks
+    work = float(scenario.episodes) * scenario.horizon_steps * n * n
+    if work > MAX_WORK:
+        raise ScenarioError(scenario.source, "episodes", f"episodes x horizon_steps x "
+                            f"subnetworks^2 = {work:.3g} is beyond cosim's limit of "
+                            f"{MAX_WORK:.0e} (years of computing)")
+
+
+def load_scenario(path: str | Path, overrides: Sequence[str] = (),
+                  on_defaults: Callable[[str, list[str]], None] | None = None) -> Scenario:
+    """Read, override and validate a scenario YAML file.
+
+    ``overrides`` are ``section.key=value`` strings (the CLI's ``--set``), applied
+    before validation so they are checked like the file itself. Keys the file (with the
+    overrides) leaves out take the dataclasses' defaults; ``on_defaults(source, keys)`` is
+    then called with their dotted names (the CLI notes them on stderr; the resolved
+    scenario, ``to_dict``, records their values). Files that are too big, not UTF-8, hold
+    duplicate keys or alias bombs, or ask for sizes beyond :data:`LIMITS`, are refused.
+    """
+    source = str(path)
+    data = read_yaml(path)
+    scenario = scenario_from_dict(data, source=source, overrides=overrides)
+    check_limits(scenario)
+    if on_defaults is not None:
+        applied = _deepcopy(data)
+        try:
+            for text in overrides:
+                _apply_override(applied, *parse_override(text))
+        except _KeyError:  # pragma: no cover - scenario_from_dict has refused it already
+            applied = data
+        missing = missing_defaults(applied)
+        if missing:
+            on_defaults(source, missing)
+    return scenario
 
 
 def with_changes(scenario: Scenario, overrides: Sequence[str]) -> Scenario:

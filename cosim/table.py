@@ -18,9 +18,15 @@ COLUMNS = [
 ]
 
 
+def _cell(fmt: str, v: Any) -> str:
+    """A formatted value; ``-`` where there is none (no paper row for a scheme)."""
+    return "-" if v is None else fmt.format(v)
+
+
 def format_table(rows: Sequence[dict[str, Any]], title: str = "",
                  paper: dict[str, float] | None = None) -> str:
-    """Render summary rows; ``paper`` maps scheme name to the paper's p99, shown beside."""
+    """Render summary rows; ``paper`` maps scheme name to the paper's p99, shown beside
+    (``-`` for a scheme it does not name)."""
     cols = list(COLUMNS)
     if paper:
         cols.insert(2, ("paper_p99", "paper p99", "{:.3g}"))
@@ -28,8 +34,8 @@ def format_table(rows: Sequence[dict[str, Any]], title: str = "",
     for r in rows:
         r = dict(r)
         if paper:
-            r["paper_p99"] = paper.get(r["scheme"], float("nan"))
-        cells.append([fmt.format(r[k]) for k, _, fmt in cols])
+            r["paper_p99"] = paper.get(r["scheme"])
+        cells.append([_cell(fmt, r[k]) for k, _, fmt in cols])
     heads = [h for _, h, _ in cols]
     widths = [max(len(h), *(len(c[i]) for c in cells)) for i, h in enumerate(heads)]
     line = "  ".join(h.ljust(w) if i == 0 else h.rjust(w) for i, (h, w) in

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
 from cosim.commands import UsageError
 from cosim.deployment import PlacementError
@@ -48,16 +51,65 @@ def nonnegative_int(text: str) -> int:
     return _int_at_least(text, 0)
 
 
+def note_defaults(source: str, keys: list[str]) -> None:
+    """One line on stderr naming the keys a scenario left out (filled with defaults)."""
+    shown = ", ".join(keys[:8]) + (f" and {len(keys) - 8} more" if len(keys) > 8 else "")
+    print(f"cosim: note: {source} leaves out {shown}; using cosim's defaults "
+          "(recorded in the saved scenario.yaml)", file=sys.stderr)
+
+
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
-    return load_scenario(args.scenario, overrides=args.overrides)
+    """The scenario of ``args.scenario`` with ``--set`` overrides; notes filled defaults."""
+    return load_scenario(args.scenario, overrides=args.overrides, on_defaults=note_defaults)
+
+
+def check_output_dir(flag: str, path: Path) -> None:
+    """Refuse (one line) a folder that exists or cannot be created: its nearest existing
+    ancestor must be a writable folder."""
+    if path.exists():
+        raise UsageError(f"{flag}: {path} already exists; choose a new directory")
+    _check_creatable(flag, path)
+
+
+def _check_creatable(flag: str, path: Path) -> None:
+    probe = path.absolute().parent
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise UsageError(f"{flag}: cannot create {path}: {probe} is not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise UsageError(f"{flag}: cannot create {path}: {probe} is not writable")
+
+
+def check_output_file(flag: str, path: Path) -> None:
+    """Refuse (one line) a file that exists, is a folder, or cannot be created."""
+    if path.exists():
+        raise UsageError(f"{flag}: {path} already exists; choose a new file")
+    _check_creatable(flag, path)
+
+
+def check_study_dir(flag: str, path: Path) -> None:
+    """Refuse (one line) a study folder that is a file or cannot be created (it may exist)."""
+    if path.exists():
+        if not path.is_dir():
+            raise UsageError(f"{flag}: {path} is not a folder")
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise UsageError(f"{flag}: {path} is not writable")
+        return
+    _check_creatable(flag, path)
 
 
 def selected_schemes(scenario: Scenario, names: str | None) -> list[str]:
-    if not names:
+    """The ``--schemes`` list (all of the scenario's when not given), checked: known names,
+    none twice, at least one."""
+    if names is None:
         return [s.name for s in scenario.schemes]
     picked = [n.strip() for n in names.split(",") if n.strip()]
     if not picked:
         raise UsageError("--schemes: give at least one scheme name")
+    twice = sorted({n for n in picked if picked.count(n) > 1})
+    if twice:
+        raise UsageError(f"--schemes: {', '.join(twice)} given more than once")
     for n in picked:
         try:
             scenario.scheme(n)

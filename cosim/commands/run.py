@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import sys
-from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -13,6 +14,8 @@ from tqdm import tqdm
 from cosim.commands import UsageError
 from cosim.commands.common import (
     add_scenario_args,
+    check_output_dir,
+    check_output_file,
     check_seed,
     placement_errors_as_scenario_errors,
     positive_int,
@@ -20,9 +23,10 @@ from cosim.commands.common import (
     selected_schemes,
 )
 from cosim.engine import DEFAULT_BATCH, simulate
-from cosim.paper import paper_p99
-from cosim.rundir import atomic_dir, write_run
+from cosim.paper import comparable_paper_p99
+from cosim.rundir import OutputError, atomic_dir, run_id, write_json, write_run
 from cosim.scenario import Scenario
+from cosim.workers import effective_jobs
 
 if TYPE_CHECKING:  # pragma: no cover
     from cosim.recording import RecordingInfo
@@ -34,7 +38,8 @@ def add_parser(sub, name: str) -> None:
                        description=__doc__)
     add_scenario_args(p)
     p.add_argument("--episodes", type=positive_int, help="episodes (default: the scenario's)")
-    p.add_argument("--out", type=Path, help="run directory (default: runs/<scenario>-<time>)")
+    p.add_argument("--out", type=Path,
+                   help="run directory (default: runs/<scenario>-<date>-<time>-<4 hex>)")
     p.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
     p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,
                    help=f"episodes advanced together per process (default {DEFAULT_BATCH})")
@@ -55,8 +60,7 @@ def check_record_args(args: argparse.Namespace, episodes: int) -> int:
         return 0
     if args.record.suffix != ".rrd":
         raise UsageError(f"--record: {args.record} should end in .rrd")
-    if args.record.exists():
-        raise UsageError(f"--record: {args.record} already exists; choose a new file")
+    check_output_file("--record", args.record)
     k = args.record_episodes or 1
     if k > episodes:
         raise UsageError(f"--record-episodes: {k} is more than the {episodes} episodes run")
@@ -86,34 +90,54 @@ def main(args: argparse.Namespace) -> int:
     schemes = selected_schemes(scenario, args.schemes)
     episodes = args.episodes or scenario.episodes
     seed = scenario.seed if args.seed is None else args.seed
-    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = args.out or Path("runs") / f"{scenario.name}-{stamp}"
-    if out.exists():
-        raise UsageError(f"--out: {out} already exists; choose a new directory")
+    # what was run, as the saved scenario.yaml records it (reloading it gives these numbers)
+    scenario = dataclasses.replace(scenario, seed=seed, episodes=episodes)
+    out = args.out or Path("runs") / run_id(scenario.name)
+    check_output_dir("--out", out)
     record_episodes = check_record_args(args, episodes)
+    jobs = effective_jobs(args.jobs)
     results = []
-    with placement_errors_as_scenario_errors(scenario), atomic_dir(out) as tmp:
-        for name in schemes:
-            with tqdm(total=episodes, desc=f"{name:>16}", unit="ep", file=sys.stderr,
-                      disable=args.no_progress, bar_format="{l_bar}{bar}| {n:.1f}/{total} "
-                      "[{elapsed}<{remaining}]") as bar:
-                res = simulate(scenario, name, episodes=episodes, seed=seed, jobs=args.jobs,
-                               batch_size=args.batch, progress=bar.update)
-            results.append(res)
-        extra = {"seed": seed, "episodes": episodes}
-        if args.record is not None:
-            extra["recording"] = {"file": str(args.record), "episodes": record_episodes}
-        write_run(tmp, scenario, results, extra=extra)
-    info = None
-    if args.record is not None:  # after the run is safely saved
-        with placement_errors_as_scenario_errors(scenario):
-            info = write_recording(args.record, scenario, schemes, record_episodes, seed, args)
+    try:
+        with placement_errors_as_scenario_errors(scenario), atomic_dir(out) as tmp:
+            for name in schemes:
+                with tqdm(total=episodes, desc=f"{name:>16}", unit="ep", file=sys.stderr,
+                          disable=args.no_progress, bar_format="{l_bar}{bar}| {n:.1f}/{total} "
+                          "[{elapsed}<{remaining}]") as bar:
+                    res = simulate(scenario, name, episodes=episodes, seed=seed, jobs=jobs,
+                                   batch_size=args.batch, progress=bar.update)
+                results.append(res)
+            write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
+    except OutputError as exc:
+        raise UsageError(f"--out: {exc}") from None
+    except KeyboardInterrupt as exc:
+        exc.kept = (f"run cancelled after {len(results)} of {len(schemes)} schemes; nothing "
+                    f"saved ({out} is written only when complete)")
+        raise
     rows = [r.summary() for r in results]
     title = (f"{scenario.name}: N = {scenario.deployment.subnetworks}, {episodes} episodes x "
              f"{scenario.horizon_steps} steps, seed {seed}")
-    print(format_table(rows, title, paper=paper_p99(scenario.deployment.subnetworks)))
-    print(f"\nsaved to {out}")
-    if info is not None:
-        print(f"recorded {len(info.recorded)} episode(s) to {info.path} "
-              f"({info.seconds:.1f} s); open it with: cosim view {info.path}")
+    paper, note = comparable_paper_p99(scenario)
+    print(format_table(rows, title, paper=paper))
+    if note:
+        print(f"({note})")
+    print(f"\nsaved to {out}", flush=True)
+    if args.record is None:
+        return 0
+    try:  # after the run is safely saved: a failure here loses nothing
+        with placement_errors_as_scenario_errors(scenario):
+            info = write_recording(args.record, scenario, schemes, record_episodes, seed, args)
+    except KeyboardInterrupt as exc:
+        exc.kept = f"the run is saved in {out}; no recording written"
+        raise
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0]
+        print(f"cosim: error: --record: cannot write {args.record}: {reason}; the run is "
+              f"saved in {out}", file=sys.stderr)
+        return 1
+    summary = out / "summary.json"
+    data = json.loads(summary.read_text())
+    data["recording"] = {"file": str(args.record), "episodes": record_episodes}
+    write_json(summary, data)
+    print(f"recorded {len(info.recorded)} episode(s) to {info.path} "
+          f"({info.seconds:.1f} s); open it with: cosim view {info.path}")
     return 0

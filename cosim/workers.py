@@ -1,0 +1,252 @@
+"""Worker processes that die with their parent and stop promptly when cosim is cancelled.
+
+Every process cosim starts for parallel work goes through this module:
+
+- :func:`run_parallel` maps a picklable function over tasks in a pool of ``spawn``-ed worker
+  processes (``cosim run --jobs``), reports results and fine-grained progress as they come,
+  and on any exception in the parent (Ctrl-C, SIGTERM, an error) cancels the queued tasks and
+  kills the workers before re-raising: nothing keeps computing after cosim has given up.
+- :func:`start_process` starts one long-lived worker process (``cosim tune --jobs``) with the
+  same lifetime guarantees; :func:`stop_processes` ends a group of them.
+- :func:`effective_jobs` caps a ``--jobs`` request at the CPUs this process may use.
+- :class:`Terminated` is what SIGTERM (and SIGHUP) raise in cosim (see :mod:`cosim.cli`).
+
+Lifetime: each worker asks the Linux kernel to send it SIGTERM when its parent dies
+(``prctl(PR_SET_PDEATHSIG)``, via ctypes) and also runs a watch thread that notices a
+changed parent pid (the fallback on other systems, or if the signal is ignored); so a
+``kill -9`` of cosim leaves no worker behind. Workers ignore SIGINT: a Ctrl-C at a terminal
+reaches the whole process group, and the parent alone decides how to stop them.
+
+Progress: inside a :func:`run_parallel` task, :func:`report_progress` sends an amount to the
+parent's ``on_progress`` callback (it does nothing outside a worker), so a long task shows
+progress before it ends.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import ctypes.util
+import multiprocessing
+import os
+import queue
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+PR_SET_PDEATHSIG = 1
+WATCH_S = 0.5
+"""How often a worker's watch thread checks that its parent is still alive."""
+
+POLL_S = 0.1
+"""How often the parent wakes to forward progress and notice signals."""
+
+_progress_queue: Any = None  # set in pool workers by _init_pool_worker
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread by SIGTERM/SIGHUP; a KeyboardInterrupt, so everything that
+    cleans up on Ctrl-C (temporary folders, Optuna marking a running trial FAIL) does so."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _quiet_optuna() -> None:
+    """Once cosim is cancelled, Optuna's 'Trial failed' warnings (with tracebacks) about the
+    trial being stopped are noise: keep only its errors."""
+    import logging
+
+    logging.getLogger("optuna").setLevel(logging.ERROR)
+
+
+def raise_terminated(signum: int, frame: object) -> None:
+    """Signal handler: raise :class:`Terminated` (install it for SIGTERM, SIGHUP)."""
+    _quiet_optuna()
+    raise Terminated(signum)
+
+
+def raise_interrupt(signum: int, frame: object) -> None:
+    """Signal handler for SIGINT: Python's KeyboardInterrupt, without Optuna's tracebacks."""
+    _quiet_optuna()
+    raise KeyboardInterrupt
+
+
+def available_cpus() -> int:
+    """CPUs this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def effective_jobs(jobs: int, flag: str = "--jobs", warn: bool = True) -> int:
+    """``jobs`` capped at :func:`available_cpus`; says so in one line on stderr if capped."""
+    cpus = available_cpus()
+    if jobs > cpus:
+        if warn:
+            print(f"cosim: note: {flag} {jobs} capped at {cpus}, the CPUs available here",
+                  file=sys.stderr)
+        return cpus
+    return jobs
+
+
+def _set_pdeathsig(sig: int = signal.SIGTERM) -> None:
+    """Ask Linux to send ``sig`` to this process when its parent dies (no-op elsewhere)."""
+    if not sys.platform.startswith("linux"):  # pragma: no cover
+        return
+    with contextlib.suppress(Exception):
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
+
+
+def _watch_parent(parent: int) -> None:
+    """Thread body: once the parent is gone, SIGTERM this process, then exit hard."""
+    while os.getppid() == parent:
+        time.sleep(WATCH_S)
+    with contextlib.suppress(Exception):
+        os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(3.0)
+    os._exit(1)
+
+
+def bind_to_parent(parent: int) -> None:
+    """In a freshly started child: die with ``parent`` (PDEATHSIG + watch thread), leave
+    SIGINT to the parent."""
+    _set_pdeathsig(signal.SIGTERM)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if os.getppid() != parent:  # the parent died before we got here
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent,), name="cosim-parent-watch",
+                     daemon=True).start()
+
+
+def pdeathsig_preexec() -> None:
+    """``preexec_fn`` for :class:`subprocess.Popen`: the child gets SIGTERM when we die."""
+    _set_pdeathsig(signal.SIGTERM)
+
+
+def _init_pool_worker(parent: int, progress: Any) -> None:
+    global _progress_queue
+    bind_to_parent(parent)
+    _progress_queue = progress
+
+
+def report_progress(amount: float) -> None:
+    """From inside a :func:`run_parallel` task: add ``amount`` to the parent's progress."""
+    if _progress_queue is not None:
+        with contextlib.suppress(Exception):
+            _progress_queue.put_nowait(amount)
+
+
+def _drain(q: Any, on_progress: Callable[[float], None] | None) -> None:
+    while True:
+        try:
+            amount = q.get_nowait()
+        except (queue.Empty, OSError, EOFError, ValueError):
+            return
+        if on_progress is not None:
+            on_progress(amount)
+
+
+def _kill_pool(pool: ProcessPoolExecutor, futures: Iterable[Future]) -> None:
+    for f in futures:
+        f.cancel()
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.kill()
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.join(timeout=2)
+
+
+def run_parallel(fn: Callable[[T], R], tasks: Sequence[T], jobs: int,
+                 on_result: Callable[[int, R], None] | None = None,
+                 on_progress: Callable[[float], None] | None = None) -> list[R]:
+    """``[fn(t) for t in tasks]`` computed by up to ``jobs`` worker processes.
+
+    ``fn`` and the tasks must be picklable (``fn`` a module-level function). ``on_result(i,
+    result)`` is called in the parent as each task ``i`` finishes (in completion order);
+    ``on_progress(amount)`` receives what tasks send with :func:`report_progress`. The
+    returned list is in task order. ``jobs`` is capped (silently) at the number of tasks;
+    cap it at the CPUs first with :func:`effective_jobs`. If the parent is interrupted
+    (KeyboardInterrupt, :class:`Terminated`) or a task raises, queued tasks are cancelled and
+    every worker is killed before the exception propagates, typically within a second.
+    """
+    if jobs < 1:
+        raise ValueError("jobs must be >= 1")
+    n = len(tasks)
+    results: list[Any] = [None] * n
+    if n == 0:
+        return results
+    ctx = multiprocessing.get_context("spawn")
+    progress = ctx.Queue() if on_progress is not None else None
+    pool = ProcessPoolExecutor(max_workers=min(jobs, n), mp_context=ctx,
+                               initializer=_init_pool_worker, initargs=(os.getpid(), progress))
+    futures: dict[Future, int] = {}
+    try:
+        futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
+            if progress is not None:
+                _drain(progress, on_progress)
+            for f in sorted(done, key=futures.__getitem__):
+                i = futures[f]
+                results[i] = f.result()
+                if on_result is not None:
+                    on_result(i, results[i])
+        if progress is not None:
+            _drain(progress, None)  # what a finished task sent late is already counted
+    except BaseException:
+        _kill_pool(pool, futures)
+        raise
+    else:
+        pool.shutdown(wait=True)
+    finally:
+        if progress is not None:
+            progress.close()
+            progress.cancel_join_thread()
+    return results
+
+
+def _process_main(parent: int, target: Callable[..., Any], args: tuple[Any, ...]) -> None:
+    bind_to_parent(parent)
+    target(*args)
+
+
+def start_process(target: Callable[..., Any], args: tuple[Any, ...] = (),
+                  name: str | None = None) -> multiprocessing.process.BaseProcess:
+    """Start ``target(*args)`` in a new ``spawn``-ed process bound to this one (it gets
+    SIGTERM when this process dies and ignores SIGINT); returns the started process."""
+    ctx = multiprocessing.get_context("spawn")
+    proc = ctx.Process(target=_process_main, args=(os.getpid(), target, args), name=name)
+    proc.start()
+    return proc
+
+
+def stop_processes(procs: Sequence[multiprocessing.process.BaseProcess],
+                   grace_s: float = 3.0) -> None:
+    """SIGTERM the processes still running, wait up to ``grace_s`` in all, then SIGKILL."""
+    for p in procs:
+        if p.is_alive():
+            with contextlib.suppress(Exception):
+                p.terminate()
+    deadline = time.monotonic() + grace_s
+    for p in procs:
+        p.join(timeout=max(0.0, deadline - time.monotonic()))
+    for p in procs:
+        if p.is_alive():
+            with contextlib.suppress(Exception):
+                p.kill()
+            p.join(timeout=2)
