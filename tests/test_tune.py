@@ -39,7 +39,8 @@ def _url(tmp_path) -> str:
     return f"sqlite:///{tmp_path / 'study.db'}"
 
 
-def _study(tmp_path, name: str = "n30") -> optuna.Study:
+def _study(tmp_path, name: str | None = None) -> optuna.Study:
+    """The study ``name`` of the test's storage (default: its only study)."""
     return optuna.load_study(study_name=name, storage=_url(tmp_path))
 
 
@@ -58,7 +59,8 @@ def test_study_runs_reports_front_and_writes_files(tmp_path, capsys):
     chosen = yaml.safe_load((out / "chosen.yaml").read_text())
     assert chosen["cosim_run"] == line and chosen["complete_trials"] == 4
     assert (out / "pareto.png").stat().st_size > 0 and (out / "policy.png").stat().st_size > 0
-    study = optuna.load_study(study_name="n30", storage=f"sqlite:///{out / 'study.db'}")
+    study = optuna.load_study(study_name=None, storage=f"sqlite:///{out / 'study.db'}")
+    assert study.study_name.startswith("n30-") and len(study.study_name) == len("n30-") + 8
     front = pareto_front(study)
     assert front and chosen["trial"] == select_lowest_p99(front).number
     assert {t["trial"] for t in chosen["pareto_front"]} == {t.number for t in front}

@@ -1,18 +1,19 @@
 """``cosim tune``: learn the CICA policy (k, eta0) with multi-objective TPE (paper Algorithm 1).
 
 The study lives in an Optuna storage (default: SQLite file ``runs/tune-<study>/study.db``) and
-is named after the scenario, so the same command again resumes it up to ``--trials`` complete
-trials; ``--jobs`` worker processes, or commands on several machines sharing ``--storage URL``,
-work on one study. At the end (or at once with ``--trials 0``) it prints the Pareto front, the
-trial with the lowest p99 on it (k*, eta0*) and the ``cosim run`` line evaluating them, and
+is named after the scenario and a short hash of the whole setup (resolved scenario, training
+episodes, seed and ranges), so different setups never share a study and the same command
+again resumes it up to ``--trials`` complete trials; ``--jobs`` worker processes, or commands
+on several machines sharing ``--storage URL``, work on one study. At the end (or at once with
+``--trials 0``) it prints the Pareto front, the trial with the lowest p99 on it (k*, eta0*)
+and the ``cosim run`` line evaluating them, and
 writes chosen.yaml, pareto.png and policy.png into the study's folder.
 """
 
 from __future__ import annotations
 
 import argparse
-import multiprocessing
-import os
+import dataclasses
 import signal
 import sys
 import time
@@ -23,6 +24,7 @@ from tqdm import tqdm
 
 from cosim.commands import UsageError
 from cosim.commands.common import (
+    check_study_dir,
     nonnegative_int,
     placement_errors_as_scenario_errors,
     positive_int,
@@ -30,6 +32,7 @@ from cosim.commands.common import (
 )
 from cosim.engine import DEFAULT_BATCH
 from cosim.tuning import paper_training, training_seed
+from cosim.workers import effective_jobs, raise_terminated, start_process, stop_processes
 
 if TYPE_CHECKING:  # optuna and matplotlib load only when `cosim tune` runs
     import optuna
@@ -68,7 +71,8 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--storage", metavar="URL",
                    help="Optuna storage URL, e.g. postgresql://user@host/db "
                    "(default: sqlite:///runs/tune-<study>/study.db)")
-    p.add_argument("--study", metavar="NAME", help="study name (default: the scenario's name)")
+    p.add_argument("--study", metavar="NAME",
+                   help="study name (default: <scenario name>-<8 hex digits hashing the setup>)")
     p.add_argument("--out", type=Path,
                    help="the study's folder (default: runs/tune-<study>)")
     p.add_argument("--scheme", default="cica",
@@ -105,8 +109,8 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
                          "must use other deployments")
     k_range = _check_range("--k-range", *args.k_range)
     eta0_range = _check_range("--eta0-range", *args.eta0_range)
-    name = args.study or scenario.name
-    folder = args.out or Path("runs") / f"tune-{name}"
+    name = args.study or scenario.name  # completed below with the setup's hash
+    folder = args.out
     if args.storage:
         try:
             check_storage_url(args.storage)
@@ -114,27 +118,39 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
             raise UsageError(str(exc)) from None
         url = args.storage
     else:
-        url = f"sqlite:///{(folder / 'study.db').resolve()}"
+        url = ""  # set below, once the folder is known
     setup = TuneSetup(scenario=scenario, scheme=args.scheme, trials=args.trials,
                       episodes=args.episodes, train_seed=seed, k_range=k_range,
                       eta0_range=eta0_range, startup_trials=args.startup_trials,
                       ei_candidates=args.ei_candidates, storage_url=url, study_name=name,
                       sampler_seed=args.sampler_seed, batch_size=args.batch,
                       heartbeat_s=args.heartbeat)
+    if not args.study:  # different setups never collide in one default-named study
+        name = f"{scenario.name}-{setup.identity_sha()[:8]}"
+        setup = dataclasses.replace(setup, study_name=name)
+    if folder is None:
+        folder = Path("runs") / f"tune-{name}"
+    check_study_dir("--out", folder)
+    if not args.storage:
+        url = f"sqlite:///{(folder / 'study.db').resolve()}"
+        setup = dataclasses.replace(setup, storage_url=url)
     return setup, folder
 
 
 def _worker_entry(setup: TuneSetup, index: int) -> None:
-    """Body of one ``--jobs`` worker process."""
+    """Body of one ``--jobs`` worker process (started by :func:`cosim.workers.start_process`:
+    it gets SIGTERM when the parent dies). SIGTERM stops it at once: Optuna marks its running
+    trial FAIL (so no stale trial is left for a resumption to wait on) and it exits 143."""
     import optuna
 
     from cosim.tuning.study import run_worker
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    signal.signal(signal.SIGTERM, raise_terminated)
     try:
         run_worker(setup, index)
     except KeyboardInterrupt:
-        sys.exit(130)
+        sys.exit(143)
 
 
 def _postfix(study: optuna.Study) -> str:
@@ -168,29 +184,14 @@ def _optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> i
         if jobs == 1:
             run_worker(setup, 0, on_trial=refresh)
             return 0
-        ctx = multiprocessing.get_context("spawn")
-        procs = [ctx.Process(target=_worker_entry, args=(setup, i), name=f"tune-worker-{i}")
+        procs = [start_process(_worker_entry, (setup, i), name=f"tune-worker-{i}")
                  for i in range(jobs)]
-        for pr in procs:
-            pr.start()
         try:
             while any(pr.is_alive() for pr in procs):
-                time.sleep(1.0)
+                time.sleep(0.5)
                 refresh(study)
-        except KeyboardInterrupt:
-            # Ctrl-C at a terminal reaches the workers too; a `kill -INT` of this process
-            # alone does not, so pass it on: each worker marks its running trial FAIL.
-            for pr in procs:
-                pr.join(timeout=2)
-                if pr.is_alive() and pr.pid is not None:
-                    os.kill(pr.pid, signal.SIGINT)
-            raise
-        finally:
-            for pr in procs:
-                pr.join(timeout=30)
-                if pr.is_alive():
-                    pr.terminate()
-                    pr.join()
+        finally:  # normally all have ended; on Ctrl-C / SIGTERM / an error: stop them now
+            stop_processes(procs)
         refresh(study)
     bad = [(pr.name, pr.exitcode) for pr in procs if pr.exitcode != 0]
     if bad:
@@ -198,6 +199,18 @@ def _optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> i
               "re-run the same command to resume", file=sys.stderr)
         return 1
     return 0
+
+
+def _note_running(setup: TuneSetup, study: optuna.Study) -> None:
+    """Say why a resumed study may wait: trials RUNNING before we started belong to other
+    workers or to a killed one (given up after three missed heartbeats)."""
+    from cosim.tuning.study import count_trials
+
+    _, running = count_trials(study)
+    if running:
+        print(f"cosim: note: study {setup.study_name!r} has {running} running trial(s) from "
+              f"before; a trial of a stopped worker is marked failed and re-run once its "
+              f"heartbeat is {3 * setup.heartbeat_s} s old", file=sys.stderr)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -217,7 +230,16 @@ def main(args: argparse.Namespace) -> int:
             folder.mkdir(parents=True, exist_ok=True)
             storage = open_storage(setup.storage_url, setup.heartbeat_s)
             study = open_study(setup, storage)
-            rc = _optimise(setup, study, args.jobs, not args.no_progress)
+            _note_running(setup, study)
+            try:
+                rc = _optimise(setup, study, effective_jobs(args.jobs), not args.no_progress)
+            except KeyboardInterrupt as exc:
+                from cosim.tuning.study import count_trials
+
+                done, _ = count_trials(study)
+                exc.kept = (f"{done} complete trial(s) kept in study {setup.study_name!r} "
+                            f"({setup.storage_url}); run the same command to resume")
+                raise
         storage = open_storage(setup.storage_url, setup.heartbeat_s)
         study = open_study(setup, storage, create=False)
     except TuningError as exc:
