@@ -56,8 +56,11 @@ class Terminated(KeyboardInterrupt):
     cleans up on Ctrl-C (temporary folders, Optuna marking a running trial FAIL) does so."""
 
     def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
+        super().__init__(int(signum))  # args stay (signum,): SimPy re-creates exceptions
+        self.signum = int(signum)
+
+    def __str__(self) -> str:
+        return signal.Signals(self.signum).name
 
 
 def _quiet_optuna() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from collections.abc import Iterator
@@ -56,6 +57,17 @@ def note_defaults(source: str, keys: list[str]) -> None:
     shown = ", ".join(keys[:8]) + (f" and {len(keys) - 8} more" if len(keys) > 8 else "")
     print(f"cosim: note: {source} leaves out {shown}; using cosim's defaults "
           "(recorded in the saved scenario.yaml)", file=sys.stderr)
+
+
+def nonnegative_float(text: str) -> float:
+    """argparse type: a finite number >= 0 (no nan, no inf)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v) or v < 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, not {text}")
+    return v
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:

@@ -14,6 +14,7 @@ import numpy as np
 
 from cosim.commands.common import (
     add_scenario_args,
+    nonnegative_float,
     placement_errors_as_scenario_errors,
     positive_int,
     scenario_from_args,
@@ -32,7 +33,7 @@ def add_parser(sub, name: str) -> None:
     add_scenario_args(p)
     p.add_argument("--episodes", type=positive_int, default=500,
                    help="deployments (episodes) to draw (default 500)")
-    p.add_argument("--eta", type=float, default=0.0,
+    p.add_argument("--eta", type=nonnegative_float, default=0.0,
                    help="instantaneous LQR cost seen by cost-aware schemes (default 0)")
     p.set_defaults(func=main)
 

@@ -32,7 +32,13 @@ from cosim.commands.common import (
 )
 from cosim.engine import DEFAULT_BATCH
 from cosim.tuning import paper_training, training_seed
-from cosim.workers import effective_jobs, raise_terminated, start_process, stop_processes
+from cosim.workers import (
+    effective_jobs,
+    raise_interrupt,
+    raise_terminated,
+    start_process,
+    stop_processes,
+)
 
 if TYPE_CHECKING:  # optuna and matplotlib load only when `cosim tune` runs
     import optuna
@@ -146,11 +152,55 @@ def _worker_entry(setup: TuneSetup, index: int) -> None:
     from cosim.tuning.study import run_worker
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    signal.signal(signal.SIGTERM, raise_terminated)
+    install_trial_safe_handlers((signal.SIGTERM,))
     try:
         run_worker(setup, index)
     except KeyboardInterrupt:
         sys.exit(143)
+
+
+RETRY_S = 0.05
+"""How soon a deferred stop is tried again (see :func:`install_trial_safe_handlers`)."""
+
+
+def _in_optuna_bookkeeping(frame: object) -> bool:
+    """Whether the main thread is inside ``Study.optimize`` but outside the objective: there a
+    stop could leave a trial RUNNING (created, not yet inside Optuna's try)."""
+    from cosim.tuning.study import Objective
+
+    f = frame
+    while f is not None:
+        if f.f_code is Objective.__call__.__code__:
+            return False
+        if f.f_code.co_name == "optimize" and "optuna" in f.f_code.co_filename:
+            return True
+        f = f.f_back
+    return False
+
+
+def install_trial_safe_handlers(signals: tuple[int, ...]) -> None:
+    """Make ``signals`` stop this process as :class:`~cosim.workers.Terminated` (SIGINT:
+    KeyboardInterrupt) only where Optuna then marks the running trial FAIL: inside the
+    objective or outside ``optimize``. Elsewhere (asking for or telling a trial) the stop is
+    retried every :data:`RETRY_S` seconds with a timer (SIGALRM) until it is safe."""
+    pending: list[int] = []
+
+    def handler(signum: int, frame: object) -> None:
+        if signum != signal.SIGALRM:
+            pending.append(signum)
+        if not pending:
+            return
+        if _in_optuna_bookkeeping(frame):
+            signal.setitimer(signal.ITIMER_REAL, RETRY_S)
+            return
+        sig = pending[0]
+        if sig == signal.SIGINT:
+            raise_interrupt(sig, frame)
+        raise_terminated(sig, frame)
+
+    signal.signal(signal.SIGALRM, handler)
+    for sig in signals:
+        signal.signal(sig, handler)
 
 
 def _postfix(study: optuna.Study) -> str:
@@ -181,7 +231,8 @@ def _optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> i
 
         refresh(study)
         jobs = min(jobs, max(1, setup.trials - done0))  # no idle worker racing for the last
-        if jobs == 1:
+        if jobs == 1:  # in this process: stop only where the running trial is marked FAIL
+            install_trial_safe_handlers((signal.SIGINT, signal.SIGTERM, signal.SIGHUP))
             run_worker(setup, 0, on_trial=refresh)
             return 0
         procs = [start_process(_worker_entry, (setup, i), name=f"tune-worker-{i}")

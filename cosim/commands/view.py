@@ -67,7 +67,33 @@ def main(args: argparse.Namespace) -> int:
     if args.web:
         print(f"serving {args.file} at http://localhost:{args.port} (Ctrl-C to stop); the "
               f"viewer prints the exact address to open below", file=sys.stderr)
+    return run_viewer(cmd)
+
+
+def run_viewer(cmd: list[str], grace_s: float = 3.0) -> int:
+    """Run the viewer until it exits; if cosim is stopped first (Ctrl-C, SIGTERM), end the
+    viewer too (SIGTERM, then SIGKILL after ``grace_s``), and it gets SIGTERM should cosim be
+    killed outright (Linux). Returns the viewer's exit code (0 after a Ctrl-C)."""
+    from cosim.workers import Terminated, pdeathsig_preexec
+
+    proc = subprocess.Popen(cmd, preexec_fn=pdeathsig_preexec)
     try:
-        return subprocess.call(cmd)
-    except KeyboardInterrupt:
+        return proc.wait()
+    except KeyboardInterrupt as exc:
+        _stop(proc, grace_s)
+        if isinstance(exc, Terminated):
+            exc.kept = "the viewer was stopped"
+            raise
         return 0
+    finally:
+        if proc.poll() is None:
+            _stop(proc, grace_s)
+
+
+def _stop(proc: subprocess.Popen, grace_s: float) -> None:
+    proc.terminate()
+    try:
+        proc.wait(timeout=grace_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
