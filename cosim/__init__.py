@@ -8,9 +8,24 @@ In-Factory Subnetwork Control Systems").
     res.mean_lqr           # [episode, plant]
 """
 
-from cosim.engine import simulate
-from cosim.results import SimulationResult, Trace
-from cosim.scenario import Scenario, ScenarioError, load_scenario
+
+import importlib
+from typing import Any
+
+from cosim import workers as _workers
+
+_workers.bind_early()  # a worker being spawned: die with the parent even while importing
+
+_LAZY = {"simulate": "engine", "SimulationResult": "results", "Trace": "results",
+         "Scenario": "scenario", "ScenarioError": "scenario", "load_scenario": "scenario"}
+"""Names loaded from their module on first use, so ``import cosim`` (and ``cosim --help``)
+stays fast."""
 
 __all__ = ["Scenario", "ScenarioError", "SimulationResult", "Trace", "load_scenario", "simulate"]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(f"cosim.{_LAZY[name]}"), name)
+    raise AttributeError(f"module 'cosim' has no attribute {name!r}")

@@ -45,10 +45,17 @@ PR_SET_PDEATHSIG = 1
 WATCH_S = 0.5
 """How often a worker's watch thread checks that its parent is still alive."""
 
+EXIT_GRACE_S = 2.0
+"""After its parent died, how long a worker may take to stop cleanly before it exits hard."""
+
 POLL_S = 0.1
 """How often the parent wakes to forward progress and notice signals."""
 
+PARENT_ENV = "COSIM_WORKER_PARENT"
+"""Environment variable naming the pid of the cosim process that starts workers."""
+
 _progress_queue: Any = None  # set in pool workers by _init_pool_worker
+_bound = False
 
 
 class Terminated(KeyboardInterrupt):
@@ -117,19 +124,36 @@ def _watch_parent(parent: int) -> None:
         time.sleep(WATCH_S)
     with contextlib.suppress(Exception):
         os.kill(os.getpid(), signal.SIGTERM)
-    time.sleep(3.0)
+    time.sleep(EXIT_GRACE_S)
     os._exit(1)
 
 
 def bind_to_parent(parent: int) -> None:
     """In a freshly started child: die with ``parent`` (PDEATHSIG + watch thread), leave
-    SIGINT to the parent."""
+    SIGINT to the parent. Once per process."""
+    global _bound
+    if _bound:
+        return
+    _bound = True
     _set_pdeathsig(signal.SIGTERM)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if os.getppid() != parent:  # the parent died before we got here
         os._exit(1)
     threading.Thread(target=_watch_parent, args=(parent,), name="cosim-parent-watch",
                      daemon=True).start()
+
+
+def bind_early() -> None:
+    """Called when :mod:`cosim` is imported: in a worker that ``spawn`` is still starting
+    (it re-imports the parent's main module, which can take seconds), bind to the parent at
+    once, so a parent killed meanwhile does not leave the half-started worker behind."""
+    parent = os.environ.get(PARENT_ENV, "")
+    if parent.isdigit() and getattr(multiprocessing.current_process(), "_inheriting", False):
+        bind_to_parent(int(parent))
+
+
+def _announce_parent() -> None:
+    os.environ[PARENT_ENV] = str(os.getpid())
 
 
 def pdeathsig_preexec() -> None:
@@ -192,6 +216,7 @@ def run_parallel(fn: Callable[[T], R], tasks: Sequence[T], jobs: int,
     results: list[Any] = [None] * n
     if n == 0:
         return results
+    _announce_parent()
     ctx = multiprocessing.get_context("spawn")
     progress = ctx.Queue() if on_progress is not None else None
     pool = ProcessPoolExecutor(max_workers=min(jobs, n), mp_context=ctx,
@@ -232,6 +257,7 @@ def start_process(target: Callable[..., Any], args: tuple[Any, ...] = (),
                   name: str | None = None) -> multiprocessing.process.BaseProcess:
     """Start ``target(*args)`` in a new ``spawn``-ed process bound to this one (it gets
     SIGTERM when this process dies and ignores SIGINT); returns the started process."""
+    _announce_parent()
     ctx = multiprocessing.get_context("spawn")
     proc = ctx.Process(target=_process_main, args=(os.getpid(), target, args), name=name)
     proc.start()

@@ -96,11 +96,18 @@ def _is_worker(pid: int) -> bool:
     return b"spawn_main" in cmd and "numpy" in maps
 
 
-def gone_within(pids: set[int], seconds: float) -> set[int]:
+def gone_within(pids: set[int], seconds: float) -> dict[int, str]:
+    """The pids still alive after ``seconds``, with their command lines (for the report)."""
     deadline = time.monotonic() + seconds
     while alive(pids) and time.monotonic() < deadline:
         time.sleep(0.1)
-    return alive(pids)
+    left = {}
+    for p in alive(pids):
+        try:
+            left[p] = Path(f"/proc/{p}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+    return left
 
 
 # ---- processes ---------------------------------------------------------------------------
@@ -110,7 +117,7 @@ def test_kill_9_of_a_jobs_2_run_leaves_no_process(tmp_path):
     kids = wait_for_workers(proc, 2)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=10)
-    assert gone_within(kids, 5.0) == set()
+    assert gone_within(kids, 5.0) == {}
 
 
 @LINUX
@@ -123,7 +130,7 @@ def test_signal_ends_a_jobs_2_run_within_5_s(tmp_path, sig):
     _, err = proc.communicate(timeout=10)
     assert time.monotonic() - start < 5.0
     assert proc.returncode == 128 + sig
-    assert gone_within(kids, 2.0) == set()
+    assert gone_within(kids, 2.0) == {}
     lines = err.strip().splitlines()
     assert len(lines) == 1 and signal.Signals(sig).name in lines[0] and "nothing saved" in err
     assert not (tmp_path / "runs").exists() or not list((tmp_path / "runs").iterdir())
@@ -149,7 +156,7 @@ def test_signal_stops_a_jobs_2_tune_and_its_workers(tmp_path, sig):
     _, err = proc.communicate(timeout=20)
     assert time.monotonic() - start < 5.0
     assert proc.returncode == 128 + sig
-    assert gone_within(kids, 2.0) == set()
+    assert gone_within(kids, 2.0) == {}
     assert "Traceback" not in err and "resume" in err.strip().splitlines()[-1], err
     states = {t.state for t in _tune_trials(out)}
     assert optuna.trial.TrialState.RUNNING not in states  # stopped trials marked FAIL
@@ -162,7 +169,7 @@ def test_kill_9_of_a_jobs_2_tune_leaves_no_process(tmp_path):
     kids = wait_for_workers(proc, 2)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=10)
-    assert gone_within(kids, 5.0) == set()
+    assert gone_within(kids, 5.0) == {}
 
 
 VIEWER_DRIVER = textwrap.dedent("""
@@ -189,7 +196,7 @@ def test_viewer_ends_with_cosim(tmp_path, sig):
     assert kids
     proc.send_signal(sig)
     proc.wait(timeout=10)
-    assert gone_within(kids, 5.0) == set()
+    assert gone_within(kids, 5.0) == {}
 
 
 def test_jobs_beyond_the_cpus_are_capped_with_a_note(capsys):
@@ -268,10 +275,10 @@ def test_saved_scenario_records_the_seed_and_episodes_run(tmp_path):
                  "--out", str(out), *TINY]) == 0
     sc = load_scenario(out / "scenario.yaml")
     assert (sc.seed, sc.episodes) == (7, 2)
-    first = json.loads((out / "summary.json").read_text())["schemes"][0]
-    out2 = tmp_path / "again"
-    assert main(["run", str(out / "scenario.yaml"), "--out", str(out2), "--no-progress"]) == 0
-    assert json.loads((out2 / "summary.json").read_text())["schemes"][0] == first
+    out2 = tmp_path / "again"  # the saved scenario alone reproduces the run
+    assert main(["run", str(out / "scenario.yaml"), "--schemes", "fixed", "--out", str(out2),
+                 "--no-progress"]) == 0
+    assert (out2 / "mean_lqr.csv").read_text() == (out / "mean_lqr.csv").read_text()
 
 
 def _strict(text: str):
@@ -366,10 +373,13 @@ def test_non_utf8_scenario_is_one_line(tmp_path, capsys):
 
 def test_duplicate_keys_are_refused_with_their_line(tmp_path, capsys):
     p = tmp_path / "dup.yaml"
-    p.write_text(N30.read_text().replace("  period_ms: 2", "  period_ms: 2\n  period_ms: 4", 1))
+    lines = N30.read_text().splitlines()
+    at = next(i for i, t in enumerate(lines) if t.startswith("  period_ms:"))
+    lines.insert(at + 1, "  period_ms: 4")
+    p.write_text("\n".join(lines) + "\n")
     assert main(["run", str(p)]) == 2
     err = capsys.readouterr().err.strip()
-    line = 1 + p.read_text().splitlines().index("  period_ms: 4")
+    line = at + 2
     assert len(err.splitlines()) == 1 and "duplicate key 'period_ms'" in err
     assert f"line {line}" in err and str(p) in err
 
@@ -384,7 +394,7 @@ def test_missing_sections_are_noted_and_recorded(tmp_path, capsys):
     assert main(["run", str(p), "--episodes", "1", "--schemes", "fixed", "--out", str(out),
                  *TINY]) == 0
     err = capsys.readouterr().err
-    assert "leaves out metrics, traffic.buffer_packets" in err and "defaults" in err
+    assert "leaves out traffic.buffer_packets, metrics" in err and "defaults" in err
     saved = yaml.safe_load((out / "scenario.yaml").read_text())
     assert saved["metrics"]["x_threshold_m"] == 0.68 and saved["traffic"]["buffer_packets"] == 4
     assert main(["run", str(N30), "--episodes", "1", "--schemes", "fixed", "--out",
@@ -401,13 +411,14 @@ def test_hostile_files_are_refused_quickly(tmp_path):
     giant.write_text(N30.read_text() + "#" * 2_000_000 + "\n")
     deep = tmp_path / "deep.yaml"
     deep.write_text("name: " + "[" * 50_000 + "]" * 50_000 + "\n")
-    for path, words in [(bomb, "values"), (giant, "larger than"), (deep, "")]:
+    for path, words in [(bomb, "values"), (giant, "larger than"),
+                        (deep, "nested too deeply|not valid YAML|values")]:
         start = time.perf_counter()
         with pytest.raises(ScenarioError, match=words):
             load_scenario(path)
         assert time.perf_counter() - start < 2.0
     for sets, key in [(["horizon_steps=100000000", "episodes=10000000"], "episodes"),
-                      (["deployment.subnetworks=100000", "deployment.area_m=[1e6, 1e6]"],
+                      (["deployment.subnetworks=100000", "deployment.area_m=[1.0e+6, 1.0e+6]"],
                        "deployment.subnetworks"),
                       (["traffic.buffer_packets=1000000000"], "traffic.buffer_packets")]:
         with pytest.raises(ScenarioError, match=key):
