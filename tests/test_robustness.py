@@ -494,3 +494,12 @@ def test_pytest_q_shows_the_summary_line():
 
     opts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
     assert "-q" not in opts.get("addopts", "").split()
+
+
+def test_building_the_cli_imports_no_engine():
+    code = ("import sys; from cosim.cli import build_parser; build_parser(); "
+            "print(sorted(m for m in ('cosim.engine', 'control', 'scipy', 'optuna', "
+            "'matplotlib') if m in sys.modules))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV,
+                       timeout=60)
+    assert p.returncode == 0 and p.stdout.strip() == "[]", p.stdout + p.stderr

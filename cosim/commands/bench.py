@@ -8,14 +8,15 @@ import platform
 import tempfile
 
 from cosim.commands.common import (
+    add_batch_arg,
     add_scenario_args,
+    batch_of,
     check_seed,
     placement_errors_as_scenario_errors,
     positive_int,
     scenario_from_args,
     selected_schemes,
 )
-from cosim.engine import DEFAULT_BATCH, simulate
 
 
 def add_parser(sub, name: str) -> None:
@@ -24,14 +25,16 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--episodes", type=positive_int, default=100,
                    help="episodes per scheme (default 100)")
     p.add_argument("--steps", type=positive_int, help="horizon (default: the scenario's)")
-    p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,
-                   help=f"episodes per batch (default {DEFAULT_BATCH})")
+    add_batch_arg(p, "episodes per batch")
     p.add_argument("--record-overhead", action="store_true",
                    help="also time recording one episode to Rerun (as cosim run --record does)")
     p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:
+    from cosim.engine import simulate
+
+    args.batch = batch_of(args)
     if args.steps:
         args.overrides = [*args.overrides, f"horizon_steps={args.steps}"]
     scenario = scenario_from_args(args)

@@ -32,6 +32,23 @@ def add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, help="seed (default: the scenario's)")
 
 
+def add_batch_arg(p: argparse.ArgumentParser, what: str) -> None:
+    """``--batch`` (episodes advanced together). Its default, the engine's ``DEFAULT_BATCH``,
+    is looked up only when a command runs (:func:`batch_of`): importing the engine to build
+    the parser would make ``cosim --help`` slow."""
+    p.add_argument("--batch", type=positive_int, default=None,
+                   help=f"{what} (default: the engine's DEFAULT_BATCH, cosim.engine)")
+
+
+def batch_of(args: argparse.Namespace) -> int:
+    """``--batch`` as given, else the engine's default."""
+    if args.batch is not None:
+        return int(args.batch)
+    from cosim.engine import DEFAULT_BATCH
+
+    return DEFAULT_BATCH
+
+
 def _int_at_least(text: str, low: int) -> int:
     try:
         v = int(text)

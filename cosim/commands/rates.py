@@ -20,11 +20,7 @@ from cosim.commands.common import (
     scenario_from_args,
     selected_schemes,
 )
-from cosim.episodes import draw_setup
-from cosim.medium import RadioMedium
-from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.scenario import Scenario
-from cosim.schemes import SlotView, make_scheme
 
 
 def add_parser(sub, name: str) -> None:
@@ -41,6 +37,11 @@ def add_parser(sub, name: str) -> None:
 def full_load_rates(scenario: Scenario, scheme: str, episodes: int, seed: int,
                     eta: float = 0.0, batch: int = 100) -> np.ndarray:
     """Rates (bit/s) of every link, shape [episode, subnetwork], all sensors transmitting."""
+    from cosim.episodes import draw_setup
+    from cosim.medium import RadioMedium
+    from cosim.radio import dbm_to_mw, noise_power_mw
+    from cosim.schemes import SlotView, make_scheme
+
     spec = scenario.scheme(scheme)
     sch = make_scheme(spec.name, spec.kind, spec.params)
     radio = scenario.radio

@@ -13,7 +13,9 @@ from tqdm import tqdm
 
 from cosim.commands import UsageError
 from cosim.commands.common import (
+    add_batch_arg,
     add_scenario_args,
+    batch_of,
     check_output_dir,
     check_output_file,
     check_seed,
@@ -22,9 +24,7 @@ from cosim.commands.common import (
     scenario_from_args,
     selected_schemes,
 )
-from cosim.engine import DEFAULT_BATCH, simulate
 from cosim.paper import comparable_paper_p99
-from cosim.rundir import OutputError, atomic_dir, run_id, write_json, write_run
 from cosim.scenario import Scenario
 from cosim.workers import effective_jobs
 
@@ -41,8 +41,7 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--out", type=Path,
                    help="run directory (default: runs/<scenario>-<date>-<time>-<4 hex>)")
     p.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
-    p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,
-                   help=f"episodes advanced together per process (default {DEFAULT_BATCH})")
+    add_batch_arg(p, "episodes advanced together per process")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--record", type=Path, metavar="FILE.rrd",
                    help="also write a Rerun recording of the first episodes of every scheme "
@@ -74,6 +73,7 @@ def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes
     A separate traced run keeps the main run trace-free (its memory does not grow with the
     horizon); episodes depend on (scenario, seed, index) only, so they are the same episodes.
     """
+    from cosim.engine import simulate
     from cosim.recording import record
 
     traced = []
@@ -85,6 +85,10 @@ def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes
 
 
 def main(args: argparse.Namespace) -> int:
+    from cosim.engine import simulate
+    from cosim.rundir import OutputError, atomic_dir, run_id, write_json, write_run
+
+    args.batch = batch_of(args)
     scenario = scenario_from_args(args)
     check_seed(args.seed)
     schemes = selected_schemes(scenario, args.schemes)

@@ -24,13 +24,14 @@ from tqdm import tqdm
 
 from cosim.commands import UsageError
 from cosim.commands.common import (
+    add_batch_arg,
+    batch_of,
     check_study_dir,
     nonnegative_int,
     placement_errors_as_scenario_errors,
     positive_int,
     scenario_from_args,
 )
-from cosim.engine import DEFAULT_BATCH
 from cosim.tuning import paper_training, training_seed
 from cosim.workers import (
     effective_jobs,
@@ -85,8 +86,7 @@ def add_parser(sub, name: str) -> None:
                    help="the scenario's CICA scheme to tune (default cica)")
     p.add_argument("--jobs", type=positive_int, default=1,
                    help="worker processes on the study (default 1)")
-    p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,
-                   help=f"episodes advanced together in a trial (default {DEFAULT_BATCH})")
+    add_batch_arg(p, "episodes advanced together in a trial")
     p.add_argument("--heartbeat", type=positive_int, default=10, metavar="SECONDS",
                    help="trial heartbeat; a silent trial is stale after 3 of them (default 10)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -129,7 +129,7 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
                       episodes=args.episodes, train_seed=seed, k_range=k_range,
                       eta0_range=eta0_range, startup_trials=args.startup_trials,
                       ei_candidates=args.ei_candidates, storage_url=url, study_name=name,
-                      sampler_seed=args.sampler_seed, batch_size=args.batch,
+                      sampler_seed=args.sampler_seed, batch_size=batch_of(args),
                       heartbeat_s=args.heartbeat)
     if not args.study:  # different setups never collide in one default-named study
         name = f"{scenario.name}-{setup.identity_sha()[:8]}"
