@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -67,16 +68,31 @@ def main(args: argparse.Namespace) -> int:
     if args.web:
         print(f"serving {args.file} at http://localhost:{args.port} (Ctrl-C to stop); the "
               f"viewer prints the exact address to open below", file=sys.stderr)
-    return run_viewer(cmd)
+    return run_viewer(direct(cmd))
+
+
+def direct(cmd: list[str]) -> list[str]:
+    """``python -m rerun_cli ARGS`` as the rerun binary it would start, ``rerun ARGS``: the
+    wrapper runs the binary as its own child, which would survive the wrapper's end."""
+    import importlib.util
+
+    if cmd[1:3] != ["-m", "rerun_cli"]:
+        return cmd
+    spec = importlib.util.find_spec("rerun_cli")
+    if spec is None or spec.origin is None or "RERUN_CLI_PATH" in os.environ:
+        return cmd
+    binary = Path(spec.origin).parent / ("rerun.exe" if sys.platform == "win32" else "rerun")
+    return [str(binary), *cmd[3:]] if binary.is_file() else cmd
 
 
 def run_viewer(cmd: list[str], grace_s: float = 3.0) -> int:
     """Run the viewer until it exits; if cosim is stopped first (Ctrl-C, SIGTERM), end the
-    viewer too (SIGTERM, then SIGKILL after ``grace_s``), and it gets SIGTERM should cosim be
-    killed outright (Linux). Returns the viewer's exit code (0 after a Ctrl-C)."""
+    viewer and anything it started (SIGTERM to its process group, then SIGKILL after
+    ``grace_s``); it gets SIGTERM should cosim be killed outright (Linux). Returns the
+    viewer's exit code (0 after a Ctrl-C)."""
     from cosim.workers import Terminated, pdeathsig_preexec
 
-    proc = subprocess.Popen(cmd, preexec_fn=pdeathsig_preexec)
+    proc = subprocess.Popen(cmd, preexec_fn=pdeathsig_preexec, start_new_session=True)
     try:
         return proc.wait()
     except KeyboardInterrupt as exc:
@@ -90,10 +106,18 @@ def run_viewer(cmd: list[str], grace_s: float = 3.0) -> int:
             _stop(proc, grace_s)
 
 
+def _signal_group(proc: subprocess.Popen, sig: int) -> None:
+    try:
+        os.killpg(proc.pid, sig)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
 def _stop(proc: subprocess.Popen, grace_s: float) -> None:
-    proc.terminate()
+    _signal_group(proc, signal.SIGTERM)
     try:
         proc.wait(timeout=grace_s)
     except subprocess.TimeoutExpired:
-        proc.kill()
+        _signal_group(proc, signal.SIGKILL)
         proc.wait()
+    _signal_group(proc, signal.SIGKILL)  # whatever it left in its group
