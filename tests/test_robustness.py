@@ -503,3 +503,16 @@ def test_building_the_cli_imports_no_engine():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV,
                        timeout=60)
     assert p.returncode == 0 and p.stdout.strip() == "[]", p.stdout + p.stderr
+
+
+def test_viewer_runs_the_rerun_binary_itself():
+    from cosim.commands.view import direct, viewer_command
+
+    cmd = direct(viewer_command(Path("a.rrd"), web=True, port=9090, grpc_port=9876))
+    assert Path(cmd[0]).name == "rerun" and cmd[-1] == "a.rrd"  # not the python wrapper
+
+
+def test_run_with_too_many_jobs_says_it_caps_them(tmp_path, capsys):
+    assert main(["run", str(N30), "--episodes", "1", "--schemes", "fixed", "--jobs", "64",
+                 "--out", str(tmp_path / "r"), *TINY]) == 0
+    assert "--jobs 64 capped" in capsys.readouterr().err
