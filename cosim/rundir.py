@@ -133,9 +133,27 @@ def atomic_dir(final: Path) -> Iterator[Path]:
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
-        os.replace(tmp, final)
+        _move_into_place(tmp, final)
     finally:
         lock.unlink(missing_ok=True)
+
+
+def _move_into_place(tmp: Path, final: Path) -> None:
+    """Rename the finished ``tmp`` to ``final``; if something else took ``final`` meanwhile
+    (not a cosim run: those honour the lock), keep the results under a fresh sibling name
+    and raise :class:`OutputError` naming it (its ``saved_in``)."""
+    if not final.exists():
+        try:
+            os.rename(tmp, final)
+            return
+        except OSError:
+            pass
+    alt = final.parent / run_id(final.name)
+    os.rename(tmp, alt)
+    err = OutputError(f"{final} was created by something else meanwhile; the run is saved "
+                      f"in {alt} instead")
+    err.saved_in = alt
+    raise err
 
 
 def strict_json(v: Any) -> Any:

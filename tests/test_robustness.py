@@ -516,3 +516,36 @@ def test_run_with_too_many_jobs_says_it_caps_them(tmp_path, capsys):
     assert main(["run", str(N30), "--episodes", "1", "--schemes", "fixed", "--jobs", "64",
                  "--out", str(tmp_path / "r"), *TINY]) == 0
     assert "--jobs 64 capped" in capsys.readouterr().err
+
+
+def test_a_folder_taken_meanwhile_keeps_the_results_elsewhere(tmp_path, capsys, monkeypatch):
+    import cosim.rundir as rundir
+
+    out = tmp_path / "run"
+    real = rundir.write_run
+
+    def and_someone_creates_out(directory, *a, **k):
+        real(directory, *a, **k)
+        out.mkdir()
+        (out / "theirs.txt").write_text("x")
+
+    monkeypatch.setattr(rundir, "write_run", and_someone_creates_out)
+    code = main(["run", str(N30), "--episodes", "1", "--schemes", "fixed", "--out", str(out),
+                 *TINY])
+    err = capsys.readouterr().err.strip()
+    assert code == 1 and len(err.splitlines()) == 1 and "saved in" in err
+    kept = [p for p in tmp_path.iterdir() if p.name.startswith("run-")]
+    assert len(kept) == 1 and (kept[0] / "summary.json").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+@pytest.mark.parametrize("command", ["run", "tune"])
+def test_out_in_an_unwritable_folder_is_refused(tmp_path, capsys, monkeypatch, command):
+    import cosim.commands.common as common
+
+    monkeypatch.setattr(common.os, "access", lambda *a, **k: False)  # tests may run as root
+    argv = [command, str(N30), "--out", str(tmp_path / "new"), *TINY]
+    code = main(argv if command == "run" else [*argv, "--trials", "1"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "not writable" in err
+    assert list(tmp_path.iterdir()) == []

@@ -112,7 +112,10 @@ def main(args: argparse.Namespace) -> int:
                 results.append(res)
             write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
     except OutputError as exc:
-        raise UsageError(f"--out: {exc}") from None
+        if getattr(exc, "saved_in", None) is None:
+            raise UsageError(f"--out: {exc}") from None
+        print(f"cosim: error: --out: {exc}", file=sys.stderr)  # simulated and kept
+        return 1
     except KeyboardInterrupt as exc:
         exc.kept = (f"run cancelled after {len(results)} of {len(schemes)} schemes; nothing "
                     f"saved ({out} is written only when complete)")
