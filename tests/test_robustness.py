@@ -458,6 +458,7 @@ def test_tune_setups_never_share_a_default_study(tmp_path, capsys):
     assert len(names) == 2 and all(n.startswith("n30-") for n in names)
 
 
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage is supposed to be used")
 def test_resumed_tune_says_why_it_waits(tmp_path, capsys):
     from cosim.cli import build_parser
     from cosim.commands.tune import setup_from_args
@@ -532,10 +533,12 @@ def test_a_folder_taken_meanwhile_keeps_the_results_elsewhere(tmp_path, capsys, 
     monkeypatch.setattr(rundir, "write_run", and_someone_creates_out)
     code = main(["run", str(N30), "--episodes", "1", "--schemes", "fixed", "--out", str(out),
                  *TINY])
-    err = capsys.readouterr().err.strip()
+    cap = capsys.readouterr()
+    err = cap.err.strip()
     assert code == 1 and len(err.splitlines()) == 1 and "saved in" in err
     kept = [p for p in tmp_path.iterdir() if p.name.startswith("run-")]
     assert len(kept) == 1 and (kept[0] / "summary.json").exists()
+    assert "p99 LQR" in cap.out and f"saved to {kept[0]}" in cap.out
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 

@@ -101,6 +101,7 @@ def main(args: argparse.Namespace) -> int:
     record_episodes = check_record_args(args, episodes)
     jobs = effective_jobs(args.jobs)
     results = []
+    rc = 0
     try:
         with placement_errors_as_scenario_errors(scenario), atomic_dir(out) as tmp:
             for name in schemes:
@@ -115,7 +116,7 @@ def main(args: argparse.Namespace) -> int:
         if getattr(exc, "saved_in", None) is None:
             raise UsageError(f"--out: {exc}") from None
         print(f"cosim: error: --out: {exc}", file=sys.stderr)  # simulated and kept
-        return 1
+        out, rc = exc.saved_in, 1
     except KeyboardInterrupt as exc:
         exc.kept = (f"run cancelled after {len(results)} of {len(schemes)} schemes; nothing "
                     f"saved ({out} is written only when complete)")
@@ -129,7 +130,7 @@ def main(args: argparse.Namespace) -> int:
         print(f"({note})")
     print(f"\nsaved to {out}", flush=True)
     if args.record is None:
-        return 0
+        return rc
     try:  # after the run is safely saved: a failure here loses nothing
         with placement_errors_as_scenario_errors(scenario):
             info = write_recording(args.record, scenario, schemes, record_episodes, seed, args)
@@ -147,4 +148,4 @@ def main(args: argparse.Namespace) -> int:
     write_json(summary, data)
     print(f"recorded {len(info.recorded)} episode(s) to {info.path} "
           f"({info.seconds:.1f} s); open it with: cosim view {info.path}")
-    return 0
+    return rc
