@@ -423,6 +423,10 @@ def test_hostile_files_are_refused_quickly(tmp_path):
                       (["traffic.buffer_packets=1000000000"], "traffic.buffer_packets")]:
         with pytest.raises(ScenarioError, match=key):
             load_scenario(N30, overrides=sets)
+    start = time.perf_counter()
+    assert main(["run", str(N30), "--episodes", "10000000000", "--out",
+                 str(tmp_path / "r")]) == 2
+    assert time.perf_counter() - start < 5.0 and not (tmp_path / "r").exists()
 
 
 # ---- misleading output --------------------------------------------------------------------

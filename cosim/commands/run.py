@@ -25,7 +25,7 @@ from cosim.commands.common import (
     selected_schemes,
 )
 from cosim.paper import comparable_paper_p99
-from cosim.scenario import Scenario
+from cosim.scenario import Scenario, ScenarioError, check_limits
 from cosim.workers import effective_jobs
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -96,6 +96,10 @@ def main(args: argparse.Namespace) -> int:
     seed = scenario.seed if args.seed is None else args.seed
     # what was run, as the saved scenario.yaml records it (reloading it gives these numbers)
     scenario = dataclasses.replace(scenario, seed=seed, episodes=episodes)
+    try:
+        check_limits(scenario)
+    except ScenarioError as exc:  # --episodes beyond the limits
+        raise UsageError(f"--episodes: {exc.message}") from None
     out = args.out or Path("runs") / run_id(scenario.name)
     check_output_dir("--out", out)
     record_episodes = check_record_args(args, episodes)

@@ -32,6 +32,7 @@ from cosim.commands.common import (
     positive_int,
     scenario_from_args,
 )
+from cosim.scenario import ScenarioError, check_limits
 from cosim.tuning import paper_training, training_seed
 from cosim.workers import (
     effective_jobs,
@@ -113,6 +114,10 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
     if seed == scenario.seed:
         raise UsageError(f"--train-seed: {seed} is the scenario's evaluation seed; training "
                          "must use other deployments")
+    try:  # a trial's simulation within cosim's size limits
+        check_limits(dataclasses.replace(scenario, episodes=args.episodes))
+    except ScenarioError as exc:
+        raise UsageError(f"--episodes: {exc.message}") from None
     k_range = _check_range("--k-range", *args.k_range)
     eta0_range = _check_range("--eta0-range", *args.eta0_range)
     name = args.study or scenario.name  # completed below with the setup's hash
