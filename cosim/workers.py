@@ -234,13 +234,12 @@ def run_parallel(fn: Callable[[T], R], tasks: Sequence[T], jobs: int,
                 results[i] = f.result()
                 if on_result is not None:
                     on_result(i, results[i])
+        pool.shutdown(wait=True)  # workers flush their progress messages as they exit
         if progress is not None:
-            _drain(progress, None)  # what a finished task sent late is already counted
+            _drain(progress, on_progress)  # what arrived after the last result
     except BaseException:
         _kill_pool(pool, futures)
         raise
-    else:
-        pool.shutdown(wait=True)
     finally:
         if progress is not None:
             progress.close()
