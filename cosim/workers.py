@@ -184,7 +184,21 @@ def _drain(q: Any, on_progress: Callable[[float], None] | None) -> None:
             on_progress(amount)
 
 
+_default_excepthook = threading.excepthook
+
+
+def _quiet_pool_threads(args: Any) -> None:
+    """threading.excepthook: the executor's manager thread may trip over the workers we have
+    just killed (a traceback about a broken pool); that is the cancel working, not an error."""
+    from concurrent.futures import process
+
+    if isinstance(args.thread, getattr(process, "_ExecutorManagerThread", ())):
+        return
+    _default_excepthook(args)
+
+
 def _kill_pool(pool: ProcessPoolExecutor, futures: Iterable[Future]) -> None:
+    threading.excepthook = _quiet_pool_threads
     for f in futures:
         f.cancel()
     procs = list((getattr(pool, "_processes", None) or {}).values())
