@@ -273,7 +273,7 @@ def test_study_validates_and_writes_no_absolute_path(tmp_path, capsys, monkeypat
     assert chosen["training"]["scenario"] == "scenarios/n30.yaml"
     assert chosen["cosim_run"].startswith("cosim run scenarios/n30.yaml --set")
     # the trial's objectives are the log-cost ones of its training episodes
-    study = optuna.load_study(study_name="n30", storage=f"sqlite:///{out / 'study.db'}")
+    study = optuna.load_study(study_name=chosen["study"], storage=f"sqlite:///{out / 'study.db'}")
     t = study.trials[0]
     spec = _scenario().scheme("cica")
     spec = type(spec)(spec.name, spec.kind, {**spec.params, **t.params})

@@ -29,7 +29,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from cosim.engine import DEFAULT_BATCH, simulate
 from cosim.scenario import Scenario, SchemeSpec
 
 DEFAULT_EPISODES = 60
@@ -145,8 +144,12 @@ Evaluator = Callable[[Scenario, Candidate, int, int], ValidationRow]
 
 
 def simulate_candidate(scenario: Scenario, candidate: Candidate, episodes: int, seed: int,
-                       batch_size: int = DEFAULT_BATCH, jobs: int = 1) -> ValidationRow:
-    """Simulate ``candidate`` on episodes 0 .. episodes-1 of ``seed`` and summarise it."""
+                       batch_size: int | None = None, jobs: int = 1) -> ValidationRow:
+    """Simulate ``candidate`` on episodes 0 .. episodes-1 of ``seed`` and summarise it
+    (``batch_size`` None: the engine's default)."""
+    from cosim.engine import DEFAULT_BATCH, simulate  # late: the CLI starts without the engine
+
+    batch_size = DEFAULT_BATCH if batch_size is None else batch_size
     res = simulate(scenario, candidate.spec, episodes=episodes, seed=seed,
                    batch_size=batch_size, jobs=jobs)
     s = res.summary()
@@ -156,7 +159,7 @@ def simulate_candidate(scenario: Scenario, candidate: Candidate, episodes: int, 
 
 
 def validate(scenario: Scenario, candidates: Sequence[Candidate], episodes: int, seed: int,
-             evaluate: Evaluator | None = None, batch_size: int = DEFAULT_BATCH,
+             evaluate: Evaluator | None = None, batch_size: int | None = None,
              jobs: int = 1) -> list[ValidationRow]:
     """Every candidate on the same validation episodes (common random numbers), in order.
     ``evaluate`` replaces the simulation (tests feed their own numbers)."""
