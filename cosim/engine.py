@@ -1,30 +1,41 @@
-"""The co-simulation engine: SimPy event streams that advance whole batches of episodes.
+"""The co-simulation engine (v2): interacting SimPy event streams whose events run compiled
+batch kernels (:mod:`cosim.kernels`).
 
-Time is counted in ticks of 1/I ms (I = the scheme's sub-slots per TTI). Within one
-integer millisecond t the streams fire in this order (the SimPy event priority), for a
-loop delay of d = ``plant.control_delay_ms`` milliseconds:
+What is simulated. Time is counted in ticks of 1/I ms (I = the scheme's sub-slots per TTI;
+the TTI is the 1 ms plant step, numerology mu = 0: a shorter TTI is expressed as sub-slots).
+A batch of E episodes of N subnetworks advances together; within one integer millisecond t
+the streams hand over to each other through SimPy events, in this order, for a loop delay of
+d = ``plant.control_delay_ms`` milliseconds:
 
 1. ``ADVANCE``  plant:      x(t) = A x(t-1) + B u(t-1) + w(t-1)            (eq. (1))
-2. ``ACTUATE``  controller: (d >= 1) u(t) = -K x~ from the newest packet completed in
-                TTI t-d, else u(t) = u(t-1) (held; eq. (2))
-3. ``SENSE``    sensors:    every T ms (per-plant phase) enqueue x(t) + noise
-4. ``COST``     plant:      (d >= 1) eta(t) = x'Qx + u'Ru, accumulated into the mean cost
-5. ``TTI``      radio:      for each sub-slot j at t + j/I: the channel state gives the
-                gains of TTI t, the scheme sets powers, the shared medium resolves the
-                SINR, buffers drain rate x duration
-6. ``DECIDE``   controller: takes the newest packet completed in TTI t (any sub-slot);
-                with d = 0 it sets u(t) = -K x~ at once (the paper's loop, MODEL-NOTES 5),
-                with d >= 1 the force is queued for t + d
-7. ``COST``     plant:      (d = 0) eta(t) = x'Qx + u'Ru with the force just set
+                -> fires ``sampled``
+2. ``ACTUATE``  controller: (d >= 1, on ``sampled``) u(t) = -K x~ from the newest packet
+                completed in TTI t-d, else u(t) = u(t-1) (held; eq. (2)) -> ``actuated``
+3. ``SENSE``    sensors:    (on ``actuated``, d = 0: on ``sampled``) every T ms (per-plant
+                phase) enqueue x(t) + noise into the FIFO buffers -> ``sensed``
+4. ``COST``     plant:      (d >= 1, on ``sensed``) eta(t) = x'Qx + u'Ru, accumulated into
+                the mean cost, with the sample's metrics -> ``costed``
+5. ``TTI``      radio:      (on ``costed``, d = 0: on ``sensed``) for each sub-slot j at tick
+                t I + j (a Timeout): the channel state gives the gains of TTI t, the scheme
+                sets powers, the shared medium resolves the SINR, buffers drain rate x
+                duration -> ``slot`` per sub-slot, ``tti_done`` after the last
+6. ``DECIDE``   controller: (on ``tti_done``) takes the newest packet completed in TTI t (any
+                sub-slot); with d = 0 it sets u(t) = -K x~ at once (the paper's loop,
+                MODEL-NOTES 5), with d >= 1 the force is queued for t + d -> ``decided``
+7. ``COST``     plant:      (d = 0, on ``decided``) eta(t) = x'Qx + u'Ru with the force just
+                set -> ``costed``; then a Timeout to ms t + 1
 
 A scheme sees the newest cost computed before its TTI: eta(t) for d >= 1, eta(t-1) for
 d = 0 (eta(-1) = x(0)'Q x(0)). A packet completed in any sub-slot of TTI t counts as
 delivered in TTI t: the plant is a 1 ms discrete-time model, so its force changes only at
-millisecond boundaries.
+millisecond boundaries. In a round-robin sub-slot only its owner's buffer is touched.
 
-Every event advances arrays of shape [episode batch, subnetwork]; there is no Python
-loop over plants or episodes. Episodes are independent given their random streams
-(:mod:`cosim.rng`), so results do not depend on batching or on the process count.
+Each step above is one call of a compiled kernel over the [episode, subnetwork] batch (no
+Python loop over plants or episodes, no allocation per event). Trace, progress and any other
+observer are separate processes that wait on the same events (``sampled``, ``slot``,
+``tti_done``, ``costed``...): the hot path has no ``if trace``. Episodes are independent
+given their random streams (:mod:`cosim.rng`), so results do not depend on batching or on
+the process count. The previous engine is :mod:`cosim.engine_v1` (same timeline, numpy).
 """
 
 from __future__ import annotations
@@ -35,32 +46,64 @@ from time import perf_counter
 
 import numpy as np
 import simpy
-from simpy.events import Event
 
-from cosim.buffers import PacketBuffers
-from cosim.controller import Controllers
+from cosim import kernels as K
 from cosim.episodes import NoiseSource, draw_setup
 from cosim.fading import ChannelState
 from cosim.medium import RadioMedium
-from cosim.metrics import Meter
-from cosim.plant import PlantModel, build_plant, lqr_cost, step
+from cosim.plant import PlantModel, build_plant, lqr_cost
 from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
 from cosim.rng import Stream
 from cosim.scenario import Scenario, SchemeSpec
 from cosim.schemes import Scheme, SlotView, make_scheme
 
-ADVANCE, ACTUATE, SENSE, COST_EARLY, TTI, DECIDE, COST_LATE = range(7)
+
+class Signal:
+    """A recurring event of one stream: ``event`` is its next occurrence (wait on it with
+    ``yield signal.event``), :meth:`fire` triggers it and opens the next one. An occurrence
+    nobody waits for is not scheduled at all (observers cost nothing when absent)."""
+
+    __slots__ = ("env", "event")
+
+    def __init__(self, env: simpy.Environment) -> None:
+        self.env = env
+        self.event = env.event()
+
+    def fire(self, value=None) -> None:
+        ev = self.event
+        if ev.callbacks:
+            self.event = self.env.event()
+            ev.succeed(value)
 
 
-class At(Event):
-    """An event that fires at absolute tick ``when`` with SimPy priority ``phase``."""
+class BatchState:
+    """The state of a batch in the packed arrays the kernels work on (:mod:`cosim.kernels`),
+    with named views: plant ``x[4, E, N]``, force ``u``, costs ``eta`` / ``eta_view``,
+    buffers (a ring of L packets per subnetwork), the controller's inbox and delay queue,
+    per-episode meters and the two histograms."""
 
-    def __init__(self, env: simpy.Environment, when: int, phase: int) -> None:
-        super().__init__(env)
-        self._ok = True
-        self._value = None
-        env.schedule(self, phase, when - env.now)
+    def __init__(self, e: int, n: int, capacity: int, delay: int, bins: int) -> None:
+        self.pf = np.zeros((K.PF_ROWS, e, n))
+        self.pi = np.zeros((K.PI_ROWS, e, n), dtype=np.int64)
+        self.nonempty = np.zeros((e, n), dtype=bool)
+        self.ring = np.zeros((e, n, capacity, 4))
+        self.ring_t = np.zeros((e, n, capacity), dtype=np.int64)
+        slots = max(delay, 1)
+        self.q_x = np.zeros((slots, 4, e, n))
+        self.q_i = np.zeros((slots, 2, e, n), dtype=np.int64)
+        self.ef = np.zeros((e, 2))
+        self.ei = np.zeros((e, 4), dtype=np.int64)
+        self.hist = np.zeros((2, bins + 2), dtype=np.int64)
+        pf, pi = self.pf, self.pi
+        self.x, self.u, self.eta, self.eta_view = pf[K.X0:K.X0 + 4], pf[K.U], pf[K.ETA], pf[K.ETAV]
+        self.x_view, self.sinr = pf[K.XV0:K.XV0 + 4], pf[K.SINR]
+        self.count, self.tx = pi[K.COUNT], pi[K.TX]
+
+    def backlog_bits(self, packet_bits: float) -> np.ndarray:
+        """Bits waiting in each buffer."""
+        return np.where(self.count > 0, self.pf[K.HEAD_BITS] + (self.count - 1) * packet_bits,
+                        0.0)
 
 
 class BatchSimulation:
@@ -77,126 +120,170 @@ class BatchSimulation:
         e, n = len(episodes), scenario.deployment.subnetworks
         self.shape = (e, n)
         self.model: PlantModel = build_plant(scenario.plant)
+        met = scenario.metrics
+        self.model_vec = K.pack_model(self.model, met.x_threshold_m, met.theta_threshold_rad)
+        self.edges = K.histogram_edges(*met.histogram_range_log10, met.histogram_bins)
         radio = scenario.radio
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
         self.channel = ChannelState(scenario.channel, setup.large_scale, setup.gain, seed,
                                     episodes, 1e-3 * radio.tti_ms)
         self.medium = RadioMedium(self.channel.gain_at(0), noise_power_mw(
             radio.bandwidth_hz, radio.noise_figure_db, radio.temperature_k), radio.bandwidth_hz)
-        self.buffers = PacketBuffers(self.shape, scenario.traffic.buffer_packets,
-                                     8 * scenario.traffic.packet_bytes)
+        self.packet_bits = float(8 * scenario.traffic.packet_bytes)
+        self.radio_vec = np.array([self.medium.noise_mw, radio.bandwidth_hz, 1e-3 / self.I,
+                                   self.packet_bits])
         self.measurement = NoiseSource(seed, episodes, n, Stream.MEASUREMENT, "uniform",
                                        scenario.plant.measurement_noise)
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
                                    scenario.plant.process_noise_std)
         self.delay = scenario.plant.control_delay_ms
-        self.cost_phase = COST_LATE if self.delay == 0 else COST_EARLY
-        # plant state, component-major [4, E, N]; its cost, true and as the controller sees it
-        self.x = setup.x0.copy()
-        self.ctrl = Controllers(self.model, self.shape, self.delay)
-        self.eta = lqr_cost(self.model, self.x, self.ctrl.u)  # eta(-1): x(0), no force yet
-        self.eta_view = np.zeros(self.shape)
-        self.meter = Meter(scenario.metrics, e, n)
+        st = BatchState(e, n, scenario.traffic.buffer_packets, self.delay, met.histogram_bins)
+        self.state = st
+        st.x[:] = setup.x0
+        st.pi[K.PHASE] = setup.phase
+        st.pf[K.HEAD_BITS] = self.packet_bits
+        st.eta[:] = lqr_cost(self.model, st.x, st.u)  # eta(-1): x(0), no force yet
+        self.sensing_offsets = frozenset(int(v) for v in np.unique(setup.phase))
         self.trace = Trace.empty(e, self.J, n) if trace else None
+        self._no_noise = np.zeros((4, 1, 1))
 
     # ---- the event streams -------------------------------------------------------------
-    def at(self, t_ms: int, phase: int, subslot: int = 0) -> At:
-        return At(self.env, t_ms * self.I + subslot, phase)
-
     def plant_process(self):
-        """Cost at every ms, then the state update to the next ms (1 ms sampling)."""
-        tick = max(1, self.J // 50)
-        ctrl = self.ctrl
+        """The plant samples every 1 ms: ADVANCE to x(t), then, when the stream before it
+        has fired, the COST of ms t; then a Timeout to the next ms."""
+        st, pf, model, I = self.state, self.state.pf, self.model_vec, self.I
+        wait_for = self.sensed if self.delay >= 1 else self.decided
+        process, active_w = self.process, self.process.active
+        nw = self._no_noise
         for t in range(self.J):
-            yield self.at(t, self.cost_phase, self.I - 1 if self.delay == 0 else 0)
-            self.eta = lqr_cost(self.model, self.x, ctrl.u)
-            self.eta_view = lqr_cost(self.model, ctrl.x_view, ctrl.u)
-            self.meter.plant_step(self.x, self.eta)
-            if self.trace is not None:
-                tr = self.trace
-                tr.eta[:, t], tr.x[:, t], tr.theta[:, t] = self.eta, self.x[0], self.x[2]
-                tr.force[:, t] = ctrl.u
-            if self.progress is not None and (t + 1) % tick == 0:
-                self.progress(tick / self.J)
-            if t + 1 < self.J:
-                yield self.at(t + 1, ADVANCE)
-                self.x = step(self.model, self.x, ctrl.u, self.process.at(t))
+            if t:
+                yield self.env.timeout(t * I - self.env.now)
+                K.advance(pf, model, process.at(t - 1) if active_w else nw, active_w)
+            self.sampled.fire(t)
+            yield wait_for.event
+            K.cost(pf, model, st.ei, st.hist, self.edges)
+            self.costed.fire(t)
 
-    def sensor_process(self, offset: int):
-        """Sensors whose phase is ``offset`` sample their plant every T ms."""
+    def sensor_process(self):
+        """On each ms's ``actuated`` (d = 0: ``sampled``), the sensors due at t enqueue."""
+        st = self.state
         period = self.sc.traffic.period_ms
-        due = self.setup.phase == offset
-        if not due.any():
-            return
-        for t in range(offset, self.J, period):
-            yield self.at(t, SENSE)
-            self.buffers.enqueue(due, self.x + self.measurement.at(t) if
-                                 self.measurement.active else self.x, t)
+        offsets = self.sensing_offsets
+        meas, noisy, nn = self.measurement, self.measurement.active, self._no_noise
+        wait_for = self.actuated if self.delay >= 1 else self.sampled
+        bits = self.packet_bits
+        for t in range(self.J):
+            yield wait_for.event
+            if t % period in offsets:
+                K.enqueue(st.pf, st.pi, st.nonempty, st.ring, st.ring_t, t, period,
+                          meas.at(t) if noisy else nn, noisy, bits)
+            self.sensed.fire(t)
 
     def radio_process(self):
-        """The TTI of every ms, split into the scheme's sub-slots, through the medium."""
-        dur_s = 1e-3 / self.I
+        """The TTI of every ms, split into the scheme's sub-slots (Timeouts of 1 tick),
+        through the shared medium; ``slot`` fires after each sub-slot, ``tti_done`` after
+        the TTI."""
+        st, I, scheme, medium, channel = self.state, self.I, self.scheme, self.medium, self.channel
+        wait_for = self.costed if self.delay >= 1 else self.sensed
+        view = SlotView(0, 0, st.nonempty, st.eta, st.eta_view, medium, self.p_max_mw)
+        args = (st.pf, st.pi, st.nonempty, st.ring, st.ring_t)
+        radio, ef, ei = self.radio_vec, st.ef, st.ei
+        slot, tti_done = self.slot, self.tti_done
         for t in range(self.J):
-            for j in range(self.I):
-                yield self.at(t, TTI, j)
-                if j == 0:  # the controller has consumed what TTI t-1 delivered
-                    gain = self.channel.gain_at(t) if t > 0 else None  # t = 0: in __init__
-                    if gain is not None:  # the fading moved (Sec. IV-A1, fading.py)
-                        self.medium.set_gain(gain)
-                        self.scheme.channel_changed(self.medium)
-                    self.ctrl.new_tti()
-                    if self.trace is not None:  # what the trace shows of this TTI
-                        tti_power = np.zeros(self.shape)
-                        tti_sinr_db = np.full(self.shape, np.nan)
-                view = SlotView(t, j, self.buffers.nonempty, self.eta, self.eta_view,
-                                self.medium, self.p_max_mw)
-                alloc = self.scheme.allocate(view)
-                active = alloc.active & view.nonempty
-                sinr = self.medium.sinr(alloc.power_mw, active, alloc.isolated)
-                bits = np.where(active, self.medium.rate(sinr) * dur_s, 0.0)
-                self.ctrl.receive(self.buffers.transmit(bits))
-                with np.errstate(divide="ignore"):
-                    sinr_db = 10.0 * np.log10(sinr)
-                self.meter.transmissions(active, sinr_db)
-                if self.trace is not None:
-                    tti_power = np.maximum(tti_power, np.where(active, alloc.power_mw, 0))
-                    tti_sinr_db = np.where(active, sinr_db, tti_sinr_db)
-            if self.trace is not None:
-                tr = self.trace
-                tr.power_mw[:, t], tr.sinr_db[:, t] = tti_power, tti_sinr_db
-                tr.backlog[:, t] = self.buffers.backlog_bits
+            yield wait_for.event
+            if t:  # t = 0: the gains are the medium's from __init__
+                gain = channel.gain_at(t)
+                if gain is not None:  # the fading moved (Sec. IV-A1, fading.py)
+                    medium.set_gain(gain)
+                    scheme.channel_changed(medium)
+            for j in range(I):
+                if j:
+                    yield self.env.timeout(1)
+                view.t, view.subslot = t, j
+                alloc = scheme.allocate(view)
+                K.subslot(*args, medium.gain, alloc.power_mw, alloc.active, alloc.isolated,
+                          -1 if alloc.only is None else alloc.only, radio, ef, ei)
+                slot.fire(alloc)
+            tti_done.fire(t)
 
     def controller_process(self):
-        """After TTI t the controller takes the newest packet it delivered; the force it
-        computes acts from t + d (at once for d = 0, else at ACTUATE of t + d)."""
-        d, last = self.delay, self.I - 1
+        """ACTUATE on ``sampled`` (d >= 1), DECIDE on ``tti_done``."""
+        st, d, model = self.state, self.delay, self.model_vec
         for t in range(self.J):
-            if d >= 1 and t >= d:
-                yield self.at(t, ACTUATE)
-                self.meter.control_updates(*self.ctrl.actuate(t))
-            yield self.at(t, DECIDE, last)
-            self.ctrl.decide(t)
-            if d == 0:
-                self.meter.control_updates(*self.ctrl.actuate(t))
+            if d >= 1:
+                yield self.sampled.event
+                if t >= d:
+                    K.actuate(st.pf, st.q_x, st.q_i, t, d, model, st.ef, st.ei)
+                self.actuated.fire(t)
+            yield self.tti_done.event
+            K.decide(st.pf, st.pi, st.q_x, st.q_i, t, d, model, st.ef, st.ei)
+            self.decided.fire(t)
+
+    # ---- observers -----------------------------------------------------------------------
+    def trace_plant(self):
+        """Records every ms's state, force and cost (on ``costed``)."""
+        st, tr = self.state, self.trace
+        for t in range(self.J):
+            yield self.costed.event
+            tr.eta[:, t], tr.x[:, t], tr.theta[:, t] = st.eta, st.x[0], st.x[2]
+            tr.force[:, t] = st.u
+
+    def trace_radio(self):
+        """Records each TTI's largest transmit power, the SINR of its last transmission
+        and the backlog after it (on every ``slot``; the last one ends the TTI)."""
+        st, tr = self.state, self.trace
+        for t in range(self.J):
+            power = np.zeros(self.shape)
+            sinr_db = np.full(self.shape, np.nan)
+            for _ in range(self.I):
+                alloc = yield self.slot.event
+                tx = st.tx.astype(bool)
+                power = np.maximum(power, np.where(tx, alloc.power_mw, 0))
+                with np.errstate(divide="ignore"):
+                    sinr_db = np.where(tx, 10.0 * np.log10(st.sinr), sinr_db)
+            tr.power_mw[:, t], tr.sinr_db[:, t] = power, sinr_db
+            tr.backlog[:, t] = st.backlog_bits(self.packet_bits)
+
+    def progress_process(self):
+        """Reports finished fractions of the horizon about 50 times per batch."""
+        tick = max(1, self.J // 50)
+        for t in range(tick, self.J + 1, tick):
+            yield self.env.timeout(t * self.I - self.env.now)
+            self.progress(tick / self.J)
 
     # ---- running ------------------------------------------------------------------------
     def run(self) -> BatchResult:
         start = perf_counter()
-        self.env = simpy.Environment()
+        env = self.env = simpy.Environment()
+        for name in ("sampled", "actuated", "sensed", "costed", "slot", "tti_done", "decided"):
+            setattr(self, name, Signal(env))
         self.scheme.start_batch(self.medium)
-        self.env.process(self.plant_process())
-        for offset in range(self.sc.traffic.period_ms):
-            self.env.process(self.sensor_process(offset))
-        self.env.process(self.radio_process())
-        self.env.process(self.controller_process())
-        self.env.run()
-        b = self.buffers
+        # observers and consumers first: every stream waits before the plant's first event
+        if self.trace is not None:
+            env.process(self.trace_plant())
+            env.process(self.trace_radio())
+        if self.progress is not None:
+            env.process(self.progress_process())
+        env.process(self.controller_process())
+        env.process(self.radio_process())
+        env.process(self.sensor_process())
+        env.process(self.plant_process())
+        env.run()
+        st = self.state
         return BatchResult(
             episodes=self.setup.episodes,
-            **self.meter.totals(self.J),
-            generated=b.generated.copy(),
-            delivered=b.delivered.copy(),
-            dropped=b.dropped.copy(),
+            mean_lqr=st.pf[K.COST] / self.J,
+            exceed_x=st.ei[:, K.EXCEED_X].copy(),
+            exceed_theta=st.ei[:, K.EXCEED_THETA].copy(),
+            sinr_db_sum=st.ef[:, K.SINR_DB_SUM].copy(),
+            tx_count=st.ei[:, K.TX_COUNT].copy(),
+            age_sum=st.ef[:, K.AGE_SUM].copy(),
+            updates=st.ei[:, K.UPDATES].copy(),
+            hist_x=st.hist[0].copy(),
+            hist_theta=st.hist[1].copy(),
+            generated=st.pi[K.GENERATED].copy(),
+            delivered=st.pi[K.DELIVERED].copy(),
+            dropped=st.pi[K.DROPPED].copy(),
             trace=self.trace,
             stats=self.scheme.stats(),
             elapsed_s=perf_counter() - start,

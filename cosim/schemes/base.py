@@ -37,11 +37,14 @@ class SlotView:
 
 @dataclass
 class Allocation:
-    """Transmit powers (mW) and the transmitting set; ``isolated`` removes interference."""
+    """Transmit powers (mW) and the transmitting set; ``isolated`` removes interference.
+    ``only`` names the one subnetwork that may transmit (round robin): the engine then
+    works on that subnetwork alone, which must agree with ``active``."""
 
     power_mw: np.ndarray
     active: np.ndarray
     isolated: bool = False
+    only: int | None = None
 
 
 class Scheme(ABC):

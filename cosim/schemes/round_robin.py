@@ -24,11 +24,14 @@ class RoundRobin(Scheme):
     def __init__(self, name, params) -> None:
         super().__init__(name, params)
         self.subslots = self.params["subslots"]
+        self._shape: tuple[int, ...] | None = None
 
     def allocate(self, view: SlotView) -> Allocation:
-        n = view.nonempty.shape[1]
-        mine = np.zeros(n, dtype=bool)
-        mine[owner(view.t, view.subslot, self.subslots, n)] = True
-        active = view.nonempty & mine
+        shape = view.nonempty.shape
+        if self._shape != shape or self._p_max != view.p_max_mw:
+            self._shape, self._p_max = shape, view.p_max_mw
+            self._mine = np.eye(shape[1], dtype=bool)  # row o: only subnetwork o
+            self._power = np.full(shape, view.p_max_mw)
+        o = owner(view.t, view.subslot, self.subslots, shape[1])
         # one transmitter per sub-slot: nobody interferes, so the medium can skip the sum
-        return Allocation(np.where(active, view.p_max_mw, 0.0), active, isolated=True)
+        return Allocation(self._power, view.nonempty & self._mine[o], isolated=True, only=o)

@@ -1,0 +1,360 @@
+"""The compiled work of each engine event, over the whole [episode, subnetwork] batch.
+
+Every function here is one event's work (numba ``@njit(cache=True)``, no fastmath, so the
+arithmetic is the IEEE sequence the numpy engine v1 did, operation for operation):
+
+* :func:`advance`   plant:      x(t) = A x(t-1) + B u(t-1) + w(t-1), clipped (and wrapped)
+* :func:`cost`      plant:      eta = x'Qx + u'Ru and the controller's view of it, with the
+                    metrics of the sample (mean-cost sum, threshold exceedances, |x| and
+                    |theta| histograms)
+* :func:`enqueue`   sensors:    the due plants' noisy states into their FIFO buffers
+* :func:`subslot`   radio:      SINR of the transmitting links (eq. (4)), Shannon rate,
+                    buffer drain, the newest delivered packet into the controller's inbox,
+                    the SINR metric; with ``owner >= 0`` (round robin) only that column works
+* :func:`actuate`   controller: u = -K x~ from the queued decision (delay d >= 1)
+* :func:`decide`    controller: the TTI's inbox into the delay queue (d >= 1) or straight
+                    into the force (d = 0); the inbox is emptied
+
+State lives in a few packed arrays (fewer arguments: a numba call costs ~0.1 us per array
+argument), indexed by the row constants below; :class:`cosim.engine.BatchState` owns them
+and gives the rest of the code named views.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# rows of the per-plant float array pf[row, e, n]
+X0, U, ETA, ETAV, XV0, COST, GOT_X0, HEAD_BITS, SINR = 0, 4, 5, 6, 7, 11, 12, 16, 17
+PF_ROWS = 18
+# rows of the per-plant int array pi[row, e, n]
+HEAD, COUNT, DROPPED, GENERATED, DELIVERED, GOT, GOT_TIME, PHASE, TX = range(9)
+PI_ROWS = 9
+# columns of the per-episode meters ef[e, col] (float) and ei[e, col] (int)
+SINR_DB_SUM, AGE_SUM = 0, 1
+EXCEED_X, EXCEED_THETA, TX_COUNT, UPDATES = 0, 1, 2, 3
+# the packed model vector
+M_A, M_B, M_Q, M_R, M_K, M_BOUND, M_FORCE, M_WRAP, M_XTHR, M_THTHR = (
+    0, 16, 20, 36, 37, 41, 45, 46, 47, 48)
+MODEL_LEN = 49
+# the packed radio vector
+R_NOISE, R_BW, R_DUR, R_BITS = range(4)
+
+
+def pack_model(model, x_threshold: float, theta_threshold: float) -> np.ndarray:
+    """The plant model and the failure thresholds as one float vector (kernel argument)."""
+    v = np.zeros(MODEL_LEN)
+    v[M_A:M_A + 16] = np.asarray(model.A, float).ravel()
+    v[M_B:M_B + 4] = model.B
+    v[M_Q:M_Q + 16] = np.asarray(model.Q, float).ravel()
+    v[M_R] = model.R
+    v[M_K:M_K + 4] = model.K
+    v[M_BOUND:M_BOUND + 4] = model.state_bound
+    v[M_FORCE] = model.force_bound
+    v[M_WRAP] = 1.0 if model.wrap_angle else 0.0
+    v[M_XTHR] = x_threshold
+    v[M_THTHR] = theta_threshold
+    return v
+
+
+def histogram_edges(lo: float, hi: float, bins: int) -> np.ndarray:
+    """Edges c_0 < ... < c_bins of the log10 histogram, so that the bin of |v| is the number
+    of edges <= |v| (0: underflow, bins + 1: overflow), the same bin as
+    clip(floor((log10|v| - lo) * bins / (hi - lo)), -1, bins) + 1 (:class:`cosim.metrics.
+    LogHistogram`). c_k is the smallest double whose bin by that formula is >= k + 1: found
+    from 10^(lo + k (hi - lo) / bins) by stepping ulps, so the two agree exactly (the formula
+    is monotone in |v|)."""
+    scale = bins / (hi - lo)
+
+    def formula_bin(v: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore"):
+            idx = np.floor((np.log10(np.abs(v)) - lo) * scale)
+        return np.clip(idx, -1, bins).astype(np.int64) + 1
+
+    k = np.arange(bins + 1)
+    c = 10.0 ** (lo + k / scale)
+    for _ in range(64):  # a few ulps at most; bounded for safety
+        low = formula_bin(c) >= k + 1
+        c = np.where(low, np.nextafter(c, 0.0), c)
+        if not low.any():
+            break
+    for _ in range(64):
+        high = formula_bin(c) < k + 1
+        c = np.where(high, np.nextafter(c, np.inf), c)
+        if not high.any():
+            break
+    return c
+
+
+@njit(cache=True)
+def _bin(edges, a):
+    """Number of edges <= a (binary search; NaN counts as underflow)."""
+    lo, hi = 0, edges.size
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if edges[mid] <= a:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def hist_bins(edges, v):
+    """Bins of the values ``v`` (1-D) by :func:`_bin` (for tests)."""
+    out = np.empty(v.size, dtype=np.int64)
+    for i in range(v.size):
+        out[i] = _bin(edges, abs(v[i]))
+    return out
+
+
+@njit(cache=True)
+def _mod(a, b):
+    """numpy's float remainder (npy_divmod): the sign of the divisor."""
+    m = np.fmod(a, b)
+    if m != 0.0:
+        if (b < 0.0) != (m < 0.0):
+            m += b
+    else:
+        m = math.copysign(0.0, b)
+    return m
+
+
+@njit(cache=True)
+def advance(pf, model, w, has_w):
+    """x <- A x + B u + w over the batch, each component clipped to its bound; the pole
+    angle wrapped into [-pi, pi) if asked (:func:`cosim.plant.step`)."""
+    e_n, n_n = pf.shape[1], pf.shape[2]
+    a = model[M_A:M_A + 16]
+    b = model[M_B:M_B + 4]
+    wrap = model[M_WRAP] != 0.0
+    nxt = np.empty(4)
+    for e in range(e_n):
+        for n in range(n_n):
+            u = pf[U, e, n]
+            for i in range(4):
+                s = 0.0
+                for j in range(4):
+                    if a[4 * i + j] != 0.0:
+                        s += a[4 * i + j] * pf[X0 + j, e, n]
+                if b[i] != 0.0:
+                    s += b[i] * u
+                if has_w:
+                    s += w[i, e, n]
+                bound = model[M_BOUND + i]
+                if s < -bound:
+                    s = -bound
+                elif s > bound:
+                    s = bound
+                nxt[i] = s
+            if wrap:
+                nxt[2] = _mod(nxt[2] + np.pi, 2.0 * np.pi) - np.pi
+            for i in range(4):
+                pf[X0 + i, e, n] = nxt[i]
+
+
+@njit(cache=True)
+def _quad(q, pf, row, e, n):
+    """x'Qx for the state in rows row..row+3: (Qx)_i summed over nonzero Q entries, then
+    sum_i x_i (Qx)_i in order (:func:`cosim.plant.lqr_cost`)."""
+    acc = 0.0
+    for i in range(4):
+        s = 0.0
+        for j in range(4):
+            if q[4 * i + j] != 0.0:
+                s += q[4 * i + j] * pf[row + j, e, n]
+        p = pf[row + i, e, n] * s
+        acc = p if i == 0 else acc + p
+    return acc
+
+
+@njit(cache=True)
+def cost(pf, model, ei, hist, edges):
+    """eta = x'Qx + u'Ru of every plant and of the controller's view, accumulated into the
+    mean-cost sum; exceedance counts and the |x| / |theta| histograms of the sample."""
+    e_n, n_n = pf.shape[1], pf.shape[2]
+    q = model[M_Q:M_Q + 16]
+    r = model[M_R]
+    xthr, ththr = model[M_XTHR], model[M_THTHR]
+    for e in range(e_n):
+        ex, et = 0, 0
+        for n in range(n_n):
+            u = pf[U, e, n]
+            ru = r * u * u
+            eta = _quad(q, pf, X0, e, n) + ru
+            pf[ETA, e, n] = eta
+            pf[ETAV, e, n] = _quad(q, pf, XV0, e, n) + ru
+            pf[COST, e, n] += eta
+            cart = abs(pf[X0, e, n])
+            theta = abs(pf[X0 + 2, e, n])
+            if cart > xthr:
+                ex += 1
+            if theta > ththr:
+                et += 1
+            hist[0, _bin(edges, cart)] += 1
+            hist[1, _bin(edges, theta)] += 1
+        ei[e, EXCEED_X] += ex
+        ei[e, EXCEED_THETA] += et
+
+
+@njit(cache=True)
+def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, has_noise, packet_bits):
+    """Sensors whose phase is t mod period add x(t) (+ measurement noise) to their buffer;
+    a full buffer first drops its oldest packet (:meth:`cosim.buffers.PacketBuffers.enqueue`)."""
+    e_n, n_n = pf.shape[1], pf.shape[2]
+    cap = ring.shape[2]
+    off = t % period
+    for e in range(e_n):
+        for n in range(n_n):
+            if pi[PHASE, e, n] != off:
+                continue
+            count = pi[COUNT, e, n]
+            if count == cap:
+                pi[DROPPED, e, n] += 1
+                pi[HEAD, e, n] = (pi[HEAD, e, n] + 1) % cap
+                count -= 1
+                pf[HEAD_BITS, e, n] = packet_bits
+            elif count == 0:
+                pf[HEAD_BITS, e, n] = packet_bits
+            tail = (pi[HEAD, e, n] + count) % cap
+            for i in range(4):
+                v = pf[X0 + i, e, n]
+                if has_noise:
+                    v = v + noise[i, e, n]
+                ring[e, n, tail, i] = v
+            ring_t[e, n, tail] = t
+            pi[COUNT, e, n] = count + 1
+            pi[GENERATED, e, n] += 1
+            nonempty[e, n] = True
+
+
+@njit(cache=True)
+def _drain(pf, pi, nonempty, ring, ring_t, e, n, bits, packet_bits):
+    """Drain ``bits`` from buffer (e, n), oldest packet first; a completed packet's state
+    goes to the controller's inbox (:meth:`cosim.buffers.PacketBuffers.transmit`)."""
+    cap = ring.shape[2]
+    count = pi[COUNT, e, n]
+    backlog = pf[HEAD_BITS, e, n] + (count - 1) * packet_bits if count > 0 else 0.0
+    left = backlog - min(bits, backlog)
+    remaining = 0
+    if left > 1e-9 * packet_bits:
+        remaining = int(math.ceil(left / packet_bits - 1e-9))
+    done = count - remaining
+    if done != 0:
+        head = pi[HEAD, e, n]
+        newest = (head + done - 1) % cap
+        pi[GOT, e, n] = 1
+        for i in range(4):
+            pf[GOT_X0 + i, e, n] = ring[e, n, newest, i]
+        pi[GOT_TIME, e, n] = ring_t[e, n, newest]
+        pi[HEAD, e, n] = (head + done) % cap
+        pi[DELIVERED, e, n] += done
+    pi[COUNT, e, n] = remaining
+    pf[HEAD_BITS, e, n] = left - (remaining - 1) * packet_bits if remaining > 0 else packet_bits
+    nonempty[e, n] = remaining > 0
+
+
+@njit(cache=True)
+def subslot(pf, pi, nonempty, ring, ring_t, gain, power, active, isolated, owner, radio,
+            ef, ei):
+    """One (sub-)slot of the shared band: who transmits (``active`` with data; only column
+    ``owner`` if >= 0), their SINR p g_nn / (sum_{m != n} p_m g_mn + sigma^2) (eq. (4); noise
+    only if ``isolated``), the Shannon rate over the slot duration, the buffer drain, and the
+    SINR (dB) metric. pi[TX] / pf[SINR] say who transmitted and at what SINR (observers)."""
+    e_n, n_n = pf.shape[1], pf.shape[2]
+    noise_mw, bw, dur, pbits = radio[R_NOISE], radio[R_BW], radio[R_DUR], radio[R_BITS]
+    if owner >= 0:  # one transmitter per sub-slot: nobody interferes, only it works
+        pi[TX, :, :] = 0
+        n = owner
+        for e in range(e_n):
+            if not (active[e, n] and nonempty[e, n]):
+                continue
+            sinr = power[e, n] * gain[e, n, n] / noise_mw
+            pi[TX, e, n] = 1
+            pf[SINR, e, n] = sinr
+            _drain(pf, pi, nonempty, ring, ring_t, e, n, bw * math.log2(1.0 + sinr) * dur, pbits)
+            ef[e, SINR_DB_SUM] += 10.0 * math.log10(sinr)
+            ei[e, TX_COUNT] += 1
+        return
+    rec = np.empty(n_n)
+    for e in range(e_n):
+        for n in range(n_n):
+            pi[TX, e, n] = 1 if active[e, n] and nonempty[e, n] else 0
+        if not isolated:
+            for n in range(n_n):
+                rec[n] = 0.0
+            for m in range(n_n):  # received[n] = sum_m p_m g_mn, transmitters in order
+                if pi[TX, e, m]:
+                    p = power[e, m]
+                    for n in range(n_n):
+                        rec[n] += p * gain[e, m, n]
+        sdb, cnt = 0.0, 0
+        for n in range(n_n):
+            if not pi[TX, e, n]:
+                continue
+            signal = power[e, n] * gain[e, n, n]
+            if isolated:
+                sinr = signal / noise_mw
+            else:
+                sinr = signal / (max(rec[n] - signal, 0.0) + noise_mw)
+            pf[SINR, e, n] = sinr
+            _drain(pf, pi, nonempty, ring, ring_t, e, n, bw * math.log2(1.0 + sinr) * dur, pbits)
+            sdb += 10.0 * math.log10(sinr)
+            cnt += 1
+        ef[e, SINR_DB_SUM] += sdb
+        ei[e, TX_COUNT] += cnt
+
+
+@njit(cache=True)
+def _force(pf, model, row, e, n):
+    """u = -K x~ clipped to the actuator bound (:func:`cosim.plant.control_force`)."""
+    u = 0.0
+    for j in range(4):
+        u -= model[M_K + j] * pf[row + j, e, n]
+    bound = model[M_FORCE]
+    if u < -bound:
+        u = -bound
+    elif u > bound:
+        u = bound
+    return u
+
+
+@njit(cache=True)
+def _act(pf, model, ef, ei, got, got_x, got_t, t):
+    """Force from the decisions in ``got``/``got_x``/``got_t`` (x~ copied into pf[XV]), ages."""
+    e_n, n_n = pf.shape[1], pf.shape[2]
+    for e in range(e_n):
+        age, upd = 0, 0
+        for n in range(n_n):
+            if got[e, n]:
+                for i in range(4):
+                    pf[XV0 + i, e, n] = got_x[i, e, n]
+                pf[U, e, n] = _force(pf, model, XV0, e, n)
+                age += t - got_t[e, n]
+                upd += 1
+        ef[e, AGE_SUM] += age
+        ei[e, UPDATES] += upd
+
+
+@njit(cache=True)
+def actuate(pf, q_x, q_i, t, delay, model, ef, ei):
+    """(d >= 1) At t the decision of TTI t - d (queue slot t mod d) sets the force."""
+    k = t % delay
+    _act(pf, model, ef, ei, q_i[k, 0], q_x[k], q_i[k, 1], t)
+
+
+@njit(cache=True)
+def decide(pf, pi, q_x, q_i, t, delay, model, ef, ei):
+    """After TTI t: its inbox waits d ms in queue slot t mod d (d >= 1) or, with d = 0,
+    sets the force at once; then the inbox is emptied."""
+    if delay == 0:
+        _act(pf, model, ef, ei, pi[GOT], pf[GOT_X0:GOT_X0 + 4], pi[GOT_TIME], t)
+    else:
+        k = t % delay
+        q_x[k, :, :, :] = pf[GOT_X0:GOT_X0 + 4]
+        q_i[k, 0] = pi[GOT]
+        q_i[k, 1] = pi[GOT_TIME]
+    pi[GOT, :, :] = 0
