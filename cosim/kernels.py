@@ -89,7 +89,7 @@ def histogram_edges(lo: float, hi: float, bins: int) -> np.ndarray:
     return c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _bin(edges, a):
     """Number of edges <= a (binary search; NaN counts as underflow)."""
     lo, hi = 0, edges.size
@@ -156,7 +156,7 @@ def advance(pf, model, w, has_w):
                 pf[X0 + i, e, n] = nxt[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _quad(q, pf, row, e, n):
     """x'Qx for the state in rows row..row+3: (Qx)_i summed over nonzero Q entries, then
     sum_i x_i (Qx)_i in order (:func:`cosim.plant.lqr_cost`)."""
@@ -214,12 +214,15 @@ def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, has_noise, packet_
             count = pi[COUNT, e, n]
             if count == cap:
                 pi[DROPPED, e, n] += 1
-                pi[HEAD, e, n] = (pi[HEAD, e, n] + 1) % cap
+                head = pi[HEAD, e, n] + 1
+                pi[HEAD, e, n] = 0 if head == cap else head
                 count -= 1
                 pf[HEAD_BITS, e, n] = packet_bits
             elif count == 0:
                 pf[HEAD_BITS, e, n] = packet_bits
-            tail = (pi[HEAD, e, n] + count) % cap
+            tail = pi[HEAD, e, n] + count
+            if tail >= cap:
+                tail -= cap
             for i in range(4):
                 v = pf[X0 + i, e, n]
                 if has_noise:
@@ -231,7 +234,7 @@ def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, has_noise, packet_
             nonempty[e, n] = True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _drain(pf, pi, nonempty, ring, ring_t, e, n, bits, packet_bits):
     """Drain ``bits`` from buffer (e, n), oldest packet first; a completed packet's state
     goes to the controller's inbox (:meth:`cosim.buffers.PacketBuffers.transmit`)."""
@@ -245,12 +248,15 @@ def _drain(pf, pi, nonempty, ring, ring_t, e, n, bits, packet_bits):
     done = count - remaining
     if done != 0:
         head = pi[HEAD, e, n]
-        newest = (head + done - 1) % cap
+        newest = head + done - 1  # < 2 cap: a wrap is one subtraction (no integer division)
+        if newest >= cap:
+            newest -= cap
         pi[GOT, e, n] = 1
         for i in range(4):
             pf[GOT_X0 + i, e, n] = ring[e, n, newest, i]
         pi[GOT_TIME, e, n] = ring_t[e, n, newest]
-        pi[HEAD, e, n] = (head + done) % cap
+        head += done
+        pi[HEAD, e, n] = head - cap if head >= cap else head
         pi[DELIVERED, e, n] += done
     pi[COUNT, e, n] = remaining
     pf[HEAD_BITS, e, n] = left - (remaining - 1) * packet_bits if remaining > 0 else packet_bits
@@ -308,7 +314,7 @@ def subslot(pf, pi, nonempty, ring, ring_t, gain, power, active, isolated, owner
         ei[e, TX_COUNT] += cnt
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _force(pf, model, row, e, n):
     """u = -K x~ clipped to the actuator bound (:func:`cosim.plant.control_force`)."""
     u = 0.0
