@@ -42,6 +42,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from functools import lru_cache
 from time import perf_counter
 
 import numpy as np
@@ -57,6 +58,13 @@ from cosim.results import BatchResult, SimulationResult, Trace, merge
 from cosim.rng import Stream
 from cosim.scenario import Scenario, SchemeSpec
 from cosim.schemes import Scheme, SlotView, make_scheme
+
+
+@lru_cache(maxsize=8)
+def _histogram_bins(lo: float, hi: float, bins: int) -> tuple[np.ndarray, np.ndarray]:
+    """Edges and cell table of the log10 histograms (:mod:`cosim.kernels`), made once."""
+    edges = K.histogram_edges(lo, hi, bins)
+    return edges, K.histogram_table(edges)
 
 
 class Signal:
@@ -122,7 +130,7 @@ class BatchSimulation:
         self.model: PlantModel = build_plant(scenario.plant)
         met = scenario.metrics
         self.model_vec = K.pack_model(self.model, met.x_threshold_m, met.theta_threshold_rad)
-        self.edges = K.histogram_edges(*met.histogram_range_log10, met.histogram_bins)
+        self.edges, self.table = _histogram_bins(*met.histogram_range_log10, met.histogram_bins)
         radio = scenario.radio
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
         self.channel = ChannelState(scenario.channel, setup.large_scale, setup.gain, seed,
@@ -155,13 +163,14 @@ class BatchSimulation:
         wait_for = self.sensed if self.delay >= 1 else self.decided
         process, active_w = self.process, self.process.active
         nw = self._no_noise
+        pfb, edges, table = pf.view(np.int64), self.edges, self.table
         for t in range(self.J):
             if t:
                 yield self.env.timeout(t * I - self.env.now)
                 K.advance(pf, model, process.at(t - 1) if active_w else nw, active_w)
             self.sampled.fire(t)
             yield wait_for.event
-            K.cost(pf, model, st.ei, st.hist, self.edges)
+            K.cost(pf, pfb, model, st.ei, st.hist, edges, table)
             self.costed.fire(t)
 
     def sensor_process(self):

@@ -89,25 +89,34 @@ def histogram_edges(lo: float, hi: float, bins: int) -> np.ndarray:
     return c
 
 
+CELL_SHIFT = 46  # a cell: the sign-less bit pattern >> 46 (11 exponent + 6 mantissa bits)
+
+
+def histogram_table(edges: np.ndarray) -> np.ndarray:
+    """For each cell of doubles sharing their top 17 magnitude bits (1/64 of an octave),
+    the bin of its smallest value: with :func:`_bin` the bin of |v| is one table lookup and
+    a comparison or two against the edges, no log10 (the issue: "no log10 per element")."""
+    lows = (np.arange(1 << (63 - CELL_SHIFT), dtype=np.int64) << CELL_SHIFT).view(np.float64)
+    return np.searchsorted(edges, lows, side="right").astype(np.int32)
+
+
 @njit(cache=True, inline="always")
-def _bin(edges, a):
-    """Number of edges <= a (binary search; NaN counts as underflow)."""
-    lo, hi = 0, edges.size
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if edges[mid] <= a:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo
+def _bin(edges, table, a, bits):
+    """Number of edges <= a = |v| (``bits``: the int64 pattern of v): the table's bin of a's
+    cell, moved up past the edges inside the cell."""
+    k = table[(bits & 0x7FFFFFFFFFFFFFFF) >> CELL_SHIFT]
+    while k < edges.size and edges[k] <= a:
+        k += 1
+    return k
 
 
 @njit(cache=True)
-def hist_bins(edges, v):
-    """Bins of the values ``v`` (1-D) by :func:`_bin` (for tests)."""
+def hist_bins(edges, table, v):
+    """Bins of the values ``v`` (1-D float64) by :func:`_bin` (for tests)."""
     out = np.empty(v.size, dtype=np.int64)
+    vb = v.view(np.int64)
     for i in range(v.size):
-        out[i] = _bin(edges, abs(v[i]))
+        out[i] = _bin(edges, table, abs(v[i]), vb[i])
     return out
 
 
@@ -172,9 +181,10 @@ def _quad(q, pf, row, e, n):
 
 
 @njit(cache=True)
-def cost(pf, model, ei, hist, edges):
+def cost(pf, pfb, model, ei, hist, edges, table):
     """eta = x'Qx + u'Ru of every plant and of the controller's view, accumulated into the
-    mean-cost sum; exceedance counts and the |x| / |theta| histograms of the sample."""
+    mean-cost sum; exceedance counts and the |x| / |theta| histograms of the sample
+    (``pfb``: pf viewed as int64, for the bins)."""
     e_n, n_n = pf.shape[1], pf.shape[2]
     q = model[M_Q:M_Q + 16]
     r = model[M_R]
@@ -194,8 +204,8 @@ def cost(pf, model, ei, hist, edges):
                 ex += 1
             if theta > ththr:
                 et += 1
-            hist[0, _bin(edges, cart)] += 1
-            hist[1, _bin(edges, theta)] += 1
+            hist[0, _bin(edges, table, cart, pfb[X0, e, n])] += 1
+            hist[1, _bin(edges, table, theta, pfb[X0 + 2, e, n])] += 1
         ei[e, EXCEED_X] += ex
         ei[e, EXCEED_THETA] += et
 
