@@ -141,9 +141,9 @@ class BatchSimulation:
         self.radio_vec = np.array([self.medium.noise_mw, radio.bandwidth_hz, 1e-3 / self.I,
                                    self.packet_bits])
         self.measurement = NoiseSource(seed, episodes, n, Stream.MEASUREMENT, "uniform",
-                                       scenario.plant.measurement_noise)
+                                       scenario.plant.measurement_noise, episode_major=True)
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
-                                   scenario.plant.process_noise_std)
+                                   scenario.plant.process_noise_std, episode_major=True)
         self.delay = scenario.plant.control_delay_ms
         st = BatchState(e, n, scenario.traffic.buffer_packets, self.delay, met.histogram_bins)
         self.state = st
@@ -153,7 +153,7 @@ class BatchSimulation:
         st.eta[:] = lqr_cost(self.model, st.x, st.u)  # eta(-1): x(0), no force yet
         self.sensing_offsets = frozenset(int(v) for v in np.unique(setup.phase))
         self.trace = Trace.empty(e, self.J, n) if trace else None
-        self._no_noise = np.zeros((4, 1, 1))
+        self._no_noise = (np.zeros((1, 1, 4, 1)), 0)  # (chunk, row) when a noise is off
 
     # ---- the event streams -------------------------------------------------------------
     def plant_process(self):
@@ -167,7 +167,8 @@ class BatchSimulation:
         for t in range(self.J):
             if t:
                 yield self.env.timeout(t * I - self.env.now)
-                K.advance(pf, model, process.at(t - 1) if active_w else nw, active_w)
+                w, row = process.block(t - 1) if active_w else nw
+                K.advance(pf, model, w, row, active_w)
             self.sampled.fire(t)
             yield wait_for.event
             K.cost(pf, pfb, model, st.ei, st.hist, edges, table)
@@ -184,8 +185,9 @@ class BatchSimulation:
         for t in range(self.J):
             yield wait_for.event
             if t % period in offsets:
+                noise, row = meas.block(t) if noisy else nn
                 K.enqueue(st.pf, st.pi, st.nonempty, st.ring, st.ring_t, t, period,
-                          meas.at(t) if noisy else nn, noisy, bits)
+                          noise, row, noisy, bits)
             self.sensed.fire(t)
 
     def radio_process(self):

@@ -77,14 +77,22 @@ class ChunkedDraws:
         while i >= self.start + self.size:
             self.start += self.size
             self.chunk = np.stack([self.draw(g) for g in self.gens], axis=self.axis)
-        return self.chunk[i - self.start]
+        return self.chunk[i - self.start] if self.axis else self.chunk[:, i - self.start]
+
+    def block(self, i: int) -> tuple[np.ndarray, int]:
+        """The chunk holding row ``i`` and the row's index in it (no view is made)."""
+        if i >= self.start + self.size:
+            self.row(i)
+        return self.chunk, i - self.start
 
 
 class NoiseSource:
-    """Per-step noise of a batch, component-major: ``at(t)`` has shape [4, E, N]."""
+    """Per-step noise of a batch, component-major: ``at(t)`` has shape [4, E, N]. With
+    ``episode_major`` the chunks are stacked [E, step, 4, N] instead (no transposing copy;
+    :meth:`block` hands them to the compiled engine); the draws are the same."""
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
-                 kind: str, scale: float) -> None:
+                 kind: str, scale: float, episode_major: bool = False) -> None:
         shape = (NOISE_CHUNK_STEPS, 4, n)
         if kind == "uniform":
             def draw(g: np.random.Generator) -> np.ndarray:
@@ -95,8 +103,12 @@ class NoiseSource:
         self.active = scale > 0
         # stacked as [step, component, episode, n]
         self._rows = ChunkedDraws([generator(seed, ep, stream) for ep in episodes],
-                                   NOISE_CHUNK_STEPS, 2, draw)
+                                   NOISE_CHUNK_STEPS, 0 if episode_major else 2, draw)
 
     def at(self, t: int) -> np.ndarray | None:
         """The noise of step ``t`` (steps must be asked for in increasing order)."""
         return self._rows.row(t) if self.active else None
+
+    def block(self, t: int) -> tuple[np.ndarray, int]:
+        """(chunk, row) holding step ``t``'s noise at chunk[:, row] (episode-major)."""
+        return self._rows.block(t)

@@ -133,8 +133,8 @@ def _mod(a, b):
 
 
 @njit(cache=True)
-def advance(pf, model, w, has_w):
-    """x <- A x + B u + w over the batch, each component clipped to its bound; the pole
+def advance(pf, model, w, row, has_w):
+    """x <- A x + B u + w (w = w[e, row, :, n], episode-major noise chunk) over the batch, each component clipped to its bound; the pole
     angle wrapped into [-pi, pi) if asked (:func:`cosim.plant.step`)."""
     e_n, n_n = pf.shape[1], pf.shape[2]
     a = model[M_A:M_A + 16]
@@ -152,7 +152,7 @@ def advance(pf, model, w, has_w):
                 if b[i] != 0.0:
                     s += b[i] * u
                 if has_w:
-                    s += w[i, e, n]
+                    s += w[e, row, i, n]
                 bound = model[M_BOUND + i]
                 if s < -bound:
                     s = -bound
@@ -211,7 +211,7 @@ def cost(pf, pfb, model, ei, hist, edges, table):
 
 
 @njit(cache=True)
-def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, has_noise, packet_bits):
+def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, row, has_noise, packet_bits):
     """Sensors whose phase is t mod period add x(t) (+ measurement noise) to their buffer;
     a full buffer first drops its oldest packet (:meth:`cosim.buffers.PacketBuffers.enqueue`)."""
     e_n, n_n = pf.shape[1], pf.shape[2]
@@ -236,7 +236,7 @@ def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, has_noise, packet_
             for i in range(4):
                 v = pf[X0 + i, e, n]
                 if has_noise:
-                    v = v + noise[i, e, n]
+                    v = v + noise[e, row, i, n]
                 ring[e, n, tail, i] = v
             ring_t[e, n, tail] = t
             pi[COUNT, e, n] = count + 1
