@@ -40,7 +40,7 @@ the process count. The previous engine is :mod:`cosim.engine_v1` (same timeline,
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Generator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from functools import lru_cache
 from time import perf_counter
@@ -263,7 +263,12 @@ class BatchSimulation:
             self.progress(tick / self.J)
 
     # ---- running ------------------------------------------------------------------------
-    def run(self) -> BatchResult:
+    def run(self, observers: Sequence[Callable[[BatchSimulation], Generator]] = ()
+            ) -> BatchResult:
+        """Run the batch. Each of ``observers`` is called with this simulation and returns a
+        generator: a process started before the streams, which may wait on their signals
+        (``sampled``, ``actuated``, ``sensed``, ``costed``, ``slot``, ``tti_done``,
+        ``decided``) and read the state; the trace and progress are such observers."""
         start = perf_counter()
         env = self.env = simpy.Environment()
         for name in ("sampled", "actuated", "sensed", "costed", "slot", "tti_done", "decided"):
@@ -275,6 +280,8 @@ class BatchSimulation:
             env.process(self.trace_radio())
         if self.progress is not None:
             env.process(self.progress_process())
+        for observer in observers:
+            env.process(observer(self))
         env.process(self.controller_process())
         env.process(self.radio_process())
         env.process(self.sensor_process())
