@@ -159,14 +159,14 @@ class BatchSimulation:
     def plant_process(self):
         """The plant samples every 1 ms: ADVANCE to x(t), then, when the stream before it
         has fired, the COST of ms t; then a Timeout to the next ms."""
-        st, pf, model, I = self.state, self.state.pf, self.model_vec, self.I
+        st, pf, model, ticks = self.state, self.state.pf, self.model_vec, self.I
         wait_for = self.sensed if self.delay >= 1 else self.decided
         process, active_w = self.process, self.process.active
         nw = self._no_noise
         pfb, edges, table = pf.view(np.int64), self.edges, self.table
         for t in range(self.J):
             if t:
-                yield self.env.timeout(t * I - self.env.now)
+                yield self.env.timeout(t * ticks - self.env.now)
                 w, row = process.block(t - 1) if active_w else nw
                 K.advance(pf, model, w, row, active_w)
             self.sampled.fire(t)
@@ -194,7 +194,8 @@ class BatchSimulation:
         """The TTI of every ms, split into the scheme's sub-slots (Timeouts of 1 tick),
         through the shared medium; ``slot`` fires after each sub-slot, ``tti_done`` after
         the TTI."""
-        st, I, scheme, medium, channel = self.state, self.I, self.scheme, self.medium, self.channel
+        st, subslots, scheme = self.state, self.I, self.scheme
+        medium, channel = self.medium, self.channel
         wait_for = self.costed if self.delay >= 1 else self.sensed
         view = SlotView(0, 0, st.nonempty, st.eta, st.eta_view, medium, self.p_max_mw)
         args = (st.pf, st.pi, st.nonempty, st.ring, st.ring_t)
@@ -207,7 +208,7 @@ class BatchSimulation:
                 if gain is not None:  # the fading moved (Sec. IV-A1, fading.py)
                     medium.set_gain(gain)
                     scheme.channel_changed(medium)
-            for j in range(I):
+            for j in range(subslots):
                 if j:
                     yield self.env.timeout(1)
                 view.t, view.subslot = t, j

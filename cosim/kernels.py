@@ -134,8 +134,9 @@ def _mod(a, b):
 
 @njit(cache=True)
 def advance(pf, model, w, row, has_w):
-    """x <- A x + B u + w (w = w[e, row, :, n], episode-major noise chunk) over the batch, each component clipped to its bound; the pole
-    angle wrapped into [-pi, pi) if asked (:func:`cosim.plant.step`)."""
+    """x <- A x + B u + w over the batch (w[e, row, :, n]: an episode-major noise chunk),
+    each component clipped to its bound; the pole angle wrapped into [-pi, pi) if asked
+    (:func:`cosim.plant.step`)."""
     e_n, n_n = pf.shape[1], pf.shape[2]
     a = model[M_A:M_A + 16]
     b = model[M_B:M_B + 4]
