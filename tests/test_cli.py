@@ -125,3 +125,21 @@ def test_override_parser_round_trips(key, value):
 def test_non_positive_periods_are_refused(period):
     with pytest.raises(ScenarioError, match="traffic.period_ms"):
         load_scenario(N30, overrides=[f"traffic.period_ms={period}"])
+
+
+def test_bench_measures_both_engines_per_batch_size(capsys):
+    code = main(["bench", str(N30), "--schemes", "fixed,rr5", "--episodes", "1,2",
+                 "--engine", "v1,v2", "--no-compile", "--set", "deployment.subnetworks=4",
+                 "--set", "horizon_steps=50"])
+    assert code == 0
+    out = capsys.readouterr().out
+    rows = [line.split() for line in out.splitlines() if line.split()[:1] in (["fixed"], ["rr5"])]
+    assert [(r[0], r[1], r[2]) for r in rows] == [
+        (s, e, n) for s in ("fixed", "rr5") for n in ("1", "2") for e in ("v1", "v2")]
+    assert out.count("v2/v1") == 4 and "per 500" not in out
+
+
+def test_bench_rejects_unknown_engine(capsys):
+    with pytest.raises(SystemExit):
+        main(["bench", str(N30), "--engine", "v3"])
+    assert "engines are v1, v2" in capsys.readouterr().err

@@ -1,11 +1,23 @@
-"""``cosim bench``: plant-steps per second of each scheme (one process)."""
+"""``cosim bench``: measured plant-steps per second of each scheme, in this process.
+
+Every figure is a measured run, nothing is extrapolated: for each scheme and each batch
+size E in ``--episodes`` (default 1, 20, 100) one batch of E episodes x the horizon is
+simulated in one process and timed (wall clock and this process's CPU time: on a shared
+machine the CPU figure is the steadier one). ``--engine v1,v2`` runs the previous numpy
+engine (cosim.engine_v1) next to the compiled one, in the same run. The compile line
+times the compiled kernels in fresh interpreters: once with an empty numba cache (the
+first run after an install or an edit) and once from the cache (every later run).
+"""
 
 from __future__ import annotations
 
 import argparse
 import os
 import platform
+import subprocess
+import sys
 import tempfile
+import time
 
 from cosim.commands.common import (
     add_scenario_args,
@@ -15,20 +27,76 @@ from cosim.commands.common import (
     scenario_from_args,
     selected_schemes,
 )
-from cosim.engine import DEFAULT_BATCH, simulate
+
+ENGINES = ("v1", "v2")
+
+
+def _sizes(text: str) -> list[int]:
+    try:
+        out = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of whole "
+                                         "numbers") from None
+    if not out or min(out) < 1:
+        raise argparse.ArgumentTypeError("episode counts must be >= 1")
+    return out
+
+
+def _engines(text: str) -> list[str]:
+    out = [v.strip() for v in text.split(",") if v.strip()]
+    bad = [v for v in out if v not in ENGINES]
+    if not out or bad:
+        raise argparse.ArgumentTypeError(f"engines are {', '.join(ENGINES)} (comma-separated)")
+    return out
 
 
 def add_parser(sub, name: str) -> None:
-    p = sub.add_parser(name, help="measure simulation speed per scheme", description=__doc__)
+    p = sub.add_parser(name, help="measure simulation speed per scheme", description=__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     add_scenario_args(p)
-    p.add_argument("--episodes", type=positive_int, default=100,
-                   help="episodes per scheme (default 100)")
+    p.add_argument("--episodes", type=_sizes, default=[1, 20, 100],
+                   help="batch sizes E to measure, comma-separated (default 1,20,100); each "
+                        "is one batch of E episodes")
     p.add_argument("--steps", type=positive_int, help="horizon (default: the scenario's)")
-    p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,
-                   help=f"episodes per batch (default {DEFAULT_BATCH})")
+    p.add_argument("--engine", type=_engines, default=["v2"],
+                   help="engines to measure side by side: v2 (compiled, default), v1 (the "
+                        "previous numpy engine), or v1,v2")
+    p.add_argument("--no-compile", action="store_true",
+                   help="skip timing the kernels' compilation in fresh interpreters")
     p.add_argument("--record-overhead", action="store_true",
                    help="also time recording one episode to Rerun (as cosim run --record does)")
     p.set_defaults(func=main)
+
+
+_COMPILE_PROBE = ("import time; t0 = time.perf_counter(); "
+                  "from cosim import load_scenario, simulate; "
+                  "sc = load_scenario({path!r}, overrides={ov!r}); "
+                  "t1 = time.perf_counter(); "
+                  "[simulate(sc, s, episodes=1) for s in {schemes!r}]; "
+                  "print(t1 - t0, time.perf_counter() - t1)")
+
+
+def compile_times(scenario_path: str, overrides: list[str],
+                  schemes: list[str]) -> tuple[float, float, float]:
+    """In fresh interpreters: seconds to import cosim, then to run every scheme for 10
+    steps with an empty numba cache (compiling the kernels) and from the cache just written:
+    (import, first run compiling, first run cached)."""
+    code = _COMPILE_PROBE.format(path=scenario_path, ov=[*overrides, "horizon_steps=10"],
+                                 schemes=schemes)
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        runs = [[float(v) for v in subprocess.run(
+            [sys.executable, "-c", code], env=env, check=True, capture_output=True,
+            text=True).stdout.split()[-2:]] for _ in range(2)]
+    return runs[1][0], runs[0][1], runs[1][1]
+
+
+def _simulator(engine: str):
+    if engine == "v1":
+        from cosim.engine_v1 import simulate
+    else:
+        from cosim.engine import simulate
+    return simulate
 
 
 def main(args: argparse.Namespace) -> int:
@@ -36,17 +104,36 @@ def main(args: argparse.Namespace) -> int:
         args.overrides = [*args.overrides, f"horizon_steps={args.steps}"]
     scenario = scenario_from_args(args)
     check_seed(args.seed)
+    names = selected_schemes(scenario, args.schemes)
     print(f"cosim bench: {scenario.name}, N = {scenario.deployment.subnetworks}, "
-          f"{args.episodes} episodes x {scenario.horizon_steps} steps, batch {args.batch}, "
-          f"1 process on {platform.processor() or platform.machine()} ({os.cpu_count()} cores)")
-    print(f"{'scheme':>16} {'seconds':>9} {'plant-steps/s':>14} {'s per 500 ep':>13}")
-    for name in selected_schemes(scenario, args.schemes):
-        with placement_errors_as_scenario_errors(scenario):
-            r = simulate(scenario, name, episodes=args.episodes, seed=args.seed,
-                         batch_size=args.batch)
-        rate = r.plant_steps / r.elapsed_s
-        per500 = r.elapsed_s * 500 / args.episodes * 4000 / scenario.horizon_steps
-        print(f"{name:>16} {r.elapsed_s:9.2f} {rate:14,.0f} {per500:13.1f}", flush=True)
+          f"{scenario.horizon_steps} steps, E = {', '.join(map(str, args.episodes))} episodes "
+          f"(one batch each), 1 process on {platform.processor() or platform.machine()} "
+          f"({os.cpu_count()} cores)")
+    if "v2" in args.engine and not args.no_compile:
+        imp, fresh, cached = compile_times(str(args.scenario), args.overrides, names)
+        print(f"v2 kernels, first 10 steps of each scheme in a fresh interpreter: "
+              f"{fresh:.2f} s compiling (empty numba cache), {cached:.2f} s from the cache "
+              f"(import of cosim before it: {imp:.2f} s)")
+    sims = {e: _simulator(e) for e in args.engine}
+    for e in args.engine:  # warm: the JIT / cache load is not part of the figures below
+        sims[e](scenario, names[0], episodes=1, seed=args.seed, batch_size=1)
+    print(f"{'scheme':>16} {'engine':>6} {'E':>4} {'wall s':>8} {'plant-steps/s':>14} "
+          f"{'cpu s':>8} {'per cpu-s':>12}")
+    rates: dict[tuple[str, int, str], float] = {}
+    for name in names:
+        for n_ep in args.episodes:
+            for e in args.engine:
+                cpu = time.process_time()
+                with placement_errors_as_scenario_errors(scenario):
+                    r = sims[e](scenario, name, episodes=n_ep, seed=args.seed, batch_size=n_ep)
+                cpu = time.process_time() - cpu
+                rates[name, n_ep, e] = r.plant_steps / r.elapsed_s
+                print(f"{name:>16} {e:>6} {n_ep:4d} {r.elapsed_s:8.2f} "
+                      f"{r.plant_steps / r.elapsed_s:14,.0f} {cpu:8.2f} "
+                      f"{r.plant_steps / cpu if cpu else 0.0:12,.0f}", flush=True)
+            if len(args.engine) == 2:
+                ratio = rates[name, n_ep, "v2"] / rates[name, n_ep, "v1"]
+                print(f"{'':>16} {'v2/v1':>6} {n_ep:4d} {ratio:8.1f}x", flush=True)
         if args.record_overhead:
             from cosim.recording import format_overhead, measure_overhead
 
