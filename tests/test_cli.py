@@ -140,6 +140,5 @@ def test_bench_measures_both_engines_per_batch_size(capsys):
 
 
 def test_bench_rejects_unknown_engine(capsys):
-    with pytest.raises(SystemExit):
-        main(["bench", str(N30), "--engine", "v3"])
+    assert main(["bench", str(N30), "--engine", "v3"]) == 2
     assert "engines are v1, v2" in capsys.readouterr().err
