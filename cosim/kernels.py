@@ -136,49 +136,61 @@ def _mod(a, b):
 def advance(pf, model, w, row, has_w):
     """x <- A x + B u + w over the batch (w[e, row, :, n]: an episode-major noise chunk),
     each component clipped to its bound; the pole angle wrapped into [-pi, pi) if asked
-    (:func:`cosim.plant.step`)."""
+    (:func:`cosim.plant.step`: the same terms added in the same order, zero entries skipped).
+    Loops run over the subnetworks of an episode innermost (independent sums: SIMD)."""
     e_n, n_n = pf.shape[1], pf.shape[2]
-    a = model[M_A:M_A + 16]
-    b = model[M_B:M_B + 4]
     wrap = model[M_WRAP] != 0.0
-    nxt = np.empty(4)
+    nxt = np.empty((4, n_n))
     for e in range(e_n):
-        for n in range(n_n):
-            u = pf[U, e, n]
-            for i in range(4):
-                s = 0.0
-                for j in range(4):
-                    if a[4 * i + j] != 0.0:
-                        s += a[4 * i + j] * pf[X0 + j, e, n]
-                if b[i] != 0.0:
-                    s += b[i] * u
-                if has_w:
-                    s += w[e, row, i, n]
-                bound = model[M_BOUND + i]
-                if s < -bound:
-                    s = -bound
-                elif s > bound:
-                    s = bound
-                nxt[i] = s
-            if wrap:
-                nxt[2] = _mod(nxt[2] + np.pi, 2.0 * np.pi) - np.pi
-            for i in range(4):
-                pf[X0 + i, e, n] = nxt[i]
+        for i in range(4):
+            s = nxt[i]
+            s[:] = 0.0
+            for j in range(4):
+                aij = model[M_A + 4 * i + j]
+                if aij != 0.0:
+                    xj = pf[X0 + j, e]
+                    for n in range(n_n):
+                        s[n] += aij * xj[n]
+            bi = model[M_B + i]
+            if bi != 0.0:
+                u = pf[U, e]
+                for n in range(n_n):
+                    s[n] += bi * u[n]
+            if has_w:
+                wi = w[e, row, i]
+                for n in range(n_n):
+                    s[n] += wi[n]
+            lo, hi = -model[M_BOUND + i], model[M_BOUND + i]
+            for n in range(n_n):
+                v = s[n]
+                s[n] = lo if v < lo else (hi if v > hi else v)
+        if wrap:
+            for n in range(n_n):
+                nxt[2, n] = _mod(nxt[2, n] + np.pi, 2.0 * np.pi) - np.pi
+        for i in range(4):
+            pf[X0 + i, e, :] = nxt[i]
 
 
 @njit(cache=True, inline="always")
-def _quad(q, pf, row, e, n):
-    """x'Qx for the state in rows row..row+3: (Qx)_i summed over nonzero Q entries, then
-    sum_i x_i (Qx)_i in order (:func:`cosim.plant.lqr_cost`)."""
-    acc = 0.0
+def _quad(model, pf, row, e, acc, s):
+    """acc[n] = x'Qx of the states in rows row..row+3 of episode e: (Qx)_i summed over the
+    nonzero Q entries, then sum_i x_i (Qx)_i in order (:func:`cosim.plant.lqr_cost`)."""
+    n_n = acc.size
     for i in range(4):
-        s = 0.0
+        s[:] = 0.0
         for j in range(4):
-            if q[4 * i + j] != 0.0:
-                s += q[4 * i + j] * pf[row + j, e, n]
-        p = pf[row + i, e, n] * s
-        acc = p if i == 0 else acc + p
-    return acc
+            qij = model[M_Q + 4 * i + j]
+            if qij != 0.0:
+                xj = pf[row + j, e]
+                for n in range(n_n):
+                    s[n] += qij * xj[n]
+        xi = pf[row + i, e]
+        if i == 0:
+            for n in range(n_n):
+                acc[n] = xi[n] * s[n]
+        else:
+            for n in range(n_n):
+                acc[n] += xi[n] * s[n]
 
 
 @njit(cache=True)
@@ -187,18 +199,22 @@ def cost(pf, pfb, model, ei, hist, edges, table):
     mean-cost sum; exceedance counts and the |x| / |theta| histograms of the sample
     (``pfb``: pf viewed as int64, for the bins)."""
     e_n, n_n = pf.shape[1], pf.shape[2]
-    q = model[M_Q:M_Q + 16]
     r = model[M_R]
     xthr, ththr = model[M_XTHR], model[M_THTHR]
+    acc = np.empty(n_n)
+    s = np.empty(n_n)
     for e in range(e_n):
+        u = pf[U, e]
+        _quad(model, pf, X0, e, acc, s)
+        for n in range(n_n):
+            eta = acc[n] + r * u[n] * u[n]
+            pf[ETA, e, n] = eta
+            pf[COST, e, n] += eta
+        _quad(model, pf, XV0, e, acc, s)
+        for n in range(n_n):
+            pf[ETAV, e, n] = acc[n] + r * u[n] * u[n]
         ex, et = 0, 0
         for n in range(n_n):
-            u = pf[U, e, n]
-            ru = r * u * u
-            eta = _quad(q, pf, X0, e, n) + ru
-            pf[ETA, e, n] = eta
-            pf[ETAV, e, n] = _quad(q, pf, XV0, e, n) + ru
-            pf[COST, e, n] += eta
             cart = abs(pf[X0, e, n])
             theta = abs(pf[X0 + 2, e, n])
             if cart > xthr:
