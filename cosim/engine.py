@@ -49,7 +49,7 @@ import numpy as np
 import simpy
 
 from cosim import kernels as K
-from cosim.episodes import NoiseSource, draw_setup
+from cosim.episodes import NoiseSource, UniformBlocks, draw_setup
 from cosim.fading import ChannelState
 from cosim.medium import RadioMedium
 from cosim.plant import PlantModel, build_plant, lqr_cost
@@ -140,8 +140,8 @@ class BatchSimulation:
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)
         self.radio_vec = np.array([self.medium.noise_mw, radio.bandwidth_hz, 1e-3 / self.I,
                                    self.packet_bits])
-        self.measurement = NoiseSource(seed, episodes, n, Stream.MEASUREMENT, "uniform",
-                                       scenario.plant.measurement_noise, episode_major=True)
+        self.measurement = UniformBlocks(seed, episodes, n, Stream.MEASUREMENT,
+                                         scenario.plant.measurement_noise)
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
                                    scenario.plant.process_noise_std, episode_major=True)
         self.delay = scenario.plant.control_delay_ms
@@ -181,13 +181,13 @@ class BatchSimulation:
         offsets = self.sensing_offsets
         meas, noisy, nn = self.measurement, self.measurement.active, self._no_noise
         wait_for = self.actuated if self.delay >= 1 else self.sampled
-        bits = self.packet_bits
+        bits, lower, width = self.packet_bits, meas.lower, meas.width
         for t in range(self.J):
             yield wait_for.event
             if t % period in offsets:
                 noise, row = meas.block(t) if noisy else nn
                 K.enqueue(st.pf, st.pi, st.nonempty, st.ring, st.ring_t, t, period,
-                          noise, row, noisy, bits)
+                          noise, row, noisy, lower, width, bits)
             self.sensed.fire(t)
 
     def radio_process(self):

@@ -112,3 +112,27 @@ class NoiseSource:
     def block(self, t: int) -> tuple[np.ndarray, int]:
         """(chunk, row) holding step ``t``'s noise at chunk[:, row] (episode-major)."""
         return self._rows.block(t)
+
+
+class UniformBlocks:
+    """Uniform noise U[-scale, scale) of a batch for the compiled engine: the draws of
+    ``NoiseSource(kind="uniform")``, kept as the generator's raw U[0, 1) numbers u in one
+    preallocated episode-major chunk [E, step, 4, N] (refilled in place, no stacking); the
+    noise is ``lower + width * u``, numpy's own formula for ``Generator.uniform``, so the
+    values are the same bit for bit (tests/test_engine_v2.py)."""
+
+    def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
+                 scale: float) -> None:
+        self.gens = [generator(seed, ep, stream) for ep in episodes]
+        self.active = scale > 0
+        self.lower, self.width = -scale, scale - (-scale)
+        self.chunk = np.zeros((len(self.gens), NOISE_CHUNK_STEPS, 4, n))
+        self.start = -NOISE_CHUNK_STEPS
+
+    def block(self, t: int) -> tuple[np.ndarray, int]:
+        """(chunk, row): step ``t``'s raw numbers are chunk[:, row] (t in increasing order)."""
+        while t >= self.start + NOISE_CHUNK_STEPS:
+            self.start += NOISE_CHUNK_STEPS
+            for g, out in zip(self.gens, self.chunk, strict=True):
+                g.random(out=out)
+        return self.chunk, t - self.start

@@ -228,8 +228,10 @@ def cost(pf, pfb, model, ei, hist, edges, table):
 
 
 @njit(cache=True)
-def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, row, has_noise, packet_bits):
-    """Sensors whose phase is t mod period add x(t) (+ measurement noise) to their buffer;
+def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, row, has_noise, lower, width,
+            packet_bits):
+    """Sensors whose phase is t mod period add x(t) (+ measurement noise lower + width u,
+    u = noise[e, row, i, n] the generator's raw U[0, 1) draw) to their buffer;
     a full buffer first drops its oldest packet (:meth:`cosim.buffers.PacketBuffers.enqueue`)."""
     e_n, n_n = pf.shape[1], pf.shape[2]
     cap = ring.shape[2]
@@ -253,7 +255,7 @@ def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, row, has_noise, pa
             for i in range(4):
                 v = pf[X0 + i, e, n]
                 if has_noise:
-                    v = v + noise[e, row, i, n]
+                    v = v + (lower + width * noise[e, row, i, n])
                 ring[e, n, tail, i] = v
             ring_t[e, n, tail] = t
             pi[COUNT, e, n] = count + 1

@@ -99,3 +99,15 @@ def test_streams_wait_on_each_other():
     assert [n for _, n in first_ms] == ["sampled", "sensed", "slot", "slot", "slot", "slot",
                                         "slot", "tti_done", "decided", "costed"]
     assert [t for t, _ in first_ms] == [0, 0, 0, 1, 2, 3, 4, 4, 4, 4]
+
+
+def test_raw_uniform_blocks_are_numpys_uniform_draws():
+    from cosim.episodes import NoiseSource, UniformBlocks
+    from cosim.rng import Stream
+
+    ref = NoiseSource(4, [3, 7], 5, Stream.MEASUREMENT, "uniform", 0.05)
+    raw = UniformBlocks(4, [3, 7], 5, Stream.MEASUREMENT, 0.05)
+    for t in (0, 1, 249, 250, 600):
+        chunk, row = raw.block(t)
+        got = raw.lower + raw.width * chunk[:, row]  # [E, 4, N]
+        np.testing.assert_array_equal(got, ref.at(t).transpose(1, 0, 2))
