@@ -33,14 +33,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from cosim.entities import TIMELINE, entity_path
+from cosim.radio import mw_to_dbm
 from cosim.results import SimulationResult
 from cosim.scenario import Scenario
 
 if TYPE_CHECKING:  # pragma: no cover
     import rerun as rr
-
-TIMELINE = "sim_time"
-"""The name of the simulation-time timeline (a duration; one trace step is 1 ms)."""
 
 APPLICATION_ID = "cosim"
 
@@ -67,12 +66,6 @@ class RecordingError(ValueError):
     """A recording cannot be written or read (missing, corrupt, not a Rerun file)."""
 
 
-def entity_path(scheme: str, episode: int, *parts: str | int) -> str:
-    """``/<scheme>/ep<episode>/<parts...>``; an integer part is a subnetwork index ``%02d``."""
-    tail = [f"{p:02d}" if isinstance(p, int) else p for p in parts]
-    return "/" + "/".join([scheme, f"ep{episode}", *tail])
-
-
 @dataclass
 class RecordingInfo:
     """What :func:`record` wrote, and how long it took."""
@@ -86,9 +79,7 @@ class RecordingInfo:
 
 def power_dbm(power_mw: np.ndarray) -> np.ndarray:
     """mW -> dBm, NaN where the power is 0 (silent)."""
-    with np.errstate(divide="ignore"):
-        return np.where(power_mw > 0, 10.0 * np.log10(np.where(power_mw > 0, power_mw, 1.0)),
-                        np.nan)
+    return np.where(power_mw > 0, mw_to_dbm(np.where(power_mw > 0, power_mw, 1.0)), np.nan)
 
 
 def _lut(size: int = 256) -> np.ndarray:

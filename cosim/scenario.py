@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import types
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -20,6 +19,9 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
+
+from cosim.schema import Bound, FieldError, check, coerce
+from cosim.schemes import SCHEME_KINDS
 
 
 class ScenarioError(ValueError):
@@ -30,16 +32,8 @@ class ScenarioError(ValueError):
         super().__init__(f"{source}: {key}: {message}")
 
 
-def _check(cond: bool, key: str, message: str) -> None:
-    if not cond:
-        raise _KeyError(key, message)
-
-
-class _KeyError(Exception):
-    """Internal: a validation failure that does not yet know its file."""
-
-    def __init__(self, key: str, message: str) -> None:
-        self.key, self.message = key, message
+# the typed loader shared with the schemes' parameters (cosim/schema.py)
+_check, _KeyError, _coerce = check, FieldError, coerce
 
 
 @dataclass(frozen=True)
@@ -163,10 +157,6 @@ class Traffic:
         _check(self.period_ms >= 1, f"{p}.period_ms", "must be a positive whole number of ms")
         _check(self.packet_bytes >= 1, f"{p}.packet_bytes", "must be >= 1")
         _check(self.buffer_packets >= 1, f"{p}.buffer_packets", "must be >= 1")
-
-
-class Bound(float):
-    """A saturation bound: a number > 0, or ``.inf`` for none."""
 
 
 def _square(m: Any, n: int) -> bool:
@@ -305,50 +295,6 @@ def _plain(v: Any) -> Any:
     return v
 
 
-def _type_name(tp: Any) -> str:
-    return getattr(tp, "__name__", str(tp))
-
-
-def _coerce(value: Any, tp: Any, key: str) -> Any:
-    """Check ``value`` against the annotation ``tp`` and convert lists to tuples."""
-    origin = typing.get_origin(tp)
-    if origin is Literal:
-        choices = typing.get_args(tp)
-        _check(value in choices, key, f"must be one of {', '.join(map(str, choices))}, "
-               f"not {value!r}")
-        return value
-    if origin is tuple:
-        args = typing.get_args(tp)
-        _check(isinstance(value, list | tuple), key, "must be a list")
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
-        _check(len(value) == len(args), key, f"must be a list of {len(args)} values")
-        return tuple(_coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args,
-                                                                                   strict=True)))
-    if tp is bool:
-        _check(isinstance(value, bool), key, f"must be true or false, not {value!r}")
-        return value
-    if tp is int:
-        ok = isinstance(value, int) and not isinstance(value, bool)
-        _check(ok, key, f"must be a whole number, not {value!r}")
-        return value
-    if tp is Bound:
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        _check(ok and not math.isnan(value), key, f"must be a number or .inf, not {value!r}")
-        return float(value)
-    if tp is float:
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        _check(ok, key, f"must be a number, not {value!r}")
-        _check(math.isfinite(value), key, f"must be finite, not {value!r}")
-        return float(value)
-    if tp is str:
-        _check(isinstance(value, str), key, f"must be a string, not {value!r}")
-        return value
-    if isinstance(tp, types.UnionType):  # pragma: no cover - not used by the schema
-        raise TypeError(tp)
-    raise TypeError(f"unsupported annotation {tp!r}")
-
-
 def _build(cls: type, data: Any, prefix: str) -> Any:
     _check(isinstance(data, Mapping), prefix, "must be a mapping of keys to values")
     hints = typing.get_type_hints(cls)
@@ -362,8 +308,6 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
 
 
 def _parse_schemes(data: Any) -> tuple[SchemeSpec, ...]:
-    from cosim.schemes import SCHEME_KINDS  # late: schemes import the scenario types
-
     _check(isinstance(data, Mapping) and len(data) > 0, "schemes",
            "must be a non-empty mapping of scheme name to its parameters")
     specs = []

@@ -8,7 +8,7 @@ One tab per recorded (scheme, episode). Each tab shows, on the ``sim_time`` time
   colours follow the transmit power at the time cursor,
 * the table of per-plant mean LQR cost of that episode.
 
-The entity paths it refers to are built by :func:`cosim.recording.entity_path`.
+The entity paths it refers to are built by :func:`cosim.entities.entity_path`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from collections.abc import Sequence
 
 import rerun.blueprint as rrb
 
-from cosim.recording import TIMELINE, entity_path
+from cosim.entities import TIMELINE, entity_path
 
 
 def episode_tab(scheme: str, episode: int, subnetworks: int,

@@ -30,7 +30,7 @@ import numpy as np  # noqa: E402
 
 from cosim.paper import paper_p99, paper_results  # noqa: E402
 from cosim.scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
-from cosim.schemes.cica import Cica, cica_power  # noqa: E402
+from cosim.schemes.cica import Cica, cica_power_dbm  # noqa: E402
 
 FIGURES = {"table2": "table2_p99_mean_lqr.png", "fig3": "fig3_ccdf_failure_rate.png",
            "fig2": "fig2_cica_power.png"}
@@ -297,8 +297,7 @@ def fig2_data(runs: Sequence[Run], points: int = 1001) -> dict[str, Any]:
     eta = np.linspace(0.0, eta_max, points)
 
     def curve(s: dict[str, Any]) -> np.ndarray:
-        p_mw = cica_power(eta, s["k"], s["eta0"], 10.0 ** (s["p_max_dbm"] / 10.0))
-        return 10.0 * np.log10(p_mw)
+        return cica_power_dbm(eta, s["k"], s["eta0"], s["p_max_dbm"])
 
     return {"eta": eta, "ours": [{**s, "power_dbm": curve(s)} for s in specs],
             "paper": {**trained, "power_dbm": curve(trained)}}

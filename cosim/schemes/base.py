@@ -16,6 +16,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from cosim.medium import RadioMedium
+from cosim.schema import check, coerce
 
 
 @dataclass
@@ -61,23 +62,16 @@ class Scheme(ABC):
 
     @classmethod
     def validate_params(cls, params: Mapping[str, Any], prefix: str) -> dict[str, Any]:
-        """Check ``params`` against ``PARAMS``; fill defaults; raise on unknown keys."""
-        from cosim.scenario import _KeyError  # the scenario module turns it into a file error
-
-        out: dict[str, Any] = {}
+        """Check ``params`` against ``PARAMS`` with the scenario's typed loader
+        (:func:`cosim.schema.coerce`: the same types and messages as every scenario key);
+        fill defaults; raise :class:`~cosim.schema.FieldError` on unknown keys."""
         for k in params:
-            if k not in cls.PARAMS:
-                known = ", ".join(sorted(cls.PARAMS)) or "none"
-                raise _KeyError(f"{prefix}.{k}", f"unknown parameter for {cls.kind} "
-                                f"(known: {known})")
-        for k, (tp, default, check, why) in cls.PARAMS.items():
-            v = params.get(k, default)
-            if tp is float and isinstance(v, int) and not isinstance(v, bool):
-                v = float(v)
-            if not isinstance(v, tp) or isinstance(v, bool) and tp is not bool:
-                raise _KeyError(f"{prefix}.{k}", f"must be {tp.__name__}, not {v!r}")
-            if check is not None and not check(v):
-                raise _KeyError(f"{prefix}.{k}", why)
+            check(k in cls.PARAMS, f"{prefix}.{k}", f"unknown parameter for {cls.kind} "
+                  f"(known: {', '.join(sorted(cls.PARAMS)) or 'none'})")
+        out: dict[str, Any] = {}
+        for k, (tp, default, ok, why) in cls.PARAMS.items():
+            v = coerce(params.get(k, default), tp, f"{prefix}.{k}")
+            check(ok is None or ok(v), f"{prefix}.{k}", why)
             out[k] = v
         return out
 

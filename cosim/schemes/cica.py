@@ -10,14 +10,21 @@ newest state it has received (``cost_source: controller``).
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import expit
+from scipy.special import expit, log_expit
 
 from cosim.schemes.base import Allocation, Scheme, SlotView
 
 
 def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float) -> np.ndarray:
-    """The CICA transmit power (mW) for LQR costs ``eta``."""
+    """The CICA curve (eq. (10)): the transmit power (mW) for LQR costs ``eta``. The one
+    definition of the curve; :func:`cica_power_dbm` is the same curve in dBm."""
     return p_max_mw * expit(k * (np.asarray(eta) - eta0))
+
+
+def cica_power_dbm(eta: np.ndarray, k: float, eta0: float, p_max_dbm: float) -> np.ndarray:
+    """:func:`cica_power` in dBm, Pmax [dBm] + 10 log10(expit(k (eta - eta0))), computed with
+    log_expit so that powers far below Pmax keep their precision (plots, tuning report)."""
+    return p_max_dbm + 10.0 / np.log(10.0) * log_expit(k * (np.asarray(eta) - eta0))
 
 
 class Cica(Scheme):

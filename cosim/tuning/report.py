@@ -11,7 +11,6 @@ points of shared/paper/TPLQR.tex are that same logistic, to 5e-15 relative error
 
 from __future__ import annotations
 
-import math
 import os
 import shlex
 from collections.abc import Sequence
@@ -24,8 +23,8 @@ import yaml
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from optuna.trial import FrozenTrial, TrialState
-from scipy.special import log_expit
 
+from cosim.schemes.cica import cica_power_dbm
 from cosim.tuning.study import TuneSetup, TuningError
 
 
@@ -64,9 +63,7 @@ def run_command(scenario_path: str, overrides: Sequence[str], scheme: str, k: fl
     return shlex.join(argv)
 
 
-def policy_dbm(eta: np.ndarray, k: float, eta0: float, p_max_dbm: float) -> np.ndarray:
-    """CICA power in dBm: Pmax [dBm] + 10 log10(1 / (1 + exp(-k (eta - eta0)))) (eq. (10))."""
-    return p_max_dbm + 10.0 / math.log(10.0) * log_expit(k * (np.asarray(eta) - eta0))
+policy_dbm = cica_power_dbm  # the CICA curve in dBm (eq. (10)), defined once in schemes/cica
 
 
 def _row(t: FrozenTrial) -> dict[str, Any]:

@@ -1,0 +1,77 @@
+"""The typed loader of plain (YAML) data: one set of type checks and messages for the
+scenario's sections (:mod:`cosim.scenario`) and the schemes' parameters
+(:meth:`cosim.schemes.base.Scheme.validate_params`).
+
+A failure raises :class:`FieldError` with the dotted key and what is wrong; the scenario
+loader turns it into a :class:`~cosim.scenario.ScenarioError` naming the file. This module
+imports nothing of cosim, so both sides can use it without an import circle.
+"""
+
+from __future__ import annotations
+
+import math
+import types
+import typing
+from typing import Any, Literal
+
+
+class FieldError(Exception):
+    """A validation failure at ``key`` that does not yet know its file."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(f"{key}: {message}")
+        self.key, self.message = key, message
+
+
+def check(cond: bool, key: str, message: str) -> None:
+    if not cond:
+        raise FieldError(key, message)
+
+
+class Bound(float):
+    """A saturation bound: a number > 0, or ``.inf`` for none."""
+
+
+def type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def coerce(value: Any, tp: Any, key: str) -> Any:
+    """Check ``value`` against the annotation ``tp`` and convert lists to tuples (ints are
+    accepted where a float is asked for; bools are never numbers)."""
+    origin = typing.get_origin(tp)
+    if origin is Literal:
+        choices = typing.get_args(tp)
+        check(value in choices, key, f"must be one of {', '.join(map(str, choices))}, "
+              f"not {value!r}")
+        return value
+    if origin is tuple:
+        args = typing.get_args(tp)
+        check(isinstance(value, list | tuple), key, "must be a list")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+        check(len(value) == len(args), key, f"must be a list of {len(args)} values")
+        return tuple(coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args,
+                                                                                 strict=True)))
+    if tp is bool:
+        check(isinstance(value, bool), key, f"must be true or false, not {value!r}")
+        return value
+    if tp is int:
+        ok = isinstance(value, int) and not isinstance(value, bool)
+        check(ok, key, f"must be a whole number, not {value!r}")
+        return value
+    if tp is Bound:
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        check(ok and not math.isnan(value), key, f"must be a number or .inf, not {value!r}")
+        return float(value)
+    if tp is float:
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        check(ok, key, f"must be a number, not {value!r}")
+        check(math.isfinite(value), key, f"must be finite, not {value!r}")
+        return float(value)
+    if tp is str:
+        check(isinstance(value, str), key, f"must be a string, not {value!r}")
+        return value
+    if isinstance(tp, types.UnionType):  # pragma: no cover - not used by the schema
+        raise TypeError(tp)
+    raise TypeError(f"unsupported annotation {tp!r}")
