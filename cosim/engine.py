@@ -56,7 +56,7 @@ from cosim.plant import PlantModel, build_plant, lqr_cost
 from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
 from cosim.rng import Stream
-from cosim.scenario import Scenario, SchemeSpec
+from cosim.scenario import TTI_MS, Scenario, SchemeSpec
 from cosim.schemes import Scheme, SlotView, make_scheme
 
 
@@ -134,7 +134,7 @@ class BatchSimulation:
         radio = scenario.radio
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
         self.channel = ChannelState(scenario.channel, setup.large_scale, setup.gain, seed,
-                                    episodes, 1e-3 * radio.tti_ms)
+                                    episodes, 1e-3 * TTI_MS)
         self.medium = RadioMedium(self.channel.gain_at(0), noise_power_mw(
             radio.bandwidth_hz, radio.noise_figure_db, radio.temperature_k), radio.bandwidth_hz)
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from cosim.scenario import Plant
+from cosim.scenario import TTI_MS, Plant
 
 
 @dataclass(frozen=True)
@@ -34,7 +34,7 @@ class PlantModel:
 def discretise(cfg: Plant) -> tuple[np.ndarray, np.ndarray]:
     """(A, B) of the 1 ms plant step (MODEL-NOTES 1)."""
     ac, bc = np.array(cfg.A_c), np.array(cfg.B_c)
-    ts = cfg.sampling_ms * 1e-3
+    ts = TTI_MS * 1e-3  # the plant step is the 1 ms TTI
     if cfg.discretisation == "euler":
         return np.eye(4) + ac * ts, bc * ts
     sysd = control.c2d(control.ss(ac, bc, np.eye(4), np.zeros((4, 1))), ts, method="zoh")

@@ -130,7 +130,6 @@ class Radio:
     noise_figure_db: float = 10.0
     temperature_k: float = 290.0
     p_max_dbm: float = 0.0
-    tti_ms: int = 1
 
     def validate(self, p: str) -> None:
         _check(self.bandwidth_hz > 0, f"{p}.bandwidth_hz", "must be > 0")
@@ -141,7 +140,6 @@ class Radio:
             f"{p}.p_max_dbm",
             f"{self.p_max_dbm} dBm is not a sane sensor power (allowed -60..30 dBm)",
         )
-        _check(self.tti_ms == 1, f"{p}.tti_ms", "only a 1 ms TTI (the plant step) is supported")
 
 
 @dataclass(frozen=True)
@@ -181,7 +179,6 @@ class Plant:
         (0.0, 0.0, 0.0, 100.0),
     )
     R: tuple[tuple[float, ...], ...] = ((0.1,),)
-    sampling_ms: float = 1.0
     discretisation: Literal["euler", "zoh"] = "euler"
     gain: Literal["dlqr", "lqr"] = "dlqr"
     initial_state_spread: float = 0.2
@@ -198,8 +195,6 @@ class Plant:
                "must be a 4 x 1 matrix")
         _check(_square(self.Q, 4), f"{p}.Q", "must be a 4 x 4 matrix")
         _check(_square(self.R, 1) and self.R[0][0] > 0, f"{p}.R", "must be [[r]] with r > 0")
-        _check(self.sampling_ms == 1.0, f"{p}.sampling_ms",
-               "the plant step must equal the 1 ms TTI")
         _check(self.initial_state_spread >= 0, f"{p}.initial_state_spread", "must be >= 0")
         _check(self.measurement_noise >= 0, f"{p}.measurement_noise", "must be >= 0")
         _check(self.process_noise_std >= 0, f"{p}.process_noise_std", "must be >= 0")
@@ -372,6 +367,7 @@ def scenario_from_dict(data: Any, source: str = "<scenario>",
         _check(top["horizon_steps"] >= 1, "horizon_steps", "must be >= 1")
         _check(top["seed"] >= 0, "seed", "must be >= 0")
         _legacy_fading_model(data)
+        _legacy_step_lengths(data)
         sections = {k: _build(cls, data.get(k, {}) or {}, k) for k, cls in _SECTIONS.items()}
         _check("schemes" in data, "schemes", "is required")
         schemes = _parse_schemes(data["schemes"])
@@ -388,6 +384,29 @@ def _legacy_fading_model(data: dict[str, Any]) -> None:
         k = ch.get("fading_coherence_ms", 0)
         if isinstance(k, int) and not isinstance(k, bool) and k > 0:
             ch["fading_model"] = "block"
+
+
+TTI_MS = 1
+"""The TTI and the plant step: 1 ms (Table I; numerology mu = 0, the 1 ms slot of 15 kHz
+subcarriers). A shorter TTI of a higher numerology is what a scheme's sub-slots model: round
+robin's I sub-slots of 1/I ms each. The plant is a 1 ms discrete-time model, so its force
+changes only at millisecond boundaries."""
+
+_REMOVED_STEP_KEYS = {("radio", "tti_ms"): "the TTI", ("plant", "sampling_ms"): "the plant step"}
+
+
+def _legacy_step_lengths(data: dict[str, Any]) -> None:
+    """``radio.tti_ms`` and ``plant.sampling_ms`` are gone (both are the fixed 1 ms,
+    :data:`TTI_MS`). Files saved with them (``results/*/scenario.yaml``) still load when the
+    value is 1; any other value is refused with the reason."""
+    for (sec, key), what in _REMOVED_STEP_KEYS.items():
+        node = data.get(sec)
+        if isinstance(node, dict) and key in node:
+            v = node.pop(key)
+            _check(v == TTI_MS and not isinstance(v, bool), f"{sec}.{key}",
+                   f"{what} is the fixed 1 ms of the model (numerology 0; the key is gone and "
+                   f"only 1 is accepted from old files): a shorter TTI is a scheme's "
+                   f"sub-slots, e.g. round_robin subslots")
 
 
 def _deepcopy(v: Any) -> Any:

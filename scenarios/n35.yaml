@@ -32,7 +32,6 @@ radio:
   noise_figure_db: 10            # Table I
   temperature_k: 290
   p_max_dbm: 0                   # Table I: Pmax
-  tti_ms: 1                      # Table I
 
 traffic:
   period_ms: 2                   # Table I: T_n
@@ -45,7 +44,6 @@ plant:                           # Sec. IV-A2, eq. (7), MODEL-NOTES 1-3
   B_c: [[0], [1.97], [0], [-18.18]]
   Q: [[1, 0, 0, 0], [0, 10, 0, 0], [0, 0, 10, 0], [0, 0, 0, 100]]
   R: [[0.1]]
-  sampling_ms: 1
   discretisation: euler          # A = I + A_c Ts, B = B_c Ts (or zoh)
   gain: dlqr                     # K from dlqr on the 1 ms model (or lqr: continuous)
   initial_state_spread: 0.2      # x0 ~ U[-0.2, 0.2] per component (authors' code)
