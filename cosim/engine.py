@@ -172,6 +172,7 @@ class BatchSimulation:
             self.sampled.fire(t)
             yield wait_for.event
             K.cost(pf, pfb, model, st.ei, st.hist, edges, table)
+            self.ms_done = t + 1
             self.costed.fire(t)
 
     def sensor_process(self):
@@ -287,7 +288,10 @@ class BatchSimulation:
         env.process(self.radio_process())
         env.process(self.sensor_process())
         env.process(self.plant_process())
+        self.ms_done = 0
         env.run()
+        if self.ms_done != self.J:  # a stream waited for an event nobody fired
+            raise RuntimeError(f"the event streams stalled after {self.ms_done} of {self.J} ms")
         st = self.state
         return BatchResult(
             episodes=self.setup.episodes,
