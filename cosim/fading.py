@@ -25,6 +25,7 @@ import numpy as np
 from scipy.special import j0
 
 from cosim.episodes import ChunkedDraws
+from cosim.kernels import ar1_gain
 from cosim.rng import Stream, generator
 from cosim.scenario import Channel
 
@@ -67,7 +68,7 @@ class ChannelState:
             shape = (FADING_CHUNK, n, n)
             # row 0 of the stream is h(0); row t >= 1 is the innovation w(t)
             self._draws = ChunkedDraws(gens, FADING_CHUNK, 1, lambda g: complex_normal(g, shape))
-            self.h: np.ndarray | None = None
+            self._hr, self._hi = np.zeros(large.shape), np.zeros(large.shape)
 
     def gain_at(self, t: int) -> np.ndarray | None:
         """|gamma(t)|^2 of every link, [E, M, N], if it changed at TTI t; else ``None``."""
@@ -78,6 +79,13 @@ class ChannelState:
                 return None
             return self.large * self._draws.row(t // self.block)
         w = self._draws.row(t)
-        # AR(1) Gauss-Markov fading (Jakes' rho): h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t)
-        self.h = w if t == 0 else self.rho * self.h + self._innovation * w
-        return self.large * (self.h.real ** 2 + self.h.imag ** 2)
+        # AR(1) Gauss-Markov fading (Jakes' rho): h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t),
+        # a compiled update over the batch (the numpy expression's arithmetic, same bits)
+        gain = np.empty(self.large.shape)
+        ar1_gain(self._hr, self._hi, w, self.rho, self._innovation, self.large, gain, t == 0)
+        return gain
+
+    @property
+    def h(self) -> np.ndarray:
+        """The AR(1) fading h of the last TTI asked for, complex [E, M, N]."""
+        return self._hr + 1j * self._hi

@@ -111,3 +111,22 @@ def test_raw_uniform_blocks_are_numpys_uniform_draws():
         chunk, row = raw.block(t)
         got = raw.lower + raw.width * chunk[:, row]  # [E, 4, N]
         np.testing.assert_array_equal(got, ref.at(t).transpose(1, 0, 2))
+
+
+def test_compiled_ar1_update_is_the_numpy_expression():
+    from cosim.episodes import ChunkedDraws
+    from cosim.fading import FADING_CHUNK, ChannelState, complex_normal
+    from cosim.rng import Stream, generator
+    from cosim.scenario import Channel
+
+    rng = np.random.default_rng(5)
+    large = rng.uniform(1e-9, 1e-6, (2, 4, 4))
+    ch = ChannelState(Channel(fading_model="ar1", doppler_hz=100.0), large, large, 7, [0, 3],
+                      1e-3)
+    draws = ChunkedDraws([generator(7, ep, Stream.FADING) for ep in (0, 3)], FADING_CHUNK, 1,
+                         lambda g: complex_normal(g, (FADING_CHUNK, 4, 4)))
+    h = None
+    for t in range(40):
+        w = draws.row(t)
+        h = w if t == 0 else ch.rho * h + ch._innovation * w
+        np.testing.assert_array_equal(ch.gain_at(t), large * (h.real ** 2 + h.imag ** 2))
