@@ -130,3 +130,12 @@ def test_compiled_ar1_update_is_the_numpy_expression():
         w = draws.row(t)
         h = w if t == 0 else ch.rho * h + ch._innovation * w
         np.testing.assert_array_equal(ch.gain_at(t), large * (h.real ** 2 + h.imag ** 2))
+
+
+def test_cica_power_into_a_buffer_is_the_same_curve():
+    from cosim.schemes import cica_power
+
+    eta = np.random.default_rng(1).lognormal(3.0, 3.0, (7, 30))
+    out = np.empty_like(eta)
+    np.testing.assert_array_equal(cica_power(eta, 0.12, 56.0, 1.0, out), cica_power(eta, 0.12,
+                                                                                     56.0, 1.0))

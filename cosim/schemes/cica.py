@@ -15,10 +15,17 @@ from scipy.special import expit, log_expit
 from cosim.schemes.base import Allocation, Scheme, SlotView
 
 
-def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float) -> np.ndarray:
-    """The CICA curve (eq. (10)): the transmit power (mW) for LQR costs ``eta``. The one
-    definition of the curve; :func:`cica_power_dbm` is the same curve in dBm."""
-    return p_max_mw * expit(k * (np.asarray(eta) - eta0))
+def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float,
+               out: np.ndarray | None = None) -> np.ndarray:
+    """The CICA curve (eq. (10)): the transmit power (mW) for LQR costs ``eta``,
+    Pmax expit(k (eta - eta0)). The one definition of the curve (:func:`cica_power_dbm` is
+    the same curve in dBm); ``out`` (shaped like ``eta``) receives it without temporaries."""
+    if out is None:
+        return p_max_mw * expit(k * (np.asarray(eta) - eta0))
+    np.subtract(eta, eta0, out=out)
+    np.multiply(k, out, out=out)
+    expit(out, out=out)
+    return np.multiply(p_max_mw, out, out=out)
 
 
 def cica_power_dbm(eta: np.ndarray, k: float, eta0: float, p_max_dbm: float) -> np.ndarray:
@@ -36,7 +43,11 @@ class Cica(Scheme):
                         "must be plant or controller"),
     }
 
+    _out: np.ndarray | None = None
+
     def allocate(self, view: SlotView) -> Allocation:
         eta = view.eta_plant if self.params["cost_source"] == "plant" else view.eta_controller
-        p = cica_power(eta, self.params["k"], self.params["eta0"], view.p_max_mw)
+        if self._out is None or self._out.shape != eta.shape:
+            self._out = np.empty(eta.shape)  # reused every TTI: the engine reads it at once
+        p = cica_power(eta, self.params["k"], self.params["eta0"], view.p_max_mw, self._out)
         return Allocation(p, view.nonempty)
