@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from cosim.scenario import Deployment
 
@@ -45,14 +46,31 @@ def place(cfg: Deployment, rng: np.random.Generator) -> Layout:
         k = min(budget, 256)
         budget -= k
         cand = lo + rng.random((k, 2)) * span
-        for c in cand:  # setup only, not the TTI hot path
-            if placed == 0 or np.min(np.sum((ap[:placed] - c) ** 2, axis=1)) >= d2:
-                ap[placed] = c
-                placed += 1
-                if placed == n:
-                    break
+        placed = _accept(ap, placed, cand, d2)
     dmin, dmax = cfg.sensor_distance_m
     dist = rng.uniform(dmin, dmax, n)
     ang = rng.uniform(0.0, 2 * np.pi, n)
     sensor = ap + np.stack([dist * np.cos(ang), dist * np.sin(ang)], axis=1)
     return Layout(ap=ap, sensor=sensor)
+
+
+@njit(cache=True)
+def _accept(ap, placed, cand, d2):
+    """Take the candidates in order that are at least sqrt(d2) from every access point placed
+    so far (squared distance dx^2 + dy^2 >= d2), until all are placed; returns the count."""
+    n = ap.shape[0]
+    for c in range(cand.shape[0]):
+        if placed == n:
+            break
+        ok = True
+        for i in range(placed):
+            dx = ap[i, 0] - cand[c, 0]
+            dy = ap[i, 1] - cand[c, 1]
+            if dx * dx + dy * dy < d2:
+                ok = False
+                break
+        if ok:
+            ap[placed, 0] = cand[c, 0]
+            ap[placed, 1] = cand[c, 1]
+            placed += 1
+    return placed

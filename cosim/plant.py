@@ -10,6 +10,7 @@ the continuous one of (A_c, B_c) (``lqr``), MODEL-NOTES 2.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import control
 import numpy as np
@@ -51,7 +52,10 @@ def lqr_gain(cfg: Plant, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.asarray(k)[0]
 
 
+@lru_cache(maxsize=16)
 def build_plant(cfg: Plant) -> PlantModel:
+    """The discrete model and gain of ``cfg`` (made once per configuration: every batch of
+    a run shares it, read-only)."""
     a, b = discretise(cfg)
     return PlantModel(A=a, B=b[:, 0], Q=np.array(cfg.Q), R=float(cfg.R[0][0]),
                       K=lqr_gain(cfg, a, b), state_bound=np.array(cfg.state_bound),
