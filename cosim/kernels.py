@@ -171,48 +171,48 @@ def advance(pf, model, w, row, has_w):
             pf[X0 + i, e, :] = nxt[i]
 
 
-@njit(cache=True, inline="always")
-def _quad(model, pf, row, e, acc, s):
-    """acc[n] = x'Qx of the states in rows row..row+3 of episode e: (Qx)_i summed over the
-    nonzero Q entries, then sum_i x_i (Qx)_i in order (:func:`cosim.plant.lqr_cost`)."""
-    n_n = acc.size
-    for i in range(4):
-        s[:] = 0.0
-        for j in range(4):
-            qij = model[M_Q + 4 * i + j]
-            if qij != 0.0:
-                xj = pf[row + j, e]
-                for n in range(n_n):
-                    s[n] += qij * xj[n]
-        xi = pf[row + i, e]
-        if i == 0:
-            for n in range(n_n):
-                acc[n] = xi[n] * s[n]
-        else:
-            for n in range(n_n):
-                acc[n] += xi[n] * s[n]
-
-
 @njit(cache=True)
 def cost(pf, pfb, model, ei, hist, edges, table):
     """eta = x'Qx + u'Ru of every plant and of the controller's view, accumulated into the
     mean-cost sum; exceedance counts and the |x| / |theta| histograms of the sample
-    (``pfb``: pf viewed as int64, for the bins)."""
+    (``pfb``: pf viewed as int64, for the bins: :func:`_bin`, written out here).
+
+    x'Qx as :func:`cosim.plant.lqr_cost` sums it: (Qx)_i over the nonzero Q entries, then
+    sum_i x_i (Qx)_i in order. Helpers taking arrays are written out by hand in the kernels
+    (a numba call with array arguments costs reference counting per call)."""
     e_n, n_n = pf.shape[1], pf.shape[2]
     r = model[M_R]
     xthr, ththr = model[M_XTHR], model[M_THTHR]
+    nb = edges.size
     acc = np.empty(n_n)
     s = np.empty(n_n)
     for e in range(e_n):
         u = pf[U, e]
-        _quad(model, pf, X0, e, acc, s)
-        for n in range(n_n):
-            eta = acc[n] + r * u[n] * u[n]
-            pf[ETA, e, n] = eta
-            pf[COST, e, n] += eta
-        _quad(model, pf, XV0, e, acc, s)
-        for n in range(n_n):
-            pf[ETAV, e, n] = acc[n] + r * u[n] * u[n]
+        for which in range(2):  # the plant's state, then the controller's view of it
+            row = X0 if which == 0 else XV0
+            for i in range(4):
+                s[:] = 0.0
+                for j in range(4):
+                    qij = model[M_Q + 4 * i + j]
+                    if qij != 0.0:
+                        xj = pf[row + j, e]
+                        for n in range(n_n):
+                            s[n] += qij * xj[n]
+                xi = pf[row + i, e]
+                if i == 0:
+                    for n in range(n_n):
+                        acc[n] = xi[n] * s[n]
+                else:
+                    for n in range(n_n):
+                        acc[n] += xi[n] * s[n]
+            if which == 0:
+                for n in range(n_n):
+                    eta = acc[n] + r * u[n] * u[n]
+                    pf[ETA, e, n] = eta
+                    pf[COST, e, n] += eta
+            else:
+                for n in range(n_n):
+                    pf[ETAV, e, n] = acc[n] + r * u[n] * u[n]
         ex, et = 0, 0
         for n in range(n_n):
             cart = abs(pf[X0, e, n])
@@ -221,8 +221,14 @@ def cost(pf, pfb, model, ei, hist, edges, table):
                 ex += 1
             if theta > ththr:
                 et += 1
-            hist[0, _bin(edges, table, cart, pfb[X0, e, n])] += 1
-            hist[1, _bin(edges, table, theta, pfb[X0 + 2, e, n])] += 1
+            k = table[(pfb[X0, e, n] & 0x7FFFFFFFFFFFFFFF) >> CELL_SHIFT]
+            while k < nb and edges[k] <= cart:
+                k += 1
+            hist[0, k] += 1
+            k = table[(pfb[X0 + 2, e, n] & 0x7FFFFFFFFFFFFFFF) >> CELL_SHIFT]
+            while k < nb and edges[k] <= theta:
+                k += 1
+            hist[1, k] += 1
         ei[e, EXCEED_X] += ex
         ei[e, EXCEED_THETA] += et
 
@@ -263,111 +269,90 @@ def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, row, has_noise, lo
             nonempty[e, n] = True
 
 
-@njit(cache=True, inline="always")
-def _drain(pf, pi, nonempty, ring, ring_t, e, n, bits, packet_bits):
-    """Drain ``bits`` from buffer (e, n), oldest packet first; a completed packet's state
-    goes to the controller's inbox (:meth:`cosim.buffers.PacketBuffers.transmit`)."""
-    cap = ring.shape[2]
-    count = pi[COUNT, e, n]
-    backlog = pf[HEAD_BITS, e, n] + (count - 1) * packet_bits if count > 0 else 0.0
-    left = backlog - min(bits, backlog)
-    remaining = 0
-    if left > 1e-9 * packet_bits:
-        remaining = int(math.ceil(left / packet_bits - 1e-9))
-    done = count - remaining
-    if done != 0:
-        head = pi[HEAD, e, n]
-        newest = head + done - 1  # < 2 cap: a wrap is one subtraction (no integer division)
-        if newest >= cap:
-            newest -= cap
-        pi[GOT, e, n] = 1
-        for i in range(4):
-            pf[GOT_X0 + i, e, n] = ring[e, n, newest, i]
-        pi[GOT_TIME, e, n] = ring_t[e, n, newest]
-        head += done
-        pi[HEAD, e, n] = head - cap if head >= cap else head
-        pi[DELIVERED, e, n] += done
-    pi[COUNT, e, n] = remaining
-    pf[HEAD_BITS, e, n] = left - (remaining - 1) * packet_bits if remaining > 0 else packet_bits
-    nonempty[e, n] = remaining > 0
-
-
 @njit(cache=True)
 def subslot(pf, pi, nonempty, ring, ring_t, gain, power, active, isolated, owner, radio,
             ef, ei):
     """One (sub-)slot of the shared band: who transmits (``active`` with data; only column
-    ``owner`` if >= 0), their SINR p g_nn / (sum_{m != n} p_m g_mn + sigma^2) (eq. (4); noise
-    only if ``isolated``), the Shannon rate over the slot duration, the buffer drain, and the
-    SINR (dB) metric. pi[TX] / pf[SINR] say who transmitted and at what SINR (observers)."""
+    ``owner`` if >= 0: round robin, one transmitter, so nobody interferes), their SINR
+    p g_nn / (sum_{m != n} p_m g_mn + sigma^2) (eq. (4); noise only if ``isolated``), the
+    Shannon rate over the slot duration, the buffer drain (oldest packet first; the newest
+    completed packet's state into the controller's inbox:
+    :meth:`cosim.buffers.PacketBuffers.transmit` for the transmitting buffers), and the SINR
+    (dB) metric. pi[TX] / pf[SINR] say who transmitted and at what SINR (observers)."""
     e_n, n_n = pf.shape[1], pf.shape[2]
     noise_mw, bw, dur, pbits = radio[R_NOISE], radio[R_BW], radio[R_DUR], radio[R_BITS]
-    if owner >= 0:  # one transmitter per sub-slot: nobody interferes, only it works
-        pi[TX, :, :] = 0
-        n = owner
-        for e in range(e_n):
-            if not (active[e, n] and nonempty[e, n]):
-                continue
-            sinr = power[e, n] * gain[e, n, n] / noise_mw
-            pi[TX, e, n] = 1
-            pf[SINR, e, n] = sinr
-            _drain(pf, pi, nonempty, ring, ring_t, e, n, bw * math.log2(1.0 + sinr) * dur, pbits)
-            ef[e, SINR_DB_SUM] += 10.0 * math.log10(sinr)
-            ei[e, TX_COUNT] += 1
-        return
+    cap = ring.shape[2]
+    n_lo, n_hi = (owner, owner + 1) if owner >= 0 else (0, n_n)
+    interfere = not isolated and owner < 0
     rec = np.empty(n_n)
+    pi[TX, :, :] = 0
     for e in range(e_n):
-        for n in range(n_n):
-            pi[TX, e, n] = 1 if active[e, n] and nonempty[e, n] else 0
-        if not isolated:
-            for n in range(n_n):
-                rec[n] = 0.0
+        for n in range(n_lo, n_hi):
+            if active[e, n] and nonempty[e, n]:
+                pi[TX, e, n] = 1
+        if interfere:
+            rec[:] = 0.0
             for m in range(n_n):  # received[n] = sum_m p_m g_mn, transmitters in order
                 if pi[TX, e, m]:
                     p = power[e, m]
                     for n in range(n_n):
                         rec[n] += p * gain[e, m, n]
         sdb, cnt = 0.0, 0
-        for n in range(n_n):
+        for n in range(n_lo, n_hi):
             if not pi[TX, e, n]:
                 continue
             signal = power[e, n] * gain[e, n, n]
-            if isolated:
-                sinr = signal / noise_mw
-            else:
+            if interfere:
                 sinr = signal / (max(rec[n] - signal, 0.0) + noise_mw)
+            else:
+                sinr = signal / noise_mw
             pf[SINR, e, n] = sinr
-            _drain(pf, pi, nonempty, ring, ring_t, e, n, bw * math.log2(1.0 + sinr) * dur, pbits)
             sdb += 10.0 * math.log10(sinr)
             cnt += 1
+            # drain rate x duration bits, oldest packet first
+            bits = bw * math.log2(1.0 + sinr) * dur
+            count = pi[COUNT, e, n]
+            backlog = pf[HEAD_BITS, e, n] + (count - 1) * pbits
+            left = backlog - min(bits, backlog)
+            remaining = 0
+            if left > 1e-9 * pbits:  # packets still (partly) queued, with a rounding margin
+                remaining = int(math.ceil(left / pbits - 1e-9))
+            done = count - remaining
+            if done != 0:
+                head = pi[HEAD, e, n]
+                newest = head + done - 1  # < 2 cap: a wrap is one subtraction
+                if newest >= cap:
+                    newest -= cap
+                pi[GOT, e, n] = 1
+                for i in range(4):
+                    pf[GOT_X0 + i, e, n] = ring[e, n, newest, i]
+                pi[GOT_TIME, e, n] = ring_t[e, n, newest]
+                head += done
+                pi[HEAD, e, n] = head - cap if head >= cap else head
+                pi[DELIVERED, e, n] += done
+            pi[COUNT, e, n] = remaining
+            pf[HEAD_BITS, e, n] = left - (remaining - 1) * pbits if remaining > 0 else pbits
+            nonempty[e, n] = remaining > 0
         ef[e, SINR_DB_SUM] += sdb
         ei[e, TX_COUNT] += cnt
-
-
-@njit(cache=True, inline="always")
-def _force(pf, model, row, e, n):
-    """u = -K x~ clipped to the actuator bound (:func:`cosim.plant.control_force`)."""
-    u = 0.0
-    for j in range(4):
-        u -= model[M_K + j] * pf[row + j, e, n]
-    bound = model[M_FORCE]
-    if u < -bound:
-        u = -bound
-    elif u > bound:
-        u = bound
-    return u
 
 
 @njit(cache=True)
 def _act(pf, model, ef, ei, got, got_x, got_t, t):
     """Force from the decisions in ``got``/``got_x``/``got_t`` (x~ copied into pf[XV]), ages."""
     e_n, n_n = pf.shape[1], pf.shape[2]
+    bound = model[M_FORCE]
     for e in range(e_n):
         age, upd = 0, 0
         for n in range(n_n):
             if got[e, n]:
                 for i in range(4):
                     pf[XV0 + i, e, n] = got_x[i, e, n]
-                pf[U, e, n] = _force(pf, model, XV0, e, n)
+                u = 0.0  # u = -K x~ clipped (cosim.plant.control_force)
+                for j in range(4):
+                    u -= model[M_K + j] * got_x[j, e, n]
+                u = -bound if u < -bound else (bound if u > bound else u)
+                pf[U, e, n] = u
                 age += t - got_t[e, n]
                 upd += 1
         ef[e, AGE_SUM] += age
