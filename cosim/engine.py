@@ -31,9 +31,9 @@ delivered in TTI t: the plant is a 1 ms discrete-time model, so its force change
 millisecond boundaries. In a round-robin sub-slot only its owner's buffer is touched.
 
 Each step above is one call of a compiled kernel over the [episode, subnetwork] batch (no
-Python loop over plants or episodes, no allocation per event). Trace, progress and any other
-observer are separate processes that wait on the same events (``sampled``, ``slot``,
-``tti_done``, ``costed``...): the hot path has no ``if trace``. Episodes are independent
+Python loop over plants or episodes; the Python work per event is O(1)). Trace, progress
+and any other observer are separate processes that wait on the same events (``sampled``,
+``slot``, ``tti_done``, ``costed``...): the hot path has no ``if trace``. Episodes are independent
 given their random streams (:mod:`cosim.rng`), so results do not depend on batching or on
 the process count. The previous engine is :mod:`cosim.engine_v1` (same timeline, numpy).
 """

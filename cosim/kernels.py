@@ -15,9 +15,20 @@ arithmetic is the IEEE sequence the numpy engine v1 did, operation for operation
 * :func:`decide`    controller: the TTI's inbox into the delay queue (d >= 1) or straight
                     into the force (d = 0); the inbox is emptied
 
+* :func:`ar1_gain`  channel:    the AR(1) fading step and the gains of a TTI (fading.py)
+
+Differences from v1 that do not change a number: interference is summed transmitter by
+transmitter in index order (v1: a BLAS product, whose order is its own); a buffer that does
+not transmit is not touched (v1 re-derived its head bits, rounding included, every slot);
+the histogram bin of |v| is a table lookup plus edge comparisons instead of a log10
+(:func:`histogram_edges`: the same bins). tests/test_engine_v2.py checks every scheme against
+v1.
+
 State lives in a few packed arrays (fewer arguments: a numba call costs ~0.1 us per array
 argument), indexed by the row constants below; :class:`cosim.engine.BatchState` owns them
-and gives the rest of the code named views.
+and gives the rest of the code named views. Helpers that take arrays are written out inside
+the kernels: a compiled call with array arguments pays reference counting on every call,
+which per link or per plant cost more than the arithmetic.
 """
 
 from __future__ import annotations
