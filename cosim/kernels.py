@@ -296,6 +296,8 @@ def subslot(pf, pi, nonempty, ring, ring_t, gain, power, active, isolated, owner
     n_lo, n_hi = (owner, owner + 1) if owner >= 0 else (0, n_n)
     interfere = not isolated and owner < 0
     rec = np.empty(n_n)
+    idx = np.empty(n_n, dtype=np.int64)
+    bits_a = np.empty(n_n)
     pi[TX, :, :] = 0
     for e in range(e_n):
         for n in range(n_lo, n_hi):
@@ -318,10 +320,15 @@ def subslot(pf, pi, nonempty, ring, ring_t, gain, power, active, isolated, owner
             else:
                 sinr = signal / noise_mw
             pf[SINR, e, n] = sinr
-            sdb += 10.0 * math.log10(sinr)
+            idx[cnt] = n
             cnt += 1
-            # drain rate x duration bits, oldest packet first
-            bits = bw * math.log2(1.0 + sinr) * dur
+        for k in range(cnt):  # the transcendental calls in one tight loop
+            sinr = pf[SINR, e, idx[k]]
+            sdb += 10.0 * math.log10(sinr)
+            bits_a[k] = bw * math.log2(1.0 + sinr) * dur
+        for k in range(cnt):  # drain rate x duration bits, oldest packet first
+            n = idx[k]
+            bits = bits_a[k]
             count = pi[COUNT, e, n]
             backlog = pf[HEAD_BITS, e, n] + (count - 1) * pbits
             left = backlog - min(bits, backlog)
