@@ -143,7 +143,7 @@ class BatchSimulation:
         self.measurement = UniformBlocks(seed, episodes, n, Stream.MEASUREMENT,
                                          scenario.plant.measurement_noise)
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
-                                   scenario.plant.process_noise_std, episode_major=True)
+                                   scenario.plant.process_noise_std, step_major=True)
         self.delay = scenario.plant.control_delay_ms
         st = BatchState(e, n, scenario.traffic.buffer_packets, self.delay, met.histogram_bins)
         self.state = st

@@ -88,11 +88,12 @@ class ChunkedDraws:
 
 class NoiseSource:
     """Per-step noise of a batch, component-major: ``at(t)`` has shape [4, E, N]. With
-    ``episode_major`` the chunks are stacked [E, step, 4, N] instead (no transposing copy;
-    :meth:`block` hands them to the compiled engine); the draws are the same."""
+    ``step_major`` the chunks are stacked [step, E, 4, N] instead (each step's rows
+    contiguous, copied in blocks of 4 N; :meth:`block` hands them to the compiled engine);
+    the draws are the same."""
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
-                 kind: str, scale: float, episode_major: bool = False) -> None:
+                 kind: str, scale: float, step_major: bool = False) -> None:
         shape = (NOISE_CHUNK_STEPS, 4, n)
         if kind == "uniform":
             def draw(g: np.random.Generator) -> np.ndarray:
@@ -103,14 +104,14 @@ class NoiseSource:
         self.active = scale > 0
         # stacked as [step, component, episode, n]
         self._rows = ChunkedDraws([generator(seed, ep, stream) for ep in episodes],
-                                   NOISE_CHUNK_STEPS, 0 if episode_major else 2, draw)
+                                   NOISE_CHUNK_STEPS, 1 if step_major else 2, draw)
 
     def at(self, t: int) -> np.ndarray | None:
         """The noise of step ``t`` (steps must be asked for in increasing order)."""
         return self._rows.row(t) if self.active else None
 
     def block(self, t: int) -> tuple[np.ndarray, int]:
-        """(chunk, row) holding step ``t``'s noise at chunk[:, row] (episode-major)."""
+        """(chunk, row) holding step ``t``'s noise at chunk[row] (step-major: [E, 4, N])."""
         return self._rows.block(t)
 
 
@@ -119,20 +120,23 @@ class UniformBlocks:
     ``NoiseSource(kind="uniform")``, kept as the generator's raw U[0, 1) numbers u in one
     preallocated episode-major chunk [E, step, 4, N] (refilled in place, no stacking); the
     noise is ``lower + width * u``, numpy's own formula for ``Generator.uniform``, so the
-    values are the same bit for bit (tests/test_engine_v2.py)."""
+    values are the same bit for bit (tests/test_engine_v2.py). The chunk is step-major,
+    [step, E, 4, N]: one step's numbers are contiguous, as the sensors read them."""
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
                  scale: float) -> None:
         self.gens = [generator(seed, ep, stream) for ep in episodes]
         self.active = scale > 0
         self.lower, self.width = -scale, scale - (-scale)
-        self.chunk = np.zeros((len(self.gens), NOISE_CHUNK_STEPS, 4, n))
+        self.chunk = np.zeros((NOISE_CHUNK_STEPS, len(self.gens), 4, n))
+        self._one = np.empty((NOISE_CHUNK_STEPS, 4, n))
         self.start = -NOISE_CHUNK_STEPS
 
     def block(self, t: int) -> tuple[np.ndarray, int]:
-        """(chunk, row): step ``t``'s raw numbers are chunk[:, row] (t in increasing order)."""
+        """(chunk, row): step ``t``'s raw numbers are chunk[row] (t in increasing order)."""
         while t >= self.start + NOISE_CHUNK_STEPS:
             self.start += NOISE_CHUNK_STEPS
-            for g, out in zip(self.gens, self.chunk, strict=True):
-                g.random(out=out)
+            for e, g in enumerate(self.gens):
+                g.random(out=self._one)
+                self.chunk[:, e] = self._one
         return self.chunk, t - self.start

@@ -145,7 +145,7 @@ def _mod(a, b):
 
 @njit(cache=True)
 def advance(pf, model, w, row, has_w):
-    """x <- A x + B u + w over the batch (w[e, row, :, n]: an episode-major noise chunk),
+    """x <- A x + B u + w over the batch (w[row, e, :, n]: a step-major noise chunk),
     each component clipped to its bound; the pole angle wrapped into [-pi, pi) if asked
     (:func:`cosim.plant.step`: the same terms added in the same order, zero entries skipped).
     Loops run over the subnetworks of an episode innermost (independent sums: SIMD)."""
@@ -168,7 +168,7 @@ def advance(pf, model, w, row, has_w):
                 for n in range(n_n):
                     s[n] += bi * u[n]
             if has_w:
-                wi = w[e, row, i]
+                wi = w[row, e, i]
                 for n in range(n_n):
                     s[n] += wi[n]
             lo, hi = -model[M_BOUND + i], model[M_BOUND + i]
@@ -248,7 +248,7 @@ def cost(pf, pfb, model, ei, hist, edges, table):
 def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, row, has_noise, lower, width,
             packet_bits):
     """Sensors whose phase is t mod period add x(t) (+ measurement noise lower + width u,
-    u = noise[e, row, i, n] the generator's raw U[0, 1) draw) to their buffer;
+    u = noise[row, e, i, n] the generator's raw U[0, 1) draw) to their buffer;
     a full buffer first drops its oldest packet (:meth:`cosim.buffers.PacketBuffers.enqueue`)."""
     e_n, n_n = pf.shape[1], pf.shape[2]
     cap = ring.shape[2]
@@ -272,7 +272,7 @@ def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, row, has_noise, lo
             for i in range(4):
                 v = pf[X0 + i, e, n]
                 if has_noise:
-                    v = v + (lower + width * noise[e, row, i, n])
+                    v = v + (lower + width * noise[row, e, i, n])
                 ring[e, n, tail, i] = v
             ring_t[e, n, tail] = t
             pi[COUNT, e, n] = count + 1
