@@ -138,7 +138,7 @@ class BatchSimulation:
         self.medium = RadioMedium(self.channel.gain_at(0), noise_power_mw(
             radio.bandwidth_hz, radio.noise_figure_db, radio.temperature_k), radio.bandwidth_hz)
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)
-        self.radio_vec = np.array([self.medium.noise_mw, radio.bandwidth_hz, 1e-3 / self.I,
+        self.radio_vec = np.array([self.medium.noise_mw, radio.bandwidth_hz, 1e-3 * TTI_MS / self.I,
                                    self.packet_bits])
         self.measurement = UniformBlocks(seed, episodes, n, Stream.MEASUREMENT,
                                          scenario.plant.measurement_noise)
