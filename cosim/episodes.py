@@ -124,18 +124,21 @@ class UniformBlocks:
     [step, E, 4, N]: one step's numbers are contiguous, as the sensors read them."""
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
-                 scale: float) -> None:
+                 scale: float, steps: int = 25) -> None:
+        # a generator's doubles are one stream: ``steps`` per refill change no value
+        # (NOISE_CHUNK_STEPS of NoiseSource neither); a small chunk stays in cache
         self.gens = [generator(seed, ep, stream) for ep in episodes]
         self.active = scale > 0
         self.lower, self.width = -scale, scale - (-scale)
-        self.chunk = np.zeros((NOISE_CHUNK_STEPS, len(self.gens), 4, n))
-        self._one = np.empty((NOISE_CHUNK_STEPS, 4, n))
-        self.start = -NOISE_CHUNK_STEPS
+        self.steps = steps
+        self.chunk = np.zeros((steps, len(self.gens), 4, n))
+        self._one = np.empty((steps, 4, n))
+        self.start = -steps
 
     def block(self, t: int) -> tuple[np.ndarray, int]:
         """(chunk, row): step ``t``'s raw numbers are chunk[row] (t in increasing order)."""
-        while t >= self.start + NOISE_CHUNK_STEPS:
-            self.start += NOISE_CHUNK_STEPS
+        while t >= self.start + self.steps:
+            self.start += self.steps
             for e, g in enumerate(self.gens):
                 g.random(out=self._one)
                 self.chunk[:, e] = self._one

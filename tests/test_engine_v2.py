@@ -106,8 +106,8 @@ def test_raw_uniform_blocks_are_numpys_uniform_draws():
     from cosim.rng import Stream
 
     ref = NoiseSource(4, [3, 7], 5, Stream.MEASUREMENT, "uniform", 0.05)
-    raw = UniformBlocks(4, [3, 7], 5, Stream.MEASUREMENT, 0.05)
-    for t in (0, 1, 249, 250, 600):
+    raw = UniformBlocks(4, [3, 7], 5, Stream.MEASUREMENT, 0.05)  # 25 steps a refill
+    for t in (0, 1, 24, 25, 26, 249, 250, 600, 601):
         chunk, row = raw.block(t)
         got = raw.lower + raw.width * chunk[row]  # [E, 4, N]
         np.testing.assert_array_equal(got, ref.at(t).transpose(1, 0, 2))
