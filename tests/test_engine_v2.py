@@ -132,10 +132,14 @@ def test_compiled_ar1_update_is_the_numpy_expression():
         np.testing.assert_array_equal(ch.gain_at(t), large * (h.real ** 2 + h.imag ** 2))
 
 
-def test_cica_power_into_a_buffer_is_the_same_curve():
+def test_cica_power_is_the_logistic_of_scipy_bit_for_bit():
+    from scipy.special import expit
+
     from cosim.schemes import cica_power
 
     eta = np.random.default_rng(1).lognormal(3.0, 3.0, (7, 30))
     out = np.empty_like(eta)
-    np.testing.assert_array_equal(cica_power(eta, 0.12, 56.0, 1.0, out), cica_power(eta, 0.12,
-                                                                                     56.0, 1.0))
+    want = 0.8 * expit(0.12 * (eta - 56.0))  # the expression engine v1's results used
+    np.testing.assert_array_equal(cica_power(eta, 0.12, 56.0, 0.8, out), want)
+    np.testing.assert_array_equal(out, want)
+    np.testing.assert_array_equal(cica_power(eta, 0.12, 56.0, 0.8), want)

@@ -9,8 +9,11 @@ newest state it has received (``cost_source: controller``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from scipy.special import expit, log_expit
+from numba import njit
+from scipy.special import log_expit
 
 from cosim.schemes.base import Allocation, Scheme, SlotView
 
@@ -18,14 +21,20 @@ from cosim.schemes.base import Allocation, Scheme, SlotView
 def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float,
                out: np.ndarray | None = None) -> np.ndarray:
     """The CICA curve (eq. (10)): the transmit power (mW) for LQR costs ``eta``,
-    Pmax expit(k (eta - eta0)). The one definition of the curve (:func:`cica_power_dbm` is
-    the same curve in dBm); ``out`` (shaped like ``eta``) receives it without temporaries."""
-    if out is None:
-        return p_max_mw * expit(k * (np.asarray(eta) - eta0))
-    np.subtract(eta, eta0, out=out)
-    np.multiply(k, out, out=out)
-    expit(out, out=out)
-    return np.multiply(p_max_mw, out, out=out)
+    Pmax expit(k (eta - eta0)), expit(z) = 1 / (1 + exp(-z)). The one definition of the curve
+    (:func:`cica_power_dbm` is the same curve in dBm), one compiled pass over ``eta``;
+    ``out`` (C-contiguous, shaped like ``eta``) receives it. The same bits as
+    ``p_max_mw * scipy.special.expit(k * (eta - eta0))`` (tests/test_engine_v2.py)."""
+    e = np.ascontiguousarray(eta, dtype=float)
+    res = np.empty(e.shape) if out is None else out
+    _curve(e.reshape(-1), float(k), float(eta0), float(p_max_mw), res.reshape(-1))
+    return res
+
+
+@njit(cache=True)
+def _curve(eta, k, eta0, p_max_mw, out):
+    for i in range(eta.size):
+        out[i] = p_max_mw * (1.0 / (1.0 + math.exp(-(k * (eta[i] - eta0)))))
 
 
 def cica_power_dbm(eta: np.ndarray, k: float, eta0: float, p_max_dbm: float) -> np.ndarray:
