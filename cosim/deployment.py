@@ -9,9 +9,9 @@ as in the authors' code, MODEL-NOTES 3); each sensor sits at a distance uniform 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
-from numba import njit
 
 from cosim.scenario import Deployment
 
@@ -54,8 +54,20 @@ def place(cfg: Deployment, rng: np.random.Generator) -> Layout:
     return Layout(ap=ap, sensor=sensor)
 
 
-@njit(cache=True)
 def _accept(ap, placed, cand, d2):
+    """:func:`_accept_loop`, compiled on first use (importing this module loads no numba:
+    the CLI imports it to build its parser)."""
+    return _compiled_accept()(ap, placed, cand, d2)
+
+
+@lru_cache(maxsize=1)
+def _compiled_accept():
+    from numba import njit
+
+    return njit(cache=True)(_accept_loop)
+
+
+def _accept_loop(ap, placed, cand, d2):
     """Take the candidates in order that are at least sqrt(d2) from every access point placed
     so far (squared distance dx^2 + dy^2 >= d2), until all are placed; returns the count."""
     n = ap.shape[0]

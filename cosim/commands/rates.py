@@ -14,16 +14,13 @@ import numpy as np
 
 from cosim.commands.common import (
     add_scenario_args,
+    nonnegative_float,
     placement_errors_as_scenario_errors,
     positive_int,
     scenario_from_args,
     selected_schemes,
 )
-from cosim.episodes import draw_setup
-from cosim.medium import RadioMedium
-from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.scenario import Scenario
-from cosim.schemes import SlotView, make_scheme
 
 
 def add_parser(sub, name: str) -> None:
@@ -32,7 +29,7 @@ def add_parser(sub, name: str) -> None:
     add_scenario_args(p)
     p.add_argument("--episodes", type=positive_int, default=500,
                    help="deployments (episodes) to draw (default 500)")
-    p.add_argument("--eta", type=float, default=0.0,
+    p.add_argument("--eta", type=nonnegative_float, default=0.0,
                    help="instantaneous LQR cost seen by cost-aware schemes (default 0)")
     p.set_defaults(func=main)
 
@@ -40,6 +37,11 @@ def add_parser(sub, name: str) -> None:
 def full_load_rates(scenario: Scenario, scheme: str, episodes: int, seed: int,
                     eta: float = 0.0, batch: int = 100) -> np.ndarray:
     """Rates (bit/s) of every link, shape [episode, subnetwork], all sensors transmitting."""
+    from cosim.episodes import draw_setup
+    from cosim.medium import RadioMedium
+    from cosim.radio import dbm_to_mw, noise_power_mw
+    from cosim.schemes import SlotView, make_scheme
+
     spec = scenario.scheme(scheme)
     sch = make_scheme(spec.name, spec.kind, spec.params)
     radio = scenario.radio
