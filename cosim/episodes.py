@@ -77,14 +77,23 @@ class ChunkedDraws:
         while i >= self.start + self.size:
             self.start += self.size
             self.chunk = np.stack([self.draw(g) for g in self.gens], axis=self.axis)
-        return self.chunk[i - self.start]
+        return self.chunk[i - self.start] if self.axis else self.chunk[:, i - self.start]
+
+    def block(self, i: int) -> tuple[np.ndarray, int]:
+        """The chunk holding row ``i`` and the row's index in it (no view is made)."""
+        if i >= self.start + self.size:
+            self.row(i)
+        return self.chunk, i - self.start
 
 
 class NoiseSource:
-    """Per-step noise of a batch, component-major: ``at(t)`` has shape [4, E, N]."""
+    """Per-step noise of a batch, component-major: ``at(t)`` has shape [4, E, N]. With
+    ``step_major`` the chunks are stacked [step, E, 4, N] instead (each step's rows
+    contiguous, copied in blocks of 4 N; :meth:`block` hands them to the compiled engine);
+    the draws are the same."""
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
-                 kind: str, scale: float) -> None:
+                 kind: str, scale: float, step_major: bool = False) -> None:
         shape = (NOISE_CHUNK_STEPS, 4, n)
         if kind == "uniform":
             def draw(g: np.random.Generator) -> np.ndarray:
@@ -95,8 +104,42 @@ class NoiseSource:
         self.active = scale > 0
         # stacked as [step, component, episode, n]
         self._rows = ChunkedDraws([generator(seed, ep, stream) for ep in episodes],
-                                   NOISE_CHUNK_STEPS, 2, draw)
+                                   NOISE_CHUNK_STEPS, 1 if step_major else 2, draw)
 
     def at(self, t: int) -> np.ndarray | None:
         """The noise of step ``t`` (steps must be asked for in increasing order)."""
         return self._rows.row(t) if self.active else None
+
+    def block(self, t: int) -> tuple[np.ndarray, int]:
+        """(chunk, row) holding step ``t``'s noise at chunk[row] (step-major: [E, 4, N])."""
+        return self._rows.block(t)
+
+
+class UniformBlocks:
+    """Uniform noise U[-scale, scale) of a batch for the compiled engine: the draws of
+    ``NoiseSource(kind="uniform")``, kept as the generator's raw U[0, 1) numbers u in one
+    preallocated episode-major chunk [E, step, 4, N] (refilled in place, no stacking); the
+    noise is ``lower + width * u``, numpy's own formula for ``Generator.uniform``, so the
+    values are the same bit for bit (tests/test_engine_v2.py). The chunk is step-major,
+    [step, E, 4, N]: one step's numbers are contiguous, as the sensors read them."""
+
+    def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
+                 scale: float, steps: int = 25) -> None:
+        # a generator's doubles are one stream: ``steps`` per refill change no value
+        # (NOISE_CHUNK_STEPS of NoiseSource neither); a small chunk stays in cache
+        self.gens = [generator(seed, ep, stream) for ep in episodes]
+        self.active = scale > 0
+        self.lower, self.width = -scale, scale - (-scale)
+        self.steps = steps
+        self.chunk = np.zeros((steps, len(self.gens), 4, n))
+        self._one = np.empty((steps, 4, n))
+        self.start = -steps
+
+    def block(self, t: int) -> tuple[np.ndarray, int]:
+        """(chunk, row): step ``t``'s raw numbers are chunk[row] (t in increasing order)."""
+        while t >= self.start + self.steps:
+            self.start += self.steps
+            for e, g in enumerate(self.gens):
+                g.random(out=self._one)
+                self.chunk[:, e] = self._one
+        return self.chunk, t - self.start

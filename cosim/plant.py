@@ -10,11 +10,12 @@ the continuous one of (A_c, B_c) (``lqr``), MODEL-NOTES 2.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import control
 import numpy as np
 
-from cosim.scenario import Plant
+from cosim.scenario import TTI_MS, Plant
 
 
 @dataclass(frozen=True)
@@ -34,7 +35,7 @@ class PlantModel:
 def discretise(cfg: Plant) -> tuple[np.ndarray, np.ndarray]:
     """(A, B) of the 1 ms plant step (MODEL-NOTES 1)."""
     ac, bc = np.array(cfg.A_c), np.array(cfg.B_c)
-    ts = cfg.sampling_ms * 1e-3
+    ts = TTI_MS * 1e-3  # the plant step is the 1 ms TTI
     if cfg.discretisation == "euler":
         return np.eye(4) + ac * ts, bc * ts
     sysd = control.c2d(control.ss(ac, bc, np.eye(4), np.zeros((4, 1))), ts, method="zoh")
@@ -51,7 +52,10 @@ def lqr_gain(cfg: Plant, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.asarray(k)[0]
 
 
+@lru_cache(maxsize=16)
 def build_plant(cfg: Plant) -> PlantModel:
+    """The discrete model and gain of ``cfg`` (made once per configuration: every batch of
+    a run shares it, read-only)."""
     a, b = discretise(cfg)
     return PlantModel(A=a, B=b[:, 0], Q=np.array(cfg.Q), R=float(cfg.R[0][0]),
                       K=lqr_gain(cfg, a, b), state_bound=np.array(cfg.state_bound),

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import types
 import typing
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -20,6 +19,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
+
+from cosim.schema import Bound, FieldError, check, coerce
 
 
 class ScenarioError(ValueError):
@@ -30,16 +31,8 @@ class ScenarioError(ValueError):
         super().__init__(f"{source}: {key}: {message}")
 
 
-def _check(cond: bool, key: str, message: str) -> None:
-    if not cond:
-        raise _KeyError(key, message)
-
-
-class _KeyError(Exception):
-    """Internal: a validation failure that does not yet know its file."""
-
-    def __init__(self, key: str, message: str) -> None:
-        self.key, self.message = key, message
+# the typed loader shared with the schemes' parameters (cosim/schema.py)
+_check, _KeyError, _coerce = check, FieldError, coerce
 
 
 @dataclass(frozen=True)
@@ -134,7 +127,6 @@ class Radio:
     noise_figure_db: float = 10.0
     temperature_k: float = 290.0
     p_max_dbm: float = 0.0
-    tti_ms: int = 1
 
     def validate(self, p: str) -> None:
         _check(self.bandwidth_hz > 0, f"{p}.bandwidth_hz", "must be > 0")
@@ -145,7 +137,6 @@ class Radio:
             f"{p}.p_max_dbm",
             f"{self.p_max_dbm} dBm is not a sane sensor power (allowed -60..30 dBm)",
         )
-        _check(self.tti_ms == 1, f"{p}.tti_ms", "only a 1 ms TTI (the plant step) is supported")
 
 
 @dataclass(frozen=True)
@@ -161,10 +152,6 @@ class Traffic:
         _check(self.period_ms >= 1, f"{p}.period_ms", "must be a positive whole number of ms")
         _check(self.packet_bytes >= 1, f"{p}.packet_bytes", "must be >= 1")
         _check(self.buffer_packets >= 1, f"{p}.buffer_packets", "must be >= 1")
-
-
-class Bound(float):
-    """A saturation bound: a number > 0, or ``.inf`` for none."""
 
 
 def _square(m: Any, n: int) -> bool:
@@ -189,7 +176,6 @@ class Plant:
         (0.0, 0.0, 0.0, 100.0),
     )
     R: tuple[tuple[float, ...], ...] = ((0.1,),)
-    sampling_ms: float = 1.0
     discretisation: Literal["euler", "zoh"] = "euler"
     gain: Literal["dlqr", "lqr"] = "dlqr"
     initial_state_spread: float = 0.2
@@ -206,8 +192,6 @@ class Plant:
                "must be a 4 x 1 matrix")
         _check(_square(self.Q, 4), f"{p}.Q", "must be a 4 x 4 matrix")
         _check(_square(self.R, 1) and self.R[0][0] > 0, f"{p}.R", "must be [[r]] with r > 0")
-        _check(self.sampling_ms == 1.0, f"{p}.sampling_ms",
-               "the plant step must equal the 1 ms TTI")
         _check(self.initial_state_spread >= 0, f"{p}.initial_state_spread", "must be >= 0")
         _check(self.measurement_noise >= 0, f"{p}.measurement_noise", "must be >= 0")
         _check(self.process_noise_std >= 0, f"{p}.process_noise_std", "must be >= 0")
@@ -303,50 +287,6 @@ def _plain(v: Any) -> Any:
     return v
 
 
-def _type_name(tp: Any) -> str:
-    return getattr(tp, "__name__", str(tp))
-
-
-def _coerce(value: Any, tp: Any, key: str) -> Any:
-    """Check ``value`` against the annotation ``tp`` and convert lists to tuples."""
-    origin = typing.get_origin(tp)
-    if origin is Literal:
-        choices = typing.get_args(tp)
-        _check(value in choices, key, f"must be one of {', '.join(map(str, choices))}, "
-               f"not {value!r}")
-        return value
-    if origin is tuple:
-        args = typing.get_args(tp)
-        _check(isinstance(value, list | tuple), key, "must be a list")
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
-        _check(len(value) == len(args), key, f"must be a list of {len(args)} values")
-        return tuple(_coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args,
-                                                                                   strict=True)))
-    if tp is bool:
-        _check(isinstance(value, bool), key, f"must be true or false, not {value!r}")
-        return value
-    if tp is int:
-        ok = isinstance(value, int) and not isinstance(value, bool)
-        _check(ok, key, f"must be a whole number, not {value!r}")
-        return value
-    if tp is Bound:
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        _check(ok and not math.isnan(value), key, f"must be a number or .inf, not {value!r}")
-        return float(value)
-    if tp is float:
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        _check(ok, key, f"must be a number, not {value!r}")
-        _check(math.isfinite(value), key, f"must be finite, not {value!r}")
-        return float(value)
-    if tp is str:
-        _check(isinstance(value, str), key, f"must be a string, not {value!r}")
-        return value
-    if isinstance(tp, types.UnionType):  # pragma: no cover - not used by the schema
-        raise TypeError(tp)
-    raise TypeError(f"unsupported annotation {tp!r}")
-
-
 def _build(cls: type, data: Any, prefix: str) -> Any:
     _check(isinstance(data, Mapping), prefix, "must be a mapping of keys to values")
     hints = typing.get_type_hints(cls)
@@ -360,7 +300,9 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
 
 
 def _parse_schemes(data: Any) -> tuple[SchemeSpec, ...]:
-    from cosim.schemes import SCHEME_KINDS  # late: schemes import the scenario types
+    # late, for import time only (the schemes pull in numba and scipy; they do not import
+    # this module, so there is no circle): building the CLI parser loads no engine
+    from cosim.schemes import SCHEME_KINDS
 
     _check(isinstance(data, Mapping) and len(data) > 0, "schemes",
            "must be a non-empty mapping of scheme name to its parameters")
@@ -426,6 +368,7 @@ def scenario_from_dict(data: Any, source: str = "<scenario>",
         _check(top["horizon_steps"] >= 1, "horizon_steps", "must be >= 1")
         _check(top["seed"] >= 0, "seed", "must be >= 0")
         _legacy_fading_model(data)
+        _legacy_step_lengths(data)
         sections = {k: _build(cls, data.get(k, {}) or {}, k) for k, cls in _SECTIONS.items()}
         _check("schemes" in data, "schemes", "is required")
         schemes = _parse_schemes(data["schemes"])
@@ -442,6 +385,29 @@ def _legacy_fading_model(data: dict[str, Any]) -> None:
         k = ch.get("fading_coherence_ms", 0)
         if isinstance(k, int) and not isinstance(k, bool) and k > 0:
             ch["fading_model"] = "block"
+
+
+TTI_MS = 1
+"""The TTI and the plant step: 1 ms (Table I; numerology mu = 0, the 1 ms slot of 15 kHz
+subcarriers). A shorter TTI of a higher numerology is what a scheme's sub-slots model: round
+robin's I sub-slots of 1/I ms each. The plant is a 1 ms discrete-time model, so its force
+changes only at millisecond boundaries."""
+
+_REMOVED_STEP_KEYS = {("radio", "tti_ms"): "the TTI", ("plant", "sampling_ms"): "the plant step"}
+
+
+def _legacy_step_lengths(data: dict[str, Any]) -> None:
+    """``radio.tti_ms`` and ``plant.sampling_ms`` are gone (both are the fixed 1 ms,
+    :data:`TTI_MS`). Files saved with them (``results/*/scenario.yaml``) still load when the
+    value is 1; any other value is refused with the reason."""
+    for (sec, key), what in _REMOVED_STEP_KEYS.items():
+        node = data.get(sec)
+        if isinstance(node, dict) and key in node:
+            v = node.pop(key)
+            _check(v == TTI_MS and not isinstance(v, bool), f"{sec}.{key}",
+                   f"{what} is the fixed 1 ms of the model (numerology 0; the key is gone and "
+                   f"only 1 is accepted from old files): a shorter TTI is a scheme's "
+                   f"sub-slots, e.g. round_robin subslots")
 
 
 def _deepcopy(v: Any) -> Any:

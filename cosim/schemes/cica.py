@@ -9,15 +9,38 @@ newest state it has received (``cost_source: controller``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from scipy.special import expit
+from numba import njit
+from scipy.special import log_expit
 
 from cosim.schemes.base import Allocation, Scheme, SlotView
 
 
-def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float) -> np.ndarray:
-    """The CICA transmit power (mW) for LQR costs ``eta``."""
-    return p_max_mw * expit(k * (np.asarray(eta) - eta0))
+def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float,
+               out: np.ndarray | None = None) -> np.ndarray:
+    """The CICA curve (eq. (10)): the transmit power (mW) for LQR costs ``eta``,
+    Pmax expit(k (eta - eta0)), expit(z) = 1 / (1 + exp(-z)). The one definition of the curve
+    (:func:`cica_power_dbm` is the same curve in dBm), one compiled pass over ``eta``;
+    ``out`` (C-contiguous, shaped like ``eta``) receives it. The same bits as
+    ``p_max_mw * scipy.special.expit(k * (eta - eta0))`` (tests/test_engine_v2.py)."""
+    e = np.ascontiguousarray(eta, dtype=float)
+    res = np.empty(e.shape) if out is None else out
+    _curve(e.reshape(-1), float(k), float(eta0), float(p_max_mw), res.reshape(-1))
+    return res
+
+
+@njit(cache=True)
+def _curve(eta, k, eta0, p_max_mw, out):
+    for i in range(eta.size):
+        out[i] = p_max_mw * (1.0 / (1.0 + math.exp(-(k * (eta[i] - eta0)))))
+
+
+def cica_power_dbm(eta: np.ndarray, k: float, eta0: float, p_max_dbm: float) -> np.ndarray:
+    """:func:`cica_power` in dBm, Pmax [dBm] + 10 log10(expit(k (eta - eta0))), computed with
+    log_expit so that powers far below Pmax keep their precision (plots, tuning report)."""
+    return p_max_dbm + 10.0 / np.log(10.0) * log_expit(k * (np.asarray(eta) - eta0))
 
 
 class Cica(Scheme):
@@ -29,7 +52,11 @@ class Cica(Scheme):
                         "must be plant or controller"),
     }
 
+    _out: np.ndarray | None = None
+
     def allocate(self, view: SlotView) -> Allocation:
         eta = view.eta_plant if self.params["cost_source"] == "plant" else view.eta_controller
-        p = cica_power(eta, self.params["k"], self.params["eta0"], view.p_max_mw)
+        if self._out is None or self._out.shape != eta.shape:
+            self._out = np.empty(eta.shape)  # reused every TTI: the engine reads it at once
+        p = cica_power(eta, self.params["k"], self.params["eta0"], view.p_max_mw, self._out)
         return Allocation(p, view.nonempty)
