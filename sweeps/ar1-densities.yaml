@@ -11,4 +11,4 @@ episodes: 200
 seed: 2024
 set: {channel.fading_model: ar1, channel.doppler_hz: 60.0}
 policies:
-  ar1_tuned: {k: 0.12, eta0: 56}   # PLACEHOLDER until the study above is run
+  ar1_tuned: {k: 0.10255519532764121, eta0: 95.72184018774888}   # its validated choice (trial 44)

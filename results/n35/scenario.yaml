@@ -23,12 +23,14 @@ channel:
   shadowing_correlation_m: 10.0
   min_distance_m: 0.5
   fading: rayleigh
+  fading_model: static
+  fading_coherence_ms: 0
+  doppler_hz: 0.0
 radio:
   bandwidth_hz: 3000000.0
   noise_figure_db: 10.0
   temperature_k: 290.0
   p_max_dbm: 0.0
-  tti_ms: 1
 traffic:
   period_ms: 2
   phase: random
@@ -76,7 +78,6 @@ plant:
     - 100.0
   R:
   - - 0.1
-  sampling_ms: 1.0
   discretisation: euler
   gain: dlqr
   initial_state_spread: 0.2
@@ -88,6 +89,8 @@ plant:
   - 1000.0
   - 1000.0
   force_bound: 1000.0
+  wrap_angle: false
+  control_delay_ms: 0
 metrics:
   x_threshold_m: 0.68
   theta_threshold_rad: 0.17278759594743862
@@ -121,5 +124,11 @@ schemes:
     max_backtracks: 30
     armijo: 0.0001
     damping: 1.0e-09
+    solver: compiled
     cache: true
     cache_per_episode: 4096
+  cica_tuned:
+    kind: cica
+    k: 0.40937138529380235
+    eta0: 137.74708040324188
+    cost_source: plant
