@@ -340,11 +340,5 @@ def _committed_specs() -> list[Path]:
 @pytest.mark.parametrize("path", _committed_specs(), ids=lambda p: p.name)
 def test_committed_specs_validate(path, monkeypatch):
     monkeypatch.chdir(ROOT)
-    try:
-        plan = make_plan(load_spec(path.relative_to(ROOT), smoke=True))
-    except ScenarioError as exc:
-        if "unknown key" in exc.message and any(
-                k in exc.key for k in ("fading_model", "doppler_hz", "control_delay_ms")):
-            pytest.skip(f"needs scenario keys this cosim lacks yet: {exc}")
-        raise
+    plan = make_plan(load_spec(path.relative_to(ROOT), smoke=True))
     assert plan.tasks and all(t.n <= 2 for t in plan.tasks)
