@@ -81,3 +81,18 @@ def test_round_robin_waits_for_its_subslot(delay):
     for n, wait in ((0, 0), (1, 1)):
         np.testing.assert_allclose(res.trace.eta[0, :, n],
                                    reference_costs(init[:, n], 2, 12, wait + delay), rtol=1e-12)
+
+
+@pytest.mark.parametrize("delay", [0, 1])
+def test_a_packet_of_a_later_subslot_acts_from_the_same_millisecond(delay):
+    # N = 2, I = 2: subnetwork 0 sends in sub-slot 0, subnetwork 1 in sub-slot 1 of every TTI;
+    # a packet completed in sub-slot 1 of TTI t counts as delivered in TTI t, like sub-slot 0's
+    sc = small(*QUIET, "schemes.rr2.kind=round_robin", "schemes.rr2.subslots=2",
+               f"plant.control_delay_ms={delay}")
+    res = simulate(sc, "rr2", episodes=1, seed=5, trace=True)
+    from cosim.episodes import draw_setup
+
+    init = draw_setup(sc, 5, [0]).x0[:, 0, :]
+    for n in (0, 1):
+        np.testing.assert_allclose(res.trace.eta[0, :, n],
+                                   reference_costs(init[:, n], 2, 12, delay), rtol=1e-12)
