@@ -54,3 +54,12 @@ def test_block_fading_is_batch_independent_and_changes_over_time():
                       "fixed", episodes=1, seed=4, trace=True)
     s = static.trace.sinr_db[0, :, 0]
     assert np.unique(s[np.isfinite(s)]).size == 1  # static channel, same active set
+
+
+def test_ar1_fading_runs_are_batch_independent():
+    sc = small("horizon_steps=120", "channel.fading_model=ar1", "channel.doppler_hz=100")
+    for scheme in ("fixed", "mpr"):
+        whole = simulate(sc, scheme, episodes=3, seed=4, batch_size=3)
+        ones = simulate(sc, scheme, episodes=3, seed=4, batch_size=1)
+        np.testing.assert_array_equal(whole.mean_lqr, ones.mean_lqr)
+        np.testing.assert_array_equal(whole.delivered, ones.delivered)
