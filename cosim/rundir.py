@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from cosim.atomic import atomic_path
 from cosim.results import SimulationResult
 from cosim.scenario import Scenario
 
@@ -171,10 +172,8 @@ def strict_json(v: Any) -> Any:
 
 def write_json(path: Path, data: Any) -> None:
     """Write ``data`` as strict JSON (``null`` for non-finite numbers), atomically."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(json.dumps(strict_json(data), indent=1, allow_nan=False))
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(strict_json(data), indent=1, allow_nan=False))
 
 
 def write_run(directory: Path, scenario: Scenario, results: Sequence[SimulationResult],

@@ -29,6 +29,7 @@ import pandas as pd
 import yaml
 from tqdm import tqdm
 
+from cosim.atomic import atomic_path
 from cosim.deployment import PlacementError
 from cosim.engine import DEFAULT_BATCH, simulate
 from cosim.scenario import Scenario, ScenarioError, SchemeSpec
@@ -159,10 +160,8 @@ def dashboard_of(client: Any) -> str | None:
 
 
 def _write_spec(directory: Path, plan: Plan) -> None:
-    final = directory / "spec.yaml"
-    tmp = directory / f".spec.yaml.tmp-{os.getpid()}"
-    tmp.write_text(yaml.safe_dump(plan.spec.resolved, sort_keys=False))
-    os.replace(tmp, final)
+    with atomic_path(directory / "spec.yaml") as tmp:
+        tmp.write_text(yaml.safe_dump(plan.spec.resolved, sort_keys=False))
 
 
 def _placement_error(plan: Plan, task: Task | None, training: Training | None,

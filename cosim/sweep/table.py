@@ -12,13 +12,13 @@ CICA rows, and ``wall_s`` (the summed wall time of the row's tasks).
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from cosim.atomic import atomic_path
 from cosim.results import merge
 from cosim.sweep.plan import Plan
 from cosim.sweep.store import Store, decode_result
@@ -97,8 +97,7 @@ def write_table(df: pd.DataFrame, directory: Path) -> tuple[Path, Path]:
     for name, write in ((RESULTS_PARQUET, lambda p: df.to_parquet(p, index=False)),
                         (RESULTS_CSV, lambda p: df.to_csv(p, index=False))):
         final = directory / name
-        tmp = directory / f".{name}.tmp-{os.getpid()}"
-        write(tmp)
-        os.replace(tmp, final)
+        with atomic_path(final) as tmp:
+            write(tmp)
         out.append(final)
     return out[0], out[1]

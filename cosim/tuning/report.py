@@ -33,6 +33,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from optuna.trial import FrozenTrial, TrialState
 
+from cosim.atomic import atomic_path
 from cosim.schemes.cica import cica_power_dbm
 from cosim.tuning.objectives import Saturation, objective_set, saturation
 from cosim.tuning.study import TuneSetup, TuningError
@@ -134,16 +135,14 @@ def format_front(front: Sequence[FrozenTrial], chosen: FrozenTrial) -> str:
 
 
 def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
 
 
 def _save(fig: Figure, path: Path) -> None:
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
     FigureCanvasAgg(fig)
-    fig.savefig(tmp, dpi=120)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
 
 
 def plot_front(study: optuna.Study, front: Sequence[FrozenTrial], chosen: FrozenTrial,
