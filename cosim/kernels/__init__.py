@@ -1,0 +1,49 @@
+"""The compiled work of each engine event, over the whole [episode, subnetwork] batch,
+one module per stage: ``plant`` (advance, cost), ``buffers`` (enqueue), ``medium`` (subslot:
+the SINR), ``controller`` (actuate, decide), ``fading`` (ar1_gain), ``histogram`` (bins
+without log10) and ``layout`` (the packed state).
+
+Every function here is one event's work (numba ``@njit(cache=True)``, no fastmath, so the
+arithmetic is the IEEE sequence the numpy engine v1 did, operation for operation):
+
+* :func:`advance`   plant:      x(t) = A x(t-1) + B u(t-1) + w(t-1), clipped (and wrapped)
+* :func:`cost`      plant:      eta = x'Qx + u'Ru and the controller's view of it, with the
+                    metrics of the sample (mean-cost sum, threshold exceedances, |x| and
+                    |theta| histograms)
+* :func:`enqueue`   sensors:    the due plants' noisy states into their FIFO buffers
+* :func:`subslot`   radio:      SINR of the transmitting links (eq. (4)), Shannon rate,
+                    buffer drain, the newest delivered packet into the controller's inbox,
+                    the SINR metric; with ``owner >= 0`` (round robin) only that column works
+* :func:`actuate`   controller: u = -K x~ from the queued decision (delay d >= 1)
+* :func:`decide`    controller: the TTI's inbox into the delay queue (d >= 1) or straight
+                    into the force (d = 0); the inbox is emptied
+
+* :func:`ar1_gain`  channel:    the AR(1) fading step and the gains of a TTI (fading.py)
+
+Differences from v1 that do not change a number: interference is summed transmitter by
+transmitter in index order (v1: a BLAS product, whose order is its own); a buffer that does
+not transmit is not touched (v1 re-derived its head bits, rounding included, every slot);
+the histogram bin of |v| is a table lookup plus edge comparisons instead of a log10
+(:func:`histogram_edges`: the same bins). tests/test_engine_v2.py checks every scheme against
+v1.
+
+State lives in a few packed arrays (fewer arguments: a numba call costs ~0.1 us per array
+argument), indexed by the row constants below; :class:`cosim.engine.BatchState` owns them
+and gives the rest of the code named views. Helpers that take arrays are written out inside
+the kernels: a compiled call with array arguments pays reference counting on every call,
+which per link or per plant cost more than the arithmetic.
+"""
+
+from __future__ import annotations
+
+from cosim.kernels.buffers import enqueue
+from cosim.kernels.controller import actuate, decide
+from cosim.kernels.fading import ar1_gain
+from cosim.kernels.histogram import hist_bins, histogram_edges, histogram_table
+from cosim.kernels.layout import *  # noqa: F403 - the row constants, by name
+from cosim.kernels.layout import pack_model
+from cosim.kernels.medium import subslot
+from cosim.kernels.plant import advance, cost
+
+__all__ = ["actuate", "advance", "ar1_gain", "cost", "decide", "enqueue", "hist_bins",
+           "histogram_edges", "histogram_table", "pack_model", "subslot"]

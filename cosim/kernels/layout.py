@@ -1,0 +1,43 @@
+"""The packed state the kernels work on: row and column constants of the per-plant float
+and int arrays, the per-episode meters, and the packed model and radio vectors.
+
+State lives in a few packed arrays (fewer arguments: a numba call costs ~0.1 us per array
+argument); :class:`cosim.engine.BatchState` owns them and gives the rest of the code named
+views.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# rows of the per-plant float array pf[row, e, n]
+X0, U, ETA, ETAV, XV0, COST, GOT_X0, HEAD_BITS, SINR = 0, 4, 5, 6, 7, 11, 12, 16, 17
+PF_ROWS = 18
+# rows of the per-plant int array pi[row, e, n]
+HEAD, COUNT, DROPPED, GENERATED, DELIVERED, GOT, GOT_TIME, PHASE, TX = range(9)
+PI_ROWS = 9
+# columns of the per-episode meters ef[e, col] (float) and ei[e, col] (int)
+SINR_DB_SUM, AGE_SUM = 0, 1
+EXCEED_X, EXCEED_THETA, TX_COUNT, UPDATES = 0, 1, 2, 3
+# the packed model vector
+M_A, M_B, M_Q, M_R, M_K, M_BOUND, M_FORCE, M_WRAP, M_XTHR, M_THTHR = (
+    0, 16, 20, 36, 37, 41, 45, 46, 47, 48)
+MODEL_LEN = 49
+# the packed radio vector
+R_NOISE, R_BW, R_DUR, R_BITS = range(4)
+
+
+def pack_model(model, x_threshold: float, theta_threshold: float) -> np.ndarray:
+    """The plant model and the failure thresholds as one float vector (kernel argument)."""
+    v = np.zeros(MODEL_LEN)
+    v[M_A:M_A + 16] = np.asarray(model.A, float).ravel()
+    v[M_B:M_B + 4] = model.B
+    v[M_Q:M_Q + 16] = np.asarray(model.Q, float).ravel()
+    v[M_R] = model.R
+    v[M_K:M_K + 4] = model.K
+    v[M_BOUND:M_BOUND + 4] = model.state_bound
+    v[M_FORCE] = model.force_bound
+    v[M_WRAP] = 1.0 if model.wrap_angle else 0.0
+    v[M_XTHR] = x_threshold
+    v[M_THTHR] = theta_threshold
+    return v
