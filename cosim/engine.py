@@ -314,14 +314,14 @@ class BatchSimulation:
         )
 
 
-def _run_batch(args: tuple[Scenario, SchemeSpec, int, list[int], bool]) -> BatchResult:
+def _run_batch(args: tuple[type, Scenario, SchemeSpec, int, list[int], bool]) -> BatchResult:
     """One batch in a worker process; its progress goes to the parent (episodes done)."""
     from cosim.workers import report_progress
 
-    scenario, spec, seed, episodes, trace = args
+    batch_class, scenario, spec, seed, episodes, trace = args
     scheme = make_scheme(spec.name, spec.kind, spec.params)
-    return BatchSimulation(scenario, scheme, seed, episodes, trace,
-                           _scaled(report_progress, len(episodes))).run()
+    return batch_class(scenario, scheme, seed, episodes, trace,
+                       _scaled(report_progress, len(episodes))).run()
 
 
 DEFAULT_BATCH = 100
@@ -335,7 +335,8 @@ def _scaled(progress: Callable[[float], None], k: int) -> Callable[[float], None
 def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None = None,
              seed: int | None = None, trace: bool = False, first_episode: int = 0,
              batch_size: int = DEFAULT_BATCH, jobs: int = 1,
-             progress: Callable[[float], None] | None = None) -> SimulationResult:
+             progress: Callable[[float], None] | None = None,
+             batch_class: type | None = None) -> SimulationResult:
     """Simulate ``episodes`` episodes of one scheme of ``scenario``.
 
     Episode i (for i = first_episode, ...) is a function of (scenario, seed, i) only:
@@ -343,7 +344,10 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None 
     ``jobs``. ``progress`` receives finished fractions of an episode as they complete.
     Returns a :class:`~cosim.results.SimulationResult` with ``mean_lqr[episode, plant]``
     and, when ``trace`` is true, per-step arrays of shape [episode, step, plant].
+    ``batch_class`` runs the batches (default :class:`BatchSimulation`; the previous engine
+    passes its own, :mod:`cosim.engine_v1`).
     """
+    batch_class = BatchSimulation if batch_class is None else batch_class
     spec = scenario.scheme(scheme) if isinstance(scheme, str) else scheme
     episodes = scenario.episodes if episodes is None else episodes
     seed = scenario.seed if seed is None else seed
@@ -357,11 +361,11 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None 
         scheme_obj = make_scheme(spec.name, spec.kind, spec.params)
         for batch in batches:
             per_ep = None if progress is None else _scaled(progress, len(batch))
-            parts.append(BatchSimulation(scenario, scheme_obj, seed, batch, trace, per_ep).run())
+            parts.append(batch_class(scenario, scheme_obj, seed, batch, trace, per_ep).run())
     else:  # worker processes that die with us and stop at once on Ctrl-C / SIGTERM
         from cosim.workers import run_parallel
 
-        parts = run_parallel(_run_batch, [(scenario, spec, seed, b, trace) for b in batches],
-                             jobs, on_progress=progress)
+        tasks = [(batch_class, scenario, spec, seed, b, trace) for b in batches]
+        parts = run_parallel(_run_batch, tasks, jobs, on_progress=progress)
     return merge(spec.name, spec.kind, parts, scenario, perf_counter() - start)
 

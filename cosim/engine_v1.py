@@ -36,8 +36,8 @@ loop over plants or episodes. Episodes are independent given their random stream
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from time import perf_counter
+from typing import Any
 
 import numpy as np
 import simpy
@@ -51,10 +51,10 @@ from cosim.medium import RadioMedium
 from cosim.metrics import Meter
 from cosim.plant import PlantModel, build_plant, lqr_cost, step
 from cosim.radio import dbm_to_mw, noise_power_mw
-from cosim.results import BatchResult, SimulationResult, Trace, merge
+from cosim.results import BatchResult, SimulationResult, Trace
 from cosim.rng import Stream
 from cosim.scenario import TTI_MS, Scenario, SchemeSpec
-from cosim.schemes import Scheme, SlotView, make_scheme
+from cosim.schemes import Scheme, SlotView
 
 ADVANCE, ACTUATE, SENSE, COST_EARLY, TTI, DECIDE, COST_LATE = range(7)
 
@@ -211,51 +211,9 @@ class BatchSimulation:
         )
 
 
-def _run_batch(args: tuple[Scenario, SchemeSpec, int, list[int], bool]) -> BatchResult:
-    scenario, spec, seed, episodes, trace = args
-    scheme = make_scheme(spec.name, spec.kind, spec.params)
-    return BatchSimulation(scenario, scheme, seed, episodes, trace).run()
+def simulate(scenario: Scenario, scheme: str | SchemeSpec, **kwargs: Any) -> SimulationResult:
+    """:func:`cosim.engine.simulate` (same arguments, same batching and worker processes)
+    with this engine's :class:`BatchSimulation`."""
+    from cosim.engine import simulate as simulate_v2
 
-
-DEFAULT_BATCH = 100
-
-
-def _scaled(progress: Callable[[float], None], k: int) -> Callable[[float], None]:
-    """A batch reports fractions of its horizon; the caller counts episodes."""
-    return lambda f: progress(f * k)
-
-
-def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None = None,
-             seed: int | None = None, trace: bool = False, first_episode: int = 0,
-             batch_size: int = DEFAULT_BATCH, jobs: int = 1,
-             progress: Callable[[float], None] | None = None) -> SimulationResult:
-    """Simulate ``episodes`` episodes of one scheme of ``scenario``.
-
-    Episode i (for i = first_episode, ...) is a function of (scenario, seed, i) only:
-    the result is the same for any ``batch_size`` and any number of worker processes
-    ``jobs``. ``progress`` receives finished fractions of an episode as they complete.
-    Returns a :class:`~cosim.results.SimulationResult` with ``mean_lqr[episode, plant]``
-    and, when ``trace`` is true, per-step arrays of shape [episode, step, plant].
-    """
-    spec = scenario.scheme(scheme) if isinstance(scheme, str) else scheme
-    episodes = scenario.episodes if episodes is None else episodes
-    seed = scenario.seed if seed is None else seed
-    if episodes < 1 or batch_size < 1 or jobs < 1:
-        raise ValueError("episodes, batch_size and jobs must be >= 1")
-    idx = list(range(first_episode, first_episode + episodes))
-    batches = [idx[i:i + batch_size] for i in range(0, len(idx), batch_size)]
-    start = perf_counter()
-    parts: list[BatchResult] = []
-    if jobs == 1:
-        scheme_obj = make_scheme(spec.name, spec.kind, spec.params)
-        for batch in batches:
-            per_ep = None if progress is None else _scaled(progress, len(batch))
-            parts.append(BatchSimulation(scenario, scheme_obj, seed, batch, trace, per_ep).run())
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            for part in pool.map(_run_batch, [(scenario, spec, seed, b, trace) for b in batches]):
-                parts.append(part)
-                if progress is not None:
-                    progress(float(len(part.episodes)))
-    return merge(spec.name, spec.kind, parts, scenario, perf_counter() - start)
-
+    return simulate_v2(scenario, scheme, batch_class=BatchSimulation, **kwargs)
