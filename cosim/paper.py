@@ -1,13 +1,12 @@
-"""The paper's published numbers (``cosim/data/paper-results.json``, a copy of
-shared/reference/paper-results.json): Table II, the training specification, Fig. 2."""
+"""The paper's Table II beside ours: which of a scenario's schemes are comparable with the
+paper's published p99 (the numbers themselves: :func:`cosim.data.paper_results`)."""
 
 from __future__ import annotations
 
-import json
-from functools import cache
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+from cosim.data import paper_results
 
 if TYPE_CHECKING:  # pragma: no cover
     from cosim.scenario import Scenario
@@ -15,12 +14,6 @@ if TYPE_CHECKING:  # pragma: no cover
 # our scheme names -> the paper's Table II row names
 TABLE2_ROWS = {"no_interference": "no_interference", "cica": "cica", "fixed": "fixed_power",
                "rr5": "round_robin_I5", "rr10": "round_robin_I10", "mpr": "max_product_rate"}
-
-
-@cache
-def paper_results() -> dict[str, Any]:
-    """The whole file, parsed once per process (treat it as read-only)."""
-    return json.loads(resources.files("cosim.data").joinpath("paper-results.json").read_text())
 
 
 def paper_p99(subnetworks: int) -> dict[str, float]:

@@ -18,17 +18,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
-
+from cosim import yamlfile
 from cosim.schema import Bound, FieldError, check, coerce
+from cosim.yamlfile import InputError
 
 
-class ScenarioError(ValueError):
-    """A scenario file (or an override) is malformed or inconsistent."""
-
-    def __init__(self, source: str, key: str, message: str) -> None:
-        self.source, self.key, self.message = source, key, message
-        super().__init__(f"{source}: {key}: {message}")
+class ScenarioError(InputError):
+    """A scenario file (or an override) is malformed or inconsistent: ``source``, ``key``
+    and ``message`` (:class:`~cosim.yamlfile.InputError`)."""
 
 
 # the typed loader shared with the schemes' parameters (cosim/schema.py)
@@ -331,9 +328,9 @@ def parse_override(text: str) -> tuple[str, Any]:
     if not key or any(not part for part in key.split(".")):
         raise _KeyError(text, "an override must look like section.key=value")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ""
-    except yaml.YAMLError as exc:
-        raise _KeyError(key, f"cannot read value {raw!r}: {exc.problem}") from None
+        value = yamlfile.parse_yaml(raw, "--set", "value") if raw.strip() else ""
+    except InputError as exc:
+        raise _KeyError(key, f"cannot read value {raw!r}: {exc.message}") from None
     return key, value
 
 
@@ -418,12 +415,6 @@ def _deepcopy(v: Any) -> Any:
     return v
 
 
-MAX_FILE_BYTES = 1_000_000
-"""A scenario file is a page of YAML; anything bigger than this is refused unread."""
-
-MAX_NODES = 100_000
-"""Values (after expanding YAML aliases) a scenario may hold: refuses 'billion laughs'."""
-
 LIMITS = {
     "episodes": 10_000_000,
     "horizon_steps": 100_000_000,
@@ -442,83 +433,11 @@ MAX_WORK = 1e13
 2.5e9): beyond it a run would take years, so it is refused."""
 
 
-class _Loader(yaml.SafeLoader):
-    """PyYAML's safe loader that refuses duplicate keys (naming their line) and counts the
-    values built, aliases included, so an alias bomb stops early."""
-
-    def __init__(self, stream: str) -> None:
-        super().__init__(stream)
-        self.nodes = 0
-
-    def compose_node(self, parent: Any, index: Any) -> Any:
-        self.nodes += 1
-        if self.nodes > MAX_NODES:
-            raise _KeyError("<file>", f"more than {MAX_NODES} values; not a scenario")
-        return super().compose_node(parent, index)
-
-    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
-        if isinstance(node, yaml.MappingNode):
-            seen: dict[Any, int] = {}
-            for key_node, _ in node.value:
-                key = self.construct_object(key_node, deep=True)
-                line = key_node.start_mark.line + 1
-                if isinstance(key, typing.Hashable) and key in seen:
-                    raise _KeyError(f"line {line}", f"duplicate key {key!r} (first on line "
-                                    f"{seen[key]}); give each key once")
-                if isinstance(key, typing.Hashable):
-                    seen[key] = line
-        return super().construct_mapping(node, deep=deep)
-
-
-def _count_values(v: Any, budget: list[int]) -> None:
-    """Count the values of ``v`` as if aliases were copied; stop past :data:`MAX_NODES`."""
-    budget[0] -= 1
-    if budget[0] < 0:
-        raise _KeyError("<file>", f"more than {MAX_NODES} values once its aliases are "
-                        "expanded; not a scenario")
-    if isinstance(v, Mapping):
-        for x in v.values():
-            _count_values(x, budget)
-    elif isinstance(v, list):
-        for x in v:
-            _count_values(x, budget)
-
-
 def read_yaml(path: str | Path) -> Any:
-    """The YAML document of a scenario file, read defensively: at most
-    :data:`MAX_FILE_BYTES`, UTF-8, no duplicate keys, at most :data:`MAX_NODES` values.
-    Raises :class:`ScenarioError` naming the file (and line) otherwise."""
-    source = str(path)
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise ScenarioError(source, "<file>", f"cannot read: {exc.strerror}") from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise ScenarioError(source, "<file>", f"larger than {MAX_FILE_BYTES // 1000} kB; "
-                            "not a scenario")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = raw[:exc.start].count(b"\n") + 1
-        raise ScenarioError(source, f"line {line}", f"not UTF-8 text (byte "
-                            f"0x{raw[exc.start]:02x})") from None
-    loader = _Loader(text)
-    try:
-        data = loader.get_single_data()
-        _count_values(data, [MAX_NODES])
-    except _KeyError as exc:
-        raise ScenarioError(source, exc.key, exc.message) from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark else "<file>"
-        raise ScenarioError(source, where, f"not valid YAML: "
-                            f"{getattr(exc, 'problem', exc)}") from None
-    except RecursionError:
-        raise ScenarioError(source, "<file>", "nested too deeply; not a scenario") from None
-    finally:
-        loader.dispose()
-    return data
+    """The YAML document of a scenario file, read by cosim's one YAML reader
+    (:func:`cosim.yamlfile.read_yaml`: size, UTF-8, duplicate keys, alias bombs); refusals are
+    :class:`ScenarioError` naming the file and line."""
+    return yamlfile.read_yaml(path, "scenario", ScenarioError)
 
 
 def missing_defaults(data: Any) -> list[str]:

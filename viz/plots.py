@@ -28,7 +28,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cosim.paper import paper_p99, paper_results  # noqa: E402
+from cosim.data import paper_results  # noqa: E402
+from cosim.paper import paper_p99  # noqa: E402
 from cosim.scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
 from cosim.schemes.cica import Cica, cica_power_dbm  # noqa: E402
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from cosim.medium import RadioMedium
 from cosim.schema import check, coerce
+from cosim.schemes.policy import Policy
 
 
 @dataclass
@@ -50,10 +51,12 @@ class Allocation:
 
 class Scheme(ABC):
     """Base of all schemes. Subclasses set ``kind`` and declare their parameters in
-    ``PARAMS`` as ``name: (type, default, check, explanation)``."""
+    ``PARAMS`` as ``name: (type, default, check, explanation)``; a scheme with tunable
+    parameters names their typed policy in ``POLICY`` (:mod:`cosim.schemes.policy`)."""
 
     kind: ClassVar[str]
     PARAMS: ClassVar[Mapping[str, tuple[type, Any, Any, str]]] = {}
+    POLICY: ClassVar[type[Policy] | None] = None
     subslots: int = 1
 
     def __init__(self, name: str, params: Mapping[str, Any]) -> None:

@@ -10,12 +10,52 @@ newest state it has received (``cost_source: controller``).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 from scipy.special import log_expit
 
+from cosim.data import paper_results
 from cosim.schemes.base import Allocation, Scheme, SlotView
+from cosim.schemes.policy import Param, Policy, register
+
+_PAPER = paper_results()  # the paper's search ranges K, Lambda and learned k*, eta0*
+
+
+def _paper_range(name: str) -> tuple[float, float]:
+    lo, hi = _PAPER["training"][f"{name}_range"]
+    return float(lo), float(hi)
+
+
+@register
+@dataclass(frozen=True)
+class CicaPolicy(Policy):
+    """CICA's two parameters (eq. (10)): the slope ``k`` (per unit of LQR cost) and the
+    midpoint ``eta0`` (the cost at which p = Pmax / 2). Search space: the paper's
+    K = (0, 1) and Lambda = (0, 200) (Sec. IV-A3); learned policy k* = 0.12, eta0* = 56."""
+
+    k: float
+    eta0: float
+
+    kind = "cica"
+    PARAMS = (
+        Param("k", _paper_range("k"), lambda v: v > 0, "must be > 0",
+              "slope of the logistic, per unit of LQR cost", open_low=True),
+        Param("eta0", _paper_range("eta0"), lambda v: v >= 0,
+              "must be >= 0", "midpoint: the LQR cost at which p = Pmax / 2"),
+    )
+    PAPER = {"k": float(_PAPER["trained_cica"]["k"]),
+             "eta0": float(_PAPER["trained_cica"]["eta0"])}
+
+    def power_mw(self, eta: np.ndarray, p_max_mw: float,
+                 out: np.ndarray | None = None) -> np.ndarray:
+        """The transmit power (mW) of LQR costs ``eta`` (:func:`cica_power`)."""
+        return cica_power(eta, self.k, self.eta0, p_max_mw, out)
+
+    def power_dbm(self, eta: np.ndarray, p_max_dbm: float) -> np.ndarray:
+        """The same curve in dBm (:func:`cica_power_dbm`)."""
+        return cica_power_dbm(eta, self.k, self.eta0, p_max_dbm)
 
 
 def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float,
@@ -44,19 +84,27 @@ def cica_power_dbm(eta: np.ndarray, k: float, eta0: float, p_max_dbm: float) -> 
 
 
 class Cica(Scheme):
+    """Every sensor transmits at the CICA power of its plant's cost (default: the paper's
+    policy); ``cost_source: controller`` uses the cost of the controller's newest state."""
+
     kind = "cica"
+    POLICY = CicaPolicy
     PARAMS = {
-        "k": (float, 0.12, lambda v: v > 0, "must be > 0"),
-        "eta0": (float, 56.0, lambda v: v >= 0, "must be >= 0"),
+        **{p.name: (float, CicaPolicy.PAPER[p.name], p.valid, p.why) for p in CicaPolicy.PARAMS},
         "cost_source": (str, "plant", lambda v: v in ("plant", "controller"),
                         "must be plant or controller"),
     }
 
     _out: np.ndarray | None = None
 
+    def __init__(self, name: str, params) -> None:
+        super().__init__(name, params)
+        self.policy = CicaPolicy.of(self.params)
+        self.use_plant_cost = self.params["cost_source"] == "plant"
+
     def allocate(self, view: SlotView) -> Allocation:
-        eta = view.eta_plant if self.params["cost_source"] == "plant" else view.eta_controller
+        eta = view.eta_plant if self.use_plant_cost else view.eta_controller
         if self._out is None or self._out.shape != eta.shape:
             self._out = np.empty(eta.shape)  # reused every TTI: the engine reads it at once
-        p = cica_power(eta, self.params["k"], self.params["eta0"], view.p_max_mw, self._out)
+        p = self.policy.power_mw(eta, view.p_max_mw, self._out)
         return Allocation(p, view.nonempty)

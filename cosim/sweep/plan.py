@@ -20,9 +20,7 @@ import json
 from dataclasses import dataclass
 from typing import Any
 
-import yaml
-
-from cosim.scenario import Scenario, ScenarioError, scenario_from_dict
+from cosim.scenario import Scenario, ScenarioError, read_yaml, scenario_from_dict
 from cosim.sweep.spec import Block, Override, Policy, SweepSpec
 
 SCHEMA_VERSION = 1
@@ -120,14 +118,11 @@ class _Files:
         spec = self.spec
         path = spec.scenario_path(given)
         if given not in self.data:
-            try:
-                self.data[given] = yaml.safe_load(path.read_text())
-            except OSError as exc:
+            try:  # the scenario reader's limits and messages
+                self.data[given] = read_yaml(path)
+            except ScenarioError as exc:
                 raise ScenarioError(spec.path, "scenario",
-                                    f"{given}: cannot read: {exc.strerror}") from None
-            except yaml.YAMLError as exc:
-                raise ScenarioError(spec.path, "scenario",
-                                    f"{given}: not valid YAML: {exc}") from None
+                                    f"{given}: {exc.key}: {exc.message}") from None
         texts = [o.text() for o in overrides] + list(spec.extra)
         all_over = overrides + [Override(t.split("=", 1)[0].strip(), None, "--set " + t)
                                 for t in spec.extra]

@@ -37,9 +37,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from cosim.scenario import ScenarioError
+from cosim.yamlfile import read_yaml
 
 DEFAULT_TASK_EPISODES = 25
 """Episodes per task unless the spec says ``task_episodes``: small enough that one big cell
@@ -459,16 +458,5 @@ def _resolve(data: Mapping[str, Any], name: str, task_eps: int,
 
 def load_spec(path: str | Path, extra: Sequence[str] = (), smoke: bool = False) -> SweepSpec:
     """Read and validate a sweep spec file (see the module docstring for the format)."""
-    source = str(path)
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise ScenarioError(source, "<file>", f"cannot read: {exc.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark else "<file>"
-        raise ScenarioError(source, where, f"not valid YAML: "
-                            f"{getattr(exc, 'problem', exc)}") from None
-    return spec_from_dict(data, source, extra, smoke)
+    data = read_yaml(path, "sweep spec", ScenarioError)  # cosim's one YAML reader
+    return spec_from_dict(data, str(path), extra, smoke)

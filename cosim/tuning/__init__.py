@@ -24,7 +24,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from cosim.paper import paper_results
+from cosim.data import paper_results
 from cosim.scenario import Scenario
 
 _LAZY = {

@@ -21,8 +21,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from cosim.scenario import Scenario, load_scenario
 from cosim.tuning.validation import (
     FIXED,
@@ -32,6 +30,7 @@ from cosim.tuning.validation import (
     make_candidates,
     simulate_candidate,
 )
+from cosim.yamlfile import InputError, read_yaml
 
 
 class CompareError(ValueError):
@@ -71,12 +70,12 @@ class StudyChoice:
 def load_choice(folder: str | Path) -> StudyChoice:
     """``folder/chosen.yaml``; :class:`CompareError` if it is missing or not a mapping."""
     path = Path(folder) / "chosen.yaml"
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise CompareError(f"{folder}: no chosen.yaml (run cosim tune --out {folder})") from None
-    except yaml.YAMLError as exc:
-        raise CompareError(f"{path}: not YAML: {str(exc).splitlines()[0]}") from None
+    if not path.is_file():
+        raise CompareError(f"{folder}: no chosen.yaml (run cosim tune --out {folder})")
+    try:  # cosim's one YAML reader
+        data = read_yaml(path, "chosen.yaml")
+    except InputError as exc:
+        raise CompareError(str(exc)) from None
     if not isinstance(data, dict) or "k" not in data:
         raise CompareError(f"{path}: not a cosim tune chosen.yaml")
     return StudyChoice(Path(folder), data)

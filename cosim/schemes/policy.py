@@ -1,0 +1,160 @@
+"""A scheme's tunable parameters as a small typed object with its declared search space.
+
+A *policy* is the part of a scheme that a study learns: for CICA the slope k and the
+midpoint eta0 of its logistic curve (:class:`~cosim.schemes.cica.CicaPolicy`). Tuning
+(:mod:`cosim.tuning`), validation, sweeps and plots pass policies, never loose dicts: a
+policy knows its parameters (:attr:`Policy.PARAMS`, each with its search interval and its
+validity rule), the paper's learned values (:meth:`Policy.paper`), how to be suggested by an
+Optuna trial (:meth:`Policy.suggest`) and how to become a scheme's parameters
+(:meth:`Policy.apply`). A new policy (e.g. a four-parameter sub-band policy) is a frozen
+dataclass with one float field per :class:`Param`, registered in :data:`POLICIES` under its
+scheme kind; everything that tunes or reports policies works on it unchanged.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar, Protocol, TypeVar
+
+P = TypeVar("P", bound="Policy")
+
+
+class _Trial(Protocol):  # the part of optuna.Trial a policy uses
+    def suggest_float(self, name: str, low: float, high: float) -> float: ...
+
+
+class _Spec(Protocol):  # the part of cosim.scenario.SchemeSpec a policy uses
+    name: str
+    kind: str
+    params: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Param:
+    """One tunable parameter: its ``name`` (the field and the scheme parameter), its search
+    interval ``space`` = (low, high), open at ``low`` when ``open_low`` (a draw of exactly
+    ``low`` is moved to the next double, e.g. k = 0 is no CICA curve), the rule ``valid`` a
+    value must meet (with ``why`` saying it), and what it means (``doc``)."""
+
+    name: str
+    space: tuple[float, float]
+    valid: Callable[[float], bool]
+    why: str
+    doc: str
+    open_low: bool = False
+
+    def usable(self, v: float) -> float:
+        """``v`` as a policy may use it: the next double above ``low`` when the interval is
+        open there and ``v`` is ``low``."""
+        v = float(v)
+        lo = self.space[0]
+        return math.nextafter(lo, math.inf) if self.open_low and v <= lo else v
+
+
+class Policy:
+    """Base of the typed policies. A subclass is a frozen dataclass whose float fields are
+    its :attr:`PARAMS`, in order, and sets :attr:`kind` (the scheme kind it parameterises)
+    and :attr:`PAPER` (the paper's learned values, or ``None`` if the paper has none)."""
+
+    kind: ClassVar[str]
+    PARAMS: ClassVar[tuple[Param, ...]] = ()
+    PAPER: ClassVar[Mapping[str, float] | None] = None
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """The parameter names, in order."""
+        return tuple(p.name for p in cls.PARAMS)
+
+    @classmethod
+    def space(cls) -> dict[str, tuple[float, float]]:
+        """The declared search space: name -> (low, high)."""
+        return {p.name: p.space for p in cls.PARAMS}
+
+    @classmethod
+    def paper(cls: type[P]) -> P:
+        """The paper's learned policy (from ``cosim/data/paper-results.json``)."""
+        if cls.PAPER is None:
+            raise ValueError(f"the paper has no learned {cls.kind} policy")
+        return cls.of(cls.PAPER)
+
+    @classmethod
+    def of(cls: type[P], values: Mapping[str, Any]) -> P:
+        """The policy whose parameters are ``values[name]`` (extra keys, e.g. a scheme's
+        other parameters, are ignored); :class:`ValueError` naming a missing or invalid one."""
+        out = {}
+        for p in cls.PARAMS:
+            if p.name not in values:
+                raise ValueError(f"{cls.kind} policy: {p.name} is missing")
+            v = float(values[p.name])
+            if not p.valid(v):
+                raise ValueError(f"{cls.kind} policy: {p.name} = {v:g} {p.why}")
+            out[p.name] = v
+        return cls(**out)
+
+    @classmethod
+    def of_spec(cls: type[P], spec: _Spec) -> P:
+        """The policy of a scenario's scheme (its parameters)."""
+        if spec.kind != cls.kind:
+            raise ValueError(f"scheme {spec.name!r} is a {spec.kind} scheme, not {cls.kind}")
+        return cls.of(spec.params)
+
+    @classmethod
+    def usable(cls: type[P], values: Mapping[str, Any]) -> P:
+        """The policy of raw search values (an Optuna trial's ``params``), each moved off an
+        open end of its interval (:meth:`Param.usable`)."""
+        return cls.of({p.name: p.usable(values[p.name]) for p in cls.PARAMS})
+
+    @classmethod
+    def suggest(cls: type[P], trial: _Trial,
+                ranges: Mapping[str, tuple[float, float]] | None = None) -> P:
+        """The policy an Optuna trial draws: each parameter uniformly from ``ranges[name]``
+        (default: the declared space), in the order of :attr:`PARAMS`."""
+        ranges = cls.space() if ranges is None else ranges
+        raw = {p.name: trial.suggest_float(p.name, *ranges[p.name]) for p in cls.PARAMS}
+        return cls.usable(raw)
+
+    def values(self) -> dict[str, float]:
+        """name -> value, in the order of :attr:`PARAMS` (for tables, YAML and storage)."""
+        return {name: float(getattr(self, name)) for name in self.names()}
+
+    def apply(self, spec: _Spec) -> Any:
+        """A copy of the scheme ``spec`` with this policy's parameters (the others kept)."""
+        if spec.kind != self.kind:
+            raise ValueError(f"scheme {spec.name!r} is a {spec.kind} scheme, not {self.kind}")
+        return dataclasses.replace(spec, params={**spec.params, **self.values()})
+
+    def label(self, digits: int = 4) -> str:
+        """``k=0.12, eta0=56`` (``digits`` significant digits)."""
+        return ", ".join(f"{n}={v:.{digits}g}" for n, v in self.values().items())
+
+
+POLICIES: dict[str, type[Policy]] = {}
+"""Scheme kind -> its policy type (filled by :func:`register`)."""
+
+
+def register(cls: type[P]) -> type[P]:
+    """Class decorator: make ``cls`` the policy of its scheme kind."""
+    POLICIES[cls.kind] = cls
+    return cls
+
+
+def policy_type(kind: str) -> type[Policy]:
+    """The policy type of a scheme kind; :class:`ValueError` if that kind has none."""
+    try:
+        return POLICIES[kind]
+    except KeyError:
+        raise ValueError(f"{kind} schemes have no tunable policy (tunable: "
+                         f"{', '.join(sorted(POLICIES)) or 'none'})") from None
+
+
+def range_flags(kinds: Iterable[str] | None = None) -> dict[str, tuple[float, float]]:
+    """Every tunable parameter name -> its declared space, over the policies of ``kinds``
+    (default: all): the ``--<name>-range`` options of ``cosim tune``."""
+    out: dict[str, tuple[float, float]] = {}
+    for kind in POLICIES if kinds is None else kinds:
+        for p in POLICIES[kind].PARAMS:
+            out.setdefault(p.name, p.space)
+    return out

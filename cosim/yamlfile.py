@@ -1,0 +1,130 @@
+"""The one YAML reader of cosim: scenarios, sweep specs, chosen.yaml, ``--set`` values.
+
+Every YAML document cosim reads from a file goes through :func:`read_yaml` (values given on
+the command line through :func:`parse_yaml`), read defensively, with the same limits and the
+same one-line errors everywhere:
+
+- at most :data:`MAX_FILE_BYTES` bytes, read before parsing (a larger file is refused unread);
+- UTF-8 text (the line of the first bad byte is named);
+- no duplicate keys in a mapping (both lines are named: PyYAML alone keeps the last silently);
+- at most :data:`MAX_NODES` values, counted with aliases expanded ("billion laughs");
+- YAML's safe schema only (no Python objects), nesting bounded by the recursion limit.
+
+A refusal is an :class:`InputError` (or the subclass the caller asks for, e.g.
+:class:`~cosim.scenario.ScenarioError`) naming the file, the place (a line or a key) and what
+is wrong, so a command prints one line and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import typing
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+MAX_FILE_BYTES = 1_000_000
+"""A cosim YAML file is a page or two; anything bigger than this is refused unread."""
+
+MAX_NODES = 100_000
+"""Values (after expanding YAML aliases) one document may hold: refuses alias bombs."""
+
+
+class InputError(ValueError):
+    """Input that cosim refuses: ``source`` (a file, or ``--set``), ``key`` (a dotted key, a
+    line or ``<file>``) and ``message`` (what is wrong), printed as one line."""
+
+    def __init__(self, source: str, key: str, message: str) -> None:
+        self.source, self.key, self.message = source, key, message
+        super().__init__(f"{source}: {key}: {message}")
+
+
+class _Refused(Exception):
+    def __init__(self, key: str, message: str) -> None:
+        self.key, self.message = key, message
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader that refuses duplicate keys (naming their lines) and counts the
+    nodes it composes, so an alias bomb stops early."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self.nodes = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self.nodes += 1
+        if self.nodes > MAX_NODES:
+            raise _Refused("<file>", f"more than {MAX_NODES} values")
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[Any, int] = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                line = key_node.start_mark.line + 1
+                if isinstance(key, typing.Hashable) and key in seen:
+                    raise _Refused(f"line {line}", f"duplicate key {key!r} (first on line "
+                                   f"{seen[key]}); give each key once")
+                if isinstance(key, typing.Hashable):
+                    seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+def _count_values(v: Any, budget: list[int]) -> None:
+    """Count the values of ``v`` as if aliases were copied; stop past :data:`MAX_NODES`."""
+    budget[0] -= 1
+    if budget[0] < 0:
+        raise _Refused("<file>", f"more than {MAX_NODES} values once its aliases are expanded")
+    if isinstance(v, Mapping):
+        for x in v.values():
+            _count_values(x, budget)
+    elif isinstance(v, list):
+        for x in v:
+            _count_values(x, budget)
+
+
+def parse_yaml(text: str, source: str, what: str = "document",
+               error: type[InputError] = InputError) -> Any:
+    """The YAML document in ``text`` (already decoded), with the limits of :func:`read_yaml`
+    but the file size; ``what`` names the kind of document in messages ("not a scenario")."""
+    loader = _Loader(text)
+    try:
+        data = loader.get_single_data()
+        _count_values(data, [MAX_NODES])
+    except _Refused as exc:
+        whole = exc.key == "<file>"  # a limit of the whole document, not of one line
+        raise error(source, exc.key, f"{exc.message}; not a {what}" if whole
+                    else exc.message) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else "<file>"
+        raise error(source, where, f"not valid YAML: {getattr(exc, 'problem', exc)}") from None
+    except RecursionError:
+        raise error(source, "<file>", f"nested too deeply; not a {what}") from None
+    finally:
+        loader.dispose()
+    return data
+
+
+def read_yaml(path: str | Path, what: str = "document",
+              error: type[InputError] = InputError) -> Any:
+    """The YAML document of the file at ``path``, read defensively (the limits above).
+    Raises ``error`` (an :class:`InputError` subclass) naming the file and the line."""
+    source = str(path)
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise error(source, "<file>", f"cannot read: {exc.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise error(source, "<file>", f"larger than {MAX_FILE_BYTES // 1000} kB; not a {what}")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise error(source, f"line {line}", f"not UTF-8 text (byte "
+                    f"0x{raw[exc.start]:02x})") from None
+    return parse_yaml(text, source, what, error)
