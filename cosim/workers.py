@@ -98,9 +98,12 @@ def available_cpus() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def effective_jobs(jobs: int, flag: str = "--jobs", warn: bool = True) -> int:
-    """``jobs`` capped at :func:`available_cpus`; says so in one line on stderr if capped."""
+def effective_jobs(jobs: int | None, flag: str = "--jobs", warn: bool = True) -> int:
+    """``jobs`` capped at :func:`available_cpus`; says so in one line on stderr if capped.
+    ``None`` (the commands' default) is every available CPU."""
     cpus = available_cpus()
+    if jobs is None:
+        return cpus
     if jobs > cpus:
         if warn:
             print(f"cosim: note: {flag} {jobs} capped at {cpus}, the CPUs available here",
