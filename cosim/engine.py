@@ -1,41 +1,49 @@
-"""The co-simulation engine (v2): interacting SimPy event streams whose events run compiled
-batch kernels (:mod:`cosim.kernels`).
+"""The co-simulation engine: interacting SimPy event streams whose events run compiled batch
+kernels (:mod:`cosim.kernels`) over a batch of E episodes x N subnetworks.
 
 What is simulated. Time is counted in ticks of 1/I ms (I = the scheme's sub-slots per TTI;
 the TTI is the 1 ms plant step, numerology mu = 0: a shorter TTI is expressed as sub-slots).
-A batch of E episodes of N subnetworks advances together; within one integer millisecond t
-the streams hand over to each other through SimPy events, in this order, for a loop delay of
-d = ``plant.control_delay_ms`` milliseconds:
+Six streams (SimPy processes) hand over to each other through recurring events
+(:class:`Signal`); within one integer millisecond t each does its work once:
 
-1. ``ADVANCE``  plant:      x(t) = A x(t-1) + B u(t-1) + w(t-1)            (eq. (1))
-                -> fires ``sampled``
-2. ``ACTUATE``  controller: (d >= 1, on ``sampled``) u(t) = -K x~ from the newest packet
-                completed in TTI t-d, else u(t) = u(t-1) (held; eq. (2)) -> ``actuated``
-3. ``SENSE``    sensors:    (on ``actuated``, d = 0: on ``sampled``) every T ms (per-plant
-                phase) enqueue x(t) + noise into the FIFO buffers -> ``sensed``
-4. ``COST``     plant:      (d >= 1, on ``sensed``) eta(t) = x'Qx + u'Ru, accumulated into
-                the mean cost, with the sample's metrics -> ``costed``
-5. ``TTI``      radio:      (on ``costed``, d = 0: on ``sensed``) for each sub-slot j at tick
-                t I + j (a Timeout): the channel state gives the gains of TTI t, the scheme
-                sets powers, the shared medium resolves the SINR, buffers drain rate x
-                duration -> ``slot`` per sub-slot, ``tti_done`` after the last
-6. ``DECIDE``   controller: (on ``tti_done``) takes the newest packet completed in TTI t (any
-                sub-slot); with d = 0 it sets u(t) = -K x~ at once (the paper's loop,
-                MODEL-NOTES 5), with d >= 1 the force is queued for t + d -> ``decided``
-7. ``COST``     plant:      (d = 0, on ``decided``) eta(t) = x'Qx + u'Ru with the force just
-                set -> ``costed``; then a Timeout to ms t + 1
+* plant      ADVANCE  x(t) = A x(t-1) + B u(t-1) + w(t-1)  (paper eq. (1)), fires ``sampled``;
+             later COST  eta(t) = x(t)'Q x(t) + u(t)'R u(t) and the sample's metrics,
+             fires ``costed``, then a Timeout to ms t + 1
+* actuator   ACTUATE  (loop delay d >= 1 only) u(t) = -K x~ (eq. (2)) from the newest packet
+             delivered in TTI t - d, else u(t) = u(t-1) (held), fires ``actuated``
+* sensors    SENSE    every T ms (per-plant phase) x(t) + measurement noise into the FIFO
+             buffers of L packets, fires ``sensed``
+* radio      TTI      for each sub-slot j (a Timeout of one tick): the channel state's gains
+             of TTI t, the scheme's powers, the shared medium's SINR (eq. (4)), the buffers
+             drain B log2(1 + SINR) x duration bits; fires ``slot`` per sub-slot and
+             ``tti_done`` after the last
+* decision   DECIDE   the newest packet delivered in TTI t (any sub-slot): with d = 0 it sets
+             u(t) = -K x~ at once (the paper's loop), with d >= 1 it waits d ms in the delay
+             queue; fires ``decided``
 
-A scheme sees the newest cost computed before its TTI: eta(t) for d >= 1, eta(t-1) for
-d = 0 (eta(-1) = x(0)'Q x(0)). A packet completed in any sub-slot of TTI t counts as
-delivered in TTI t: the plant is a 1 ms discrete-time model, so its force changes only at
-millisecond boundaries. In a round-robin sub-slot only its owner's buffer is touched.
+What each stream waits on is the only thing the loop delay d = ``plant.control_delay_ms``
+changes, and it is all in one table, :data:`TIMELINE`:
+
+    stream     waits on (d = 0)   waits on (d >= 1)
+    plant/cost decided            sensed
+    actuator   (not started)      sampled
+    sensors    sampled            actuated
+    radio      sensed             costed
+    decision   tti_done           tti_done
+
+so a millisecond runs ADVANCE, SENSE, TTI, DECIDE, COST with d = 0 (the force decided in
+TTI t acts over [t, t + 1) and eta(t) counts it), and ADVANCE, ACTUATE, SENSE, COST, TTI,
+DECIDE with d >= 1. A scheme sees the newest cost computed before its TTI: eta(t) for
+d >= 1, eta(t-1) for d = 0 (eta(-1) = x(0)'Q x(0)). A packet completed in any sub-slot of
+TTI t counts as delivered in TTI t: the plant is a 1 ms discrete-time model, so its force
+changes only at millisecond boundaries. In a round-robin sub-slot only its owner's buffer
+is touched. The timeline and its sources: docs/model.md#timeline.
 
 Each step above is one call of a compiled kernel over the [episode, subnetwork] batch (no
 Python loop over plants or episodes; the Python work per event is O(1)). Trace, progress
-and any other observer are separate processes that wait on the same events (``sampled``,
-``slot``, ``tti_done``, ``costed``...): the hot path has no ``if trace``. Episodes are independent
-given their random streams (:mod:`cosim.rng`), so results do not depend on batching or on
-the process count. The previous engine is :mod:`cosim.engine_v1` (same timeline, numpy).
+and any other observer are separate processes that wait on the same signals: the hot path
+has no ``if trace``. Episodes are independent given their random streams (:mod:`cosim.rng`),
+so results do not depend on batching or on the process count.
 """
 
 from __future__ import annotations
@@ -47,9 +55,10 @@ from time import perf_counter
 import numpy as np
 import simpy
 
-from cosim import kernels as K
+from cosim import kernels
 from cosim.episodes import NoiseSource, UniformBlocks, draw_setup
 from cosim.fading import ChannelState
+from cosim.kernels import layout
 from cosim.medium import RadioMedium
 from cosim.plant import PlantModel, build_plant, lqr_cost
 from cosim.radio import dbm_to_mw, noise_power_mw
@@ -58,12 +67,31 @@ from cosim.rng import Stream
 from cosim.scenario import TTI_MS, Scenario, SchemeSpec
 from cosim.schemes import Scheme, SlotView, make_scheme
 
+TIMELINE: dict[str, tuple[str | None, str]] = {
+    # stream:   (waits on with d = 0, waits on with d >= 1); None: not started
+    "cost": ("decided", "sensed"),
+    "actuator": (None, "sampled"),
+    "sensors": ("sampled", "actuated"),
+    "radio": ("sensed", "costed"),
+    "decision": ("tti_done", "tti_done"),
+}
+"""The loop delay's wiring of the streams: what each waits on within a millisecond."""
+
+SIGNALS = ("sampled", "actuated", "sensed", "costed", "slot", "tti_done", "decided")
+"""The recurring events the streams fire (and observers may wait on)."""
+
+
+def wiring(delay: int) -> dict[str, str | None]:
+    """The :data:`TIMELINE` column of a loop delay of ``delay`` ms: stream -> signal."""
+    return {stream: waits[0 if delay == 0 else 1] for stream, waits in TIMELINE.items()}
+
 
 @lru_cache(maxsize=8)
 def _histogram_bins(lo: float, hi: float, bins: int) -> tuple[np.ndarray, np.ndarray]:
-    """Edges and cell table of the log10 histograms (:mod:`cosim.kernels`), made once."""
-    edges = K.histogram_edges(lo, hi, bins)
-    return edges, K.histogram_table(edges)
+    """Edges and cell table of the log10 histograms (:mod:`cosim.kernels.histogram`), made
+    once per process."""
+    edges = kernels.histogram_edges(lo, hi, bins)
+    return edges, kernels.histogram_table(edges)
 
 
 class Signal:
@@ -85,32 +113,48 @@ class Signal:
 
 
 class BatchState:
-    """The state of a batch in the packed arrays the kernels work on (:mod:`cosim.kernels`),
-    with named views: plant ``x[4, E, N]``, force ``u``, costs ``eta`` / ``eta_view``,
-    buffers (a ring of L packets per subnetwork), the controller's inbox and delay queue,
-    per-episode meters and the two histograms."""
+    """The state of a batch in the packed arrays the kernels work on
+    (:mod:`cosim.kernels.layout` names their rows), with named views:
+
+    - ``plant_f[row, e, n]`` (float): the plant state ``x`` (4 rows), the force ``u``, the
+      cost ``eta`` and the controller's ``eta_view`` of it, the controller's newest state
+      ``x_view``, the mean-cost sum, the inbox (newest delivered state), the head packet's
+      bits left, the last ``sinr``;
+    - ``plant_i[row, e, n]`` (int): buffer head and ``count``, dropped / generated /
+      delivered packets, the inbox flag and sampling time, the sensing phase, ``tx``;
+    - ``ring_x[e, n, L, 4]``, ``ring_t[e, n, L]``: each buffer's L packets (state, time);
+    - ``delay_x``, ``delay_i``: the decisions waiting d ms (loop delay d >= 1);
+    - ``meter_f[e, col]``, ``meter_i[e, col]``: per-episode meters (SINR dB sum, age sum;
+      exceedances, transmissions, updates); ``hist[2, bins + 2]``: |x| and |theta| counts.
+    """
 
     def __init__(self, e: int, n: int, capacity: int, delay: int, bins: int) -> None:
-        self.pf = np.zeros((K.PF_ROWS, e, n))
-        self.pi = np.zeros((K.PI_ROWS, e, n), dtype=np.int64)
+        self.plant_f = np.zeros((layout.PLANT_F_ROWS, e, n))
+        self.plant_i = np.zeros((layout.PLANT_I_ROWS, e, n), dtype=np.int64)
         self.nonempty = np.zeros((e, n), dtype=bool)
-        self.ring = np.zeros((e, n, capacity, 4))
+        self.ring_x = np.zeros((e, n, capacity, 4))
         self.ring_t = np.zeros((e, n, capacity), dtype=np.int64)
         slots = max(delay, 1)
-        self.q_x = np.zeros((slots, 4, e, n))
-        self.q_i = np.zeros((slots, 2, e, n), dtype=np.int64)
-        self.ef = np.zeros((e, 2))
-        self.ei = np.zeros((e, 4), dtype=np.int64)
+        self.delay_x = np.zeros((slots, 4, e, n))
+        self.delay_i = np.zeros((slots, 2, e, n), dtype=np.int64)
+        self.meter_f = np.zeros((e, 2))
+        self.meter_i = np.zeros((e, 4), dtype=np.int64)
         self.hist = np.zeros((2, bins + 2), dtype=np.int64)
-        pf, pi = self.pf, self.pi
-        self.x, self.u, self.eta, self.eta_view = pf[K.X0:K.X0 + 4], pf[K.U], pf[K.ETA], pf[K.ETAV]
-        self.x_view, self.sinr = pf[K.XV0:K.XV0 + 4], pf[K.SINR]
-        self.count, self.tx = pi[K.COUNT], pi[K.TX]
+        f, i = self.plant_f, self.plant_i
+        self.x, self.u = f[layout.X0:layout.X0 + 4], f[layout.U]
+        self.eta, self.eta_view = f[layout.ETA], f[layout.ETAV]
+        self.x_view, self.sinr = f[layout.XV0:layout.XV0 + 4], f[layout.SINR]
+        self.count, self.tx = i[layout.COUNT], i[layout.TX]
+
+    @property
+    def buffers(self) -> tuple[np.ndarray, ...]:
+        """The arrays a buffer kernel takes: (plant_f, plant_i, nonempty, ring_x, ring_t)."""
+        return self.plant_f, self.plant_i, self.nonempty, self.ring_x, self.ring_t
 
     def backlog_bits(self, packet_bits: float) -> np.ndarray:
         """Bits waiting in each buffer."""
-        return np.where(self.count > 0, self.pf[K.HEAD_BITS] + (self.count - 1) * packet_bits,
-                        0.0)
+        return np.where(self.count > 0,
+                        self.plant_f[layout.HEAD_BITS] + (self.count - 1) * packet_bits, 0.0)
 
 
 class BatchSimulation:
@@ -128,7 +172,7 @@ class BatchSimulation:
         self.shape = (e, n)
         self.model: PlantModel = build_plant(scenario.plant)
         met = scenario.metrics
-        self.model_vec = K.pack_model(self.model, met.x_threshold_m, met.theta_threshold_rad)
+        self.model_vec = layout.pack_model(self.model, met.x_threshold_m, met.theta_threshold_rad)
         self.edges, self.table = _histogram_bins(*met.histogram_range_log10, met.histogram_bins)
         radio = scenario.radio
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
@@ -144,50 +188,61 @@ class BatchSimulation:
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
                                    scenario.plant.process_noise_std, step_major=True)
         self.delay = scenario.plant.control_delay_ms
+        self.waits_on = wiring(self.delay)
         st = BatchState(e, n, scenario.traffic.buffer_packets, self.delay, met.histogram_bins)
         self.state = st
         st.x[:] = setup.x0
-        st.pi[K.PHASE] = setup.phase
-        st.pf[K.HEAD_BITS] = self.packet_bits
+        st.plant_i[layout.PHASE] = setup.phase
+        st.plant_f[layout.HEAD_BITS] = self.packet_bits
         st.eta[:] = lqr_cost(self.model, st.x, st.u)  # eta(-1): x(0), no force yet
         self.sensing_offsets = frozenset(int(v) for v in np.unique(setup.phase))
         self.trace = Trace.empty(e, self.J, n) if trace else None
         self._no_noise = (np.zeros((1, 1, 4, 1)), 0)  # (chunk, row) when a noise is off
 
-    # ---- the event streams -------------------------------------------------------------
+    # ---- the event streams (each waits on what TIMELINE says for this loop delay) -------
     def plant_process(self):
-        """The plant samples every 1 ms: ADVANCE to x(t), then, when the stream before it
-        has fired, the COST of ms t; then a Timeout to the next ms."""
-        st, pf, model, ticks = self.state, self.state.pf, self.model_vec, self.I
-        wait_for = self.sensed if self.delay >= 1 else self.decided
-        process, active_w = self.process, self.process.active
-        nw = self._no_noise
-        pfb, edges, table = pf.view(np.int64), self.edges, self.table
+        """The plant samples every 1 ms: ADVANCE to x(t), then, once the signal of its row in
+        :data:`TIMELINE` has fired, the COST of ms t; then a Timeout to the next ms."""
+        st, plant_f, model, ticks = self.state, self.state.plant_f, self.model_vec, self.I
+        cost_after = self.signal("cost")
+        process, has_w = self.process, self.process.active
+        no_w = self._no_noise
+        plant_bits, edges, table = plant_f.view(np.int64), self.edges, self.table
+        advance, cost = kernels.advance, kernels.cost
         for t in range(self.J):
             if t:
                 yield self.env.timeout(t * ticks - self.env.now)
-                w, row = process.block(t - 1) if active_w else nw
-                K.advance(pf, model, w, row, active_w)
+                w, row = process.block(t - 1) if has_w else no_w
+                advance(plant_f, model, w, row, has_w)
             self.sampled.fire(t)
-            yield wait_for.event
-            K.cost(pf, pfb, model, st.ei, st.hist, edges, table)
+            yield cost_after.event
+            cost(plant_f, plant_bits, model, st.meter_i, st.hist, edges, table)
             self.ms_done = t + 1
             self.costed.fire(t)
 
+    def actuator_process(self):
+        """(d >= 1) ACTUATE: the decision of TTI t - d sets the force of ms t."""
+        st, d, model = self.state, self.delay, self.model_vec
+        after, actuate = self.signal("actuator"), kernels.actuate
+        for t in range(self.J):
+            yield after.event
+            if t >= d:
+                actuate(st.plant_f, st.delay_x, st.delay_i, t, d, model, st.meter_f, st.meter_i)
+            self.actuated.fire(t)
+
     def sensor_process(self):
-        """On each ms's ``actuated`` (d = 0: ``sampled``), the sensors due at t enqueue."""
+        """SENSE: the sensors due at t (phase t mod T) enqueue their noisy states."""
         st = self.state
         period = self.sc.traffic.period_ms
         offsets = self.sensing_offsets
-        meas, noisy, nn = self.measurement, self.measurement.active, self._no_noise
-        wait_for = self.actuated if self.delay >= 1 else self.sampled
+        meas, noisy, no_noise = self.measurement, self.measurement.active, self._no_noise
+        after, enqueue = self.signal("sensors"), kernels.enqueue
         bits, lower, width = self.packet_bits, meas.lower, meas.width
         for t in range(self.J):
-            yield wait_for.event
+            yield after.event
             if t % period in offsets:
-                noise, row = meas.block(t) if noisy else nn
-                K.enqueue(st.pf, st.pi, st.nonempty, st.ring, st.ring_t, t, period,
-                          noise, row, noisy, lower, width, bits)
+                noise, row = meas.block(t) if noisy else no_noise
+                enqueue(*st.buffers, t, period, noise, row, noisy, lower, width, bits)
             self.sensed.fire(t)
 
     def radio_process(self):
@@ -196,16 +251,16 @@ class BatchSimulation:
         the TTI."""
         st, subslots, scheme = self.state, self.I, self.scheme
         medium, channel = self.medium, self.channel
-        wait_for = self.costed if self.delay >= 1 else self.sensed
+        after, subslot = self.signal("radio"), kernels.subslot
         view = SlotView(0, 0, st.nonempty, st.eta, st.eta_view, medium, self.p_max_mw)
-        args = (st.pf, st.pi, st.nonempty, st.ring, st.ring_t)
-        radio, ef, ei = self.radio_vec, st.ef, st.ei
+        buffers = st.buffers
+        radio, meter_f, meter_i = self.radio_vec, st.meter_f, st.meter_i
         slot, tti_done = self.slot, self.tti_done
         for t in range(self.J):
-            yield wait_for.event
+            yield after.event
             if t:  # t = 0: the gains are the medium's from __init__
                 gain = channel.gain_at(t)
-                if gain is not None:  # the fading moved (Sec. IV-A1, fading.py)
+                if gain is not None:  # the fading moved (cosim/fading.py)
                     medium.set_gain(gain)
                     scheme.channel_changed(medium)
             for j in range(subslots):
@@ -213,23 +268,25 @@ class BatchSimulation:
                     yield self.env.timeout(1)
                 view.t, view.subslot = t, j
                 alloc = scheme.allocate(view)
-                K.subslot(*args, medium.gain, alloc.power_mw, alloc.active, alloc.isolated,
-                          -1 if alloc.only is None else alloc.only, radio, ef, ei)
+                subslot(*buffers, medium.gain, alloc.power_mw, alloc.active, alloc.isolated,
+                        -1 if alloc.only is None else alloc.only, radio, meter_f, meter_i)
                 slot.fire(alloc)
             tti_done.fire(t)
 
-    def controller_process(self):
-        """ACTUATE on ``sampled`` (d >= 1), DECIDE on ``tti_done``."""
+    def decision_process(self):
+        """DECIDE after each TTI: its newest delivered state sets the force (d = 0) or waits
+        in the delay queue (d >= 1)."""
         st, d, model = self.state, self.delay, self.model_vec
+        after, decide = self.signal("decision"), kernels.decide
         for t in range(self.J):
-            if d >= 1:
-                yield self.sampled.event
-                if t >= d:
-                    K.actuate(st.pf, st.q_x, st.q_i, t, d, model, st.ef, st.ei)
-                self.actuated.fire(t)
-            yield self.tti_done.event
-            K.decide(st.pf, st.pi, st.q_x, st.q_i, t, d, model, st.ef, st.ei)
+            yield after.event
+            decide(st.plant_f, st.plant_i, st.delay_x, st.delay_i, t, d, model, st.meter_f,
+                   st.meter_i)
             self.decided.fire(t)
+
+    def signal(self, stream: str) -> Signal:
+        """The signal ``stream`` waits on at this loop delay (:data:`TIMELINE`)."""
+        return getattr(self, self.waits_on[stream])
 
     # ---- observers -----------------------------------------------------------------------
     def trace_plant(self):
@@ -272,7 +329,7 @@ class BatchSimulation:
         ``decided``) and read the state; the trace and progress are such observers."""
         start = perf_counter()
         env = self.env = simpy.Environment()
-        for name in ("sampled", "actuated", "sensed", "costed", "slot", "tti_done", "decided"):
+        for name in SIGNALS:
             setattr(self, name, Signal(env))
         self.scheme.start_batch(self.medium)
         # observers and consumers first: every stream waits before the plant's first event
@@ -283,7 +340,9 @@ class BatchSimulation:
             env.process(self.progress_process())
         for observer in observers:
             env.process(observer(self))
-        env.process(self.controller_process())
+        env.process(self.decision_process())
+        if self.waits_on["actuator"] is not None:
+            env.process(self.actuator_process())
         env.process(self.radio_process())
         env.process(self.sensor_process())
         env.process(self.plant_process())
@@ -294,18 +353,18 @@ class BatchSimulation:
         st = self.state
         return BatchResult(
             episodes=self.setup.episodes,
-            mean_lqr=st.pf[K.COST] / self.J,
-            exceed_x=st.ei[:, K.EXCEED_X].copy(),
-            exceed_theta=st.ei[:, K.EXCEED_THETA].copy(),
-            sinr_db_sum=st.ef[:, K.SINR_DB_SUM].copy(),
-            tx_count=st.ei[:, K.TX_COUNT].copy(),
-            age_sum=st.ef[:, K.AGE_SUM].copy(),
-            updates=st.ei[:, K.UPDATES].copy(),
+            mean_lqr=st.plant_f[layout.COST] / self.J,
+            exceed_x=st.meter_i[:, layout.EXCEED_X].copy(),
+            exceed_theta=st.meter_i[:, layout.EXCEED_THETA].copy(),
+            sinr_db_sum=st.meter_f[:, layout.SINR_DB_SUM].copy(),
+            tx_count=st.meter_i[:, layout.TX_COUNT].copy(),
+            age_sum=st.meter_f[:, layout.AGE_SUM].copy(),
+            updates=st.meter_i[:, layout.UPDATES].copy(),
             hist_x=st.hist[0].copy(),
             hist_theta=st.hist[1].copy(),
-            generated=st.pi[K.GENERATED].copy(),
-            delivered=st.pi[K.DELIVERED].copy(),
-            dropped=st.pi[K.DROPPED].copy(),
+            generated=st.plant_i[layout.GENERATED].copy(),
+            delivered=st.plant_i[layout.DELIVERED].copy(),
+            dropped=st.plant_i[layout.DROPPED].copy(),
             trace=self.trace,
             stats=self.scheme.stats(),
             elapsed_s=perf_counter() - start,
@@ -344,8 +403,8 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None 
     ``jobs``. ``progress`` receives finished fractions of an episode as they complete.
     Returns a :class:`~cosim.results.SimulationResult` with ``mean_lqr[episode, plant]``
     and, when ``trace`` is true, per-step arrays of shape [episode, step, plant].
-    ``batch_class`` runs the batches (default :class:`BatchSimulation`; the previous engine
-    passes its own, :mod:`cosim.engine_v1`).
+    ``batch_class`` runs the batches (default :class:`BatchSimulation`; a subclass may
+    add observers or replace a stream).
     """
     batch_class = BatchSimulation if batch_class is None else batch_class
     spec = scenario.scheme(scheme) if isinstance(scheme, str) else scheme

@@ -1,4 +1,5 @@
-"""The cart-pole plant: discrete model, LQR gain, and the batched state update.
+"""The cart-pole plant: its discrete model, LQR gain and cost (the per-ms update itself is
+compiled: :mod:`cosim.kernels.plant`).
 
 The paper prints A, B of eq. (7) without the sampling step (MODEL-NOTES 1); they are
 the linearised cart-pole A_c, B_c, discretised with Ts = 1 ms either by forward Euler
@@ -79,28 +80,3 @@ def linear_map(m: np.ndarray, x: np.ndarray) -> np.ndarray:
 def lqr_cost(model: PlantModel, x: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Instantaneous LQR cost eta = x'Qx + u'Ru (paper Sec. III-A); x is [4, ...]."""
     return np.sum(x * linear_map(model.Q, x), axis=0) + model.R * u * u
-
-
-def step(model: PlantModel, x: np.ndarray, u: np.ndarray, w: np.ndarray | None) -> np.ndarray:
-    """x(t+1) = A x(t) + B u(t) + w(t) (paper eq. (1)), each state clipped to its bound
-    so that a fallen plant saturates instead of overflowing (MODEL-NOTES 3); with
-    ``wrap_angle`` the pole angle is taken modulo 2 pi into [-pi, pi) (the authors' code,
-    MODEL-NOTES 6)."""
-    nxt = linear_map(model.A, x)
-    for i in range(4):
-        if model.B[i] != 0.0:
-            nxt[i] += model.B[i] * u
-        if w is not None:
-            nxt[i] += w[i]
-        np.clip(nxt[i], -model.state_bound[i], model.state_bound[i], out=nxt[i])
-    if model.wrap_angle:
-        nxt[2] = np.mod(nxt[2] + np.pi, 2.0 * np.pi) - np.pi
-    return nxt
-
-
-def control_force(model: PlantModel, x_est: np.ndarray) -> np.ndarray:
-    """u = -K x~ (paper eq. (2)), clipped to the actuator bound (MODEL-NOTES 3)."""
-    u = np.zeros(x_est.shape[1:])
-    for j in range(4):
-        u -= model.K[j] * x_est[j]
-    return np.clip(u, -model.force_bound, model.force_bound, out=u)

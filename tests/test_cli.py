@@ -127,18 +127,13 @@ def test_non_positive_periods_are_refused(period):
         load_scenario(N30, overrides=[f"traffic.period_ms={period}"])
 
 
-def test_bench_measures_both_engines_per_batch_size(capsys):
+def test_bench_measures_each_batch_size(capsys):
     code = main(["bench", str(N30), "--schemes", "fixed,rr5", "--episodes", "1,2",
-                 "--engine", "v1,v2", "--no-compile", "--set", "deployment.subnetworks=4",
-                 "--set", "horizon_steps=50"])
+                 "--no-compile", "--set", "deployment.subnetworks=4", "--set", "horizon_steps=50"])
     assert code == 0
     out = capsys.readouterr().out
     rows = [line.split() for line in out.splitlines() if line.split()[:1] in (["fixed"], ["rr5"])]
-    assert [(r[0], r[1], r[2]) for r in rows] == [
-        (s, e, n) for s in ("fixed", "rr5") for n in ("1", "2") for e in ("v1", "v2")]
-    assert out.count("v2/v1") == 4 and "per 500" not in out
-
-
-def test_bench_rejects_unknown_engine(capsys):
-    assert main(["bench", str(N30), "--engine", "v3"]) == 2
-    assert "engines are v1, v2" in capsys.readouterr().err
+    assert [(r[0], r[1]) for r in rows] == [(s, n) for s in ("fixed", "rr5") for n in ("1", "2")]
+    for r in rows:  # E episodes x 50 steps x 4 plants in "wall s" seconds (2 decimals)
+        wall, rate = float(r[2]), float(r[3].replace(",", ""))
+        assert rate > 0 and rate * (wall - 0.005) <= int(r[1]) * 200 <= rate * (wall + 0.005)

@@ -3,10 +3,10 @@
 Every figure is a measured run, nothing is extrapolated: for each scheme and each batch
 size E in ``--episodes`` (default 1, 20, 100) one batch of E episodes x the horizon is
 simulated in one process and timed (wall clock and this process's CPU time: on a shared
-machine the CPU figure is the steadier one). ``--engine v1,v2`` runs the previous numpy
-engine (cosim.engine_v1) next to the compiled one, in the same run. The compile line
-times the compiled kernels in fresh interpreters: once with an empty numba cache (the
-first run after an install or an edit) and once from the cache (every later run).
+machine the CPU figure is the steadier one). To compare two versions of cosim, run this
+command in both checkouts side by side on the same machine. The compile line times the
+compiled kernels in fresh interpreters: once with an empty numba cache (the first run after
+an install or an edit) and once from the cache (every later run).
 """
 
 from __future__ import annotations
@@ -28,8 +28,6 @@ from cosim.commands.common import (
     selected_schemes,
 )
 
-ENGINES = ("v1", "v2")
-
 
 def _sizes(text: str) -> list[int]:
     try:
@@ -42,14 +40,6 @@ def _sizes(text: str) -> list[int]:
     return out
 
 
-def _engines(text: str) -> list[str]:
-    out = [v.strip() for v in text.split(",") if v.strip()]
-    bad = [v for v in out if v not in ENGINES]
-    if not out or bad:
-        raise argparse.ArgumentTypeError(f"engines are {', '.join(ENGINES)} (comma-separated)")
-    return out
-
-
 def add_parser(sub, name: str) -> None:
     p = sub.add_parser(name, help="measure simulation speed per scheme", description=__doc__,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -58,9 +48,6 @@ def add_parser(sub, name: str) -> None:
                    help="batch sizes E to measure, comma-separated (default 1,20,100); each "
                         "is one batch of E episodes")
     p.add_argument("--steps", type=positive_int, help="horizon (default: the scenario's)")
-    p.add_argument("--engine", type=_engines, default=["v2"],
-                   help="engines to measure side by side: v2 (compiled, default), v1 (the "
-                        "previous numpy engine), or v1,v2")
     p.add_argument("--no-compile", action="store_true",
                    help="skip timing the kernels' compilation in fresh interpreters")
     p.add_argument("--record-overhead", action="store_true",
@@ -91,14 +78,6 @@ def compile_times(scenario_path: str, overrides: list[str],
     return runs[1][0], runs[0][1], runs[1][1]
 
 
-def _simulator(engine: str):
-    if engine == "v1":
-        from cosim.engine_v1 import simulate
-    else:
-        from cosim.engine import simulate
-    return simulate
-
-
 def main(args: argparse.Namespace) -> int:
     if args.steps:
         args.overrides = [*args.overrides, f"horizon_steps={args.steps}"]
@@ -109,31 +88,26 @@ def main(args: argparse.Namespace) -> int:
           f"{scenario.horizon_steps} steps, E = {', '.join(map(str, args.episodes))} episodes "
           f"(one batch each), 1 process on {platform.processor() or platform.machine()} "
           f"({os.cpu_count()} cores)")
-    if "v2" in args.engine and not args.no_compile:
+    if not args.no_compile:
         imp, fresh, cached = compile_times(str(args.scenario), args.overrides, names)
-        print(f"v2 kernels, first 10 steps of each scheme in a fresh interpreter: "
+        print(f"kernels, first 10 steps of each scheme in a fresh interpreter: "
               f"{fresh:.2f} s compiling (empty numba cache), {cached:.2f} s from the cache "
               f"(import of cosim before it: {imp:.2f} s)")
-    sims = {e: _simulator(e) for e in args.engine}
-    for e in args.engine:  # warm: the JIT / cache load is not part of the figures below
-        sims[e](scenario, names[0], episodes=1, seed=args.seed, batch_size=1)
-    print(f"{'scheme':>16} {'engine':>6} {'E':>4} {'wall s':>8} {'plant-steps/s':>14} "
+    from cosim.engine import simulate
+
+    # warm: the JIT / cache load is not part of the figures below
+    simulate(scenario, names[0], episodes=1, seed=args.seed, batch_size=1)
+    print(f"{'scheme':>16} {'E':>4} {'wall s':>8} {'plant-steps/s':>14} "
           f"{'cpu s':>8} {'per cpu-s':>12}")
-    rates: dict[tuple[str, int, str], float] = {}
     for name in names:
         for n_ep in args.episodes:
-            for e in args.engine:
-                cpu = time.process_time()
-                with placement_errors_as_scenario_errors(scenario):
-                    r = sims[e](scenario, name, episodes=n_ep, seed=args.seed, batch_size=n_ep)
-                cpu = time.process_time() - cpu
-                rates[name, n_ep, e] = r.plant_steps / r.elapsed_s
-                print(f"{name:>16} {e:>6} {n_ep:4d} {r.elapsed_s:8.2f} "
-                      f"{r.plant_steps / r.elapsed_s:14,.0f} {cpu:8.2f} "
-                      f"{r.plant_steps / cpu if cpu else 0.0:12,.0f}", flush=True)
-            if len(args.engine) == 2:
-                ratio = rates[name, n_ep, "v2"] / rates[name, n_ep, "v1"]
-                print(f"{'':>16} {'v2/v1':>6} {n_ep:4d} {ratio:8.1f}x", flush=True)
+            cpu = time.process_time()
+            with placement_errors_as_scenario_errors(scenario):
+                r = simulate(scenario, name, episodes=n_ep, seed=args.seed, batch_size=n_ep)
+            cpu = time.process_time() - cpu
+            print(f"{name:>16} {n_ep:4d} {r.elapsed_s:8.2f} "
+                  f"{r.plant_steps / r.elapsed_s:14,.0f} {cpu:8.2f} "
+                  f"{r.plant_steps / cpu if cpu else 0.0:12,.0f}", flush=True)
         if args.record_overhead:
             from cosim.recording import format_overhead, measure_overhead
 

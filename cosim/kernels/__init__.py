@@ -3,8 +3,8 @@ one module per stage: ``plant`` (advance, cost), ``buffers`` (enqueue), ``medium
 the SINR), ``controller`` (actuate, decide), ``fading`` (ar1_gain), ``histogram`` (bins
 without log10) and ``layout`` (the packed state).
 
-Every function here is one event's work (numba ``@njit(cache=True)``, no fastmath, so the
-arithmetic is the IEEE sequence the numpy engine v1 did, operation for operation):
+Every function here is one event's work (numba ``@njit(cache=True)``, no fastmath: IEEE
+arithmetic in a fixed order, so an episode's numbers do not depend on its batch):
 
 * :func:`advance`   plant:      x(t) = A x(t-1) + B u(t-1) + w(t-1), clipped (and wrapped)
 * :func:`cost`      plant:      eta = x'Qx + u'Ru and the controller's view of it, with the
@@ -20,17 +20,16 @@ arithmetic is the IEEE sequence the numpy engine v1 did, operation for operation
 
 * :func:`ar1_gain`  channel:    the AR(1) fading step and the gains of a TTI (fading.py)
 
-Differences from v1 that do not change a number: interference is summed transmitter by
-transmitter in index order (v1: a BLAS product, whose order is its own); a buffer that does
-not transmit is not touched (v1 re-derived its head bits, rounding included, every slot);
-the histogram bin of |v| is a table lookup plus edge comparisons instead of a log10
-(:func:`histogram_edges`: the same bins). tests/test_engine_v2.py checks every scheme against
-v1.
+Interference is summed transmitter by transmitter in index order; a buffer that does not
+transmit is not touched; the histogram bin of |v| is a table lookup plus edge comparisons
+instead of a log10 (:func:`histogram_edges`: the same bins as the log10 formula). The
+numbers of whole runs are pinned by tests/test_golden.py.
 
 State lives in a few packed arrays (fewer arguments: a numba call costs ~0.1 us per array
 argument), indexed by the row constants below; :class:`cosim.engine.BatchState` owns them
-and gives the rest of the code named views. Helpers that take arrays are written out inside
-the kernels: a compiled call with array arguments pays reference counting on every call,
+and gives the rest of the code named views (``plant_f``, ``plant_i``: per-plant float and
+int rows; ``meter_f``, ``meter_i``: per-episode meters). Helpers that take arrays are written
+out inside the kernels: a compiled call with array arguments pays reference counting on every call,
 which per link or per plant cost more than the arithmetic.
 """
 

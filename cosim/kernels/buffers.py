@@ -10,36 +10,38 @@ from cosim.kernels.layout import COUNT, DROPPED, GENERATED, HEAD, HEAD_BITS, PHA
 
 
 @njit(cache=True)
-def enqueue(pf, pi, nonempty, ring, ring_t, t, period, noise, row, has_noise, lower, width,
-            packet_bits):
+def enqueue(plant_f, plant_i, nonempty, ring_x, ring_t, t, period, noise, row, has_noise,
+            lower, width, packet_bits):
     """Sensors whose phase is t mod period add x(t) (+ measurement noise lower + width u,
-    u = noise[row, e, i, n] the generator's raw U[0, 1) draw) to their buffer;
-    a full buffer first drops its oldest packet (:meth:`cosim.buffers.PacketBuffers.enqueue`)."""
-    e_n, n_n = pf.shape[1], pf.shape[2]
-    cap = ring.shape[2]
+    u = noise[row, e, i, n] the generator's raw U[0, 1) draw) to their buffer, a FIFO ring of
+    L packets (head index, count); a full buffer first drops its oldest packet (the head
+    moves on, ``DROPPED`` counts it). A packet that arrives in an empty buffer, or becomes
+    the head after a drop, has all its bits left to send."""
+    e_n, n_n = plant_f.shape[1], plant_f.shape[2]
+    cap = ring_x.shape[2]
     off = t % period
     for e in range(e_n):
         for n in range(n_n):
-            if pi[PHASE, e, n] != off:
+            if plant_i[PHASE, e, n] != off:
                 continue
-            count = pi[COUNT, e, n]
+            count = plant_i[COUNT, e, n]
             if count == cap:
-                pi[DROPPED, e, n] += 1
-                head = pi[HEAD, e, n] + 1
-                pi[HEAD, e, n] = 0 if head == cap else head
+                plant_i[DROPPED, e, n] += 1
+                head = plant_i[HEAD, e, n] + 1
+                plant_i[HEAD, e, n] = 0 if head == cap else head
                 count -= 1
-                pf[HEAD_BITS, e, n] = packet_bits
+                plant_f[HEAD_BITS, e, n] = packet_bits
             elif count == 0:
-                pf[HEAD_BITS, e, n] = packet_bits
-            tail = pi[HEAD, e, n] + count
+                plant_f[HEAD_BITS, e, n] = packet_bits
+            tail = plant_i[HEAD, e, n] + count
             if tail >= cap:
                 tail -= cap
             for i in range(4):
-                v = pf[X0 + i, e, n]
+                v = plant_f[X0 + i, e, n]
                 if has_noise:
                     v = v + (lower + width * noise[row, e, i, n])
-                ring[e, n, tail, i] = v
+                ring_x[e, n, tail, i] = v
             ring_t[e, n, tail] = t
-            pi[COUNT, e, n] = count + 1
-            pi[GENERATED, e, n] += 1
+            plant_i[COUNT, e, n] = count + 1
+            plant_i[GENERATED, e, n] += 1
             nonempty[e, n] = True

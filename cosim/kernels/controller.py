@@ -1,5 +1,7 @@
-"""The controller's events: u = -K x~ (paper eq. (2)) from the newest delivered state, at once
-(delay 0) or from the delay queue (delay d >= 1); the age metric of each new force.
+"""The controller's events: u = -K x~ (paper eq. (2)) from the newest delivered state x~, at
+once (delay 0) or from the delay queue (delay d >= 1), clipped to the actuator bound
+|u| <= u_max; the age metric of each new force (t minus the sampling time of x~). A plant
+whose TTI delivered nothing keeps its force (zero-order hold of the last u).
 """
 
 from __future__ import annotations
@@ -10,43 +12,44 @@ from cosim.kernels.layout import AGE_SUM, GOT, GOT_TIME, GOT_X0, M_FORCE, M_K, U
 
 
 @njit(cache=True)
-def _act(pf, model, ef, ei, got, got_x, got_t, t):
-    """Force from the decisions in ``got``/``got_x``/``got_t`` (x~ copied into pf[XV]), ages."""
-    e_n, n_n = pf.shape[1], pf.shape[2]
+def _act(plant_f, model, meter_f, meter_i, got, got_x, got_t, t):
+    """Force from the decisions in ``got``/``got_x``/``got_t`` (x~ into plant_f[XV0:]), ages."""
+    e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     bound = model[M_FORCE]
     for e in range(e_n):
         age, upd = 0, 0
         for n in range(n_n):
             if got[e, n]:
                 for i in range(4):
-                    pf[XV0 + i, e, n] = got_x[i, e, n]
-                u = 0.0  # u = -K x~ clipped (cosim.plant.control_force)
+                    plant_f[XV0 + i, e, n] = got_x[i, e, n]
+                u = 0.0  # u = -K x~ (eq. (2)), clipped to the actuator bound
                 for j in range(4):
                     u -= model[M_K + j] * got_x[j, e, n]
                 u = -bound if u < -bound else (bound if u > bound else u)
-                pf[U, e, n] = u
+                plant_f[U, e, n] = u
                 age += t - got_t[e, n]
                 upd += 1
-        ef[e, AGE_SUM] += age
-        ei[e, UPDATES] += upd
+        meter_f[e, AGE_SUM] += age
+        meter_i[e, UPDATES] += upd
 
 
 @njit(cache=True)
-def actuate(pf, q_x, q_i, t, delay, model, ef, ei):
+def actuate(plant_f, delay_x, delay_i, t, delay, model, meter_f, meter_i):
     """(d >= 1) At t the decision of TTI t - d (queue slot t mod d) sets the force."""
     k = t % delay
-    _act(pf, model, ef, ei, q_i[k, 0], q_x[k], q_i[k, 1], t)
+    _act(plant_f, model, meter_f, meter_i, delay_i[k, 0], delay_x[k], delay_i[k, 1], t)
 
 
 @njit(cache=True)
-def decide(pf, pi, q_x, q_i, t, delay, model, ef, ei):
+def decide(plant_f, plant_i, delay_x, delay_i, t, delay, model, meter_f, meter_i):
     """After TTI t: its inbox waits d ms in queue slot t mod d (d >= 1) or, with d = 0,
     sets the force at once; then the inbox is emptied."""
     if delay == 0:
-        _act(pf, model, ef, ei, pi[GOT], pf[GOT_X0:GOT_X0 + 4], pi[GOT_TIME], t)
+        _act(plant_f, model, meter_f, meter_i, plant_i[GOT], plant_f[GOT_X0:GOT_X0 + 4],
+             plant_i[GOT_TIME], t)
     else:
         k = t % delay
-        q_x[k, :, :, :] = pf[GOT_X0:GOT_X0 + 4]
-        q_i[k, 0] = pi[GOT]
-        q_i[k, 1] = pi[GOT_TIME]
-    pi[GOT, :, :] = 0
+        delay_x[k, :, :, :] = plant_f[GOT_X0:GOT_X0 + 4]
+        delay_i[k, 0] = plant_i[GOT]
+        delay_i[k, 1] = plant_i[GOT_TIME]
+    plant_i[GOT, :, :] = 0

@@ -12,8 +12,8 @@ from numba import njit
 def histogram_edges(lo: float, hi: float, bins: int) -> np.ndarray:
     """Edges c_0 < ... < c_bins of the log10 histogram, so that the bin of |v| is the number
     of edges <= |v| (0: underflow, bins + 1: overflow), the same bin as
-    clip(floor((log10|v| - lo) * bins / (hi - lo)), -1, bins) + 1 (:class:`cosim.metrics.
-    LogHistogram`). c_k is the smallest double whose bin by that formula is >= k + 1: found
+    clip(floor((log10|v| - lo) * bins / (hi - lo)), -1, bins) + 1 (the fixed log10 bins of
+    the CCDFs of Fig. 3). c_k is the smallest double whose bin by that formula is >= k + 1: found
     from 10^(lo + k (hi - lo) / bins) by stepping ulps, so the two agree exactly (the formula
     is monotone in |v|)."""
     scale = bins / (hi - lo)

@@ -10,13 +10,18 @@ from __future__ import annotations
 
 import numpy as np
 
-# rows of the per-plant float array pf[row, e, n]
+# rows of the per-plant float array plant_f[row, e, n]: the state x (X0..X0+3: cart position,
+# velocity, pole angle, angular velocity), the force U, the cost ETA and the controller's view
+# of it ETAV, the controller's newest state XV0..XV0+3, the mean-cost sum COST, the inbox
+# GOT_X0..GOT_X0+3 (newest delivered state), the head packet's bits left, the last SINR
 X0, U, ETA, ETAV, XV0, COST, GOT_X0, HEAD_BITS, SINR = 0, 4, 5, 6, 7, 11, 12, 16, 17
-PF_ROWS = 18
-# rows of the per-plant int array pi[row, e, n]
+PLANT_F_ROWS = 18
+# rows of the per-plant int array plant_i[row, e, n]: buffer head index and packet count,
+# packets dropped / generated / delivered, inbox flag GOT and its sampling time, sensing
+# phase, TX (transmitted in the last sub-slot)
 HEAD, COUNT, DROPPED, GENERATED, DELIVERED, GOT, GOT_TIME, PHASE, TX = range(9)
-PI_ROWS = 9
-# columns of the per-episode meters ef[e, col] (float) and ei[e, col] (int)
+PLANT_I_ROWS = 9
+# columns of the per-episode meters meter_f[e, col] (float) and meter_i[e, col] (int)
 SINR_DB_SUM, AGE_SUM = 0, 1
 EXCEED_X, EXCEED_THETA, TX_COUNT, UPDATES = 0, 1, 2, 3
 # the packed model vector

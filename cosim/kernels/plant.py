@@ -44,12 +44,14 @@ def _mod(a, b):
 
 
 @njit(cache=True)
-def advance(pf, model, w, row, has_w):
+def advance(plant_f, model, w, row, has_w):
     """x <- A x + B u + w over the batch (w[row, e, :, n]: a step-major noise chunk),
-    each component clipped to its bound; the pole angle wrapped into [-pi, pi) if asked
-    (:func:`cosim.plant.step`: the same terms added in the same order, zero entries skipped).
-    Loops run over the subnetworks of an episode innermost (independent sums: SIMD)."""
-    e_n, n_n = pf.shape[1], pf.shape[2]
+    each component clipped to its bound (a fallen plant saturates instead of overflowing);
+    the pole angle wrapped into [-pi, pi) if asked (numpy's float remainder, :func:`_mod`).
+    The terms are added in a fixed order (A's nonzero entries by column, then B u, then w),
+    so an episode's numbers do not depend on the batch. Loops run over the subnetworks of
+    an episode innermost (independent sums: SIMD)."""
+    e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     wrap = model[M_WRAP] != 0.0
     nxt = np.empty((4, n_n))
     for e in range(e_n):
@@ -59,12 +61,12 @@ def advance(pf, model, w, row, has_w):
             for j in range(4):
                 aij = model[M_A + 4 * i + j]
                 if aij != 0.0:
-                    xj = pf[X0 + j, e]
+                    xj = plant_f[X0 + j, e]
                     for n in range(n_n):
                         s[n] += aij * xj[n]
             bi = model[M_B + i]
             if bi != 0.0:
-                u = pf[U, e]
+                u = plant_f[U, e]
                 for n in range(n_n):
                     s[n] += bi * u[n]
             if has_w:
@@ -79,26 +81,27 @@ def advance(pf, model, w, row, has_w):
             for n in range(n_n):
                 nxt[2, n] = _mod(nxt[2, n] + np.pi, 2.0 * np.pi) - np.pi
         for i in range(4):
-            pf[X0 + i, e, :] = nxt[i]
+            plant_f[X0 + i, e, :] = nxt[i]
 
 
 @njit(cache=True)
-def cost(pf, pfb, model, ei, hist, edges, table):
+def cost(plant_f, plant_bits, model, meter_i, hist, edges, table):
     """eta = x'Qx + u'Ru of every plant and of the controller's view, accumulated into the
     mean-cost sum; exceedance counts and the |x| / |theta| histograms of the sample
-    (``pfb``: pf viewed as int64, for the bins: :func:`_bin`, written out here).
+    (``plant_bits``: plant_f viewed as int64, for the bins: :func:`_bin`, written out here).
 
-    x'Qx as :func:`cosim.plant.lqr_cost` sums it: (Qx)_i over the nonzero Q entries, then
-    sum_i x_i (Qx)_i in order. Helpers taking arrays are written out by hand in the kernels
-    (a numba call with array arguments costs reference counting per call)."""
-    e_n, n_n = pf.shape[1], pf.shape[2]
+    x'Qx summed as :func:`cosim.plant.lqr_cost` does: (Qx)_i over the nonzero Q entries, then
+    sum_i x_i (Qx)_i in order (the cost of eta(-1) and of every step agree to the bit).
+    Helpers taking arrays are written out by hand in the kernels (a numba call with array
+    arguments costs reference counting per call)."""
+    e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     r = model[M_R]
     xthr, ththr = model[M_XTHR], model[M_THTHR]
     nb = edges.size
     acc = np.empty(n_n)
     s = np.empty(n_n)
     for e in range(e_n):
-        u = pf[U, e]
+        u = plant_f[U, e]
         for which in range(2):  # the plant's state, then the controller's view of it
             row = X0 if which == 0 else XV0
             for i in range(4):
@@ -106,10 +109,10 @@ def cost(pf, pfb, model, ei, hist, edges, table):
                 for j in range(4):
                     qij = model[M_Q + 4 * i + j]
                     if qij != 0.0:
-                        xj = pf[row + j, e]
+                        xj = plant_f[row + j, e]
                         for n in range(n_n):
                             s[n] += qij * xj[n]
-                xi = pf[row + i, e]
+                xi = plant_f[row + i, e]
                 if i == 0:
                     for n in range(n_n):
                         acc[n] = xi[n] * s[n]
@@ -119,26 +122,26 @@ def cost(pf, pfb, model, ei, hist, edges, table):
             if which == 0:
                 for n in range(n_n):
                     eta = acc[n] + r * u[n] * u[n]
-                    pf[ETA, e, n] = eta
-                    pf[COST, e, n] += eta
+                    plant_f[ETA, e, n] = eta
+                    plant_f[COST, e, n] += eta
             else:
                 for n in range(n_n):
-                    pf[ETAV, e, n] = acc[n] + r * u[n] * u[n]
+                    plant_f[ETAV, e, n] = acc[n] + r * u[n] * u[n]
         ex, et = 0, 0
         for n in range(n_n):
-            cart = abs(pf[X0, e, n])
-            theta = abs(pf[X0 + 2, e, n])
+            cart = abs(plant_f[X0, e, n])
+            theta = abs(plant_f[X0 + 2, e, n])
             if cart > xthr:
                 ex += 1
             if theta > ththr:
                 et += 1
-            k = table[(pfb[X0, e, n] & 0x7FFFFFFFFFFFFFFF) >> CELL_SHIFT]
+            k = table[(plant_bits[X0, e, n] & 0x7FFFFFFFFFFFFFFF) >> CELL_SHIFT]
             while k < nb and edges[k] <= cart:
                 k += 1
             hist[0, k] += 1
-            k = table[(pfb[X0 + 2, e, n] & 0x7FFFFFFFFFFFFFFF) >> CELL_SHIFT]
+            k = table[(plant_bits[X0 + 2, e, n] & 0x7FFFFFFFFFFFFFFF) >> CELL_SHIFT]
             while k < nb and edges[k] <= theta:
                 k += 1
             hist[1, k] += 1
-        ei[e, EXCEED_X] += ex
-        ei[e, EXCEED_THETA] += et
+        meter_i[e, EXCEED_X] += ex
+        meter_i[e, EXCEED_THETA] += et

@@ -1,51 +1,21 @@
-"""The compiled engine (cosim.engine) against the previous numpy engine (cosim.engine_v1),
-its histogram bins against the log10 formula, and its event streams."""
+"""The engine's observers, its histogram bins against the log10 formula, its event streams,
+its noise blocks and AR(1) step against numpy's expressions, and the CICA curve against
+scipy (the numbers of whole runs: tests/test_golden.py)."""
 
 import numpy as np
 import pytest
 
-from cosim import engine, engine_v1, kernels
-from cosim.metrics import LogHistogram
+from cosim import engine, kernels
 from tests.conftest import small
 
 
-def assert_same_run(a, b):
-    np.testing.assert_allclose(b.mean_lqr, a.mean_lqr, rtol=1e-12, atol=0)
-    for field in ("exceed_x", "exceed_theta", "tx_count", "updates", "generated", "delivered",
-                  "dropped", "hist_x", "hist_theta"):
-        np.testing.assert_array_equal(getattr(b, field), getattr(a, field), err_msg=field)
-    np.testing.assert_allclose(b.age_sum, a.age_sum, rtol=0, atol=0)
-    np.testing.assert_allclose(b.sinr_db_sum, a.sinr_db_sum, rtol=1e-12)
-    assert b.summary()["p99_mean_lqr"] == pytest.approx(a.summary()["p99_mean_lqr"], rel=1e-12)
-
-
-@pytest.mark.parametrize("scheme", ["no_interference", "fixed", "rr5", "cica", "mpr"])
-@pytest.mark.parametrize("delay", [0, 1])
-def test_compiled_engine_matches_the_previous_one(scheme, delay):
-    sc = small("horizon_steps=250", f"plant.control_delay_ms={delay}")
-    assert_same_run(engine_v1.simulate(sc, scheme, episodes=3, seed=8),
-                    engine.simulate(sc, scheme, episodes=3, seed=8))
-
-
-@pytest.mark.parametrize("scheme", ["fixed", "rr10", "cica", "mpr"])
-def test_compiled_engine_matches_with_moving_channel_noise_and_delay(scheme):
-    sc = small("horizon_steps=200", "plant.control_delay_ms=2", "plant.process_noise_std=0.01",
-               "plant.wrap_angle=true", "channel.fading_model=ar1", "channel.doppler_hz=100",
-               "traffic.buffer_packets=2", "schemes.cica.cost_source=controller")
-    assert_same_run(engine_v1.simulate(sc, scheme, episodes=2, seed=3),
-                    engine.simulate(sc, scheme, episodes=2, seed=3))
-
-
-@pytest.mark.parametrize("scheme", ["fixed", "rr5"])
-def test_traces_match_the_previous_engine(scheme):
-    sc = small("horizon_steps=120", "channel.fading_model=block", "channel.fading_coherence_ms=9")
-    a = engine_v1.simulate(sc, scheme, episodes=2, seed=6, trace=True).trace
-    b = engine.simulate(sc, scheme, episodes=2, seed=6, trace=True).trace
-    for field in ("eta", "x", "theta", "force", "power_mw", "backlog"):
-        np.testing.assert_allclose(getattr(b, field), getattr(a, field), rtol=1e-12, atol=0,
-                                   err_msg=field)
-    np.testing.assert_array_equal(np.isnan(b.sinr_db), np.isnan(a.sinr_db))
-    np.testing.assert_allclose(b.sinr_db, a.sinr_db, rtol=1e-12)
+def log10_bins(v, lo, hi, bins):
+    """The bin of |v| by the formula: clip(floor((log10|v| - lo) bins / (hi - lo)), -1, bins)
+    + 1 (0: underflow, bins + 1: overflow), counted."""
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        idx = np.floor((np.log10(np.abs(v)) - lo) * (bins / (hi - lo)))
+    idx = np.clip(idx, -1, bins).astype(np.int64) + 1
+    return np.bincount(idx.ravel(), minlength=bins + 2)
 
 
 def test_trace_and_progress_only_observe():
@@ -69,11 +39,8 @@ def test_histogram_bins_equal_the_log10_formula(lo, hi, bins):
     v = np.concatenate([v, edges, -edges, np.nextafter(edges, 0), np.nextafter(edges, np.inf),
                         10.0 ** (lo + np.arange(bins + 1) * (hi - lo) / bins),
                         [0.0, -0.0, np.inf, -np.inf, 5e-324, 1e308]])
-    ref = LogHistogram(lo, hi, bins)
-    with np.errstate(over="ignore"):
-        ref.add(v)
     got = np.bincount(kernels.hist_bins(edges, table, v), minlength=bins + 2)
-    np.testing.assert_array_equal(got, ref.counts)
+    np.testing.assert_array_equal(got, log10_bins(v, lo, hi, bins))
 
 
 def test_streams_wait_on_each_other():
@@ -139,7 +106,7 @@ def test_cica_power_is_the_logistic_of_scipy_bit_for_bit():
 
     eta = np.random.default_rng(1).lognormal(3.0, 3.0, (7, 30))
     out = np.empty_like(eta)
-    want = 0.8 * expit(0.12 * (eta - 56.0))  # the expression engine v1's results used
+    want = 0.8 * expit(0.12 * (eta - 56.0))  # the expression every committed result used
     np.testing.assert_array_equal(cica_power(eta, 0.12, 56.0, 0.8, out), want)
     np.testing.assert_array_equal(out, want)
     np.testing.assert_array_equal(cica_power(eta, 0.12, 56.0, 0.8), want)
