@@ -122,12 +122,12 @@ def test_fig2_curve_is_the_scenarios_cica_and_the_papers(runs):
     data = fig2_data([run])
     spec = run.scenario.scheme("cica").params
     (ours,) = data["ours"]
-    assert (ours["k"], ours["eta0"]) == (spec["k"], spec["eta0"])
+    assert (ours.policy.k, ours.policy.eta0) == (spec["k"], spec["eta0"])
     eta = data["eta"]
     p_max = run.scenario.radio.p_max_dbm
     want = p_max + 10 * np.log10(expit(spec["k"] * (eta - spec["eta0"])))
-    np.testing.assert_allclose(ours["power_dbm"], want, atol=1e-9)
-    assert np.interp(spec["eta0"], eta, ours["power_dbm"]) == pytest.approx(
+    np.testing.assert_allclose(ours.power_dbm, want, atol=1e-9)
+    assert np.interp(spec["eta0"], eta, ours.power_dbm) == pytest.approx(
         p_max - 10 * np.log10(2), abs=1e-3)  # half of Pmax at eta0
     assert eta[0] == 0 and eta[-1] >= 2 * spec["eta0"]
 
@@ -137,7 +137,7 @@ def test_fig2_paper_curve_matches_the_papers_figure(runs):
     pts = np.loadtxt(FIG2_POINTS)
     assert len(pts) > 100
     data = fig2_data([load_run(runs / "n30")])
-    ours = np.interp(pts[:, 0], data["eta"], data["paper"]["power_dbm"])
+    ours = np.interp(pts[:, 0], data["eta"], data["paper"].power_dbm)
     np.testing.assert_allclose(ours, 10 * np.log10(pts[:, 1]), atol=0.02)
 
 

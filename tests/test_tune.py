@@ -18,6 +18,7 @@ from optuna.trial import TrialState, create_trial
 
 from cosim.cli import main
 from cosim.engine import simulate
+from cosim.policy import CicaPolicy
 from cosim.scenario import load_scenario, with_changes
 from cosim.tuning import (
     TuneSetup,
@@ -118,7 +119,7 @@ def test_two_processes_share_one_storage(tmp_path):
 def _setup(tmp_path, trials: int, heartbeat: int = 1) -> TuneSetup:
     sc = load_scenario(N30, overrides=["deployment.subnetworks=3", "horizon_steps=40"])
     return TuneSetup(scenario=sc, scheme="cica", trials=trials, episodes=2, train_seed=7,
-                     k_range=(0.0, 1.0), eta0_range=(0.0, 200.0), startup_trials=2,
+                     ranges={"k": (0.0, 1.0), "eta0": (0.0, 200.0)}, startup_trials=2,
                      ei_candidates=24, storage_url=_url(tmp_path), study_name="s",
                      sampler_seed=1, heartbeat_s=heartbeat)
 
@@ -169,7 +170,7 @@ def test_run_line_round_trips_the_exact_values():
     for v in (0.12, 1e-05, 56.0, 0.9231251323988183, 3e-300):
         assert yaml.safe_load(yaml_float(v)) == v
     line = run_command("scenarios/n30.yaml", ["horizon_steps=40", "schemes.cica.k=0.5"],
-                       "cica", 1e-05, 56.25)
+                       "cica", CicaPolicy(k=1e-05, eta0=56.25))
     argv = line.split()
     sets = [argv[i + 1] for i, a in enumerate(argv) if a == "--set"]
     assert sets == ["horizon_steps=40", "schemes.cica.k=1.0e-05", "schemes.cica.eta0=56.25"]

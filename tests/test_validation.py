@@ -18,6 +18,7 @@ from optuna.trial import create_trial
 
 from cosim.cli import main
 from cosim.engine import simulate
+from cosim.policy import CicaPolicy
 from cosim.scenario import load_scenario
 from cosim.tuning import TuneSetup, open_study
 from cosim.tuning.compare import CompareError, StudyChoice, compare_rows, unseen_rows
@@ -53,7 +54,7 @@ def _scenario():
 
 def _setup(tmp_path, objectives: str = "paper") -> TuneSetup:
     return TuneSetup(scenario=_scenario(), scheme="cica", trials=1, episodes=2, train_seed=7,
-                     k_range=(0.0, 1.0), eta0_range=(0.0, 200.0), startup_trials=2,
+                     ranges={"k": (0.0, 1.0), "eta0": (0.0, 200.0)}, startup_trials=2,
                      ei_candidates=24, storage_url=f"sqlite:///{tmp_path / 'study.db'}",
                      study_name="s", sampler_seed=1, objectives=objectives)
 
@@ -167,10 +168,10 @@ def test_chosen_policy_comes_from_validation_not_training(tmp_path):
     setup, study = _setup(tmp_path), _saturated_study()
     evaluate, seen = _fed({"trial 0": (0.02, 9e7), "trial 1": (0.05, 9.6e7),
                            "paper (0.12, 56)": (0.03, 9.7e7), "fixed 1 mW": (0.0, 10.0)})
-    rep = build_report(setup, study, str(N30), [], PAPER_POLICY, 5, 2026, evaluate=evaluate)
+    rep = build_report(setup, study, str(N30), [], 5, 2026, evaluate=evaluate)
     assert rep.training_choice.number == 1  # training-best ...
-    assert rep.trial == 0 and rep.policy == "trial 0"  # ... is not validation-best
-    assert (rep.k, rep.eta0) == (0.05, 0.0)
+    assert rep.trial == 0 and rep.label == "trial 0"  # ... is not validation-best
+    assert rep.chosen == CicaPolicy(k=0.05, eta0=0.0)
     assert "schemes.cica.k=0.05" in rep.command and "schemes.cica.eta0=0.0" in rep.command
     # every candidate on the same validation episodes; fixed power evaluated, never chosen
     assert seen == [(x, 5, 2026) for x in ("trial 0", "trial 1", "paper (0.12, 56)",
@@ -178,7 +179,7 @@ def test_chosen_policy_comes_from_validation_not_training(tmp_path):
     assert any("objectives saturate: 3 of 3" in w for w in rep.warnings)
     assert any("validation p99" in w for w in rep.warnings)  # 9e7 > diverged_cost
     # chosen.yaml and validation.csv say so
-    write_report(tmp_path, study, setup, rep, PAPER_POLICY, 5, 2026)
+    write_report(tmp_path, study, setup, rep, 5, 2026)
     data = yaml.safe_load((tmp_path / "chosen.yaml").read_text())
     assert data["trial"] == 0 and data["training_choice"]["trial"] == 1
     assert data["validation"]["chosen"]["policy"] == "trial 0"
@@ -195,10 +196,10 @@ def test_paper_policy_can_be_chosen_and_fixed_power_never(tmp_path):
     setup, study = _setup(tmp_path), _saturated_study()
     evaluate, _ = _fed({"trial 0": (0.05, 9e7), "trial 1": (0.05, 9.6e7),
                         "paper (0.12, 56)": (0.01, 9.7e7), "fixed 1 mW": (0.0, 10.0)})
-    rep = build_report(setup, study, str(N30), [], PAPER_POLICY, 5, 2026, evaluate=evaluate)
-    assert rep.trial is None and rep.policy == "paper (0.12, 56)"
-    assert (rep.k, rep.eta0) == (0.12, 56.0)
-    write_report(tmp_path, study, setup, rep, PAPER_POLICY, 5, 2026)
+    rep = build_report(setup, study, str(N30), [], 5, 2026, evaluate=evaluate)
+    assert rep.trial is None and rep.label == "paper (0.12, 56)"
+    assert rep.chosen == CicaPolicy.paper() == CicaPolicy(k=0.12, eta0=56.0)
+    write_report(tmp_path, study, setup, rep, 5, 2026)
     data = yaml.safe_load((tmp_path / "chosen.yaml").read_text())
     assert data["trial"] is None and data["p99_training"] is None and data["k"] == 0.12
 
@@ -208,8 +209,8 @@ def test_ties_go_to_p99_then_median_then_the_earlier_candidate():
     spec = sc.scheme("cica")
 
     def row(label: str, kind: str, fallen: float, p99: float, median: float) -> ValidationRow:
-        return ValidationRow(Candidate(label, kind, spec, k=0.1, eta0=1.0), 1, 9, p99, median,
-                             0.0, fallen, 0.0)
+        cand = Candidate(label, kind, spec, policy=CicaPolicy(k=0.1, eta0=1.0))
+        return ValidationRow(cand, 1, 9, p99, median, 0.0, fallen, 0.0)
 
     rows = [row("a", "front", 0.02, 50, 3), row("b", "front", 0.01, 90, 3),
             row("c", PAPER, 0.01, 80, 3), row("d", FIXED, 0.0, 1, 1)]
@@ -228,7 +229,7 @@ def test_saturation_not_warned_on_a_study_that_does_not_saturate(tmp_path):
         study.add_trial(t)
     evaluate, _ = _fed({f"trial {n}": (0.0, 20.0 + n) for n in range(3)}
                        | {"paper (0.12, 56)": (0.0, 30.0), "fixed 1 mW": (0.0, 40.0)})
-    rep = build_report(_setup(tmp_path), study, str(N30), [], PAPER_POLICY, 2, 2026,
+    rep = build_report(_setup(tmp_path), study, str(N30), [], 2, 2026,
                        evaluate=evaluate)
     assert rep.warnings == [] and not rep.saturation.warn and rep.trial == 0
 

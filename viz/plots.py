@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -30,8 +30,9 @@ import numpy as np  # noqa: E402
 
 from cosim.data import paper_results  # noqa: E402
 from cosim.paper import paper_p99  # noqa: E402
+from cosim.policy import CicaPolicy  # noqa: E402
 from cosim.scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
-from cosim.schemes.cica import Cica, cica_power_dbm  # noqa: E402
+from cosim.schemes.cica import Cica  # noqa: E402
 
 FIGURES = {"table2": "table2_p99_mean_lqr.png", "fig3": "fig3_ccdf_failure_rate.png",
            "fig2": "fig2_cica_power.png"}
@@ -272,36 +273,45 @@ def plot_fig3(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
 
 
 # ---- Fig. 2 --------------------------------------------------------------------------------
-def _cica_specs(runs: Sequence[Run]) -> list[dict[str, Any]]:
-    """Distinct (k, eta0, Pmax) of the CICA schemes of the runs' scenarios."""
-    seen: list[dict[str, Any]] = []
+@dataclass(frozen=True)
+class PolicyCurve:
+    """One CICA curve of Fig. 2: whose it is (``scheme``), its typed ``policy``, Pmax, and the
+    drawn power in dBm over the figure's eta grid."""
+
+    scheme: str
+    policy: CicaPolicy
+    p_max_dbm: float
+    power_dbm: np.ndarray | None = None
+
+
+def _cica_curves(runs: Sequence[Run]) -> list[PolicyCurve]:
+    """Distinct (policy, Pmax) of the CICA schemes of the runs' scenarios."""
+    seen: list[PolicyCurve] = []
     for run in runs:
         for spec in run.scenario.schemes:
             if spec.kind != "cica":
                 continue
-            p = Cica.validate_params(spec.params, spec.name)
-            item = {"scheme": spec.name, "k": float(p["k"]), "eta0": float(p["eta0"]),
-                    "p_max_dbm": float(run.scenario.radio.p_max_dbm)}
-            if not any(all(item[k] == s[k] for k in ("k", "eta0", "p_max_dbm")) for s in seen):
+            params = Cica.validate_params(spec.params, spec.name)  # defaults filled in
+            item = PolicyCurve(spec.name, CicaPolicy.of(params),
+                               float(run.scenario.radio.p_max_dbm))
+            if not any((item.policy, item.p_max_dbm) == (s.policy, s.p_max_dbm) for s in seen):
                 seen.append(item)
     return seen
 
 
 def fig2_data(runs: Sequence[Run], points: int = 1001) -> dict[str, Any]:
-    """The CICA power curves p(eta) in dBm, ours (per distinct parameters) and the paper's."""
-    specs = _cica_specs(runs)
-    paper = paper_results()
-    trained = {"scheme": "paper", "k": float(paper["trained_cica"]["k"]),
-               "eta0": float(paper["trained_cica"]["eta0"]),
-               "p_max_dbm": float(paper["table1"]["p_max_dbm"])}
-    eta_max = 10.0 * math.ceil(2.0 * max(s["eta0"] for s in [*specs, trained]) / 10.0)
+    """The CICA power curves p(eta) in dBm (:class:`PolicyCurve`), ours (per distinct
+    policy) and the paper's (its learned policy at the paper's Pmax), on one eta grid."""
+    curves = _cica_curves(runs)
+    trained = PolicyCurve("paper", CicaPolicy.paper(),
+                          float(paper_results()["table1"]["p_max_dbm"]))
+    eta_max = 10.0 * math.ceil(2.0 * max(c.policy.eta0 for c in [*curves, trained]) / 10.0)
     eta = np.linspace(0.0, eta_max, points)
 
-    def curve(s: dict[str, Any]) -> np.ndarray:
-        return cica_power_dbm(eta, s["k"], s["eta0"], s["p_max_dbm"])
+    def drawn(c: PolicyCurve) -> PolicyCurve:
+        return replace(c, power_dbm=c.policy.power_dbm(eta, c.p_max_dbm))
 
-    return {"eta": eta, "ours": [{**s, "power_dbm": curve(s)} for s in specs],
-            "paper": {**trained, "power_dbm": curve(trained)}}
+    return {"eta": eta, "ours": [drawn(c) for c in curves], "paper": drawn(trained)}
 
 
 def plot_fig2(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
@@ -309,12 +319,12 @@ def plot_fig2(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
     data = fig2_data(runs)
     eta = data["eta"]
     fig, ax = plt.subplots(figsize=(6.5, 3.6))
-    for s in data["ours"]:
-        ax.plot(eta, s["power_dbm"], lw=2.2, label=f"cosim {s['scheme']}: k = {s['k']:g}, "
-                f"η0 = {s['eta0']:g}, Pmax = {s['p_max_dbm']:g} dBm")
+    for c in data["ours"]:
+        ax.plot(eta, c.power_dbm, lw=2.2, label=f"cosim {c.scheme}: k = {c.policy.k:g}, "
+                f"η0 = {c.policy.eta0:g}, Pmax = {c.p_max_dbm:g} dBm")
     pp = data["paper"]
-    ax.plot(eta, pp["power_dbm"], "k--", lw=1.2, label=f"paper: k* = {pp['k']:g}, "
-            f"η0* = {pp['eta0']:g}")
+    ax.plot(eta, pp.power_dbm, "k--", lw=1.2, label=f"paper: k* = {pp.policy.k:g}, "
+            f"η0* = {pp.policy.eta0:g}")
     ax.set_xlabel("instantaneous LQR cost η")
     ax.set_ylabel("transmit power (dBm)")
     ax.set_xlim(eta[0], eta[-1])

@@ -16,13 +16,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import signal
-import sys
-import time
 from pathlib import Path
 from typing import TYPE_CHECKING
-
-from tqdm import tqdm
 
 from cosim.commands import UsageError
 from cosim.commands.common import (
@@ -34,17 +29,12 @@ from cosim.commands.common import (
     positive_int,
     scenario_from_args,
 )
+from cosim.policy import range_flags
 from cosim.scenario import ScenarioError, check_limits
 from cosim.tuning import paper_training, training_seed
 from cosim.tuning.objectives import DEFAULT_OBJECTIVES, OBJECTIVE_SETS
 from cosim.tuning.validation import DEFAULT_EPISODES as VALIDATION_EPISODES
-from cosim.workers import (
-    effective_jobs,
-    raise_interrupt,
-    raise_terminated,
-    start_process,
-    stop_processes,
-)
+from cosim.workers import effective_jobs
 
 if TYPE_CHECKING:  # optuna and matplotlib load only when `cosim tune` runs
     import optuna
@@ -69,12 +59,11 @@ def add_parser(sub, name: str) -> None:
                    help=f"random start-up trials S (default {paper['startup_trials']})")
     p.add_argument("--ei-candidates", type=positive_int, default=paper["ei_candidates"],
                    help=f"EI candidates C per parameter (default {paper['ei_candidates']})")
-    p.add_argument("--k-range", nargs=2, type=float, metavar=("LOW", "HIGH"),
-                   default=tuple(paper["k_range"]),
-                   help="search range of k (default %(default)s)")
-    p.add_argument("--eta0-range", nargs=2, type=float, metavar=("LOW", "HIGH"),
-                   default=tuple(paper["eta0_range"]),
-                   help="search range of eta0 (default %(default)s)")
+    for name, space in range_flags().items():  # one per parameter of the typed policies
+        p.add_argument(f"--{name.replace('_', '-')}-range", dest=f"range_{name}", nargs=2,
+                       type=float, metavar=("LOW", "HIGH"), default=space,
+                       help=f"search range of {name} (default {space[0]:g} {space[1]:g}: "
+                       "the policy's declared space)")
     p.add_argument("--train-seed", type=int,
                    help="seed of the training episodes (default: the scenario's seed + 1; "
                    "must differ from the scenario's evaluation seed)")
@@ -89,8 +78,8 @@ def add_parser(sub, name: str) -> None:
                    help="the study's folder (default: runs/tune-<study>)")
     p.add_argument("--scheme", default="cica",
                    help="the scenario's CICA scheme to tune (default cica)")
-    p.add_argument("--jobs", type=positive_int, default=1,
-                   help="worker processes on the study (default 1)")
+    p.add_argument("--jobs", type=positive_int, default=None,
+                   help="worker processes on the study (default: one per available CPU)")
     add_batch_arg(p, "episodes advanced together in a trial")
     p.add_argument("--heartbeat", type=positive_int, default=10, metavar="SECONDS",
                    help="trial heartbeat; a silent trial is stale after 3 of them (default 10)")
@@ -135,8 +124,11 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
         check_limits(dataclasses.replace(scenario, episodes=args.episodes))
     except ScenarioError as exc:
         raise UsageError(f"--episodes: {exc.message}") from None
-    k_range = _check_range("--k-range", *args.k_range)
-    eta0_range = _check_range("--eta0-range", *args.eta0_range)
+    from cosim.policy import policy_type
+
+    ranges = {name: _check_range(f"--{name.replace('_', '-')}-range",
+                                 *getattr(args, f"range_{name}"))
+              for name in policy_type(spec.kind).names()}
     name = args.study or scenario.name  # completed below with the setup's hash
     folder = args.out
     if args.storage:
@@ -148,8 +140,8 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
     else:
         url = ""  # set below, once the folder is known
     setup = TuneSetup(scenario=scenario, scheme=args.scheme, trials=args.trials,
-                      episodes=args.episodes, train_seed=seed, k_range=k_range,
-                      eta0_range=eta0_range, startup_trials=args.startup_trials,
+                      episodes=args.episodes, train_seed=seed, ranges=ranges,
+                      startup_trials=args.startup_trials,
                       ei_candidates=args.ei_candidates, storage_url=url, study_name=name,
                       sampler_seed=args.sampler_seed, batch_size=batch_of(args),
                       heartbeat_s=args.heartbeat, objectives=args.objectives)
@@ -182,130 +174,10 @@ def validation_seed_from_args(args: argparse.Namespace, setup: TuneSetup) -> int
         raise UsageError(str(exc)) from None
 
 
-def _worker_entry(setup: TuneSetup, index: int) -> None:
-    """Body of one ``--jobs`` worker process (started by :func:`cosim.workers.start_process`:
-    it gets SIGTERM when the parent dies). SIGTERM stops it at once: Optuna marks its running
-    trial FAIL (so no stale trial is left for a resumption to wait on) and it exits 143."""
-    import optuna
-
-    from cosim.tuning.study import run_worker
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    install_trial_safe_handlers((signal.SIGTERM,))
-    try:
-        run_worker(setup, index)
-    except KeyboardInterrupt:
-        sys.exit(143)
-
-
-RETRY_S = 0.05
-"""How soon a deferred stop is tried again (see :func:`install_trial_safe_handlers`)."""
-
-
-def _in_optuna_bookkeeping(frame: object) -> bool:
-    """Whether the main thread is inside ``Study.optimize`` but outside the objective: there a
-    stop could leave a trial RUNNING (created, not yet inside Optuna's try)."""
-    from cosim.tuning.study import Objective
-
-    f = frame
-    while f is not None:
-        if f.f_code is Objective.__call__.__code__:
-            return False
-        if f.f_code.co_name == "optimize" and "optuna" in f.f_code.co_filename:
-            return True
-        f = f.f_back
-    return False
-
-
-def install_trial_safe_handlers(signals: tuple[int, ...]) -> None:
-    """Make ``signals`` stop this process as :class:`~cosim.workers.Terminated` (SIGINT:
-    KeyboardInterrupt) only where Optuna then marks the running trial FAIL: inside the
-    objective or outside ``optimize``. Elsewhere (asking for or telling a trial) the stop is
-    retried every :data:`RETRY_S` seconds with a timer (SIGALRM) until it is safe."""
-    pending: list[int] = []
-
-    def handler(signum: int, frame: object) -> None:
-        if signum != signal.SIGALRM:
-            pending.append(signum)
-        if not pending:
-            return
-        if _in_optuna_bookkeeping(frame):
-            signal.setitimer(signal.ITIMER_REAL, RETRY_S)
-            return
-        sig = pending[0]
-        if sig == signal.SIGINT:
-            raise_interrupt(sig, frame)
-        raise_terminated(sig, frame)
-
-    signal.signal(signal.SIGALRM, handler)
-    for sig in signals:
-        signal.signal(sig, handler)
-
-
-def _postfix(study: optuna.Study) -> str:
-    from optuna.trial import TrialState
-
-    done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    if not done:
-        return ""
-    f1 = min(t.values[0] for t in done)
-    f2 = min(t.values[1] for t in done)
-    recent = [t.user_attrs.get("seconds", 0.0) for t in done[-10:]]
-    return f"best f1={f1:.4g} f2={f2:.4g}, {sum(recent) / len(recent):.1f} s/trial"
-
-
-def _optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> int:
-    """Run ``jobs`` workers until the study holds ``setup.trials`` complete trials."""
-    from cosim.tuning.study import count_trials, run_worker
-
-    done0, _ = count_trials(study)
-    with tqdm(total=setup.trials, initial=min(done0, setup.trials), unit="trial",
-              desc=f"tune {setup.study_name}", file=sys.stderr, disable=not show,
-              dynamic_ncols=True) as bar:
-
-        def refresh(s: optuna.Study) -> None:
-            bar.n = min(count_trials(s)[0], setup.trials)
-            bar.set_postfix_str(_postfix(s), refresh=False)
-            bar.refresh()
-
-        refresh(study)
-        jobs = min(jobs, max(1, setup.trials - done0))  # no idle worker racing for the last
-        if jobs == 1:  # in this process: stop only where the running trial is marked FAIL
-            install_trial_safe_handlers((signal.SIGINT, signal.SIGTERM, signal.SIGHUP))
-            run_worker(setup, 0, on_trial=refresh)
-            return 0
-        procs = [start_process(_worker_entry, (setup, i), name=f"tune-worker-{i}")
-                 for i in range(jobs)]
-        try:
-            while any(pr.is_alive() for pr in procs):
-                time.sleep(0.5)
-                refresh(study)
-        finally:  # normally all have ended; on Ctrl-C / SIGTERM / an error: stop them now
-            stop_processes(procs)
-        refresh(study)
-    bad = [(pr.name, pr.exitcode) for pr in procs if pr.exitcode != 0]
-    if bad:
-        print(f"cosim: error: tuning worker {bad[0][0]} ended with exit code {bad[0][1]}; "
-              "re-run the same command to resume", file=sys.stderr)
-        return 1
-    return 0
-
-
-def _note_running(setup: TuneSetup, study: optuna.Study) -> None:
-    """Say why a resumed study may wait: trials RUNNING before we started belong to other
-    workers or to a killed one (given up after three missed heartbeats)."""
-    from cosim.tuning.study import count_trials
-
-    _, running = count_trials(study)
-    if running:
-        print(f"cosim: note: study {setup.study_name!r} has {running} running trial(s) from "
-              f"before; a trial of a stopped worker is marked failed and re-run once its "
-              f"heartbeat is {3 * setup.heartbeat_s} s old", file=sys.stderr)
-
-
 def main(args: argparse.Namespace) -> int:
     import optuna
 
+    from cosim.tuning.runner import note_running, optimise
     from cosim.tuning.study import TuningError, check_placeable, open_storage, open_study
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -321,9 +193,9 @@ def main(args: argparse.Namespace) -> int:
             folder.mkdir(parents=True, exist_ok=True)
             storage = open_storage(setup.storage_url, setup.heartbeat_s)
             study = open_study(setup, storage)
-            _note_running(setup, study)
+            note_running(setup, study)
             try:
-                rc = _optimise(setup, study, effective_jobs(args.jobs), not args.no_progress)
+                rc = optimise(setup, study, effective_jobs(args.jobs), not args.no_progress)
             except KeyboardInterrupt as exc:
                 from cosim.tuning.study import count_trials
 
@@ -355,5 +227,5 @@ def report(setup: TuneSetup, study: optuna.Study, folder: Path,
           f"over {setup.episodes} training episodes x {sc.horizon_steps} steps, "
           f"N = {sc.deployment.subnetworks}, training seed {setup.train_seed}")
     report_study(setup, study, folder, args.scenario, args.overrides,
-                 paper_training()["trained_cica"], args.validation_episodes,
-                 args.validation_seed, jobs=args.jobs)
+                 args.validation_episodes, args.validation_seed,
+                 jobs=effective_jobs(args.jobs, warn=False))

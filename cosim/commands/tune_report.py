@@ -33,10 +33,10 @@ def add_parser(sub, name: str) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from cosim.atomic import atomic_path
     from cosim.tuning.compare import (
-        COLUMNS,
-        UNSEEN_COLUMNS,
         CompareError,
+        columns,
         comparability,
         compare_rows,
         format_rows,
@@ -55,9 +55,10 @@ def main(args: argparse.Namespace) -> int:
                                "validation seed of one of the studies; give a seed no study "
                                "used")
         rows = compare_rows(choices)
+        table_columns = columns(choices)
         print("validation (each study's own validation episodes; chosen policy per study, "
               "then the references):")
-        print(format_rows(rows, COLUMNS, args.markdown))
+        print(format_rows(rows, table_columns, args.markdown))
         for note in comparability(choices):
             print(f"NOTE: {note}")
         for c in choices:
@@ -69,15 +70,16 @@ def main(args: argparse.Namespace) -> int:
                                  jobs=args.jobs)
             print(f"\nunseen: {args.unseen_episodes} episodes of seed {args.unseen_seed} "
                   "(no study trained or validated on it):")
-            print(format_rows(unseen, UNSEEN_COLUMNS, args.markdown))
+            print(format_rows(unseen, columns(choices, unseen=True), args.markdown))
     except CompareError as exc:
         raise UsageError(str(exc)) from None
     if args.csv:
-        text = rows_csv([{**r, "table": "validation"} for r in rows], ["table", *COLUMNS])
+        text = rows_csv([{**r, "table": "validation"} for r in rows], ["table", *table_columns])
         if unseen:
             body = rows_csv([{**r, "table": f"unseen seed {args.unseen_seed}"}
-                             for r in unseen], ["table", *COLUMNS])
+                             for r in unseen], ["table", *table_columns])
             text += body.split("\n", 1)[1]
-        args.csv.write_text(text)
+        with atomic_path(args.csv) as tmp:  # written whole, then renamed into place
+            tmp.write_text(text)
         print(f"\nsaved {args.csv}")
     return 0

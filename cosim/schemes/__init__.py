@@ -1,17 +1,17 @@
 """Power-control schemes, registered by kind, and their typed policies.
 
 Add a scheme: subclass :class:`~cosim.schemes.base.Scheme` in its own module and list it
-here; if it has tunable parameters, give it a :class:`~cosim.schemes.policy.Policy`
-(registered with :func:`~cosim.schemes.policy.register`) and name it in ``POLICY``."""
+here; if it has tunable parameters, give it a :class:`~cosim.policy.Policy`
+(listed in :data:`~cosim.policy.POLICIES`) and name it in ``POLICY``."""
 
 from __future__ import annotations
 
+from cosim.policy import POLICIES, Param, Policy, policy_type
 from cosim.schemes.base import Allocation, Scheme, SlotView
 from cosim.schemes.cica import Cica, CicaPolicy, cica_power
 from cosim.schemes.fixed import FixedPower
 from cosim.schemes.mpr import MaxProdRate
 from cosim.schemes.no_interference import NoInterference
-from cosim.schemes.policy import POLICIES, Param, Policy, policy_type
 from cosim.schemes.round_robin import RoundRobin
 
 SCHEME_KINDS: dict[str, type[Scheme]] = {

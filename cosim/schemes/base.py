@@ -16,8 +16,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from cosim.medium import RadioMedium
+from cosim.policy import Policy
 from cosim.schema import check, coerce
-from cosim.schemes.policy import Policy
 
 
 @dataclass
@@ -52,7 +52,7 @@ class Allocation:
 class Scheme(ABC):
     """Base of all schemes. Subclasses set ``kind`` and declare their parameters in
     ``PARAMS`` as ``name: (type, default, check, explanation)``; a scheme with tunable
-    parameters names their typed policy in ``POLICY`` (:mod:`cosim.schemes.policy`)."""
+    parameters names their typed policy in ``POLICY`` (:mod:`cosim.policy`)."""
 
     kind: ClassVar[str]
     PARAMS: ClassVar[Mapping[str, tuple[type, Any, Any, str]]] = {}

@@ -10,52 +10,13 @@ newest state it has received (``cost_source: controller``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 from scipy.special import log_expit
 
-from cosim.data import paper_results
+from cosim.policy import CicaPolicy
 from cosim.schemes.base import Allocation, Scheme, SlotView
-from cosim.schemes.policy import Param, Policy, register
-
-_PAPER = paper_results()  # the paper's search ranges K, Lambda and learned k*, eta0*
-
-
-def _paper_range(name: str) -> tuple[float, float]:
-    lo, hi = _PAPER["training"][f"{name}_range"]
-    return float(lo), float(hi)
-
-
-@register
-@dataclass(frozen=True)
-class CicaPolicy(Policy):
-    """CICA's two parameters (eq. (10)): the slope ``k`` (per unit of LQR cost) and the
-    midpoint ``eta0`` (the cost at which p = Pmax / 2). Search space: the paper's
-    K = (0, 1) and Lambda = (0, 200) (Sec. IV-A3); learned policy k* = 0.12, eta0* = 56."""
-
-    k: float
-    eta0: float
-
-    kind = "cica"
-    PARAMS = (
-        Param("k", _paper_range("k"), lambda v: v > 0, "must be > 0",
-              "slope of the logistic, per unit of LQR cost", open_low=True),
-        Param("eta0", _paper_range("eta0"), lambda v: v >= 0,
-              "must be >= 0", "midpoint: the LQR cost at which p = Pmax / 2"),
-    )
-    PAPER = {"k": float(_PAPER["trained_cica"]["k"]),
-             "eta0": float(_PAPER["trained_cica"]["eta0"])}
-
-    def power_mw(self, eta: np.ndarray, p_max_mw: float,
-                 out: np.ndarray | None = None) -> np.ndarray:
-        """The transmit power (mW) of LQR costs ``eta`` (:func:`cica_power`)."""
-        return cica_power(eta, self.k, self.eta0, p_max_mw, out)
-
-    def power_dbm(self, eta: np.ndarray, p_max_dbm: float) -> np.ndarray:
-        """The same curve in dBm (:func:`cica_power_dbm`)."""
-        return cica_power_dbm(eta, self.k, self.eta0, p_max_dbm)
 
 
 def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float,
@@ -106,5 +67,5 @@ class Cica(Scheme):
         eta = view.eta_plant if self.use_plant_cost else view.eta_controller
         if self._out is None or self._out.shape != eta.shape:
             self._out = np.empty(eta.shape)  # reused every TTI: the engine reads it at once
-        p = self.policy.power_mw(eta, view.p_max_mw, self._out)
+        p = cica_power(eta, self.policy.k, self.policy.eta0, view.p_max_mw, self._out)
         return Allocation(p, view.nonempty)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from cosim.policy import Policy, policy_type
 from cosim.scenario import Scenario, load_scenario
 from cosim.tuning.validation import (
     FIXED,
@@ -58,6 +59,24 @@ class StudyChoice:
         return str(self.data.get("policy") or f"trial {self.data.get('trial')}")
 
     @property
+    def policy_type(self) -> type[Policy]:
+        """The type of the chosen policy (``kind`` of chosen.yaml; files from before it was
+        written are CICA studies)."""
+        return policy_type(str(self.data.get("kind", "cica")))
+
+    @property
+    def chosen(self) -> Policy:
+        """The chosen policy, typed."""
+        return self.policy_type.of(self.data)
+
+    @property
+    def paper(self) -> Policy:
+        """The paper's policy the study was validated against (the file's ``paper``, else
+        the paper's published one)."""
+        given = self.data.get("paper")
+        return self.policy_type.of(given) if given else self.policy_type.paper()
+
+    @property
     def validation(self) -> dict[str, Any] | None:
         return self.data.get("validation")
 
@@ -76,9 +95,14 @@ def load_choice(folder: str | Path) -> StudyChoice:
         data = read_yaml(path, "chosen.yaml")
     except InputError as exc:
         raise CompareError(str(exc)) from None
-    if not isinstance(data, dict) or "k" not in data:
+    if not isinstance(data, dict):
         raise CompareError(f"{path}: not a cosim tune chosen.yaml")
-    return StudyChoice(Path(folder), data)
+    choice = StudyChoice(Path(folder), data)
+    try:
+        choice.chosen  # noqa: B018 - its policy's parameters must be there and valid
+    except ValueError as exc:
+        raise CompareError(f"{path}: not a cosim tune chosen.yaml ({exc})") from None
+    return choice
 
 
 def comparability(choices: Sequence[StudyChoice]) -> list[str]:
@@ -102,8 +126,19 @@ def comparability(choices: Sequence[StudyChoice]) -> list[str]:
     return notes
 
 
-COLUMNS = ["study", "objectives", "policy", "k", "eta0", "fallen_share", "p99", "median",
-           "failure_rate", "training_choice", "saturated"]
+def parameter_names(choices: Sequence[StudyChoice]) -> list[str]:
+    """The policy parameters of the studies, in order, each once (CICA: k, eta0)."""
+    out: list[str] = []
+    for c in choices:
+        out += [n for n in c.policy_type.names() if n not in out]
+    return out
+
+
+def columns(choices: Sequence[StudyChoice], unseen: bool = False) -> list[str]:
+    """The comparison table's columns: a column per policy parameter of the studies."""
+    tail = [] if unseen else ["training_choice", "saturated"]
+    return ["study", "objectives", "policy", *parameter_names(choices), "fallen_share", "p99",
+            "median", "failure_rate", *tail]
 
 
 def compare_rows(choices: Sequence[StudyChoice]) -> list[dict[str, Any]]:
@@ -114,13 +149,13 @@ def compare_rows(choices: Sequence[StudyChoice]) -> list[dict[str, Any]]:
         v = (c.validation or {}).get("chosen") or {}
         t = c.data.get("training_choice") or {}
         sat = c.data.get("saturation") or {}
+        drawn = ", ".join(f"{t[n]:.3g}" for n in c.policy_type.names() if n in t)
         rows.append({
             "study": c.name, "objectives": c.objectives, "policy": c.policy,
-            "k": c.data["k"], "eta0": c.data["eta0"], "fallen_share": v.get("fallen_share"),
+            **c.chosen.values(), "fallen_share": v.get("fallen_share"),
             "p99": v.get("p99"), "median": v.get("median"),
             "failure_rate": v.get("failure_rate"),
-            "training_choice": (f"trial {t['trial']} ({t['k']:.3g}, {t['eta0']:.3g})"
-                                if t else ""),
+            "training_choice": f"trial {t['trial']} ({drawn})" if t else "",
             "saturated": (f"{sat['saturated_trials']}/{sat['complete_trials']}"
                           f"{' WARNING' if sat.get('warning') else ''}" if sat else ""),
         })
@@ -131,7 +166,8 @@ def compare_rows(choices: Sequence[StudyChoice]) -> list[dict[str, Any]]:
             if r is not None:
                 rows.append({"study": f"(reference, {first.name})", "objectives": "",
                              "policy": r["policy"],
-                             "k": r["k"], "eta0": r["eta0"], "fallen_share": r["fallen_share"],
+                             **{n: r.get(n) for n in first.policy_type.names()},
+                             "fallen_share": r["fallen_share"],
                              "p99": r["p99"], "median": r["median"],
                              "failure_rate": r["failure_rate"], "training_choice": "",
                              "saturated": ""})
@@ -148,7 +184,7 @@ def _cell(key: str, v: Any) -> str:
     return str(v)
 
 
-def format_rows(rows: Sequence[dict[str, Any]], columns: Sequence[str] = COLUMNS,
+def format_rows(rows: Sequence[dict[str, Any]], columns: Sequence[str],
                 markdown: bool = False) -> str:
     """The rows as an aligned text table, or as a Markdown table (for the README)."""
     cells = [[_cell(k, r.get(k)) for k in columns] for r in rows]
@@ -163,7 +199,7 @@ def format_rows(rows: Sequence[dict[str, Any]], columns: Sequence[str] = COLUMNS
     return "\n".join(out)
 
 
-def rows_csv(rows: Sequence[dict[str, Any]], columns: Sequence[str] = COLUMNS) -> str:
+def rows_csv(rows: Sequence[dict[str, Any]], columns: Sequence[str]) -> str:
     """The rows as CSV text (floats at full precision)."""
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n",
@@ -194,7 +230,7 @@ def study_overrides(c: StudyChoice) -> list[str]:
         return [str(o) for o in t["overrides"] or []]
     argv = shlex.split(str(c.data.get("cosim_run", "")))
     scheme = str(c.data.get("scheme", "cica"))
-    tuned = {f"schemes.{scheme}.k", f"schemes.{scheme}.eta0"}
+    tuned = {f"schemes.{scheme}.{n}" for n in c.policy_type.names()}
     sets = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--set"]
     return [o for o in sets if o.split("=", 1)[0].strip() not in tuned]
 
@@ -227,19 +263,19 @@ def unseen_rows(choices: Sequence[StudyChoice], seed: int, episodes: int,
         def simulate(sc: Scenario, cand: Candidate, e: int, s: int) -> ValidationRow:
             return simulate_candidate(sc, cand, e, s, jobs=jobs)
 
+    names = parameter_names(choices)
+
     def row(study: str, objectives: str, policy: str, r: ValidationRow) -> dict[str, Any]:
         return {"study": study, "objectives": objectives, "policy": policy,
-                "k": r.candidate.k, "eta0": r.candidate.eta0, "fallen_share": r.fallen,
+                **r.candidate.values(names), "fallen_share": r.fallen,
                 "p99": r.p99, "median": r.median, "failure_rate": r.failure_rate}
 
     rows: list[dict[str, Any]] = []
     refs: dict[tuple[Any, ...], list[tuple[str, Scenario, Candidate]]] = {}
     for c in choices:
         sc = study_scenario(c)
-        paper = c.data.get("paper", {"k": 0.12, "eta0": 56})
-        cands = make_candidates(sc, str(c.data.get("scheme", "cica")),
-                                [(-1, float(c.data["k"]), float(c.data["eta0"]))],
-                                (paper["k"], paper["eta0"]))
+        cands = make_candidates(sc, str(c.data.get("scheme", "cica")), [(-1, c.chosen)],
+                                c.paper)
         refs.setdefault(_scenario_key(c), [(c.name, sc, x) for x in cands[1:]])
         rows.append(row(c.name, c.objectives, c.policy,
                         simulate(sc, cands[0], episodes, seed)))
@@ -250,5 +286,3 @@ def unseen_rows(choices: Sequence[StudyChoice], seed: int, episodes: int,
     return rows
 
 
-UNSEEN_COLUMNS = ["study", "objectives", "policy", "k", "eta0", "fallen_share", "p99",
-                  "median", "failure_rate"]

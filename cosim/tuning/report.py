@@ -1,4 +1,5 @@
-"""What a tuning study yields: its Pareto front, the chosen (k*, eta0*) and the files about it.
+"""What a tuning study yields: its Pareto front, the chosen policy (CICA: k*, eta0*) and the
+files about it.
 
 Training's rule (paper Sec. III-B, last paragraph of "Proposed Solution"): of the
 non-dominated trials (the Pareto front of f1, f2), take the one with the lowest 99th percentile
@@ -12,9 +13,10 @@ Paths: ``chosen.yaml`` and the printed ``cosim run`` line hold no absolute path 
 machine; every path in them is relative to the directory ``cosim tune`` ran in (the
 repository root in the README's commands), see :func:`portable_path`.
 
-The learned policy is drawn as the paper's Fig. 2 draws it: the CICA power (paper eq. (10),
+A learned CICA policy is drawn as the paper's Fig. 2 draws it: the CICA power (paper eq. (8),
 nu = Pmax) in dBm against eta, beside the paper's learned curve k = 0.12, eta0 = 56 (the
-points of shared/paper/TPLQR.tex are that same logistic, to 5e-15 relative error).
+points of the paper's Fig. 2, tests/data/paper_fig2_points.txt, are that same logistic, to
+5e-15 relative error).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from matplotlib.figure import Figure
 from optuna.trial import FrozenTrial, TrialState
 
 from cosim.atomic import atomic_path
-from cosim.schemes.cica import cica_power_dbm
+from cosim.policy import CicaPolicy, Policy
 from cosim.tuning.objectives import Saturation, objective_set, saturation
 from cosim.tuning.study import TuneSetup, TuningError
 from cosim.tuning.validation import (
@@ -99,37 +101,44 @@ def yaml_float(v: float) -> str:
     return s
 
 
-def run_command(scenario_path: str, overrides: Sequence[str], scheme: str, k: float,
-                eta0: float) -> str:
-    """The ``cosim run`` line that evaluates (k, eta0) on the scenario (evaluation seed)."""
-    tuned = (f"schemes.{scheme}.k", f"schemes.{scheme}.eta0")
+def run_command(scenario_path: str, overrides: Sequence[str], scheme: str,
+                policy: Policy) -> str:
+    """The ``cosim run`` line that evaluates ``policy`` on the scenario (evaluation seed)."""
+    tuned = {f"schemes.{scheme}.{name}" for name in policy.names()}
     argv = ["cosim", "run", scenario_path]
     for o in overrides:
         if o.split("=", 1)[0].strip() not in tuned:
             argv += ["--set", o]
-    argv += ["--schemes", scheme, "--set", f"schemes.{scheme}.k={yaml_float(k)}",
-             "--set", f"schemes.{scheme}.eta0={yaml_float(eta0)}"]
+    argv += ["--schemes", scheme]
+    for name, v in policy.values().items():
+        argv += ["--set", f"schemes.{scheme}.{name}={yaml_float(v)}"]
     return shlex.join(argv)
 
 
-policy_dbm = cica_power_dbm  # the CICA curve in dBm (eq. (10)), defined once in schemes/cica
+def trial_policy(t: FrozenTrial, kind: type[Policy]) -> Policy:
+    """The policy a trial evaluated (its drawn values, moved off open ends as the objective
+    did: :meth:`~cosim.policy.Policy.usable`)."""
+    return kind.usable(t.params)
 
 
-def _row(t: FrozenTrial) -> dict[str, Any]:
-    return {"trial": t.number, "k": t.params["k"], "eta0": t.params["eta0"],
+def _row(t: FrozenTrial, kind: type[Policy]) -> dict[str, Any]:
+    return {"trial": t.number, **{n: t.params[n] for n in kind.names()},
             "f1": t.values[0], "f2": t.values[1], "p99": t.user_attrs["p99"],
             "fallen": t.user_attrs.get("fallen")}
 
 
-def format_front(front: Sequence[FrozenTrial], chosen: FrozenTrial) -> str:
-    """The Pareto front as a text table; ``*`` marks ``chosen`` (training's rule)."""
-    lines = [f"  {'trial':>5}  {'k':>10}  {'eta0':>9}  {'f1':>11}  {'f2':>11}"
-             f"  {'p99':>11}  {'fallen':>7}"]
+def format_front(front: Sequence[FrozenTrial], chosen: FrozenTrial, kind: type[Policy]) -> str:
+    """The Pareto front as a text table, a column per policy parameter; ``*`` marks
+    ``chosen`` (training's rule)."""
+    names = kind.names()
+    lines = [f"  {'trial':>5}  " + "  ".join(f"{n:>10}" for n in names) +
+             f"  {'f1':>11}  {'f2':>11}  {'p99':>11}  {'fallen':>7}"]
     for t in front:
-        r = _row(t)
+        r = _row(t, kind)
         mark = "*" if t.number == chosen.number else " "
         fallen = "" if r["fallen"] is None else f"{r['fallen']:.2%}"
-        lines.append(f"{mark} {r['trial']:>5}  {r['k']:>10.5f}  {r['eta0']:>9.3f}  "
+        vals = "  ".join(f"{r[n]:>10.5g}" for n in names)
+        lines.append(f"{mark} {r['trial']:>5}  {vals}  "
                      f"{r['f1']:>11.4g}  {r['f2']:>11.4g}  {r['p99']:>11.4g}  {fallen:>7}")
     return "\n".join(lines)
 
@@ -158,9 +167,9 @@ def plot_front(study: optuna.Study, front: Sequence[FrozenTrial], chosen: Frozen
                label=f"trials ({len(done)})")
     ax.plot([t.values[0] for t in front], [t.values[1] for t in front], "o-", c="tab:blue",
             ms=5, label=f"Pareto front ({len(front)})")
+    picked = ", ".join(f"{n}={v:.3g}" for n, v in chosen.params.items())
     ax.plot([chosen.values[0]], [chosen.values[1]], "*", c="tab:red", ms=16,
-            label=f"training's choice: trial {chosen.number}, k={chosen.params['k']:.3g}, "
-                  f"eta0={chosen.params['eta0']:.3g}")
+            label=f"training's choice: trial {chosen.number}, {picked}")
     if validated is not None:
         ax.plot([validated.values[0]], [validated.values[1]], "D", mfc="none", c="tab:green",
                 ms=12, mew=2, label=f"validation's choice: trial {validated.number}")
@@ -176,17 +185,18 @@ def plot_front(study: optuna.Study, front: Sequence[FrozenTrial], chosen: Frozen
     _save(fig, path)
 
 
-def plot_policy(k: float, eta0: float, paper_k: float, paper_eta0: float, p_max_dbm: float,
-                eta_max: float, path: Path) -> None:
-    """The chosen CICA curve in dBm against eta beside the paper's (its Fig. 2)."""
+def plot_policy(chosen: CicaPolicy, paper: CicaPolicy, p_max_dbm: float, eta_max: float,
+                path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The chosen CICA curve in dBm against eta beside the paper's (its Fig. 2); returns the
+    drawn data (eta, chosen dBm, paper dBm)."""
     eta = np.linspace(0.0, eta_max, 2001)
-    ours = policy_dbm(eta, k, eta0, p_max_dbm)
-    paper = policy_dbm(eta, paper_k, paper_eta0, p_max_dbm)
+    ours = chosen.power_dbm(eta, p_max_dbm)
+    theirs = paper.power_dbm(eta, p_max_dbm)
     fig = Figure(figsize=(6.4, 3.6))
     ax = fig.add_subplot()
-    ax.plot(eta, paper, c="tab:blue", lw=2, label=f"paper: k={paper_k:g}, eta0={paper_eta0:g}")
-    ax.plot(eta, ours, c="tab:red", lw=2, ls="--", label=f"chosen: k={k:.4g}, eta0={eta0:.4g}")
-    low = max(-60.0, float(min(ours.min(), paper.min())))
+    ax.plot(eta, theirs, c="tab:blue", lw=2, label=f"paper: {paper.label()}")
+    ax.plot(eta, ours, c="tab:red", lw=2, ls="--", label=f"chosen: {chosen.label()}")
+    low = max(-60.0, float(min(ours.min(), theirs.min())))
     ax.set_ylim(low - 2.0, p_max_dbm + 2.0)
     ax.set_xlim(0.0, eta_max)
     ax.set_xlabel("eta (instantaneous LQR cost)")
@@ -196,21 +206,22 @@ def plot_policy(k: float, eta0: float, paper_k: float, paper_eta0: float, p_max_
     ax.legend(fontsize=8)
     fig.tight_layout()
     _save(fig, path)
+    return eta, ours, theirs
 
 
 @dataclass
 class StudyReport:
     """What the report of a study found: its front, training's choice (the paper's rule),
-    the validation table and the choice made from it, and the policy finally chosen."""
+    the validation table and the choice made from it, and the policy finally chosen
+    (``chosen``; ``label`` says which candidate it is)."""
 
     front: list[FrozenTrial]
     training_choice: FrozenTrial
     rows: list[ValidationRow]
     validated: ValidationRow | None
-    k: float
-    eta0: float
+    chosen: Policy
     trial: int | None
-    policy: str
+    label: str
     saturation: Saturation
     command: str
     warnings: list[str] = field(default_factory=list)
@@ -218,9 +229,8 @@ class StudyReport:
 
 
 def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
-                 overrides: Sequence[str], paper: dict[str, Any], validation_episodes: int,
-                 validation_seed: int, evaluate: Evaluator | None = None,
-                 jobs: int = 1) -> StudyReport | None:
+                 overrides: Sequence[str], validation_episodes: int, validation_seed: int,
+                 evaluate: Evaluator | None = None, jobs: int = 1) -> StudyReport | None:
     """Choose the study's policy: the front, training's choice, validation of the front and
     the paper's policy on ``validation_episodes`` episodes of ``validation_seed`` (none with
     0: training's choice stands) and the saturation count. ``None`` without complete trials.
@@ -229,6 +239,7 @@ def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
     if not front:
         return None
     sc = setup.scenario
+    kind = setup.policy_type
     trained = select_lowest_p99(front)
     done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     sat = saturation([t.user_attrs for t in done], sc.metrics.diverged_cost, setup.objectives)
@@ -237,48 +248,53 @@ def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
     picked: ValidationRow | None = None
     if validation_episodes > 0:
         cands = make_candidates(sc, setup.scheme,
-                                [(t.number, t.params["k"], t.params["eta0"]) for t in front],
-                                (paper["k"], paper["eta0"]))
+                                [(t.number, trial_policy(t, kind)) for t in front],
+                                kind.paper())
         rows = validate(sc, cands, validation_episodes, validation_seed, evaluate=evaluate,
                         batch_size=setup.batch_size, jobs=jobs)
         picked = select_on_validation(rows)
         c: Candidate = picked.candidate
-        assert c.k is not None and c.eta0 is not None  # every selectable candidate is CICA
-        k, eta0, trial, policy = c.k, c.eta0, c.trial, c.label
+        assert c.policy is not None  # every selectable candidate has a policy
+        chosen, trial, label = c.policy, c.trial, c.label
         if picked.p99 > sc.metrics.diverged_cost:
             warnings.append(f"the chosen policy's validation p99 ({picked.p99:.4g}) is above "
                             f"diverged_cost = {sc.metrics.diverged_cost:g}: more than 1 % of "
                             "its plants fall on the validation episodes")
     else:
-        k, eta0 = float(trained.params["k"]), float(trained.params["eta0"])
-        trial, policy = trained.number, f"trial {trained.number}"
+        chosen = trial_policy(trained, kind)
+        trial, label = trained.number, f"trial {trained.number}"
         warnings.append("no validation (--validation-episodes 0): the policy is training's "
                         "choice, ranked on the training episodes only")
-    command = run_command(portable_path(scenario_path), overrides, setup.scheme, k, eta0)
-    return StudyReport(front, trained, rows, picked, k, eta0, trial, policy, sat, command,
+    command = run_command(portable_path(scenario_path), overrides, setup.scheme, chosen)
+    return StudyReport(front, trained, rows, picked, chosen, trial, label, sat, command,
                        warnings, list(overrides))
 
 
+def _starred(values: dict[str, float], digits: int = 6) -> str:
+    return ", ".join(f"{n}* = {v:.{digits}g}" for n, v in values.items())
+
+
 def print_report(setup: TuneSetup, study: optuna.Study, rep: StudyReport,
-                 paper: dict[str, Any], validation_episodes: int,
-                 validation_seed: int) -> None:
+                 validation_episodes: int, validation_seed: int) -> None:
     """Print the front, training's choice, the validation table, the chosen policy, the
     warnings and the ``cosim run`` line."""
     obj = objective_set(setup.objectives)
+    kind = setup.policy_type
     print(f"\nPareto front ({len(rep.front)} trials; f1, f2: {obj.name} objectives; "
           "* = lowest training p99, the paper's rule):")
-    print(format_front(rep.front, rep.training_choice))
+    print(format_front(rep.front, rep.training_choice, kind))
     t = rep.training_choice
-    print(f"training's choice: trial {t.number}, k = {t.params['k']:.6g}, "
-          f"eta0 = {t.params['eta0']:.6g} (training p99 {t.user_attrs['p99']:.4g})")
+    drawn = ", ".join(f"{n} = {t.params[n]:.6g}" for n in kind.names())
+    print(f"training's choice: trial {t.number}, {drawn} (training p99 "
+          f"{t.user_attrs['p99']:.4g})")
     if rep.rows:
         print(f"\nvalidation: {validation_episodes} episodes of seed {validation_seed} "
               f"(training seed {setup.train_seed}, evaluation seed {setup.scenario.seed}); "
               f"* = chosen ({SELECTION_RULE}):")
-        print(format_table(rep.rows, rep.validated))
-    print(f"\nk* = {rep.k:.6g}, eta0* = {rep.eta0:.6g}   ({rep.policy}"
-          f"{', from validation' if rep.rows else ''}; paper: k* = {paper['k']}, "
-          f"eta0* = {paper['eta0']})")
+        print(format_table(rep.rows, rep.validated, kind.names()))
+    print(f"\n{_starred(rep.chosen.values())}   ({rep.label}"
+          f"{', from validation' if rep.rows else ''}; paper: "
+          f"{_starred(kind.paper().values())})")
     for w in rep.warnings:
         print(f"WARNING: {w}")
     print(f"evaluate with:\n  {rep.command}")
@@ -289,8 +305,7 @@ def _trial_by_number(front: Sequence[FrozenTrial], number: int | None) -> Frozen
 
 
 def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: StudyReport,
-                 paper: dict[str, Any], validation_episodes: int,
-                 validation_seed: int) -> list[Path]:
+                 validation_episodes: int, validation_seed: int) -> list[Path]:
     """Write ``chosen.yaml``, ``validation.csv`` (when validated), ``pareto.png`` and
     ``policy.png`` into ``folder`` (each written whole, then renamed into place); returns
     their paths. No absolute path goes into the files (:func:`portable_url`)."""
@@ -299,6 +314,8 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
     done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     sc = setup.scenario
     obj = objective_set(setup.objectives)
+    kind = setup.policy_type
+    names = kind.names()
     chosen_trial = _trial_by_number(rep.front, rep.trial)
     t = rep.training_choice
     data: dict[str, Any] = {
@@ -306,18 +323,17 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
         "storage": portable_url(setup.storage_url),
         "paths": PATHS_NOTE,
         "scheme": setup.scheme,
+        "kind": kind.kind,
         "objectives": obj.name,
         "objectives_description": obj.description,
-        "policy": rep.policy,
+        "policy": rep.label,
         "trial": rep.trial,
-        "k": rep.k,
-        "eta0": rep.eta0,
+        **rep.chosen.values(),
         "selection": SELECTION_RULE if rep.rows else "lowest training p99 on the Pareto front "
                      "(the paper's rule; not validated)",
         "validation": None,
         "training_choice": {"rule": "lowest training p99 on the Pareto front (the paper's)",
-                            "trial": t.number, "k": float(t.params["k"]),
-                            "eta0": float(t.params["eta0"]),
+                            "trial": t.number, **{n: float(t.params[n]) for n in names},
                             "p99_training": float(t.user_attrs["p99"])},
         "p99_training": None if chosen_trial is None else float(chosen_trial.user_attrs["p99"]),
         "f1": None if chosen_trial is None else float(chosen_trial.values[0]),
@@ -328,45 +344,46 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
         "training": {"scenario": portable_path(sc.source), "overrides": list(rep.overrides),
                      "subnetworks": sc.deployment.subnetworks,
                      "horizon_steps": sc.horizon_steps, "episodes": setup.episodes,
-                     "seed": setup.train_seed, "k_range": list(setup.k_range),
-                     "eta0_range": list(setup.eta0_range),
+                     "seed": setup.train_seed,
+                     **{f"{n}_range": list(r) for n, r in setup.ranges.items()},
                      "startup_trials": setup.startup_trials,
                      "ei_candidates": setup.ei_candidates},
-        "paper": {"k": paper["k"], "eta0": paper["eta0"]},
+        "paper": kind.paper().values(),
         "cosim_run": rep.command,
-        "pareto_front": [_row(tr) for tr in rep.front],
+        "pareto_front": [_row(tr, kind) for tr in rep.front],
     }
     paths = [folder / "chosen.yaml"]
     if rep.rows:
         data["validation"] = {
             "seed": validation_seed, "episodes": validation_episodes,
             "table": "validation.csv",
-            "chosen": rep.validated.to_dict() if rep.validated else None,
-            "rows": [r.to_dict() for r in rep.rows],
+            "chosen": rep.validated.to_dict(names) if rep.validated else None,
+            "rows": [r.to_dict(names) for r in rep.rows],
         }
         paths.append(folder / "validation.csv")
-        _atomic_write_bytes(paths[-1], table_csv(rep.rows, rep.validated).encode())
+        _atomic_write_bytes(paths[-1], table_csv(rep.rows, rep.validated, names).encode())
     _atomic_write_bytes(paths[0], yaml.safe_dump(data, sort_keys=False).encode())
-    paths += [folder / "pareto.png", folder / "policy.png"]
-    plot_front(study, rep.front, t, paths[-2], setup.objectives,
+    paths.append(folder / "pareto.png")
+    plot_front(study, rep.front, t, paths[-1], setup.objectives,
                chosen_trial if chosen_trial is not None and chosen_trial.number != t.number
                else None)
-    plot_policy(rep.k, rep.eta0, float(paper["k"]), float(paper["eta0"]),
-                sc.radio.p_max_dbm, max(100.0, setup.eta0_range[1]), paths[-1])
+    if isinstance(rep.chosen, CicaPolicy):  # the curve of Fig. 2
+        paths.append(folder / "policy.png")
+        plot_policy(rep.chosen, CicaPolicy.paper(), sc.radio.p_max_dbm,
+                    max(100.0, setup.ranges["eta0"][1]), paths[-1])
     return paths
 
 
 def report_study(setup: TuneSetup, study: optuna.Study, folder: Path, scenario_path: str,
-                 overrides: Sequence[str], paper: dict[str, Any], validation_episodes: int,
-                 validation_seed: int, jobs: int = 1,
-                 evaluate: Evaluator | None = None) -> StudyReport | None:
+                 overrides: Sequence[str], validation_episodes: int, validation_seed: int,
+                 jobs: int = 1, evaluate: Evaluator | None = None) -> StudyReport | None:
     """Build, print and write the report of a study (see :func:`build_report`)."""
-    rep = build_report(setup, study, scenario_path, overrides, paper, validation_episodes,
+    rep = build_report(setup, study, scenario_path, overrides, validation_episodes,
                        validation_seed, evaluate=evaluate, jobs=jobs)
     if rep is None:
         print("no complete trials yet: nothing to choose from")
         return None
-    print_report(setup, study, rep, paper, validation_episodes, validation_seed)
-    paths = write_report(folder, study, setup, rep, paper, validation_episodes, validation_seed)
+    print_report(setup, study, rep, validation_episodes, validation_seed)
+    paths = write_report(folder, study, setup, rep, validation_episodes, validation_seed)
     print(f"\nsaved {', '.join(str(p) for p in paths)}")
     return rep

@@ -3,9 +3,10 @@
 The search (paper Sec. III-B, IV-A3): Optuna's :class:`~optuna.samplers.TPESampler` on a study
 with two minimised objectives is MOTPE (Ozaki et al. 2022, the paper's [Ozaki2022]); for
 multi-objective studies it samples every parameter independently, as Algorithm 1 does. Its
-``n_startup_trials`` is the paper's S and ``n_ei_candidates`` its C. A trial draws k from
-``k_range`` and eta0 from ``eta0_range`` (paper: K = (0, 1), Lambda = (0, 200)), simulates the
-trial's training episodes with CICA and returns (paper Sec. III-B, the equation after (11))
+``n_startup_trials`` is the paper's S and ``n_ei_candidates`` its C. A trial draws the scheme's
+typed policy (:mod:`cosim.policy`; for CICA k from K = (0, 1) and eta0 from
+Lambda = (0, 200), the paper's ranges, unless ``ranges`` narrows them), simulates the trial's
+training episodes with it and returns (paper Sec. III-B, the objectives of problem (11))
 
     f1 = mean of the per-plant mean LQR costs  eta_bar_n = (1/J) sum_t eta_n(t),
     f2 = max of them,
@@ -40,7 +41,7 @@ import socket
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field
 from time import perf_counter
 from typing import Any
 
@@ -52,6 +53,7 @@ from optuna.trial import FrozenTrial, TrialState
 
 from cosim.deployment import place
 from cosim.engine import DEFAULT_BATCH, simulate
+from cosim.policy import Policy, policy_type
 from cosim.rng import Stream, generator
 from cosim.scenario import Scenario
 from cosim.tuning import paper_training, training_seed  # noqa: F401 - re-exported
@@ -81,27 +83,43 @@ class TuningError(ValueError):
 
 @dataclass(frozen=True)
 class TuneSetup:
-    """Everything one tuning worker needs; picklable, so it crosses process boundaries."""
+    """Everything one tuning worker needs; picklable, so it crosses process boundaries.
+    ``ranges`` maps each parameter of the scheme's policy to its search interval (missing
+    ones: the policy's declared space)."""
 
     scenario: Scenario
     scheme: str
     trials: int
     episodes: int
     train_seed: int
-    k_range: tuple[float, float]
-    eta0_range: tuple[float, float]
     startup_trials: int
     ei_candidates: int
     storage_url: str
     study_name: str
+    ranges: dict[str, tuple[float, float]] = field(default_factory=dict)
     sampler_seed: int | None = None
     batch_size: int = DEFAULT_BATCH
     heartbeat_s: int = 10
     objectives: str = DEFAULT_OBJECTIVES
 
+    def __post_init__(self) -> None:
+        space = self.policy_type.space()
+        unknown = sorted(set(self.ranges) - set(space))
+        if unknown:
+            raise TuningError(f"{self.scheme} has no parameter {unknown[0]!r} to tune "
+                              f"(tunable: {', '.join(space)})")
+        full = {n: tuple(float(v) for v in self.ranges.get(n, rng)) for n, rng in space.items()}
+        object.__setattr__(self, "ranges", full)
+
+    @property
+    def policy_type(self) -> type[Policy]:
+        """The typed policy of the tuned scheme (:mod:`cosim.policy`)."""
+        return policy_type(self.scenario.scheme(self.scheme).kind)
+
     def identity(self) -> dict[str, Any]:
-        """What makes two studies comparable: the scenario (less the tuned k, eta0 and the
-        evaluation episode count and seed), the training episodes, seed and search ranges.
+        """What makes two studies comparable: the scenario (less the tuned parameters and the
+        evaluation episode count and seed), the training episodes, seed and search ranges
+        (``<name>_range`` per parameter: ``k_range``, ``eta0_range`` for CICA).
         The objectives are part of a study's identity too, but kept in their own user
         attribute (:data:`~cosim.tuning.objectives.OBJECTIVES_ATTR`), so that the identity
         and SHA-256 of studies made before ``--objectives`` existed stay what they were."""
@@ -109,7 +127,7 @@ class TuneSetup:
         for key in ("episodes", "seed"):
             sc.pop(key)
         params = dict(sc["schemes"][self.scheme])
-        for key in ("k", "eta0"):
+        for key in self.policy_type.names():
             params.pop(key, None)
         sc["schemes"] = {self.scheme: params}
         return {
@@ -117,8 +135,7 @@ class TuneSetup:
             "scheme": self.scheme,
             "episodes_per_trial": self.episodes,
             "train_seed": self.train_seed,
-            "k_range": list(self.k_range),
-            "eta0_range": list(self.eta0_range),
+            **{f"{name}_range": list(rng) for name, rng in self.ranges.items()},
         }
 
     def identity_sha(self) -> str:
@@ -128,8 +145,8 @@ class TuneSetup:
 
 @dataclass(frozen=True)
 class TrialOutcome:
-    """The two objectives of one (k, eta0), the p99 and fallen share beside them, and the
-    time it took."""
+    """The two objectives of one policy, the p99 and fallen share beside them, and the time
+    it took."""
 
     f1: float
     f2: float
@@ -258,13 +275,13 @@ def check_placeable(setup: TuneSetup) -> None:
         place(setup.scenario.deployment, generator(setup.train_seed, ep, Stream.DEPLOYMENT))
 
 
-def evaluate_policy(scenario: Scenario, scheme: str, k: float, eta0: float, episodes: int,
+def evaluate_policy(scenario: Scenario, scheme: str, policy: Policy, episodes: int,
                     seed: int, batch_size: int = DEFAULT_BATCH,
                     objectives: str = DEFAULT_OBJECTIVES) -> TrialOutcome:
-    """Simulate CICA with (k, eta0) on episodes 0 .. episodes-1 of ``seed``: the objectives
-    f1, f2 of ``objectives`` (:mod:`cosim.tuning.objectives`), the p99 and the fallen share."""
-    spec = scenario.scheme(scheme)
-    spec = replace(spec, params={**spec.params, "k": float(k), "eta0": float(eta0)})
+    """Simulate the scheme with ``policy`` on episodes 0 .. episodes-1 of ``seed``: the
+    objectives f1, f2 of ``objectives`` (:mod:`cosim.tuning.objectives`), the p99 and the
+    fallen share."""
+    spec = policy.apply(scenario.scheme(scheme))
     start = perf_counter()
     res = simulate(scenario, spec, episodes=episodes, seed=seed, batch_size=batch_size)
     m = res.mean_lqr.ravel()
@@ -286,25 +303,38 @@ def _ahead(trials: list[FrozenTrial], number: int) -> int:
 
 
 class Objective:
-    """Optuna objective of one worker: one (k, eta0) -> (f1, f2) of the setup's objectives;
-    p99 and fallen share as user attributes."""
+    """Optuna objective of one worker: one policy -> (f1, f2) of the setup's objectives;
+    p99 and fallen share as user attributes. With a ``guard``
+    (:class:`cosim.tuning.runner.StopGuard`) it marks the time it runs, where a stop signal
+    ends the trial safely (Optuna marks it FAIL), and raises a stop held until then."""
 
-    def __init__(self, setup: TuneSetup) -> None:
+    def __init__(self, setup: TuneSetup, guard: Any = None) -> None:
         self.setup = setup
         self.worker = f"{socket.gethostname()}:{os.getpid()}"
+        self.guard = guard
 
     def __call__(self, trial: optuna.Trial) -> tuple[float, float]:
+        g = self.guard
+        if g is None:
+            return self._evaluate(trial)
+        g.running = True
+        try:
+            g.checkpoint()  # a stop held during Optuna's asking: now inside the trial
+            return self._evaluate(trial)
+        finally:
+            g.running = False
+
+    def _evaluate(self, trial: optuna.Trial) -> tuple[float, float]:
         s = self.setup
         others = trial.study.get_trials(deepcopy=False,
                                         states=(TrialState.COMPLETE, TrialState.RUNNING))
         if _ahead(others, trial.number) >= s.trials:
             trial.set_user_attr("surplus", True)
             raise optuna.TrialPruned(f"{s.trials} trials are already complete or running")
-        k = trial.suggest_float("k", *s.k_range)
-        eta0 = trial.suggest_float("eta0", *s.eta0_range)
-        # K = (0, 1) is open: CICA needs k > 0, so a draw of exactly 0 uses the next float.
-        k_used = k if k > 0 else math.ulp(0.0)
-        out = evaluate_policy(s.scenario, s.scheme, k_used, eta0, s.episodes, s.train_seed,
+        # in the order of the policy's parameters; an open end (K = (0, 1): CICA needs k > 0)
+        # drawn exactly is moved to the next double (Param.usable)
+        policy = s.policy_type.suggest(trial, s.ranges)
+        out = evaluate_policy(s.scenario, s.scheme, policy, s.episodes, s.train_seed,
                               s.batch_size, s.objectives)
         trial.set_user_attr("p99", out.p99)
         trial.set_user_attr("fallen", out.fallen)
@@ -325,14 +355,17 @@ def worker_seed(sampler_seed: int | None, trials_before: int, worker: int) -> in
 
 
 def run_worker(setup: TuneSetup, worker: int = 0,
-               on_trial: Callable[[optuna.Study], None] | None = None) -> int:
+               on_trial: Callable[[optuna.Study], None] | None = None,
+               guard: Any = None) -> int:
     """Run trials until the study holds ``setup.trials`` complete ones; returns how many
-    trials this worker completed. Several workers may run this on one storage at once."""
+    trials this worker completed. Several workers may run this on one storage at once.
+    With a ``guard`` (:class:`cosim.tuning.runner.StopGuard`) a stop signal never lands in
+    Optuna's bookkeeping: it is held there and raised at the next safe point."""
     storage = open_storage(setup.storage_url, setup.heartbeat_s)
     probe = open_study(setup, storage)
     seed = worker_seed(setup.sampler_seed, len(probe.get_trials(deepcopy=False)), worker)
     study = open_study(setup, storage, sampler_seed=seed)
-    objective = Objective(setup)
+    objective = Objective(setup, guard)
     while True:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ExperimentalWarning)
@@ -344,6 +377,14 @@ def run_worker(setup: TuneSetup, worker: int = 0,
         if done + running >= setup.trials:  # others' trials may still finish (or go stale)
             time.sleep(POLL_S)
             continue
-        study.optimize(objective, n_trials=1, catch=(), gc_after_trial=False)
+        if guard is not None:
+            guard.optimizing = True
+        try:
+            study.optimize(objective, n_trials=1, catch=(), gc_after_trial=False)
+        finally:
+            if guard is not None:
+                guard.optimizing = False
+        if guard is not None:
+            guard.checkpoint()  # a stop held during Optuna's telling
         if on_trial is not None:
             on_trial(study)

@@ -3,8 +3,8 @@
 Training ranks policies on the training episodes (the training seed); a study whose
 objectives saturate ranks them by noise there. So after the search, every study evaluates
 
-- the candidates: the Pareto front of the study (each (k, eta0) of it) and the paper's learned
-  policy (k = 0.12, eta0 = 56; a point of the search space, the one a study starts from), and
+- the candidates: the Pareto front of the study (each policy of it) and the paper's learned
+  policy (CICA: k = 0.12, eta0 = 56, a point of the search space), and
 - a reference that is never chosen: fixed power (the scenario's ``fixed`` scheme, or Pmax),
 
 on ``--validation-episodes`` episodes (default :data:`DEFAULT_EPISODES`) of the *validation
@@ -24,11 +24,11 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from cosim.policy import Policy
 from cosim.scenario import Scenario, SchemeSpec
 
 DEFAULT_EPISODES = 60
@@ -73,25 +73,23 @@ def check_validation_seed(seed: int, scenario: Scenario, train_seed: int) -> int
 @dataclass(frozen=True)
 class Candidate:
     """One policy of the validation table. ``kind`` is :data:`FRONT` (a trial of the Pareto
-    front), :data:`PAPER` (the paper's k, eta0) or :data:`FIXED` (reference, never chosen)."""
+    front), :data:`PAPER` (the paper's policy) or :data:`FIXED` (reference, never chosen;
+    no ``policy``)."""
 
     label: str
     kind: str
     spec: SchemeSpec
     trial: int | None = None
-    k: float | None = None
-    eta0: float | None = None
+    policy: Policy | None = None
 
     @property
     def selectable(self) -> bool:
         return self.kind != FIXED
 
-
-def _cica(scenario: Scenario, scheme: str, k: float, eta0: float) -> SchemeSpec:
-    spec = scenario.scheme(scheme)
-    k_used = k if k > 0 else math.ulp(0.0)  # K = (0, 1) is open, as in training
-    return SchemeSpec(spec.name, spec.kind, {**spec.params, "k": float(k_used),
-                                             "eta0": float(eta0)})
+    def values(self, names: Sequence[str]) -> dict[str, float | None]:
+        """The policy's parameters by name (``None`` for the reference, which has none)."""
+        got = {} if self.policy is None else self.policy.values()
+        return {n: got.get(n) for n in names}
 
 
 def fixed_reference(scenario: Scenario) -> SchemeSpec:
@@ -102,16 +100,14 @@ def fixed_reference(scenario: Scenario) -> SchemeSpec:
     return SchemeSpec("fixed", "fixed", {"power_mw": 10 ** (scenario.radio.p_max_dbm / 10)})
 
 
-def make_candidates(scenario: Scenario, scheme: str,
-                    front: Sequence[tuple[int, float, float]],
-                    paper: tuple[float, float]) -> list[Candidate]:
-    """The validation candidates: ``front`` as (trial number, k, eta0) in its order, then the
-    paper's (k, eta0), then the fixed-power reference."""
-    out = [Candidate(f"trial {n}", FRONT, _cica(scenario, scheme, k, eta0), n, float(k),
-                     float(eta0)) for n, k, eta0 in front]
-    pk, pe = float(paper[0]), float(paper[1])
-    out.append(Candidate(f"paper ({pk:g}, {pe:g})", PAPER, _cica(scenario, scheme, pk, pe),
-                         None, pk, pe))
+def make_candidates(scenario: Scenario, scheme: str, front: Sequence[tuple[int, Policy]],
+                    paper: Policy) -> list[Candidate]:
+    """The validation candidates: ``front`` as (trial number, policy) in its order, then the
+    paper's policy, then the fixed-power reference."""
+    spec = scenario.scheme(scheme)
+    out = [Candidate(f"trial {n}", FRONT, pol.apply(spec), n, pol) for n, pol in front]
+    label = ", ".join(f"{v:g}" for v in paper.values().values())
+    out.append(Candidate(f"paper ({label})", PAPER, paper.apply(spec), None, paper))
     fixed = fixed_reference(scenario)
     mw = fixed.params.get("power_mw", 1.0)
     out.append(Candidate(f"fixed {mw:g} mW", FIXED, fixed))
@@ -131,10 +127,11 @@ class ValidationRow:
     fallen: float
     failure_rate: float
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self, names: Sequence[str]) -> dict[str, Any]:
+        """The row as plain data, the policy's parameters ``names`` (e.g. k, eta0) by name."""
         c = self.candidate
-        return {"policy": c.label, "kind": c.kind, "trial": c.trial, "k": c.k,
-                "eta0": c.eta0, "episodes": self.episodes, "seed": self.seed,
+        return {"policy": c.label, "kind": c.kind, "trial": c.trial, **c.values(names),
+                "episodes": self.episodes, "seed": self.seed,
                 "p99": self.p99, "median": self.median, "mean": self.mean,
                 "fallen_share": self.fallen, "failure_rate": self.failure_rate}
 
@@ -180,31 +177,38 @@ def select_on_validation(rows: Sequence[ValidationRow]) -> ValidationRow:
     return min(pool, key=lambda x: x[:4])[4]
 
 
-def format_table(rows: Sequence[ValidationRow], chosen: ValidationRow | None) -> str:
-    """The validation table as text; ``*`` marks the chosen row."""
-    lines = [f"  {'policy':<20} {'k':>9} {'eta0':>9} {'fallen':>8} {'p99':>10} "
-             f"{'median':>10} {'failure':>9}"]
+def format_table(rows: Sequence[ValidationRow], chosen: ValidationRow | None,
+                 names: Sequence[str]) -> str:
+    """The validation table as text, a column per policy parameter in ``names``; ``*`` marks
+    the chosen row."""
+    head = " ".join(f"{n:>9}" for n in names)
+    lines = [f"  {'policy':<20} {head} {'fallen':>8} {'p99':>10} {'median':>10} "
+             f"{'failure':>9}"]
     for r in rows:
         c = r.candidate
         mark = "*" if r is chosen else " "
-        k = "" if c.k is None else f"{c.k:.4g}"
-        e = "" if c.eta0 is None else f"{c.eta0:.4g}"
-        lines.append(f"{mark} {c.label:<20} {k:>9} {e:>9} {r.fallen:>8.2%} {r.p99:>10.4g} "
+        vals = " ".join("" .rjust(9) if v is None else f"{v:>9.4g}"
+                        for v in c.values(names).values())
+        lines.append(f"{mark} {c.label:<20} {vals} {r.fallen:>8.2%} {r.p99:>10.4g} "
                      f"{r.median:>10.4g} {r.failure_rate:>9.3g}")
     return "\n".join(lines)
 
 
-CSV_FIELDS = ["policy", "kind", "trial", "k", "eta0", "episodes", "seed", "p99", "median",
-              "mean", "fallen_share", "failure_rate", "chosen"]
+def csv_fields(names: Sequence[str]) -> list[str]:
+    """The columns of validation.csv for a policy with parameters ``names`` (CICA: policy,
+    kind, trial, k, eta0, episodes, ...)."""
+    return ["policy", "kind", "trial", *names, "episodes", "seed", "p99", "median", "mean",
+            "fallen_share", "failure_rate", "chosen"]
 
 
-def table_csv(rows: Sequence[ValidationRow], chosen: ValidationRow | None) -> str:
+def table_csv(rows: Sequence[ValidationRow], chosen: ValidationRow | None,
+              names: Sequence[str]) -> str:
     """The validation table as CSV text (one row per policy, ``chosen`` 1 or 0)."""
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, lineterminator="\n")
+    w = csv.DictWriter(buf, fieldnames=csv_fields(names), lineterminator="\n")
     w.writeheader()
     for r in rows:
         d = {k: ("" if v is None else (repr(v) if isinstance(v, float) else v))
-             for k, v in r.to_dict().items()}
+             for k, v in r.to_dict(names).items()}
         w.writerow({**d, "chosen": int(r is chosen)})
     return buf.getvalue()

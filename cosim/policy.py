@@ -7,8 +7,9 @@ policy knows its parameters (:attr:`Policy.PARAMS`, each with its search interva
 validity rule), the paper's learned values (:meth:`Policy.paper`), how to be suggested by an
 Optuna trial (:meth:`Policy.suggest`) and how to become a scheme's parameters
 (:meth:`Policy.apply`). A new policy (e.g. a four-parameter sub-band policy) is a frozen
-dataclass with one float field per :class:`Param`, registered in :data:`POLICIES` under its
-scheme kind; everything that tunes or reports policies works on it unchanged.
+dataclass with one float field per :class:`Param`, listed in :data:`POLICIES` under its
+scheme kind; everything that tunes or reports policies works on it unchanged. This module
+is light (no numba): the CLI builds its ``--<name>-range`` options from it.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ import math
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol, TypeVar
+
+from cosim.data import paper_results
 
 P = TypeVar("P", bound="Policy")
 
@@ -131,14 +134,50 @@ class Policy:
         return ", ".join(f"{n}={v:.{digits}g}" for n, v in self.values().items())
 
 
-POLICIES: dict[str, type[Policy]] = {}
-"""Scheme kind -> its policy type (filled by :func:`register`)."""
+# ---- the policies ------------------------------------------------------------------------
+_PAPER = paper_results()  # the paper's search ranges K, Lambda and learned k*, eta0*
 
 
-def register(cls: type[P]) -> type[P]:
-    """Class decorator: make ``cls`` the policy of its scheme kind."""
-    POLICIES[cls.kind] = cls
-    return cls
+def _paper_range(name: str) -> tuple[float, float]:
+    lo, hi = _PAPER["training"][f"{name}_range"]
+    return float(lo), float(hi)
+
+
+@dataclass(frozen=True)
+class CicaPolicy(Policy):
+    """CICA's two parameters (eq. (10)): the slope ``k`` (per unit of LQR cost) and the
+    midpoint ``eta0`` (the cost at which p = Pmax / 2). Search space: the paper's
+    K = (0, 1) and Lambda = (0, 200) (Sec. IV-A3); learned policy k* = 0.12, eta0* = 56."""
+
+    k: float
+    eta0: float
+
+    kind = "cica"
+    PARAMS = (
+        Param("k", _paper_range("k"), lambda v: v > 0, "must be > 0",
+              "slope of the logistic, per unit of LQR cost", open_low=True),
+        Param("eta0", _paper_range("eta0"), lambda v: v >= 0,
+              "must be >= 0", "midpoint: the LQR cost at which p = Pmax / 2"),
+    )
+    PAPER = {"k": float(_PAPER["trained_cica"]["k"]),
+             "eta0": float(_PAPER["trained_cica"]["eta0"])}
+
+    def power_mw(self, eta: Any, p_max_mw: float) -> Any:
+        """The transmit power (mW) of LQR costs ``eta``
+        (:func:`cosim.schemes.cica.cica_power`, compiled: loaded on first use)."""
+        from cosim.schemes.cica import cica_power
+
+        return cica_power(eta, self.k, self.eta0, p_max_mw)
+
+    def power_dbm(self, eta: Any, p_max_dbm: float) -> Any:
+        """The same curve in dBm (:func:`cosim.schemes.cica.cica_power_dbm`)."""
+        from cosim.schemes.cica import cica_power_dbm
+
+        return cica_power_dbm(eta, self.k, self.eta0, p_max_dbm)
+
+
+POLICIES: dict[str, type[Policy]] = {"cica": CicaPolicy}
+"""Scheme kind -> its policy type (a new policy: add it here)."""
 
 
 def policy_type(kind: str) -> type[Policy]:

@@ -1,0 +1,157 @@
+"""Running a study: worker processes, progress and stopping without losing a trial.
+
+:func:`optimise` runs ``jobs`` workers (:func:`cosim.tuning.study.run_worker`) on one study
+until it holds the requested number of complete trials: in this process when ``jobs`` is 1,
+else in worker processes bound to this one (:func:`cosim.workers.start_process`: they die
+with it), with a progress display (:mod:`cosim.progress`).
+
+Stopping. A stop signal (Ctrl-C, SIGTERM, SIGHUP) must not leave a trial RUNNING in the
+storage (a resumed study would wait for it until its heartbeat goes stale). Optuna marks a
+trial FAIL when the stop is raised inside the objective; the unsafe place is Optuna's own
+bookkeeping inside ``Study.optimize`` (asking for a trial before the objective starts,
+telling its result after it returns). :class:`StopGuard` knows where the worker is from two
+flags, set around ``optimize`` by the worker loop and around the objective by
+:class:`~cosim.tuning.study.Objective`: a stop that arrives in bookkeeping is held and
+raised at the next safe point (the objective's start, or the return of ``optimize``).
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from typing import TYPE_CHECKING, Any
+
+from cosim.progress import progress
+from cosim.workers import raise_interrupt, raise_terminated, start_process, stop_processes
+
+if TYPE_CHECKING:  # optuna loads only when a study runs
+    import optuna
+
+    from cosim.tuning.study import TuneSetup
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+"""The signals that stop a tuning process (SIGINT: KeyboardInterrupt, else Terminated)."""
+
+POLL_S = 0.5
+"""How often the parent of worker processes refreshes the progress."""
+
+
+class StopGuard:
+    """Where a stop signal may end this tuning process, from two flags: ``optimizing``
+    (inside ``Study.optimize``, set by :func:`~cosim.tuning.study.run_worker`) and
+    ``running`` (inside the objective, set by the objective). A stop is safe unless the
+    process is optimizing outside the objective; an unsafe one is held in :attr:`pending`
+    and raised by :meth:`checkpoint`, which the worker loop and the objective call where it
+    is safe."""
+
+    def __init__(self) -> None:
+        self.optimizing = False
+        self.running = False
+        self.pending: int | None = None
+
+    @property
+    def safe(self) -> bool:
+        return self.running or not self.optimizing
+
+    def install(self, signals: tuple[int, ...] = STOP_SIGNALS) -> None:
+        """Handle ``signals`` in this process with :meth:`on_signal`."""
+        for sig in signals:
+            signal.signal(sig, self.on_signal)
+
+    def on_signal(self, signum: int, frame: Any) -> None:
+        if self.pending is None:
+            self.pending = signum
+        if self.safe:
+            self.checkpoint()
+
+    def checkpoint(self) -> None:
+        """Raise a held stop (if any): KeyboardInterrupt for SIGINT, else
+        :class:`~cosim.workers.Terminated`."""
+        sig, self.pending = self.pending, None
+        if sig is None:
+            return
+        if sig == signal.SIGINT:
+            raise_interrupt(sig, None)
+        raise_terminated(sig, None)
+
+
+def _worker_entry(setup: TuneSetup, index: int) -> None:
+    """Body of one ``--jobs`` worker process (started by :func:`cosim.workers.start_process`:
+    it gets SIGTERM when the parent dies). SIGTERM stops it at the next safe point: Optuna
+    marks its running trial FAIL (so no stale trial is left for a resumption to wait on) and
+    it exits 143."""
+    import optuna
+
+    from cosim.tuning.study import run_worker
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    guard = StopGuard()
+    guard.install((signal.SIGTERM,))
+    try:
+        run_worker(setup, index, guard=guard)
+    except KeyboardInterrupt:
+        sys.exit(143)
+
+
+def postfix(study: optuna.Study) -> str:
+    """The progress line's tail: the best f1 and f2 so far and the recent seconds per trial."""
+    from optuna.trial import TrialState
+
+    done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    if not done:
+        return ""
+    f1 = min(t.values[0] for t in done)
+    f2 = min(t.values[1] for t in done)
+    recent = [t.user_attrs.get("seconds", 0.0) for t in done[-10:]]
+    return f"best f1={f1:.4g} f2={f2:.4g}, {sum(recent) / len(recent):.1f} s/trial"
+
+
+def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> int:
+    """Run ``jobs`` workers until the study holds ``setup.trials`` complete trials; 0, or 1
+    if a worker process failed (said in one line on stderr)."""
+    from cosim.tuning.study import count_trials, run_worker
+
+    done0, _ = count_trials(study)
+    with progress(setup.trials, f"tune {setup.study_name}", "trial", show=show,
+                  initial=min(done0, setup.trials)) as bar:
+
+        def refresh(s: optuna.Study) -> None:
+            bar.n = min(count_trials(s)[0], setup.trials)
+            bar.set_postfix_str(postfix(s), refresh=False)
+            bar.refresh()
+
+        refresh(study)
+        jobs = min(jobs, max(1, setup.trials - done0))  # no idle worker racing for the last
+        if jobs == 1:  # in this process: a stop ends the running trial as FAIL
+            guard = StopGuard()
+            guard.install()
+            run_worker(setup, 0, on_trial=refresh, guard=guard)
+            return 0
+        procs = [start_process(_worker_entry, (setup, i), name=f"tune-worker-{i}")
+                 for i in range(jobs)]
+        try:
+            while any(pr.is_alive() for pr in procs):
+                time.sleep(POLL_S)
+                refresh(study)
+        finally:  # normally all have ended; on Ctrl-C / SIGTERM / an error: stop them now
+            stop_processes(procs)
+        refresh(study)
+    bad = [(pr.name, pr.exitcode) for pr in procs if pr.exitcode != 0]
+    if bad:
+        print(f"cosim: error: tuning worker {bad[0][0]} ended with exit code {bad[0][1]}; "
+              "re-run the same command to resume", file=sys.stderr)
+        return 1
+    return 0
+
+
+def note_running(setup: TuneSetup, study: optuna.Study) -> None:
+    """Say why a resumed study may wait: trials RUNNING before we started belong to other
+    workers or to a killed one (given up after three missed heartbeats)."""
+    from cosim.tuning.study import count_trials
+
+    _, running = count_trials(study)
+    if running:
+        print(f"cosim: note: study {setup.study_name!r} has {running} running trial(s) from "
+              f"before; a trial of a stopped worker is marked failed and re-run once its "
+              f"heartbeat is {3 * setup.heartbeat_s} s old", file=sys.stderr)
