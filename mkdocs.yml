@@ -1,0 +1,78 @@
+site_name: cosim
+site_description: >-
+  A discrete-event co-simulator of wireless networked control in dense 6G in-factory
+  subnetworks (CICA power control, learned with Optuna)
+docs_dir: docs
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.indexes
+    - toc.follow
+    - content.code.copy
+  palette:
+    - scheme: default
+
+markdown_extensions:
+  - attr_list
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.details
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: null
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            heading_level: 2
+            members_order: source
+            show_if_no_docstring: false
+            filters: ["!^_"]
+            show_submodules: false
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+nav:
+  - Home: index.md
+  - Running cosim: usage.md
+  - The model:
+      - The model and its timeline: model.md
+      - The paper's equations: equations.md
+      - Scenario file reference: scenario.md
+  - Results:
+      - Reproducing Table II: table2.md
+      - What moves Table II: what-moves.md
+      - Max product rate (MPR): mpr.md
+  - Workflows:
+      - Learning the CICA policy: tuning.md
+      - Parameter sweeps: sweeps.md
+      - Speed: speed.md
+      - Recordings and figures: recordings.md
+      - "Robustness: outputs, signals, bad input": robustness.md
+  - API (from the docstrings):
+      - api/index.md
+      - 1 Scenario: api/scenario.md
+      - 2 Deployment: api/deployment.md
+      - 3 Channel: api/channel.md
+      - 4 Medium: api/medium.md
+      - 5 Schemes: api/schemes.md
+      - 6 Plant and controller: api/plant.md
+      - 7 Engine: api/engine.md
+      - 8 Metrics and results: api/results.md
+      - 9 Outputs: api/outputs.md
