@@ -416,6 +416,7 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None 
     batches = [idx[i:i + batch_size] for i in range(0, len(idx), batch_size)]
     start = perf_counter()
     parts: list[BatchResult] = []
+    jobs = min(jobs, len(batches))  # a worker process per batch at most
     if jobs == 1:
         scheme_obj = make_scheme(spec.name, spec.kind, spec.params)
         for batch in batches:

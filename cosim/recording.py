@@ -22,7 +22,6 @@ Rerun is imported lazily, so runs that do not record never pay for it.
 
 from __future__ import annotations
 
-import os
 import uuid
 import warnings
 from collections.abc import Sequence
@@ -33,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from cosim.atomic import atomic_path
 from cosim.entities import TIMELINE, entity_path
 from cosim.radio import mw_to_dbm
 from cosim.results import SimulationResult
@@ -250,7 +250,6 @@ def record(path: str | Path, scenario: Scenario, results: Sequence[SimulationRes
     lo = min(lows) if lows else hi - 1.0
     lo = min(lo, hi - 1.0)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.parent / f".{path.name}.tmp-{os.getpid()}"
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4(), send_properties=False)
     bp = None
     if blueprint:
@@ -259,21 +258,18 @@ def record(path: str | Path, scenario: Scenario, results: Sequence[SimulationRes
         bp = default_blueprint(recorded, scenario.deployment.subnetworks,
                                scenario.deployment.area_m)
     rows = 0
-    try:
-        rec.save(tmp, default_blueprint=bp)
-        rec.send_recording_name(f"{scenario.name}: " + ", ".join(r.scheme for r in results))
-        rec.log("about", rr.TextDocument(_about(scenario, recorded, lo, hi),
-                                         media_type=rr.MediaType.MARKDOWN), static=True)
-        for res in results:
-            for i in range(len(res.episodes)):
-                rows += _log_episode(rec, scenario, res, i, lo, hi)
-        rec.flush()
-        rec.disconnect()
-        os.replace(tmp, path)
-    except BaseException:
-        rec.disconnect()
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp:  # a complete .rrd, or none (the temporary is removed)
+        try:
+            rec.save(tmp, default_blueprint=bp)
+            rec.send_recording_name(f"{scenario.name}: " + ", ".join(r.scheme for r in results))
+            rec.log("about", rr.TextDocument(_about(scenario, recorded, lo, hi),
+                                             media_type=rr.MediaType.MARKDOWN), static=True)
+            for res in results:
+                for i in range(len(res.episodes)):
+                    rows += _log_episode(rec, scenario, res, i, lo, hi)
+            rec.flush()
+        finally:
+            rec.disconnect()  # the file is closed before it is renamed (or removed)
     return RecordingInfo(path, recorded, rows, perf_counter() - start, (lo, hi))
 
 

@@ -9,8 +9,6 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tqdm import tqdm
-
 from cosim.commands import UsageError
 from cosim.commands.common import (
     add_batch_arg,
@@ -25,6 +23,7 @@ from cosim.commands.common import (
     selected_schemes,
 )
 from cosim.paper import comparable_paper_p99
+from cosim.progress import progress
 from cosim.scenario import Scenario, ScenarioError, check_limits
 from cosim.workers import effective_jobs
 
@@ -40,7 +39,8 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--episodes", type=positive_int, help="episodes (default: the scenario's)")
     p.add_argument("--out", type=Path,
                    help="run directory (default: runs/<scenario>-<date>-<time>-<4 hex>)")
-    p.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
+    p.add_argument("--jobs", type=positive_int, default=None,
+                   help="worker processes (default: one per available CPU)")
     add_batch_arg(p, "episodes advanced together per process")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--record", type=Path, metavar="FILE.rrd",
@@ -77,10 +77,11 @@ def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes
     from cosim.recording import record
 
     traced = []
-    for name in tqdm(schemes, desc=f"{'recording':>16}", unit="scheme", file=sys.stderr,
-                     disable=args.no_progress):
-        traced.append(simulate(scenario, name, episodes=episodes, seed=seed, trace=True,
-                               batch_size=args.batch))
+    with progress(len(schemes), f"{'recording':>16}", "scheme", show=not args.no_progress) as bar:
+        for name in schemes:
+            traced.append(simulate(scenario, name, episodes=episodes, seed=seed, trace=True,
+                                   batch_size=args.batch))
+            bar.update(1)
     return record(path, scenario, traced)
 
 
@@ -109,9 +110,9 @@ def main(args: argparse.Namespace) -> int:
     try:
         with placement_errors_as_scenario_errors(scenario), atomic_dir(out) as tmp:
             for name in schemes:
-                with tqdm(total=episodes, desc=f"{name:>16}", unit="ep", file=sys.stderr,
-                          disable=args.no_progress, bar_format="{l_bar}{bar}| {n:.1f}/{total} "
-                          "[{elapsed}<{remaining}]") as bar:
+                with progress(episodes, f"{name:>16}", "ep", show=not args.no_progress,
+                              bar_format="{l_bar}{bar}| {n:.1f}/{total} "
+                              "[{elapsed}<{remaining}]") as bar:
                     res = simulate(scenario, name, episodes=episodes, seed=seed, jobs=jobs,
                                    batch_size=args.batch, progress=bar.update)
                 results.append(res)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from cosim.commands import UsageError
 from cosim.commands.common import positive_int
+from cosim.workers import effective_jobs
 
 
 def add_parser(sub, name: str) -> None:
@@ -23,8 +24,8 @@ def add_parser(sub, name: str) -> None:
                    "episodes of this seed (must be no study's training or validation seed)")
     p.add_argument("--unseen-episodes", type=positive_int, default=60,
                    help="episodes of --unseen-seed (default 60)")
-    p.add_argument("--jobs", type=positive_int, default=1,
-                   help="worker processes for the --unseen-seed simulations (default 1)")
+    p.add_argument("--jobs", type=positive_int, default=None,
+                   help="worker processes for --unseen-seed (default: one per available CPU)")
     p.add_argument("--markdown", action="store_true",
                    help="print the tables as Markdown (for the README)")
     p.add_argument("--csv", type=Path, metavar="FILE",
@@ -67,7 +68,7 @@ def main(args: argparse.Namespace) -> int:
         unseen = []
         if args.unseen_seed is not None:
             unseen = unseen_rows(choices, args.unseen_seed, args.unseen_episodes,
-                                 jobs=args.jobs)
+                                 jobs=effective_jobs(args.jobs))
             print(f"\nunseen: {args.unseen_episodes} episodes of seed {args.unseen_seed} "
                   "(no study trained or validated on it):")
             print(format_rows(unseen, columns(choices, unseen=True), args.markdown))
