@@ -7,7 +7,7 @@ static for the episode (paper Sec. IV-A1):
     gamma = h * sqrt(10^(-(PL + S)/10)),  h ~ CN(0, 1)
 
 with PL the 3GPP TR 38.901 InF path loss (Table 7.4.1-1), S the spatially correlated
-shadowing of Adeogun et al. (MODEL-NOTES 3) and h Rayleigh fading.
+shadowing of Adeogun et al. (docs/model.md#shadowing) and h Rayleigh fading.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ def correlated_field(points: np.ndarray, corr_m: float, rng: np.random.Generator
 
 def link_shadowing_db(field_tx: np.ndarray, field_rx: np.ndarray, d: np.ndarray,
                       std_db: np.ndarray, corr_m: float) -> np.ndarray:
-    """Shadowing of link a-b (Adeogun et al., MODEL-NOTES 3):
+    """Shadowing of link a-b (Adeogun et al., docs/model.md#shadowing):
     S = sigma (1 - e^(-d/dc)) / (sqrt 2 sqrt(1 + e^(-d/dc))) (Z(a) + Z(b)),
     whose standard deviation is sigma (1 - e^(-d/dc))."""
     rho = np.exp(-d / corr_m)

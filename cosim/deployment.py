@@ -2,7 +2,7 @@
 
 Access points are drawn uniformly in the inner (L - 2r) x (L - 2r) square, each at
 least ``min_ap_distance_m`` from all earlier ones (sequential rejection sampling,
-as in the authors' code, MODEL-NOTES 3); each sensor sits at a distance uniform in
+as in the authors' code, docs/model.md#deployment); each sensor sits at a distance uniform in
 ``sensor_distance_m`` from its access point, at a uniform angle.
 """
 

@@ -14,7 +14,7 @@ Six streams (SimPy processes) hand over to each other through recurring events
 * sensors    SENSE    every T ms (per-plant phase) x(t) + measurement noise into the FIFO
              buffers of L packets, fires ``sensed``
 * radio      TTI      for each sub-slot j (a Timeout of one tick): the channel state's gains
-             of TTI t, the scheme's powers, the shared medium's SINR (eq. (4)), the buffers
+             of TTI t, the scheme's powers, the shared medium's SINR (eq. (5)), the buffers
              drain B log2(1 + SINR) x duration bits; fires ``slot`` per sub-slot and
              ``tti_done`` after the last
 * decision   DECIDE   the newest packet delivered in TTI t (any sub-slot): with d = 0 it sets

@@ -1,6 +1,6 @@
 """The shared radio medium: one object that resolves interference for a TTI or sub-slot.
 
-Given who transmits with what power, it returns every link's SINR (paper eq. (4)):
+Given who transmits with what power, it returns every link's SINR (paper eq. (5)):
 
     SINR_n = p_n g_nn / (sum_{m in active, m != n} p_m g_mn + sigma^2)
 

@@ -1,11 +1,11 @@
 """The cart-pole plant: its discrete model, LQR gain and cost (the per-ms update itself is
 compiled: :mod:`cosim.kernels.plant`).
 
-The paper prints A, B of eq. (7) without the sampling step (MODEL-NOTES 1); they are
-the linearised cart-pole A_c, B_c, discretised with Ts = 1 ms either by forward Euler
-(A = I + A_c Ts, B = B_c Ts; the default) or exactly by zero-order hold (``c2d``).
+The paper prints A, B of eq. (13) without the sampling step (docs/model.md#plant-matrices);
+they are the linearised cart-pole A_c, B_c, discretised with Ts = 1 ms either by forward
+Euler (A = I + A_c Ts, B = B_c Ts; the default) or exactly by zero-order hold (``c2d``).
 The gain K of u = -K x is the discrete LQR gain of that model (``dlqr``; default) or
-the continuous one of (A_c, B_c) (``lqr``), MODEL-NOTES 2.
+the continuous one of (A_c, B_c) (``lqr``), docs/model.md#lqr-gain.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ class PlantModel:
 
 
 def discretise(cfg: Plant) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of the 1 ms plant step (MODEL-NOTES 1)."""
+    """(A, B) of the 1 ms plant step (docs/model.md#plant-matrices)."""
     ac, bc = np.array(cfg.A_c), np.array(cfg.B_c)
     ts = TTI_MS * 1e-3  # the plant step is the 1 ms TTI
     if cfg.discretisation == "euler":

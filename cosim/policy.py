@@ -145,7 +145,7 @@ def _paper_range(name: str) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class CicaPolicy(Policy):
-    """CICA's two parameters (eq. (10)): the slope ``k`` (per unit of LQR cost) and the
+    """CICA's two parameters (eq. (8)): the slope ``k`` (per unit of LQR cost) and the
     midpoint ``eta0`` (the cost at which p = Pmax / 2). Search space: the paper's
     K = (0, 1) and Lambda = (0, 200) (Sec. IV-A3); learned policy k* = 0.12, eta0* = 56."""
 

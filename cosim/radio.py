@@ -1,4 +1,4 @@
-"""Link-budget formulas of the shared uplink band (paper eq. (4))."""
+"""Link-budget formulas of the shared uplink band (paper eq. (5))."""
 
 from __future__ import annotations
 
@@ -22,5 +22,5 @@ def mw_to_dbm(mw: float | np.ndarray) -> float | np.ndarray:
 
 
 def shannon_rate(sinr: np.ndarray, bandwidth_hz: float) -> np.ndarray:
-    """Achievable rate B log2(1 + SINR) in bit/s (paper eq. (4))."""
+    """Achievable rate B log2(1 + SINR) in bit/s (paper eq. (5))."""
     return bandwidth_hz * np.log2(1.0 + sinr)

@@ -34,7 +34,7 @@ _check, _KeyError, _coerce = check, FieldError, coerce
 
 @dataclass(frozen=True)
 class Deployment:
-    """Factory hall and subnetwork placement (paper Table I, MODEL-NOTES 3)."""
+    """Factory hall and subnetwork placement (paper Table I, docs/model.md#deployment)."""
 
     subnetworks: int = 30
     area_m: tuple[float, float] = (20.0, 20.0)
@@ -118,7 +118,7 @@ class Channel:
 
 @dataclass(frozen=True)
 class Radio:
-    """Shared uplink band (paper eq. (4), Table I)."""
+    """Shared uplink band (paper eq. (5), Table I)."""
 
     bandwidth_hz: float = 3e6
     noise_figure_db: float = 10.0

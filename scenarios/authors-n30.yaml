@@ -1,7 +1,6 @@
 # The authors' own choices at N = 30, where their public code (github abodedaniel/CADIC,
-# control_env.py and the power-control environment; MODEL-NOTES 3 and 6) departs from the
-# paper's text, limited to the choices that cosim models and that move Table II (README,
-# "What moves Table II"). Everything else is the paper's n30.yaml. Each change is marked
+# control_env.py and the power-control environment; docs/model.md#authors-code) departs from the
+# paper's text, limited to the choices that cosim models and that move Table II (docs/what-moves.md). Everything else is the paper's n30.yaml. Each change is marked
 # "authors:".
 name: authors-n30
 episodes: 500            # Sec. IV-C: 500 evaluation episodes
@@ -12,21 +11,21 @@ deployment:
   subnetworks: 30
   area_m: [20, 20]               # Table I: factory area
   radius_m: 2                    # Table I: subnetwork radius
-  min_ap_distance_m: 2           # MODEL-NOTES 3: APs at least r apart
-  sensor_distance_m: [0.5, 2.0]  # MODEL-NOTES 3: sensor 0.5-2 m from its AP
+  min_ap_distance_m: 2           # docs/model.md#deployment: APs at least r apart
+  sensor_distance_m: [0.5, 2.0]  # docs/model.md#deployment: sensor 0.5-2 m from its AP
   placement_attempts: 20000      # rejection-sampling budget before a density is refused
 
 channel:
   carrier_ghz: 6                 # Table I
   clutter_density: 0.6           # Table I: InF-DL clutter density r
   clutter_size_m: 2              # Table I: clutter size
-  los_mode: threshold            # authors: NLOS where P_LOS <= 0.5 (MODEL-NOTES 3)
+  los_mode: threshold            # authors: NLOS where P_LOS <= 0.5 (docs/model.md#los)
   shadowing_std_db_los: 4.0      # Table I
   shadowing_std_db_nlos: 7.2     # Table I
   shadowing_correlation_m: 10    # Table I: correlation distance
   min_distance_m: 0.5            # links shorter than this use this distance in the path loss
   fading: rayleigh               # h ~ CN(0, 1) (Sec. IV-A1)
-  fading_model: ar1              # authors: mobile=True, h <- rho h + sqrt(1-rho^2) w (MODEL-NOTES 6)
+  fading_model: ar1              # authors: mobile=True, h <- rho h + sqrt(1-rho^2) w (docs/model.md#fading-over-time)
   fading_coherence_ms: 0         # block only: h redrawn every k TTIs
   doppler_hz: 100                # authors: f_d = v / lambda, 3 m/s at 10 GHz -> rho = 0.904 per ms
 
@@ -42,16 +41,16 @@ traffic:
   packet_bytes: 64               # authors: control_env.py (the paper: 128)
   buffer_packets: 1              # authors: one sample, overwritten by the newest
 
-plant:                           # Sec. IV-A2, eq. (7), MODEL-NOTES 1-3
+plant:                           # Sec. IV-A2, eq. (13); docs/model.md#plant
   A_c: [[0, 1, 0, 0], [0, 0, -1.78, 0], [0, 0, 0, 1], [0, 0, 106.91, 0]]
   B_c: [[0], [1.97], [0], [-18.18]]
   Q: [[1, 0, 0, 0], [0, 10, 0, 0], [0, 0, 10, 0], [0, 0, 0, 100]]
   R: [[0.1]]
   discretisation: euler          # A = I + A_c Ts, B = B_c Ts (or zoh)
-  gain: lqr                      # authors: the continuous LQR gain (MODEL-NOTES 2)
+  gain: lqr                      # authors: the continuous LQR gain (docs/model.md#lqr-gain)
   initial_state_spread: 0.2      # x0 ~ U[-0.2, 0.2] per component (authors' code)
   measurement_noise: 0.05        # x~ = x + U[-0.05, 0.05] per component (authors' code)
-  process_noise_std: 0.0         # w ~ N(0, s^2 I); calibrated to 0, see README
+  process_noise_std: 0.0         # w ~ N(0, s^2 I); calibrated to 0, docs/what-moves.md#noise-calibration
   state_bound: [100, .inf, .inf, .inf]  # authors: cart +-100, velocities unbounded
   force_bound: 1000              # actuator saturation (authors' code)
   wrap_angle: true               # authors: theta wrapped into [-pi, pi)

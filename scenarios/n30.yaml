@@ -1,4 +1,4 @@
-# The paper's evaluation at N = 30 subnetworks (Table I, Sec. IV; shared/paper/conference.tex).
+# The paper's evaluation at N = 30 subnetworks (Table I, Sec. IV of the paper; docs/model.md).
 # Every number of the model lives here; cosim has no hidden constants.
 name: n30
 episodes: 500            # Sec. IV-C: 500 evaluation episodes
@@ -9,8 +9,8 @@ deployment:
   subnetworks: 30
   area_m: [20, 20]               # Table I: factory area
   radius_m: 2                    # Table I: subnetwork radius
-  min_ap_distance_m: 2           # MODEL-NOTES 3: APs at least r apart
-  sensor_distance_m: [0.5, 2.0]  # MODEL-NOTES 3: sensor 0.5-2 m from its AP
+  min_ap_distance_m: 2           # docs/model.md#deployment: APs at least r apart
+  sensor_distance_m: [0.5, 2.0]  # docs/model.md#deployment: sensor 0.5-2 m from its AP
   placement_attempts: 20000      # rejection-sampling budget before a density is refused
 
 channel:
@@ -37,9 +37,9 @@ traffic:
   period_ms: 2                   # Table I: T_n
   phase: random                  # per-plant sampling phase in [0, T)
   packet_bytes: 128              # Table I: D_n
-  buffer_packets: 4              # L_n (the paper leaves it open; see README)
+  buffer_packets: 4              # L_n (the paper leaves it open; docs/model.md#buffer)
 
-plant:                           # Sec. IV-A2, eq. (7), MODEL-NOTES 1-3
+plant:                           # Sec. IV-A2, eq. (13); docs/model.md#plant
   A_c: [[0, 1, 0, 0], [0, 0, -1.78, 0], [0, 0, 0, 1], [0, 0, 106.91, 0]]
   B_c: [[0], [1.97], [0], [-18.18]]
   Q: [[1, 0, 0, 0], [0, 10, 0, 0], [0, 0, 10, 0], [0, 0, 0, 100]]
@@ -48,7 +48,7 @@ plant:                           # Sec. IV-A2, eq. (7), MODEL-NOTES 1-3
   gain: dlqr                     # K from dlqr on the 1 ms model (or lqr: continuous)
   initial_state_spread: 0.2      # x0 ~ U[-0.2, 0.2] per component (authors' code)
   measurement_noise: 0.05        # x~ = x + U[-0.05, 0.05] per component (authors' code)
-  process_noise_std: 0.0         # w ~ N(0, s^2 I); calibrated to 0, see README
+  process_noise_std: 0.0         # w ~ N(0, s^2 I); calibrated to 0, docs/what-moves.md#noise-calibration
   state_bound: [100, 1000, 1000, 1000]  # divergence saturation of x, x', theta, theta'
   force_bound: 1000              # actuator saturation (authors' code)
   wrap_angle: false              # the authors' code wraps theta into [-pi, pi)

@@ -1,4 +1,4 @@
-# README "Beyond the paper": every scheme at N = 25, 30, 35 under time-correlated Rayleigh
+# docs/what-moves.md#time-correlated-fading: every scheme at N = 25, 30, 35 under time-correlated Rayleigh
 # fading, AR(1) with Jakes' rho = J0(2 pi f_d T) at f_d = 60 Hz (3 m/s at the paper's 6 GHz;
 # rho = 0.965 per 1 ms TTI), 200 episodes, seed 2024, plus CICA re-learned for this channel
 # (results/tune-n30-ar1, made by

@@ -1,4 +1,4 @@
-# README, item 2 of "Where ours departs": the buffer length L (traffic.buffer_packets) and the
+# docs/table2.md#departures (item 2): the buffer length L (traffic.buffer_packets) and the
 # other model choices that change the fallen share by less than 0.5 points (the LOS rule, ZOH
 # instead of Euler, no shadowing), and CICA fed with the controller's view of the cost.
 # N = 30, 60 episodes, seed 7; CICA (0.12, 56) and fixed power.

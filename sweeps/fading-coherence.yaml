@@ -1,4 +1,4 @@
-# README "Beyond the paper": block fading redrawn every k TTIs (channel.fading_model: block,
+# docs/what-moves.md#fading-coherence: block fading redrawn every k TTIs (channel.fading_model: block,
 # channel.fading_coherence_ms: k),
 # N = 30. The coherence table (40 episodes, seed 7; static = for the whole episode), the default
 # static channel over 500 episodes (seed 2024) and the channel without fading

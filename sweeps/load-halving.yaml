@@ -1,4 +1,4 @@
-# README, item 2 of "Where ours departs": halving the offered load at N = 30 (64-byte packets,
+# docs/table2.md#departures (item 2): halving the offered load at N = 30 (64-byte packets,
 # or one packet every 4 ms) against the default load; CICA (0.12, 56) and fixed power.
 # 60 episodes, seed 7.
 #   cosim sweep sweeps/load-halving.yaml

@@ -1,4 +1,4 @@
-# README "Calibration of the noises": the no-interference p99 at N = 30 over 500 episodes
+# docs/what-moves.md#noise-calibration: the no-interference p99 at N = 30 over 500 episodes
 # (seed 2024) for each change from the defaults, one change at a time.
 #   cosim sweep sweeps/noise-calibration.yaml
 scenario: scenarios/n30.yaml

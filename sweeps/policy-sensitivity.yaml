@@ -6,7 +6,7 @@
 # round robin (I = 10). At a few test conditions a policy re-learned there (a smaller budget:
 # 50 trials x 10 episodes) shows what transfer loses.
 # Needs the scenario keys channel.fading_model (static | block | ar1) and channel.doppler_hz.
-#   cosim sweep sweeps/policy-sensitivity.yaml               (full; see README for the budget)
+#   cosim sweep sweeps/policy-sensitivity.yaml               (full; docs/sweeps.md#policy-sensitivity: the budget)
 #   cosim sweep sweeps/policy-sensitivity.yaml --smoke       (seconds: checks the whole spec)
 scenario: scenarios/n30.yaml
 schemes: [learned, paper, fixed, rr10]

@@ -1,4 +1,4 @@
-# Table II (README "Reproducing Table II"): every scheme at N = 25, 30, 35, 500 episodes x 4000
+# Table II (docs/table2.md): every scheme at N = 25, 30, 35, 500 episodes x 4000
 # steps, evaluation seed 2024 (the paper's loop with no extra delay, static fading), plus CICA
 # with the (k, eta0) that the re-run of the paper's study picks by the paper's rule (lowest
 # training p99 on the Pareto front; results/tune-n30, trial 34). Its validation picks the

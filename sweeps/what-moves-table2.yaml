@@ -1,4 +1,4 @@
-# README "What moves Table II": from the paper's configuration (scenarios/n30.yaml: the loop
+# docs/what-moves.md: from the paper's configuration (scenarios/n30.yaml: the loop
 # with no extra delay, static fading, 128-byte packets, a 4-packet FIFO, the paper's clipping,
 # 3GPP LOS draw, the dlqr gain), one choice at a time, every scheme at N = 30.
 # 200 episodes x 4000 steps, seed 2024.

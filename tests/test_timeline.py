@@ -34,7 +34,7 @@ def reference_costs(x0, period, steps, delivered_after=1):
 
 def test_gain_is_the_dlqr_gain_of_the_1ms_model():
     k = build_plant(small().plant).K
-    assert k == pytest.approx([-2.377, -9.474, -74.36, -25.01], abs=0.01)  # MODEL-NOTES 2
+    assert k == pytest.approx([-2.377, -9.474, -74.36, -25.01], abs=0.01)  # docs/model.md#lqr-gain
 
 
 @pytest.mark.parametrize("delay", [0, 1, 3])

@@ -2,7 +2,7 @@
 
 A snapshot of one fully loaded TTI per deployment (no plant, no time): the scheme picks the
 powers with every buffer non-empty and every plant at cost ``--eta``, the shared medium
-resolves the SINRs, and the rates B log2(1 + SINR) (paper eq. (4)) of all links of all
+resolves the SINRs, and the rates B log2(1 + SINR) (paper eq. (5)) of all links of all
 deployments are summarised. This is how far MPR's rates are from fixed power's.
 """
 

@@ -1,6 +1,6 @@
 """``cosim sweep``: a parameter study from a spec file, on Dask distributed, resumable.
 
-The spec (YAML; format in ``cosim/sweep/spec.py`` and the README) names a scenario, schemes and
+The spec (YAML; format in ``cosim/sweep/spec.py`` and docs/sweeps.md) names a scenario, schemes and
 the axes to vary (``grid``: cartesian product of ``--set`` values; ``zip``: keys that vary
 together; named ``cells``; learned or fixed CICA ``policies``). Tasks (one episode batch of one
 scheme at one point) run on an embedded Dask LocalCluster (``--workers K``, default one process

@@ -11,7 +11,7 @@ arithmetic in a fixed order, so an episode's numbers do not depend on its batch)
                     metrics of the sample (mean-cost sum, threshold exceedances, |x| and
                     |theta| histograms)
 * :func:`enqueue`   sensors:    the due plants' noisy states into their FIFO buffers
-* :func:`subslot`   radio:      SINR of the transmitting links (eq. (4)), Shannon rate,
+* :func:`subslot`   radio:      SINR of the transmitting links (eq. (5)), Shannon rate,
                     buffer drain, the newest delivered packet into the controller's inbox,
                     the SINR metric; with ``owner >= 0`` (round robin) only that column works
 * :func:`actuate`   controller: u = -K x~ from the queued decision (delay d >= 1)

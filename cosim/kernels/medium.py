@@ -1,6 +1,6 @@
-"""The radio's event, one (sub-)slot: **the SINR** of every transmitting link (paper eq. (4):
+"""The radio's event, one (sub-)slot: **the SINR** of every transmitting link (paper eq. (5):
 p_n g_nn / (sum_{m != n} p_m g_mn + sigma^2), summed transmitter by transmitter), the Shannon
-rate B log2(1 + SINR), the buffer drain (eq. (5)), the newest delivered packet into the
+rate B log2(1 + SINR), the buffer drain (eq. (6)), the newest delivered packet into the
 controller's inbox and the SINR metric; in a round-robin sub-slot only the owner's column.
 """
 
@@ -35,7 +35,7 @@ def subslot(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, active, iso
             radio, meter_f, meter_i):
     """One (sub-)slot of the shared band: who transmits (``active`` with data; only column
     ``owner`` if >= 0: round robin, one transmitter, so nobody interferes), their SINR
-    p g_nn / (sum_{m != n} p_m g_mn + sigma^2) (eq. (4); noise only if ``isolated``), the
+    p g_nn / (sum_{m != n} p_m g_mn + sigma^2) (eq. (5); noise only if ``isolated``), the
     Shannon rate B log2(1 + SINR) over the slot duration, the buffer drain of that many bits
     (oldest packet first: whole packets leave, the head keeps the bits it has left; less than
     1e-9 of a packet left counts as sent, a margin for rounding), the newest completed
@@ -93,7 +93,7 @@ def subslot(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, active, iso
                 if newest >= cap:
                     newest -= cap
                 plant_i[GOT, e, n] = 1
-                for i in range(4):
+                for i in range(5):
                     plant_f[GOT_X0 + i, e, n] = ring_x[e, n, newest, i]
                 plant_i[GOT_TIME, e, n] = ring_t[e, n, newest]
                 head += done

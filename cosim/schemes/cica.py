@@ -1,6 +1,6 @@
 """Channel-independent control-aware (CICA) power: a logistic function of the LQR cost.
 
-    p_n = Pmax / (1 + exp(-k (eta_n - eta0)))            (paper eq. (10), nu = Pmax)
+    p_n = Pmax / (1 + exp(-k (eta_n - eta0)))            (paper eq. (8), nu = Pmax)
 
 It needs no channel knowledge: each access point applies it to its own plant's cost,
 either the plant's current eta (default) or the one the controller computes from the
@@ -21,7 +21,7 @@ from cosim.schemes.base import Allocation, Scheme, SlotView
 
 def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float,
                out: np.ndarray | None = None) -> np.ndarray:
-    """The CICA curve (eq. (10)): the transmit power (mW) for LQR costs ``eta``,
+    """The CICA curve (eq. (8)): the transmit power (mW) for LQR costs ``eta``,
     Pmax expit(k (eta - eta0)), expit(z) = 1 / (1 + exp(-z)). The one definition of the curve
     (:func:`cica_power_dbm` is the same curve in dBm), one compiled pass over ``eta``;
     ``out`` (C-contiguous, shaped like ``eta``) receives it. The same bits as

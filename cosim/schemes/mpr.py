@@ -1,7 +1,7 @@
 """Max product rate (MPR): at every TTI the sensors with data get the powers that maximise
 the product of their Shannon rates (paper Sec. IV-B, the "Max Prod Rate" benchmark).
 
-    p* = argmax_{p_lo <= p_n <= Pmax}  sum_{n in A} log R_n(p)               (eq. (4))
+    p* = argmax_{p_lo <= p_n <= Pmax}  sum_{n in A} log R_n(p)               (eq. (5))
 
 The scheme knows the full channel gain matrix (CICA does not). The optimiser is the batched
 projected-Newton method of :mod:`cosim.schemes.mpr_solver`, which works in the log-power

@@ -2,10 +2,10 @@
 
 The problem (paper Sec. IV-B, "Max Prod Rate"), for the set A of sensors with data:
 
-    maximise  sum_{n in A} log R_n(p),   R_n = B log2(1 + SINR_n(p))          (eq. (4))
+    maximise  sum_{n in A} log R_n(p),   R_n = B log2(1 + SINR_n(p))          (eq. (5))
     s.t.      p_lo <= p_n <= Pmax
 
-with SINR_n = p_n g_nn / (sum_{m in A, m != n} p_m g_mn + sigma^2)            (eq. (4)).
+with SINR_n = p_n g_nn / (sum_{m in A, m != n} p_m g_mn + sigma^2)            (eq. (5)).
 
 It is non-convex in the powers p, but convex in the log-powers q = log p:
 
@@ -68,7 +68,7 @@ def cross_gain_t(gain: np.ndarray) -> np.ndarray:
 
 def _sinr(q: np.ndarray, cross_t: np.ndarray, direct: np.ndarray, active: np.ndarray,
           noise_mw: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Powers, interference-plus-noise and SINR (eq. (4)) of the active set, log-power ``q``."""
+    """Powers, interference-plus-noise and SINR (eq. (5)) of the active set, log-power ``q``."""
     p = np.where(active, np.exp(q), 0.0)
     inr = np.matmul(cross_t, p[:, :, None])[:, :, 0] + noise_mw
     return p, inr, p * direct / inr
@@ -84,7 +84,7 @@ def _h(sinr: np.ndarray, active: np.ndarray) -> np.ndarray:
 def log_rate_sum(power_mw: np.ndarray, gain: np.ndarray, active: np.ndarray, noise_mw: float,
                  bandwidth_hz: float) -> np.ndarray:
     """The MPR objective sum_{n in A} log R_n in log(bit/s) for powers ``power_mw[E, N]``
-    (eq. (4)); a plain reference implementation used for reporting and tests."""
+    (eq. (5)); a plain reference implementation used for reporting and tests."""
     p = np.where(active, power_mw, 0.0)
     direct = np.diagonal(gain, axis1=1, axis2=2)
     signal = p * direct

@@ -11,7 +11,7 @@ training choice stands (and the report says so).
 
 Paths: ``chosen.yaml`` and the printed ``cosim run`` line hold no absolute path of the
 machine; every path in them is relative to the directory ``cosim tune`` ran in (the
-repository root in the README's commands), see :func:`portable_path`.
+repository root in the docs' commands), see :func:`portable_path`.
 
 A learned CICA policy is drawn as the paper's Fig. 2 draws it: the CICA power (paper eq. (8),
 nu = Pmax) in dBm against eta, beside the paper's learned curve k = 0.12, eta0 = 56 (the
