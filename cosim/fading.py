@@ -10,7 +10,8 @@ h ~ CN(0, 1) Rayleigh fading (paper Sec. IV-A1). ``channel.fading_model`` says h
 * ``ar1``: a first-order Gauss-Markov process, h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t),
   w ~ CN(0, 1) i.i.d., h(0) ~ CN(0, 1), so the marginal stays CN(0, 1) and the lag-k
   correlation is rho^k. rho = J0(2 pi f_d T) is Jakes' correlation over one TTI T
-  (Clarke/Jakes; the authors' code, docs/model.md#fading-over-time), with f_d = ``doppler_hz`` = v fc / c.
+  (Clarke/Jakes; the authors' code, docs/model.md#fading-over-time), with
+  f_d = ``doppler_hz`` = v fc / c.
 
 Each episode draws its fading from its own ``FADING`` stream in fixed chunks, so an episode's
 channel does not depend on which other episodes share its batch. The engine only asks

@@ -146,8 +146,10 @@ def _paper_range(name: str) -> tuple[float, float]:
 @dataclass(frozen=True)
 class CicaPolicy(Policy):
     """CICA's two parameters (eq. (8)): the slope ``k`` (per unit of LQR cost) and the
-    midpoint ``eta0`` (the cost at which p = Pmax / 2). Search space: the paper's
-    K = (0, 1) and Lambda = (0, 200) (Sec. IV-A3); learned policy k* = 0.12, eta0* = 56."""
+    midpoint ``eta0`` (the cost at which p = Pmax / 2); the curve itself is
+    :func:`cosim.schemes.cica.cica_power` (mW) and :func:`~cosim.schemes.cica.cica_power_dbm`.
+    Search space: the paper's K = (0, 1) and Lambda = (0, 200) (Sec. IV-A3); learned policy
+    k* = 0.12, eta0* = 56."""
 
     k: float
     eta0: float
@@ -161,19 +163,6 @@ class CicaPolicy(Policy):
     )
     PAPER = {"k": float(_PAPER["trained_cica"]["k"]),
              "eta0": float(_PAPER["trained_cica"]["eta0"])}
-
-    def power_mw(self, eta: Any, p_max_mw: float) -> Any:
-        """The transmit power (mW) of LQR costs ``eta``
-        (:func:`cosim.schemes.cica.cica_power`, compiled: loaded on first use)."""
-        from cosim.schemes.cica import cica_power
-
-        return cica_power(eta, self.k, self.eta0, p_max_mw)
-
-    def power_dbm(self, eta: Any, p_max_dbm: float) -> Any:
-        """The same curve in dBm (:func:`cosim.schemes.cica.cica_power_dbm`)."""
-        from cosim.schemes.cica import cica_power_dbm
-
-        return cica_power_dbm(eta, self.k, self.eta0, p_max_dbm)
 
 
 POLICIES: dict[str, type[Policy]] = {"cica": CicaPolicy}

@@ -34,6 +34,7 @@ import numpy as np
 
 from cosim.atomic import atomic_path
 from cosim.entities import TIMELINE, entity_path
+from cosim.progress import progress
 from cosim.radio import mw_to_dbm
 from cosim.results import SimulationResult
 from cosim.scenario import Scenario
@@ -271,6 +272,24 @@ def record(path: str | Path, scenario: Scenario, results: Sequence[SimulationRes
         finally:
             rec.disconnect()  # the file is closed before it is renamed (or removed)
     return RecordingInfo(path, recorded, rows, perf_counter() - start, (lo, hi))
+
+
+def record_schemes(path: str | Path, scenario: Scenario, schemes: Sequence[str], episodes: int,
+                   seed: int, batch_size: int, show: bool = True) -> RecordingInfo:
+    """Re-simulate episodes 0..episodes-1 of each scheme with traces and record them.
+
+    A separate traced run keeps the main run trace-free (its memory does not grow with the
+    horizon); episodes depend on (scenario, seed, index) only, so they are the same episodes
+    as the run's."""
+    from cosim.engine import simulate
+
+    traced = []
+    with progress(len(schemes), f"{'recording':>16}", "scheme", show=show) as bar:
+        for name in schemes:
+            traced.append(simulate(scenario, name, episodes=episodes, seed=seed, trace=True,
+                                   batch_size=batch_size))
+            bar.update(1)
+    return record(path, scenario, traced)
 
 
 # ---- reading back ------------------------------------------------------------------------

@@ -3,8 +3,8 @@
 import numpy as np
 
 from cosim.cli import main
-from cosim.commands.rates import full_load_rates
 from cosim.episodes import draw_setup
+from cosim.full_load import full_load_rates
 from cosim.radio import noise_power_mw
 from tests.conftest import N30, small
 

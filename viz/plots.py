@@ -32,7 +32,7 @@ from cosim.data import paper_results  # noqa: E402
 from cosim.paper import paper_p99  # noqa: E402
 from cosim.policy import CicaPolicy  # noqa: E402
 from cosim.scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
-from cosim.schemes.cica import Cica  # noqa: E402
+from cosim.schemes.cica import Cica, cica_power_dbm  # noqa: E402
 
 FIGURES = {"table2": "table2_p99_mean_lqr.png", "fig3": "fig3_ccdf_failure_rate.png",
            "fig2": "fig2_cica_power.png"}
@@ -309,7 +309,7 @@ def fig2_data(runs: Sequence[Run], points: int = 1001) -> dict[str, Any]:
     eta = np.linspace(0.0, eta_max, points)
 
     def drawn(c: PolicyCurve) -> PolicyCurve:
-        return replace(c, power_dbm=c.policy.power_dbm(eta, c.p_max_dbm))
+        return replace(c, power_dbm=cica_power_dbm(eta, c.policy.k, c.policy.eta0, c.p_max_dbm))
 
     return {"eta": eta, "ours": [drawn(c) for c in curves], "paper": drawn(trained)}
 

@@ -20,7 +20,6 @@ from cosim.commands.common import (
     scenario_from_args,
     selected_schemes,
 )
-from cosim.scenario import Scenario
 
 
 def add_parser(sub, name: str) -> None:
@@ -34,34 +33,9 @@ def add_parser(sub, name: str) -> None:
     p.set_defaults(func=main)
 
 
-def full_load_rates(scenario: Scenario, scheme: str, episodes: int, seed: int,
-                    eta: float = 0.0, batch: int = 100) -> np.ndarray:
-    """Rates (bit/s) of every link, shape [episode, subnetwork], all sensors transmitting."""
-    from cosim.episodes import draw_setup
-    from cosim.medium import RadioMedium
-    from cosim.radio import dbm_to_mw, noise_power_mw
-    from cosim.schemes import SlotView, make_scheme
-
-    spec = scenario.scheme(scheme)
-    sch = make_scheme(spec.name, spec.kind, spec.params)
-    radio = scenario.radio
-    noise = noise_power_mw(radio.bandwidth_hz, radio.noise_figure_db, radio.temperature_k)
-    p_max = float(dbm_to_mw(radio.p_max_dbm))
-    out = []
-    for start in range(0, episodes, batch):
-        setup = draw_setup(scenario, seed, range(start, min(start + batch, episodes)))
-        medium = RadioMedium(setup.gain, noise, radio.bandwidth_hz)
-        sch.start_batch(medium)
-        busy = np.ones(setup.phase.shape, dtype=bool)
-        cost = np.full(busy.shape, eta)
-        alloc = sch.allocate(SlotView(0, 0, busy, cost, cost, medium, p_max))
-        active = alloc.active & busy
-        out.append(np.where(active, medium.rate(medium.sinr(alloc.power_mw, active,
-                                                            alloc.isolated)), 0.0))
-    return np.concatenate(out)
-
-
 def main(args: argparse.Namespace) -> int:
+    from cosim.full_load import full_load_rates
+
     scenario = scenario_from_args(args)
     seed = scenario.seed if args.seed is None else args.seed
     names = selected_schemes(scenario, args.schemes)

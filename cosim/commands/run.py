@@ -68,21 +68,11 @@ def check_record_args(args: argparse.Namespace, episodes: int) -> int:
 
 def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes: int, seed: int,
                     args: argparse.Namespace) -> RecordingInfo:
-    """Re-simulate episodes 0..episodes-1 of each scheme with traces and record them.
+    """Record episodes 0..episodes-1 of each scheme (:func:`cosim.recording.record_schemes`)."""
+    from cosim.recording import record_schemes
 
-    A separate traced run keeps the main run trace-free (its memory does not grow with the
-    horizon); episodes depend on (scenario, seed, index) only, so they are the same episodes.
-    """
-    from cosim.engine import simulate
-    from cosim.recording import record
-
-    traced = []
-    with progress(len(schemes), f"{'recording':>16}", "scheme", show=not args.no_progress) as bar:
-        for name in schemes:
-            traced.append(simulate(scenario, name, episodes=episodes, seed=seed, trace=True,
-                                   batch_size=args.batch))
-            bar.update(1)
-    return record(path, scenario, traced)
+    return record_schemes(path, scenario, schemes, episodes, seed, args.batch,
+                          show=not args.no_progress)
 
 
 def main(args: argparse.Namespace) -> int:

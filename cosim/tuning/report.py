@@ -37,6 +37,7 @@ from optuna.trial import FrozenTrial, TrialState
 
 from cosim.atomic import atomic_path
 from cosim.policy import CicaPolicy, Policy
+from cosim.schemes.cica import cica_power_dbm
 from cosim.tuning.objectives import Saturation, objective_set, saturation
 from cosim.tuning.study import TuneSetup, TuningError
 from cosim.tuning.validation import (
@@ -190,8 +191,8 @@ def plot_policy(chosen: CicaPolicy, paper: CicaPolicy, p_max_dbm: float, eta_max
     """The chosen CICA curve in dBm against eta beside the paper's (its Fig. 2); returns the
     drawn data (eta, chosen dBm, paper dBm)."""
     eta = np.linspace(0.0, eta_max, 2001)
-    ours = chosen.power_dbm(eta, p_max_dbm)
-    theirs = paper.power_dbm(eta, p_max_dbm)
+    ours = cica_power_dbm(eta, chosen.k, chosen.eta0, p_max_dbm)
+    theirs = cica_power_dbm(eta, paper.k, paper.eta0, p_max_dbm)
     fig = Figure(figsize=(6.4, 3.6))
     ax = fig.add_subplot()
     ax.plot(eta, theirs, c="tab:blue", lw=2, label=f"paper: {paper.label()}")

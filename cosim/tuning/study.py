@@ -5,8 +5,9 @@ with two minimised objectives is MOTPE (Ozaki et al. 2022, the paper's [Ozaki202
 multi-objective studies it samples every parameter independently, as Algorithm 1 does. Its
 ``n_startup_trials`` is the paper's S and ``n_ei_candidates`` its C. A trial draws the scheme's
 typed policy (:mod:`cosim.policy`; for CICA k from K = (0, 1) and eta0 from
-Lambda = (0, 200), the paper's ranges, unless ``ranges`` narrows them), simulates the trial's
-training episodes with it and returns (paper Sec. III-B: problem (10) with the objectives of eq. (11))
+Lambda = (0, 200), the paper's ranges, unless ``ranges`` narrows them), simulates the
+trial's training episodes with it and returns (paper Sec. III-B: problem (10) with the
+objectives of eq. (11))
 
     f1 = mean of the per-plant mean LQR costs  eta_bar_n = (1/J) sum_t eta_n(t),
     f2 = max of them,
