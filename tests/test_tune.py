@@ -34,7 +34,7 @@ from cosim.tuning.study import TuningError
 from tests.conftest import N30, ROOT
 
 SMALL = ["--set", "deployment.subnetworks=3", "--set", "horizon_steps=40"]
-TINY = [*SMALL, "--episodes", "2", "--startup-trials", "2", "--no-progress"]
+TINY = [*SMALL, "--episodes", "2", "--startup-trials", "2", "--no-progress", "--jobs", "1"]
 
 
 def _url(tmp_path) -> str:

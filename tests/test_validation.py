@@ -43,7 +43,7 @@ from cosim.tuning.validation import (
 from tests.conftest import N30
 
 SMALL = ["--set", "deployment.subnetworks=3", "--set", "horizon_steps=40"]
-TINY = [*SMALL, "--episodes", "2", "--startup-trials", "2", "--no-progress",
+TINY = [*SMALL, "--episodes", "2", "--startup-trials", "2", "--no-progress", "--jobs", "1",
         "--validation-episodes", "2"]
 PAPER_POLICY = {"k": 0.12, "eta0": 56}
 
