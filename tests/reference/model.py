@@ -1,0 +1,357 @@
+"""A plain reference model of the co-simulation, one millisecond at a time, one plant at a time.
+
+Written from the paper's equations (conference.tex, eqs. (1)-(5), (10)) and the timeline that
+``cosim/engine.py`` documents, with nothing shared with ``cosim/kernels`` or the engine:
+
+* plant (eq. (1)):   x(t) = A x(t-1) + B u(t-1) + w(t-1), each component clipped to its bound,
+                     the angle optionally wrapped into [-pi, pi); A, B from A_c, B_c by forward
+                     Euler or by the exact zero-order hold (a matrix exponential), K from the
+                     discrete (or continuous) Riccati equation solved by scipy;
+* control (eq. (2)): u = -K x~, clipped, from the newest packet delivered in TTI t (delay 0:
+                     applied over [t, t+1)) or in TTI t - d (delay d >= 1, applied at ms t
+                     before the cost); held otherwise;
+* traffic:           every T ms (per-plant phase) the sensed state x(t) + U[-a, a] noise joins a
+                     FIFO buffer of L packets; a full buffer drops its oldest packet;
+* radio (eq. (4)):   SINR_n = p_n g_nn / (sum_{m != n transmitting} p_m g_mn + k T B F), the
+                     rate B log2(1 + SINR), and B log2(1 + SINR) x slot duration bits drained
+                     oldest packet first (eq. (5)); round robin: sub-slot j of TTI t belongs to
+                     subnetwork (t I + j) mod N alone, for 1/I ms;
+* schemes:           no interference (Pmax, noise only), fixed power, round robin, CICA
+                     Pmax / (1 + exp(-k (eta - eta0))) on the newest cost before the TTI
+                     (eta(t-1) for d = 0, eta(t) for d >= 1; eta(-1) = x(0)'Q x(0)), and MPR,
+                     whose powers the caller supplies (``powers``, e.g. from the engine's trace);
+* cost and metrics:  eta(t) = x'Qx + u'Ru, its mean, the threshold exceedances, log10
+                     histograms of |x| and |theta|, SINR in dB per transmission, age t - t_sample
+                     of every new force, generated / delivered / dropped packets.
+
+The random numbers are re-drawn here from the documented streams of :mod:`cosim.rng`
+(``generator(seed, episode, stream)``): the initial state, the measurement noise (one
+``uniform`` per step, 4 x N), the process noise (``normal`` in chunks of 250 steps), the channel
+(the LOS draws, the shadowing field, the static Rayleigh fading) and the AR(1)/block fading
+(complex normals in chunks of 16 TTIs). Only the deployment (the positions of APs and sensors)
+is taken from :func:`cosim.episodes.draw_setup`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+from scipy.special import j0
+
+from cosim.episodes import draw_setup
+from cosim.rng import Stream, generator
+from cosim.scenario import Scenario
+
+BOLTZMANN = 1.380649e-23  # J/K
+TS = 1e-3  # the plant step and TTI, s
+
+
+# ---- plant -------------------------------------------------------------------------------
+def plant_matrices(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray]:
+    """(A, B, Q, R, K) of the 1 ms step: Euler A = I + A_c Ts or the zero-order hold
+    (expm of [[A_c, B_c], [0, 0]] Ts); K from the discrete Riccati equation of (A, B)
+    (K = (R + B'PB)^-1 B'PA) or the continuous one of (A_c, B_c) (K = R^-1 B'P)."""
+    p = sc.plant
+    ac, bc = np.array(p.A_c, float), np.array(p.B_c, float)
+    q, r = np.array(p.Q, float), np.array(p.R, float)
+    if p.discretisation == "euler":
+        a, b = np.eye(4) + ac * TS, bc * TS
+    else:
+        m = np.zeros((5, 5))
+        m[:4, :4], m[:4, 4:] = ac, bc
+        e = scipy.linalg.expm(m * TS)
+        a, b = e[:4, :4], e[:4, 4:]
+    if p.gain == "dlqr":
+        s = scipy.linalg.solve_discrete_are(a, b, q, r)
+        k = np.linalg.solve(r + b.T @ s @ b, b.T @ s @ a)
+    else:
+        s = scipy.linalg.solve_continuous_are(ac, bc, q, r)
+        k = np.linalg.solve(r, bc.T @ s)
+    return a, b[:, 0], q, float(r[0, 0]), k[0]
+
+
+# ---- channel -----------------------------------------------------------------------------
+def channel_gains(sc: Scenario, seed: int, episode: int, sensor: np.ndarray, ap: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """(large-scale gain, episode-static gain) g[m, n] from sensor m to AP n: TR 38.901 InF
+    path loss (LOS / NLOS = max of LOS, InF-SL, InF-DL), LOS by a Bernoulli draw with
+    P_LOS = exp(d ln(1 - r) / d_clutter) or the threshold P_LOS > 0.5, the shadowing
+    sigma (1 - e^(-d/dc)) / sqrt(2 (1 + e^(-d/dc))) (Z(a) + Z(b)) with Z a unit Gaussian
+    field of correlation e^(-d/dc) at the 2N points, and h ~ CN(0, 1) static fading.
+    Draw order of the CHANNEL stream: LOS uniforms, field normals, fading normals."""
+    ch = sc.channel
+    rng = generator(seed, episode, Stream.CHANNEL)
+    n = len(ap)
+    d = np.zeros((n, n))
+    for m in range(n):
+        for j in range(n):
+            d[m, j] = max(float(np.hypot(*(sensor[m] - ap[j]))), ch.min_distance_m)
+    p_los = np.exp(d * np.log(1.0 - ch.clutter_density) / ch.clutter_size_m)
+    los = rng.random((n, n)) < p_los if ch.los_mode == "random" else p_los > 0.5
+    fc = ch.carrier_ghz
+    pl_los = 31.84 + 21.5 * np.log10(d) + 19.0 * np.log10(fc)
+    pl_nlos = np.maximum(pl_los, np.maximum(33.0 + 25.5 * np.log10(d) + 20.0 * np.log10(fc),
+                                            18.6 + 35.7 * np.log10(d) + 20.0 * np.log10(fc)))
+    pl = np.where(los, pl_los, pl_nlos)
+    pts = np.concatenate([sensor, ap])
+    dist = np.array([[np.hypot(*(a - b)) for b in pts] for a in pts])
+    cov = np.exp(-dist / ch.shadowing_correlation_m) + 1e-9 * np.eye(2 * n)
+    z = np.linalg.cholesky(cov) @ rng.standard_normal(2 * n)
+    rho = np.exp(-d / ch.shadowing_correlation_m)
+    std = np.where(los, ch.shadowing_std_db_los, ch.shadowing_std_db_nlos)
+    shadow = np.zeros((n, n))
+    for m in range(n):
+        for j in range(n):
+            shadow[m, j] = (std[m, j] * (1 - rho[m, j]) / (np.sqrt(2) * np.sqrt(1 + rho[m, j]))
+                            * (z[m] + z[n + j]))
+    large = 10.0 ** (-(pl + shadow) / 10.0)
+    if ch.fading != "rayleigh":
+        return large, large
+    re, im = rng.standard_normal((n, n)), rng.standard_normal((n, n))
+    return large, large * ((re / np.sqrt(2)) ** 2 + (im / np.sqrt(2)) ** 2)
+
+
+class Fading:
+    """The gains of each TTI: static (the episode's draw), block (|h|^2 redrawn every k TTIs)
+    or AR(1) h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t), h(0) = w(0), rho = J0(2 pi f_d Ts);
+    the FADING stream gives CN(0, 1) numbers in chunks of 16 N x N matrices (real parts of
+    the chunk first, then imaginary parts)."""
+
+    def __init__(self, sc: Scenario, seed: int, episode: int, large: np.ndarray,
+                 static: np.ndarray) -> None:
+        ch = sc.channel
+        self.model = ch.fading_model if ch.fading == "rayleigh" else "static"
+        self.large, self.static = large, static
+        self.rng = generator(seed, episode, Stream.FADING)
+        self.rows: list[np.ndarray] = []
+        self.rho = float(j0(2 * np.pi * ch.doppler_hz * TS))
+        self.block = ch.fading_coherence_ms
+        self.h: np.ndarray | None = None
+
+    def _row(self, i: int) -> np.ndarray:
+        n = self.large.shape[0]
+        while len(self.rows) <= i:
+            z = self.rng.standard_normal((2, 16, n, n))
+            self.rows.extend((z[0][r] + 1j * z[1][r]) / np.sqrt(2.0) for r in range(16))
+        return self.rows[i]
+
+    def gain(self, t: int) -> np.ndarray:
+        if self.model == "static":
+            return self.static
+        if self.model == "block":
+            return self.large * np.abs(self._row(t // self.block)) ** 2
+        w = self._row(t)
+        if t == 0:
+            self.h = w
+        else:
+            self.h = self.rho * self.h + np.sqrt(1 - self.rho ** 2) * w
+        return self.large * (self.h.real ** 2 + self.h.imag ** 2)
+
+
+# ---- the loop ------------------------------------------------------------------------------
+@dataclass
+class Packet:
+    state: np.ndarray
+    t: int
+    bits_left: float
+
+
+@dataclass
+class Reference:
+    """What the reference computed, per episode e, step t, plant n (engine's Trace layout)
+    and the accumulators of the summary."""
+
+    x: np.ndarray
+    theta: np.ndarray
+    force: np.ndarray
+    eta: np.ndarray
+    power_mw: np.ndarray
+    sinr_db: np.ndarray
+    backlog: np.ndarray
+    mean_lqr: np.ndarray
+    gain: np.ndarray
+    sums: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self, sc: Scenario) -> dict[str, float]:
+        """The summary fields from the paper's definitions (Sec. IV-C)."""
+        s, m = self.sums, self.mean_lqr.ravel()
+        samples = m.size * sc.horizon_steps
+        return {
+            "p99_mean_lqr": float(np.percentile(m, 99)),
+            "median_mean_lqr": float(np.median(m)),
+            "mean_mean_lqr": float(m.mean()),
+            "max_mean_lqr": float(m.max()),
+            "diverged_share": float(np.mean(m > sc.metrics.diverged_cost)),
+            "failure_rate": max(s["exceed_x"], s["exceed_theta"]) / samples,
+            "p_x_exceed": s["exceed_x"] / samples,
+            "p_theta_exceed": s["exceed_theta"] / samples,
+            "mean_sinr_db": s["sinr_db_sum"] / s["tx"] if s["tx"] else float("nan"),
+            "packets_generated": s["generated"],
+            "packets_delivered": s["delivered"],
+            "delivered_share": s["delivered"] / s["generated"],
+            "packets_dropped": s["dropped"],
+            "mean_age_ms": s["age"] / s["updates"] if s["updates"] else float("nan"),
+        }
+
+
+def log_bin(v: float, lo: float, hi: float, bins: int) -> int:
+    """Histogram cell of |v|: 0 below 10^lo, 1..bins inside, bins + 1 at or above 10^hi."""
+    if v == 0.0:
+        return 0
+    k = int(np.floor((np.log10(abs(v)) - lo) * bins / (hi - lo)))
+    return min(max(k, -1), bins) + 1
+
+
+def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: int,
+                       episodes: int, powers: np.ndarray | None = None) -> Reference:
+    """Run ``episodes`` episodes (0, 1, ...) of ``scheme`` (a kind: ``no_interference``,
+    ``fixed``, ``round_robin``, ``cica``, ``mpr``) with its parameters ``params`` given
+    explicitly. ``powers[e, t, n]`` (mW) are the MPR powers (required for ``mpr``)."""
+    n, J = sc.deployment.subnetworks, sc.horizon_steps
+    a, b, q, r, k = plant_matrices(sc)
+    p = sc.plant
+    bound, fbound = np.array(p.state_bound, float), float(p.force_bound)
+    radio = sc.radio
+    noise_mw = BOLTZMANN * radio.temperature_k * radio.bandwidth_hz \
+        * 10 ** (radio.noise_figure_db / 10) * 1e3
+    p_max = 10 ** (radio.p_max_dbm / 10)
+    bw, pbits, cap = radio.bandwidth_hz, 8.0 * sc.traffic.packet_bytes, sc.traffic.buffer_packets
+    period, d = sc.traffic.period_ms, p.control_delay_ms
+    subslots = params.get("subslots", 1) if scheme == "round_robin" else 1
+    dur = TS / subslots
+    met = sc.metrics
+    lo, hi = met.histogram_range_log10
+    setup = draw_setup(sc, seed, list(range(episodes)))
+    shape = (episodes, J, n)
+    out = Reference(*(np.zeros(shape) for _ in range(7)), mean_lqr=np.zeros((episodes, n)),
+                    gain=np.zeros((episodes, n, n)))
+    out.sinr_db[:] = np.nan
+    sums = dict(exceed_x=0, exceed_theta=0, sinr_db_sum=0.0, tx=0, generated=0, delivered=0,
+                dropped=0, age=0, updates=0, hist_x=np.zeros(met.histogram_bins + 2, int),
+                hist_theta=np.zeros(met.histogram_bins + 2, int))
+    def episode(e: int) -> None:
+        """One episode, millisecond by millisecond."""
+        lay = setup.layouts[e]
+        large, static = channel_gains(sc, seed, e, lay.sensor, lay.ap)
+        out.gain[e] = static
+        fading = Fading(sc, seed, e, large, static)
+        s = p.initial_state_spread
+        x = generator(seed, e, Stream.INITIAL_STATE).uniform(-s, s, (4, n)).T.copy()  # [n, 4]
+        meas = generator(seed, e, Stream.MEASUREMENT).uniform(
+            -p.measurement_noise, p.measurement_noise, (J, 4, n))
+        prng = generator(seed, e, Stream.PROCESS)
+        chunks = -(-J // 250)
+        w = np.concatenate([prng.normal(0.0, p.process_noise_std, (250, 4, n))
+                            for _ in range(chunks)]) if p.process_noise_std > 0 else None
+        if sc.traffic.phase == "random":
+            phase = generator(seed, e, Stream.PHASE).integers(0, period, n)
+        else:
+            phase = np.zeros(n, int)
+        u = np.zeros(n)
+        buffers: list[list[Packet]] = [[] for _ in range(n)]
+        decided: dict[int, list[Packet | None]] = {}  # TTI -> newest delivered packet per plant
+        eta_seen = np.array([x[i] @ q @ x[i] for i in range(n)])  # eta(-1): x(0), u = 0
+        total = np.zeros(n)
+
+        def set_force(pkts: list[Packet | None], t: int) -> None:
+            for i in range(n):
+                if pkts[i] is not None:
+                    u[i] = min(max(-(k @ pkts[i].state), -fbound), fbound)
+                    sums["age"] += t - pkts[i].t
+                    sums["updates"] += 1
+
+        def cost(t: int) -> None:
+            for i in range(n):
+                eta = x[i] @ q @ x[i] + r * u[i] * u[i]
+                out.eta[e, t, i] = eta
+                total[i] += eta
+                eta_seen[i] = eta
+                sums["exceed_x"] += abs(x[i, 0]) > met.x_threshold_m
+                sums["exceed_theta"] += abs(x[i, 2]) > met.theta_threshold_rad
+                sums["hist_x"][log_bin(x[i, 0], lo, hi, met.histogram_bins)] += 1
+                sums["hist_theta"][log_bin(x[i, 2], lo, hi, met.histogram_bins)] += 1
+            out.x[e, t], out.theta[e, t], out.force[e, t] = x[:, 0], x[:, 2], u
+
+        for t in range(J):
+            # ADVANCE (eq. (1))
+            if t > 0:
+                for i in range(n):
+                    nxt = a @ x[i] + b * u[i]
+                    if w is not None:
+                        nxt = nxt + w[t - 1, :, i]
+                    nxt = np.minimum(np.maximum(nxt, -bound), bound)
+                    if p.wrap_angle:
+                        nxt[2] = np.mod(nxt[2] + np.pi, 2 * np.pi) - np.pi
+                    x[i] = nxt
+            # ACTUATE (d >= 1): the decision of TTI t - d
+            if d >= 1 and t - d in decided:
+                set_force(decided.pop(t - d), t)
+            # SENSE
+            for i in range(n):
+                if t % period == phase[i]:
+                    sums["generated"] += 1
+                    if len(buffers[i]) == cap:
+                        buffers[i].pop(0)
+                        sums["dropped"] += 1
+                    buffers[i].append(Packet(x[i] + meas[t, :, i], t, pbits))
+            if d >= 1:
+                cost(t)
+            # TTI
+            g = fading.gain(t)
+            newest: list[Packet | None] = [None] * n
+            for j in range(subslots):
+                has = np.array([len(buf) > 0 for buf in buffers])
+                if scheme == "round_robin":
+                    owner = (t * subslots + j) % n
+                    tx = has & (np.arange(n) == owner)
+                    pw = np.full(n, p_max)
+                elif scheme == "no_interference":
+                    tx, pw = has, np.full(n, p_max)
+                elif scheme == "fixed":
+                    tx, pw = has, np.full(n, min(params["power_mw"], p_max))
+                elif scheme == "cica":
+                    tx = has
+                    pw = p_max / (1 + np.exp(-params["k"] * (eta_seen - params["eta0"])))
+                elif scheme == "mpr":
+                    tx, pw = has, powers[e, t]
+                else:
+                    raise ValueError(scheme)
+                isolated = scheme in ("round_robin", "no_interference")
+                for i in range(n):
+                    if not tx[i]:
+                        continue
+                    interference = 0.0
+                    if not isolated:
+                        for m in range(n):
+                            if m != i and tx[m]:
+                                interference += pw[m] * g[m, i]
+                    sinr = pw[i] * g[i, i] / (interference + noise_mw)
+                    out.sinr_db[e, t, i] = 10 * np.log10(sinr)
+                    out.power_mw[e, t, i] = max(out.power_mw[e, t, i], pw[i])
+                    sums["sinr_db_sum"] += 10 * np.log10(sinr)
+                    sums["tx"] += 1
+                    bits = bw * np.log2(1 + sinr) * dur  # eq. (5): drained this slot
+                    buf = buffers[i]
+                    while buf and bits > 0:
+                        take = min(bits, buf[0].bits_left)
+                        buf[0].bits_left -= take
+                        bits -= take
+                        if buf[0].bits_left <= 1e-9 * pbits:  # sent (a rounding margin)
+                            newest[i] = buf.pop(0)
+                            sums["delivered"] += 1
+            for i in range(n):
+                out.backlog[e, t, i] = sum(pk.bits_left for pk in buffers[i])
+            # DECIDE
+            if d == 0:
+                set_force(newest, t)
+                cost(t)
+            else:
+                decided[t] = newest
+        out.mean_lqr[e] = total / J
+    for e in range(episodes):
+        episode(e)
+    out.sums = sums
+    return out
