@@ -3,7 +3,8 @@
 Everything goes into a temporary sibling directory that is renamed into place only
 when complete, so an interrupted or failed run never leaves a half-written folder.
 
-Run ids are unique: a default run folder is ``<scenario>-<YYYYmmdd-HHMMSS>-<4 hex>`` and
+Run ids are unique: a default run folder is ``<scenario>-<YYYYmmdd-HHMMSS>-<8 hex>``
+(:func:`fresh_run_dir` draws again if that folder exists) and
 every target folder is claimed up front with an ``O_EXCL`` lock file ``.<name>.lock``
 beside it, so concurrent runs never race for one folder (the loser is refused before it
 simulates). Temporary folders and locks of processes that no longer exist (a ``kill -9``)
@@ -41,10 +42,21 @@ _STALE = re.compile(r"^\.(?P<name>.+)\.(?:tmp-(?P<pid>\d+)|lock)$")
 
 
 def run_id(name: str) -> str:
-    """A fresh run id: ``<name>-<YYYYmmdd-HHMMSS>-<4 random hex digits>``."""
+    """A fresh run id: ``<name>-<YYYYmmdd-HHMMSS>-<8 random hex digits>`` (32 random bits:
+    50 ids of one second collide with probability ~3e-7)."""
     from datetime import datetime
 
-    return f"{name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}-{secrets.token_hex(2)}"
+    return f"{name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}-{secrets.token_hex(4)}"
+
+
+def fresh_run_dir(parent: Path, name: str, tries: int = 100) -> Path:
+    """``parent / run_id(name)`` for an id whose folder does not exist yet (drawn again on
+    a collision; :class:`OutputError` after ``tries`` collisions)."""
+    for _ in range(tries):
+        path = Path(parent) / run_id(name)
+        if not path.exists():
+            return path
+    raise OutputError(f"no free run id under {parent} after {tries} tries")
 
 
 def _pid_alive(pid: int) -> bool:

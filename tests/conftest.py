@@ -1,10 +1,19 @@
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+from hypothesis.configuration import set_hypothesis_home_dir
 
 from cosim.scenario import Scenario, load_scenario
+
+# hypothesis: the same examples on every run (no flaky shrink hunts) and no example database
+# (nothing written into the repository, no state carried between runs)
+set_hypothesis_home_dir(Path(tempfile.gettempdir()) / "cosim-tests-hypothesis")  # its caches
+settings.register_profile("cosim", derandomize=True, database=None, deadline=None)
+settings.load_profile("cosim")
 
 ROOT = Path(__file__).resolve().parents[1]
 N30 = ROOT / "scenarios" / "n30.yaml"

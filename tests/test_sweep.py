@@ -3,6 +3,7 @@ one-line spec errors, the committed specs, policies and the sweep plots."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -173,20 +174,28 @@ def test_killed_sweep_resumes_without_recomputing(tmp_path, cluster):
     assert len(res.table) == 8
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def _scheduler_address(path: Path, proc: subprocess.Popen, timeout: float = 60) -> str:
+    """The address a scheduler started with ``--port 0`` bound itself (its scheduler file)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, "the scheduler exited"
+        try:
+            return json.loads(path.read_text())["address"]
+        except (OSError, ValueError, KeyError):  # not written yet
+            time.sleep(0.1)
+    raise AssertionError("the scheduler wrote no address")
 
 
 def test_real_dask_scheduler_and_worker_processes(tmp_path):
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)]
+    """A real scheduler (on a port it binds itself) and two worker processes."""
+    sched_file = tmp_path / "scheduler.json"
+    dask = [sys.executable, "-m", "dask"]
+    procs = [subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(sched_file)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
-        procs.append(subprocess.Popen(["dask", "worker", address, "--nworkers", "2",
+        address = _scheduler_address(sched_file, procs[0])
+        procs.append(subprocess.Popen([*dask, "worker", address, "--nworkers", "2",
                                        "--nthreads", "1", "--no-dashboard"],
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         from distributed import Client
@@ -235,9 +244,13 @@ def test_bad_spec_is_one_line_and_exit_2(tmp_path, capsys, change, message):
 
 
 def test_unreachable_scheduler_is_one_line_and_exit_2(tmp_path, capsys):
-    port = _free_port()
-    assert main(["sweep", str(write_spec(tmp_path)), "--out", str(tmp_path / "o"), "--scheduler",
-                 f"tcp://127.0.0.1:{port}", "--timeout", "1", "--no-progress"]) == 2
+    with socket.socket() as held:  # bound, never listening: the port refuses connections
+        held.bind(("127.0.0.1", 0))
+        port = held.getsockname()[1]
+        code = main(["sweep", str(write_spec(tmp_path)), "--out", str(tmp_path / "o"),
+                     "--scheduler", f"tcp://127.0.0.1:{port}", "--timeout", "1",
+                     "--no-progress"])
+    assert code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"--scheduler: cannot reach tcp://127.0.0.1:{port}" in err
     assert not (tmp_path / "o").exists()

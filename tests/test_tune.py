@@ -103,7 +103,12 @@ def test_two_processes_share_one_storage(tmp_path):
     for p in procs:
         _, err = p.communicate(timeout=120)
         assert p.returncode == 0, err
-    # and the same study continued by one command with two worker processes
+    # --trials is the study's total: two processes asking for 8 complete 8 between them
+    first = _complete(_study(tmp_path))
+    assert len(first) == 8 and len({t.number for t in first}) == 8
+    pids = {str(p.pid) for p in procs}
+    assert {t.user_attrs["worker"].rsplit(":", 1)[1] for t in first} <= pids
+    # and the same study continued by one command with (up to) two worker processes
     r = subprocess.run([*base, "--trials", "12", "--jobs", "2"],
                        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
@@ -111,8 +116,9 @@ def test_two_processes_share_one_storage(tmp_path):
     assert len(done) == 12
     assert len({t.number for t in done}) == 12
     assert len({(t.params["k"], t.params["eta0"]) for t in done}) == 12
-    workers = {t.user_attrs["worker"] for t in done}
-    assert len(workers) >= 2  # both processes really worked on the study
+    added = [t for t in done if t.number not in {f.number for f in first}]
+    assert len(added) == 4  # exactly the 4 missing trials, by processes of the new command
+    assert not {t.user_attrs["worker"].rsplit(":", 1)[1] for t in added} & pids
 
 
 def _setup(tmp_path, trials: int, heartbeat: int = 1) -> TuneSetup:

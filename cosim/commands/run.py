@@ -39,7 +39,7 @@ def add_parser(sub, name: str) -> None:
     add_scenario_args(p)
     p.add_argument("--episodes", type=positive_int, help="episodes (default: the scenario's)")
     p.add_argument("--out", type=Path,
-                   help="run directory (default: runs/<scenario>-<date>-<time>-<4 hex>)")
+                   help="run directory (default: runs/<scenario>-<date>-<time>-<8 hex>)")
     p.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
     add_batch_arg(p, "episodes advanced together per process")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -86,7 +86,7 @@ def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes
 
 def main(args: argparse.Namespace) -> int:
     from cosim.engine import simulate
-    from cosim.rundir import OutputError, atomic_dir, run_id, write_json, write_run
+    from cosim.rundir import OutputError, atomic_dir, fresh_run_dir, write_json, write_run
 
     args.batch = batch_of(args)
     scenario = scenario_from_args(args)
@@ -100,7 +100,7 @@ def main(args: argparse.Namespace) -> int:
         check_limits(scenario)
     except ScenarioError as exc:  # --episodes beyond the limits
         raise UsageError(f"--episodes: {exc.message}") from None
-    out = args.out or Path("runs") / run_id(scenario.name)
+    out = args.out or fresh_run_dir(Path("runs"), scenario.name)
     check_output_dir("--out", out)
     record_episodes = check_record_args(args, episodes)
     jobs = effective_jobs(args.jobs)
