@@ -1,0 +1,245 @@
+"""A targeted mutation check of the model in ``cosim/``: does the suite catch a wrong number?
+
+Each mutant is a one-line text replacement in one source file of ``cosim/`` (the SINR, the
+rate, the drain, the FIFO order, the LQR gain, the cost, the CICA curve, the channel draws,
+the noises, the thresholds, the percentiles, ...). For each, the tree is copied once to a
+temporary directory, the mutant applied there (the working tree is never touched), a chosen
+subset of the tests run against the copy (stopping at the first failure), and the mutant
+reported **killed** (by the first failing test) or **survived**. The copy is restored
+between mutants.
+
+The subset leaves out every engine-against-engine or golden-output comparison
+(``EXCLUDED``): a mutant must be caught by an independent check (the reference model of
+``tests/reference``, hand computations, statistics), not by an older copy of itself.
+
+Anchors are source lines: if an anchor is not found exactly once, the script stops with an
+error naming the mutant, so the list is maintained as the code moves. Not part of CI (a few
+minutes). Usage::
+
+    python tools/mutate.py                 # all mutants
+    python tools/mutate.py noise_x1.5 rate # some, by name
+    python tools/mutate.py --list
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# independent checks, fastest killers first
+TESTS = [
+    "tests/test_summary_by_hand.py",
+    "tests/test_reference.py",
+    "tests/test_timeline.py",
+    "tests/test_channel.py",
+    "tests/test_fading.py",
+    "tests/test_radio.py",
+    "tests/test_schemes.py",
+    "tests/test_mpr.py",
+]
+# engine-against-engine (v2 against v1) and golden-output comparisons: never used here
+EXCLUDED = re.compile(r"test_engine_v2|test_buffers|golden")
+
+
+@dataclass(frozen=True)
+class Mutant:
+    name: str
+    path: str  # relative to the repository root, inside cosim/
+    old: str  # the exact source text (must occur once)
+    new: str
+    what: str
+
+
+MUTANTS = [
+    # the seven of issue 20
+    Mutant("noise_x1.5", "cosim/kernels/medium.py",
+           "sinr = signal / (max(rec[n] - signal, 0.0) + noise_mw)",
+           "sinr = signal / (max(rec[n] - signal, 0.0) + 1.5 * noise_mw)",
+           "noise x 1.5 in the SINR under interference"),
+    Mutant("rate_x1.02", "cosim/kernels/medium.py",
+           "bits_a[k] = bw * math.log2(1.0 + sinr) * dur",
+           "bits_a[k] = 1.02 * bw * math.log2(1.0 + sinr) * dur", "Shannon rate x 1.02"),
+    Mutant("lqr_gain_x1.01", "cosim/plant.py", "return np.asarray(k)[0]",
+           "return 1.01 * np.asarray(k)[0]", "LQR gain K x 1.01"),
+    Mutant("cost_R_x1.1", "cosim/kernels/plant.py", "eta = acc[n] + r * u[n] * u[n]",
+           "eta = acc[n] + 1.1 * r * u[n] * u[n]", "R x 1.1 in the cost"),
+    Mutant("cica_midpoint+1", "cosim/schemes/cica.py",
+           "out[i] = p_max_mw * (1.0 / (1.0 + math.exp(-(k * (eta[i] - eta0)))))",
+           "out[i] = p_max_mw * (1.0 / (1.0 + math.exp(-(k * (eta[i] - eta0 - 1.0)))))",
+           "CICA midpoint eta0 + 1"),
+    Mutant("self_interference_1pct", "cosim/kernels/medium.py",
+           "sinr = signal / (max(rec[n] - signal, 0.0) + noise_mw)",
+           "sinr = signal / (max(rec[n] - 0.99 * signal, 0.0) + noise_mw)",
+           "1 % of a link's own signal counted as interference"),
+    Mutant("age+1ms", "cosim/kernels/controller.py", "age += t - got_t[e, n]",
+           "age += t - got_t[e, n] + 1", "the age metric + 1 ms"),
+    # the radio
+    Mutant("thermal_noise_nf", "cosim/radio.py", "10.0 ** (noise_figure_db / 10.0) * 1e3",
+           "10.0 ** (noise_figure_db / 20.0) * 1e3", "noise figure taken as an amplitude"),
+    Mutant("sinr_db_metric", "cosim/kernels/medium.py", "sdb += 10.0 * math.log10(sinr)",
+           "sdb += 10.0 * math.log10(1.0 + sinr)", "mean SINR metric of 1 + SINR"),
+    Mutant("subslot_duration", "cosim/engine.py", "1e-3 * TTI_MS / self.I,",
+           "1e-3 * TTI_MS,", "a round-robin sub-slot drains a whole TTI"),
+    # the buffers
+    Mutant("drain_backlog", "cosim/kernels/medium.py",
+           "backlog = pf[HEAD_BITS, e, n] + (count - 1) * pbits",
+           "backlog = pf[HEAD_BITS, e, n] + count * pbits", "one packet too many in the backlog"),
+    Mutant("fifo_deliver_oldest", "cosim/kernels/medium.py", "newest = head + done - 1",
+           "newest = head", "the oldest completed packet delivered instead of the newest"),
+    Mutant("fifo_drop_newest", "cosim/kernels/buffers.py", "head = pi[HEAD, e, n] + 1",
+           "head = pi[HEAD, e, n] + 0", "a full buffer overwrites its newest packet"),
+    # the plant and controller
+    Mutant("euler_B", "cosim/plant.py", "return np.eye(4) + ac * ts, bc * ts",
+           "return np.eye(4) + ac * ts, bc * ts * 1.01", "B x 1.01"),
+    Mutant("force_clip", "cosim/kernels/controller.py",
+           "u = -bound if u < -bound else (bound if u > bound else u)",
+           "u = -bound if u < -bound else u", "the force not clipped from above"),
+    Mutant("wrap_angle", "cosim/kernels/plant.py",
+           "nxt[2, n] = _mod(nxt[2, n] + np.pi, 2.0 * np.pi) - np.pi",
+           "nxt[2, n] = _mod(nxt[2, n], 2.0 * np.pi)", "angle wrapped into [0, 2 pi)"),
+    # the channel draws
+    Mutant("path_loss_slope", "cosim/channel.py",
+           "return 31.84 + 21.5 * np.log10(d) + 19.0 * np.log10(fc_ghz)",
+           "return 31.84 + 21.0 * np.log10(d) + 19.0 * np.log10(fc_ghz)", "LOS slope 21.0"),
+    Mutant("shadowing_scale", "cosim/channel.py",
+           "scale = (1.0 - rho) / (np.sqrt(2.0) * np.sqrt(1.0 + rho))",
+           "scale = (1.0 - rho) / np.sqrt(1.0 + rho)", "shadowing sqrt(2) too large"),
+    Mutant("static_fading_power", "cosim/channel.py",
+           "h = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)) / np.sqrt(2.0)",
+           "h = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)) / 1.5",
+           "static Rayleigh fading of mean power 0.89"),
+    Mutant("jakes_rho", "cosim/fading.py",
+           "return float(j0(2.0 * np.pi * doppler_hz * interval_s))",
+           "return float(j0(np.pi * doppler_hz * interval_s))", "Jakes' rho of half the Doppler"),
+    Mutant("ar1_innovation", "cosim/kernels/fading.py",
+           "a = rho * hr[e, m, n] + innov * wc.real", "a = rho * hr[e, m, n] + wc.real",
+           "AR(1) innovation not scaled (real part)"),
+    # the noises
+    Mutant("measurement_noise", "cosim/episodes.py",
+           "self.lower, self.width = -scale, scale - (-scale)",
+           "self.lower, self.width = -scale, scale", "measurement noise U[-a, 0)"),
+    Mutant("process_noise", "cosim/episodes.py", "return g.normal(0.0, scale, shape)",
+           "return g.normal(0.0, 1.1 * scale, shape)", "process noise std x 1.1"),
+    # the thresholds and the summary
+    Mutant("theta_threshold", "cosim/kernels/plant.py", "if theta > ththr:",
+           "if theta > 1.01 * ththr:", "theta threshold x 1.01"),
+    Mutant("failure_rate_min", "cosim/results.py",
+           "float(max(self.exceed_x.sum(), self.exceed_theta.sum()) / samples)",
+           "float(min(self.exceed_x.sum(), self.exceed_theta.sum()) / samples)",
+           "failure rate min instead of max"),
+    Mutant("p99", "cosim/results.py", '"p99_mean_lqr": float(np.percentile(m, 99)),',
+           '"p99_mean_lqr": float(np.percentile(m, 99, method="lower")),',
+           "p99 without interpolation"),
+    Mutant("median", "cosim/results.py", '"median_mean_lqr": float(np.median(m)),',
+           '"median_mean_lqr": float(np.percentile(m, 49)),', "median as the 49th percentile"),
+    # the schemes
+    Mutant("mpr_powers", "cosim/schemes/mpr.py",
+           "return Allocation(np.where(active, np.exp(q), 0.0), active)",
+           "return Allocation(np.where(active, 0.9 * np.exp(q), 0.0), active)",
+           "MPR transmits 10 % below its optimum"),
+]
+
+
+def anchor_count(text: str, old: str) -> int:
+    return text.count(old)
+
+
+def check_anchors(mutants: list[Mutant], root: Path) -> None:
+    """Every anchor inside cosim/ and found exactly once, else a loud error."""
+    bad = []
+    for m in mutants:
+        if not m.path.startswith("cosim/"):
+            bad.append(f"{m.name}: {m.path} is outside cosim/")
+            continue
+        path = root / m.path
+        n = anchor_count(path.read_text(), m.old) if path.is_file() else -1
+        if n != 1:
+            where = "file missing" if n < 0 else f"anchor found {n} times"
+            bad.append(f"{m.name}: {m.path}: {where}: {m.old!r}")
+    if bad:
+        raise SystemExit("tools/mutate.py: stale mutants (update the list):\n  " +
+                         "\n  ".join(bad))
+
+
+def copy_tree(dst: Path) -> None:
+    ignore = shutil.ignore_patterns(".git", "__pycache__", "*.egg-info", ".venv", "runs",
+                                    ".pytest_cache", ".ruff_cache", ".ci", "results", "docs")
+    for name in ("cosim", "tests", "viz", "scenarios", "sweeps"):
+        if (ROOT / name).exists():
+            shutil.copytree(ROOT / name, dst / name, ignore=ignore)
+    shutil.copy2(ROOT / "pyproject.toml", dst / "pyproject.toml")
+
+
+def run_tests(tree: Path, tests: list[str], env: dict[str, str], timeout: float
+              ) -> tuple[bool, str]:
+    """(all passed, first failing test or the tail of the output)."""
+    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *tests]
+    try:
+        r = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True,
+                           timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return False, f"timeout after {timeout:.0f} s (counted as killed)"
+    if r.returncode == 0:
+        return True, ""
+    failed = re.findall(r"^FAILED (\S+)", r.stdout, flags=re.M)
+    errors = re.findall(r"^ERROR (\S+)", r.stdout, flags=re.M)
+    return False, (failed or errors or [r.stdout.strip().splitlines()[-1:]])[0]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("names", nargs="*", help="mutants to run (default: all)")
+    ap.add_argument("--list", action="store_true", help="list the mutants and exit")
+    ap.add_argument("--tests", nargs="+", default=TESTS, help="test files to run")
+    ap.add_argument("--timeout", type=float, default=900.0, help="per mutant, seconds")
+    args = ap.parse_args(argv)
+    check_anchors(MUTANTS, ROOT)
+    if args.list:
+        for m in MUTANTS:
+            print(f"{m.name:24s} {m.path:30s} {m.what}")
+        return 0
+    chosen = [m for m in MUTANTS if not args.names or m.name in args.names]
+    unknown = set(args.names) - {m.name for m in MUTANTS}
+    if unknown:
+        raise SystemExit(f"tools/mutate.py: unknown mutants: {', '.join(sorted(unknown))}")
+    tests = [t for t in args.tests if not EXCLUDED.search(t)]
+    if tests != args.tests:
+        print(f"left out (engine-against-engine/golden): "
+              f"{sorted(set(args.tests) - set(tests))}")
+    with tempfile.TemporaryDirectory(prefix="cosim-mutate-") as tmp:
+        tree = Path(tmp) / "tree"
+        copy_tree(tree)
+        env = {**os.environ, "PYTHONPATH": str(tree), "NUMBA_CACHE_DIR": str(Path(tmp) / "nb"),
+               "PYTHONDONTWRITEBYTECODE": "1"}
+        ok, why = run_tests(tree, tests, env, args.timeout)  # the unmutated tree must pass
+        if not ok:
+            raise SystemExit(f"tools/mutate.py: the unmutated tree fails: {why}")
+        killed = 0
+        for m in chosen:
+            path = tree / m.path
+            original = path.read_text()
+            path.write_text(original.replace(m.old, m.new, 1))
+            start = time.monotonic()
+            try:
+                passed, why = run_tests(tree, tests, env, args.timeout)
+            finally:
+                path.write_text(original)
+            killed += not passed
+            verdict = "SURVIVED" if passed else f"killed by {why}"
+            print(f"{m.name:24s} {verdict}  ({time.monotonic() - start:.0f} s)", flush=True)
+    print(f"{killed} of {len(chosen)} mutants killed")
+    return 0 if killed == len(chosen) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
