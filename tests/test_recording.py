@@ -73,6 +73,21 @@ def test_cica_transmits_below_pmax_and_colours_follow_power(recorded):
     assert hi == sc.radio.p_max_dbm and lo < hi
     dbm = power_dbm(results[0].trace.power_mw)
     assert np.nanmax(dbm) <= hi + 1e-9 and np.nanmin(dbm) >= lo - 1e-9
+    # CICA really transmits below Pmax: at healthy plants' costs (eta << eta0 = 56) its power
+    # is Pmax expit(k (eta - eta0)), tens of dB down, and each traced power is that curve at
+    # the cost the scheme saw (eta(t - 1), delay 0; eta(-1) = x(0)'Q x(0) at t = 0)
+    tr = results[0].trace
+    sent = tr.power_mw > 0
+    assert np.count_nonzero(dbm[sent] < sc.radio.p_max_dbm - 10) > 0.5 * sent.sum()
+    seen = np.concatenate([tr.eta[:, :1] * np.nan, tr.eta[:, :-1]], axis=1)
+    k, eta0 = 0.12, 56.0  # the scenario file's CICA
+    want = 1.0 / (1.0 + np.exp(-k * (seen - eta0)))
+    np.testing.assert_allclose(tr.power_mw[:, 1:][sent[:, 1:]], want[:, 1:][sent[:, 1:]],
+                               rtol=1e-12)
+    series = read_series(recorded[2])
+    t, v = series[f"{entity_path('cica', 0, 'subnet', 0)}/power_dbm"]
+    np.testing.assert_allclose(v, 10 * np.log10(tr.power_mw[0, t, 0]), atol=1e-12)
+    assert v.min() < hi - 10  # the recording holds the low powers too
     c = power_colours(np.array([lo, hi, np.nan]), lo, hi)
     assert c.dtype == np.uint8 and c.shape == (3, 4)
     assert c[0].tolist() != c[1].tolist() and c[2, 0] == c[2, 1] == c[2, 2]  # silent: grey

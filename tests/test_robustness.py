@@ -31,6 +31,7 @@ from tests.conftest import N30, ROOT
 
 TINY = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=50", "--no-progress"]
 # a --jobs 2 run that lasts far longer than any test waits: it is always stopped mid-run
+# (TUNE_LONG likewise: 40 trials of 200000 steps)
 LONG = ["--episodes", "4", "--batch", "1", "--jobs", "2", "--schemes", "fixed",
         "--set", "deployment.subnetworks=6", "--set", "horizon_steps=200000", "--no-progress"]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -144,22 +145,25 @@ def test_signal_ends_a_jobs_2_run_mid_run(tmp_path, sig):
 
 
 TUNE_LONG = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=200000",
-             "--episodes", "1", "--trials", "4", "--jobs", "2", "--no-progress"]
+             "--episodes", "1", "--trials", "40", "--jobs", "2", "--no-progress"]
 
 
 def _tune_trials(out: Path) -> list:
     return optuna.load_study(study_name=None, storage=f"sqlite:///{out / 'study.db'}").trials
 
 
-def wait_for_trials(out: Path, running: int, timeout: float = 60) -> None:
-    """Poll the study until ``running`` trials are RUNNING (an event, not a fixed sleep)."""
+def wait_for_trials(out: Path, complete: int, running: int, timeout: float = 120) -> None:
+    """Poll the study until ``complete`` trials are COMPLETE and ``running`` RUNNING (an
+    event, not a fixed sleep: after a complete trial the workers are past their start-up,
+    numba's compilation and cache writes included, which a signal must not interrupt)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         try:
-            trials = _tune_trials(out)
+            states = [t.state for t in _tune_trials(out)]
         except Exception:  # the study is not created yet
-            trials = []
-        if sum(t.state == optuna.trial.TrialState.RUNNING for t in trials) >= running:
+            states = []
+        if (states.count(optuna.trial.TrialState.COMPLETE) >= complete
+                and states.count(optuna.trial.TrialState.RUNNING) >= running):
             return
         time.sleep(0.1)
     raise AssertionError("no trial started")
@@ -172,7 +176,7 @@ def test_signal_stops_a_jobs_2_tune_and_its_workers(tmp_path, sig):
     out = tmp_path / "study"
     proc = cosim("tune", str(N30), "--out", str(out), *TUNE_LONG, cwd=tmp_path)
     kids = wait_for_workers(proc, 2)
-    wait_for_trials(out, running=1)  # a trial is inside a worker when the signal comes
+    wait_for_trials(out, complete=1, running=1)  # the signal comes inside a trial
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig

@@ -23,6 +23,21 @@ def test_cica_formula():
     assert cica_power(1e9, 0.12, 56.0, 1.0) == 1.0
 
 
+@pytest.mark.parametrize("eta, want_mw", [
+    (0.0, 0.0012050842),      # Fig. 2: about -29.2 dBm at zero cost
+    (20.0, 0.0131253183),
+    (40.0, 0.1278615663),
+    (56.0, 0.5),              # the midpoint: Pmax / 2
+    (70.0, 0.8429045311),
+    (100.0, 0.9949333707),
+])
+def test_cica_curve_at_several_points(eta, want_mw):
+    """Pmax / (1 + exp(-0.12 (eta - 56))) at Pmax = 1 mW, the values worked out by hand."""
+    assert cica_power(np.array([eta]), 0.12, 56.0, 1.0)[0] == pytest.approx(want_mw, rel=1e-8)
+    assert cica_power(np.array([eta]), 0.12, 56.0, 0.5)[0] == pytest.approx(want_mw / 2,
+                                                                          rel=1e-8)
+
+
 def test_cica_allocates_by_cost_only_to_busy_sensors():
     s = make_scheme("cica", "cica", {"k": 0.12, "eta0": 56.0, "cost_source": "plant"})
     a = s.allocate(view(eta=np.array([[0.0, 56.0, 100.0, 56.0]]),
