@@ -24,12 +24,12 @@ def test_cica_formula():
 
 
 @pytest.mark.parametrize("eta, want_mw", [
-    (0.0, 0.0012050842),      # Fig. 2: about -29.2 dBm at zero cost
-    (20.0, 0.0131253183),
-    (40.0, 0.1278615663),
+    (0.0, 0.00120508423378),      # Fig. 2: about -29.2 dBm at zero cost
+    (20.0, 0.0131253183371),
+    (40.0, 0.127861566319),
     (56.0, 0.5),              # the midpoint: Pmax / 2
-    (70.0, 0.8429045311),
-    (100.0, 0.9949333707),
+    (70.0, 0.842904531115),
+    (100.0, 0.994933370667),
 ])
 def test_cica_curve_at_several_points(eta, want_mw):
     """Pmax / (1 + exp(-0.12 (eta - 56))) at Pmax = 1 mW, the values worked out by hand."""
