@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cosim.cli import main
+from cosim.engine import simulate
 from cosim.scenario import ScenarioError, load_scenario, parse_override
 from tests.conftest import N30
 
@@ -142,3 +143,21 @@ def test_bench_measures_both_engines_per_batch_size(capsys):
 def test_bench_rejects_unknown_engine(capsys):
     assert main(["bench", str(N30), "--engine", "v3"]) == 2
     assert "engines are v1, v2" in capsys.readouterr().err
+
+
+def test_run_prints_the_numbers_of_a_direct_simulation(tmp_path, capsys):
+    """Each printed row of ``cosim run`` is the summary of simulate() with the same scenario
+    and seed, in the table's formats (p99, median, mean, diverged, FR, SINR, delivered,
+    dropped)."""
+    assert main(["run", str(N30), "--episodes", "2", "--schemes", "fixed,cica", "--seed", "5",
+                 "--out", str(tmp_path / "r"), *TINY]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    rows = {ln.split()[0]: ln.split() for ln in lines if ln.split()[:1] in (["fixed"], ["cica"])}
+    sc = load_scenario(N30, ["deployment.subnetworks=4", "horizon_steps=120"])
+    for name in ("fixed", "cica"):
+        s = simulate(sc, name, episodes=2, seed=5).summary()
+        want = [name, f"{s['p99_mean_lqr']:.3g}", f"{s['median_mean_lqr']:.3g}",
+                f"{s['mean_mean_lqr']:.3g}", f"{s['diverged_share']:.2%}",
+                f"{s['failure_rate']:.2e}", f"{s['mean_sinr_db']:.1f}",
+                f"{s['delivered_share']:.3f}", f"{s['packets_dropped']:d}"]
+        assert rows[name] == want

@@ -66,3 +66,32 @@ def test_ar1_fading_changes_every_tti_and_is_batch_independent():
         g2, g1 = both.gain_at(t), alone.gain_at(t)
         assert g2 is not None
         np.testing.assert_array_equal(g2[1], g1[0])
+
+
+def test_legacy_coherence_alone_means_block_fading(tmp_path):
+    """A scenario saved before ``channel.fading_model`` existed, with only
+    ``fading_coherence_ms: k > 0``, loads as block fading of k TTIs (and gives the same run
+    as the explicit model); k = 0 stays static."""
+    import yaml
+
+    from cosim.engine import simulate
+    from cosim.scenario import load_scenario
+    from tests.conftest import N30
+
+    data = yaml.safe_load(N30.read_text())
+    del data["channel"]["fading_model"]
+    data["channel"]["fading_coherence_ms"] = 5
+    old = tmp_path / "old.yaml"
+    old.write_text(yaml.safe_dump(data))
+    over = ["deployment.subnetworks=4", "horizon_steps=60"]
+    sc = load_scenario(old, over)
+    assert sc.channel.fading_model == "block" and sc.channel.fading_coherence_ms == 5
+    new = load_scenario(N30, [*over, "channel.fading_model=block", "channel.fading_coherence_ms=5"])
+    a = simulate(sc, "fixed", episodes=1, seed=2, trace=True).trace.sinr_db
+    b = simulate(new, "fixed", episodes=1, seed=2, trace=True).trace.sinr_db
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a[0, 4], a[0, 5])  # the gains moved at t = 5
+    np.testing.assert_array_equal(a[0, 0], a[0, 4])
+    data["channel"]["fading_coherence_ms"] = 0
+    old.write_text(yaml.safe_dump(data))
+    assert load_scenario(old, over).channel.fading_model == "static"

@@ -255,3 +255,41 @@ def test_block_fading_reoptimises_for_the_current_channel():
     lo = float(10 ** (sc.scheme("mpr").params["p_min_dbm"] / 10))
     best = reference_optimum(g, lo, 1.0, 4, np.random.default_rng(0))
     assert reference_objective(p[None], g)[0] == pytest.approx(best, rel=1e-6)
+
+
+def test_cache_limits_per_episode_and_off():
+    """cache_per_episode caps the sets an episode keeps (a set beyond it is solved again each
+    time it recurs); cache=false solves every TTI; the powers are the same either way."""
+    g = draw_setup(small(), 1, range(2)).gain
+    a = np.ones((2, 6), dtype=bool)
+    b = a.copy()
+    b[:, 0] = False
+    runs = {}
+    for params in ({"cache_per_episode": 1}, {"cache": False}, {}):
+        s = scheme(**params)
+        s.start_batch(view_of(g, a).medium)
+        powers = [s.allocate(view_of(g, act)).power_mw for act in (a, b, a, b, b)]
+        runs[tuple(params)] = (s.stats(), powers)
+    one, off, full = runs[("cache_per_episode",)], runs[("cache",)], runs[()]
+    assert (one[0]["solves"], one[0]["cache_hits"]) == (2 * 4, 2 * 1)  # b solved each time
+    assert (off[0]["solves"], off[0]["cache_hits"]) == (2 * 5, 0)
+    assert (full[0]["solves"], full[0]["cache_hits"]) == (2 * 2, 2 * 3)
+    for p_one, p_off, p_full in zip(one[1], off[1], full[1], strict=True):
+        np.testing.assert_allclose(p_one, p_full, rtol=1e-3)  # warm starts differ
+        np.testing.assert_allclose(p_off, p_full, rtol=1e-3)
+
+
+def test_no_cache_when_the_key_does_not_fit_62_bits():
+    """The cache key packs the active set (N bits) and the episode index; at N = 62 with two
+    episodes (1 bit) it no longer fits in 62 bits, so MPR solves every TTI; at N = 61 it
+    caches."""
+    rng = np.random.default_rng(0)
+    for n, cached in ((61, True), (62, False)):
+        g = rng.uniform(1e-12, 1e-11, (2, n, n)) + np.eye(n) * 1e-7
+        s = scheme()
+        act = np.ones((2, n), dtype=bool)
+        s.start_batch(view_of(g, act).medium)
+        s.allocate(view_of(g, act))
+        s.allocate(view_of(g, act))
+        assert (s.stats()["cache_hits"] == 2) is cached
+        assert s.stats()["solves"] == (2 if cached else 4)
