@@ -193,7 +193,10 @@ def run_tests(tree: Path, tests: list[str], env: dict[str, str], timeout: float
         return True, ""
     failed = re.findall(r"^FAILED (\S+)", r.stdout, flags=re.M)
     errors = re.findall(r"^ERROR (\S+)", r.stdout, flags=re.M)
-    return False, (failed or errors or [r.stdout.strip().splitlines()[-1:]])[0]
+    if failed or errors:
+        return False, (failed or errors)[0]
+    tail = (r.stdout.strip().splitlines() or r.stderr.strip().splitlines() or ["?"])[-1]
+    return False, f"exit code {r.returncode} ({tail})"  # a crash (e.g. out-of-bounds write)
 
 
 def main(argv: list[str] | None = None) -> int:
