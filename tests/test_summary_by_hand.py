@@ -157,3 +157,19 @@ def test_a_packet_of_three_ttis_with_a_buffer_of_two():
     assert s["packets_delivered"] * 8 * size <= 40 * bits
     # an older packet is never delivered after a newer one: ages are at least 2 ms
     assert s["mean_age_ms"] >= 2.0
+
+
+def test_initial_state_and_noise_distributions():
+    """x0 ~ U[-s, s] per component (s = 0.2); the process noise N(0, sigma^2): their moments
+    over 400 episodes x 4 x 6 draws (KS-free: uniform std s / sqrt 3, normal std sigma)."""
+    sc = load_scenario(N30, ["deployment.subnetworks=6", "plant.process_noise_std=0.01"])
+    x0 = draw_setup(sc, 1, range(400)).x0
+    assert np.abs(x0).max() <= 0.2 and np.abs(x0).max() > 0.199
+    assert abs(x0.mean()) < 0.005 and x0.std() == pytest.approx(0.2 / math.sqrt(3), rel=0.02)
+    from cosim.episodes import NoiseSource
+    from cosim.rng import Stream
+
+    w = NoiseSource(1, range(50), 6, Stream.PROCESS, "normal", 0.01).at(3)
+    assert w.shape == (4, 50, 6) and w.std() == pytest.approx(0.01, rel=0.1)
+    m = NoiseSource(1, range(50), 6, Stream.MEASUREMENT, "uniform", 0.05).at(0)
+    assert np.abs(m).max() <= 0.05 and m.std() == pytest.approx(0.05 / math.sqrt(3), rel=0.1)
