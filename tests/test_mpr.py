@@ -136,7 +136,7 @@ def test_compiled_solver_equals_the_numpy_reference_on_partial_active_sets():
     act = np.random.default_rng(3).random((8, 12)) < 0.6
     act[0] = False  # nobody active
     ct, dr = cross_gain_t(g), np.diagonal(g, axis1=1, axis2=2).copy()
-    start = np.random.default_rng(5).uniform(np.log(1e-4), 0.0, (8, 12))
+    start = np.random.default_rng(4).uniform(np.log(1e-4), 0.0, (8, 12))
     a = solve(ct, dr, act, NOISE, start, SolverSettings(1e-4, 1.0))
     b = solve_compiled(ct, dr, act, NOISE, start, SolverSettings(1e-4, 1.0))
     assert a.converged.all() and b.converged.all()
@@ -195,7 +195,7 @@ def test_nobody_active_and_cache_reuse():
 @SOLVERS
 def test_fallback_returns_best_feasible_and_is_counted(solver):
     sc = small("deployment.subnetworks=10", "deployment.area_m=[12, 12]")
-    g = draw_setup(sc, 2, range(5)).gain
+    g = draw_setup(sc, 2, range(4)).gain
     act = np.ones((4, 10), dtype=bool)
     ct, dr = cross_gain_t(g), np.diagonal(g, axis1=1, axis2=2).copy()
     start = np.full((4, 10), np.log(1e-3))

@@ -48,7 +48,7 @@ TESTS = [
     "tests/test_mpr.py",
 ]
 # engine-against-engine (v2 against v1) and golden-output comparisons: never used here
-EXCLUDED = re.compile(r"test_engine_v2|test_buffers|golden")
+EXCLUDED = re.compile(r"test_engine_v2|test_buffers|golden")  # v1 is gone: golden only
 
 
 @dataclass(frozen=True)
@@ -92,12 +92,13 @@ MUTANTS = [
            "1e-3 * TTI_MS,", "a round-robin sub-slot drains a whole TTI"),
     # the buffers
     Mutant("drain_backlog", "cosim/kernels/medium.py",
-           "backlog = pf[HEAD_BITS, e, n] + (count - 1) * pbits",
-           "backlog = pf[HEAD_BITS, e, n] + count * pbits", "one packet too many in the backlog"),
+           "backlog = plant_f[HEAD_BITS, e, n] + (count - 1) * pbits",
+           "backlog = plant_f[HEAD_BITS, e, n] + count * pbits",
+           "one packet too many in the backlog"),
     Mutant("fifo_deliver_oldest", "cosim/kernels/medium.py", "newest = head + done - 1",
            "newest = head", "the oldest completed packet delivered instead of the newest"),
-    Mutant("fifo_drop_newest", "cosim/kernels/buffers.py", "head = pi[HEAD, e, n] + 1",
-           "head = pi[HEAD, e, n] + 0", "a full buffer overwrites its newest packet"),
+    Mutant("fifo_drop_newest", "cosim/kernels/buffers.py", "head = plant_i[HEAD, e, n] + 1",
+           "head = plant_i[HEAD, e, n] + 0", "a full buffer overwrites its newest packet"),
     # the plant and controller
     Mutant("euler_B", "cosim/plant.py", "return np.eye(4) + ac * ts, bc * ts",
            "return np.eye(4) + ac * ts, bc * ts * 1.01", "B x 1.01"),

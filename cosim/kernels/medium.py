@@ -93,7 +93,7 @@ def subslot(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, active, iso
                 if newest >= cap:
                     newest -= cap
                 plant_i[GOT, e, n] = 1
-                for i in range(5):
+                for i in range(4):
                     plant_f[GOT_X0 + i, e, n] = ring_x[e, n, newest, i]
                 plant_i[GOT_TIME, e, n] = ring_t[e, n, newest]
                 head += done

@@ -13,6 +13,11 @@ telling its result after it returns). :class:`StopGuard` knows where the worker 
 flags, set around ``optimize`` by the worker loop and around the objective by
 :class:`~cosim.tuning.study.Objective`: a stop that arrives in bookkeeping is held and
 raised at the next safe point (the objective's start, or the return of ``optimize``).
+
+A stop raised from a signal handler lands in whatever Python code runs at that instant; if
+that is a finalizer (a ``__del__``, a weakref callback: numba's and llvmlite's caches have
+them), Python prints "Exception ignored" and drops it. So until the stop has been seen to
+propagate (:meth:`StopGuard.delivered`), the guard raises it again every :data:`RETRY_S`.
 """
 
 from __future__ import annotations
@@ -20,6 +25,8 @@ from __future__ import annotations
 import signal
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
 from cosim.progress import progress
@@ -36,6 +43,9 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 POLL_S = 0.5
 """How often the parent of worker processes refreshes the progress."""
 
+RETRY_S = 0.05
+"""How soon a stop that has not propagated yet is raised again (see :class:`StopGuard`)."""
+
 
 class StopGuard:
     """Where a stop signal may end this tuning process, from two flags: ``optimizing``
@@ -43,7 +53,8 @@ class StopGuard:
     ``running`` (inside the objective, set by the objective). A stop is safe unless the
     process is optimizing outside the objective; an unsafe one is held in :attr:`pending`
     and raised by :meth:`checkpoint`, which the worker loop and the objective call where it
-    is safe."""
+    is safe. A stop raised from the handler is raised again every :data:`RETRY_S` (a timer,
+    SIGALRM) until :meth:`delivered` says it propagated."""
 
     def __init__(self) -> None:
         self.optimizing = False
@@ -54,26 +65,57 @@ class StopGuard:
     def safe(self) -> bool:
         return self.running or not self.optimizing
 
-    def install(self, signals: tuple[int, ...] = STOP_SIGNALS) -> None:
-        """Handle ``signals`` in this process with :meth:`on_signal`."""
+    def install(self, signals: tuple[int, ...] = STOP_SIGNALS) -> dict[int, Any]:
+        """Handle ``signals`` in this process with :meth:`on_signal` (and SIGALRM, the retry
+        timer, with :meth:`on_retry`); returns the handlers they had (for :meth:`restore`)."""
+        before = {signal.SIGALRM: signal.signal(signal.SIGALRM, self.on_retry)}
         for sig in signals:
-            signal.signal(sig, self.on_signal)
+            before[sig] = signal.signal(sig, self.on_signal)
+        return before
+
+    @contextmanager
+    def installed(self, signals: tuple[int, ...] = STOP_SIGNALS) -> Iterator[StopGuard]:
+        """The guard's handlers for the block; a stop that leaves it counts as delivered, and
+        the previous handlers are back afterwards."""
+        before = self.install(signals)
+        try:
+            yield self
+        finally:  # done, or a stop (or an error) on its way out: no more retries
+            self.delivered()
+            for sig, handler in before.items():
+                signal.signal(sig, handler)
 
     def on_signal(self, signum: int, frame: Any) -> None:
         if self.pending is None:
             self.pending = signum
+        self.on_retry(signal.SIGALRM, frame)
+
+    def on_retry(self, signum: int, frame: Any) -> None:
+        """Raise the pending stop if it is safe now (and look again in :data:`RETRY_S`)."""
+        if self.pending is None:
+            return
+        signal.setitimer(signal.ITIMER_REAL, RETRY_S)
         if self.safe:
-            self.checkpoint()
+            _raise(self.pending)
+
+    def delivered(self) -> None:
+        """The stop has propagated (it reached a handler of ours): stop raising it."""
+        self.pending = None
+        signal.setitimer(signal.ITIMER_REAL, 0)
 
     def checkpoint(self) -> None:
-        """Raise a held stop (if any): KeyboardInterrupt for SIGINT, else
-        :class:`~cosim.workers.Terminated`."""
-        sig, self.pending = self.pending, None
-        if sig is None:
-            return
-        if sig == signal.SIGINT:
-            raise_interrupt(sig, None)
-        raise_terminated(sig, None)
+        """Raise a held stop (if any), from our own code (so it cannot be dropped)."""
+        sig = self.pending
+        if sig is not None:
+            self.delivered()
+            _raise(sig)
+
+
+def _raise(sig: int) -> None:
+    """KeyboardInterrupt for SIGINT, else :class:`~cosim.workers.Terminated`."""
+    if sig == signal.SIGINT:
+        raise_interrupt(sig, None)
+    raise_terminated(sig, None)
 
 
 def _worker_entry(setup: TuneSetup, index: int) -> None:
@@ -91,6 +133,7 @@ def _worker_entry(setup: TuneSetup, index: int) -> None:
     try:
         run_worker(setup, index, guard=guard)
     except KeyboardInterrupt:
+        guard.delivered()
         sys.exit(143)
 
 
@@ -124,9 +167,8 @@ def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> in
         refresh(study)
         jobs = min(jobs, max(1, setup.trials - done0))  # no idle worker racing for the last
         if jobs == 1:  # in this process: a stop ends the running trial as FAIL
-            guard = StopGuard()
-            guard.install()
-            run_worker(setup, 0, on_trial=refresh, guard=guard)
+            with StopGuard().installed() as guard:
+                run_worker(setup, 0, on_trial=refresh, guard=guard)
             return 0
         procs = [start_process(_worker_entry, (setup, i), name=f"tune-worker-{i}")
                  for i in range(jobs)]

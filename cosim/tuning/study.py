@@ -322,6 +322,9 @@ class Objective:
         try:
             g.checkpoint()  # a stop held during Optuna's asking: now inside the trial
             return self._evaluate(trial)
+        except KeyboardInterrupt:
+            g.delivered()  # the stop reached the trial; Optuna marks it FAIL
+            raise
         finally:
             g.running = False
 
