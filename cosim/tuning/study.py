@@ -109,7 +109,8 @@ class TuneSetup:
         if unknown:
             raise TuningError(f"{self.scheme} has no parameter {unknown[0]!r} to tune "
                               f"(tunable: {', '.join(space)})")
-        full = {n: tuple(float(v) for v in self.ranges.get(n, rng)) for n, rng in space.items()}
+        # as given (a study's identity records them as they were given), defaults filled in
+        full = {n: tuple(self.ranges.get(n, rng)) for n, rng in space.items()}
         object.__setattr__(self, "ranges", full)
 
     @property
