@@ -10,18 +10,25 @@ function of (scenario, seed, i) only, so the table does not depend on how tasks 
 A learned policy is one *training* (a :mod:`cosim.tuning` study) per training configuration:
 once for ``train: {...}``, once per point that uses it for ``train: cell``; the tasks of rows
 that use it wait for it.
+
+:func:`make_plan` resolves every point (about 1 ms each); :func:`cosim.sweep.size.count_plan`
+counts the same plan from the spec's axes alone, so a command can announce (and refuse) a huge
+plan before building it. The plan's identity (:mod:`cosim.sweep.identity`) is the model the
+engine sees at each point, not the text of the files it came from.
 """
 
 from __future__ import annotations
 
-import hashlib
 import itertools
-import json
 from dataclasses import dataclass
-from typing import Any
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
 
 from cosim.scenario import Scenario, ScenarioError, read_yaml, scenario_from_dict
-from cosim.sweep.spec import Block, Override, Policy, SweepSpec
+from cosim.sweep.spec import Block, Override, PolicyEntry, SweepSpec
+
+if TYPE_CHECKING:
+    from cosim.sweep.identity import Identity
 
 SCHEMA_VERSION = 1
 """Bumped when the store's layout or the meaning of its payloads changes."""
@@ -40,20 +47,13 @@ class Point:
 
 @dataclass(frozen=True)
 class Training:
-    """One study learning a policy's (k, eta0) on ``scenario`` (see :mod:`cosim.tuning`)."""
+    """One study learning a policy (:attr:`PolicyEntry.ranges`) on ``scenario`` (see
+    :mod:`cosim.tuning`)."""
 
     key: str
-    policy: Policy
+    policy: PolicyEntry
     scenario: Scenario
     train_seed: int
-
-    def identity(self) -> dict[str, Any]:
-        p = self.policy
-        return {"key": self.key, "scenario": _scenario_identity(self.scenario),
-                "scheme": p.scheme, "trials": p.trials, "episodes": p.episodes,
-                "train_seed": self.train_seed, "k_range": list(p.k_range),
-                "eta0_range": list(p.eta0_range), "startup_trials": p.startup_trials,
-                "ei_candidates": p.ei_candidates, "sampler_seed": p.sampler_seed}
 
 
 @dataclass(frozen=True)
@@ -80,7 +80,8 @@ class Task:
 
 @dataclass(frozen=True)
 class Plan:
-    """Everything a sweep computes, in table order, with the hash that identifies it."""
+    """Everything a sweep computes, in table order. Its :attr:`identity` (and :attr:`sha`)
+    is the resolved model of every point and training (:mod:`cosim.sweep.identity`)."""
 
     spec: SweepSpec
     points: tuple[Point, ...]
@@ -88,13 +89,23 @@ class Plan:
     trainings: dict[str, Training]
     tasks: tuple[Task, ...]
     axis_columns: tuple[str, ...]
-    sha: str
 
+    @cached_property
+    def identity(self) -> Identity:
+        from cosim.sweep.identity import plan_identity
 
-def _scenario_identity(sc: Scenario) -> dict[str, Any]:
-    d = sc.to_dict()
-    d.pop("name", None)
-    return d
+        return plan_identity(self)
+
+    @property
+    def sha(self) -> str:
+        """The SHA-256 of :attr:`identity`: what the store of this plan remembers."""
+        return self.identity.sha
+
+    def legacy_sha(self) -> str:
+        """The SHA-256 that stores made before the model identity remember."""
+        from cosim.sweep.identity import legacy_sha
+
+        return legacy_sha(self)
 
 
 def _spec_error(spec: SweepSpec, exc: ScenarioError, overrides: list[Override],
@@ -114,39 +125,45 @@ class _Files:
     def __init__(self, spec: SweepSpec) -> None:
         self.spec, self.data = spec, {}
 
-    def build(self, given: str, overrides: list[Override], where: str) -> Scenario:
-        spec = self.spec
-        path = spec.scenario_path(given)
+    def raw(self, given: str) -> Any:
+        """The YAML data of the scenario file ``given`` (read once)."""
         if given not in self.data:
             try:  # the scenario reader's limits and messages
-                self.data[given] = read_yaml(path)
+                self.data[given] = read_yaml(self.spec.scenario_path(given))
             except ScenarioError as exc:
-                raise ScenarioError(spec.path, "scenario",
+                raise ScenarioError(self.spec.path, "scenario",
                                     f"{given}: {exc.key}: {exc.message}") from None
+        return self.data[given]
+
+    def build(self, given: str, overrides: list[Override], where: str) -> Scenario:
+        spec = self.spec
+        data = self.raw(given)
         texts = [o.text() for o in overrides] + list(spec.extra)
         all_over = overrides + [Override(t.split("=", 1)[0].strip(), None, "--set " + t)
                                 for t in spec.extra]
         try:
-            return scenario_from_dict(self.data[given], source=str(given), overrides=texts)
+            return scenario_from_dict(data, source=str(given), overrides=texts)
         except ScenarioError as exc:
             raise _spec_error(spec, exc, all_over, where) from None
 
 
-def _policy_overrides(p: Policy, base: Scenario, origin: str) -> list[Override]:
-    """The scheme entry of a fixed policy: the base CICA scheme's parameters with its k, eta0."""
-    params = {**dict(base.scheme(p.scheme).params), "k": p.k, "eta0": p.eta0}
-    return [Override(f"schemes.{p.name}.kind", "cica", origin)] + [
-        Override(f"schemes.{p.name}.{k}", v, origin) for k, v in params.items()]
+def _policy_overrides(p: PolicyEntry, base: Scenario, origin: str) -> list[Override]:
+    """The scheme entry of a fixed policy: its base scheme with the policy's values."""
+    assert p.policy is not None
+    spec = p.policy.apply(base.scheme(p.scheme))
+    return [Override(f"schemes.{p.name}.kind", spec.kind, origin)] + [
+        Override(f"schemes.{p.name}.{k}", v, origin) for k, v in spec.params.items()]
 
 
-def _check_base(spec: SweepSpec, p: Policy, sc: Scenario) -> None:
+def _check_base(spec: SweepSpec, p: PolicyEntry, sc: Scenario) -> None:
     key = f"policies.{p.name}.scheme"
     try:
         base = sc.scheme(p.scheme)
     except ScenarioError as exc:
         raise ScenarioError(spec.path, key, exc.message) from None
-    if base.kind != "cica":
-        raise ScenarioError(spec.path, key, f"{p.scheme!r} is a {base.kind} scheme, not cica")
+    if base.kind != p.kind:
+        raise ScenarioError(spec.path, key,
+                            f"{p.scheme!r} is a {base.kind} scheme, not {p.kind}")
     if p.name in {s.name for s in sc.schemes}:
         raise ScenarioError(spec.path, f"policies.{p.name}",
                             f"the scenario already has a scheme {p.name!r}; rename the policy")
@@ -158,7 +175,7 @@ def _label(block: Block, given: str, coords: dict[str, Any]) -> str:
     return ", ".join(parts)
 
 
-def _training(spec: SweepSpec, p: Policy, sc: Scenario, key: str) -> Training:
+def _training(spec: SweepSpec, p: PolicyEntry, sc: Scenario, key: str) -> Training:
     from cosim.tuning import training_seed
 
     seed = training_seed(sc) if p.train_seed is None else p.train_seed
@@ -170,7 +187,7 @@ def _training(spec: SweepSpec, p: Policy, sc: Scenario, key: str) -> Training:
 
 
 def _point(spec: SweepSpec, files: _Files, b: Block, given: str, columns: list[str],
-           pkey: tuple[tuple[int, int], ...], fixed: list[Policy], index: int) -> Point:
+           pkey: tuple[tuple[int, int], ...], fixed: list[PolicyEntry], index: int) -> Point:
     """The point of block ``b`` at the values ``pkey`` ((axis, value index) pairs) of its
     active axes, with the scheme entries of the block's fixed policies added."""
     coords: dict[str, Any] = {}
@@ -267,13 +284,4 @@ def make_plan(spec: SweepSpec) -> Plan:
             n = min(spec.task_episodes, sc.episodes - first)
             tasks.append(Task(f"p{r.point}/{r.scheme}/{first}", r.point, r.scheme, first, n,
                               r.training))
-    identity = {
-        "schema": SCHEMA_VERSION,
-        "spec": spec.resolved,
-        "points": [{"coords": p.coords, "scenario": _scenario_identity(p.scenario)}
-                   for p in points],
-        "trainings": [t.identity() for t in trainings.values()],
-    }
-    sha = hashlib.sha256(json.dumps(identity, sort_keys=True, default=str).encode()).hexdigest()
-    return Plan(spec, tuple(points), tuple(rows), trainings, tuple(tasks), tuple(columns), sha)
-
+    return Plan(spec, tuple(points), tuple(rows), trainings, tuple(tasks), tuple(columns))

@@ -18,10 +18,15 @@ The format (every key but ``scenario`` and ``schemes`` is optional)::
     cells:                          # named cells: each adds its own set/grid/zip/schemes
       default: {}                   # to the top-level ones (which every cell inherits)
       small_packets: {set: {traffic.packet_bytes: 64}, schemes: [cica]}
-    policies:                       # CICA parameters, used as scheme names above
-      paper: {k: 0.12, eta0: 56}
-      learned: {train: {set: {deployment.subnetworks: 30}}, trials: 200, episodes: 20}
+    policies:                       # typed policies (CICA: k, eta0), used as scheme names
+      paper: {k: 0.12, eta0: 56}    # fixed: every parameter of the policy
+      learned: {train: {set: {deployment.subnetworks: 30}}, trials: 200, episodes: 20,
+                k_range: [0, 1]}    # learned: <parameter>_range narrows its search interval
       relearned: {train: cell, trials: 30, episodes: 10}   # learned at each point it is used
+
+A policy's kind is that of its ``scheme`` (default ``cica``): given as ``kind`` or read from
+the parameter names (:data:`cosim.schemes.policy.POLICIES`), so a policy of any number of
+parameters fits the same format.
 
 Every override key and value goes through the scenario validator (as ``--set`` does). Errors
 raise :class:`~cosim.scenario.ScenarioError` naming the spec file and the spec key, so the
@@ -38,6 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim.scenario import ScenarioError
+from cosim.schemes.policy import POLICIES, Policy, policy_type
 from cosim.yamlfile import read_yaml
 
 DEFAULT_TASK_EPISODES = 25
@@ -50,9 +56,9 @@ SMOKE_SET = ("horizon_steps=50", "episodes=2")
 _TOP_KEYS = ("name", "scenario", "schemes", "episodes", "seed", "task_episodes", "set", "grid",
              "zip", "cells", "policies")
 _CELL_KEYS = ("scenario", "schemes", "episodes", "seed", "set", "grid", "zip")
-_FIXED_POLICY_KEYS = ("scheme", "k", "eta0")
-_LEARNED_POLICY_KEYS = ("scheme", "train", "trials", "episodes", "startup_trials",
-                        "ei_candidates", "k_range", "eta0_range", "train_seed", "sampler_seed")
+_FIXED_POLICY_KEYS = ("scheme", "kind")  # and the policy's parameters, e.g. k, eta0
+_LEARNED_POLICY_KEYS = ("scheme", "kind", "train", "trials", "episodes", "startup_trials",
+                        "ei_candidates", "train_seed", "sampler_seed")  # and <name>_range
 
 
 class _SpecError(Exception):
@@ -124,16 +130,18 @@ class Block:
 
 
 @dataclass(frozen=True)
-class Policy:
-    """CICA parameters used as a scheme: fixed (``k``, ``eta0``) or learned with
-    :mod:`cosim.tuning` on a training configuration (``train_at`` ``"spec"``: the spec's first
-    scenario with the top-level ``set`` and ``train_overrides``; ``"cell"``: each point where
-    the policy is used)."""
+class PolicyEntry:
+    """A named policy of the sweep, used as a scheme name: the scheme ``scheme`` of the
+    scenario (of kind ``kind``) with its tunable parameters either fixed (``policy``, a typed
+    policy such as :class:`~cosim.schemes.cica.CicaPolicy`) or learned with :mod:`cosim.tuning`
+    over the search ``ranges`` (name -> (low, high), every parameter of the kind's policy) on a
+    training configuration (``train_at`` ``"spec"``: the spec's first scenario with the
+    top-level ``set`` and ``train_overrides``; ``"cell"``: each point where it is used)."""
 
     name: str
     scheme: str = "cica"
-    k: float | None = None
-    eta0: float | None = None
+    kind: str = "cica"
+    policy: Policy | None = None
     train_at: str | None = None
     train_scenario: str | None = None
     train_overrides: tuple[Override, ...] = ()
@@ -141,14 +149,18 @@ class Policy:
     episodes: int = 20
     startup_trials: int = 10
     ei_candidates: int = 24
-    k_range: tuple[float, float] = (0.0, 1.0)
-    eta0_range: tuple[float, float] = (0.0, 200.0)
+    ranges: dict[str, tuple[float, float]] = field(default_factory=dict)
     train_seed: int | None = None
     sampler_seed: int = 1
 
     @property
     def learned(self) -> bool:
         return self.train_at is not None
+
+    @property
+    def policy_type(self) -> type[Policy]:
+        """The typed policy of :attr:`kind` (:func:`cosim.schemes.policy.policy_type`)."""
+        return policy_type(self.kind)
 
 
 @dataclass(frozen=True)
@@ -160,7 +172,7 @@ class SweepSpec:
     path: str
     name: str
     blocks: tuple[Block, ...]
-    policies: dict[str, Policy]
+    policies: dict[str, PolicyEntry]
     top_overrides: tuple[Override, ...]
     scenarios: tuple[str, ...]
     task_episodes: int
@@ -285,17 +297,43 @@ def _top_like(data: Mapping[str, Any], key: str) -> tuple[list[Override], list[A
     return over, axes
 
 
-def _range(v: Any, key: str, default: tuple[float, float]) -> tuple[float, float]:
-    if v is None:
-        return default
+def _range(v: Any, key: str, space: tuple[float, float]) -> tuple[float, float]:
+    if v is None:  # the declared space, written as the paper gives it ([0, 1], not [0.0, 1.0])
+        lo, hi = (int(x) if float(x).is_integer() else float(x) for x in space)
+        return lo, hi
     ok = (isinstance(v, list) and len(v) == 2
           and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v))
-    _check(ok and math.isfinite(v[0]) and math.isfinite(v[1]) and 0 <= v[0] < v[1], key,
-           "must be [low, high] with 0 <= low < high")
+    _check(ok and math.isfinite(v[0]) and math.isfinite(v[1]) and space[0] <= v[0] < v[1], key,
+           f"must be [low, high] with {space[0]:g} <= low < high")
     return float(v[0]), float(v[1])
 
 
-def _policy(name: str, v: Any, key: str) -> Policy:
+def _policy_types() -> dict[str, type[Policy]]:
+    import cosim.schemes  # noqa: F401 - registers every scheme's policy type
+
+    return POLICIES
+
+
+def _kind(v: Mapping[str, Any], key: str, names: list[str]) -> str:
+    """The policy kind of an entry: ``kind`` if given, else the one whose parameters include
+    ``names`` (CICA first: the default scheme is ``cica``)."""
+    types = _policy_types()
+    if "kind" in v:
+        kind = v["kind"]
+        _check(isinstance(kind, str) and kind in types, f"{key}.kind",
+               f"must be a scheme kind with a tunable policy ({', '.join(sorted(types))})")
+        return kind
+    fits = [k for k, t in types.items() if set(names) <= set(t.names())]
+    if not fits:
+        for n in names:
+            _check(any(n in t.names() for t in types.values()), f"{key}.{n}",
+                   "unknown key (known: scheme, kind, the parameters of a policy such as "
+                   f"{', '.join(types['cica'].names())}; or train: ... for a learned policy)")
+        _check(False, key, f"{', '.join(names)} are not the parameters of one policy; give kind")
+    return "cica" if "cica" in fits else fits[0]
+
+
+def _policy(name: str, v: Any, key: str) -> PolicyEntry:
     from cosim.tuning import paper_training
 
     _check(isinstance(name, str) and name.replace("_", "").isalnum(), key,
@@ -303,23 +341,29 @@ def _policy(name: str, v: Any, key: str) -> Policy:
     _check(isinstance(v, Mapping), key, "must be a mapping: {k, eta0} or {train, trials, ...}")
     scheme = v.get("scheme", "cica")
     _check(isinstance(scheme, str) and scheme != "", f"{key}.scheme",
-           "must be the name of the scenario's CICA scheme")
+           "must be the name of the scenario's scheme whose policy this is")
     if "train" not in v:
+        kind = _kind(v, key, [k for k in v if k not in _FIXED_POLICY_KEYS])
+        ptype = _policy_types()[kind]
+        known = (*_FIXED_POLICY_KEYS, *ptype.names())
         for k in v:
-            _check(k in _FIXED_POLICY_KEYS, f"{key}.{k}", "unknown key (known: "
-                   f"{', '.join(_FIXED_POLICY_KEYS)}; or give train: ... for a learned policy)")
+            _check(k in known, f"{key}.{k}", "unknown key (known: "
+                   f"{', '.join(known)}; or give train: ... for a learned policy)")
         vals = {}
-        for k in ("k", "eta0"):
-            x = v.get(k)
-            _check(isinstance(x, int | float) and not isinstance(x, bool), f"{key}.{k}",
-                   f"must be a number, not {x!r}" if k in v else "is required (or give train:)")
-            vals[k] = float(x)
-        _check(vals["k"] > 0, f"{key}.k", "must be > 0")
-        _check(vals["eta0"] >= 0, f"{key}.eta0", "must be >= 0")
-        return Policy(name, scheme, k=vals["k"], eta0=vals["eta0"])
+        for prm in ptype.PARAMS:
+            x = v.get(prm.name)
+            _check(isinstance(x, int | float) and not isinstance(x, bool), f"{key}.{prm.name}",
+                   f"must be a number, not {x!r}" if prm.name in v else
+                   "is required (or give train:)")
+            _check(math.isfinite(x) and prm.valid(float(x)), f"{key}.{prm.name}", prm.why)
+            vals[prm.name] = float(x)
+        return PolicyEntry(name, scheme, kind, policy=ptype.of(vals))
+    ranged = [k[:-len("_range")] for k in v if isinstance(k, str) and k.endswith("_range")]
+    kind = _kind({k: x for k, x in v.items() if k == "kind"}, key, ranged)
+    ptype = _policy_types()[kind]
+    known = (*_LEARNED_POLICY_KEYS, *(f"{n}_range" for n in ptype.names()))
     for k in v:
-        _check(k in _LEARNED_POLICY_KEYS, f"{key}.{k}",
-               f"unknown key (known: {', '.join(_LEARNED_POLICY_KEYS)})")
+        _check(k in known, f"{key}.{k}", f"unknown key (known: {', '.join(known)})")
     paper = paper_training()
     train = v["train"]
     if train == "cell":
@@ -335,22 +379,22 @@ def _policy(name: str, v: Any, key: str) -> Policy:
                "must be a scenario file")
         at, over = "spec", tuple(_overrides(train.get("set"), f"{key}.train.set"))
     seed = v.get("train_seed")
-    return Policy(
-        name, scheme, train_at=at, train_scenario=scen, train_overrides=over,
+    return PolicyEntry(
+        name, scheme, kind, train_at=at, train_scenario=scen, train_overrides=over,
         trials=_int(v.get("trials", paper["trials"]), f"{key}.trials", 1),
         episodes=_int(v.get("episodes", paper["episodes_per_trial"]), f"{key}.episodes", 1),
         startup_trials=_int(v.get("startup_trials", paper["startup_trials"]),
                             f"{key}.startup_trials", 0),
         ei_candidates=_int(v.get("ei_candidates", paper["ei_candidates"]),
                            f"{key}.ei_candidates", 1),
-        k_range=_range(v.get("k_range"), f"{key}.k_range", tuple(paper["k_range"])),
-        eta0_range=_range(v.get("eta0_range"), f"{key}.eta0_range", tuple(paper["eta0_range"])),
+        ranges={n: _range(v.get(f"{n}_range"), f"{key}.{n}_range", space)
+                for n, space in ptype.space().items()},
         train_seed=None if seed is None else _int(seed, f"{key}.train_seed", 0),
         sampler_seed=_int(v.get("sampler_seed", 1), f"{key}.sampler_seed", 0),
     )
 
 
-def _smoke_policy(p: Policy) -> Policy:
+def _smoke_policy(p: PolicyEntry) -> PolicyEntry:
     if not p.learned:
         return p
     from dataclasses import replace
@@ -435,23 +479,27 @@ def spec_from_dict(data: Any, path: str = "<spec>", extra: Sequence[str] = (),
 
 
 def _resolve(data: Mapping[str, Any], name: str, task_eps: int,
-             policies: dict[str, Policy]) -> dict[str, Any]:
+             policies: dict[str, PolicyEntry]) -> dict[str, Any]:
     out = {"name": name, **{k: data[k] for k in _TOP_KEYS if k in data and k != "name"}}
     out["task_episodes"] = task_eps
     if policies:
         pol = {}
         for n, p in policies.items():
+            head: dict[str, Any] = {"scheme": p.scheme}
+            if p.kind != "cica":  # (CICA entries read as before kinds existed)
+                head["kind"] = p.kind
             if p.learned:
                 train: Any = "cell" if p.train_at == "cell" else {
                     **({"scenario": p.train_scenario} if p.train_scenario else {}),
                     "set": {o.key: o.value for o in p.train_overrides}}
-                pol[n] = {"scheme": p.scheme, "train": train, "trials": p.trials,
+                pol[n] = {**head, "train": train, "trials": p.trials,
                           "episodes": p.episodes, "startup_trials": p.startup_trials,
-                          "ei_candidates": p.ei_candidates, "k_range": list(p.k_range),
-                          "eta0_range": list(p.eta0_range), "train_seed": p.train_seed,
-                          "sampler_seed": p.sampler_seed}
+                          "ei_candidates": p.ei_candidates,
+                          **{f"{k}_range": list(r) for k, r in p.ranges.items()},
+                          "train_seed": p.train_seed, "sampler_seed": p.sampler_seed}
             else:
-                pol[n] = {"scheme": p.scheme, "k": p.k, "eta0": p.eta0}
+                assert p.policy is not None
+                pol[n] = {**head, **p.policy.values()}
         out["policies"] = pol
     return json.loads(json.dumps(out))
 
