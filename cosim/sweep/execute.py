@@ -1,18 +1,21 @@
 """Running a sweep's missing trainings and tasks on Dask distributed.
 
 The cluster is either an embedded :class:`distributed.LocalCluster` (``workers`` single-threaded
-worker processes, by default one per core) or an existing one reached at a scheduler address
-(started with ``dask scheduler`` and ``dask worker``). Every missing task is submitted at once
-(trainings first, with a higher priority; the tasks of a learned policy take its training's
+worker processes, by default one per available core) or an existing one reached at a scheduler
+address (started with ``dask scheduler`` and ``dask worker``). Every missing task is submitted at
+once (trainings first, with a higher priority; the tasks of a learned policy take its training's
 future as an argument, so Dask runs them once it is done); as each completes, its result comes
 back to this process and goes into the store, so an interrupted sweep resumes where it stopped.
 Workers need cosim importable, nothing else: they never touch the output directory (a
 training's Optuna study is a SQLite file under it when the worker shares the file system, as a
-local cluster does, else in the worker's temporary folder).
+local cluster does, else in the worker's temporary folder). A learned policy travels as a typed
+policy (:mod:`cosim.schemes.policy`), never as loose values. A task that fails on its worker
+stops the sweep with one line naming the task and the error; what finished before it stays.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 import shutil
@@ -20,22 +23,24 @@ import socket
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 import yaml
-from tqdm import tqdm
 
 from cosim.atomic import atomic_path
 from cosim.deployment import PlacementError
 from cosim.engine import DEFAULT_BATCH, simulate
-from cosim.scenario import Scenario, ScenarioError, SchemeSpec
+from cosim.progress import progress as progress_display
+from cosim.scenario import Scenario, ScenarioError
+from cosim.schemes.policy import Policy
 from cosim.sweep.plan import Plan, Task, Training
 from cosim.sweep.store import Store, StoreMismatch, encode_result
 from cosim.sweep.table import results_table, write_table
+from cosim.workers import available_cpus
 
 
 class SweepError(ValueError):
@@ -74,20 +79,21 @@ class _Failed:
     message: str
 
 
-def run_task(scenario: Scenario, scheme: str, policy: dict[str, Any] | None, base: str | None,
-             first: int, n: int) -> tuple[bytes, float, str] | _Failed:
+def run_task(scenario: Scenario, scheme: str, policy: Policy | Mapping[str, Any] | None,
+             base: str | None, first: int, n: int) -> tuple[bytes, float, str] | _Failed:
     """Simulate episodes ``first .. first + n - 1`` of one row on a worker: the encoded batch
-    result, its wall time and the worker's name. ``policy`` ({k, eta0}, learned) turns
-    ``scheme`` into the CICA scheme ``base`` with those parameters."""
+    result, its wall time and the worker's name. ``policy`` (a learned policy, or the result
+    of its training, :func:`run_training`) turns ``scheme`` into the scenario's scheme
+    ``base`` with that policy's values."""
     start = time.perf_counter()
-    if policy is not None and "failed" in policy:  # its training could not place a deployment
-        return _Failed(policy["failed"])
+    if isinstance(policy, Mapping):  # the result of a training future
+        if "failed" in policy:  # its training could not place a deployment
+            return _Failed(policy["failed"])
+        policy = policy["policy"]
+    spec: Any = scheme
     if policy is not None:
-        b = scenario.scheme(base or "cica")
-        spec: str | SchemeSpec = SchemeSpec(scheme, "cica", {**dict(b.params), "k": policy["k"],
-                                                             "eta0": policy["eta0"]})
-    else:
-        spec = scheme
+        spec = dataclasses.replace(policy.apply(scenario.scheme(base or policy.kind)),
+                                   name=scheme)
     try:
         res = simulate(scenario, spec, episodes=n, seed=scenario.seed, first_episode=first,
                        batch_size=min(n, DEFAULT_BATCH))
@@ -96,25 +102,38 @@ def run_task(scenario: Scenario, scheme: str, policy: dict[str, Any] | None, bas
     return encode_result(res), time.perf_counter() - start, _worker_name()
 
 
+def _tune_setup(training: Training, storage_url: str) -> Any:
+    """The :class:`~cosim.tuning.study.TuneSetup` of a training: its search ``ranges`` by
+    parameter name."""
+    from cosim.tuning.study import TuneSetup
+
+    p = training.policy
+    ranges: dict[str, Any] = {"ranges": dict(p.ranges)}
+    if "ranges" not in {f.name for f in dataclasses.fields(TuneSetup)}:
+        # (transitional: cosim.tuning before typed ranges took k_range= and eta0_range=)
+        ranges = {f"{name}_range": r for name, r in p.ranges.items()}
+    return TuneSetup(scenario=training.scenario, scheme=p.scheme, trials=p.trials,
+                     episodes=p.episodes, train_seed=training.train_seed,
+                     startup_trials=p.startup_trials, ei_candidates=p.ei_candidates,
+                     storage_url=storage_url, study_name=training.key.replace("@", "-"),
+                     sampler_seed=p.sampler_seed, **ranges)
+
+
 def run_training(training: Training, study_file: str) -> dict[str, Any]:
-    """Learn one policy's (k, eta0) with :mod:`cosim.tuning` (the paper's MOTPE study and its
-    selection rule) on a worker; the study is a SQLite file, so a re-run resumes it."""
+    """Learn one policy with :mod:`cosim.tuning` (the paper's MOTPE study and its selection
+    rule) on a worker; the study is a SQLite file, so a re-run resumes it. Returns the chosen
+    policy (typed, under ``policy``) and the facts of its choice, or ``{"failed": why}``."""
     import optuna
 
     from cosim.tuning.report import pareto_front, select_lowest_p99
-    from cosim.tuning.study import TuneSetup, count_trials, open_study, run_worker
+    from cosim.tuning.study import count_trials, open_study, run_worker
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     path = Path(study_file)
     if not path.parent.is_dir():  # a worker on another machine: its own temporary folder
         path = Path(tempfile.gettempdir()) / "cosim-sweep-studies" / path.name
         path.parent.mkdir(parents=True, exist_ok=True)
-    p = training.policy
-    setup = TuneSetup(scenario=training.scenario, scheme=p.scheme, trials=p.trials,
-                      episodes=p.episodes, train_seed=training.train_seed, k_range=p.k_range,
-                      eta0_range=p.eta0_range, startup_trials=p.startup_trials,
-                      ei_candidates=p.ei_candidates, storage_url=f"sqlite:///{path.resolve()}",
-                      study_name=training.key.replace("@", "-"), sampler_seed=p.sampler_seed)
+    setup = _tune_setup(training, f"sqlite:///{path.resolve()}")
     start = time.perf_counter()
     try:
         run_worker(setup)
@@ -122,7 +141,7 @@ def run_training(training: Training, study_file: str) -> dict[str, Any]:
         return {"failed": str(exc)}
     study = open_study(setup, create=False)
     chosen = select_lowest_p99(pareto_front(study))
-    return {"k": float(chosen.params["k"]), "eta0": float(chosen.params["eta0"]),
+    return {"policy": training.policy.policy_type.usable(chosen.params),
             "trial": chosen.number, "training_p99": float(chosen.user_attrs["p99"]),
             "f1": float(chosen.values[0]), "f2": float(chosen.values[1]),
             "trials": count_trials(study)[0], "seconds": time.perf_counter() - start,
@@ -143,7 +162,7 @@ def _client(workers: int | None, scheduler: str | None, timeout_s: float):
         except (OSError, TimeoutError, ValueError) as exc:
             first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
             raise SweepError(f"--scheduler: cannot reach {scheduler}: {first}") from None
-    n = workers or os.cpu_count() or 1
+    n = workers or available_cpus()
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                            dashboard_address=":0", silence_logs=logging.ERROR)
     return Client(cluster), cluster
@@ -171,21 +190,43 @@ def _placement_error(plan: Plan, task: Task | None, training: Training | None,
     return ScenarioError(plan.spec.path, "deployment.subnetworks", f"{message} ({where})")
 
 
+def _labels(plan: Plan) -> list[str]:
+    return [", ".join(f"{k}={v}" for k, v in p.coords.items()) for p in plan.points]
+
+
+def _first_line(exc: BaseException | None) -> str:
+    if exc is None:
+        return "it was cancelled (a worker died or the cluster closed)"
+    text = (str(exc).strip().splitlines() or [""])[0]
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def open_store(plan: Plan, directory: Path) -> Store:
+    """The store of ``plan`` under ``directory`` (created if new; one of the old identity is
+    upgraded); :class:`SweepError` for a store of another plan, naming what differs."""
+    from cosim.sweep.identity import describe_change
+
+    ident = plan.identity
+    try:
+        return Store.open(directory, plan.sha, plan.spec.resolved, legacy=plan.legacy_sha,
+                          identity=ident.summary(),
+                          describe=lambda kept: describe_change(kept, ident, _labels(plan)))
+    except StoreMismatch as exc:
+        raise SweepError(f"--out: {exc}") from None
+
+
 def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
               scheduler: str | None = None, timeout_s: float = 10.0, progress: bool = True,
               log: Callable[[str], None] = print) -> SweepOutcome:
     """Compute what the store under ``directory`` lacks of ``plan``, persisting each training
     and task as it completes, then write ``results.parquet``, ``results.csv`` and
-    ``spec.yaml``. Raises :class:`SweepError` for a store of another spec or an unreachable
-    scheduler (a directory this call created is removed again); a failing task raises its
-    exception, and the tasks finished before it stay stored."""
+    ``spec.yaml``. Raises :class:`SweepError` for a store of another spec, an unreachable
+    scheduler or a task that failed on its worker (one line; the tasks finished before it
+    stay stored, and a directory this call created with nothing in it is removed again)."""
     start = time.perf_counter()
     directory = Path(directory)
     created = not directory.exists()
-    try:
-        store = Store.open(directory, plan.sha, plan.spec.resolved)
-    except StoreMismatch as exc:
-        raise SweepError(f"--out: {exc}") from None
+    store = open_store(plan, directory)
     try:
         _write_spec(directory, plan)
         done = store.done_tasks()
@@ -197,26 +238,26 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
         if todo or todo_tr:
             try:
                 client, cluster = _client(workers, scheduler, timeout_s)
-            except SweepError:
-                if created:
+                try:
+                    dashboard = dashboard_of(client)
+                    nw = len(client.scheduler_info().get("workers", {}))
+                    log(f"sweep {plan.spec.name}: {len(plan.rows)} rows, {len(plan.tasks)} "
+                        f"tasks ({len(plan.tasks) - len(todo)} stored), {len(plan.trainings)} "
+                        f"trainings ({len(plan.trainings) - len(todo_tr)} stored); {nw} Dask "
+                        f"workers at {client.scheduler.address}")
+                    if dashboard:
+                        log(f"dashboard: {dashboard}")
+                    n_tr, n_tasks = _compute(plan, store, client, todo_tr, todo, trained,
+                                             directory, progress)
+                finally:
+                    client.close()
+                    if cluster is not None:
+                        cluster.close()
+            except (SweepError, ScenarioError):
+                if created and store.empty():  # nothing computed: leave nothing behind
                     store.close()
                     shutil.rmtree(directory, ignore_errors=True)
                 raise
-            try:
-                dashboard = dashboard_of(client)
-                nw = len(client.scheduler_info().get("workers", {}))
-                log(f"sweep {plan.spec.name}: {len(plan.rows)} rows, {len(plan.tasks)} tasks "
-                    f"({len(plan.tasks) - len(todo)} stored), {len(plan.trainings)} trainings "
-                    f"({len(plan.trainings) - len(todo_tr)} stored); {nw} Dask workers at "
-                    f"{client.scheduler.address}")
-                if dashboard:
-                    log(f"dashboard: {dashboard}")
-                n_tr, n_tasks = _compute(plan, store, client, todo_tr, todo, trained,
-                                         directory, progress)
-            finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
         table = results_table(plan, store)
         write_table(table, directory)
     finally:
@@ -234,19 +275,22 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
     studies.mkdir(exist_ok=True)
     owner: dict[str, tuple[Task | None, Training | None]] = {}
     futures = []
-    tr_future = {}
+    pending: dict[str, Any] = {}  # training key -> its policy (stored) or its future
+    for key, t in plan.trainings.items():
+        if key in trained:
+            pending[key] = store.policy(key, t.policy.kind)
     for t in todo_tr:
         f = client.submit(run_training, t, str((studies / f"{t.key.replace('@', '-')}.db")
                                                .resolve()),
                           key=f"train-{plan.sha[:8]}-{t.key}", priority=10, pure=False)
-        tr_future[t.key] = f
+        pending[t.key] = f
         owner[f.key] = (None, t)
         futures.append(f)
     for task in todo:
         point = plan.points[task.point]
         pol, base = None, None
         if task.training is not None:
-            pol = trained.get(task.training) or tr_future[task.training]
+            pol = pending[task.training]
             base = plan.trainings[task.training].policy.scheme
         f = client.submit(run_task, point.scenario, task.scheme, pol, base, task.first, task.n,
                           key=f"task-{plan.sha[:8]}-{task.key}", pure=False)
@@ -254,20 +298,25 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
         futures.append(f)
     total = len(plan.tasks) + len(plan.trainings)
     n_tr = n_tasks = 0
-    with tqdm(total=total, initial=total - len(futures), unit="task", desc=plan.spec.name,
-              file=sys.stderr, disable=not progress, dynamic_ncols=True) as bar:
+    with progress_display(total, plan.spec.name, "task", show=progress,
+                          initial=total - len(futures)) as bar:
         try:
             for fut in as_completed(futures):
                 task, training = owner[fut.key]
-                result = fut.result() if fut.status == "finished" else None
-                failed = (result.message if isinstance(result, _Failed) else
-                          result.get("failed") if isinstance(result, dict) else None)
-                if fut.status != "finished" or failed is not None:
+                if fut.status != "finished":  # read the error before cancelling anything
+                    exc = fut.exception() if fut.status == "error" else None
                     for other in futures:
                         other.cancel()
-                    if failed is not None:
-                        raise _placement_error(plan, task, training, failed)
-                    raise fut.exception()
+                    what = (f"training of policy {training.key}" if training is not None else
+                            f"task {task.key} ({_labels(plan)[task.point]})")
+                    raise SweepError(f"{plan.spec.path}: {what} failed: {_first_line(exc)}")
+                result = fut.result()
+                failed = (result.message if isinstance(result, _Failed) else
+                          result.get("failed") if isinstance(result, dict) else None)
+                if failed is not None:
+                    for other in futures:
+                        other.cancel()
+                    raise _placement_error(plan, task, training, failed)
                 if training is not None:
                     store.put_training(training.key, result)
                     n_tr += 1

@@ -1,11 +1,17 @@
 """The sweep's store: one SQLite file, ``DIR/store.sqlite``, that makes a sweep resumable.
 
 Each finished task (the raw per-episode accumulators of one episode batch, as
-:class:`~cosim.results.BatchResult` arrays) and each finished training (the learned k, eta0)
+:class:`~cosim.results.BatchResult` arrays) and each finished training (its learned policy)
 is inserted in its own transaction as soon as it completes, so a killed sweep loses only the
-tasks that were running. The store remembers the SHA-256 of the plan it was made for (the
-resolved spec plus every point's resolved scenario); opening it with another plan is refused
-once anything is stored (an empty store simply takes the new plan).
+tasks that were running. The store remembers the SHA-256 of the plan it was made for: the
+resolved model of every point and training (:mod:`cosim.sweep.identity`), so an inert edit
+of a file (a comment, a removed default) resumes, while a real change is refused once
+anything is stored (an empty store simply takes the new plan), naming what differs. A store
+made before that identity (it remembers the old SHA) is recognised and upgraded.
+
+A training's policy is stored as its values (:meth:`cosim.schemes.policy.Policy.values`):
+CICA's ``k`` and ``eta0`` in their own columns (the schema of the first stores), any other
+policy's values in the JSON ``info`` (key ``policy``), the columns then 0.
 Only the process running ``cosim sweep`` writes to it; workers return results over Dask.
 """
 
@@ -16,12 +22,14 @@ import io
 import json
 import sqlite3
 import time
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from cosim.results import BatchResult
+from cosim.schemes.policy import Policy, policy_type
 
 STORE_NAME = "store.sqlite"
 
@@ -90,9 +98,15 @@ class Store:
         self.db.commit()
 
     @classmethod
-    def open(cls, directory: Path, sha: str, spec: dict[str, Any]) -> Store:
+    def open(cls, directory: Path, sha: str, spec: dict[str, Any],
+             legacy: Callable[[], str] | None = None,
+             identity: Mapping[str, Any] | None = None,
+             describe: Callable[[dict[str, Any] | None], str | None] | None = None) -> Store:
         """Open (or create) the store of ``directory`` for the plan ``sha``; refuse a store
-        made for another plan with a message naming what differs."""
+        made for another plan with a one-line message naming what differs. ``legacy()`` is
+        the plan's SHA under the old identity (a store that remembers it is upgraded to
+        ``sha``); ``identity`` is what the store keeps to name a difference later, and
+        ``describe(stored identity)`` names one now."""
         directory = Path(directory)
         path = directory / STORE_NAME
         if directory.exists() and not path.exists() and any(directory.iterdir()):
@@ -101,18 +115,24 @@ class Store:
         directory.mkdir(parents=True, exist_ok=True)
         store = cls(path)
         stored = store.meta("sha256")
-        if stored is None:
+        if stored is None or (stored != sha and store.empty()) or (
+                stored != sha and legacy is not None and stored == legacy()):
+            # new, nothing computed yet (e.g. a failed start), or made by the old identity
+            if stored is None:
+                store.set_meta("created", time.strftime("%Y-%m-%d %H:%M:%S"))
             store.set_meta("sha256", sha)
             store.set_meta("spec", json.dumps(spec))
-            store.set_meta("created", time.strftime("%Y-%m-%d %H:%M:%S"))
-        elif stored != sha and store.empty():  # nothing computed yet (e.g. a failed start)
-            store.set_meta("sha256", sha)
-            store.set_meta("spec", json.dumps(spec))
+            if identity is not None:
+                store.set_meta("identity", json.dumps(identity))
         elif stored != sha:
             old = json.loads(store.meta("spec") or "{}")
             diff = [k for k in sorted(set(old) | set(spec)) if old.get(k) != spec.get(k)]
-            what = (f"its spec differs in {', '.join(diff)}" if diff else
-                    "a scenario file it uses (or the cosim version) changed")
+            kept = store.meta("identity")
+            model = describe(json.loads(kept) if kept else None) if describe else None
+            what = "; ".join(
+                ([f"its spec differs in {', '.join(diff)}"] if diff else []) +
+                ([model] if model else []) or
+                ["a scenario file it uses (or the cosim version) changed"])
             store.close()
             raise StoreMismatch(f"{directory} holds a sweep of another spec ({what}); give a "
                                 f"new --out, or delete {directory} to start over")
@@ -158,13 +178,33 @@ class Store:
 
     # ---- trainings -----------------------------------------------------------------------
     def trainings(self) -> dict[str, dict[str, Any]]:
-        """Training key -> {k, eta0, ...} of the finished trainings."""
-        return {key: {"k": k, "eta0": eta0, **json.loads(info)} for key, k, eta0, info in
-                self.db.execute("SELECT key, k, eta0, info FROM trainings")}
+        """Training key -> what :meth:`put_training` stored: the policy's values under
+        ``policy`` (name -> value), the training's facts (trial, p99, ...) beside them, or
+        ``failed`` (why it could not run)."""
+        out = {}
+        for key, k, eta0, info in self.db.execute("SELECT key, k, eta0, info FROM trainings"):
+            d = json.loads(info)
+            if "failed" not in d and "policy" not in d:  # CICA's values in their columns
+                d["policy"] = {"k": k, "eta0": eta0}
+            out[key] = d
+        return out
 
-    def put_training(self, key: str, result: dict[str, Any]) -> None:
-        info = {k: v for k, v in result.items() if k not in ("k", "eta0")}
+    def policy(self, key: str, kind: str) -> Policy:
+        """The learned policy of training ``key``, typed (its scheme kind ``kind``)."""
+        return policy_type(kind).of(self.trainings()[key]["policy"])
+
+    def put_training(self, key: str, result: Mapping[str, Any]) -> None:
+        """Persist a finished training: ``result["policy"]`` (a typed policy or its values)
+        and the training's facts. CICA's values go into the ``k``, ``eta0`` columns."""
+        info = dict(result)
+        pol = info.pop("policy", None)
+        values = pol.values() if isinstance(pol, Policy) else dict(pol or {})
+        if set(values) == {"k", "eta0"}:
+            k, eta0 = float(values["k"]), float(values["eta0"])
+        else:
+            k = eta0 = 0.0
+            if values:
+                info["policy"] = {n: float(v) for n, v in values.items()}
         with self.db:
             self.db.execute("INSERT OR REPLACE INTO trainings VALUES (?, ?, ?, ?, ?)",
-                            (key, float(result["k"]), float(result["eta0"]),
-                             json.dumps(_plain(info)), time.time()))
+                            (key, k, eta0, json.dumps(_plain(info)), time.time()))

@@ -5,8 +5,10 @@ A row's tasks are merged in episode order with :func:`cosim.results.merge` and s
 ``cosim run`` (the Table II row: ``p99_mean_lqr``, ``median_mean_lqr``, ``mean_mean_lqr``,
 ``diverged_share``, ``failure_rate``, ``mean_sinr_db``, ``delivered_share``, ``mean_age_ms``,
 ...). Columns: the axes (``scenario`` and ``cell`` when the spec has several, then one per
-grid/zip key, named by its dotted key), ``scheme``, the summary fields, ``k`` and ``eta0`` for
-CICA rows, and ``wall_s`` (the summed wall time of the row's tasks).
+grid/zip key, named by its dotted key), ``scheme``, the summary fields, the policy's values
+for rows of a scheme with a typed policy (:meth:`cosim.schemes.policy.Policy.values`: ``k`` and
+``eta0`` for CICA rows, learned or fixed; empty elsewhere), and ``wall_s`` (the summed wall time
+of the row's tasks).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import pandas as pd
 
 from cosim.atomic import atomic_path
 from cosim.results import merge
+from cosim.schemes.policy import POLICIES, Policy
 from cosim.sweep.plan import Plan
 from cosim.sweep.store import Store, decode_result
 
@@ -38,22 +41,22 @@ def _cell_value(v: Any) -> Any:
     return v
 
 
-def policy_params(plan: Plan, scheme: str, point: int,
-                  trainings: dict[str, dict[str, Any]], training: str | None) -> dict[str, Any]:
-    """k and eta0 of a CICA row (learned ones from the store), else an empty mapping."""
+def row_policy(plan: Plan, scheme: str, point: int, trainings: dict[str, dict[str, Any]],
+               training: str | None) -> Policy | None:
+    """The typed policy a row runs: learned ones from the store's ``trainings``, else that of
+    its scheme when the scheme's kind has one (:data:`~cosim.schemes.policy.POLICIES`)."""
     if training is not None:
-        t = trainings[training]
-        return {"k": float(t["k"]), "eta0": float(t["eta0"])}
+        return plan.trainings[training].policy.policy_type.of(trainings[training]["policy"])
     spec = plan.points[point].scenario.scheme(scheme)
-    if spec.kind == "cica":
-        return {"k": float(spec.params["k"]), "eta0": float(spec.params["eta0"])}
-    return {}
+    ptype = POLICIES.get(spec.kind)
+    return None if ptype is None else ptype.of_spec(spec)
 
 
 def results_table(plan: Plan, store: Store) -> pd.DataFrame:
     """Merge every row's stored tasks into its summary; one DataFrame row per plan row."""
     trainings = store.trainings()
     records = []
+    policy_cols: list[str] = []  # the policies' parameters, in order of first appearance
     for row in plan.rows:
         point = plan.points[row.point]
         parts = store.row_parts(row.point, row.scheme)
@@ -65,7 +68,8 @@ def results_table(plan: Plan, store: Store) -> pd.DataFrame:
                              "stored; run the sweep again to finish it")
         wall = float(sum(w for _, _, w, _ in parts))
         sc = point.scenario
-        kind = "cica" if row.training is not None else sc.scheme(row.scheme).kind
+        kind = (plan.trainings[row.training].policy.kind if row.training is not None
+                else sc.scheme(row.scheme).kind)
         res = merge(row.scheme, kind, [decode_result(p) for *_, p in parts], sc, wall)
         summary = res.summary()
         summary.pop("scheme")
@@ -73,13 +77,17 @@ def results_table(plan: Plan, store: Store) -> pd.DataFrame:
         rec = {c: _cell_value(point.coords.get(c)) for c in plan.axis_columns}
         rec["scheme"] = row.scheme
         rec.update(summary)
-        rec.update(policy_params(plan, row.scheme, row.point, trainings, row.training))
+        pol = row_policy(plan, row.scheme, row.point, trainings, row.training)
+        if pol is not None:
+            values = pol.values()
+            policy_cols.extend(n for n in values if n not in policy_cols)
+            rec.update(values)
         rec["wall_s"] = wall
         records.append(rec)
     df = pd.DataFrame.from_records(records)
     first = [*plan.axis_columns, "scheme"]
-    rest = [c for c in df.columns if c not in first and c not in ("k", "eta0", "wall_s")]
-    tail = [c for c in ("k", "eta0") if c in df.columns] + ["wall_s"]
+    rest = [c for c in df.columns if c not in first and c not in (*policy_cols, "wall_s")]
+    tail = [*policy_cols, "wall_s"]
     df = df[first + rest + tail]
     for c in plan.axis_columns:  # a column of mixed types (e.g. 64 and "64") reads as text
         kinds = {type(v) for v in df[c] if v is not None and not
