@@ -20,6 +20,7 @@ import yaml
 from cosim.cli import main
 from cosim.engine import simulate
 from cosim.scenario import ScenarioError, load_scenario
+from cosim.schemes.cica import CicaPolicy
 from cosim.sweep.execute import run_sweep
 from cosim.sweep.plan import make_plan
 from cosim.sweep.spec import load_spec, spec_from_dict
@@ -132,7 +133,9 @@ def test_resume_computes_only_missing_and_refuses_another_spec(tmp_path, cluster
 def test_store_refuses_another_plan_once_something_is_stored(tmp_path):
     Store.open(tmp_path / "d", "a" * 64, {"episodes": 3}).close()
     store = Store.open(tmp_path / "d", "b" * 64, {"episodes": 4})  # empty: takes the new plan
-    store.put_training("t", {"k": 0.1, "eta0": 5.0})
+    store.put_training("t", {"policy": CicaPolicy(k=0.1, eta0=5.0), "trial": 3})
+    assert store.trainings() == {"t": {"policy": {"k": 0.1, "eta0": 5.0}, "trial": 3}}
+    assert store.policy("t", "cica") == CicaPolicy(k=0.1, eta0=5.0)
     store.close()
     with pytest.raises(StoreMismatch, match="differs in episodes"):
         Store.open(tmp_path / "d", "c" * 64, {"episodes": 5})
@@ -328,7 +331,8 @@ def test_fixed_and_learned_policies(tmp_path, cluster):
     for f in FIELDS:
         assert df.loc["paper", f] == df.loc["cica", f]
     learned = Store(out / STORE_NAME).trainings()["learned"]
-    assert df.loc["learned", "k"] == learned["k"] and learned["trials"] == 2
+    assert df.loc["learned", "k"] == learned["policy"]["k"] and learned["trials"] == 2
+    assert df.loc["learned", "eta0"] == learned["policy"]["eta0"]
     assert df.loc["learned", "kind"] == "cica"
     assert (out / "studies" / "learned.db").exists()
 

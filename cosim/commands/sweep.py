@@ -2,12 +2,16 @@
 
 The spec (YAML; format in ``cosim/sweep/spec.py`` and the README) names a scenario, schemes and
 the axes to vary (``grid``: cartesian product of ``--set`` values; ``zip``: keys that vary
-together; named ``cells``; learned or fixed CICA ``policies``). Tasks (one episode batch of one
+together; named ``cells``; learned or fixed ``policies``). The plan's size (points, schemes,
+rows, tasks, episodes, trainings) is printed at once, counted from the spec's axes; a plan of
+more than --max-tasks tasks is refused before anything is built or written, and --check stops
+after validating every point (a dry run: nothing is written). Tasks (one episode batch of one
 scheme at one point) run on an embedded Dask LocalCluster (``--workers K``, default one process
-per core) or on an existing cluster (``--scheduler tcp://host:8786``). Every finished task is
-stored at once in DIR/store.sqlite; the same command again computes only what is missing. DIR
-gets results.parquet and results.csv (one row per point and scheme) and spec.yaml; ``cosim plot
-DIR`` draws every metric against every axis.
+per available core) or on an existing cluster (``--scheduler tcp://host:8786``). Every finished
+task is stored at once in DIR/store.sqlite; the same command again computes only what is
+missing (an inert edit of a file, e.g. a comment, does not stop it; a changed value the engine
+sees is refused). DIR gets results.parquet and results.csv (one row per point and scheme) and
+spec.yaml; ``cosim plot DIR`` draws every metric against every axis.
 """
 
 from __future__ import annotations
@@ -18,6 +22,10 @@ from pathlib import Path
 
 from cosim.commands import UsageError
 from cosim.commands.common import positive_int
+
+DEFAULT_MAX_TASKS = 100_000
+"""The largest plan ``cosim sweep`` runs unless --max-tasks says more: about 2.5 million
+episodes at 25 per task, and a plan that takes about a minute and a few hundred MB to build."""
 
 _SHOW = ("p99_mean_lqr", "median_mean_lqr", "diverged_share", "failure_rate", "wall_s")
 
@@ -44,7 +52,11 @@ def add_parser(sub, name: str) -> None:
                    help="a run of seconds through the whole spec: 2 episodes x 50 steps per "
                    "point, learned policies 2 trials x 1 episode")
     p.add_argument("--check", action="store_true",
-                   help="only validate the spec and print its size (points, rows, tasks)")
+                   help="dry run: validate the spec and every point, print the plan's size; "
+                   "write nothing")
+    p.add_argument("--max-tasks", type=positive_int, default=DEFAULT_MAX_TASKS, metavar="N",
+                   help="refuse a plan of more than N tasks (default %(default)s); the size is "
+                   "counted before any point is built")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=main)
 
@@ -52,18 +64,21 @@ def add_parser(sub, name: str) -> None:
 def main(args: argparse.Namespace) -> int:
     from cosim.sweep.execute import SweepError, run_sweep
     from cosim.sweep.plan import make_plan
+    from cosim.sweep.size import count_plan
     from cosim.sweep.spec import load_spec
 
     if args.timeout <= 0:
         raise UsageError(f"--timeout: must be > 0, not {args.timeout:g}")
     spec = load_spec(args.spec, extra=args.overrides, smoke=args.smoke)
-    plan = make_plan(spec)
-    eps = sum(t.n for t in plan.tasks)
-    steps = sum(t.n * plan.points[t.point].scenario.horizon_steps *
-                plan.points[t.point].scenario.deployment.subnetworks for t in plan.tasks)
-    print(f"{spec.name}: {len(plan.points)} points, {len(plan.rows)} rows, {len(plan.tasks)} "
-          f"tasks ({eps} episodes, {steps:.3g} plant-steps), {len(plan.trainings)} trainings")
+    size = count_plan(spec)  # from the axes alone: at once, even for 10^6 points
+    print(size.line(spec.name), flush=True)
+    if size.tasks > args.max_tasks:
+        raise UsageError(f"--max-tasks: the plan has {size.tasks} tasks, more than "
+                         f"{args.max_tasks}; shrink the grid, or raise the limit with "
+                         f"--max-tasks {size.tasks}")
+    plan = make_plan(spec)  # resolves and validates every point
     if args.check:
+        print(f"{spec.name}: every point and training validates; nothing written (--check)")
         return 0
     out = args.out or Path("runs") / f"sweep-{spec.name}{'-smoke' if args.smoke else ''}"
     if out.exists() and not out.is_dir():
