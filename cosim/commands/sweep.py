@@ -62,9 +62,7 @@ def add_parser(sub, name: str) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from cosim.sweep.execute import SweepError, run_sweep
-    from cosim.sweep.plan import make_plan
-    from cosim.sweep.size import count_plan
+    from cosim.sweep.size import count_plan  # (light: no engine, no dask)
     from cosim.sweep.spec import load_spec
 
     if args.timeout <= 0:
@@ -76,10 +74,14 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(f"--max-tasks: the plan has {size.tasks} tasks, more than "
                          f"{args.max_tasks}; shrink the grid, or raise the limit with "
                          f"--max-tasks {size.tasks}")
+    from cosim.sweep.plan import make_plan
+
     plan = make_plan(spec)  # resolves and validates every point
     if args.check:
         print(f"{spec.name}: every point and training validates; nothing written (--check)")
         return 0
+    from cosim.sweep.execute import SweepError, run_sweep
+
     out = args.out or Path("runs") / f"sweep-{spec.name}{'-smoke' if args.smoke else ''}"
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out: {out} is not a directory")

@@ -40,11 +40,13 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from cosim.scenario import ScenarioError
-from cosim.schemes.policy import POLICIES, Policy, policy_type
 from cosim.yamlfile import read_yaml
+
+if TYPE_CHECKING:  # (cosim.schemes loads numba: only a spec with policies needs it)
+    from cosim.schemes.policy import Policy
 
 DEFAULT_TASK_EPISODES = 25
 """Episodes per task unless the spec says ``task_episodes``: small enough that one big cell
@@ -160,7 +162,7 @@ class PolicyEntry:
     @property
     def policy_type(self) -> type[Policy]:
         """The typed policy of :attr:`kind` (:func:`cosim.schemes.policy.policy_type`)."""
-        return policy_type(self.kind)
+        return _policy_types()[self.kind]
 
 
 @dataclass(frozen=True)
@@ -309,9 +311,9 @@ def _range(v: Any, key: str, space: tuple[float, float]) -> tuple[float, float]:
 
 
 def _policy_types() -> dict[str, type[Policy]]:
-    import cosim.schemes  # noqa: F401 - registers every scheme's policy type
+    import cosim.schemes  # registers every scheme's policy type
 
-    return POLICIES
+    return cosim.schemes.POLICIES
 
 
 def _kind(v: Mapping[str, Any], key: str, names: list[str]) -> str:
