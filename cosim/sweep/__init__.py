@@ -4,9 +4,14 @@ One job per module:
 
 - :mod:`cosim.sweep.spec`: reads and validates a sweep spec (YAML) into a :class:`SweepSpec`:
   scenario file(s), schemes, ``set``, ``grid`` (cartesian), ``zip`` (axes that vary together),
-  named ``cells`` and ``policies`` (fixed or learned CICA parameters);
+  named ``cells`` and ``policies`` (:class:`~cosim.sweep.spec.PolicyEntry`: a typed policy,
+  fixed, or its search ranges, learned);
+- :mod:`cosim.sweep.size`: counts the plan from the spec's axes alone (announced, and refused
+  above ``--max-tasks``, before any point is built);
 - :mod:`cosim.sweep.plan`: expands the spec into points (one resolved scenario each), rows
   (point x scheme), training jobs and tasks (row x episode batch);
+- :mod:`cosim.sweep.identity`: what a store is for, the resolved model of every point and
+  training (inert edits of the files leave it unchanged);
 - :mod:`cosim.sweep.store`: the SQLite store under the output directory that persists each
   finished task and training as it completes (what makes a sweep resumable);
 - :mod:`cosim.sweep.execute`: runs the missing tasks on a Dask cluster (embedded
@@ -23,8 +28,9 @@ import importlib
 from typing import Any
 
 _LAZY = {
-    "SweepSpec": "spec", "load_spec": "spec", "spec_from_dict": "spec",
-    "Plan": "plan", "make_plan": "plan",
+    "SweepSpec": "spec", "PolicyEntry": "spec", "load_spec": "spec", "spec_from_dict": "spec",
+    "PlanSize": "size", "count_plan": "size",
+    "Plan": "plan", "make_plan": "plan", "Identity": "identity",
     "Store": "store",
     "run_sweep": "execute", "SweepOutcome": "execute",
     "results_table": "table", "write_table": "table",
