@@ -195,3 +195,12 @@ def test_failed_task_is_one_line_and_leaves_nothing(tmp_path, cluster, capsys):
     assert err.count("\n") == 1 and err.startswith("cosim: error: "), err
     assert "sweep.yaml: task p0/fixed/0 (traffic.packet_bytes=64) failed: LinAlgError" in err
     assert not out.exists()
+
+
+def test_progress_in_a_log_is_a_line_per_ten_percent(tmp_path, cluster, capsys):
+    spec, _ = _setup(tmp_path, schemes=["fixed"], policies={}, episodes=5)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--scheduler",
+                 cluster.scheduler_address]) == 0
+    lines = capsys.readouterr().err.splitlines()  # stderr is not a terminal here: a log
+    assert len(lines) == 10 and lines[-1].startswith("cosim: sweep: 100% (10/10 task, ")
+    assert all(ln.startswith(f"cosim: sweep: {10 * (i + 1)}% ") for i, ln in enumerate(lines))
