@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import cosim.schemes as schemes
+from cosim.policy import Param, Policy
 from cosim.scenario import ScenarioError
 from cosim.schemes.base import Allocation, Scheme, SlotView
 from cosim.schemes.cica import CicaPolicy
-from cosim.schemes.policy import Param, Policy
 from cosim.sweep.execute import run_task
 from cosim.sweep.plan import make_plan
 from cosim.sweep.spec import spec_from_dict

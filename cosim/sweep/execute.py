@@ -9,7 +9,7 @@ back to this process and goes into the store, so an interrupted sweep resumes wh
 Workers need cosim importable, nothing else: they never touch the output directory (a
 training's Optuna study is a SQLite file under it when the worker shares the file system, as a
 local cluster does, else in the worker's temporary folder). A learned policy travels as a typed
-policy (:mod:`cosim.schemes.policy`), never as loose values. A task that fails on its worker
+policy (:mod:`cosim.policy`), never as loose values. A task that fails on its worker
 stops the sweep with one line naming the task and the error; what finished before it stays.
 """
 
@@ -34,9 +34,9 @@ import yaml
 from cosim.atomic import atomic_path
 from cosim.deployment import PlacementError
 from cosim.engine import DEFAULT_BATCH, simulate
+from cosim.policy import Policy
 from cosim.progress import progress as progress_display
 from cosim.scenario import Scenario, ScenarioError
-from cosim.schemes.policy import Policy
 from cosim.sweep.plan import Plan, Task, Training
 from cosim.sweep.store import Store, StoreMismatch, encode_result
 from cosim.sweep.table import results_table, write_table
@@ -108,15 +108,11 @@ def _tune_setup(training: Training, storage_url: str) -> Any:
     from cosim.tuning.study import TuneSetup
 
     p = training.policy
-    ranges: dict[str, Any] = {"ranges": dict(p.ranges)}
-    if "ranges" not in {f.name for f in dataclasses.fields(TuneSetup)}:
-        # (transitional: cosim.tuning before typed ranges took k_range= and eta0_range=)
-        ranges = {f"{name}_range": r for name, r in p.ranges.items()}
     return TuneSetup(scenario=training.scenario, scheme=p.scheme, trials=p.trials,
                      episodes=p.episodes, train_seed=training.train_seed,
                      startup_trials=p.startup_trials, ei_candidates=p.ei_candidates,
                      storage_url=storage_url, study_name=training.key.replace("@", "-"),
-                     sampler_seed=p.sampler_seed, **ranges)
+                     sampler_seed=p.sampler_seed, ranges=dict(p.ranges))
 
 
 def run_training(training: Training, study_file: str) -> dict[str, Any]:

@@ -25,7 +25,7 @@ The format (every key but ``scenario`` and ``schemes`` is optional)::
       relearned: {train: cell, trials: 30, episodes: 10}   # learned at each point it is used
 
 A policy's kind is that of its ``scheme`` (default ``cica``): given as ``kind`` or read from
-the parameter names (:data:`cosim.schemes.policy.POLICIES`), so a policy of any number of
+the parameter names (:data:`cosim.policy.POLICIES`), so a policy of any number of
 parameters fits the same format.
 
 Every override key and value goes through the scenario validator (as ``--set`` does). Errors
@@ -46,7 +46,7 @@ from cosim.scenario import ScenarioError
 from cosim.yamlfile import read_yaml
 
 if TYPE_CHECKING:  # (cosim.schemes loads numba: only a spec with policies needs it)
-    from cosim.schemes.policy import Policy
+    from cosim.policy import Policy
 
 DEFAULT_TASK_EPISODES = 25
 """Episodes per task unless the spec says ``task_episodes``: small enough that one big cell
@@ -161,7 +161,7 @@ class PolicyEntry:
 
     @property
     def policy_type(self) -> type[Policy]:
-        """The typed policy of :attr:`kind` (:func:`cosim.schemes.policy.policy_type`)."""
+        """The typed policy of :attr:`kind` (:func:`cosim.policy.policy_type`)."""
         return _policy_types()[self.kind]
 
 

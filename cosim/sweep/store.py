@@ -9,7 +9,7 @@ of a file (a comment, a removed default) resumes, while a real change is refused
 anything is stored (an empty store simply takes the new plan), naming what differs. A store
 made before that identity (it remembers the old SHA) is recognised and upgraded.
 
-A training's policy is stored as its values (:meth:`cosim.schemes.policy.Policy.values`):
+A training's policy is stored as its values (:meth:`cosim.policy.Policy.values`):
 CICA's ``k`` and ``eta0`` in their own columns (the schema of the first stores), any other
 policy's values in the JSON ``info`` (key ``policy``), the columns then 0.
 Only the process running ``cosim sweep`` writes to it; workers return results over Dask.
@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from cosim.policy import Policy, policy_type
 from cosim.results import BatchResult
-from cosim.schemes.policy import Policy, policy_type
 
 STORE_NAME = "store.sqlite"
 

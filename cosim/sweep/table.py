@@ -6,7 +6,7 @@ A row's tasks are merged in episode order with :func:`cosim.results.merge` and s
 ``diverged_share``, ``failure_rate``, ``mean_sinr_db``, ``delivered_share``, ``mean_age_ms``,
 ...). Columns: the axes (``scenario`` and ``cell`` when the spec has several, then one per
 grid/zip key, named by its dotted key), ``scheme``, the summary fields, the policy's values
-for rows of a scheme with a typed policy (:meth:`cosim.schemes.policy.Policy.values`: ``k`` and
+for rows of a scheme with a typed policy (:meth:`cosim.policy.Policy.values`: ``k`` and
 ``eta0`` for CICA rows, learned or fixed; empty elsewhere), and ``wall_s`` (the summed wall time
 of the row's tasks).
 """
@@ -21,8 +21,8 @@ import numpy as np
 import pandas as pd
 
 from cosim.atomic import atomic_path
+from cosim.policy import POLICIES, Policy
 from cosim.results import merge
-from cosim.schemes.policy import POLICIES, Policy
 from cosim.sweep.plan import Plan
 from cosim.sweep.store import Store, decode_result
 
@@ -44,7 +44,7 @@ def _cell_value(v: Any) -> Any:
 def row_policy(plan: Plan, scheme: str, point: int, trainings: dict[str, dict[str, Any]],
                training: str | None) -> Policy | None:
     """The typed policy a row runs: learned ones from the store's ``trainings``, else that of
-    its scheme when the scheme's kind has one (:data:`~cosim.schemes.policy.POLICIES`)."""
+    its scheme when the scheme's kind has one (:data:`~cosim.policy.POLICIES`)."""
     if training is not None:
         return plan.trainings[training].policy.policy_type.of(trainings[training]["policy"])
     spec = plan.points[point].scenario.scheme(scheme)
