@@ -4,6 +4,7 @@ absolute path, a study refuses other objectives, and ``cosim tune-report`` compa
 
 from __future__ import annotations
 
+import csv
 import math
 import os
 import shutil
@@ -362,3 +363,28 @@ def test_tune_report_compares_studies_and_evaluates_on_an_unseen_seed(tmp_path, 
     assert main(["tune-report", str(a.folder), "--unseen-seed", "2025"]) == 2
     assert main(["tune-report", str(tmp_path / "nothing")]) == 2
     assert "no chosen.yaml" in capsys.readouterr().err
+
+
+def test_tune_report_unseen_seed_simulates_the_real_studies(tmp_path):
+    """``tune-report --unseen-seed`` with the real simulator: every row of its CSV is the
+    summary of simulate() of that policy (the study's chosen one, the paper's, fixed power) on
+    episodes 0..E-1 of the unseen seed, to the last bit."""
+    out = tmp_path / "study"
+    assert main(["tune", str(N30), "--out", str(out), *TINY, "--trials", "2"]) == 0
+    chosen = yaml.safe_load((out / "chosen.yaml").read_text())
+    csv_path = tmp_path / "report.csv"
+    assert main(["tune-report", str(out), "--unseen-seed", "777", "--unseen-episodes", "2",
+                 "--jobs", "1", "--csv", str(csv_path)]) == 0
+    rows = [r for r in csv.DictReader(csv_path.read_text().splitlines())
+            if r["table"] == "unseen seed 777"]
+    assert [r["policy"] for r in rows] == [chosen["policy"], "paper (0.12, 56)", "fixed 1 mW"]
+    sc = _scenario()
+    specs = [CicaPolicy.of(chosen).apply(sc.scheme("cica")),
+             CicaPolicy.paper().apply(sc.scheme("cica")), sc.scheme("fixed")]
+    for row, spec in zip(rows, specs, strict=True):
+        s = simulate(sc, spec, episodes=2, seed=777).summary()
+        assert float(row["p99"]) == s["p99_mean_lqr"]
+        assert float(row["median"]) == s["median_mean_lqr"]
+        assert float(row["fallen_share"]) == s["diverged_share"]
+        assert float(row["failure_rate"]) == s["failure_rate"]
+    assert float(rows[0]["k"]) == chosen["k"] and float(rows[0]["eta0"]) == chosen["eta0"]
