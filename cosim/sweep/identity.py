@@ -24,15 +24,18 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from cosim.scenario import Scenario
 
-if TYPE_CHECKING:
-    from cosim.sweep.plan import Plan, Training
-
 IDENTITY_VERSION = 2
-"""Version of the identity recipe (1: :func:`legacy_sha`)."""
+"""Version of the identity recipe (1: :func:`legacy_sha`). The functions here take a plan
+(:class:`cosim.sweep.plan.Plan`) and its trainings as arguments; this module imports no plan,
+so the plan can ask it for its identity."""
+
+LEGACY_SCHEMA_VERSION = 1
+"""The schema number the old SHA hashed (``SCHEMA_VERSION`` of the plan before the model
+identity)."""
 
 DIGEST_CHARS = 16
 """Hex characters of each point's digest kept in the store (for naming what changed)."""
@@ -64,7 +67,7 @@ def _without_schemes(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
     return d, d.pop("schemes")
 
 
-def training_model(t: Training) -> dict[str, Any]:
+def training_model(t: Any) -> dict[str, Any]:
     """What a training's result depends on (see the module docstring)."""
     p = t.policy
     d, schemes = _without_schemes(t.scenario)
@@ -78,7 +81,7 @@ def training_model(t: Training) -> dict[str, Any]:
             "sampler_seed": p.sampler_seed}
 
 
-def plan_identity(plan: Plan) -> Identity:
+def plan_identity(plan: Any) -> Identity:
     """The identity of ``plan`` (see the module docstring)."""
     runs: dict[int, dict[str, Any]] = {}
     for r in plan.rows:
@@ -147,7 +150,7 @@ def describe_change(stored: dict[str, Any] | None, now: Identity,
 
 
 # ---- the identity of stores made before the model identity --------------------------------
-def _legacy_training(t: Training, resolved: dict[str, Any]) -> dict[str, Any]:
+def _legacy_training(t: Any, resolved: dict[str, Any]) -> dict[str, Any]:
     p = t.policy
     entry = resolved.get("policies", {}).get(p.name, {})
     d = t.scenario.to_dict()
@@ -159,18 +162,17 @@ def _legacy_training(t: Training, resolved: dict[str, Any]) -> dict[str, Any]:
             "sampler_seed": p.sampler_seed}
 
 
-def legacy_sha(plan: Plan) -> str:
+def legacy_sha(plan: Any) -> str:
     """The SHA-256 that stores made before :data:`IDENTITY_VERSION` 2 remember: schema 1,
     the resolved spec, each point's coordinates and whole resolved scenario (less its name),
     each training's identity. Computed only to recognise such a store."""
-    from cosim.sweep.plan import SCHEMA_VERSION
 
     points = []
     for p in plan.points:
         d = p.scenario.to_dict()
         d.pop("name", None)
         points.append({"coords": p.coords, "scenario": d})
-    identity = {"schema": SCHEMA_VERSION, "spec": plan.spec.resolved, "points": points,
+    identity = {"schema": LEGACY_SCHEMA_VERSION, "spec": plan.spec.resolved, "points": points,
                 "trainings": [_legacy_training(t, plan.spec.resolved)
                               for t in plan.trainings.values()]}
     return _digest(identity)

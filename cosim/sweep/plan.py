@@ -30,9 +30,6 @@ from cosim.sweep.spec import Block, Override, PolicyEntry, SweepSpec
 if TYPE_CHECKING:
     from cosim.sweep.identity import Identity
 
-SCHEMA_VERSION = 1
-"""Bumped when the store's layout or the meaning of its payloads changes."""
-
 
 @dataclass(frozen=True)
 class Point:
