@@ -30,7 +30,7 @@ def test_a_stop_outside_optimize_is_raised_at_once():
     assert signal.getsignal(signal.SIGINT) is not g.on_signal  # the old handler is back
 
 
-@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+@pytest.mark.filterwarnings("error::pytest.PytestUnraisableExceptionWarning")
 def test_a_stop_swallowed_by_a_finalizer_is_raised_again():
     class Finalized:
         def __del__(self):  # the signal lands here: Python drops what this raises
@@ -43,4 +43,4 @@ def test_a_stop_swallowed_by_a_finalizer_is_raised_again():
         assert g.pending == signal.SIGTERM  # dropped once, still pending
         for _ in range(10**9):  # the retry timer raises it again here, in our code (50 ms)
             pass
-    assert g.pending is None
+    assert g.pending is None  # and Python's "Exception ignored" report of it was not made

@@ -60,6 +60,7 @@ class StopGuard:
         self.optimizing = False
         self.running = False
         self.pending: int | None = None
+        self._unraisable = sys.unraisablehook
 
     @property
     def safe(self) -> bool:
@@ -67,11 +68,20 @@ class StopGuard:
 
     def install(self, signals: tuple[int, ...] = STOP_SIGNALS) -> dict[int, Any]:
         """Handle ``signals`` in this process with :meth:`on_signal` (and SIGALRM, the retry
-        timer, with :meth:`on_retry`); returns the handlers they had (for :meth:`restore`)."""
+        timer, with :meth:`on_retry`); returns the handlers they had."""
         before = {signal.SIGALRM: signal.signal(signal.SIGALRM, self.on_retry)}
         for sig in signals:
             before[sig] = signal.signal(sig, self.on_signal)
+        self._unraisable = sys.unraisablehook
+        sys.unraisablehook = self._on_unraisable
         return before
+
+    def _on_unraisable(self, unraisable: Any) -> None:
+        """A stop that a finalizer dropped is raised again (:meth:`on_retry`), so Python's
+        "Exception ignored ... Traceback" about it is noise; anything else is printed."""
+        if isinstance(unraisable.exc_value, KeyboardInterrupt) and self.pending is not None:
+            return
+        self._unraisable(unraisable)
 
     @contextmanager
     def installed(self, signals: tuple[int, ...] = STOP_SIGNALS) -> Iterator[StopGuard]:
@@ -84,6 +94,7 @@ class StopGuard:
             self.delivered()
             for sig, handler in before.items():
                 signal.signal(sig, handler)
+            sys.unraisablehook = self._unraisable
 
     def on_signal(self, signum: int, frame: Any) -> None:
         if self.pending is None:
