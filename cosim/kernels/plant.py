@@ -91,7 +91,9 @@ def cost(plant_f, plant_bits, model, meter_i, hist, edges, table):
     (``plant_bits``: plant_f viewed as int64, for the bins: :func:`_bin`, written out here).
 
     x'Qx summed as :func:`cosim.plant.lqr_cost` does: (Qx)_i over the nonzero Q entries, then
-    sum_i x_i (Qx)_i in order (the cost of eta(-1) and of every step agree to the bit).
+    sum_i x_i (Qx)_i in order (the cost of eta(-1) and of every step agree to the bit). The
+    (Qx)_i loop is :func:`advance`'s (Ax)_i loop written out again on purpose: as a shared
+    ``inline="always"`` helper the whole run measured 3.5 % slower.
     Helpers taking arrays are written out by hand in the kernels (a numba call with array
     arguments costs reference counting per call)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
