@@ -175,3 +175,84 @@ def test_plot_errors_are_one_line(runs, tmp_path, capsys):
     (bad / "scenario.yaml").write_text("horizon_steps: [\n")
     assert "scenario.yaml" in _error(capsys, str(bad))
     assert "same density" in _error(capsys, str(runs / "n25"), str(runs / "n25"))
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The figures the plotting functions draw, caught just before they are closed."""
+    import viz.plots as plots
+
+    figures = []
+    close = plots.plt.close
+
+    def keep(fig=None):
+        figures.append(fig)
+        close(fig)
+
+    monkeypatch.setattr(plots.plt, "close", keep)
+    return figures
+
+
+def test_table2_figure_draws_the_runs_p99_and_the_papers(runs, tmp_path, drawn):
+    """The bars are the saved runs' p99 (per density, scheme order) and the white diamonds
+    the paper's Table II values, read off the drawn figure, not off the returned data."""
+    from viz.plots import plot_table2
+
+    loaded = load_runs([runs / "n30", runs / "n25"])  # sorted by density: 25, 30
+    plot_table2(loaded, tmp_path / "t2.png")
+    (fig,) = drawn
+    ax = fig.axes[0]
+    paper = _paper_table()["table2_p99_mean_lqr"]
+    names = {"cica": "cica", "fixed": "fixed_power", "rr10": "round_robin_I10",
+             "no_interference": "no_interference"}
+    schemes = [t.get_text() for t in ax.get_xticklabels()]
+    assert sorted(schemes) == sorted(SCHEMES.split(","))
+    for j, run in enumerate(loaded):
+        heights = [p.get_height() for p in ax.containers[j]]
+        assert heights == [run.rows[s]["p99_mean_lqr"] for s in schemes]
+        marks = ax.collections[j].get_offsets()[:, 1]
+        i = paper["densities"].index(run.subnetworks)
+        np.testing.assert_array_equal(marks, [paper[names[s]][i] for s in schemes])
+
+
+def test_fig3_figure_draws_the_ccdfs_of_the_saved_histograms(runs, tmp_path, drawn):
+    """Each drawn step curve is P(|v| > z) of the run's saved histogram: at z = 10**edge_k
+    the share of samples in the bins above edge k, recomputed here by hand."""
+    from viz.plots import plot_fig3
+
+    run = load_run(runs / "n30")
+    plot_fig3([run], tmp_path / "f3.png")
+    (fig,) = drawn
+    edges = np.asarray(run.summary["histogram_edges_log10"])
+    for ax, q in zip(fig.axes[:2], ("x", "theta"), strict=True):
+        lines = {ln.get_label(): ln for ln in ax.get_lines() if not ln.get_label().startswith("_")}
+        assert sorted(lines) == sorted(run.rows)
+        for s, ln in lines.items():
+            counts = np.asarray(run.rows[s][f"hist_abs_{q}"], dtype=float)
+            above = np.array([counts[k + 1:].sum() for k in range(edges.size)]) / counts.sum()
+            ok = above > 0
+            np.testing.assert_allclose(ln.get_xdata(), 10.0 ** edges[ok], rtol=1e-12)
+            np.testing.assert_allclose(ln.get_ydata(), above[ok], rtol=1e-12)
+        thr = run.scenario.metrics.x_threshold_m if q == "x" else \
+            run.scenario.metrics.theta_threshold_rad
+        assert any(list(ln.get_xdata()) == [thr, thr] for ln in ax.get_lines())  # threshold
+
+
+def test_fig2_figure_draws_the_cica_curves(runs, tmp_path, drawn):
+    """The drawn curves are Pmax [dBm] + 10 log10(expit(k (eta - eta0))) of the run's CICA
+    scheme and of the paper's learned policy (dashed)."""
+    from viz.plots import plot_fig2
+
+    run = load_run(runs / "n30")
+    plot_fig2([run], tmp_path / "f2.png")
+    (fig,) = drawn
+    ours, paper = fig.axes[0].get_lines()
+    eta = ours.get_xdata()
+    p = run.scenario.scheme("cica").params
+    p_max = run.scenario.radio.p_max_dbm
+    np.testing.assert_allclose(ours.get_ydata(),
+                               p_max + 10 * np.log10(expit(p["k"] * (eta - p["eta0"]))),
+                               atol=1e-9)
+    np.testing.assert_allclose(paper.get_ydata(),
+                               p_max + 10 * np.log10(expit(0.12 * (eta - 56.0))), atol=1e-9)
+    assert paper.get_linestyle() == "--"
