@@ -359,3 +359,31 @@ def test_committed_specs_validate(path, monkeypatch):
     monkeypatch.chdir(ROOT)
     plan = make_plan(load_spec(path.relative_to(ROOT), smoke=True))
     assert plan.tasks and all(t.n <= 2 for t in plan.tasks)
+
+
+def test_scenario_list_cells_smoke_and_set_run_as_single_runs(tmp_path, cluster, capsys):
+    """A sweep over two scenario files and two cells, run with ``--smoke`` (50 steps, 2
+    episodes) and ``--set``: every row of its table is simulate() of that point's scenario
+    with the smoke and --set values applied."""
+    n25 = ROOT / "scenarios" / "n25.yaml"
+    spec = tmp_path / "cells.yaml"
+    spec.write_text(yaml.safe_dump({
+        "scenario": [str(N30), str(n25)], "schemes": ["fixed"], "seed": 3, "task_episodes": 1,
+        "cells": {"a": {}, "b": {"schemes": ["cica"], "grid": {"traffic.buffer_packets": [1, 2]}}},
+    }, sort_keys=False))
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--smoke", "--no-progress",
+                 "--set", "deployment.subnetworks=3", "--scheduler", cluster.scheduler_address]
+                ) == 0
+    df = pd.read_csv(out / "results.csv")
+    assert len(df) == 2 * (1 + 2)  # per scenario: cell a (fixed), cell b (cica at L = 1, 2)
+    for _, row in df.iterrows():
+        over = ["deployment.subnetworks=3", "horizon_steps=50", "episodes=2"]
+        if row["cell"] == "b":
+            over.append(f"traffic.buffer_packets={int(row['traffic.buffer_packets'])}")
+        path = N30 if str(row["scenario"]).endswith("n30.yaml") else n25
+        s = simulate(load_scenario(path, over), row["scheme"], episodes=2, seed=3).summary()
+        assert row["episodes"] == 2
+        for k in ("p99_mean_lqr", "median_mean_lqr", "packets_delivered", "mean_sinr_db"):
+            assert row[k] == pytest.approx(s[k], rel=1e-12), (row["cell"], k)
+    assert sorted(set(df["scheme"])) == ["cica", "fixed"]
