@@ -76,11 +76,18 @@ def gain_matrix(layout: Layout, cfg: Channel, rng: np.random.Generator) -> np.nd
     return with_static_fading(large_scale_gain(layout, cfg, rng), cfg, rng)
 
 
-def with_static_fading(large: np.ndarray, cfg: Channel, rng: np.random.Generator) -> np.ndarray:
-    """Large-scale gains times one episode-static Rayleigh draw (or none, ``fading: none``)."""
+def with_static_fading(large: np.ndarray, cfg: Channel, rng: np.random.Generator,
+                       subbands: int = 1) -> np.ndarray:
+    """Large-scale gains times one episode-static Rayleigh draw (or none, ``fading: none``).
+    With K = ``subbands`` > 1 the result is [N, N, K]: path loss, LOS and shadowing are
+    common to the sub-bands of a link, the fading is drawn independently per sub-band (the
+    draws of sub-band 0 first in each link's K, so K = 1 draws what it always drew)."""
+    if subbands == 1:
+        return rayleigh_power(rng, large.shape) * large if cfg.fading == "rayleigh" else large
+    per_band = np.repeat(large[..., None], subbands, axis=-1)
     if cfg.fading == "rayleigh":
-        return rayleigh_power(rng, large.shape) * large
-    return large
+        return rayleigh_power(rng, per_band.shape) * per_band
+    return per_band
 
 
 def large_scale_gain(layout: Layout, cfg: Channel, rng: np.random.Generator) -> np.ndarray:

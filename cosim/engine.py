@@ -176,13 +176,14 @@ class BatchSimulation:
         self.edges, self.table = _histogram_bins(*met.histogram_range_log10, met.histogram_bins)
         radio = scenario.radio
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
+        self.subbands = radio.subbands  # K; each sub-band B / K with the noise k T (B / K) F
         self.channel = ChannelState(scenario.channel, setup.large_scale, setup.gain, seed,
-                                    episodes, 1e-3 * TTI_MS)
+                                    episodes, 1e-3 * TTI_MS, self.subbands)
         self.medium = RadioMedium(self.channel.gain_at(0), noise_power_mw(
-            radio.bandwidth_hz, radio.noise_figure_db, radio.temperature_k), radio.bandwidth_hz)
+            radio.subband_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)
-        self.radio_vec = np.array([self.medium.noise_mw, radio.bandwidth_hz, 1e-3 * TTI_MS / self.I,
-                                   self.packet_bits])
+        self.radio_vec = np.array([self.medium.noise_mw, radio.subband_hz,
+                                   1e-3 * TTI_MS / self.I, self.packet_bits])
         self.measurement = UniformBlocks(seed, episodes, n, Stream.MEASUREMENT,
                                          scenario.plant.measurement_noise)
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
@@ -196,6 +197,9 @@ class BatchSimulation:
         st.plant_f[layout.HEAD_BITS] = self.packet_bits
         st.eta[:] = lqr_cost(self.model, st.x, st.u)  # eta(-1): x(0), no force yet
         self.sensing_offsets = frozenset(int(v) for v in np.unique(setup.phase))
+        # K > 1: the mask each plant transmitted with in the last sub-slot, and "every band"
+        self.used = np.zeros((e, n), dtype=np.int64)
+        self.all_bands = np.full((e, n), (1 << self.subbands) - 1, dtype=np.int64)
         self.trace = Trace.empty(e, self.J, n) if trace else None
         self._no_noise = (np.zeros((1, 1, 4, 1)), 0)  # (chunk, row) when a noise is off
 
@@ -252,10 +256,13 @@ class BatchSimulation:
         st, subslots, scheme = self.state, self.I, self.scheme
         medium, channel = self.medium, self.channel
         after, subslot = self.signal("radio"), kernels.subslot
-        view = SlotView(0, 0, st.nonempty, st.eta, st.eta_view, medium, self.p_max_mw)
+        view = SlotView(0, 0, st.nonempty, st.eta, st.eta_view, medium, self.p_max_mw,
+                        self.setup.episodes, self.seed)
         buffers = st.buffers
         radio, meter_f, meter_i = self.radio_vec, st.meter_f, st.meter_i
         slot, tti_done = self.slot, self.tti_done
+        multi = self.subbands > 1  # K co-channel sets (cosim/kernels/subbands.py)
+        subband_slot, used, all_bands = kernels.subslot_subbands, self.used, self.all_bands
         for t in range(self.J):
             yield after.event
             if t:  # t = 0: the gains are the medium's from __init__
@@ -268,8 +275,13 @@ class BatchSimulation:
                     yield self.env.timeout(1)
                 view.t, view.subslot = t, j
                 alloc = scheme.allocate(view)
-                subslot(*buffers, medium.gain, alloc.power_mw, alloc.active, alloc.isolated,
-                        -1 if alloc.only is None else alloc.only, radio, meter_f, meter_i)
+                if multi:
+                    mask = all_bands if alloc.subbands is None else alloc.subbands
+                    subband_slot(*buffers, medium.gain, alloc.power_mw, mask, alloc.active,
+                                 alloc.isolated, radio, meter_f, meter_i, used)
+                else:
+                    subslot(*buffers, medium.gain, alloc.power_mw, alloc.active, alloc.isolated,
+                            -1 if alloc.only is None else alloc.only, radio, meter_f, meter_i)
                 slot.fire(alloc)
             tti_done.fire(t)
 
@@ -304,13 +316,16 @@ class BatchSimulation:
         for t in range(self.J):
             power = np.zeros(self.shape)
             sinr_db = np.full(self.shape, np.nan)
+            bands = np.zeros(self.shape, dtype=np.int64)
             for _ in range(self.I):
                 alloc = yield self.slot.event
                 tx = st.tx.astype(bool)
                 power = np.maximum(power, np.where(tx, alloc.power_mw, 0))
                 with np.errstate(divide="ignore"):
                     sinr_db = np.where(tx, 10.0 * np.log10(st.sinr), sinr_db)
+                bands |= self.used if self.subbands > 1 else st.tx
             tr.power_mw[:, t], tr.sinr_db[:, t] = power, sinr_db
+            tr.subbands[:, t] = bands
             tr.backlog[:, t] = st.backlog_bits(self.packet_bits)
 
     def progress_process(self):

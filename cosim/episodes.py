@@ -23,8 +23,9 @@ NOISE_CHUNK_STEPS = 250  # fixed: the draw order must not depend on batch or hor
 
 @dataclass
 class BatchSetup:
-    """Static data of a batch: ``gain[e, m, n]`` (with the episode-static fading),
-    ``large_scale[e, m, n]`` (path loss and shadowing only), ``phase[e, n]``, ``x0[:, e, n]``."""
+    """Static data of a batch: ``gain[e, m, n]`` (with the episode-static fading; with K > 1
+    sub-bands ``gain[e, m, n, k]``), ``large_scale[e, m, n]`` (path loss and shadowing only,
+    common to the sub-bands), ``phase[e, n]``, ``x0[:, e, n]``."""
 
     episodes: np.ndarray
     layouts: list[Layout]
@@ -44,7 +45,7 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchS
         rng = generator(seed, ep, Stream.CHANNEL)
         large = large_scale_gain(layout, scenario.channel, rng)
         larges.append(large)
-        gains.append(with_static_fading(large, scenario.channel, rng))
+        gains.append(with_static_fading(large, scenario.channel, rng, scenario.radio.subbands))
         if scenario.traffic.phase == "random":
             rng = generator(seed, ep, Stream.PHASE)
             phases.append(rng.integers(0, scenario.traffic.period_ms, n))

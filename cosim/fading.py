@@ -49,24 +49,28 @@ class ChannelState:
 
     ``large[e, m, n]`` is the large-scale gain and ``static[e, m, n]`` the episode-static gain
     of the setup (used by ``fading_model: static``). ``gain_at`` returns the gain matrix of
-    TTI t when it differs from that of TTI t - 1 (always at t = 0), else ``None``.
+    TTI t when it differs from that of TTI t - 1 (always at t = 0), else ``None``. With K =
+    ``subbands`` > 1 every gain is [e, m, n, k], the fading independent per sub-band and link
+    (drawn in one chunk per episode, the K values of a link adjacent; K = 1 draws as ever).
     """
 
     def __init__(self, cfg: Channel, large: np.ndarray, static: np.ndarray, seed: int,
-                 episodes: Sequence[int], tti_s: float) -> None:
+                 episodes: Sequence[int], tti_s: float, subbands: int = 1) -> None:
+        if subbands > 1:  # [E, M, N, K]: the large-scale gain is common to the sub-bands
+            large = np.ascontiguousarray(np.repeat(large[..., None], subbands, axis=-1))
         self.large, self.static = large, static
         self.model = cfg.fading_model if cfg.fading == "rayleigh" else "static"
-        n = large.shape[-1]
+        links = large.shape[1:]  # [M, N] or [M, N, K]: the fading of each link (and band)
         gens = [generator(seed, ep, Stream.FADING) for ep in episodes]
         if self.model == "block":
             self.block = cfg.fading_coherence_ms
-            shape = (FADING_CHUNK, n, n)
+            shape = (FADING_CHUNK, *links)
             self._draws = ChunkedDraws(gens, FADING_CHUNK, 1,
                                        lambda g: np.abs(complex_normal(g, shape)) ** 2)
         elif self.model == "ar1":
             self.rho = jakes_correlation(cfg.doppler_hz, tti_s)
             self._innovation = np.sqrt(1.0 - self.rho ** 2)
-            shape = (FADING_CHUNK, n, n)
+            shape = (FADING_CHUNK, *links)
             # row 0 of the stream is h(0); row t >= 1 is the innovation w(t)
             self._draws = ChunkedDraws(gens, FADING_CHUNK, 1, lambda g: complex_normal(g, shape))
             self._hr, self._hi = np.zeros(large.shape), np.zeros(large.shape)
@@ -83,7 +87,10 @@ class ChannelState:
         # AR(1) Gauss-Markov fading (Jakes' rho): h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t),
         # a compiled update over the batch (the numpy expression's arithmetic, same bits)
         gain = np.empty(self.large.shape)
-        ar1_gain(self._hr, self._hi, w, self.rho, self._innovation, self.large, gain, t == 0)
+        e, m = self.large.shape[:2]  # sub-bands ride along the last axis: [E, M, N K]
+        ar1_gain(self._hr.reshape(e, m, -1), self._hi.reshape(e, m, -1), w.reshape(e, m, -1),
+                 self.rho, self._innovation, self.large.reshape(e, m, -1),
+                 gain.reshape(e, m, -1), t == 0)
         return gain
 
     @property

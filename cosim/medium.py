@@ -17,7 +17,9 @@ from cosim.radio import shannon_rate
 class RadioMedium:
     """Interference resolution over a batch of static channels.
 
-    ``gain[e, m, n]`` is the power gain from sensor m to access point n in episode e.
+    ``gain[e, m, n]`` is the power gain from sensor m to access point n in episode e
+    (``gain[e, m, n, k]`` on sub-band k with K > 1 sub-bands; then :meth:`sinr` is not used:
+    the engine's sub-band kernel resolves each co-channel set).
     """
 
     def __init__(self, gain: np.ndarray, noise_mw: float, bandwidth_hz: float) -> None:
@@ -28,7 +30,9 @@ class RadioMedium:
     def set_gain(self, gain: np.ndarray) -> None:
         """Replace the channel (block fading redraws it every coherence time)."""
         self.gain = gain
-        self.direct = np.ascontiguousarray(np.diagonal(gain, axis1=1, axis2=2))
+        direct = np.diagonal(gain, axis1=1, axis2=2)  # [E, N], or [E, K, N] with sub-bands
+        self.direct = np.ascontiguousarray(direct if gain.ndim == 3 else
+                                           np.moveaxis(direct, 1, 2))  # [E, N, K]
 
     def sinr(self, power_mw: np.ndarray, active: np.ndarray, isolated: bool = False) -> np.ndarray:
         """SINR (linear) of every link; 0 where the sensor does not transmit.

@@ -100,9 +100,13 @@ class Policy:
     @classmethod
     def of_spec(cls: type[P], spec: _Spec) -> P:
         """The policy of a scenario's scheme (its parameters)."""
-        if spec.kind != cls.kind:
-            raise ValueError(f"scheme {spec.name!r} is a {spec.kind} scheme, not {cls.kind}")
+        cls._check_fits(spec)
         return cls.of(spec.params)
+
+    @classmethod
+    def _check_fits(cls, spec: _Spec) -> None:
+        if policy_for(spec.kind, spec.params) is not cls:
+            raise ValueError(f"scheme {spec.name!r} ({spec.kind}) has no {cls.kind} policy")
 
     @classmethod
     def usable(cls: type[P], values: Mapping[str, Any]) -> P:
@@ -125,8 +129,7 @@ class Policy:
 
     def apply(self, spec: _Spec) -> Any:
         """A copy of the scheme ``spec`` with this policy's parameters (the others kept)."""
-        if spec.kind != self.kind:
-            raise ValueError(f"scheme {spec.name!r} is a {spec.kind} scheme, not {self.kind}")
+        self._check_fits(spec)
         return dataclasses.replace(spec, params={**spec.params, **self.values()})
 
     def label(self, digits: int = 4) -> str:
@@ -165,8 +168,72 @@ class CicaPolicy(Policy):
              "eta0": float(_PAPER["trained_cica"]["eta0"])}
 
 
+@dataclass(frozen=True)
+class ControlAwarePolicy(Policy):
+    """The control-aware sub-band switching of the authors' follow-up code (github
+    abodedaniel/CADIC, ``Optuna_blackbox/piecewise_lqr_step.py``): the logistic power
+    Pmax / (1 + exp(-k (J - eta0))) on the plant's LQR cost J, and the thresholds S2 <= S3 of
+    the number of sub-bands it uses (J < S2: its best one; S2 <= J < S3: its two best;
+    J >= S3: all). The authors' search space: k in [0, 1], eta0 in [0, 50], S2 in [eta0, 100],
+    S3 in [S2, 150] (the lower ends of S2 and S3 follow the draws before them:
+    :meth:`suggest`)."""
+
+    k: float
+    eta0: float
+    s2: float
+    s3: float
+
+    kind = "control_aware"
+    PARAMS = (
+        Param("k", (0.0, 1.0), lambda v: v > 0, "must be > 0",
+              "slope of the logistic power, per unit of LQR cost", open_low=True),
+        Param("eta0", (0.0, 50.0), lambda v: v >= 0, "must be >= 0",
+              "midpoint of the logistic power: the cost at which p = Pmax / 2"),
+        Param("s2", (0.0, 100.0), lambda v: v >= 0, "must be >= 0",
+              "cost from which a plant uses its two best sub-bands"),
+        Param("s3", (0.0, 150.0), lambda v: v >= 0, "must be >= 0",
+              "cost from which a plant uses every sub-band"),
+    )
+    PAPER = None  # the paper has no sub-bands; the authors' code has no one learned value
+
+    def __post_init__(self) -> None:
+        if self.s3 < self.s2:
+            raise ValueError(f"control_aware policy: s3 = {self.s3:g} is below s2 = "
+                             f"{self.s2:g} (S2 <= S3)")
+
+    @classmethod
+    def suggest(cls, trial: _Trial, ranges: Mapping[str, tuple[float, float]] | None = None
+                ) -> ControlAwarePolicy:
+        """k, eta0, then S2 from max(eta0, its low end) and S3 from max(S2, its low end): the
+        authors' nested search space, in this order."""
+        r = {**cls.space(), **(ranges or {})}
+        k = trial.suggest_float("k", *r["k"])
+        eta0 = trial.suggest_float("eta0", *r["eta0"])
+        s2 = trial.suggest_float("s2", max(eta0, r["s2"][0]), max(eta0, r["s2"][1]))
+        s3 = trial.suggest_float("s3", max(s2, r["s3"][0]), max(s2, r["s3"][1]))
+        return cls.usable({"k": k, "eta0": eta0, "s2": s2, "s3": s3})
+
+
 POLICIES: dict[str, type[Policy]] = {"cica": CicaPolicy}
 """Scheme kind -> its policy type (a new policy: add it here)."""
+
+SUBBAND_POLICIES: dict[str, type[Policy]] = {"control_aware": ControlAwarePolicy,
+                                              "cica": CicaPolicy}
+"""A sub-band scheme's policy, by its allocator (control_aware) or else its power policy."""
+
+
+def policy_for(kind: str, params: Mapping[str, Any]) -> type[Policy]:
+    """The policy type of a scheme of ``kind`` with ``params``: a sub-band scheme's is its
+    allocator's (control_aware) or its power policy's (cica); :class:`ValueError` if none."""
+    if kind == "subband":
+        for key in ("allocator", "power"):
+            found = SUBBAND_POLICIES.get(str(params.get(key)))
+            if found is not None:
+                return found
+        raise ValueError(f"a subband scheme with allocator {params.get('allocator')} and "
+                         f"power {params.get('power')} has no tunable policy (tunable: "
+                         "allocator control_aware, or power cica)")
+    return policy_type(kind)
 
 
 def policy_type(kind: str) -> type[Policy]:
@@ -182,7 +249,9 @@ def range_flags(kinds: Iterable[str] | None = None) -> dict[str, tuple[float, fl
     """Every tunable parameter name -> its declared space, over the policies of ``kinds``
     (default: all): the ``--<name>-range`` options of ``cosim tune``."""
     out: dict[str, tuple[float, float]] = {}
-    for kind in POLICIES if kinds is None else kinds:
-        for p in POLICIES[kind].PARAMS:
+    types = [*POLICIES.values(), *SUBBAND_POLICIES.values()] if kinds is None else \
+        [POLICIES[k] for k in kinds]
+    for cls in types:
+        for p in cls.PARAMS:
             out.setdefault(p.name, p.space)
     return out

@@ -14,8 +14,10 @@ from cosim.scenario import Scenario
 @dataclass
 class Trace:
     """Per-step arrays of shape [episode, step, plant]: the states, the force, the power
-    (mW, while transmitting; 0 when silent), the SINR (dB, NaN when silent) and the
-    buffer backlog (bits, after the TTI)."""
+    (mW, while transmitting; 0 when silent), the SINR (dB, NaN when silent; with K > 1
+    sub-bands the power-weighted mean of the linear SINRs of the used sub-bands, in dB), the
+    buffer backlog (bits, after the TTI) and ``subbands``, the bit mask of the sub-bands a
+    plant transmitted on (bit k: sub-band k; 1 with a single band; 0 when silent)."""
 
     eta: np.ndarray
     x: np.ndarray
@@ -24,11 +26,13 @@ class Trace:
     power_mw: np.ndarray
     sinr_db: np.ndarray
     backlog: np.ndarray
+    subbands: np.ndarray
 
     @classmethod
     def empty(cls, e: int, j: int, n: int) -> Trace:
         arrays = {f.name: np.zeros((e, j, n)) for f in fields(cls)}
         arrays["sinr_db"][:] = np.nan
+        arrays["subbands"] = np.zeros((e, j, n), dtype=np.int64)
         return cls(**arrays)
 
     @classmethod

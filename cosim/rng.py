@@ -22,6 +22,7 @@ class Stream(IntEnum):
     MEASUREMENT = 4
     PROCESS = 5
     FADING = 6
+    ALLOCATION = 7  # a scheme's own random draws (sub-band allocators)
 
 
 def generator(seed: int, episode: int, stream: Stream) -> np.random.Generator:

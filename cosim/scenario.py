@@ -116,17 +116,30 @@ class Channel:
                    "fading: none has no fading to evolve; use fading_model: static")
 
 
+MAX_SUBBANDS = 64
+"""More sub-bands than this is not a sane split of one band (the bit mask is an int64)."""
+
+
 @dataclass(frozen=True)
 class Radio:
-    """Shared uplink band (paper eq. (5), Table I)."""
+    """Shared uplink band (paper eq. (5), Table I), split into ``subbands`` = K equal
+    sub-bands of ``bandwidth_hz`` / K each (K = 1: the paper's single shared band)."""
 
     bandwidth_hz: float = 3e6
     noise_figure_db: float = 10.0
     temperature_k: float = 290.0
     p_max_dbm: float = 0.0
+    subbands: int = 1
+
+    @property
+    def subband_hz(self) -> float:
+        """The bandwidth of one sub-band, B / K."""
+        return self.bandwidth_hz / self.subbands
 
     def validate(self, p: str) -> None:
         _check(self.bandwidth_hz > 0, f"{p}.bandwidth_hz", "must be > 0")
+        _check(1 <= self.subbands <= MAX_SUBBANDS, f"{p}.subbands",
+               f"must be a whole number of sub-bands in [1, {MAX_SUBBANDS}]")
         _check(0 <= self.noise_figure_db <= 30, f"{p}.noise_figure_db", "must be in [0, 30] dB")
         _check(self.temperature_k > 0, f"{p}.temperature_k", "must be > 0")
         _check(
@@ -263,6 +276,21 @@ class Scenario:
             out[sec] = _plain(dataclasses.asdict(getattr(self, sec)))
         out["schemes"] = {s.name: {"kind": s.kind, **_plain(dict(s.params))} for s in self.schemes}
         return out
+
+    def model_dict(self) -> dict[str, Any]:
+        """:meth:`to_dict` less the keys of :data:`LATER_KEYS` that hold the value they had
+        before the key existed: what identifies a model across cosim versions (a study or
+        a sweep store made before a key existed is the same model at its old value)."""
+        out = self.to_dict()
+        for (sec, key), before in LATER_KEYS.items():
+            if out.get(sec, {}).get(key) == before:
+                del out[sec][key]
+        return out
+
+
+LATER_KEYS: dict[tuple[str, str], Any] = {("radio", "subbands"): 1}
+"""Scenario keys added after results were stored, and the model they had before (issue 16:
+``radio.subbands``; 1 is the single shared band)."""
 
 
 _SECTIONS: dict[str, type] = {

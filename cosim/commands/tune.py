@@ -61,9 +61,9 @@ def add_parser(sub, name: str) -> None:
                    help=f"EI candidates C per parameter (default {paper['ei_candidates']})")
     for name, space in range_flags().items():  # one per parameter of the typed policies
         p.add_argument(f"--{name.replace('_', '-')}-range", dest=f"range_{name}", nargs=2,
-                       type=float, metavar=("LOW", "HIGH"), default=space,
-                       help=f"search range of {name} (default {space[0]:g} {space[1]:g}: "
-                       "the policy's declared space)")
+                       type=float, metavar=("LOW", "HIGH"), default=None,
+                       help=f"search range of {name} (default: the tuned policy's declared "
+                       f"space, e.g. {space[0]:g} {space[1]:g})")
     p.add_argument("--train-seed", type=int,
                    help="seed of the training episodes (default: the scenario's seed + 1; "
                    "must differ from the scenario's evaluation seed)")
@@ -112,8 +112,12 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
 
     scenario = scenario_from_args(args)
     spec = scenario.scheme(args.scheme)
-    if spec.kind != "cica":
-        raise UsageError(f"--scheme: {args.scheme!r} is a {spec.kind} scheme, not cica")
+    from cosim.policy import policy_for
+
+    try:
+        kind = policy_for(spec.kind, spec.params)
+    except ValueError as exc:
+        raise UsageError(f"--scheme: {args.scheme!r}: {exc}") from None
     seed = training_seed(scenario) if args.train_seed is None else args.train_seed
     if seed < 0:
         raise UsageError(f"--train-seed: must be >= 0, not {seed}")
@@ -124,11 +128,9 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
         check_limits(dataclasses.replace(scenario, episodes=args.episodes))
     except ScenarioError as exc:
         raise UsageError(f"--episodes: {exc.message}") from None
-    from cosim.policy import policy_type
-
-    ranges = {name: _check_range(f"--{name.replace('_', '-')}-range",
-                                 *getattr(args, f"range_{name}"))
-              for name in policy_type(spec.kind).names()}
+    ranges = {name: _check_range(f"--{name.replace('_', '-')}-range", *given)
+              for name in kind.names()
+              if (given := getattr(args, f"range_{name}")) is not None}  # else: the declared
     name = args.study or scenario.name  # completed below with the setup's hash
     folder = args.out
     if args.storage:

@@ -43,6 +43,7 @@ from cosim.kernels.layout import *  # noqa: F403 - the row constants, by name
 from cosim.kernels.layout import pack_model
 from cosim.kernels.medium import subslot
 from cosim.kernels.plant import advance, cost
+from cosim.kernels.subbands import subslot_subbands
 
 __all__ = ["actuate", "advance", "ar1_gain", "cost", "decide", "enqueue", "hist_bins",
-           "histogram_edges", "histogram_table", "pack_model", "subslot"]
+           "histogram_edges", "histogram_table", "pack_model", "subslot", "subslot_subbands"]

@@ -13,9 +13,11 @@ from cosim.schemes.fixed import FixedPower
 from cosim.schemes.mpr import MaxProdRate
 from cosim.schemes.no_interference import NoInterference
 from cosim.schemes.round_robin import RoundRobin
+from cosim.schemes.subband import SubbandScheme
 
 SCHEME_KINDS: dict[str, type[Scheme]] = {
-    cls.kind: cls for cls in (NoInterference, FixedPower, RoundRobin, Cica, MaxProdRate)
+    cls.kind: cls for cls in (NoInterference, FixedPower, RoundRobin, Cica, MaxProdRate,
+                              SubbandScheme)
 }
 
 

@@ -25,7 +25,9 @@ class SlotView:
     """What a scheme may look at when it decides the powers of one (sub-)slot.
 
     ``eta_plant`` is each plant's current instantaneous LQR cost; ``eta_controller``
-    the cost the controller computes from the newest state it received.
+    the cost the controller computes from the newest state it received. ``episodes`` and
+    ``seed`` name the batch's episodes (for schemes with random draws of their own, from the
+    episode's ``ALLOCATION`` stream).
     """
 
     t: int
@@ -35,18 +37,23 @@ class SlotView:
     eta_controller: np.ndarray
     medium: RadioMedium
     p_max_mw: float
+    episodes: np.ndarray | None = None
+    seed: int = 0
 
 
 @dataclass
 class Allocation:
     """Transmit powers (mW) and the transmitting set; ``isolated`` removes interference.
     ``only`` names the one subnetwork that may transmit (round robin): the engine then
-    works on that subnetwork alone, which must agree with ``active``."""
+    works on that subnetwork alone, which must agree with ``active``. ``subbands`` holds each
+    subnetwork's sub-band bit mask (bit k: sub-band k; K > 1 only; ``None``: every sub-band,
+    the whole band as one shared channel), over which ``power_mw`` is split evenly."""
 
     power_mw: np.ndarray
     active: np.ndarray
     isolated: bool = False
     only: int | None = None
+    subbands: np.ndarray | None = None
 
 
 class Scheme(ABC):

@@ -62,7 +62,7 @@ def _digest(obj: Any) -> str:
 
 
 def _without_schemes(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
-    d = sc.to_dict()
+    d = sc.model_dict()
     d.pop("name", None)
     return d, d.pop("schemes")
 
@@ -153,7 +153,7 @@ def describe_change(stored: dict[str, Any] | None, now: Identity,
 def _legacy_training(t: Any, resolved: dict[str, Any]) -> dict[str, Any]:
     p = t.policy
     entry = resolved.get("policies", {}).get(p.name, {})
-    d = t.scenario.to_dict()
+    d = t.scenario.model_dict()
     d.pop("name", None)
     ranges = {f"{n}_range": entry.get(f"{n}_range", list(r)) for n, r in p.ranges.items()}
     return {"key": t.key, "scenario": d, "scheme": p.scheme, "trials": p.trials,
@@ -169,7 +169,7 @@ def legacy_sha(plan: Any) -> str:
 
     points = []
     for p in plan.points:
-        d = p.scenario.to_dict()
+        d = p.scenario.model_dict()
         d.pop("name", None)
         points.append({"coords": p.coords, "scenario": d})
     identity = {"schema": LEGACY_SCHEMA_VERSION, "spec": plan.spec.resolved, "points": points,

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from cosim.policy import Policy, policy_type
+from cosim.policy import SUBBAND_POLICIES, Policy, policy_type
 from cosim.scenario import Scenario, load_scenario
 from cosim.tuning.validation import (
     FIXED,
@@ -62,7 +62,8 @@ class StudyChoice:
     def policy_type(self) -> type[Policy]:
         """The type of the chosen policy (``kind`` of chosen.yaml; files from before it was
         written are CICA studies)."""
-        return policy_type(str(self.data.get("kind", "cica")))
+        kind = str(self.data.get("kind", "cica"))
+        return SUBBAND_POLICIES[kind] if kind in SUBBAND_POLICIES else policy_type(kind)
 
     @property
     def chosen(self) -> Policy:

@@ -54,7 +54,7 @@ from optuna.trial import FrozenTrial, TrialState
 
 from cosim.deployment import place
 from cosim.engine import DEFAULT_BATCH, simulate
-from cosim.policy import Policy, policy_type
+from cosim.policy import Policy, policy_for
 from cosim.rng import Stream, generator
 from cosim.scenario import Scenario
 from cosim.tuning import paper_training, training_seed  # noqa: F401 - re-exported
@@ -116,7 +116,8 @@ class TuneSetup:
     @property
     def policy_type(self) -> type[Policy]:
         """The typed policy of the tuned scheme (:mod:`cosim.policy`)."""
-        return policy_type(self.scenario.scheme(self.scheme).kind)
+        spec = self.scenario.scheme(self.scheme)
+        return policy_for(spec.kind, spec.params)
 
     def identity(self) -> dict[str, Any]:
         """What makes two studies comparable: the scenario (less the tuned parameters and the
@@ -125,7 +126,7 @@ class TuneSetup:
         The objectives are part of a study's identity too, but kept in their own user
         attribute (:data:`~cosim.tuning.objectives.OBJECTIVES_ATTR`), so that the identity
         and SHA-256 of studies made before ``--objectives`` existed stay what they were."""
-        sc = self.scenario.to_dict()
+        sc = self.scenario.model_dict()
         for key in ("episodes", "seed"):
             sc.pop(key)
         params = dict(sc["schemes"][self.scheme])

@@ -1,0 +1,129 @@
+"""The radio's event with K > 1 sub-bands: one (sub-)slot of K co-channel sets.
+
+A subnetwork n transmits on the set S_n of sub-bands of its bit mask (``mask[e, n]``, bit k
+= sub-band k), its power P_n split evenly over them (the authors' rule, github
+abodedaniel/CADIC, ``System_Environments/static_infactory_env_wCartPole.py``):
+p_{n,k} = P_n / |S_n| for k in S_n. On each used sub-band k the SINR has co-channel
+interference only, from the transmitters on that sub-band (paper eq. (5) per sub-band):
+
+    SINR_{n,k} = p_{n,k} g_{n,n,k} / (sum_{m != n, k in S_m} p_{m,k} g_{m,n,k} + sigma_k^2),
+    sigma_k^2 = k T (B / K) F,
+
+and the bits drained in the slot are the sum over the used sub-bands (eq. (6) per TTI):
+
+    bits_n = sum_{k in S_n} (B / K) log2(1 + SINR_{n,k}) x duration.
+
+The plant's SINR (the metric and the trace) is the power-weighted mean over its used
+sub-bands, sum_k p_{n,k} SINR_{n,k} / sum_k p_{n,k}, which with the even split is the
+arithmetic mean of the linear SINRs. The drain itself is the single-band kernel's
+(:func:`cosim.kernels.medium.subslot`), written out again here on purpose: a compiled call
+per plant with array arguments would cost more than the arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from cosim.kernels.layout import (
+    COUNT,
+    DELIVERED,
+    GOT,
+    GOT_TIME,
+    GOT_X0,
+    HEAD,
+    HEAD_BITS,
+    R_BITS,
+    R_BW,
+    R_DUR,
+    R_NOISE,
+    SINR,
+    SINR_DB_SUM,
+    TX,
+    TX_COUNT,
+)
+
+
+@njit(cache=True)
+def subslot_subbands(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, mask, active,
+                     isolated, radio, meter_f, meter_i, used):
+    """One (sub-)slot on K sub-bands (the module docstring's equations): ``gain[e, m, n, k]``,
+    total powers ``power[e, n]``, sub-band masks ``mask[e, n]``, ``radio`` with the noise and
+    the bandwidth of one sub-band (``isolated``: no interference at all); ``used[e, n]``
+    receives the mask each transmitter used (0: silent). The drain and the inbox as in the
+    single-band kernel."""
+    e_n, n_n, k_n = gain.shape[0], gain.shape[1], gain.shape[3]
+    noise_mw, bw, dur, pbits = radio[R_NOISE], radio[R_BW], radio[R_DUR], radio[R_BITS]
+    cap = ring_x.shape[2]
+    rec = np.empty((n_n, k_n))
+    share = np.empty(n_n)
+    idx = np.empty(n_n, dtype=np.int64)
+    bits_a = np.empty(n_n)
+    plant_i[TX, :, :] = 0
+    for e in range(e_n):
+        for n in range(n_n):
+            used[e, n] = 0
+            if active[e, n] and nonempty[e, n] and mask[e, n] != 0:
+                plant_i[TX, e, n] = 1
+                used[e, n] = mask[e, n]
+                c = 0
+                for k in range(k_n):
+                    if (mask[e, n] >> k) & 1:
+                        c += 1
+                share[n] = power[e, n] / c
+        rec[:, :] = 0.0
+        for m in range(n_n):  # received[n, k] = sum_m p_{m,k} g_{m,n,k}, transmitters in order
+            if plant_i[TX, e, m] and not isolated:
+                p = share[m]
+                for k in range(k_n):
+                    if (used[e, m] >> k) & 1:
+                        for n in range(n_n):
+                            rec[n, k] += p * gain[e, m, n, k]
+        sdb, cnt = 0.0, 0
+        for n in range(n_n):
+            if not plant_i[TX, e, n]:
+                continue
+            bits, total, c = 0.0, 0.0, 0
+            for k in range(k_n):
+                if (used[e, n] >> k) & 1:
+                    signal = share[n] * gain[e, n, n, k]
+                    interference = 0.0 if isolated else max(rec[n, k] - signal, 0.0)
+                    sinr = signal / (interference + noise_mw)
+                    bits += bw * math.log2(1.0 + sinr) * dur
+                    total += sinr
+                    c += 1
+            sinr_mean = total / c
+            plant_f[SINR, e, n] = sinr_mean
+            sdb += 10.0 * math.log10(sinr_mean)
+            idx[cnt] = n
+            bits_a[cnt] = bits
+            cnt += 1
+        for j in range(cnt):  # drain bits, oldest packet first (the single-band kernel's)
+            n = idx[j]
+            bits = bits_a[j]
+            count = plant_i[COUNT, e, n]
+            backlog = plant_f[HEAD_BITS, e, n] + (count - 1) * pbits
+            left = backlog - min(bits, backlog)
+            remaining = 0
+            if left > 1e-9 * pbits:
+                remaining = int(math.ceil(left / pbits - 1e-9))
+            done = count - remaining
+            if done != 0:
+                head = plant_i[HEAD, e, n]
+                newest = head + done - 1
+                if newest >= cap:
+                    newest -= cap
+                plant_i[GOT, e, n] = 1
+                for i in range(4):
+                    plant_f[GOT_X0 + i, e, n] = ring_x[e, n, newest, i]
+                plant_i[GOT_TIME, e, n] = ring_t[e, n, newest]
+                head += done
+                plant_i[HEAD, e, n] = head - cap if head >= cap else head
+                plant_i[DELIVERED, e, n] += done
+            plant_i[COUNT, e, n] = remaining
+            plant_f[HEAD_BITS, e, n] = left - (remaining - 1) * pbits if remaining > 0 else pbits
+            nonempty[e, n] = remaining > 0
+        meter_f[e, SINR_DB_SUM] += sdb
+        meter_i[e, TX_COUNT] += cnt

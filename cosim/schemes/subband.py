@@ -1,0 +1,190 @@
+"""Joint sub-band and power allocation: a scheme is an allocator (which sub-bands) plus a
+power policy (how much), the paper's future work and the authors' follow-up.
+
+``kind: subband`` with ``allocator`` and ``power`` (and their parameters beside them), e.g.
+``schemes.sisa_cica: {kind: subband, allocator: sisa, power: cica, update_ms: 10}``. The
+radio has K = ``radio.subbands`` sub-bands; a subnetwork's total power is split evenly over
+the sub-bands it uses and each used sub-band sees co-channel interference only
+(:mod:`cosim.kernels.subbands`). Allocators (the algorithms: :mod:`cosim.subbands`):
+
+- ``fixed_random``: one uniform sub-band per subnetwork, drawn once per episode;
+- ``random``: redrawn every ``update_ms``;
+- ``sisa``: the authors' sequential iterative allocation, ``sweeps`` sweeps re-run every
+  ``update_ms`` on the current gains from the current assignment (a random one at t = 0);
+- ``sequential_greedy``: the authors' sequential greedy, re-run every ``update_ms``;
+- ``colouring``: centralised graph colouring (networkx, one graph per episode), re-run every
+  ``update_ms``;
+- ``least_interfered``: each access point the sub-band of least interference plus noise it
+  sensed, averaged over the last ``sensing_window_ms`` TTIs, re-chosen every ``update_ms``;
+- ``control_aware``: the authors' control-aware switching (:class:`cosim.policy.
+  ControlAwarePolicy`): from the sensed averages, a plant with LQR cost J < S2 uses its best
+  sub-band, S2 <= J < S3 its two best, J >= S3 all (for K != 3: 1, min(2, K) and K), each
+  TTI, at the logistic power on J (its ``power`` parameter is not used).
+
+Power policies: ``fixed`` (``power_mw``) and ``cica`` (``k``, ``eta0`` on the plant's cost).
+Sensing: what an access point n hears on sub-band k in a TTI is the interference plus noise
+sum_{m != n} p_{m,k} g_{m,n,k} + sigma_k^2 of that TTI's transmissions (before any). The
+centralised allocators use the channel of the TTI they run in (their channel knowledge).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cosim import subbands as alloc
+from cosim.medium import RadioMedium
+from cosim.policy import CicaPolicy, ControlAwarePolicy
+from cosim.rng import Stream, generator
+from cosim.schema import check
+from cosim.schemes.base import Allocation, Scheme, SlotView
+from cosim.schemes.cica import cica_power
+
+ALLOCATORS = ("fixed_random", "random", "sisa", "sequential_greedy", "colouring",
+              "least_interfered", "control_aware")
+POWERS = ("fixed", "cica")
+
+
+class SubbandScheme(Scheme):
+    """An allocator plus a power policy on K sub-bands (the module docstring)."""
+
+    kind = "subband"
+    PARAMS = {
+        "allocator": (str, "fixed_random", lambda v: v in ALLOCATORS,
+                      f"must be one of {', '.join(ALLOCATORS)}"),
+        "power": (str, "fixed", lambda v: v in POWERS, f"must be one of {', '.join(POWERS)}"),
+        "update_ms": (int, 10, lambda v: 1 <= v <= 10**6, "must be a whole number of ms >= 1"),
+        "sweeps": (int, 10, lambda v: 1 <= v <= 1000, "must be in [1, 1000]"),
+        "sensing_window_ms": (int, 10, lambda v: 1 <= v <= 1000, "must be in [1, 1000] ms"),
+        "power_mw": (float, 1.0, lambda v: v > 0, "must be > 0 mW"),
+        "k": (float, CicaPolicy.PAPER["k"], lambda v: v > 0, "must be > 0"),
+        "eta0": (float, CicaPolicy.PAPER["eta0"], lambda v: v >= 0, "must be >= 0"),
+        "s2": (float, 100.0, lambda v: v >= 0, "must be >= 0"),
+        "s3": (float, 150.0, lambda v: v >= 0, "must be >= 0"),
+    }
+
+    @classmethod
+    def validate_params(cls, params: Any, prefix: str) -> dict[str, Any]:
+        """The parameters (:meth:`Scheme.validate_params`) and S2 <= S3."""
+        out = super().validate_params(params, prefix)
+        check(out["s3"] >= out["s2"], f"{prefix}.s3",
+              f"must be >= s2 = {out['s2']:g} (a plant uses more sub-bands as its cost grows)")
+        return out
+
+    def __init__(self, name: str, params: Any) -> None:
+        super().__init__(name, params)
+        p = self.params
+        self.allocator, self.update = p["allocator"], p["update_ms"]
+        self.policy = (ControlAwarePolicy.of(p) if self.allocator == "control_aware"
+                       else CicaPolicy.of(p) if p["power"] == "cica" else None)
+
+    # ---- per batch ---------------------------------------------------------------------
+    def start_batch(self, medium: RadioMedium) -> None:
+        self.medium = medium
+        self.k_n = medium.gain.shape[3] if medium.gain.ndim == 4 else 1
+        self.assign: np.ndarray | None = None  # [E, N] sub-band of each subnetwork
+        self.mask: np.ndarray | None = None
+        self.sensed: np.ndarray | None = None  # ring of the last W sensed [E, N, K]
+        self.last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def _rngs(self, view: SlotView) -> list[np.random.Generator]:
+        if not hasattr(self, "_gens") or self._gens_for is not view.episodes:
+            eps = view.episodes if view.episodes is not None else range(view.nonempty.shape[0])
+            self._gens = [generator(view.seed, int(e), Stream.ALLOCATION) for e in eps]
+            self._gens_for = view.episodes
+        return self._gens
+
+    def _random(self, view: SlotView) -> np.ndarray:
+        n = view.nonempty.shape[1]
+        return np.stack([alloc.random_assignment(g, n, self.k_n) for g in self._rngs(view)])
+
+    # ---- sensing -----------------------------------------------------------------------
+    def _sense(self, view: SlotView) -> np.ndarray:
+        """The mean over the window of the interference plus noise each AP heard per sub-band
+        in the TTIs before this one (noise only before any transmission)."""
+        e, n = view.nonempty.shape
+        noise = self.medium.noise_mw
+        if self.sensed is None:
+            w = self.params["sensing_window_ms"]
+            self.sensed = np.full((w, e, n, self.k_n), noise)
+            self.filled = 0
+        if self.last is not None:  # last TTI: who sent what on which sub-band
+            power, mask, tx = self.last
+            share = np.where(tx, power / _popcount(mask), 0.0)
+            on = ((mask[..., None] >> np.arange(self.k_n)) & 1).astype(bool) & tx[..., None]
+            p_k = np.where(on, share[..., None], 0.0)  # [E, M, K]
+            g = self.medium.gain  # [E, M, N, K]
+            heard = np.einsum("emk,emnk->enk", p_k, g)
+            own = p_k * np.diagonal(g, axis1=1, axis2=2).transpose(0, 2, 1)
+            self.sensed[self.filled % len(self.sensed)] = heard - own + noise
+            self.filled += 1
+        rows = min(max(self.filled, 1), len(self.sensed))
+        return self.sensed[:rows].mean(axis=0)
+
+    # ---- the decision of a TTI ---------------------------------------------------------
+    def allocate(self, view: SlotView) -> Allocation:
+        if self.k_n == 1:
+            raise ValueError(f"scheme {self.name!r} (kind subband) needs radio.subbands >= 2")
+        t = view.t
+        due = t % self.update == 0
+        sensed = self._sense(view) if self.allocator in ("least_interfered",
+                                                          "control_aware") else None
+        a = self.allocator
+        if self.assign is None or (due and a not in ("fixed_random",)):
+            self.assign = self._assignment(view, sensed)
+            self.mask = alloc.masks(self.assign)
+        mask = self.mask
+        eta = view.eta_plant
+        if a == "control_aware":
+            mask = self._switching(eta, sensed)
+            pol = self.policy
+            power = cica_power(eta, pol.k, pol.eta0, view.p_max_mw)
+        elif self.policy is not None:
+            power = cica_power(eta, self.policy.k, self.policy.eta0, view.p_max_mw)
+        else:
+            power = np.full(eta.shape, min(self.params["power_mw"], view.p_max_mw))
+        self.last = (power, mask, view.nonempty.copy())
+        return Allocation(power, view.nonempty, subbands=mask)
+
+    def _assignment(self, view: SlotView, sensed: np.ndarray | None) -> np.ndarray:
+        a, g = self.allocator, self.medium.gain
+        if a in ("fixed_random", "random"):
+            return self._random(view)
+        if a == "sisa":
+            start = self._random(view) if self.assign is None else self.assign.copy()
+            alloc.sisa_batch(np.ascontiguousarray(g), start, self.params["sweeps"])
+            return start
+        if a == "sequential_greedy":
+            out = np.zeros(view.nonempty.shape, dtype=np.int64)
+            alloc.greedy_batch(np.ascontiguousarray(g), self.k_n, out)
+            return out
+        if a == "colouring":  # networkx: one graph per episode, at each update only
+            gens = self._rngs(view)
+            return np.stack([alloc.colouring(g[e], self.k_n, gens[e]) for e in range(len(g))])
+        # least_interfered and control_aware: the least sensed sub-band
+        return alloc.least_interfered(sensed)
+
+    def _switching(self, eta: np.ndarray, sensed: np.ndarray) -> np.ndarray:
+        """The control-aware masks: J < S2: the best sensed sub-band; S2 <= J < S3: the
+        min(2, K) best; J >= S3: all K."""
+        k_n = self.k_n
+        order = np.argsort(sensed, axis=-1, kind="stable")  # best (least heard) first
+        count = np.where(eta < self.policy.s2, 1, np.where(eta < self.policy.s3,
+                                                            min(2, k_n), k_n))
+        rank = np.empty_like(order)
+        np.put_along_axis(rank, order, np.arange(k_n), axis=-1)  # rank of each sub-band
+        use = rank < count[..., None]
+        return np.sum(use * (np.int64(1) << np.arange(k_n)), axis=-1).astype(np.int64)
+
+    def stats(self) -> dict[str, Any]:
+        return {}
+
+
+def _popcount(mask: np.ndarray) -> np.ndarray:
+    out = np.zeros(mask.shape, dtype=np.int64)
+    m = mask.copy()
+    while np.any(m):
+        out += m & 1
+        m >>= 1
+    return np.maximum(out, 1)
