@@ -84,6 +84,11 @@ class Policy:
         return cls.of(cls.PAPER)
 
     @classmethod
+    def paper_or_none(cls: type[P]) -> P | None:
+        """:meth:`paper`, or ``None`` where the paper has no learned policy of this type."""
+        return None if cls.PAPER is None else cls.paper()
+
+    @classmethod
     def of(cls: type[P], values: Mapping[str, Any]) -> P:
         """The policy whose parameters are ``values[name]`` (extra keys, e.g. a scheme's
         other parameters, are ignored); :class:`ValueError` naming a missing or invalid one."""

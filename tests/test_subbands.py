@@ -183,3 +183,30 @@ def test_bad_subband_input_is_one_line_naming_the_key(override, key, capsys):
                  "--set", override, "--episodes", "1"]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and key in lines[0]
+
+
+def test_control_aware_policy_is_tuned_in_the_authors_nested_space(tmp_path):
+    """``cosim tune --scheme control_aware``: four parameters through the same study code,
+    each trial inside the authors' space (k in (0, 1], eta0 in [0, 50], S2 in [eta0, 100],
+    S3 in [S2, 150]), the chosen policy written with its four values."""
+    import yaml
+
+    from cosim.policy import ControlAwarePolicy, policy_for
+    from tests.test_tune import _complete, _study
+
+    sc = load_scenario(ROOT / "scenarios" / "subbands-n30.yaml")
+    assert policy_for("subband", sc.scheme("control_aware").params) is ControlAwarePolicy
+    assert main(["tune", str(ROOT / "scenarios" / "subbands-n30.yaml"), "--scheme",
+                 "control_aware", "--trials", "4", "--episodes", "1", "--startup-trials", "4",
+                 "--set", "deployment.subnetworks=6", "--set", "horizon_steps=60",
+                 "--validation-episodes", "1", "--out", str(tmp_path), "--jobs", "1",
+                 "--no-progress"]) == 0
+    trials = _complete(_study(tmp_path))
+    assert len(trials) == 4
+    for t in trials:
+        p = t.params
+        assert 0 <= p["k"] <= 1 and 0 <= p["eta0"] <= 50
+        assert p["eta0"] <= p["s2"] <= 100 and p["s2"] <= p["s3"] <= 150
+    chosen = yaml.safe_load((tmp_path / "chosen.yaml").read_text())
+    assert chosen["kind"] == "control_aware" and chosen["paper"] is None
+    ControlAwarePolicy.of(chosen)  # the four values, valid

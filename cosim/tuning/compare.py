@@ -71,11 +71,11 @@ class StudyChoice:
         return self.policy_type.of(self.data)
 
     @property
-    def paper(self) -> Policy:
+    def paper(self) -> Policy | None:
         """The paper's policy the study was validated against (the file's ``paper``, else
         the paper's published one)."""
         given = self.data.get("paper")
-        return self.policy_type.of(given) if given else self.policy_type.paper()
+        return self.policy_type.of(given) if given else self.policy_type.paper_or_none()
 
     @property
     def validation(self) -> dict[str, Any] | None:

@@ -250,7 +250,7 @@ def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
     if validation_episodes > 0:
         cands = make_candidates(sc, setup.scheme,
                                 [(t.number, trial_policy(t, kind)) for t in front],
-                                kind.paper())
+                                kind.paper_or_none())
         rows = validate(sc, cands, validation_episodes, validation_seed, evaluate=evaluate,
                         batch_size=setup.batch_size, jobs=jobs)
         picked = select_on_validation(rows)
@@ -293,9 +293,10 @@ def print_report(setup: TuneSetup, study: optuna.Study, rep: StudyReport,
               f"(training seed {setup.train_seed}, evaluation seed {setup.scenario.seed}); "
               f"* = chosen ({SELECTION_RULE}):")
         print(format_table(rep.rows, rep.validated, kind.names()))
+    paper = kind.paper_or_none()
     print(f"\n{_starred(rep.chosen.values())}   ({rep.label}"
           f"{', from validation' if rep.rows else ''}; paper: "
-          f"{_starred(kind.paper().values())})")
+          f"{'none' if paper is None else _starred(paper.values())})")
     for w in rep.warnings:
         print(f"WARNING: {w}")
     print(f"evaluate with:\n  {rep.command}")
@@ -349,7 +350,7 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
                      **{f"{n}_range": list(r) for n, r in setup.ranges.items()},
                      "startup_trials": setup.startup_trials,
                      "ei_candidates": setup.ei_candidates},
-        "paper": kind.paper().values(),
+        "paper": None if kind.PAPER is None else kind.paper().values(),
         "cosim_run": rep.command,
         "pareto_front": [_row(tr, kind) for tr in rep.front],
     }

@@ -101,13 +101,14 @@ def fixed_reference(scenario: Scenario) -> SchemeSpec:
 
 
 def make_candidates(scenario: Scenario, scheme: str, front: Sequence[tuple[int, Policy]],
-                    paper: Policy) -> list[Candidate]:
+                    paper: Policy | None) -> list[Candidate]:
     """The validation candidates: ``front`` as (trial number, policy) in its order, then the
-    paper's policy, then the fixed-power reference."""
+    paper's policy (when the paper has one of this type), then the fixed-power reference."""
     spec = scenario.scheme(scheme)
     out = [Candidate(f"trial {n}", FRONT, pol.apply(spec), n, pol) for n, pol in front]
-    label = ", ".join(f"{v:g}" for v in paper.values().values())
-    out.append(Candidate(f"paper ({label})", PAPER, paper.apply(spec), None, paper))
+    if paper is not None:
+        label = ", ".join(f"{v:g}" for v in paper.values().values())
+        out.append(Candidate(f"paper ({label})", PAPER, paper.apply(spec), None, paper))
     fixed = fixed_reference(scenario)
     mw = fixed.params.get("power_mw", 1.0)
     out.append(Candidate(f"fixed {mw:g} mW", FIXED, fixed))

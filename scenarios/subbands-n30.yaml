@@ -1,0 +1,81 @@
+# Joint sub-band and power allocation at N = 30 (issue 16; the paper's future work): the
+# paper's n30.yaml with its 3 MHz split into K = 3 sub-bands of 1 MHz (radio.subbands), and
+# the field's allocators (cosim/schemes/subband.py, cosim/subbands.py; docs/subbands.md).
+# Every number of the model lives here; cosim has no hidden constants.
+name: subbands-n30
+episodes: 500            # Sec. IV-C: 500 evaluation episodes
+horizon_steps: 4000      # J = 4000 steps of 1 ms
+seed: 2024               # evaluation seed (tuning uses its own, see `cosim tune`)
+
+deployment:
+  subnetworks: 30
+  area_m: [20, 20]               # Table I: factory area
+  radius_m: 2                    # Table I: subnetwork radius
+  min_ap_distance_m: 2           # docs/model.md#deployment: APs at least r apart
+  sensor_distance_m: [0.5, 2.0]  # docs/model.md#deployment: sensor 0.5-2 m from its AP
+  placement_attempts: 20000      # rejection-sampling budget before a density is refused
+
+channel:
+  carrier_ghz: 6                 # Table I
+  clutter_density: 0.6           # Table I: InF-DL clutter density r
+  clutter_size_m: 2              # Table I: clutter size
+  los_mode: random               # 3GPP Bernoulli draw per link (authors' code: threshold)
+  shadowing_std_db_los: 4.0      # Table I
+  shadowing_std_db_nlos: 7.2     # Table I
+  shadowing_correlation_m: 10    # Table I: correlation distance
+  min_distance_m: 0.5            # links shorter than this use this distance in the path loss
+  fading: rayleigh               # h ~ CN(0, 1) (Sec. IV-A1)
+  fading_model: static           # Sec. IV-A1 "the channel is static" (or block, ar1)
+  fading_coherence_ms: 0         # block only: h redrawn every k TTIs
+  doppler_hz: 0                  # ar1 only: rho = J0(2 pi f_d T), f_d = v fc / c
+
+radio:
+  bandwidth_hz: 3.0e+6           # Table I
+  noise_figure_db: 10            # Table I
+  temperature_k: 290
+  p_max_dbm: 0                   # Table I: Pmax
+  subbands: 3                    # K: three sub-bands of 1 MHz, noise k T (B/K) F each
+
+traffic:
+  period_ms: 2                   # Table I: T_n
+  phase: random                  # per-plant sampling phase in [0, T)
+  packet_bytes: 128              # Table I: D_n
+  buffer_packets: 4              # L_n (the paper leaves it open; docs/model.md#buffer)
+
+plant:                           # Sec. IV-A2, eq. (13); docs/model.md#plant
+  A_c: [[0, 1, 0, 0], [0, 0, -1.78, 0], [0, 0, 0, 1], [0, 0, 106.91, 0]]
+  B_c: [[0], [1.97], [0], [-18.18]]
+  Q: [[1, 0, 0, 0], [0, 10, 0, 0], [0, 0, 10, 0], [0, 0, 0, 100]]
+  R: [[0.1]]
+  discretisation: euler          # A = I + A_c Ts, B = B_c Ts (or zoh)
+  gain: dlqr                     # K from dlqr on the 1 ms model (or lqr: continuous)
+  initial_state_spread: 0.2      # x0 ~ U[-0.2, 0.2] per component (authors' code)
+  measurement_noise: 0.05        # x~ = x + U[-0.05, 0.05] per component (authors' code)
+  process_noise_std: 0.0         # w ~ N(0, s^2 I); calibrated to 0, docs/what-moves.md#noise-calibration
+  state_bound: [100, 1000, 1000, 1000]  # divergence saturation of x, x', theta, theta'
+  force_bound: 1000              # actuator saturation (authors' code)
+  wrap_angle: false              # the authors' code wraps theta into [-pi, pi)
+  control_delay_ms: 0            # eq. (2): a state delivered in TTI t sets u over [t, t+1)
+
+metrics:
+  x_threshold_m: 0.68                       # Sec. IV-C failure thresholds
+  theta_threshold_rad: 0.17278759594743862  # 0.055 pi
+  histogram_bins: 140                       # CCDF histograms of |x| and |theta|
+  histogram_range_log10: [-4, 3]
+  diverged_cost: 1000                       # a plant whose mean LQR cost exceeds this has fallen
+
+schemes:                         # an allocator (which sub-bands) plus a power policy (how much)
+  no_interference: {}                           # reference: no interference at all
+  fixed: {power_mw: 1.0}                        # every sensor on all 3 sub-bands, 1/3 mW each
+  cica: {k: 0.12, eta0: 56, cost_source: plant} # CICA on all 3 sub-bands (the paper's policy)
+  fixed_random: {kind: subband, allocator: fixed_random, power: fixed, power_mw: 1.0}
+  random: {kind: subband, allocator: random, power: fixed, power_mw: 1.0, update_ms: 10}
+  sequential_greedy: {kind: subband, allocator: sequential_greedy, power: fixed, power_mw: 1.0,
+                      update_ms: 10}
+  sisa: {kind: subband, allocator: sisa, power: fixed, power_mw: 1.0, update_ms: 10, sweeps: 10}
+  colouring: {kind: subband, allocator: colouring, power: fixed, power_mw: 1.0, update_ms: 10}
+  least_interfered: {kind: subband, allocator: least_interfered, power: fixed, power_mw: 1.0,
+                     update_ms: 10, sensing_window_ms: 10}
+  sisa_cica: {kind: subband, allocator: sisa, power: cica, k: 0.12, eta0: 56, update_ms: 10}
+  control_aware: {kind: subband, allocator: control_aware, k: 0.49, eta0: 16, s2: 100, s3: 186,
+                  sensing_window_ms: 10}        # the authors' comment's values at N = 15
