@@ -30,10 +30,11 @@ from cosim.workers import available_cpus, effective_jobs, report_progress, run_p
 from tests.conftest import N30, ROOT
 
 TINY = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=50", "--no-progress"]
-# a --jobs 2 run that lasts far longer than any test waits: it is always stopped mid-run
-# (TUNE_LONG likewise: 40 trials of 200000 steps)
+# a --jobs 2 run that lasts far longer than any test waits (minutes even on a fast machine:
+# 4 episodes x 2e7 steps x 6 plants): it is always stopped mid-run (TUNE_LONG likewise: 40
+# trials of 5e5 steps, a second or more each)
 LONG = ["--episodes", "4", "--batch", "1", "--jobs", "2", "--schemes", "fixed",
-        "--set", "deployment.subnetworks=6", "--set", "horizon_steps=200000", "--no-progress"]
+        "--set", "deployment.subnetworks=6", "--set", "horizon_steps=20000000", "--no-progress"]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 LINUX = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 # --jobs 2 is capped at the CPU count (cosim/workers.py effective_jobs): on one CPU a run has
@@ -144,7 +145,7 @@ def test_signal_ends_a_jobs_2_run_mid_run(tmp_path, sig):
     assert not (tmp_path / "runs").exists() or not list((tmp_path / "runs").iterdir())
 
 
-TUNE_LONG = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=200000",
+TUNE_LONG = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=500000",
              "--episodes", "1", "--trials", "40", "--jobs", "2", "--no-progress"]
 
 

@@ -43,6 +43,11 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 POLL_S = 0.5
 """How often the parent of worker processes refreshes the progress."""
 
+STOP_GRACE_S = 10.0
+"""How long stopped workers may take to mark their trials FAIL (a storage write that may wait
+for another worker's) before they are killed; a killed worker's trial stays RUNNING until its
+heartbeat goes stale."""
+
 RETRY_S = 0.05
 """How soon a stop that has not propagated yet is raised again (see :class:`StopGuard`)."""
 
@@ -188,7 +193,7 @@ def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> in
                 time.sleep(POLL_S)
                 refresh(study)
         finally:  # normally all have ended; on Ctrl-C / SIGTERM / an error: stop them now
-            stop_processes(procs)
+            stop_processes(procs, grace_s=STOP_GRACE_S)
         refresh(study)
     bad = [(pr.name, pr.exitcode) for pr in procs if pr.exitcode != 0]
     if bad:
