@@ -215,3 +215,40 @@ def test_mpr_powers_are_the_optimum_of_the_product_of_rates():
         if checked == 8:
             break
     assert checked >= 3
+
+
+# ---- K > 1 sub-bands (issue 16) ------------------------------------------------------------
+SUBBAND_SCHEMES = {  # name -> (its allocator and power, the reference's parameters)
+    "sisa": ({"allocator": "sisa", "power": "fixed", "power_mw": 0.5, "update_ms": 5},
+             "subband"),
+    "random": ({"allocator": "random", "power": "fixed", "power_mw": 1.0, "update_ms": 3},
+               "subband"),
+    "sisa_cica": ({"allocator": "sisa", "power": "cica", "k": 0.2, "eta0": 20.0,
+                   "update_ms": 5}, "subband"),
+    "control_aware": ({"allocator": "control_aware", "k": 0.3, "eta0": 10.0, "s2": 12.0,
+                       "s3": 30.0, "sensing_window_ms": 4}, "subband"),
+    "fixed": ({"power_mw": 0.5}, "fixed"),
+    "cica": ({"k": 0.2, "eta0": 20.0}, "cica"),
+}
+
+
+@pytest.mark.parametrize("fading", sorted(FADING))
+@pytest.mark.parametrize("name", list(SUBBAND_SCHEMES))
+def test_engine_equals_the_reference_model_on_three_subbands(name, fading):
+    """K = 3: the co-channel sets, the split power, the summed bits and the mean SINR of the
+    engine's sub-band kernel against the reference's plain loops, to 1e-9 (the allocators'
+    masks come from the engine's trace; the algorithms are tested in tests/test_subbands.py).
+    The single-band schemes use every sub-band."""
+    params, kind = SUBBAND_SCHEMES[name]
+    over = [f"schemes.{name}.{k}={v}" for k, v in params.items()]
+    if kind == "subband":
+        over.append(f"schemes.{name}.kind=subband")
+    sc = load_scenario(N30, [*BASE, *FADING[fading], "radio.subbands=3", *over])
+    res = simulate(sc, name, episodes=EPISODES, seed=SEED, trace=True)
+    full = {**sc.scheme(name).params}
+    ref = simulate_reference(sc, kind, full, SEED, EPISODES, masks=res.trace.subbands)
+    assert_agree(sc, res, ref)
+    bands = res.trace.subbands[res.trace.subbands > 0]
+    assert set(np.unique(bands)) <= set(range(1, 8))
+    if kind == "subband" and name != "control_aware":
+        assert set(np.unique(bands)) == {1, 2, 4}  # one sub-band each, all three in use

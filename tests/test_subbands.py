@@ -210,3 +210,13 @@ def test_control_aware_policy_is_tuned_in_the_authors_nested_space(tmp_path):
     chosen = yaml.safe_load((tmp_path / "chosen.yaml").read_text())
     assert chosen["kind"] == "control_aware" and chosen["paper"] is None
     ControlAwarePolicy.of(chosen)  # the four values, valid
+
+
+def test_ties_go_to_the_lowest_subband():
+    """With no cross gain every sub-band costs nothing: SISA moves everyone to sub-band 0;
+    sequential greedy places the first K on 0..K-1 and the rest on 0."""
+    g = np.zeros((5, 5, 3))
+    for i in range(5):
+        g[i, i] = 1.0
+    np.testing.assert_array_equal(sisa(g, np.array([2, 1, 2, 0, 1]), 1), [0] * 5)
+    np.testing.assert_array_equal(sequential_greedy(g, 3), [0, 1, 2, 0, 0])

@@ -46,6 +46,7 @@ TESTS = [
     "tests/test_radio.py",
     "tests/test_schemes.py",
     "tests/test_mpr.py",
+    "tests/test_subbands.py",
 ]
 # engine-against-engine (v2 against v1) and golden-output comparisons: never used here
 EXCLUDED = re.compile(r"test_engine_v2|test_buffers|golden")  # v1 is gone: golden only
@@ -148,6 +149,19 @@ MUTANTS = [
            "return Allocation(np.where(active, np.exp(q), 0.0), active)",
            "return Allocation(np.where(active, 0.9 * np.exp(q), 0.0), active)",
            "MPR transmits 10 % below its optimum"),
+    # sub-bands (issue 16)
+    Mutant("subband_no_split", "cosim/kernels/subbands.py", "share[n] = power[e, n] / c",
+           "share[n] = power[e, n]", "the power not split over the used sub-bands"),
+    Mutant("subband_cross_channel", "cosim/kernels/subbands.py",
+           "                    if (used[e, m] >> k) & 1:\n                        for n in",
+           "                    if True:\n                        for n in",
+           "interference from every sub-band, not the co-channel set only"),
+    Mutant("subband_noise_full_band", "cosim/engine.py",
+           "radio.subband_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)",
+           "radio.bandwidth_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)",
+           "the noise of the whole band on each sub-band"),
+    Mutant("sisa_ties_highest", "cosim/subbands.py", "if cost[k] < cost[best]:",
+           "if cost[k] <= cost[best]:", "SISA's ties to the highest sub-band"),
 ]
 
 
@@ -179,6 +193,8 @@ def copy_tree(dst: Path) -> None:
         if (ROOT / name).exists():
             shutil.copytree(ROOT / name, dst / name, ignore=ignore)
     shutil.copy2(ROOT / "pyproject.toml", dst / "pyproject.toml")
+    if (ROOT / "results" / "n30").exists():  # the committed run a K = 1 test compares with
+        shutil.copytree(ROOT / "results" / "n30", dst / "results" / "n30")
 
 
 def run_tests(tree: Path, tests: list[str], env: dict[str, str], timeout: float

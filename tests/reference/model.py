@@ -75,7 +75,7 @@ def plant_matrices(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, fl
 
 # ---- channel -----------------------------------------------------------------------------
 def channel_gains(sc: Scenario, seed: int, episode: int, sensor: np.ndarray, ap: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray]:
+                  ) -> tuple[np.ndarray, np.ndarray]:  # static: [n, n] or [n, n, K]
     """(large-scale gain, episode-static gain) g[m, n] from sensor m to AP n: TR 38.901 InF
     path loss (LOS / NLOS = max of LOS, InF-SL, InF-DL), LOS by a Bernoulli draw with
     P_LOS = exp(d ln(1 - r) / d_clutter) or the threshold P_LOS > 0.5, the shadowing
@@ -108,10 +108,13 @@ def channel_gains(sc: Scenario, seed: int, episode: int, sensor: np.ndarray, ap:
             shadow[m, j] = (std[m, j] * (1 - rho[m, j]) / (np.sqrt(2) * np.sqrt(1 + rho[m, j]))
                             * (z[m] + z[n + j]))
     large = 10.0 ** (-(pl + shadow) / 10.0)
+    kk = sc.radio.subbands  # K > 1: the large-scale gain common, the fading per sub-band
+    links = (n, n) if kk == 1 else (n, n, kk)
+    per_band = large if kk == 1 else np.repeat(large[:, :, None], kk, axis=2)
     if ch.fading != "rayleigh":
-        return large, large
-    re, im = rng.standard_normal((n, n)), rng.standard_normal((n, n))
-    return large, large * ((re / np.sqrt(2)) ** 2 + (im / np.sqrt(2)) ** 2)
+        return large, per_band
+    re, im = rng.standard_normal(links), rng.standard_normal(links)
+    return large, per_band * ((re / np.sqrt(2)) ** 2 + (im / np.sqrt(2)) ** 2)
 
 
 class Fading:
@@ -124,7 +127,10 @@ class Fading:
                  static: np.ndarray) -> None:
         ch = sc.channel
         self.model = ch.fading_model if ch.fading == "rayleigh" else "static"
-        self.large, self.static = large, static
+        kk = sc.radio.subbands
+        self.links = large.shape if kk == 1 else (*large.shape, kk)
+        self.large = large if kk == 1 else np.repeat(large[:, :, None], kk, axis=2)
+        self.static = static
         self.rng = generator(seed, episode, Stream.FADING)
         self.rows: list[np.ndarray] = []
         self.rho = float(j0(2 * np.pi * ch.doppler_hz * TS))
@@ -132,9 +138,8 @@ class Fading:
         self.h: np.ndarray | None = None
 
     def _row(self, i: int) -> np.ndarray:
-        n = self.large.shape[0]
         while len(self.rows) <= i:
-            z = self.rng.standard_normal((2, 16, n, n))
+            z = self.rng.standard_normal((2, 16, *self.links))
             self.rows.extend((z[0][r] + 1j * z[1][r]) / np.sqrt(2.0) for r in range(16))
         return self.rows[i]
 
@@ -206,19 +211,26 @@ def log_bin(v: float, lo: float, hi: float, bins: int) -> int:
 
 
 def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: int,
-                       episodes: int, powers: np.ndarray | None = None) -> Reference:
+                       episodes: int, powers: np.ndarray | None = None,
+                       masks: np.ndarray | None = None) -> Reference:
     """Run ``episodes`` episodes (0, 1, ...) of ``scheme`` (a kind: ``no_interference``,
-    ``fixed``, ``round_robin``, ``cica``, ``mpr``) with its parameters ``params`` given
-    explicitly. ``powers[e, t, n]`` (mW) are the MPR powers (required for ``mpr``)."""
+    ``fixed``, ``round_robin``, ``cica``, ``mpr``, ``subband``) with its parameters
+    ``params`` given explicitly. ``powers[e, t, n]`` (mW) are the MPR powers (required for
+    ``mpr``); ``masks[e, t, n]`` the sub-band bit masks of a ``subband`` scheme (its
+    allocator's decisions, checked on their own; every other scheme uses all K sub-bands).
+    With K = ``radio.subbands`` > 1 each sub-band has B / K and noise k T (B / K) F; a
+    plant's power is split evenly over its sub-bands, each with co-channel interference only,
+    its bits summed over them, its SINR the mean of its sub-bands' linear SINRs."""
     n, J = sc.deployment.subnetworks, sc.horizon_steps
     a, b, q, r, k = plant_matrices(sc)
     p = sc.plant
     bound, fbound = np.array(p.state_bound, float), float(p.force_bound)
     radio = sc.radio
-    noise_mw = BOLTZMANN * radio.temperature_k * radio.bandwidth_hz \
-        * 10 ** (radio.noise_figure_db / 10) * 1e3
+    kk = radio.subbands
+    bw = radio.bandwidth_hz / kk
+    noise_mw = BOLTZMANN * radio.temperature_k * bw * 10 ** (radio.noise_figure_db / 10) * 1e3
     p_max = 10 ** (radio.p_max_dbm / 10)
-    bw, pbits, cap = radio.bandwidth_hz, 8.0 * sc.traffic.packet_bytes, sc.traffic.buffer_packets
+    pbits, cap = 8.0 * sc.traffic.packet_bytes, sc.traffic.buffer_packets
     period, d = sc.traffic.period_ms, p.control_delay_ms
     subslots = params.get("subslots", 1) if scheme == "round_robin" else 1
     dur = TS / subslots
@@ -227,7 +239,7 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     setup = draw_setup(sc, seed, list(range(episodes)))
     shape = (episodes, J, n)
     out = Reference(*(np.zeros(shape) for _ in range(7)), mean_lqr=np.zeros((episodes, n)),
-                    gain=np.zeros((episodes, n, n)))
+                    gain=np.zeros((episodes, n, n) if kk == 1 else (episodes, n, n, kk)))
     out.sinr_db[:] = np.nan
     sums = dict(exceed_x=0, exceed_theta=0, sinr_db_sum=0.0, tx=0, generated=0, delivered=0,
                 dropped=0, age=0, updates=0, hist_x=np.zeros(met.histogram_bins + 2, int),
@@ -317,23 +329,46 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                     pw = p_max / (1 + np.exp(-params["k"] * (eta_seen - params["eta0"])))
                 elif scheme == "mpr":
                     tx, pw = has, powers[e, t]
+                elif scheme == "subband":
+                    tx = has
+                    if params["allocator"] == "control_aware" or params["power"] == "cica":
+                        pw = p_max / (1 + np.exp(-params["k"] * (eta_seen - params["eta0"])))
+                    else:
+                        pw = np.full(n, min(params["power_mw"], p_max))
                 else:
                     raise ValueError(scheme)
                 isolated = scheme in ("round_robin", "no_interference")
+                if kk > 1:  # the K co-channel sets
+                    bands = (masks[e, t] if scheme == "subband"
+                             else np.full(n, (1 << kk) - 1))
+                    on = [[k_ for k_ in range(kk) if (int(bands[i]) >> k_) & 1] for i in range(n)]
                 for i in range(n):
                     if not tx[i]:
                         continue
-                    interference = 0.0
-                    if not isolated:
-                        for m in range(n):
-                            if m != i and tx[m]:
-                                interference += pw[m] * g[m, i]
-                    sinr = pw[i] * g[i, i] / (interference + noise_mw)
+                    if kk > 1:
+                        sinrs = []
+                        for k_ in on[i]:
+                            interference = 0.0
+                            if not isolated:
+                                for m in range(n):
+                                    if m != i and tx[m] and k_ in on[m]:
+                                        interference += pw[m] / len(on[m]) * g[m, i, k_]
+                            sinrs.append(pw[i] / len(on[i]) * g[i, i, k_]
+                                         / (interference + noise_mw))
+                        sinr = sum(sinrs) / len(sinrs)
+                        bits = sum(bw * np.log2(1 + s_) * dur for s_ in sinrs)
+                    else:
+                        interference = 0.0
+                        if not isolated:
+                            for m in range(n):
+                                if m != i and tx[m]:
+                                    interference += pw[m] * g[m, i]
+                        sinr = pw[i] * g[i, i] / (interference + noise_mw)
+                        bits = bw * np.log2(1 + sinr) * dur  # eq. (5): drained this slot
                     out.sinr_db[e, t, i] = 10 * np.log10(sinr)
                     out.power_mw[e, t, i] = max(out.power_mw[e, t, i], pw[i])
                     sums["sinr_db_sum"] += 10 * np.log10(sinr)
                     sums["tx"] += 1
-                    bits = bw * np.log2(1 + sinr) * dur  # eq. (5): drained this slot
                     buf = buffers[i]
                     while buf and bits > 0:
                         take = min(bits, buf[0].bits_left)
