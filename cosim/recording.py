@@ -55,7 +55,8 @@ STYLED: tuple[str, ...] = ("theta", "power_dbm")
 """Leaves given a static per-subnetwork colour and name (the others keep Rerun's defaults)."""
 
 UNITS: dict[str, str] = {"theta": "rad", "x": "m", "force": "N", "eta": "LQR cost",
-                         "backlog_bits": "bits", "power_dbm": "dBm", "sinr_db": "dB"}
+                         "backlog_bits": "bits", "power_dbm": "dBm", "sinr_db": "dB",
+                         "subband_mask": "bit k: sub-band k"}
 
 _SILENT_RGBA = np.array([90, 90, 90, 255], dtype=np.uint8)
 # Anchors of the viridis colour map (a display choice, not a model number).
@@ -112,6 +113,31 @@ def _held(dbm: np.ndarray) -> np.ndarray:
     idx = np.maximum.accumulate(np.where(np.isnan(dbm), -1, steps), axis=0)
     held = np.take_along_axis(dbm, np.maximum(idx, 0), axis=0)
     return np.where(idx >= 0, held, np.nan)
+
+
+SUBBAND_RGBA = np.array([[31, 119, 180, 255], [255, 127, 14, 255], [44, 160, 44, 255],
+                         [214, 39, 40, 255], [148, 103, 189, 255], [140, 86, 75, 255],
+                         [227, 119, 194, 255], [188, 189, 34, 255]], dtype=np.uint8)
+"""The colour of sub-band k (cycled beyond 8); a link on several sub-bands is white."""
+
+
+def subband_colours(masks: np.ndarray) -> np.ndarray:
+    """RGBA colours of sub-band bit masks (the trace's ``subbands``): the sub-band's colour
+    where one is used, white for several, the silent grey for none (mask 0)."""
+    m = np.asarray(masks, dtype=np.int64)
+    single = (m > 0) & ((m & (m - 1)) == 0)
+    k = np.where(single, np.log2(np.where(single, m, 1)).astype(np.int64), 0)
+    out = np.where(single[..., None], SUBBAND_RGBA[k % len(SUBBAND_RGBA)],
+                   np.array([255, 255, 255, 255], dtype=np.uint8))
+    return np.where((m == 0)[..., None], _SILENT_RGBA, out).astype(np.uint8)
+
+
+def _held_mask(masks: np.ndarray) -> np.ndarray:
+    """Each column's latest nonzero mask along axis 0 (0 before the first)."""
+    steps = np.arange(masks.shape[0])[:, None]
+    idx = np.maximum.accumulate(np.where(masks == 0, -1, steps), axis=0)
+    held = np.take_along_axis(masks, np.maximum(idx, 0), axis=0)
+    return np.where(idx >= 0, held, 0)
 
 
 def _subnet_colours(n: int) -> np.ndarray:
@@ -177,6 +203,10 @@ def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationRes
                              columns=rr.Scalars.columns(scalars=tr.sinr_db[i, tx[:, n], n]),
                              strict=True)
             rows += 2 * when.size
+        if scenario.radio.subbands > 1:  # the sub-band mask of every step (0: silent)
+            rec.send_columns(f"{base}/subband_mask", indexes=[every], strict=True,
+                             columns=rr.Scalars.columns(scalars=tr.subbands[i, :, n]))
+            rows += steps
         for leaf in STYLED:  # one colour per subnetwork in the blueprint's two plots
             rec.log(f"{base}/{leaf}", rr.SeriesLines(colors=colours[n], names=f"{n:02d}"),
                     static=True)
@@ -203,6 +233,11 @@ def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationRes
                      .columns(colors=power_colours(dbm, lo, hi).reshape(-1, 4))
                      .partition(sizes))
     rows += 2 * steps
+    if scenario.radio.subbands > 1:  # the floor's links coloured by their sub-band
+        rec.send_columns(f"{lay}/links", indexes=[every], strict=True, columns=rr.LineStrips2D
+                         .columns(colors=subband_colours(_held_mask(tr.subbands[i]))
+                                  .reshape(-1, 4)).partition(sizes))
+        rows += steps
     rec.log(entity_path(scheme, ep, "mean_lqr"),
             rr.TextDocument(_mean_lqr_table(scheme, ep, res.mean_lqr[i], tr.theta[i], dbm),
                             media_type=rr.MediaType.MARKDOWN), static=True)

@@ -32,6 +32,7 @@ radio:
   noise_figure_db: 10            # Table I
   temperature_k: 290
   p_max_dbm: 0                   # Table I: Pmax
+  subbands: 1                    # K = 1: the paper's one shared band (docs/subbands.md)
 
 traffic:
   period_ms: 2                   # Table I: T_n

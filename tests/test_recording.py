@@ -187,3 +187,26 @@ def test_blueprint_lists_every_subnet():
     default_blueprint([("cica", 0), ("rr5", 0)], 3, (20.0, 20.0))
     with pytest.raises(ValueError):
         default_blueprint([], 3, (20.0, 20.0))
+
+
+def test_subband_masks_are_recorded_and_colour_the_links(tmp_path):
+    """With K = 3 the recording holds each subnetwork's sub-band mask at every step (equal to
+    the trace) and the links' colours follow it (one colour per sub-band, white for several)."""
+    from cosim.entities import entity_path
+    from cosim.recording import SUBBAND_RGBA, read_series, record, subband_colours
+    from cosim.scenario import load_scenario
+
+    sc = load_scenario(N30, ["deployment.subnetworks=4", "horizon_steps=30", "radio.subbands=3",
+                             "schemes.s.kind=subband", "schemes.s.allocator=random",
+                             "schemes.s.update_ms=5"])
+    res = simulate(sc, "s", episodes=1, seed=2, trace=True)
+    path = tmp_path / "sb.rrd"
+    record(path, sc, [res])
+    series = read_series(path)
+    for n in range(4):
+        ms, v = series[entity_path("s", 0, "subnet", n, "subband_mask")]
+        np.testing.assert_array_equal(ms, np.arange(30))
+        np.testing.assert_array_equal(v, res.trace.subbands[0, :, n])
+    colours = subband_colours(np.array([0, 1, 2, 4, 3]))
+    np.testing.assert_array_equal(colours[1:4], SUBBAND_RGBA[:3])
+    assert (colours[4] == 255).all() and not (colours[0] == colours[1]).all()
