@@ -132,7 +132,7 @@ def subband_colours(masks: np.ndarray) -> np.ndarray:
     return np.where((m == 0)[..., None], _SILENT_RGBA, out).astype(np.uint8)
 
 
-def _held_mask(masks: np.ndarray) -> np.ndarray:
+def held_mask(masks: np.ndarray) -> np.ndarray:
     """Each column's latest nonzero mask along axis 0 (0 before the first)."""
     steps = np.arange(masks.shape[0])[:, None]
     idx = np.maximum.accumulate(np.where(masks == 0, -1, steps), axis=0)
@@ -235,7 +235,7 @@ def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationRes
     rows += 2 * steps
     if scenario.radio.subbands > 1:  # the floor's links coloured by their sub-band
         rec.send_columns(f"{lay}/links", indexes=[every], strict=True, columns=rr.LineStrips2D
-                         .columns(colors=subband_colours(_held_mask(tr.subbands[i]))
+                         .columns(colors=subband_colours(held_mask(tr.subbands[i]))
                                   .reshape(-1, 4)).partition(sizes))
         rows += steps
     rec.log(entity_path(scheme, ep, "mean_lqr"),

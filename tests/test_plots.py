@@ -256,3 +256,25 @@ def test_fig2_figure_draws_the_cica_curves(runs, tmp_path, drawn):
     np.testing.assert_allclose(paper.get_ydata(),
                                p_max + 10 * np.log10(expit(0.12 * (eta - 56.0))), atol=1e-9)
     assert paper.get_linestyle() == "--"
+
+
+def test_allocation_map_draws_each_subnetworks_latest_subband(tmp_path, capsys):
+    """``cosim plot --allocation``: every subnetwork's AP and sensor in the colour of the
+    sub-band its last transmission used by that TTI, read off the trace."""
+    from cosim.recording import held_mask, subband_colours
+    from viz.plots import allocation_data
+
+    path = ROOT / "scenarios" / "subbands-n30.yaml"
+    assert main(["plot", "--allocation", str(path), "--scheme", "sisa", "--at-ms", "9",
+                 "--out", str(tmp_path)]) == 0
+    png = tmp_path / "allocation_sisa_ep0_t9.png"
+    assert png.stat().st_size > 10_000 and str(png) in capsys.readouterr().out
+    sc = load_scenario(path, ["horizon_steps=10"])
+    res = simulate(sc, "sisa", episodes=1, seed=sc.seed, trace=True)
+    want = held_mask(res.trace.subbands[0])[9]
+    data = allocation_data(load_scenario(path), "sisa", 0, 9)
+    np.testing.assert_array_equal(data["masks"], want)
+    assert set(np.unique(want)) <= {1, 2, 4} and (want > 0).all()
+    np.testing.assert_array_equal(data["ap"], res.ap[0])
+    assert subband_colours(want).shape == (30, 4)
+    assert main(["plot", "--allocation", str(path)]) == 2  # --scheme is required

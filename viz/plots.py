@@ -475,3 +475,54 @@ def plot_sweep(path: str | Path, out_dir: str | Path | None = None) -> dict[str,
         plt.close(fig)
         paths[axis] = out_dir / name
     return paths
+
+
+# ---- a drop's sub-band allocation map ---------------------------------------------------------
+def allocation_data(scenario: Scenario, scheme: str, episode: int, at_ms: int
+                    ) -> dict[str, Any]:
+    """Episode ``episode`` of the scenario's seed simulated up to TTI ``at_ms``: the access
+    points and sensors (m) and the sub-band mask each subnetwork last transmitted with by
+    then (0: not yet), read off the engine's trace."""
+    from cosim.engine import simulate
+    from cosim.recording import held_mask
+    from cosim.scenario import with_changes
+
+    sc = with_changes(scenario, [f"horizon_steps={at_ms + 1}"])
+    res = simulate(sc, scheme, episodes=1, seed=sc.seed, first_episode=episode, trace=True)
+    masks = held_mask(res.trace.subbands[0])[at_ms]
+    return {"ap": res.ap[0], "sensor": res.sensor[0], "masks": masks,
+            "subbands": sc.radio.subbands, "area_m": sc.deployment.area_m}
+
+
+def plot_allocation(scenario: Scenario, scheme: str, episode: int, at_ms: int,
+                    out: str | Path) -> dict[str, Any]:
+    """The factory floor of one drop at TTI ``at_ms``: each subnetwork (its AP, its sensor,
+    the link) in the colour of its sub-band (:func:`cosim.recording.subband_colours`: white
+    for several, grey when silent)."""
+    from cosim.recording import subband_colours
+
+    data = allocation_data(scenario, scheme, episode, at_ms)
+    colours = subband_colours(data["masks"]) / 255.0
+    fig, ax = plt.subplots(figsize=(5.6, 5.2))
+    w, h = data["area_m"]
+    ax.plot([0, w, w, 0, 0], [0, 0, h, h, 0], color="0.6", lw=1)
+    for n, (a, s) in enumerate(zip(data["ap"], data["sensor"], strict=True)):
+        ax.plot([a[0], s[0]], [a[1], s[1]], color=colours[n], lw=2)
+        ax.scatter([a[0]], [a[1]], s=70, marker="s", color=colours[n], edgecolor="black",
+                   linewidths=0.6, zorder=3)
+        ax.scatter([s[0]], [s[1]], s=20, color=colours[n], zorder=3)
+        ax.annotate(f"{n}", a, fontsize=6, xytext=(3, 3), textcoords="offset points")
+    for k in range(data["subbands"]):
+        ax.scatter([], [], marker="s", color=subband_colours(np.array([1 << k]))[0] / 255.0,
+                   label=f"sub-band {k}")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{scenario.name}, {scheme}: sub-bands at t = {at_ms} ms, drop {episode}",
+                 fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return data

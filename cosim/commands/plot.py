@@ -6,6 +6,11 @@ run directory's ``figures/``).
 
 Given a sweep directory (written by ``cosim sweep``), it draws every Table II metric against
 every axis of the sweep, one line per scheme, into ``DIR/figures/sweep_<axis>.png``.
+
+With ``--allocation SCENARIO --scheme NAME`` it simulates one drop (episode ``--episode`` of
+the scenario's seed, up to ``--at-ms``) and draws its sub-band allocation map: the access
+points and sensors on the factory floor, coloured by the sub-band each subnetwork used in
+that TTI (``allocation_<scheme>_ep<E>_t<T>.png``).
 """
 
 from __future__ import annotations
@@ -19,15 +24,28 @@ from cosim.commands import UsageError
 def add_parser(sub, name: str) -> None:
     p = sub.add_parser(name, help="draw the paper's figures from saved run directories",
                        description=__doc__)
-    p.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR",
+    p.add_argument("runs", nargs="*", type=Path, metavar="RUN_DIR",
                    help="run directories written by cosim run (one per density), or one "
                    "sweep directory written by cosim sweep")
-    p.add_argument("--out", type=Path, help="folder for the PNGs (default RUN_DIR/figures)")
+    p.add_argument("--out", type=Path, help="folder for the PNGs (default RUN_DIR/figures; "
+                   "with --allocation: figures/)")
+    p.add_argument("--allocation", type=Path, metavar="SCENARIO",
+                   help="draw one drop's sub-band allocation map of this scenario instead")
+    p.add_argument("--scheme", help="with --allocation: the scheme whose allocation to draw")
+    p.add_argument("--episode", type=int, default=0, help="with --allocation: the drop "
+                   "(episode of the scenario's seed; default 0)")
+    p.add_argument("--at-ms", type=int, default=0, help="with --allocation: the TTI drawn "
+                   "(default 0)")
     p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:
     from viz.plots import RunDirError, is_sweep_dir, load_runs, plot_all, plot_sweep
+
+    if args.allocation is not None:
+        return _plot_allocation(args)
+    if not args.runs:
+        raise UsageError("give run directories, a sweep directory, or --allocation SCENARIO")
 
     if any(is_sweep_dir(p) for p in args.runs):
         return _plot_sweeps(args, plot_sweep, RunDirError)
@@ -44,6 +62,31 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(f"--out: {out} is not a directory")
     for key, path in plot_all(runs, out).items():
         print(f"{key:>7}: {path}")
+    return 0
+
+
+def _plot_allocation(args: argparse.Namespace) -> int:
+    """One drop's allocation map (:func:`viz.plots.plot_allocation`)."""
+    from cosim.commands.common import placement_errors_as_scenario_errors
+    from cosim.scenario import ScenarioError, load_scenario
+    from viz.plots import plot_allocation
+
+    if args.scheme is None:
+        raise UsageError("--allocation: give --scheme NAME as well")
+    if args.episode < 0 or args.at_ms < 0:
+        raise UsageError("--episode and --at-ms must be >= 0")
+    try:
+        sc = load_scenario(args.allocation)
+        sc.scheme(args.scheme)
+    except ScenarioError as exc:
+        raise UsageError(str(exc)) from None
+    out = args.out or Path("figures")
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} is not a directory")
+    path = out / f"allocation_{args.scheme}_ep{args.episode}_t{args.at_ms}.png"
+    with placement_errors_as_scenario_errors(sc):
+        plot_allocation(sc, args.scheme, args.episode, args.at_ms, path)
+    print(f"allocation: {path}")
     return 0
 
 
