@@ -190,7 +190,7 @@ def test_run_line_round_trips_the_exact_values():
     (["--trials", "-3"], "--trials: must be >= 0"),
     (["--train-seed", "2024"], "evaluation seed"),
     (["--k-range", "1", "0"], "--k-range"),
-    (["--scheme", "fixed"], "not cica"),
+    (["--scheme", "fixed"], "no tunable policy"),
     (["--trials", "0"], "run with --trials N first"),
 ])
 def test_bad_arguments_give_one_line_and_exit_2(tmp_path, capsys, extra, needle):
