@@ -34,6 +34,8 @@ import numpy as np
 
 from cosim.atomic import atomic_path
 from cosim.entities import TIMELINE, entity_path
+from cosim.palette import SILENT_RGBA as _SILENT_RGBA
+from cosim.palette import held_mask, subband_colours
 from cosim.progress import progress
 from cosim.radio import mw_to_dbm
 from cosim.results import SimulationResult
@@ -58,7 +60,6 @@ UNITS: dict[str, str] = {"theta": "rad", "x": "m", "force": "N", "eta": "LQR cos
                          "backlog_bits": "bits", "power_dbm": "dBm", "sinr_db": "dB",
                          "subband_mask": "bit k: sub-band k"}
 
-_SILENT_RGBA = np.array([90, 90, 90, 255], dtype=np.uint8)
 # Anchors of the viridis colour map (a display choice, not a model number).
 _CMAP = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]],
                  dtype=float)
@@ -113,31 +114,6 @@ def _held(dbm: np.ndarray) -> np.ndarray:
     idx = np.maximum.accumulate(np.where(np.isnan(dbm), -1, steps), axis=0)
     held = np.take_along_axis(dbm, np.maximum(idx, 0), axis=0)
     return np.where(idx >= 0, held, np.nan)
-
-
-SUBBAND_RGBA = np.array([[31, 119, 180, 255], [255, 127, 14, 255], [44, 160, 44, 255],
-                         [214, 39, 40, 255], [148, 103, 189, 255], [140, 86, 75, 255],
-                         [227, 119, 194, 255], [188, 189, 34, 255]], dtype=np.uint8)
-"""The colour of sub-band k (cycled beyond 8); a link on several sub-bands is white."""
-
-
-def subband_colours(masks: np.ndarray) -> np.ndarray:
-    """RGBA colours of sub-band bit masks (the trace's ``subbands``): the sub-band's colour
-    where one is used, white for several, the silent grey for none (mask 0)."""
-    m = np.asarray(masks, dtype=np.int64)
-    single = (m > 0) & ((m & (m - 1)) == 0)
-    k = np.where(single, np.log2(np.where(single, m, 1)).astype(np.int64), 0)
-    out = np.where(single[..., None], SUBBAND_RGBA[k % len(SUBBAND_RGBA)],
-                   np.array([255, 255, 255, 255], dtype=np.uint8))
-    return np.where((m == 0)[..., None], _SILENT_RGBA, out).astype(np.uint8)
-
-
-def held_mask(masks: np.ndarray) -> np.ndarray:
-    """Each column's latest nonzero mask along axis 0 (0 before the first)."""
-    steps = np.arange(masks.shape[0])[:, None]
-    idx = np.maximum.accumulate(np.where(masks == 0, -1, steps), axis=0)
-    held = np.take_along_axis(masks, np.maximum(idx, 0), axis=0)
-    return np.where(idx >= 0, held, 0)
 
 
 def _subnet_colours(n: int) -> np.ndarray:

@@ -261,7 +261,7 @@ def test_fig2_figure_draws_the_cica_curves(runs, tmp_path, drawn):
 def test_allocation_map_draws_each_subnetworks_latest_subband(tmp_path, capsys):
     """``cosim plot --allocation``: every subnetwork's AP and sensor in the colour of the
     sub-band its last transmission used by that TTI, read off the trace."""
-    from cosim.recording import held_mask, subband_colours
+    from cosim.palette import held_mask, subband_colours
     from viz.plots import allocation_data
 
     path = ROOT / "scenarios" / "subbands-n30.yaml"

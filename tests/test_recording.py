@@ -193,7 +193,8 @@ def test_subband_masks_are_recorded_and_colour_the_links(tmp_path):
     """With K = 3 the recording holds each subnetwork's sub-band mask at every step (equal to
     the trace) and the links' colours follow it (one colour per sub-band, white for several)."""
     from cosim.entities import entity_path
-    from cosim.recording import SUBBAND_RGBA, read_series, record, subband_colours
+    from cosim.palette import SUBBAND_RGBA, subband_colours
+    from cosim.recording import read_series, record
     from cosim.scenario import load_scenario
 
     sc = load_scenario(N30, ["deployment.subnetworks=4", "horizon_steps=30", "radio.subbands=3",

@@ -484,7 +484,7 @@ def allocation_data(scenario: Scenario, scheme: str, episode: int, at_ms: int
     points and sensors (m) and the sub-band mask each subnetwork last transmitted with by
     then (0: not yet), read off the engine's trace."""
     from cosim.engine import simulate
-    from cosim.recording import held_mask
+    from cosim.palette import held_mask
     from cosim.scenario import with_changes
 
     sc = with_changes(scenario, [f"horizon_steps={at_ms + 1}"])
@@ -497,9 +497,9 @@ def allocation_data(scenario: Scenario, scheme: str, episode: int, at_ms: int
 def plot_allocation(scenario: Scenario, scheme: str, episode: int, at_ms: int,
                     out: str | Path) -> dict[str, Any]:
     """The factory floor of one drop at TTI ``at_ms``: each subnetwork (its AP, its sensor,
-    the link) in the colour of its sub-band (:func:`cosim.recording.subband_colours`: white
+    the link) in the colour of its sub-band (:func:`cosim.palette.subband_colours`: white
     for several, grey when silent)."""
-    from cosim.recording import subband_colours
+    from cosim.palette import subband_colours
 
     data = allocation_data(scenario, scheme, episode, at_ms)
     colours = subband_colours(data["masks"]) / 255.0
