@@ -1,22 +1,23 @@
 """The ``cosim`` command: one sub-command per module in :mod:`cosim.commands`.
 
-Errors in what the user gave (scenario file, flags) end with one line on stderr and
-exit code 2; nothing half-written is left behind. Ctrl-C (SIGINT) and SIGTERM/SIGHUP stop
-cosim and its worker processes promptly, with one line saying what was kept
-(exit 130, 143, 129).
+Every sub-command runs through one boundary (:func:`cosim.errors.call_guarded`): errors in
+what the user gave (scenario file, flags, paths) end with one line on stderr and exit code
+2, faults of the machine (disk full, read-only place, port in use) with one line and exit
+code 74, anything else with one line and 70; nothing half-written is left behind and no
+traceback is shown unless ``cosim --debug``. Ctrl-C (SIGINT) and SIGTERM/SIGHUP stop cosim
+and its worker processes promptly, with one line saying what was kept (exit 130, 143, 129).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import signal
 import sys
 from collections.abc import Sequence
 
-from cosim.commands import COMMANDS, UsageError
-from cosim.scenario import ScenarioError
+from cosim.commands import COMMANDS
+from cosim.errors import EXIT_CODES_HELP, call_guarded, debug_wanted
 from cosim.workers import Terminated, raise_interrupt, raise_terminated
 
 _ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
@@ -36,13 +37,17 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``cosim`` and all its sub-commands (help texts as plain text)."""
-    parser = _Parser(prog="cosim", description=plain_text(__doc__.splitlines()[0]))
+    parser = _Parser(prog="cosim", description=plain_text(__doc__.splitlines()[0]),
+                     epilog=EXIT_CODES_HELP)
+    parser.add_argument("--debug", action="store_true",
+                        help="show the full traceback of an error (also: COSIM_DEBUG=1)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, module in COMMANDS.items():
         module.add_parser(sub, name)
     for p in sub.choices.values():
         p.description = plain_text(p.description)
         p.formatter_class = argparse.RawDescriptionHelpFormatter
+        p.epilog = EXIT_CODES_HELP
     return parser
 
 
@@ -70,20 +75,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         signal.signal(sig, raise_terminated)
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, raise_interrupt)
-    try:
-        return int(args.func(args) or 0)
-    except (ScenarioError, UsageError) as exc:
-        print(f"cosim: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt as exc:
-        return _interrupted(exc)
-    except BrokenPipeError:
-        # `cosim run ... | head -1`: the reader left; results are already saved
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        print("cosim: error: standard output was closed (broken pipe); output was cut short",
-              file=sys.stderr)
-        return 2
+    return call_guarded(lambda: args.func(args), debug=debug_wanted(args.debug),
+                        on_interrupt=_interrupted)
 
 
 if __name__ == "__main__":  # pragma: no cover

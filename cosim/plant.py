@@ -53,6 +53,75 @@ def lqr_gain(cfg: Plant, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.asarray(k)[0]
 
 
+MAX_ENTRY = 1e6
+"""Largest magnitude of an entry of A_c, B_c, Q or R: the cart-pole's are below 200, and
+entries near the float range (1e300) overflow the Riccati solver."""
+
+_TOL = 1e-9
+
+
+def _finite_matrix(m: tuple[tuple[float, ...], ...]) -> bool:
+    a = np.array(m, dtype=float)
+    return bool(np.all(np.isfinite(a)) and np.all(np.abs(a) <= MAX_ENTRY))
+
+
+def _stabilisable(a: np.ndarray, b: np.ndarray, discrete: bool) -> bool:
+    """PBH test: every eigenvalue of ``a`` that is not stable (|l| >= 1 discrete, Re l >= 0
+    continuous) is controllable: rank [a - l I, b] = n."""
+    n = a.shape[0]
+    for lam in np.linalg.eigvals(a):
+        unstable = abs(lam) >= 1 - 1e-12 if discrete else lam.real >= -1e-12
+        if unstable and np.linalg.matrix_rank(np.hstack([a - lam * np.eye(n), b]),
+                                              tol=1e-9 * max(1.0, np.abs(a).max())) < n:
+            return False
+    return True
+
+
+@lru_cache(maxsize=64)
+def lqr_problem(cfg: Plant) -> tuple[str, str] | None:
+    """Why the plant ``cfg`` has no LQR controller, as (key, message), or ``None``.
+
+    Checked in order, each naming what fails: finite entries of A_c, B_c, Q, R (at most
+    :data:`MAX_ENTRY` in magnitude); Q symmetric positive semi-definite; R symmetric positive
+    definite; (A, B) stabilisable (of the model the gain is computed on: the discrete one for
+    ``dlqr``, (A_c, B_c) for ``lqr``); and a gain that the Riccati solver finds, finite and
+    stabilising. Called by :meth:`cosim.scenario.Plant.validate`, so such a scenario is
+    refused when it is read, in one line."""
+    for key in ("A_c", "B_c", "Q", "R"):
+        if not _finite_matrix(getattr(cfg, key)):
+            return key, f"entries must be finite numbers of magnitude at most {MAX_ENTRY:g}"
+    q, r = np.array(cfg.Q, dtype=float), np.array(cfg.R, dtype=float)
+    if not np.allclose(q, q.T, rtol=0, atol=_TOL * max(1.0, np.abs(q).max())):
+        return "Q", "must be symmetric (the LQR state weight)"
+    if np.linalg.eigvalsh(q).min() < -_TOL * max(1.0, np.abs(q).max()):
+        return "Q", "must be positive semi-definite (an eigenvalue is negative)"
+    if not np.allclose(r, r.T) or np.linalg.eigvalsh(r).min() <= 0:
+        return "R", "must be symmetric positive definite"
+    try:
+        a, b = discretise(cfg)
+    except Exception as exc:  # noqa: BLE001 - the solver's own words, in one line
+        return "A_c", f"cannot be discretised ({str(exc).splitlines()[0]})"
+    discrete = cfg.gain == "dlqr"
+    am, bm = (a, b) if discrete else (np.array(cfg.A_c), np.array(cfg.B_c))
+    if not _stabilisable(am, np.reshape(bm, (4, -1)), discrete):
+        return "B_c", ("(A, B) is not stabilisable: an unstable mode of A_c cannot be moved "
+                       "by the force (the LQR has no solution)")
+    try:
+        k = lqr_gain(cfg, a, b)
+    except Exception as exc:  # noqa: BLE001
+        return "Q", f"the LQR Riccati equation has no solution ({str(exc).splitlines()[0]})"
+    if not np.all(np.isfinite(k)):
+        return "Q", "the LQR gain is not finite"
+    if discrete:
+        closed = np.abs(np.linalg.eigvals(a - np.outer(b[:, 0], k))).max() < 1
+    else:
+        closed = np.linalg.eigvals(am - np.outer(bm[:, 0], k)).real.max() < 0
+    if not closed:
+        return "Q", ("the LQR gain does not stabilise the plant ((Q, A) not detectable: "
+                     "weight the unstable states in Q)")
+    return None
+
+
 @lru_cache(maxsize=16)
 def build_plant(cfg: Plant) -> PlantModel:
     """The discrete model and gain of ``cfg`` (made once per configuration: every batch of

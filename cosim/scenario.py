@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from cosim import yamlfile
+from cosim import limits, yamlfile
+from cosim.paths import name_problem
 from cosim.schema import Bound, FieldError, check, coerce
 from cosim.yamlfile import InputError
 
@@ -196,6 +197,11 @@ class Plant:
         _check(self.force_bound > 0, f"{p}.force_bound", "must be > 0")
         _check(0 <= self.control_delay_ms <= 1000, f"{p}.control_delay_ms",
                "must be a whole number of ms in [0, 1000] (0: the paper's loop)")
+        from cosim.plant import lqr_problem  # late: the plant module imports this one
+
+        problem = lqr_problem(self)
+        if problem is not None:
+            raise _KeyError(f"{p}.{problem[0]}", problem[1])
 
 
 @dataclass(frozen=True)
@@ -364,6 +370,8 @@ def scenario_from_dict(data: Any, source: str = "<scenario>",
         _check(top["episodes"] >= 1, "episodes", "must be >= 1")
         _check(top["horizon_steps"] >= 1, "horizon_steps", "must be >= 1")
         _check(top["seed"] >= 0, "seed", "must be >= 0")
+        problem = name_problem(top["name"])  # it becomes part of output paths
+        _check(problem is None, "name", str(problem))
         _legacy_fading_model(data)
         _legacy_step_lengths(data)
         sections = {k: _build(cls, data.get(k, {}) or {}, k) for k, cls in _SECTIONS.items()}
@@ -415,22 +423,12 @@ def _deepcopy(v: Any) -> Any:
     return v
 
 
-LIMITS = {
-    "episodes": 10_000_000,
-    "horizon_steps": 100_000_000,
-    "deployment.subnetworks": 2_000,
-    "deployment.placement_attempts": 10_000_000,
-    "traffic.buffer_packets": 100_000,
-    "traffic.period_ms": 1_000_000,
-    "traffic.packet_bytes": 1_000_000_000,
-    "metrics.histogram_bins": 1_000_000,
-}
-"""Upper bounds of the sizes that set a simulation's time and memory (far above any real
-study, low enough that a hostile file is refused at once instead of exhausting the machine)."""
+LIMITS = limits.SCENARIO
+"""Upper bounds of the sizes that set a simulation's time and memory (declared in
+:data:`cosim.limits.SCENARIO`)."""
 
-MAX_WORK = 1e13
-"""Upper bound of episodes x horizon_steps x subnetworks^2 (the paper's N = 35 evaluation is
-2.5e9): beyond it a run would take years, so it is refused."""
+MAX_WORK = limits.MAX_WORK
+"""Upper bound of episodes x horizon_steps x subnetworks^2 (:data:`cosim.limits.MAX_WORK`)."""
 
 
 def read_yaml(path: str | Path) -> Any:

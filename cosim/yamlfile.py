@@ -24,11 +24,9 @@ from typing import Any
 
 import yaml
 
-MAX_FILE_BYTES = 1_000_000
-"""A cosim YAML file is a page or two; anything bigger than this is refused unread."""
+from cosim.limits import MAX_FILE_BYTES, MAX_NODES  # declared once, in cosim/limits.py
 
-MAX_NODES = 100_000
-"""Values (after expanding YAML aliases) one document may hold: refuses alias bombs."""
+__all__ = ["MAX_FILE_BYTES", "MAX_NODES", "InputError", "parse_yaml", "read_yaml"]
 
 
 class InputError(ValueError):

@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import importlib
 
-
-class UsageError(ValueError):
-    """A flag or argument is wrong (printed as one line, exit code 2)."""
-
+from cosim.errors import UsageError  # noqa: F401 - the commands raise it from here
 
 _NAMES = ["run", "bench", "tune", "tune_report", "view", "plot", "rates", "sweep"]
 COMMANDS = {name.replace("_", "-"): importlib.import_module(f"cosim.commands.{name}")

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from cosim import paths
 from cosim.commands import UsageError
 from cosim.deployment import PlacementError
+from cosim.limits import MAX_TIMEOUT_S
 from cosim.scenario import Scenario, ScenarioError, load_scenario
 
 
@@ -93,39 +94,34 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 
 def check_output_dir(flag: str, path: Path) -> None:
-    """Refuse (one line) a folder that exists or cannot be created: its nearest existing
-    ancestor must be a writable folder."""
-    if path.exists():
-        raise UsageError(f"{flag}: {path} already exists; choose a new directory")
-    _check_creatable(flag, path)
-
-
-def _check_creatable(flag: str, path: Path) -> None:
-    probe = path.absolute().parent
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir():
-        raise UsageError(f"{flag}: cannot create {path}: {probe} is not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise UsageError(f"{flag}: cannot create {path}: {probe} is not writable")
+    """Refuse (one line) a folder that exists or cannot be created
+    (:func:`cosim.paths.check_output_dir`)."""
+    paths.check_output_dir(flag, path)
 
 
 def check_output_file(flag: str, path: Path) -> None:
-    """Refuse (one line) a file that exists, is a folder, or cannot be created."""
-    if path.exists():
-        raise UsageError(f"{flag}: {path} already exists; choose a new file")
-    _check_creatable(flag, path)
+    """Refuse (one line) a file that exists, is a folder, or cannot be created
+    (:func:`cosim.paths.check_output_file`)."""
+    paths.check_output_file(flag, path)
 
 
 def check_study_dir(flag: str, path: Path) -> None:
     """Refuse (one line) a study folder that is a file or cannot be created (it may exist)."""
-    if path.exists():
-        if not path.is_dir():
-            raise UsageError(f"{flag}: {path} is not a folder")
-        if not os.access(path, os.W_OK | os.X_OK):
-            raise UsageError(f"{flag}: {path} is not writable")
-        return
-    _check_creatable(flag, path)
+    paths.check_output_dir(flag, path, exist_ok=True)
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0 (no nan, no inf), at most
+    :data:`cosim.limits.MAX_TIMEOUT_S` (e.g. ``--timeout``)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, not {text}")
+    if v > MAX_TIMEOUT_S:
+        raise argparse.ArgumentTypeError(f"{text} is beyond cosim's limit of {MAX_TIMEOUT_S:g}")
+    return v
 
 
 def selected_schemes(scenario: Scenario, names: str | None) -> list[str]:

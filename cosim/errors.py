@@ -1,0 +1,232 @@
+"""The boundary of the ``cosim`` command: every failure becomes one line and an exit code.
+
+The idea: whatever goes wrong inside a sub-command, the user sees one line on stderr that
+names the cause (the file, the key or flag, the path and the system's reason) and an exit
+code that says whose fault it was; a traceback only with ``cosim --debug`` (or
+``COSIM_DEBUG=1``), and then the full one. :func:`call_guarded` is that boundary; the CLI
+(:mod:`cosim.cli`) runs every sub-command through it, so a command never handles this itself.
+
+Exit codes (also in ``cosim --help`` and ``docs/robustness.md``):
+
+=====  =====================================================================================
+code   meaning
+=====  =====================================================================================
+0      done
+1      the results are saved, but something after them failed (e.g. the recording)
+2      bad input: a flag, a file's content, a path of the wrong kind (missing, a folder where
+       a file is expected, already there, unwritable, a name that would leave its folder)
+70     an internal error of cosim (a bug: please report the line; ``--debug`` shows where)
+74     a fault of the machine while working: disk full, read-only or vanished place,
+       permission or I/O error, a port in use, out of memory, a full output stream
+128+n  stopped by signal n (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP)
+=====  =====================================================================================
+
+Library code raises :class:`~cosim.yamlfile.InputError` (and its subclasses) for bad input
+and :class:`MachineError` for a fault of the machine; ordinary ``OSError``, ``MemoryError``
+and database errors (sqlite3, SQLAlchemy) that escape are classified here as faults of the
+machine too (:func:`machine_cause`), so a forgotten ``try`` still ends in one line.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import sys
+import traceback
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+EXIT_OK = 0
+EXIT_PARTIAL = 1
+EXIT_INPUT = 2
+EXIT_INTERNAL = 70  # sysexits.h EX_SOFTWARE
+EXIT_MACHINE = 74  # sysexits.h EX_IOERR
+
+EXIT_CODES_HELP = (
+    "exit codes: 0 done; 1 results saved but a later step failed; 2 bad input (flags, files, "
+    "paths); 70 internal error (a bug); 74 a fault of the machine (disk full, read-only or "
+    "unwritable place, I/O error, port in use, out of memory, full output stream); "
+    "128+n stopped by signal n (130 Ctrl-C, 143 SIGTERM). Add --debug for a traceback.")
+"""The epilog of ``cosim --help``."""
+
+DEBUG_ENV = "COSIM_DEBUG"
+"""Environment variable: set to 1 for full tracebacks (as ``cosim --debug``)."""
+
+_RERUN_WRITER = "File-writer thread shut down prematurely"
+
+
+class UsageError(ValueError):
+    """A flag or argument is wrong (printed as one line, exit code :data:`EXIT_INPUT`)."""
+
+
+class MachineError(Exception):
+    """A fault of the machine (disk, permissions, ports, memory), printed as one line with
+    exit code :data:`EXIT_MACHINE`; ``message`` names the place and the cause."""
+
+    def __init__(self, message: str) -> None:
+        self.message = message
+        super().__init__(message)
+
+
+class WriteError(MachineError):
+    """Writing ``path`` (an output of ``flag``) failed for ``cause``; nothing partial kept."""
+
+    def __init__(self, flag: str, path: str | Path, cause: str, kept: str = "") -> None:
+        self.flag, self.path, self.cause = flag, str(path), cause
+        where = f"{flag}: " if flag else ""
+        tail = f"; {kept}" if kept else ""
+        super().__init__(f"{where}cannot write {path}: {cause}{tail}")
+
+
+class StreamError(MachineError):
+    """Standard output could not be written (``cosim run ... > /dev/full``)."""
+
+
+def place_cause(path: str | Path) -> str | None:
+    """Why the file system of ``path`` (or its nearest existing ancestor) refuses writes, if
+    it visibly does: read-only, or no free space; else ``None``."""
+    p = Path(path).absolute()
+    while True:
+        try:
+            st = os.statvfs(p)
+            break
+        except OSError:
+            if p.parent == p:
+                return None
+            p = p.parent
+    if st.f_flag & os.ST_RDONLY:
+        return os.strerror(errno.EROFS)
+    if st.f_bavail == 0 or st.f_favail == 0:
+        return os.strerror(errno.ENOSPC)
+    return None
+
+
+def _first_line(text: object) -> str:
+    lines = [ln.strip() for ln in str(text).strip().splitlines() if ln.strip()]
+    return lines[0] if lines else ""
+
+
+def machine_cause(exc: BaseException, path: str | Path | None = None) -> str | None:
+    """The one-line cause of ``exc`` if it is a fault of the machine (an ``OSError``, a
+    sqlite/SQLAlchemy database error, ``MemoryError``, Rerun's stopped file writer), else
+    ``None``. ``path`` (the place being written) refines a vague cause."""
+    if isinstance(exc, MemoryError):
+        return "out of memory"
+    if isinstance(exc, OSError):
+        cause = exc.strerror or _first_line(exc) or type(exc).__name__
+        return cause
+    mod = type(exc).__module__ or ""
+    if mod.startswith("sqlite3") or mod.startswith("sqlalchemy"):
+        orig = getattr(exc, "orig", None) or exc
+        cause = _first_line(orig.args[0] if getattr(orig, "args", None) else orig)
+        return f"database error: {cause or type(exc).__name__}"
+    if isinstance(exc, RuntimeError) and _RERUN_WRITER in str(exc):
+        found = place_cause(path) if path is not None else None
+        return found or "the recording's file writer stopped (Rerun: " + _RERUN_WRITER + ")"
+    return None
+
+
+class _GuardedStream:
+    """``sys.stdout`` as cosim uses it: a write that the OS refuses (a full disk or
+    ``/dev/full`` behind a redirect) raises :class:`StreamError` naming standard output, so
+    the boundary prints one line; a closed pipe stays a ``BrokenPipeError``."""
+
+    def __init__(self, stream: Any, name: str) -> None:
+        self._stream, self._name = stream, name
+
+    def _guard(self, fn: Callable[..., Any], *a: Any) -> Any:
+        try:
+            return fn(*a)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise StreamError(f"{self._name}: cannot write: "
+                              f"{exc.strerror or exc}; output was cut short") from None
+
+    def write(self, text: str) -> int:
+        return self._guard(self._stream.write, text)
+
+    def flush(self) -> None:
+        self._guard(self._stream.flush)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+def _silence_stdout() -> None:
+    """Point file descriptor 1 at /dev/null: Python's final flush of a stream that failed
+    would otherwise print 'Exception ignored' and change the exit code."""
+    try:
+        fd = sys.__stdout__.fileno() if sys.__stdout__ is not None else 1
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, fd)
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def error_line(exc: BaseException) -> tuple[int, str]:
+    """The exit code and the one line (without the ``cosim: error:`` prefix) for ``exc``."""
+    from cosim.yamlfile import InputError
+
+    if isinstance(exc, MachineError):
+        return EXIT_MACHINE, exc.message
+    if isinstance(exc, InputError | UsageError):
+        return EXIT_INPUT, _first_line(exc)
+    cause = machine_cause(exc)
+    if cause is not None:
+        name = getattr(exc, "filename", None)
+        other = getattr(exc, "filename2", None)
+        where = f"{name}: " if name else ""
+        if other:
+            where = f"{name} -> {other}: "
+        return EXIT_MACHINE, f"{where}{cause}"
+    text = _first_line(exc)
+    return EXIT_INTERNAL, (f"internal error: {type(exc).__name__}"
+                           f"{': ' + text if text else ''} (a bug in cosim; run with "
+                           "--debug for the traceback)")
+
+
+def debug_wanted(argv_flag: bool = False) -> bool:
+    """``--debug`` given, or ``COSIM_DEBUG`` set to something other than ``0``/empty."""
+    return argv_flag or os.environ.get(DEBUG_ENV, "") not in ("", "0")
+
+
+def call_guarded(fn: Callable[[], int | None], debug: bool = False,
+                 on_interrupt: Callable[[KeyboardInterrupt], int] | None = None) -> int:
+    """Run ``fn()`` (a sub-command) and return its exit code; any exception becomes one
+    line on stderr (``cosim: error: ...``) and the code of :func:`error_line`, with the full
+    traceback first if ``debug``. Standard output is guarded (:class:`StreamError`) and
+    flushed before returning, so a full output stream is reported here too. A Ctrl-C or
+    SIGTERM goes to ``on_interrupt`` (re-raised when it is ``None``)."""
+    stdout = sys.stdout
+    sys.stdout = _GuardedStream(stdout, "standard output")
+    try:
+        try:
+            rc = int(fn() or 0)
+            sys.stdout.flush()
+            return rc
+        finally:
+            sys.stdout = stdout
+    except KeyboardInterrupt as exc:
+        if on_interrupt is None:
+            raise
+        return on_interrupt(exc)
+    except BrokenPipeError:
+        # `cosim run ... | head -1`: the reader left; results are already saved
+        _silence_stdout()
+        print("cosim: error: standard output was closed (broken pipe); output was cut short",
+              file=sys.stderr)
+        return EXIT_INPUT
+    except Exception as exc:  # the boundary: one line, whatever it was
+        if isinstance(exc, StreamError):
+            _silence_stdout()
+        if debug:
+            traceback.print_exc(file=sys.stderr)
+        code, line = error_line(exc)
+        try:
+            print(f"cosim: error: {line}", file=sys.stderr)
+        except OSError:  # stderr itself is gone: the exit code is all that is left
+            pass
+        return code

@@ -1,0 +1,93 @@
+"""Every size limit of cosim, declared once: what a command, a file or a flag may ask for.
+
+The idea: a hostile or careless input (``--episodes 10**12``, a 2 GB "scenario", a grid of a
+million points, a 300-character name) is refused at once, in one line, before any memory is
+taken or any file is written, instead of exhausting the machine or ending in a traceback.
+Each limit is far above any real study of the paper's model, so no honest use meets it.
+The modules that enforce them import them from here (the scenario's :data:`SCENARIO` and
+:data:`MAX_WORK`, the YAML reader's :data:`MAX_FILE_BYTES` and :data:`MAX_NODES`, the path
+checks' :data:`MAX_NAME_CHARS`, ...); ``docs/robustness.md`` lists them.
+
+================================  ===============  ========================================
+limit                             value            refuses
+================================  ===============  ========================================
+``MAX_FILE_BYTES``                1 000 000        any YAML file cosim reads (scenario, sweep
+                                                   spec, chosen.yaml) larger than 1 MB
+``MAX_NODES``                     100 000          YAML values after alias expansion
+``SCENARIO[...]``                 see below        a scenario's sizes (episodes, N, ...)
+``MAX_WORK``                      1e13             episodes x steps x N^2 of one run
+``MAX_BATCH_LINKS``               20 000 000       episodes held in memory at once x N^2
+                                                   (``bench --episodes``, ``--batch``)
+``MAX_SNAPSHOTS``                 1 000 000        ``rates --episodes`` (deployments drawn)
+``MAX_GRID_POINTS``               100 000          points of one sweep (its grid, all cells)
+``MAX_TRIALS``                    1 000 000        ``tune --trials``
+``MAX_NAME_CHARS``                100              a name that becomes part of a path
+                                                   (scenario ``name``, ``--study``)
+``MAX_PATH_CHARS``                4 000            a path given or derived (PATH_MAX 4096)
+``MAX_COMPONENT_BYTES``           255              one component of a path (NAME_MAX)
+``MAX_TIMEOUT_S``                 86 400 * 30      a ``--timeout`` in seconds (30 days)
+================================  ===============  ========================================
+"""
+
+from __future__ import annotations
+
+MAX_FILE_BYTES = 1_000_000
+"""A cosim YAML file is a page or two; anything bigger than this is refused unread."""
+
+MAX_NODES = 100_000
+"""Values (after expanding YAML aliases) one document may hold: refuses alias bombs."""
+
+SCENARIO: dict[str, int] = {
+    "episodes": 10_000_000,
+    "horizon_steps": 100_000_000,
+    "deployment.subnetworks": 2_000,
+    "deployment.placement_attempts": 10_000_000,
+    "traffic.buffer_packets": 100_000,
+    "traffic.period_ms": 1_000_000,
+    "traffic.packet_bytes": 1_000_000_000,
+    "metrics.histogram_bins": 1_000_000,
+}
+"""Upper bounds of the sizes that set a simulation's time and memory (far above any real
+study, low enough that a hostile file is refused at once instead of exhausting the machine)."""
+
+MAX_WORK = 1e13
+"""Upper bound of episodes x horizon_steps x subnetworks^2 (the paper's N = 35 evaluation is
+2.5e9): beyond it a run would take years, so it is refused."""
+
+MAX_BATCH_LINKS = 20_000_000
+"""Upper bound of (episodes simulated together) x subnetworks^2: the per-batch arrays (gains,
+interference) hold that many numbers each, so this keeps one batch within a few hundred MB.
+The default batch of 100 episodes at N = 35 is 122 500."""
+
+MAX_SNAPSHOTS = 1_000_000
+"""Deployments ``cosim rates`` may draw (it keeps one rate per link of each)."""
+
+MAX_GRID_POINTS = 100_000
+"""Points one sweep may hold (the product of its grid over all its cells)."""
+
+MAX_TRIALS = 1_000_000
+"""Trials one ``cosim tune`` study may be asked for."""
+
+MAX_NAME_CHARS = 100
+"""Characters of a name that becomes part of a file name (scenario ``name``, ``--study``):
+with cosim's prefixes and suffixes (``tune-``, ``-<date>-<time>-<hex>``, ``.lock``) the
+file name stays far below the 255 bytes a file system allows."""
+
+MAX_PATH_CHARS = 4_000
+"""Characters of a whole path given on the command line or derived from one."""
+
+MAX_COMPONENT_BYTES = 255
+"""Bytes of one component of a path (the NAME_MAX of Linux and macOS file systems)."""
+
+MAX_TIMEOUT_S = 30 * 86_400.0
+"""Longest ``--timeout`` (seconds) a command accepts: 30 days."""
+
+
+def check_at_most(flag: str, value: float, limit: float, what: str = "") -> None:
+    """Refuse ``value`` > ``limit`` for ``flag`` with one line (a
+    :class:`~cosim.yamlfile.InputError`, exit code 2)."""
+    from cosim.yamlfile import InputError
+
+    if value > limit:
+        extra = f" ({what})" if what else ""
+        raise InputError(flag, f"{value:g}", f"is beyond cosim's limit of {limit:g}{extra}")
