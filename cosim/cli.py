@@ -48,6 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.description = plain_text(p.description)
         p.formatter_class = argparse.RawDescriptionHelpFormatter
         p.epilog = EXIT_CODES_HELP
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help="show the full traceback of an error (also: COSIM_DEBUG=1)")
     return parser
 
 

@@ -22,7 +22,9 @@ from cosim.commands.common import (
     scenario_from_args,
     selected_schemes,
 )
+from cosim.errors import machine_cause
 from cosim.paper import comparable_paper_p99
+from cosim.paths import writing
 from cosim.progress import progress
 from cosim.scenario import Scenario, ScenarioError, check_limits
 from cosim.workers import effective_jobs
@@ -106,7 +108,8 @@ def main(args: argparse.Namespace) -> int:
                     res = simulate(scenario, name, episodes=episodes, seed=seed, jobs=jobs,
                                    batch_size=args.batch, progress=bar.update)
                 results.append(res)
-            write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
+            with writing("--out", out, kept="nothing saved; earlier runs are untouched"):
+                write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
     except OutputError as exc:
         if getattr(exc, "saved_in", None) is None:
             raise UsageError(f"--out: {exc}") from None
@@ -132,8 +135,11 @@ def main(args: argparse.Namespace) -> int:
     except KeyboardInterrupt as exc:
         exc.kept = f"the run is saved in {out}; no recording written"
         raise
-    except (OSError, ValueError) as exc:
-        reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0]
+    except Exception as exc:  # noqa: BLE001 - any failure of the recording keeps the run
+        reason = machine_cause(exc, args.record)
+        if reason is None and not isinstance(exc, ValueError):
+            raise
+        reason = reason or str(exc).splitlines()[0]
         print(f"cosim: error: --record: cannot write {args.record}: {reason}; the run is "
               f"saved in {out}", file=sys.stderr)
         return 1

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -29,6 +30,8 @@ from cosim.commands.common import (
     positive_int,
     scenario_from_args,
 )
+from cosim.limits import MAX_TRIALS
+from cosim.paths import check_name, removed_on_failure, writing
 from cosim.policy import range_flags
 from cosim.scenario import ScenarioError, check_limits
 from cosim.tuning import paper_training, training_seed
@@ -100,9 +103,16 @@ def add_parser(sub, name: str) -> None:
     p.set_defaults(func=main)
 
 
-def _check_range(flag: str, lo: float, hi: float) -> tuple[float, float]:
+def _check_range(flag: str, lo: float, hi: float,
+                 space: tuple[float, float]) -> tuple[float, float]:
+    """``LOW HIGH`` finite, ``LOW < HIGH`` and inside the policy's declared ``space``."""
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise UsageError(f"{flag}: LOW and HIGH must be finite numbers, not {lo:g} {hi:g}")
     if not (0 <= lo < hi):
         raise UsageError(f"{flag}: must be LOW HIGH with 0 <= LOW < HIGH, not {lo:g} {hi:g}")
+    if lo < space[0] or hi > space[1]:
+        raise UsageError(f"{flag}: {lo:g} {hi:g} is outside the policy's declared space "
+                         f"{space[0]:g} {space[1]:g} (cosim.policy)")
     return float(lo), float(hi)
 
 
@@ -126,9 +136,14 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
         raise UsageError(f"--episodes: {exc.message}") from None
     from cosim.policy import policy_type
 
+    space = policy_type(spec.kind).space()
     ranges = {name: _check_range(f"--{name.replace('_', '-')}-range",
-                                 *getattr(args, f"range_{name}"))
+                                 *getattr(args, f"range_{name}"), space[name])
               for name in policy_type(spec.kind).names()}
+    if args.trials > MAX_TRIALS:
+        raise UsageError(f"--trials: {args.trials} is beyond cosim's limit of {MAX_TRIALS}")
+    if args.study is not None:  # it becomes part of the default folder runs/tune-<study>
+        check_name("--study", args.study, args.study)
     name = args.study or scenario.name  # completed below with the setup's hash
     folder = args.out
     if args.storage:
@@ -151,10 +166,39 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
     if folder is None:
         folder = Path("runs") / f"tune-{name}"
     check_study_dir("--out", folder)
+    check_folder_is_this_study(folder, name)
     if not args.storage:
         url = f"sqlite:///{(folder / 'study.db').resolve()}"
         setup = dataclasses.replace(setup, storage_url=url)
     return setup, folder
+
+
+def check_folder_is_this_study(folder: Path, study: str) -> None:
+    """Refuse a study folder that holds another study's results: its chosen.yaml names
+    another study, or its study.db holds studies and none of them is ``study``. The same
+    study again (a resumption) is welcome; a different setup must go into a new folder, so
+    chosen.yaml, validation.csv and the figures of an earlier study are never replaced."""
+    from cosim.tuning.study import studies_in_sqlite
+
+    chosen = folder / "chosen.yaml"
+    if chosen.is_file():
+        from cosim.yamlfile import InputError, read_yaml
+
+        try:
+            other = read_yaml(chosen, "chosen.yaml")
+        except InputError:
+            other = None
+        other = other.get("study") if isinstance(other, dict) else None
+        if other != study:
+            raise UsageError(f"--out: {folder} holds the results of "
+                             f"{'study ' + repr(other) if other else 'another study'}, not "
+                             f"{study!r} (a different setup); give a new --out (or --study) "
+                             "so they are not overwritten")
+    names = studies_in_sqlite(folder / "study.db")
+    if names and study not in names:
+        raise UsageError(f"--out: {folder}/study.db holds study {', '.join(map(repr, names))}, "
+                         f"not {study!r} (a different setup); give a new --out so its results "
+                         "are not overwritten")
 
 
 def validation_seed_from_args(args: argparse.Namespace, setup: TuneSetup) -> int:
@@ -190,9 +234,18 @@ def main(args: argparse.Namespace) -> int:
         if args.trials > 0:
             with placement_errors_as_scenario_errors(setup.scenario):
                 check_placeable(setup)
-            folder.mkdir(parents=True, exist_ok=True)
-            storage = open_storage(setup.storage_url, setup.heartbeat_s)
-            study = open_study(setup, storage)
+            db = None if args.storage else folder / "study.db"
+            # a failed creation (a refused --storage, a full disk) leaves no folder, no db
+            with removed_on_failure(folder, *([db] if db else [])), \
+                    writing("--storage" if args.storage else "--out", db or setup.storage_url,
+                            kept="earlier studies are untouched"):
+                if args.storage:
+                    storage = open_storage(setup.storage_url, setup.heartbeat_s)
+                    folder.mkdir(parents=True, exist_ok=True)
+                else:
+                    folder.mkdir(parents=True, exist_ok=True)
+                    storage = open_storage(setup.storage_url, setup.heartbeat_s)
+                study = open_study(setup, storage)
             note_running(setup, study)
             try:
                 rc = optimise(setup, study, effective_jobs(args.jobs), not args.no_progress)
@@ -207,7 +260,8 @@ def main(args: argparse.Namespace) -> int:
         study = open_study(setup, storage, create=False)
     except TuningError as exc:
         raise UsageError(str(exc)) from None
-    report(setup, study, folder, args)
+    with writing("--out", folder, kept="the study's trials are kept in its storage"):
+        report(setup, study, folder, args)
     return rc
 
 

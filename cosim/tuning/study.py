@@ -43,6 +43,7 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from time import perf_counter
 from typing import Any
 
@@ -166,6 +167,23 @@ def check_storage_url(url: str) -> str:
         raise TuningError(f"--storage: unknown storage scheme {dialect!r} "
                           f"(known: {', '.join(RDB_DIALECTS)})")
     return dialect
+
+
+def studies_in_sqlite(path: Path) -> list[str]:
+    """The study names in the Optuna SQLite file ``path`` (read-only; ``[]`` if there is no
+    such file or it is not an Optuna database)."""
+    import sqlite3
+
+    if not Path(path).is_file():
+        return []
+    try:
+        con = sqlite3.connect(f"file:{Path(path).resolve()}?mode=ro", uri=True, timeout=5)
+        try:
+            return [r[0] for r in con.execute("SELECT study_name FROM studies")]
+        finally:
+            con.close()
+    except sqlite3.Error:
+        return []
 
 
 def open_storage(url: str, heartbeat_s: int) -> RDBStorage:
