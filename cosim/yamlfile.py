@@ -88,8 +88,9 @@ def parse_yaml(text: str, source: str, what: str = "document",
                error: type[InputError] = InputError) -> Any:
     """The YAML document in ``text`` (already decoded), with the limits of :func:`read_yaml`
     but the file size; ``what`` names the kind of document in messages ("not a scenario")."""
-    loader = _Loader(text)
+    loader = None
     try:
+        loader = _Loader(text)  # its reader refuses NUL and other non-printable characters
         data = loader.get_single_data()
         _count_values(data, [MAX_NODES])
     except _Refused as exc:
@@ -103,7 +104,8 @@ def parse_yaml(text: str, source: str, what: str = "document",
     except RecursionError:
         raise error(source, "<file>", f"nested too deeply; not a {what}") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
     return data
 
 

@@ -104,6 +104,15 @@ def load_run(path: str | Path) -> Run:
     return Run(path, summary, scenario)
 
 
+def _save(fig: Any, out: str | Path, dpi: int) -> None:
+    """Save ``fig`` as ``out`` atomically (:func:`cosim.atomic.atomic_path`): a full disk
+    leaves the earlier figure, or none, never half a PNG."""
+    from cosim.atomic import atomic_path
+
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=dpi)
+
+
 def load_runs(paths: Sequence[str | Path]) -> list[Run]:
     """Load several run directories, ordered by density."""
     if not paths:
@@ -181,7 +190,7 @@ def plot_table2(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
     table.auto_set_font_size(False)
     table.set_fontsize(8)
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    _save(fig, out, 130)
     plt.close(fig)
     return data
 
@@ -267,7 +276,7 @@ def plot_fig3(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
     fig.suptitle(f"Fig. 3: CCDF of the cart position and pole angle ({_runs_note(runs)}; "
                  "vertical: thresholds; dots: exact exceedance)", fontsize=10)
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.98))
-    fig.savefig(out, dpi=130)
+    _save(fig, out, 130)
     plt.close(fig)
     return data
 
@@ -335,7 +344,7 @@ def plot_fig2(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
         ax.text(0.02, 0.95, "(no CICA scheme in these runs)", transform=ax.transAxes,
                 fontsize=8, va="top")
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    _save(fig, out, 130)
     plt.close(fig)
     return data
 
@@ -471,7 +480,7 @@ def plot_sweep(path: str | Path, out_dir: str | Path | None = None) -> dict[str,
                    fontsize=7, frameon=False, bbox_to_anchor=(0.5, 1 - 0.3 / height))
         fig.tight_layout(rect=(0, 0, 1, 1 - (0.35 + 0.2 * rows) / height))
         name = "sweep_" + "".join(c if c.isalnum() or c in "-_" else "_" for c in axis) + ".png"
-        fig.savefig(out_dir / name, dpi=110)
+        _save(fig, out_dir / name, 110)
         plt.close(fig)
         paths[axis] = out_dir / name
     return paths

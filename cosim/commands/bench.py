@@ -27,6 +27,9 @@ from cosim.commands.common import (
     scenario_from_args,
     selected_schemes,
 )
+from cosim.limits import SCENARIO as LIMITS
+from cosim.limits import check_at_most, check_batch
+from cosim.workers import pdeathsig_preexec
 
 
 def _sizes(text: str) -> list[int]:
@@ -37,6 +40,9 @@ def _sizes(text: str) -> list[int]:
                                          "numbers") from None
     if not out or min(out) < 1:
         raise argparse.ArgumentTypeError("episode counts must be >= 1")
+    twice = sorted({v for v in out if out.count(v) > 1})
+    if twice:
+        raise argparse.ArgumentTypeError(f"{', '.join(map(str, twice))} given more than once")
     return out
 
 
@@ -72,9 +78,10 @@ def compile_times(scenario_path: str, overrides: list[str],
                                  schemes=schemes)
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        # bound to this process (PDEATHSIG): a kill -9 of cosim bench ends the probe too
         runs = [[float(v) for v in subprocess.run(
             [sys.executable, "-c", code], env=env, check=True, capture_output=True,
-            text=True).stdout.split()[-2:]] for _ in range(2)]
+            text=True, preexec_fn=pdeathsig_preexec).stdout.split()[-2:]] for _ in range(2)]
     return runs[1][0], runs[0][1], runs[1][1]
 
 
@@ -84,6 +91,9 @@ def main(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     check_seed(args.seed)
     names = selected_schemes(scenario, args.schemes)
+    for n_ep in args.episodes:  # each is one batch held in memory at once
+        check_at_most("--episodes", n_ep, LIMITS["episodes"], "episodes of one batch")
+        check_batch("--episodes", n_ep, n_ep, scenario.deployment.subnetworks)
     print(f"cosim bench: {scenario.name}, N = {scenario.deployment.subnetworks}, "
           f"{scenario.horizon_steps} steps, E = {', '.join(map(str, args.episodes))} episodes "
           f"(one batch each), 1 process on {platform.processor() or platform.machine()} "

@@ -14,6 +14,7 @@ import argparse
 from pathlib import Path
 
 from cosim.commands import UsageError
+from cosim.paths import check_input_dir, check_output_dir, writing
 
 
 def add_parser(sub, name: str) -> None:
@@ -29,6 +30,8 @@ def add_parser(sub, name: str) -> None:
 def main(args: argparse.Namespace) -> int:
     from viz.plots import RunDirError, is_sweep_dir, load_runs, plot_all, plot_sweep
 
+    for p in args.runs:
+        check_input_dir("RUN_DIR", p)
     if any(is_sweep_dir(p) for p in args.runs):
         return _plot_sweeps(args, plot_sweep, RunDirError)
     try:
@@ -39,10 +42,10 @@ def main(args: argparse.Namespace) -> int:
     if len(set(dens)) != len(dens):
         raise UsageError(f"two run directories have the same density (N = {dens}); give one "
                          "per density")
-    out = args.out or args.runs[0] / "figures"
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {out} is not a directory")
-    for key, path in plot_all(runs, out).items():
+    out = check_output_dir("--out", args.out or args.runs[0] / "figures", exist_ok=True)
+    with writing("--out", out, kept="earlier figures are untouched"):
+        drawn = plot_all(runs, out)
+    for key, path in drawn.items():
         print(f"{key:>7}: {path}")
     return 0
 
@@ -51,11 +54,10 @@ def _plot_sweeps(args: argparse.Namespace, plot_sweep, error: type[Exception]) -
     """Sweep directories (``cosim sweep``): every metric against every axis, per scheme."""
     if len(args.runs) > 1:
         raise UsageError("give one sweep directory at a time")
-    out = args.out or args.runs[0] / "figures"
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {out} is not a directory")
+    out = check_output_dir("--out", args.out or args.runs[0] / "figures", exist_ok=True)
     try:
-        paths = plot_sweep(args.runs[0], out)
+        with writing("--out", out, kept="earlier figures are untouched"):
+            paths = plot_sweep(args.runs[0], out)
     except error as exc:
         raise UsageError(str(exc)) from None
     if not paths:

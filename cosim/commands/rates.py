@@ -20,6 +20,7 @@ from cosim.commands.common import (
     scenario_from_args,
     selected_schemes,
 )
+from cosim.limits import MAX_SNAPSHOTS, check_at_most
 
 
 def add_parser(sub, name: str) -> None:
@@ -37,6 +38,7 @@ def main(args: argparse.Namespace) -> int:
     from cosim.full_load import full_load_rates
 
     scenario = scenario_from_args(args)
+    check_at_most("--episodes", args.episodes, MAX_SNAPSHOTS, "deployments drawn")
     seed = scenario.seed if args.seed is None else args.seed
     names = selected_schemes(scenario, args.schemes)
     print(f"{scenario.name}: N = {scenario.deployment.subnetworks}, {args.episodes} deployments, "

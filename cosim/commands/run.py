@@ -23,6 +23,7 @@ from cosim.commands.common import (
     selected_schemes,
 )
 from cosim.errors import machine_cause
+from cosim.limits import check_batch
 from cosim.paper import comparable_paper_p99
 from cosim.paths import writing
 from cosim.progress import progress
@@ -93,6 +94,7 @@ def main(args: argparse.Namespace) -> int:
         check_limits(scenario)
     except ScenarioError as exc:  # --episodes beyond the limits
         raise UsageError(f"--episodes: {exc.message}") from None
+    check_batch("--batch", args.batch, episodes, scenario.deployment.subnetworks)
     out = args.out or Path("runs") / run_id(scenario.name)
     check_output_dir("--out", out)
     record_episodes = check_record_args(args, episodes)

@@ -30,7 +30,7 @@ from cosim.commands.common import (
     positive_int,
     scenario_from_args,
 )
-from cosim.limits import MAX_TRIALS
+from cosim.limits import MAX_TRIALS, check_batch
 from cosim.paths import check_name, removed_on_failure, writing
 from cosim.policy import range_flags
 from cosim.scenario import ScenarioError, check_limits
@@ -136,6 +136,7 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
         raise UsageError(f"--episodes: {exc.message}") from None
     from cosim.policy import policy_type
 
+    check_batch("--batch", batch_of(args), args.episodes, scenario.deployment.subnetworks)
     space = policy_type(spec.kind).space()
     ranges = {name: _check_range(f"--{name.replace('_', '-')}-range",
                                  *getattr(args, f"range_{name}"), space[name])

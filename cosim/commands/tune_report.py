@@ -11,6 +11,7 @@ from pathlib import Path
 
 from cosim.commands import UsageError
 from cosim.commands.common import positive_int
+from cosim.paths import check_input_dir, check_output_file, writing
 from cosim.workers import effective_jobs
 
 
@@ -49,6 +50,10 @@ def main(args: argparse.Namespace) -> int:
 
     if args.unseen_seed is not None and args.unseen_seed < 0:
         raise UsageError(f"--unseen-seed: must be >= 0, not {args.unseen_seed}")
+    for folder in args.folders:  # every path checked before any work (and --unseen-seed)
+        check_input_dir("DIR", folder)
+    if args.csv is not None:  # a table derived from the studies: it may replace an old one
+        check_output_file("--csv", args.csv, exist_ok=True, parents=False)
     try:
         choices = [load_choice(f) for f in args.folders]
         if args.unseen_seed is not None and args.unseen_seed in used_seeds(choices):
@@ -80,7 +85,8 @@ def main(args: argparse.Namespace) -> int:
             body = rows_csv([{**r, "table": f"unseen seed {args.unseen_seed}"}
                              for r in unseen], ["table", *table_columns])
             text += body.split("\n", 1)[1]
-        with atomic_path(args.csv) as tmp:  # written whole, then renamed into place
+        with writing("--csv", args.csv, kept="an earlier file there is untouched"), \
+                atomic_path(args.csv) as tmp:  # written whole, then renamed into place
             tmp.write_text(text)
         print(f"\nsaved {args.csv}")
     return 0

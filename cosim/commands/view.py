@@ -56,6 +56,9 @@ def main(args: argparse.Namespace) -> int:
     for flag, port in (("--port", args.port), ("--grpc-port", args.grpc_port)):
         if not 0 < port < 65536:
             raise UsageError(f"{flag}: {port} is not a TCP port")
+    if args.web and args.port == args.grpc_port:
+        raise UsageError(f"--port and --grpc-port are both {args.port}; give two different "
+                         "ports")
     if not args.web and not has_display():
         raise UsageError(f"no display to open the viewer on; serve it to a browser instead: "
                          f"cosim view {args.file} --web [--port {args.port}], then open "
@@ -65,10 +68,32 @@ def main(args: argparse.Namespace) -> int:
     if args.dry_run:
         print(" ".join(cmd))
         return 0
+    ports = [("--grpc-port", args.grpc_port)] + ([("--port", args.port)] if args.web else [])
+    for flag, port in ports:  # the viewer's own error would be a multi-line log
+        check_port_free(flag, port)
     if args.web:
         print(f"serving {args.file} at http://localhost:{args.port} (Ctrl-C to stop); the "
               f"viewer prints the exact address to open below", file=sys.stderr)
     return run_viewer(direct(cmd))
+
+
+def check_port_free(flag: str, port: int) -> None:
+    """Refuse (:class:`~cosim.errors.MachineError`, exit code 74) a TCP port something else
+    already listens on, before the viewer starts and fails with its own multi-line log."""
+    import errno
+    import socket
+
+    from cosim.errors import MachineError
+
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # TIME_WAIT is no conflict
+        try:
+            s.bind(("0.0.0.0", port))
+        except OSError as exc:
+            why = ("is in use by another program" if exc.errno == errno.EADDRINUSE
+                   else f"cannot be opened: {exc.strerror}")
+            raise MachineError(f"{flag}: port {port} {why}; give another one (e.g. {flag} "
+                               f"{port + 1})") from None
 
 
 def direct(cmd: list[str]) -> list[str]:

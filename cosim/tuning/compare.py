@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import csv
 import io
+import os
 import shlex
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from cosim.paths import check_input_file
 from cosim.policy import Policy, policy_type
 from cosim.scenario import Scenario, load_scenario
 from cosim.tuning.validation import (
@@ -89,8 +91,12 @@ class StudyChoice:
 def load_choice(folder: str | Path) -> StudyChoice:
     """``folder/chosen.yaml``; :class:`CompareError` if it is missing or not a mapping."""
     path = Path(folder) / "chosen.yaml"
-    if not path.is_file():
+    if not os.path.lexists(path):
         raise CompareError(f"{folder}: no chosen.yaml (run cosim tune --out {folder})")
+    try:
+        check_input_file(str(folder), path)  # a folder, a symlink loop, a FIFO: one line
+    except InputError as exc:
+        raise CompareError(str(exc)) from None
     try:  # cosim's one YAML reader
         data = read_yaml(path, "chosen.yaml")
     except InputError as exc:
