@@ -22,6 +22,7 @@ Rerun is imported lazily, so runs that do not record never pay for it.
 
 from __future__ import annotations
 
+import os
 import uuid
 import warnings
 from collections.abc import Sequence
@@ -259,9 +260,16 @@ def record(path: str | Path, scenario: Scenario, results: Sequence[SimulationRes
         bp = default_blueprint(recorded, scenario.deployment.subnetworks,
                                scenario.deployment.area_m)
     rows = 0
-    with atomic_path(path) as tmp:  # a complete .rrd, or none (the temporary is removed)
+    # The SDK encodes into an in-memory binary stream (a few MB per recorded episode) that
+    # this process writes with ordinary file I/O: a full disk or a read-only place raises
+    # OSError here (one line, nothing partial), where the SDK's own file writer
+    # (rec.save) logs multi-line errors and hangs in flush(). The stream is read once, at
+    # the end: each read is a complete .rrd of its own, so pieces cannot be concatenated.
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:  # a complete .rrd, or none
+        stream = rec.binary_stream()
         try:
-            rec.save(tmp, default_blueprint=bp)
+            if bp is not None:
+                rec.send_blueprint(bp, make_active=False, make_default=True)
             rec.send_recording_name(f"{scenario.name}: " + ", ".join(r.scheme for r in results))
             rec.log("about", rr.TextDocument(_about(scenario, recorded, lo, hi),
                                              media_type=rr.MediaType.MARKDOWN), static=True)
@@ -270,7 +278,10 @@ def record(path: str | Path, scenario: Scenario, results: Sequence[SimulationRes
                     rows += _log_episode(rec, scenario, res, i, lo, hi)
             rec.flush()
         finally:
-            rec.disconnect()  # the file is closed before it is renamed (or removed)
+            rec.disconnect()  # the stream is complete before the file is renamed (or removed)
+        fh.write(stream.read(flush=True) or b"")
+        fh.flush()
+        os.fsync(fh.fileno())
     return RecordingInfo(path, recorded, rows, perf_counter() - start, (lo, hi))
 
 

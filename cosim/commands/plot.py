@@ -14,7 +14,7 @@ import argparse
 from pathlib import Path
 
 from cosim.commands import UsageError
-from cosim.paths import check_input_dir, check_output_dir, writing
+from cosim.paths import check_input_dir, check_output_dir, removed_on_failure, writing
 
 
 def add_parser(sub, name: str) -> None:
@@ -43,7 +43,7 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(f"two run directories have the same density (N = {dens}); give one "
                          "per density")
     out = check_output_dir("--out", args.out or args.runs[0] / "figures", exist_ok=True)
-    with writing("--out", out, kept="earlier figures are untouched"):
+    with removed_on_failure(out), writing("--out", out, kept="earlier figures are untouched"):
         drawn = plot_all(runs, out)
     for key, path in drawn.items():
         print(f"{key:>7}: {path}")
@@ -56,7 +56,8 @@ def _plot_sweeps(args: argparse.Namespace, plot_sweep, error: type[Exception]) -
         raise UsageError("give one sweep directory at a time")
     out = check_output_dir("--out", args.out or args.runs[0] / "figures", exist_ok=True)
     try:
-        with writing("--out", out, kept="earlier figures are untouched"):
+        with removed_on_failure(out), writing("--out", out,
+                                                kept="earlier figures are untouched"):
             paths = plot_sweep(args.runs[0], out)
     except error as exc:
         raise UsageError(str(exc)) from None

@@ -169,6 +169,11 @@ def check_storage_url(url: str) -> str:
     return dialect
 
 
+MACHINE_FAULTS = ("disk is full", "disk I/O error", "readonly database", "read-only file system",
+                  "No space left", "Permission denied")
+"""Words of a storage error that is a fault of the machine (exit code 74), not of the URL."""
+
+
 def studies_in_sqlite(path: Path) -> list[str]:
     """The study names in the Optuna SQLite file ``path`` (read-only; ``[]`` if there is no
     such file or it is not an Optuna database)."""
@@ -208,6 +213,10 @@ def open_storage(url: str, heartbeat_s: int) -> RDBStorage:
                 error = exc
                 break
     first = (str(error).strip().splitlines() or [type(error).__name__])[0]
+    if any(m in first for m in MACHINE_FAULTS):  # the disk, not the URL, is at fault
+        from cosim.errors import MachineError
+
+        raise MachineError(f"--storage: cannot open {url}: {first}") from None
     raise TuningError(f"--storage: cannot open {url}: {first}") from None
 
 
