@@ -53,6 +53,10 @@ EXIT_CODES_HELP = (
 DEBUG_ENV = "COSIM_DEBUG"
 """Environment variable: set to 1 for full tracebacks (as ``cosim --debug``)."""
 
+MACHINE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.EMFILE,
+                            errno.ENFILE, errno.ENOMEM})
+"""errno values that are a fault of the machine whatever the path (exit code 74)."""
+
 _RERUN_WRITER = "File-writer thread shut down prematurely"
 
 

@@ -93,16 +93,28 @@ def _lock(final: Path) -> Path:
         fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
     except FileExistsError:
         raise OutputError(f"{final} is being written by another cosim process") from None
-    with os.fdopen(fd, "w") as fh:
-        fh.write(f"{os.getpid()}\n")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(f"{os.getpid()}\n")
+    except OSError as exc:  # a full disk: no lock is left behind
+        lock.unlink(missing_ok=True)
+        raise _fault(f"cannot create {lock}", exc) from None
     return lock
+
+
+def _fault(message: str, exc: OSError) -> OutputError:
+    """An :class:`OutputError` for an OS refusal, keeping its ``errno`` (a full disk is a
+    fault of the machine, not of the path: the command reports it as such)."""
+    err = OutputError(f"{message}: {exc.strerror or exc}")
+    err.errno = exc.errno
+    return err
 
 
 def _mkdirs(path: Path) -> None:
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise OutputError(f"cannot create {path}: {exc.strerror or exc}") from None
+        raise _fault(f"cannot create {path}", exc) from None
     if not os.access(path, os.W_OK | os.X_OK):
         raise OutputError(f"cannot write into {path}: permission denied")
 
@@ -128,7 +140,7 @@ def atomic_dir(final: Path) -> Iterator[Path]:
         try:
             tmp.mkdir()
         except OSError as exc:
-            raise OutputError(f"cannot create {tmp}: {exc.strerror or exc}") from None
+            raise _fault(f"cannot create {tmp}", exc) from None
         try:
             yield tmp
         except BaseException:

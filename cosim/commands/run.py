@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,7 +23,7 @@ from cosim.commands.common import (
     scenario_from_args,
     selected_schemes,
 )
-from cosim.errors import machine_cause
+from cosim.errors import MACHINE_ERRNOS, WriteError, machine_cause
 from cosim.limits import check_batch
 from cosim.paper import comparable_paper_p99
 from cosim.paths import writing
@@ -113,6 +114,9 @@ def main(args: argparse.Namespace) -> int:
             with writing("--out", out, kept="nothing saved; earlier runs are untouched"):
                 write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
     except OutputError as exc:
+        if exc.errno in MACHINE_ERRNOS:  # the disk, not the path, refused
+            raise WriteError("--out", out, os.strerror(exc.errno),
+                             "nothing saved; earlier runs are untouched") from None
         if getattr(exc, "saved_in", None) is None:
             raise UsageError(f"--out: {exc}") from None
         print(f"cosim: error: --out: {exc}", file=sys.stderr)  # simulated and kept
