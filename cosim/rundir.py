@@ -93,6 +93,8 @@ def _lock(final: Path) -> Path:
         fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
     except FileExistsError:
         raise OutputError(f"{final} is being written by another cosim process") from None
+    except OSError as exc:  # no inode left, a read-only place
+        raise _fault(f"cannot create {lock}", exc) from None
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(f"{os.getpid()}\n")

@@ -112,13 +112,25 @@ def effective_jobs(jobs: int | None, flag: str = "--jobs", warn: bool = True) ->
     return jobs
 
 
+_libc: Any = None
+
+
+def _load_libc() -> Any:
+    """libc, loaded once (in the parent: ``find_library`` starts processes of its own, which
+    must not happen between a fork and an exec)."""
+    global _libc
+    if _libc is None and sys.platform.startswith("linux"):
+        with contextlib.suppress(Exception):
+            _libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+    return _libc
+
+
 def _set_pdeathsig(sig: int = signal.SIGTERM) -> None:
     """Ask Linux to send ``sig`` to this process when its parent dies (no-op elsewhere)."""
-    if not sys.platform.startswith("linux"):  # pragma: no cover
-        return
-    with contextlib.suppress(Exception):
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-        libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
+    libc = _load_libc()
+    if libc is not None:
+        with contextlib.suppress(Exception):
+            libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
 
 
 def _watch_parent(parent: int) -> None:
@@ -160,8 +172,24 @@ def _announce_parent() -> None:
 
 
 def pdeathsig_preexec() -> None:
-    """``preexec_fn`` for :class:`subprocess.Popen`: the child gets SIGTERM when we die."""
+    """``preexec_fn`` for :class:`subprocess.Popen`: the child gets SIGTERM when we die.
+    Prefer :func:`bound_preexec`, which also covers a parent killed during the fork."""
     _set_pdeathsig(signal.SIGTERM)
+
+
+def bound_preexec() -> Callable[[], None]:
+    """A ``preexec_fn`` for :class:`subprocess.Popen` binding the child to this process: it
+    gets SIGTERM when this process dies (PR_SET_PDEATHSIG), and exits at once if this
+    process died already between the fork and the ``prctl`` (the one gap PDEATHSIG has)."""
+    parent = os.getpid()
+    _load_libc()
+
+    def preexec() -> None:
+        _set_pdeathsig(signal.SIGTERM)
+        if os.getppid() != parent:
+            os._exit(1)
+
+    return preexec
 
 
 def _init_pool_worker(parent: int, progress: Any) -> None:

@@ -5,7 +5,8 @@ Full and read-only places are real file systems where the machine lets us mount 
 (``mount -t tmpfs -o size=...``, as root on Linux); elsewhere (CI without mount rights) they
 are injected at the OS call instead: ``open``/``os.open`` under the place raise
 ``OSError(ENOSPC)`` (full) and ``os.access``/``os.statvfs`` report a read-only file system
-(``EROFS``); ``COSIM_TEST_NO_MOUNT=1`` forces the injection. Tests that need the real kernel behaviour (SQLite writing into a full disk,
+(``EROFS``); ``COSIM_TEST_NO_MOUNT=1`` forces the injection. Tests that need the real
+kernel behaviour (SQLite writing into a full disk,
 a subprocess) skip under injection, with the reason.
 """
 

@@ -29,7 +29,7 @@ from cosim.commands.common import (
 )
 from cosim.limits import SCENARIO as LIMITS
 from cosim.limits import check_at_most, check_batch
-from cosim.workers import pdeathsig_preexec
+from cosim.workers import bound_preexec
 
 
 def _sizes(text: str) -> list[int]:
@@ -81,7 +81,7 @@ def compile_times(scenario_path: str, overrides: list[str],
         # bound to this process (PDEATHSIG): a kill -9 of cosim bench ends the probe too
         runs = [[float(v) for v in subprocess.run(
             [sys.executable, "-c", code], env=env, check=True, capture_output=True,
-            text=True, preexec_fn=pdeathsig_preexec).stdout.split()[-2:]] for _ in range(2)]
+            text=True, preexec_fn=bound_preexec()).stdout.split()[-2:]] for _ in range(2)]
     return runs[1][0], runs[0][1], runs[1][1]
 
 

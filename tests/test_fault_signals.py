@@ -1,0 +1,181 @@
+"""Fault injection with real processes (issue 19): full output streams, SIGINT/SIGTERM at
+start-up and mid-run, SIGKILL mid-run and of ``cosim bench``'s compile probe.
+
+Every case waits for an event, never for a time: start-up is "the signal handlers are
+installed" (``SigCgt`` in ``/proc/<pid>/status``), mid-run is "the run's temporary folder
+exists and its workers are up"; then it checks the exit code, the one line on stderr, that
+no process of the command is left and that the earlier results are unchanged.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from faults import N30, TINY, snapshot
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"),
+                                reason="reads /proc and needs Linux's PR_SET_PDEATHSIG")
+
+COSIM = [sys.executable, "-m", "cosim.cli"]
+LONG = ["--set", "deployment.subnetworks=3", "--set", "horizon_steps=200000", "--set",
+        "episodes=4"]
+TIMEOUT = 120.0
+
+
+def wait_for(what: str, cond, timeout: float = TIMEOUT, every: float = 0.02):
+    """Poll ``cond()`` until it is truthy (returns it); fail naming ``what`` after
+    ``timeout`` seconds (generous: the machine is shared)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        got = cond()
+        if got:
+            return got
+        time.sleep(every)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def descendants(pid: int) -> set[int]:
+    """Every living descendant of ``pid`` (from /proc/<pid>/task/*/children)."""
+    out: set[int] = set()
+    todo = [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            tasks = os.listdir(f"/proc/{p}/task")
+        except OSError:
+            continue
+        for t in tasks:
+            try:
+                kids = Path(f"/proc/{p}/task/{t}/children").read_text().split()
+            except OSError:
+                continue
+            for k in map(int, kids):
+                if k not in out:
+                    out.add(k)
+                    todo.append(k)
+    return out
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def handlers_installed(pid: int) -> bool:
+    """cosim's SIGTERM handler is in place (the CLI has started)."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("SigCgt:"):
+                return bool(int(line.split()[1], 16) & (1 << (signal.SIGTERM - 1)))
+    except OSError:
+        pass
+    return False
+
+
+@pytest.fixture(scope="module")
+def earlier(tmp_path_factory):
+    base = tmp_path_factory.mktemp("earlier")
+    subprocess.run([*COSIM, "run", str(N30), *TINY, "--no-progress", "--out",
+                    str(base / "old")], check=True, capture_output=True, timeout=TIMEOUT)
+    return base
+
+
+def start(*argv: str, cwd: Path, **kw) -> subprocess.Popen:
+    return subprocess.Popen([*COSIM, *map(str, argv)], cwd=cwd, stdout=kw.pop("stdout",
+                            subprocess.PIPE), stderr=subprocess.PIPE, text=True, **kw)
+
+
+def finish(proc: subprocess.Popen) -> tuple[int, str]:
+    _, err = proc.communicate(timeout=TIMEOUT)
+    return proc.returncode, err.strip()
+
+
+@pytest.mark.parametrize("argv", [["run", str(N30), *TINY, "--no-progress", "--out", "r"],
+                                  ["rates", str(N30), *TINY, "--episodes", "2"]])
+def test_full_output_stream(argv, earlier, tmp_path):
+    """``cosim run ... > /dev/full``: one line naming standard output, exit 74, the run kept."""
+    with open("/dev/full", "w") as full:
+        proc = start(*argv, cwd=tmp_path, stdout=full)
+        code, err = finish(proc)
+    assert code == 74, err
+    assert err.splitlines() == [err] and "standard output" in err and "No space left" in err
+    if argv[0] == "run":
+        assert (tmp_path / "r" / "summary.json").is_file()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_at_start_up(sig, earlier, tmp_path):
+    before = snapshot(earlier)
+    proc = start("run", N30, *LONG, "--no-progress", "--out", earlier / "new", cwd=tmp_path)
+    wait_for("cosim's signal handlers", lambda: handlers_installed(proc.pid))
+    proc.send_signal(sig)
+    code, err = finish(proc)
+    assert code == 128 + sig, err
+    assert err.splitlines() == [err] and f"stopped by {signal.Signals(sig).name}" in err
+    assert snapshot(earlier) == before and not (earlier / "new").exists()
+    assert [p.name for p in earlier.iterdir()] == ["old"]  # no lock, no temporary
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
+def test_signal_mid_run_leaves_no_process_and_no_partial_run(sig, earlier, tmp_path):
+    before = snapshot(earlier)
+    proc = start("run", N30, *LONG, "--no-progress", "--jobs", "2", "--batch", "1", "--out",
+                 earlier / "new", cwd=tmp_path)
+    tmp = earlier / f".new.tmp-{proc.pid}"
+    wait_for("the run's temporary folder", tmp.exists)
+    workers = wait_for("two worker processes", lambda: len(descendants(proc.pid)) >= 2
+                       and descendants(proc.pid))
+    proc.send_signal(sig)
+    code, err = finish(proc)
+    wait_for("every worker to end", lambda: not any(alive(p) for p in workers))
+    if sig == signal.SIGKILL:
+        assert code == -signal.SIGKILL
+        # a kill -9 cannot clean up: its temporary goes with the next run in the same folder
+        from cosim.rundir import clean_stale
+
+        clean_stale(earlier)
+    else:
+        assert code == 128 + sig, err
+        assert err.splitlines() == [err] and "nothing saved" in err
+    assert snapshot(earlier) == before and sorted(p.name for p in earlier.iterdir()) == ["old"]
+
+
+_SUBREAPER = r"""
+import ctypes, os, signal, subprocess, sys, time
+ctypes.CDLL(None).prctl(36, 1, 0, 0, 0)  # PR_SET_CHILD_SUBREAPER: orphans come to us
+bench = subprocess.Popen(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+def kids(pid):  # the compile probe (bench also runs `uname -p` for platform.processor())
+    try:
+        found = [int(k) for t in os.listdir(f"/proc/{pid}/task")
+                 for k in open(f"/proc/{pid}/task/{t}/children").read().split()]
+        return [k for k in found if b"perf_counter" in open(f"/proc/{k}/cmdline", "rb").read()]
+    except OSError:
+        return []
+end = time.monotonic() + 120
+while not kids(bench.pid) and time.monotonic() < end:
+    time.sleep(0.02)
+probe = kids(bench.pid)[0]
+bench.kill(); bench.wait()
+_, status = os.waitpid(probe, 0)  # the orphaned probe is now our child
+# killed by its PDEATHSIG (15), or exit 1: bench died before the prctl (bound_preexec)
+print("bound" if (os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGTERM) or
+      (os.WIFEXITED(status) and os.WEXITSTATUS(status) == 1) else status)
+"""
+
+
+def test_sigkill_of_bench_ends_its_compile_probe(tmp_path):
+    """The compile-timing child gets SIGTERM (PR_SET_PDEATHSIG) when bench is killed: seen
+    by a subreaper that inherits the orphan and reads how it ended (not by timing)."""
+    out = subprocess.run([sys.executable, "-c", _SUBREAPER, *COSIM, "bench", str(N30), *TINY,
+                          "--episodes", "1"], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=TIMEOUT)
+    assert out.stdout.split() == ["bound"], out.stderr
