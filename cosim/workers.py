@@ -180,14 +180,15 @@ def pdeathsig_preexec() -> None:
 def bound_preexec() -> Callable[[], None]:
     """A ``preexec_fn`` for :class:`subprocess.Popen` binding the child to this process: it
     gets SIGTERM when this process dies (PR_SET_PDEATHSIG), and exits at once if this
-    process died already between the fork and the ``prctl`` (the one gap PDEATHSIG has)."""
+    process died already between the fork and the ``prctl`` (the one gap PDEATHSIG has),
+    with code 143 (128 + SIGTERM, as if the signal had come)."""
     parent = os.getpid()
     _load_libc()
 
     def preexec() -> None:
         _set_pdeathsig(signal.SIGTERM)
         if os.getppid() != parent:
-            os._exit(1)
+            os._exit(128 + signal.SIGTERM)
 
     return preexec
 

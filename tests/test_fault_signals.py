@@ -166,9 +166,9 @@ while not kids(bench.pid) and time.monotonic() < end:
 probe = kids(bench.pid)[0]
 bench.kill(); bench.wait()
 _, status = os.waitpid(probe, 0)  # the orphaned probe is now our child
-# killed by its PDEATHSIG (15), or exit 1: bench died before the prctl (bound_preexec)
+# killed by its PDEATHSIG, or exit 143: bench died before the prctl (bound_preexec)
 print("bound" if (os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGTERM) or
-      (os.WIFEXITED(status) and os.WEXITSTATUS(status) == 1) else status)
+      (os.WIFEXITED(status) and os.WEXITSTATUS(status) == 143) else status)
 """
 
 
