@@ -170,6 +170,33 @@ def _silence_stdout() -> None:
         pass
 
 
+_muted = False
+
+
+def _mute() -> None:
+    import logging
+
+    logging.disable(logging.CRITICAL)
+    sys.unraisablehook = lambda unraisable: None
+    try:
+        sys.stderr = open(os.devnull, "w")  # noqa: SIM115 - for the interpreter's last words
+    except OSError:
+        pass
+
+
+def mute_exit_noise() -> None:
+    """After cosim has said its one line (an error, a Ctrl-C), silence what libraries print
+    while the interpreter exits: e.g. Dask's ``close_clusters`` atexit callback tracing back
+    over a cluster stopped while it started ("Exception ignored in atexit callback ...").
+    Registered last, so it runs before the libraries' own exit callbacks (LIFO)."""
+    global _muted
+    if not _muted:
+        import atexit
+
+        _muted = True
+        atexit.register(_mute)
+
+
 def error_line(exc: BaseException) -> tuple[int, str]:
     """The exit code and the one line (without the ``cosim: error:`` prefix) for ``exc``."""
     from cosim.yamlfile import InputError
@@ -214,6 +241,8 @@ def call_guarded(fn: Callable[[], int | None], debug: bool = False,
         finally:
             sys.stdout = stdout
     except KeyboardInterrupt as exc:
+        if not debug:
+            mute_exit_noise()
         if on_interrupt is None:
             raise
         return on_interrupt(exc)
@@ -229,6 +258,8 @@ def call_guarded(fn: Callable[[], int | None], debug: bool = False,
         if debug:
             traceback.print_exc(file=sys.stderr)
         code, line = error_line(exc)
+        if not debug:
+            mute_exit_noise()
         try:
             print(f"cosim: error: {line}", file=sys.stderr)
         except OSError:  # stderr itself is gone: the exit code is all that is left

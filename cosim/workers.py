@@ -70,12 +70,19 @@ class Terminated(KeyboardInterrupt):
         return signal.Signals(self.signum).name
 
 
+QUIET_ON_STOP = {"optuna": "ERROR", "distributed": "CRITICAL", "tornado": "CRITICAL",
+                 "asyncio": "CRITICAL"}
+"""Loggers silenced (down to the level given) once cosim is being stopped: Optuna's 'Trial
+failed' warnings about the trial being stopped, and Dask's tracebacks about a cluster torn
+down while it starts (closed comms, heartbeats), are the stop working, not errors."""
+
+
 def _quiet_optuna() -> None:
-    """Once cosim is cancelled, Optuna's 'Trial failed' warnings (with tracebacks) about the
-    trial being stopped are noise: keep only its errors."""
+    """Once cosim is cancelled, silence the loggers of :data:`QUIET_ON_STOP`."""
     import logging
 
-    logging.getLogger("optuna").setLevel(logging.ERROR)
+    for name, level in QUIET_ON_STOP.items():
+        logging.getLogger(name).setLevel(getattr(logging, level))
 
 
 def raise_terminated(signum: int, frame: object) -> None:
