@@ -93,7 +93,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     try:  # a folder, a FIFO (which would block), a symlink loop: one line naming the file
         paths.check_input_file(str(args.scenario), args.scenario)
     except paths.PathError as exc:
-        raise ScenarioError(str(args.scenario), "<file>", exc.message) from None
+        raise ScenarioError(str(args.scenario), "<file>", f"cannot read: {exc.message}") from None
     return load_scenario(args.scenario, overrides=args.overrides, on_defaults=note_defaults)
 
 
