@@ -214,14 +214,15 @@ def check_input_file(flag: str, path: str | Path) -> Path:
     return path
 
 
-def check_input_dir(flag: str, path: str | Path) -> Path:
+def check_input_dir(flag: str, path: str | Path, what: str = "folder") -> Path:
     """Check an input folder: it exists, is a folder (not a file, not a symlink loop) and
-    can be listed. Returns it as a :class:`Path`."""
+    can be listed; ``what`` names it in the message ("no such run directory"). Returns it
+    as a :class:`Path`."""
     path = Path(path)
     _check_text(flag, path)
     st = _stat(flag, path)
     if st is None:
-        raise PathError(flag, path, "no such folder")
+        raise PathError(flag, path, f"no such {what}")
     if not stat.S_ISDIR(st.st_mode):
         raise PathError(flag, path, "is a file, not a folder")
     if not os.access(path, os.R_OK | os.X_OK):

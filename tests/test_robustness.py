@@ -458,6 +458,10 @@ def test_tune_setups_never_share_a_default_study(tmp_path, capsys):
             "--episodes", "1", "--startup-trials", "1", "--no-progress",
             "--set", "deployment.subnetworks=3"]
     assert main([*base, "--set", "horizon_steps=20"]) == 0
+    # the same folder would mean overwriting the first study's chosen.yaml: refused (issue 19)
+    assert main([*base, "--set", "horizon_steps=30"]) == 2
+    assert "holds the results of study" in capsys.readouterr().err
+    base[base.index("--out") + 1] = str(tmp_path / "second")
     assert main([*base, "--set", "horizon_steps=30"]) == 0  # before: "different scenario"
     names = optuna.get_all_study_names(url)
     assert len(names) == 2 and all(n.startswith("n30-") for n in names)
@@ -549,9 +553,9 @@ def test_a_folder_taken_meanwhile_keeps_the_results_elsewhere(tmp_path, capsys, 
 
 @pytest.mark.parametrize("command", ["run", "tune"])
 def test_out_in_an_unwritable_folder_is_refused(tmp_path, capsys, monkeypatch, command):
-    import cosim.commands.common as common
+    import cosim.paths as paths
 
-    monkeypatch.setattr(common.os, "access", lambda *a, **k: False)  # tests may run as root
+    monkeypatch.setattr(paths.os, "access", lambda *a, **k: False)  # tests may run as root
     argv = [command, str(N30), "--out", str(tmp_path / "new"), *TINY]
     code = main(argv if command == "run" else [*argv, "--trials", "1"])
     err = capsys.readouterr().err.strip()

@@ -31,7 +31,7 @@ def main(args: argparse.Namespace) -> int:
     from viz.plots import RunDirError, is_sweep_dir, load_runs, plot_all, plot_sweep
 
     for p in args.runs:
-        check_input_dir("RUN_DIR", p)
+        check_input_dir("RUN_DIR", p, "run directory")
     if any(is_sweep_dir(p) for p in args.runs):
         return _plot_sweeps(args, plot_sweep, RunDirError)
     try:

@@ -30,6 +30,7 @@ from cosim.commands.common import (
     positive_int,
     scenario_from_args,
 )
+from cosim.errors import MachineError, WriteError
 from cosim.limits import MAX_TRIALS, check_batch
 from cosim.paths import check_name, removed_on_failure, writing
 from cosim.policy import range_flags
@@ -245,7 +246,12 @@ def main(args: argparse.Namespace) -> int:
                     folder.mkdir(parents=True, exist_ok=True)
                 else:
                     folder.mkdir(parents=True, exist_ok=True)
-                    storage = open_storage(setup.storage_url, setup.heartbeat_s)
+                    try:
+                        storage = open_storage(setup.storage_url, setup.heartbeat_s)
+                    except MachineError as exc:  # the default db: name --out, not --storage
+                        cause = exc.message.rsplit(": ", 1)[-1]
+                        raise WriteError("--out", db, cause, "earlier studies are "
+                                         "untouched") from None
                 study = open_study(setup, storage)
             note_running(setup, study)
             try:

@@ -7,6 +7,7 @@ a seed that no study used (the acceptance measurement of issue 12).
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from cosim.commands import UsageError
@@ -51,7 +52,8 @@ def main(args: argparse.Namespace) -> int:
     if args.unseen_seed is not None and args.unseen_seed < 0:
         raise UsageError(f"--unseen-seed: must be >= 0, not {args.unseen_seed}")
     for folder in args.folders:  # every path checked before any work (and --unseen-seed)
-        check_input_dir("DIR", folder)
+        if os.path.lexists(folder):  # a missing one: load_choice says how to make it
+            check_input_dir("DIR", folder)
     if args.csv is not None:  # a table derived from the studies: it may replace an old one
         check_output_file("--csv", args.csv, exist_ok=True, parents=False)
     try:
