@@ -3,6 +3,7 @@ one-line spec errors, the committed specs, policies and the sweep plots."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -20,6 +21,7 @@ import yaml
 from cosim.cli import main
 from cosim.engine import simulate
 from cosim.scenario import ScenarioError, load_scenario
+from cosim.schemes.cica import CicaPolicy
 from cosim.sweep.execute import run_sweep
 from cosim.sweep.plan import make_plan
 from cosim.sweep.spec import load_spec, spec_from_dict
@@ -132,7 +134,9 @@ def test_resume_computes_only_missing_and_refuses_another_spec(tmp_path, cluster
 def test_store_refuses_another_plan_once_something_is_stored(tmp_path):
     Store.open(tmp_path / "d", "a" * 64, {"episodes": 3}).close()
     store = Store.open(tmp_path / "d", "b" * 64, {"episodes": 4})  # empty: takes the new plan
-    store.put_training("t", {"k": 0.1, "eta0": 5.0})
+    store.put_training("t", {"policy": CicaPolicy(k=0.1, eta0=5.0), "trial": 3})
+    assert store.trainings() == {"t": {"policy": {"k": 0.1, "eta0": 5.0}, "trial": 3}}
+    assert store.policy("t", "cica") == CicaPolicy(k=0.1, eta0=5.0)
     store.close()
     with pytest.raises(StoreMismatch, match="differs in episodes"):
         Store.open(tmp_path / "d", "c" * 64, {"episodes": 5})
@@ -173,20 +177,28 @@ def test_killed_sweep_resumes_without_recomputing(tmp_path, cluster):
     assert len(res.table) == 8
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def _scheduler_address(path: Path, proc: subprocess.Popen, timeout: float = 60) -> str:
+    """The address a scheduler started with ``--port 0`` bound itself (its scheduler file)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, "the scheduler exited"
+        try:
+            return json.loads(path.read_text())["address"]
+        except (OSError, ValueError, KeyError):  # not written yet
+            time.sleep(0.1)
+    raise AssertionError("the scheduler wrote no address")
 
 
 def test_real_dask_scheduler_and_worker_processes(tmp_path):
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)]
+    """A real scheduler (on a port it binds itself) and two worker processes."""
+    sched_file = tmp_path / "scheduler.json"
+    dask = [sys.executable, "-m", "dask"]
+    procs = [subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(sched_file)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
-        procs.append(subprocess.Popen(["dask", "worker", address, "--nworkers", "2",
+        address = _scheduler_address(sched_file, procs[0])
+        procs.append(subprocess.Popen([*dask, "worker", address, "--nworkers", "2",
                                        "--nthreads", "1", "--no-dashboard"],
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         from distributed import Client
@@ -235,9 +247,13 @@ def test_bad_spec_is_one_line_and_exit_2(tmp_path, capsys, change, message):
 
 
 def test_unreachable_scheduler_is_one_line_and_exit_2(tmp_path, capsys):
-    port = _free_port()
-    assert main(["sweep", str(write_spec(tmp_path)), "--out", str(tmp_path / "o"), "--scheduler",
-                 f"tcp://127.0.0.1:{port}", "--timeout", "1", "--no-progress"]) == 2
+    with socket.socket() as held:  # bound, never listening: the port refuses connections
+        held.bind(("127.0.0.1", 0))
+        port = held.getsockname()[1]
+        code = main(["sweep", str(write_spec(tmp_path)), "--out", str(tmp_path / "o"),
+                     "--scheduler", f"tcp://127.0.0.1:{port}", "--timeout", "1",
+                     "--no-progress"])
+    assert code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"--scheduler: cannot reach tcp://127.0.0.1:{port}" in err
     assert not (tmp_path / "o").exists()
@@ -328,7 +344,8 @@ def test_fixed_and_learned_policies(tmp_path, cluster):
     for f in FIELDS:
         assert df.loc["paper", f] == df.loc["cica", f]
     learned = Store(out / STORE_NAME).trainings()["learned"]
-    assert df.loc["learned", "k"] == learned["k"] and learned["trials"] == 2
+    assert df.loc["learned", "k"] == learned["policy"]["k"] and learned["trials"] == 2
+    assert df.loc["learned", "eta0"] == learned["policy"]["eta0"]
     assert df.loc["learned", "kind"] == "cica"
     assert (out / "studies" / "learned.db").exists()
 
@@ -342,3 +359,31 @@ def test_committed_specs_validate(path, monkeypatch):
     monkeypatch.chdir(ROOT)
     plan = make_plan(load_spec(path.relative_to(ROOT), smoke=True))
     assert plan.tasks and all(t.n <= 2 for t in plan.tasks)
+
+
+def test_scenario_list_cells_smoke_and_set_run_as_single_runs(tmp_path, cluster, capsys):
+    """A sweep over two scenario files and two cells, run with ``--smoke`` (50 steps, 2
+    episodes) and ``--set``: every row of its table is simulate() of that point's scenario
+    with the smoke and --set values applied."""
+    n25 = ROOT / "scenarios" / "n25.yaml"
+    spec = tmp_path / "cells.yaml"
+    spec.write_text(yaml.safe_dump({
+        "scenario": [str(N30), str(n25)], "schemes": ["fixed"], "seed": 3, "task_episodes": 1,
+        "cells": {"a": {}, "b": {"schemes": ["cica"], "grid": {"traffic.buffer_packets": [1, 2]}}},
+    }, sort_keys=False))
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--smoke", "--no-progress",
+                 "--set", "deployment.subnetworks=3", "--scheduler", cluster.scheduler_address]
+                ) == 0
+    df = pd.read_csv(out / "results.csv")
+    assert len(df) == 2 * (1 + 2)  # per scenario: cell a (fixed), cell b (cica at L = 1, 2)
+    for _, row in df.iterrows():
+        over = ["deployment.subnetworks=3", "horizon_steps=50", "episodes=2"]
+        if row["cell"] == "b":
+            over.append(f"traffic.buffer_packets={int(row['traffic.buffer_packets'])}")
+        path = N30 if str(row["scenario"]).endswith("n30.yaml") else n25
+        s = simulate(load_scenario(path, over), row["scheme"], episodes=2, seed=3).summary()
+        assert row["episodes"] == 2
+        for k in ("p99_mean_lqr", "median_mean_lqr", "packets_delivered", "mean_sinr_db"):
+            assert row[k] == pytest.approx(s[k], rel=1e-12), (row["cell"], k)
+    assert sorted(set(df["scheme"])) == ["cica", "fixed"]

@@ -13,6 +13,11 @@ telling its result after it returns). :class:`StopGuard` knows where the worker 
 flags, set around ``optimize`` by the worker loop and around the objective by
 :class:`~cosim.tuning.study.Objective`: a stop that arrives in bookkeeping is held and
 raised at the next safe point (the objective's start, or the return of ``optimize``).
+
+A stop raised from a signal handler lands in whatever Python code runs at that instant; if
+that is a finalizer (a ``__del__``, a weakref callback: numba's and llvmlite's caches have
+them), Python prints "Exception ignored" and drops it. So until the stop has been seen to
+propagate (:meth:`StopGuard.delivered`), the guard raises it again every :data:`RETRY_S`.
 """
 
 from __future__ import annotations
@@ -20,6 +25,8 @@ from __future__ import annotations
 import signal
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
 from cosim.progress import progress
@@ -36,6 +43,14 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 POLL_S = 0.5
 """How often the parent of worker processes refreshes the progress."""
 
+STOP_GRACE_S = 10.0
+"""How long stopped workers may take to mark their trials FAIL (a storage write that may wait
+for another worker's) before they are killed; a killed worker's trial stays RUNNING until its
+heartbeat goes stale."""
+
+RETRY_S = 0.05
+"""How soon a stop that has not propagated yet is raised again (see :class:`StopGuard`)."""
+
 
 class StopGuard:
     """Where a stop signal may end this tuning process, from two flags: ``optimizing``
@@ -43,37 +58,80 @@ class StopGuard:
     ``running`` (inside the objective, set by the objective). A stop is safe unless the
     process is optimizing outside the objective; an unsafe one is held in :attr:`pending`
     and raised by :meth:`checkpoint`, which the worker loop and the objective call where it
-    is safe."""
+    is safe. A stop raised from the handler is raised again every :data:`RETRY_S` (a timer,
+    SIGALRM) until :meth:`delivered` says it propagated."""
 
     def __init__(self) -> None:
         self.optimizing = False
         self.running = False
         self.pending: int | None = None
+        self._unraisable = sys.unraisablehook
 
     @property
     def safe(self) -> bool:
         return self.running or not self.optimizing
 
-    def install(self, signals: tuple[int, ...] = STOP_SIGNALS) -> None:
-        """Handle ``signals`` in this process with :meth:`on_signal`."""
+    def install(self, signals: tuple[int, ...] = STOP_SIGNALS) -> dict[int, Any]:
+        """Handle ``signals`` in this process with :meth:`on_signal` (and SIGALRM, the retry
+        timer, with :meth:`on_retry`); returns the handlers they had."""
+        before = {signal.SIGALRM: signal.signal(signal.SIGALRM, self.on_retry)}
         for sig in signals:
-            signal.signal(sig, self.on_signal)
+            before[sig] = signal.signal(sig, self.on_signal)
+        self._unraisable = sys.unraisablehook
+        sys.unraisablehook = self._on_unraisable
+        return before
+
+    def _on_unraisable(self, unraisable: Any) -> None:
+        """A stop that a finalizer dropped is raised again (:meth:`on_retry`), so Python's
+        "Exception ignored ... Traceback" about it is noise; anything else is printed."""
+        if isinstance(unraisable.exc_value, KeyboardInterrupt) and self.pending is not None:
+            return
+        self._unraisable(unraisable)
+
+    @contextmanager
+    def installed(self, signals: tuple[int, ...] = STOP_SIGNALS) -> Iterator[StopGuard]:
+        """The guard's handlers for the block; a stop that leaves it counts as delivered, and
+        the previous handlers are back afterwards."""
+        before = self.install(signals)
+        try:
+            yield self
+        finally:  # done, or a stop (or an error) on its way out: no more retries
+            self.delivered()
+            for sig, handler in before.items():
+                signal.signal(sig, handler)
+            sys.unraisablehook = self._unraisable
 
     def on_signal(self, signum: int, frame: Any) -> None:
         if self.pending is None:
             self.pending = signum
+        self.on_retry(signal.SIGALRM, frame)
+
+    def on_retry(self, signum: int, frame: Any) -> None:
+        """Raise the pending stop if it is safe now (and look again in :data:`RETRY_S`)."""
+        if self.pending is None:
+            return
+        signal.setitimer(signal.ITIMER_REAL, RETRY_S)
         if self.safe:
-            self.checkpoint()
+            _raise(self.pending)
+
+    def delivered(self) -> None:
+        """The stop has propagated (it reached a handler of ours): stop raising it."""
+        self.pending = None
+        signal.setitimer(signal.ITIMER_REAL, 0)
 
     def checkpoint(self) -> None:
-        """Raise a held stop (if any): KeyboardInterrupt for SIGINT, else
-        :class:`~cosim.workers.Terminated`."""
-        sig, self.pending = self.pending, None
-        if sig is None:
-            return
-        if sig == signal.SIGINT:
-            raise_interrupt(sig, None)
-        raise_terminated(sig, None)
+        """Raise a held stop (if any), from our own code (so it cannot be dropped)."""
+        sig = self.pending
+        if sig is not None:
+            self.delivered()
+            _raise(sig)
+
+
+def _raise(sig: int) -> None:
+    """KeyboardInterrupt for SIGINT, else :class:`~cosim.workers.Terminated`."""
+    if sig == signal.SIGINT:
+        raise_interrupt(sig, None)
+    raise_terminated(sig, None)
 
 
 def _worker_entry(setup: TuneSetup, index: int) -> None:
@@ -91,6 +149,7 @@ def _worker_entry(setup: TuneSetup, index: int) -> None:
     try:
         run_worker(setup, index, guard=guard)
     except KeyboardInterrupt:
+        guard.delivered()
         sys.exit(143)
 
 
@@ -124,9 +183,8 @@ def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> in
         refresh(study)
         jobs = min(jobs, max(1, setup.trials - done0))  # no idle worker racing for the last
         if jobs == 1:  # in this process: a stop ends the running trial as FAIL
-            guard = StopGuard()
-            guard.install()
-            run_worker(setup, 0, on_trial=refresh, guard=guard)
+            with StopGuard().installed() as guard:
+                run_worker(setup, 0, on_trial=refresh, guard=guard)
             return 0
         procs = [start_process(_worker_entry, (setup, i), name=f"tune-worker-{i}")
                  for i in range(jobs)]
@@ -135,7 +193,7 @@ def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> in
                 time.sleep(POLL_S)
                 refresh(study)
         finally:  # normally all have ended; on Ctrl-C / SIGTERM / an error: stop them now
-            stop_processes(procs)
+            stop_processes(procs, grace_s=STOP_GRACE_S)
         refresh(study)
     bad = [(pr.name, pr.exitcode) for pr in procs if pr.exitcode != 0]
     if bad:

@@ -110,7 +110,8 @@ class TuneSetup:
         if unknown:
             raise TuningError(f"{self.scheme} has no parameter {unknown[0]!r} to tune "
                               f"(tunable: {', '.join(space)})")
-        full = {n: tuple(float(v) for v in self.ranges.get(n, rng)) for n, rng in space.items()}
+        # as given (a study's identity records them as they were given), defaults filled in
+        full = {n: tuple(self.ranges.get(n, rng)) for n, rng in space.items()}
         object.__setattr__(self, "ranges", full)
 
     @property
@@ -349,6 +350,9 @@ class Objective:
         try:
             g.checkpoint()  # a stop held during Optuna's asking: now inside the trial
             return self._evaluate(trial)
+        except KeyboardInterrupt:
+            g.delivered()  # the stop reached the trial; Optuna marks it FAIL
+            raise
         finally:
             g.running = False
 
