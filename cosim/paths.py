@@ -209,8 +209,11 @@ def check_input_file(flag: str, path: str | Path) -> Path:
         raise PathError(flag, path, "is a folder, not a file")
     if not stat.S_ISREG(st.st_mode):
         raise PathError(flag, path, "is not a regular file")
-    if not os.access(path, os.R_OK):
-        raise PathError(flag, path, "is not readable (permission denied)")
+    try:  # opening tells the truth (access() does not for root); a regular file never blocks
+        with open(path, "rb"):
+            pass
+    except OSError as exc:
+        raise PathError(flag, path, f"is not readable ({exc.strerror})") from None
     return path
 
 
@@ -225,8 +228,11 @@ def check_input_dir(flag: str, path: str | Path, what: str = "folder") -> Path:
         raise PathError(flag, path, f"no such {what}")
     if not stat.S_ISDIR(st.st_mode):
         raise PathError(flag, path, "is a file, not a folder")
-    if not os.access(path, os.R_OK | os.X_OK):
-        raise PathError(flag, path, "is not readable (permission denied)")
+    try:
+        with os.scandir(path):
+            pass
+    except OSError as exc:
+        raise PathError(flag, path, f"is not readable ({exc.strerror})") from None
     return path
 
 

@@ -34,7 +34,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, TypeVar
 
@@ -85,16 +85,52 @@ def _quiet_optuna() -> None:
         logging.getLogger(name).setLevel(getattr(logging, level))
 
 
-def raise_terminated(signum: int, frame: object) -> None:
-    """Signal handler: raise :class:`Terminated` (install it for SIGTERM, SIGHUP)."""
+_deferring = 0
+_pending_stop: int | None = None
+
+
+def _raise_stop(signum: int) -> None:
     _quiet_optuna()
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
     raise Terminated(signum)
 
 
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Hold a stop (SIGINT, SIGTERM, SIGHUP through cosim's handlers) until the block ends,
+    then raise it. For starting a worker process: a stop raised while ``spawn`` writes the
+    child's start-up data would cut it off, and the half-started child, not yet known to
+    the pool, would print an ``EOFError`` traceback on its way out."""
+    global _deferring, _pending_stop
+    _deferring += 1
+    try:
+        yield
+    finally:
+        _deferring -= 1
+        if _deferring == 0 and _pending_stop is not None:
+            sig, _pending_stop = _pending_stop, None
+            _raise_stop(sig)
+
+
+def raise_terminated(signum: int, frame: object) -> None:
+    """Signal handler: raise :class:`Terminated` (install it for SIGTERM, SIGHUP); held
+    until the end of a :func:`signals_deferred` block."""
+    global _pending_stop
+    if _deferring:
+        _pending_stop = int(signum)
+        return
+    _raise_stop(signum)
+
+
 def raise_interrupt(signum: int, frame: object) -> None:
-    """Signal handler for SIGINT: Python's KeyboardInterrupt, without Optuna's tracebacks."""
-    _quiet_optuna()
-    raise KeyboardInterrupt
+    """Signal handler for SIGINT: Python's KeyboardInterrupt, without Optuna's tracebacks;
+    held until the end of a :func:`signals_deferred` block."""
+    global _pending_stop
+    if _deferring:
+        _pending_stop = int(signum)
+        return
+    _raise_stop(signal.SIGINT)
 
 
 def available_cpus() -> int:
@@ -276,7 +312,8 @@ def run_parallel(fn: Callable[[T], R], tasks: Sequence[T], jobs: int,
                                initializer=_init_pool_worker, initargs=(os.getpid(), progress))
     futures: dict[Future, int] = {}
     try:
-        futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
+        with signals_deferred():  # submit() spawns the workers
+            futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
         pending = set(futures)
         while pending:
             done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
@@ -312,7 +349,8 @@ def start_process(target: Callable[..., Any], args: tuple[Any, ...] = (),
     _announce_parent()
     ctx = multiprocessing.get_context("spawn")
     proc = ctx.Process(target=_process_main, args=(os.getpid(), target, args), name=name)
-    proc.start()
+    with signals_deferred():
+        proc.start()
     return proc
 
 

@@ -418,3 +418,25 @@ def test_limits_are_declared_once():
     assert scenario.LIMITS is limits.SCENARIO and scenario.MAX_WORK == limits.MAX_WORK
     assert yamlfile.MAX_FILE_BYTES == limits.MAX_FILE_BYTES
     assert tune_cmd.MAX_TRIALS == limits.MAX_TRIALS
+
+
+def test_a_stop_while_a_worker_starts_is_held_until_it_has_started():
+    """signals_deferred: SIGTERM inside the block runs cosim's handler but raises only at
+    the block's end (so spawn never leaves a half-started child)."""
+    import os
+    import signal
+
+    from cosim.workers import Terminated, raise_terminated, signals_deferred
+
+    old = signal.signal(signal.SIGTERM, raise_terminated)
+    reached = []
+    try:
+        with pytest.raises(Terminated):
+            with signals_deferred():
+                os.kill(os.getpid(), signal.SIGTERM)
+                for _ in range(1000):  # the handler has run by now (bytecode boundaries)
+                    pass
+                reached.append("end of block")
+        assert reached == ["end of block"]
+    finally:
+        signal.signal(signal.SIGTERM, old)
