@@ -440,3 +440,54 @@ def test_a_stop_while_a_worker_starts_is_held_until_it_has_started():
         assert reached == ["end of block"]
     finally:
         signal.signal(signal.SIGTERM, old)
+
+
+# ---- a signal at write time -------------------------------------------------------------
+def _stop_at_write(monkeypatch, module, name, sig):
+    """Make ``module.name`` (a writer) receive ``sig`` in the middle of its work."""
+    import os
+
+    real = getattr(module, name)
+
+    def writer(*a, **k):
+        out = real(*a, **k)  # the files are written (into the temporary) ...
+        os.kill(os.getpid(), sig)  # ... and the stop comes before they are in place
+        for _ in range(1000):
+            pass
+        return out
+
+    monkeypatch.setattr(module, name, writer)
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("what", ["run", "plot", "tune-report-csv"])
+def test_signal_at_write_time_leaves_earlier_results(what, sig, done, tmp_path, capsys,
+                                                     monkeypatch):
+    import signal
+
+    import cosim.rundir
+    import viz.plots
+
+    signum = getattr(signal, sig)
+    target = {"run": tmp_path / "r", "plot": tmp_path / "figs",
+              "tune-report-csv": tmp_path / "t.csv"}[what]
+    if what == "tune-report-csv":
+        target.write_text("an earlier table\n")
+    before, folder = snapshot(done), snapshot(tmp_path)
+    if what == "run":
+        _stop_at_write(monkeypatch, cosim.rundir, "write_run", signum)
+        argv = ["run", *S, "--no-progress", "--out", target]
+    elif what == "plot":
+        _stop_at_write(monkeypatch, viz.plots, "_save", signum)
+        argv = ["plot", done / "run", "--out", target]
+    else:
+        import cosim.tuning.compare
+
+        _stop_at_write(monkeypatch, cosim.tuning.compare, "rows_csv", signum)
+        argv = ["tune-report", done / "study", "--csv", target]
+    code, _, err = cli(capsys, *argv)
+    assert code == 128 + signum
+    one_line(err, f"stopped by {sig}")
+    assert snapshot(done) == before and snapshot(tmp_path) == folder  # nothing new, no part
+    assert sorted(p.name for p in tmp_path.iterdir()) == (
+        ["t.csv"] if what == "tune-report-csv" else [])
