@@ -19,7 +19,7 @@ limit                             value            refuses
 ``MAX_BATCH_LINKS``               20 000 000       episodes held in memory at once x N^2
                                                    (``bench --episodes``, ``--batch``)
 ``MAX_SNAPSHOTS``                 1 000 000        ``rates --episodes`` (deployments drawn)
-``MAX_GRID_POINTS``               100 000          points of one sweep (its grid, all cells)
+``MAX_SWEEP_TASKS``               100 000          tasks of one sweep unless ``--max-tasks``
 ``MAX_TRIALS``                    1 000 000        ``tune --trials``
 ``MAX_NAME_CHARS``                100              a name that becomes part of a path
                                                    (scenario ``name``, ``--study``)
@@ -62,8 +62,9 @@ The default batch of 100 episodes at N = 35 is 122 500."""
 MAX_SNAPSHOTS = 1_000_000
 """Deployments ``cosim rates`` may draw (it keeps one rate per link of each)."""
 
-MAX_GRID_POINTS = 100_000
-"""Points one sweep may hold (the product of its grid over all its cells)."""
+MAX_SWEEP_TASKS = 100_000
+"""Tasks one sweep runs unless ``--max-tasks`` says more (points x schemes x chunks of
+``task_episodes``): about 2.5 million episodes at 25 per task."""
 
 MAX_TRIALS = 1_000_000
 """Trials one ``cosim tune`` study may be asked for."""

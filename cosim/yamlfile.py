@@ -4,6 +4,7 @@ Every YAML document cosim reads from a file goes through :func:`read_yaml` (valu
 the command line through :func:`parse_yaml`), read defensively, with the same limits and the
 same one-line errors everywhere:
 
+- a regular file (a FIFO, a device or a folder is refused without blocking);
 - at most :data:`MAX_FILE_BYTES` bytes, read before parsing (a larger file is refused unread);
 - UTF-8 text (the line of the first bad byte is named);
 - no duplicate keys in a mapping (both lines are named: PyYAML alone keeps the last silently);
@@ -17,6 +18,8 @@ is wrong, so a command prints one line and exits with code 2.
 
 from __future__ import annotations
 
+import os
+import stat
 import typing
 from collections.abc import Mapping
 from pathlib import Path
@@ -114,8 +117,11 @@ def read_yaml(path: str | Path, what: str = "document",
     """The YAML document of the file at ``path``, read defensively (the limits above).
     Raises ``error`` (an :class:`InputError` subclass) naming the file and the line."""
     source = str(path)
-    try:
-        with open(path, "rb") as fh:
+    try:  # non-blocking open: a FIFO or a device is refused instead of waiting forever
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise error(source, "<file>", f"cannot read: not a regular file; not a {what}")
             raw = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise error(source, "<file>", f"cannot read: {exc.strerror}") from None

@@ -115,11 +115,13 @@ KINDS = ["missing", "folder", "binary", "empty", "truncated", "nul", "loop", "fi
 
 
 @pytest.mark.parametrize("kind", KINDS)
-@pytest.mark.parametrize("command", ["run", "rates", "bench", "tune"])
+@pytest.mark.parametrize("command", ["run", "rates", "bench", "tune", "sweep"])
 def test_scenario_of_every_kind_is_refused(command, kind, tmp_path, capsys, monkeypatch):
+    """The scenario (or sweep spec) of every kind: one line, exit 2, nothing written (a
+    FIFO is refused without blocking: the one YAML reader opens it non-blocking)."""
     path = file_kinds(tmp_path / "in")[kind]
     monkeypatch.chdir(tmp_path)
-    extra = TUNE if command == "tune" else ["--no-compile"] if command == "bench" else []
+    extra = {"tune": TUNE, "bench": ["--no-compile"], "sweep": ["--check"]}.get(command, [])
     code, _, err = cli(capsys, command, path, *extra)
     assert code == 2
     one_line(err, path.name)
