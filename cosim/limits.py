@@ -21,6 +21,7 @@ limit                             value            refuses
 ``MAX_SNAPSHOTS``                 1 000 000        ``rates --episodes`` (deployments drawn)
 ``MAX_SWEEP_TASKS``               100 000          tasks of one sweep unless ``--max-tasks``
 ``MAX_TRIALS``                    1 000 000        ``tune --trials``
+``MAX_EI_CANDIDATES``             100 000          ``tune --ei-candidates``
 ``MAX_NAME_CHARS``                100              a name that becomes part of a path
                                                    (scenario ``name``, ``--study``)
 ``MAX_PATH_CHARS``                4 000            a path given or derived (PATH_MAX 4096)
@@ -68,6 +69,10 @@ MAX_SWEEP_TASKS = 100_000
 
 MAX_TRIALS = 1_000_000
 """Trials one ``cosim tune`` study may be asked for."""
+
+MAX_EI_CANDIDATES = 100_000
+"""EI candidates one TPE step may draw per parameter (``tune --ei-candidates``; the paper's
+is 24): each is evaluated under both densities at every trial."""
 
 MAX_NAME_CHARS = 100
 """Characters of a name that becomes part of a file name (scenario ``name``, ``--study``):

@@ -68,6 +68,17 @@ BAD_FLAGS = {
     "tune-study-empty": (["tune", *S, *TUNE, "--study", ""], "--study"),
     "tune-trials-negative": (["tune", *S, "--trials", "-1"], "--trials"),
     "tune-trials-huge": (["tune", *S, *TUNE, "--trials", str(10**7)], "--trials"),
+    "tune-ei-candidates-huge": (["tune", *S, *TUNE, "--ei-candidates", str(10**9)],
+                                "--ei-candidates"),
+    "tune-startup-huge": (["tune", *S, *TUNE, "--startup-trials", str(10**9)],
+                          "--startup-trials"),
+    "tune-heartbeat-huge": (["tune", *S, *TUNE, "--heartbeat", str(10**12)], "--heartbeat"),
+    "tune-validation-episodes-huge": (["tune", *S, *TUNE, "--validation-episodes",
+                                       str(10**12)], "--validation-episodes"),
+    "tune-report-unseen-episodes-huge": (["tune-report", ".", "--unseen-episodes",
+                                          str(10**12)], "--unseen-episodes"),
+    "run-out-long-component": (["run", *S, "--out", "a" * 300], "--out"),
+    "run-record-long-component": (["run", *S, "--record", "a" * 300 + ".rrd"], "--record"),
     "tune-storage-not-url": (["tune", *S, *TUNE, "--storage", "study.db"], "--storage"),
     "tune-storage-scheme": (["tune", *S, *TUNE, "--storage", "foo://x"], "--storage"),
     "tune-scheme-fixed": (["tune", *S, *TUNE, "--scheme", "fixed"], "--scheme"),
@@ -197,6 +208,8 @@ def test_outputs_of_the_wrong_kind(tmp_path, capsys, done):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     (tmp_path / "dir").mkdir()
+    (tmp_path / "loop").symlink_to("loop")
+    (tmp_path / "dangling").symlink_to("nowhere")
     study, run = done / "study", done / "run"
     before = snapshot(done)
     cases = [
@@ -213,12 +226,17 @@ def test_outputs_of_the_wrong_kind(tmp_path, capsys, done):
         (["plot", run, "--out", blocker / "figs"], "is a file, not a folder"),
         (["plot", blocker], "is a file, not a folder"),
         (["plot", tmp_path / "dir"], "not a run directory"),
+        (["run", *S, "--out", tmp_path / "loop"], "symbolic link loop"),
+        (["run", *S, "--out", tmp_path / "dangling"], "dangling symbolic link"),
+        (["tune", *S, *TUNE, "--out", tmp_path / "loop"], "symbolic link loop"),
+        (["tune-report", study, "--csv", tmp_path / "loop"], "symbolic link loop"),
+        (["plot", run, "--out", tmp_path / "loop"], "symbolic link loop"),
     ]
     for argv, words in cases:
         code, _, err = cli(capsys, *argv)
         assert code == 2, (argv, err)
         one_line(err, words)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["dir", "file"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling", "dir", "file", "loop"]
     assert snapshot(done) == before
 
 

@@ -31,7 +31,14 @@ from cosim.commands.common import (
     scenario_from_args,
 )
 from cosim.errors import MachineError, WriteError
-from cosim.limits import MAX_TRIALS, check_batch
+from cosim.limits import (
+    MAX_EI_CANDIDATES,
+    MAX_TIMEOUT_S,
+    MAX_TRIALS,
+    SCENARIO,
+    check_at_most,
+    check_batch,
+)
 from cosim.paths import check_name, removed_on_failure, writing
 from cosim.policy import range_flags
 from cosim.scenario import ScenarioError, check_limits
@@ -142,8 +149,11 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
     ranges = {name: _check_range(f"--{name.replace('_', '-')}-range",
                                  *getattr(args, f"range_{name}"), space[name])
               for name in policy_type(spec.kind).names()}
-    if args.trials > MAX_TRIALS:
-        raise UsageError(f"--trials: {args.trials} is beyond cosim's limit of {MAX_TRIALS}")
+    check_at_most("--trials", args.trials, MAX_TRIALS)
+    check_at_most("--startup-trials", args.startup_trials, MAX_TRIALS)
+    check_at_most("--ei-candidates", args.ei_candidates, MAX_EI_CANDIDATES)
+    check_at_most("--heartbeat", args.heartbeat, MAX_TIMEOUT_S, "seconds")
+    check_at_most("--validation-episodes", args.validation_episodes, SCENARIO["episodes"])
     if args.study is not None:  # it becomes part of the default folder runs/tune-<study>
         check_name("--study", args.study, args.study)
     name = args.study or scenario.name  # completed below with the setup's hash

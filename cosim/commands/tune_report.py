@@ -12,6 +12,7 @@ from pathlib import Path
 
 from cosim.commands import UsageError
 from cosim.commands.common import positive_int
+from cosim.limits import SCENARIO, check_at_most
 from cosim.paths import check_input_dir, check_output_file, writing
 from cosim.workers import effective_jobs
 
@@ -51,6 +52,7 @@ def main(args: argparse.Namespace) -> int:
 
     if args.unseen_seed is not None and args.unseen_seed < 0:
         raise UsageError(f"--unseen-seed: must be >= 0, not {args.unseen_seed}")
+    check_at_most("--unseen-episodes", args.unseen_episodes, SCENARIO["episodes"])
     for folder in args.folders:  # every path checked before any work (and --unseen-seed)
         if os.path.lexists(folder):  # a missing one: load_choice says how to make it
             check_input_dir("DIR", folder)
