@@ -158,6 +158,16 @@ class _GuardedStream:
         return getattr(self._stream, name)
 
 
+class _ClosedStream:
+    """Standard output when cosim was started with it closed (``cosim run ... >&-``)."""
+
+    def write(self, text: str) -> int:
+        raise OSError(errno.EBADF, "it is closed")
+
+    def flush(self) -> None:
+        pass
+
+
 def _silence_stdout() -> None:
     """Point file descriptor 1 at /dev/null: Python's final flush of a stream that failed
     would otherwise print 'Exception ignored' and change the exit code."""
@@ -232,7 +242,8 @@ def call_guarded(fn: Callable[[], int | None], debug: bool = False,
     flushed before returning, so a full output stream is reported here too. A Ctrl-C or
     SIGTERM goes to ``on_interrupt`` (re-raised when it is ``None``)."""
     stdout = sys.stdout
-    sys.stdout = _GuardedStream(stdout, "standard output")
+    sys.stdout = _GuardedStream(stdout if stdout is not None else _ClosedStream(),
+                                "standard output")
     try:
         try:
             rc = int(fn() or 0)

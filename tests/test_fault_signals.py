@@ -179,3 +179,12 @@ def test_sigkill_of_bench_ends_its_compile_probe(tmp_path):
                           "--episodes", "1"], cwd=tmp_path, capture_output=True, text=True,
                          timeout=TIMEOUT)
     assert out.stdout.split() == ["bound"], out.stderr
+
+
+def test_closed_output_stream(tmp_path):
+    """``cosim rates ... >&-`` (standard output closed): one line, exit 74."""
+    proc = subprocess.Popen([*COSIM, "rates", str(N30), *TINY, "--episodes", "2"], cwd=tmp_path,
+                            stderr=subprocess.PIPE, text=True, preexec_fn=lambda: os.close(1))
+    code, err = finish(proc)
+    assert code == 74, err
+    assert err.splitlines() == [err] and "standard output" in err and "closed" in err
