@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim.paths import check_input_file
-from cosim.policy import Policy, policy_type
+from cosim.policy import SUBBAND_POLICIES, Policy, policy_type
 from cosim.scenario import Scenario, load_scenario
 from cosim.tuning.validation import (
     FIXED,
@@ -64,7 +64,8 @@ class StudyChoice:
     def policy_type(self) -> type[Policy]:
         """The type of the chosen policy (``kind`` of chosen.yaml; files from before it was
         written are CICA studies)."""
-        return policy_type(str(self.data.get("kind", "cica")))
+        kind = str(self.data.get("kind", "cica"))
+        return SUBBAND_POLICIES[kind] if kind in SUBBAND_POLICIES else policy_type(kind)
 
     @property
     def chosen(self) -> Policy:
@@ -72,11 +73,11 @@ class StudyChoice:
         return self.policy_type.of(self.data)
 
     @property
-    def paper(self) -> Policy:
+    def paper(self) -> Policy | None:
         """The paper's policy the study was validated against (the file's ``paper``, else
         the paper's published one)."""
         given = self.data.get("paper")
-        return self.policy_type.of(given) if given else self.policy_type.paper()
+        return self.policy_type.of(given) if given else self.policy_type.paper_or_none()
 
     @property
     def validation(self) -> dict[str, Any] | None:
