@@ -106,7 +106,7 @@ BAD_FLAGS = {
     "bench-steps-0": (["bench", *S, "--steps", "0"], "--steps"),
     "bench-schemes-twice": (["bench", *S, "--schemes", "fixed,fixed"], "--schemes"),
     "view-port-0": (["view", "x.rrd", "--port", "0"], "x.rrd"),
-    "plot-no-runs": (["plot"], "RUN_DIR"),
+    "plot-no-runs": (["plot"], "run directories"),
     "no-command": (["nope"], "nope"),
 }
 
