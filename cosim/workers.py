@@ -34,7 +34,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, TypeVar
 
@@ -70,24 +70,67 @@ class Terminated(KeyboardInterrupt):
         return signal.Signals(self.signum).name
 
 
+QUIET_ON_STOP = {"optuna": "ERROR", "distributed": "CRITICAL", "tornado": "CRITICAL",
+                 "asyncio": "CRITICAL"}
+"""Loggers silenced (down to the level given) once cosim is being stopped: Optuna's 'Trial
+failed' warnings about the trial being stopped, and Dask's tracebacks about a cluster torn
+down while it starts (closed comms, heartbeats), are the stop working, not errors."""
+
+
 def _quiet_optuna() -> None:
-    """Once cosim is cancelled, Optuna's 'Trial failed' warnings (with tracebacks) about the
-    trial being stopped are noise: keep only its errors."""
+    """Once cosim is cancelled, silence the loggers of :data:`QUIET_ON_STOP`."""
     import logging
 
-    logging.getLogger("optuna").setLevel(logging.ERROR)
+    for name, level in QUIET_ON_STOP.items():
+        logging.getLogger(name).setLevel(getattr(logging, level))
 
 
-def raise_terminated(signum: int, frame: object) -> None:
-    """Signal handler: raise :class:`Terminated` (install it for SIGTERM, SIGHUP)."""
+_deferring = 0
+_pending_stop: int | None = None
+
+
+def _raise_stop(signum: int) -> None:
     _quiet_optuna()
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
     raise Terminated(signum)
 
 
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Hold a stop (SIGINT, SIGTERM, SIGHUP through cosim's handlers) until the block ends,
+    then raise it. For starting a worker process: a stop raised while ``spawn`` writes the
+    child's start-up data would cut it off, and the half-started child, not yet known to
+    the pool, would print an ``EOFError`` traceback on its way out."""
+    global _deferring, _pending_stop
+    _deferring += 1
+    try:
+        yield
+    finally:
+        _deferring -= 1
+        if _deferring == 0 and _pending_stop is not None:
+            sig, _pending_stop = _pending_stop, None
+            _raise_stop(sig)
+
+
+def raise_terminated(signum: int, frame: object) -> None:
+    """Signal handler: raise :class:`Terminated` (install it for SIGTERM, SIGHUP); held
+    until the end of a :func:`signals_deferred` block."""
+    global _pending_stop
+    if _deferring:
+        _pending_stop = int(signum)
+        return
+    _raise_stop(signum)
+
+
 def raise_interrupt(signum: int, frame: object) -> None:
-    """Signal handler for SIGINT: Python's KeyboardInterrupt, without Optuna's tracebacks."""
-    _quiet_optuna()
-    raise KeyboardInterrupt
+    """Signal handler for SIGINT: Python's KeyboardInterrupt, without Optuna's tracebacks;
+    held until the end of a :func:`signals_deferred` block."""
+    global _pending_stop
+    if _deferring:
+        _pending_stop = int(signum)
+        return
+    _raise_stop(signal.SIGINT)
 
 
 def available_cpus() -> int:
@@ -112,13 +155,25 @@ def effective_jobs(jobs: int | None, flag: str = "--jobs", warn: bool = True) ->
     return jobs
 
 
+_libc: Any = None
+
+
+def _load_libc() -> Any:
+    """libc, loaded once (in the parent: ``find_library`` starts processes of its own, which
+    must not happen between a fork and an exec)."""
+    global _libc
+    if _libc is None and sys.platform.startswith("linux"):
+        with contextlib.suppress(Exception):
+            _libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+    return _libc
+
+
 def _set_pdeathsig(sig: int = signal.SIGTERM) -> None:
     """Ask Linux to send ``sig`` to this process when its parent dies (no-op elsewhere)."""
-    if not sys.platform.startswith("linux"):  # pragma: no cover
-        return
-    with contextlib.suppress(Exception):
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-        libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
+    libc = _load_libc()
+    if libc is not None:
+        with contextlib.suppress(Exception):
+            libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
 
 
 def _watch_parent(parent: int) -> None:
@@ -160,8 +215,25 @@ def _announce_parent() -> None:
 
 
 def pdeathsig_preexec() -> None:
-    """``preexec_fn`` for :class:`subprocess.Popen`: the child gets SIGTERM when we die."""
+    """``preexec_fn`` for :class:`subprocess.Popen`: the child gets SIGTERM when we die.
+    Prefer :func:`bound_preexec`, which also covers a parent killed during the fork."""
     _set_pdeathsig(signal.SIGTERM)
+
+
+def bound_preexec() -> Callable[[], None]:
+    """A ``preexec_fn`` for :class:`subprocess.Popen` binding the child to this process: it
+    gets SIGTERM when this process dies (PR_SET_PDEATHSIG), and exits at once if this
+    process died already between the fork and the ``prctl`` (the one gap PDEATHSIG has),
+    with code 143 (128 + SIGTERM, as if the signal had come)."""
+    parent = os.getpid()
+    _load_libc()
+
+    def preexec() -> None:
+        _set_pdeathsig(signal.SIGTERM)
+        if os.getppid() != parent:
+            os._exit(128 + signal.SIGTERM)
+
+    return preexec
 
 
 def _init_pool_worker(parent: int, progress: Any) -> None:
@@ -240,7 +312,8 @@ def run_parallel(fn: Callable[[T], R], tasks: Sequence[T], jobs: int,
                                initializer=_init_pool_worker, initargs=(os.getpid(), progress))
     futures: dict[Future, int] = {}
     try:
-        futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
+        with signals_deferred():  # submit() spawns the workers
+            futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
         pending = set(futures)
         while pending:
             done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
@@ -276,7 +349,8 @@ def start_process(target: Callable[..., Any], args: tuple[Any, ...] = (),
     _announce_parent()
     ctx = multiprocessing.get_context("spawn")
     proc = ctx.Process(target=_process_main, args=(os.getpid(), target, args), name=name)
-    proc.start()
+    with signals_deferred():
+        proc.start()
     return proc
 
 

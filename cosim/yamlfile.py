@@ -4,6 +4,7 @@ Every YAML document cosim reads from a file goes through :func:`read_yaml` (valu
 the command line through :func:`parse_yaml`), read defensively, with the same limits and the
 same one-line errors everywhere:
 
+- a regular file (a FIFO, a device or a folder is refused without blocking);
 - at most :data:`MAX_FILE_BYTES` bytes, read before parsing (a larger file is refused unread);
 - UTF-8 text (the line of the first bad byte is named);
 - no duplicate keys in a mapping (both lines are named: PyYAML alone keeps the last silently);
@@ -17,6 +18,8 @@ is wrong, so a command prints one line and exits with code 2.
 
 from __future__ import annotations
 
+import os
+import stat
 import typing
 from collections.abc import Mapping
 from pathlib import Path
@@ -24,11 +27,9 @@ from typing import Any
 
 import yaml
 
-MAX_FILE_BYTES = 1_000_000
-"""A cosim YAML file is a page or two; anything bigger than this is refused unread."""
+from cosim.limits import MAX_FILE_BYTES, MAX_NODES  # declared once, in cosim/limits.py
 
-MAX_NODES = 100_000
-"""Values (after expanding YAML aliases) one document may hold: refuses alias bombs."""
+__all__ = ["MAX_FILE_BYTES", "MAX_NODES", "InputError", "parse_yaml", "read_yaml"]
 
 
 class InputError(ValueError):
@@ -90,8 +91,9 @@ def parse_yaml(text: str, source: str, what: str = "document",
                error: type[InputError] = InputError) -> Any:
     """The YAML document in ``text`` (already decoded), with the limits of :func:`read_yaml`
     but the file size; ``what`` names the kind of document in messages ("not a scenario")."""
-    loader = _Loader(text)
+    loader = None
     try:
+        loader = _Loader(text)  # its reader refuses NUL and other non-printable characters
         data = loader.get_single_data()
         _count_values(data, [MAX_NODES])
     except _Refused as exc:
@@ -105,7 +107,8 @@ def parse_yaml(text: str, source: str, what: str = "document",
     except RecursionError:
         raise error(source, "<file>", f"nested too deeply; not a {what}") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
     return data
 
 
@@ -114,8 +117,11 @@ def read_yaml(path: str | Path, what: str = "document",
     """The YAML document of the file at ``path``, read defensively (the limits above).
     Raises ``error`` (an :class:`InputError` subclass) naming the file and the line."""
     source = str(path)
-    try:
-        with open(path, "rb") as fh:
+    try:  # non-blocking open: a FIFO or a device is refused instead of waiting forever
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise error(source, "<file>", f"cannot read: not a regular file; not a {what}")
             raw = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise error(source, "<file>", f"cannot read: {exc.strerror}") from None

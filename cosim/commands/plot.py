@@ -19,6 +19,7 @@ import argparse
 from pathlib import Path
 
 from cosim.commands import UsageError
+from cosim.paths import check_input_dir, check_output_dir, removed_on_failure, writing
 
 
 def add_parser(sub, name: str) -> None:
@@ -46,7 +47,8 @@ def main(args: argparse.Namespace) -> int:
         return _plot_allocation(args)
     if not args.runs:
         raise UsageError("give run directories, a sweep directory, or --allocation SCENARIO")
-
+    for p in args.runs:
+        check_input_dir("RUN_DIR", p, "run directory")
     if any(is_sweep_dir(p) for p in args.runs):
         return _plot_sweeps(args, plot_sweep, RunDirError)
     try:
@@ -57,10 +59,10 @@ def main(args: argparse.Namespace) -> int:
     if len(set(dens)) != len(dens):
         raise UsageError(f"two run directories have the same density (N = {dens}); give one "
                          "per density")
-    out = args.out or args.runs[0] / "figures"
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {out} is not a directory")
-    for key, path in plot_all(runs, out).items():
+    out = check_output_dir("--out", args.out or args.runs[0] / "figures", exist_ok=True)
+    with removed_on_failure(out), writing("--out", out, kept="earlier figures are untouched"):
+        drawn = plot_all(runs, out)
+    for key, path in drawn.items():
         print(f"{key:>7}: {path}")
     return 0
 
@@ -94,11 +96,11 @@ def _plot_sweeps(args: argparse.Namespace, plot_sweep, error: type[Exception]) -
     """Sweep directories (``cosim sweep``): every metric against every axis, per scheme."""
     if len(args.runs) > 1:
         raise UsageError("give one sweep directory at a time")
-    out = args.out or args.runs[0] / "figures"
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {out} is not a directory")
+    out = check_output_dir("--out", args.out or args.runs[0] / "figures", exist_ok=True)
     try:
-        paths = plot_sweep(args.runs[0], out)
+        with removed_on_failure(out), writing("--out", out,
+                                                kept="earlier figures are untouched"):
+            paths = plot_sweep(args.runs[0], out)
     except error as exc:
         raise UsageError(str(exc)) from None
     if not paths:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,7 +23,10 @@ from cosim.commands.common import (
     scenario_from_args,
     selected_schemes,
 )
+from cosim.errors import MACHINE_ERRNOS, WriteError, machine_cause
+from cosim.limits import check_batch
 from cosim.paper import comparable_paper_p99
+from cosim.paths import writing
 from cosim.progress import progress
 from cosim.scenario import Scenario, ScenarioError, check_limits
 from cosim.workers import effective_jobs
@@ -91,6 +95,7 @@ def main(args: argparse.Namespace) -> int:
         check_limits(scenario)
     except ScenarioError as exc:  # --episodes beyond the limits
         raise UsageError(f"--episodes: {exc.message}") from None
+    check_batch("--batch", args.batch, episodes, scenario.deployment.subnetworks)
     out = args.out or fresh_run_dir(Path("runs"), scenario.name)
     check_output_dir("--out", out)
     record_episodes = check_record_args(args, episodes)
@@ -106,8 +111,12 @@ def main(args: argparse.Namespace) -> int:
                     res = simulate(scenario, name, episodes=episodes, seed=seed, jobs=jobs,
                                    batch_size=args.batch, progress=bar.update)
                 results.append(res)
-            write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
+            with writing("--out", out, kept="nothing saved; earlier runs are untouched"):
+                write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
     except OutputError as exc:
+        if exc.errno in MACHINE_ERRNOS:  # the disk, not the path, refused
+            raise WriteError("--out", out, os.strerror(exc.errno),
+                             "nothing saved; earlier runs are untouched") from None
         if getattr(exc, "saved_in", None) is None:
             raise UsageError(f"--out: {exc}") from None
         print(f"cosim: error: --out: {exc}", file=sys.stderr)  # simulated and kept
@@ -132,8 +141,11 @@ def main(args: argparse.Namespace) -> int:
     except KeyboardInterrupt as exc:
         exc.kept = f"the run is saved in {out}; no recording written"
         raise
-    except (OSError, ValueError) as exc:
-        reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0]
+    except Exception as exc:  # noqa: BLE001 - any failure of the recording keeps the run
+        reason = machine_cause(exc, args.record)
+        if reason is None and not isinstance(exc, ValueError):
+            raise
+        reason = reason or str(exc).splitlines()[0]
         print(f"cosim: error: --record: cannot write {args.record}: {reason}; the run is "
               f"saved in {out}", file=sys.stderr)
         return 1

@@ -43,6 +43,7 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from time import perf_counter
 from typing import Any
 
@@ -170,6 +171,28 @@ def check_storage_url(url: str) -> str:
     return dialect
 
 
+MACHINE_FAULTS = ("disk is full", "disk I/O error", "readonly database", "read-only file system",
+                  "No space left", "Permission denied")
+"""Words of a storage error that is a fault of the machine (exit code 74), not of the URL."""
+
+
+def studies_in_sqlite(path: Path) -> list[str]:
+    """The study names in the Optuna SQLite file ``path`` (read-only; ``[]`` if there is no
+    such file or it is not an Optuna database)."""
+    import sqlite3
+
+    if not Path(path).is_file():
+        return []
+    try:
+        con = sqlite3.connect(f"file:{Path(path).resolve()}?mode=ro", uri=True, timeout=5)
+        try:
+            return [r[0] for r in con.execute("SELECT study_name FROM studies")]
+        finally:
+            con.close()
+    except sqlite3.Error:
+        return []
+
+
 def open_storage(url: str, heartbeat_s: int) -> RDBStorage:
     """Optuna's RDB storage at ``url`` with a heartbeat every ``heartbeat_s`` seconds and a
     grace period of three heartbeats (after which a silent RUNNING trial is stale)."""
@@ -192,6 +215,10 @@ def open_storage(url: str, heartbeat_s: int) -> RDBStorage:
                 error = exc
                 break
     first = (str(error).strip().splitlines() or [type(error).__name__])[0]
+    if any(m in first for m in MACHINE_FAULTS):  # the disk, not the URL, is at fault
+        from cosim.errors import MachineError
+
+        raise MachineError(f"--storage: cannot open {url}: {first}") from None
     raise TuningError(f"--storage: cannot open {url}: {first}") from None
 
 
