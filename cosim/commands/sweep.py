@@ -21,11 +21,13 @@ import sys
 from pathlib import Path
 
 from cosim.commands import UsageError
-from cosim.commands.common import positive_int
+from cosim.commands.common import positive_float, positive_int
+from cosim.limits import MAX_SWEEP_TASKS
 
-DEFAULT_MAX_TASKS = 100_000
+DEFAULT_MAX_TASKS = MAX_SWEEP_TASKS
 """The largest plan ``cosim sweep`` runs unless --max-tasks says more: about 2.5 million
-episodes at 25 per task, and a plan that takes about a minute and a few hundred MB to build."""
+episodes at 25 per task, and a plan that takes about a minute and a few hundred MB to build
+(declared in :mod:`cosim.limits`)."""
 
 _SHOW = ("p99_mean_lqr", "median_mean_lqr", "diverged_share", "failure_rate", "wall_s")
 
@@ -43,7 +45,7 @@ def add_parser(sub, name: str) -> None:
                        "core)")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="use the Dask cluster of this scheduler, e.g. tcp://10.0.0.5:8786")
-    p.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
+    p.add_argument("--timeout", type=positive_float, default=10.0, metavar="SECONDS",
                    help="how long to try to reach --scheduler (default 10)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value at every point (and training), "
@@ -65,8 +67,6 @@ def main(args: argparse.Namespace) -> int:
     from cosim.sweep.size import count_plan  # (light: no engine, no dask)
     from cosim.sweep.spec import load_spec
 
-    if args.timeout <= 0:
-        raise UsageError(f"--timeout: must be > 0, not {args.timeout:g}")
     spec = load_spec(args.spec, extra=args.overrides, smoke=args.smoke)
     size = count_plan(spec)  # from the axes alone: at once, even for 10^6 points
     print(size.line(spec.name), flush=True)
@@ -80,14 +80,17 @@ def main(args: argparse.Namespace) -> int:
     if args.check:
         print(f"{spec.name}: every point and training validates; nothing written (--check)")
         return 0
+    from cosim.paths import check_output_dir, writing
     from cosim.sweep.execute import SweepError, run_sweep
 
     out = args.out or Path("runs") / f"sweep-{spec.name}{'-smoke' if args.smoke else ''}"
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {out} is not a directory")
+    out = check_output_dir("--out", out, exist_ok=True)  # an existing one is resumed
     try:
-        res = run_sweep(plan, out, workers=args.workers, scheduler=args.scheduler,
-                        timeout_s=args.timeout, progress=not args.no_progress)
+        # a fault of the machine names the path; stored tasks stay (the store is resumable)
+        with writing("--out", out, kept="tasks already stored are kept; run the same command "
+                     "to resume"):
+            res = run_sweep(plan, out, workers=args.workers, scheduler=args.scheduler,
+                            timeout_s=args.timeout, progress=not args.no_progress)
     except SweepError as exc:
         raise UsageError(str(exc)) from None
     cols = [c for c in (*plan.axis_columns, "scheme", *_SHOW) if c in res.table.columns]
