@@ -188,3 +188,28 @@ def test_closed_output_stream(tmp_path):
     code, err = finish(proc)
     assert code == 74, err
     assert err.splitlines() == [err] and "standard output" in err and "closed" in err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_while_the_sweeps_cluster_starts_is_one_line(sig, tmp_path):
+    """A stop while Dask's LocalCluster starts (its workers are being spawned) is held until
+    the cluster is up, then the cluster is closed: one line, the signal's code, no Dask
+    traceback, no process left."""
+    spec = tmp_path / "s.yaml"
+    spec.write_text(f"scenario: {N30}\nschemes: [fixed]\nepisodes: 2\n"
+                    "set: {deployment.subnetworks: 3, horizon_steps: 20}\n")
+    proc = start("sweep", spec, "--workers", "2", "--out", tmp_path / "out", "--no-progress",
+                 cwd=tmp_path)
+    wait_for("a Dask worker process", lambda: any(
+        "distributed" in Path(f"/proc/{k}/cmdline").read_bytes().decode(errors="replace")
+        or "multiprocessing" in Path(f"/proc/{k}/cmdline").read_bytes().decode(errors="replace")
+        for k in descendants(proc.pid) if Path(f"/proc/{k}/cmdline").exists()))
+    kids = descendants(proc.pid)
+    proc.send_signal(sig)
+    code, err = finish(proc)
+    assert code == 128 + sig, err
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err
+    deadline = time.monotonic() + 30
+    while any(alive(k) for k in kids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(alive(k) for k in kids)

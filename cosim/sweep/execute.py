@@ -15,6 +15,7 @@ stops the sweep with one line naming the task and the error; what finished befor
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import os
@@ -40,7 +41,7 @@ from cosim.scenario import Scenario, ScenarioError
 from cosim.sweep.plan import Plan, Task, Training
 from cosim.sweep.store import Store, StoreMismatch, encode_result
 from cosim.sweep.table import results_table, write_table
-from cosim.workers import available_cpus
+from cosim.workers import available_cpus, signals_deferred
 
 
 class SweepError(ValueError):
@@ -159,9 +160,18 @@ def _client(workers: int | None, scheduler: str | None, timeout_s: float):
             first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
             raise SweepError(f"--scheduler: cannot reach {scheduler}: {first}") from None
     n = workers or available_cpus()
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.ERROR)
-    return Client(cluster), cluster
+    cluster = None
+    try:  # a stop during the seconds of start-up waits for it, then closes the cluster
+        with signals_deferred():
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", silence_logs=logging.CRITICAL)
+            client = Client(cluster)
+    except BaseException:
+        if cluster is not None:
+            with contextlib.suppress(Exception):
+                cluster.close(timeout=5)
+        raise
+    return client, cluster
 
 
 def dashboard_of(client: Any) -> str | None:
