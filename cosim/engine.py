@@ -64,7 +64,7 @@ from cosim.plant import PlantModel, build_plant, lqr_cost
 from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
 from cosim.rng import Stream
-from cosim.scenario import TTI_MS, Scenario, SchemeSpec
+from cosim.scenario import TTI_MS, Scenario, ScenarioError, SchemeSpec
 from cosim.schemes import Scheme, SlotView, make_scheme
 
 TIMELINE: dict[str, tuple[str | None, str]] = {
@@ -400,10 +400,25 @@ def _run_batch(args: tuple[type, Scenario, SchemeSpec, int, list[int], bool]) ->
 
 DEFAULT_BATCH = 100
 
+SINGLE_BAND_ONLY = ("mpr",)
+"""Scheme kinds without a sub-band form (K > 1): MPR's solver works on one band."""
+
 
 def _scaled(progress: Callable[[float], None], k: int) -> Callable[[float], None]:
     """A batch reports fractions of its horizon; the caller counts episodes."""
     return lambda f: progress(f * k)
+
+
+def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
+    """:class:`~cosim.scenario.ScenarioError` if the scheme cannot run on the scenario's
+    radio: a single-band-only scheme with K > 1 sub-bands, a sub-band scheme with K = 1."""
+    if scenario.radio.subbands > 1 and spec.kind in SINGLE_BAND_ONLY:
+        raise ScenarioError(scenario.source, f"schemes.{spec.name}",
+                            f"a {spec.kind} scheme has no sub-band form yet: run it with "
+                            "radio.subbands: 1")
+    if scenario.radio.subbands == 1 and spec.kind == "subband":
+        raise ScenarioError(scenario.source, f"schemes.{spec.name}",
+                            "a subband scheme needs radio.subbands >= 2")
 
 
 def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None = None,
@@ -423,6 +438,7 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None 
     """
     batch_class = BatchSimulation if batch_class is None else batch_class
     spec = scenario.scheme(scheme) if isinstance(scheme, str) else scheme
+    check_runnable(scenario, spec)
     episodes = scenario.episodes if episodes is None else episodes
     seed = scenario.seed if seed is None else seed
     if episodes < 1 or batch_size < 1 or jobs < 1:

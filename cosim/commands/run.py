@@ -80,13 +80,15 @@ def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes
 
 
 def main(args: argparse.Namespace) -> int:
-    from cosim.engine import simulate
+    from cosim.engine import check_runnable, simulate
     from cosim.rundir import OutputError, atomic_dir, fresh_run_dir, write_json, write_run
 
     args.batch = batch_of(args)
     scenario = scenario_from_args(args)
     check_seed(args.seed)
     schemes = selected_schemes(scenario, args.schemes)
+    for name in schemes:  # before any simulation: every scheme fits the radio
+        check_runnable(scenario, scenario.scheme(name))
     episodes = args.episodes or scenario.episodes
     seed = scenario.seed if args.seed is None else args.seed
     # what was run, as the saved scenario.yaml records it (reloading it gives these numbers)
