@@ -235,3 +235,17 @@ def test_schemes_that_do_not_fit_the_radio_are_refused_before_any_work(tmp_path,
     assert main(["run", str(path), "--set", "radio.subbands=1", "--schemes", "sisa",
                  "--episodes", "1", "--out", str(out)]) == 2
     assert "needs radio.subbands >= 2" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("allocator", ["random", "sisa", "colouring", "least_interfered",
+                                       "control_aware"])
+def test_subband_episodes_do_not_depend_on_the_batch(allocator):
+    """Each episode's allocator draws come from its own ALLOCATION stream and every
+    allocator works per episode: the same numbers in one batch of 3 or three batches of 1."""
+    sc = load_scenario(N30, ["deployment.subnetworks=6", "horizon_steps=60", "radio.subbands=3",
+                             "schemes.a.kind=subband", f"schemes.a.allocator={allocator}",
+                             "schemes.a.update_ms=7"])
+    together = simulate(sc, "a", episodes=3, seed=4, batch_size=3, trace=True)
+    alone = simulate(sc, "a", episodes=3, seed=4, batch_size=1, trace=True)
+    np.testing.assert_array_equal(together.mean_lqr, alone.mean_lqr)
+    np.testing.assert_array_equal(together.trace.subbands, alone.trace.subbands)
