@@ -37,6 +37,16 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+
+class InputError(ValueError):
+    """Input that cosim refuses: ``source`` (a file, or ``--set``), ``key`` (a dotted key, a
+    line or ``<file>``) and ``message`` (what is wrong), printed as one line."""
+
+    def __init__(self, source: str, key: str, message: str) -> None:
+        self.source, self.key, self.message = source, key, message
+        super().__init__(f"{source}: {key}: {message}")
+
+
 EXIT_OK = 0
 EXIT_PARTIAL = 1
 EXIT_INPUT = 2
@@ -209,7 +219,6 @@ def mute_exit_noise() -> None:
 
 def error_line(exc: BaseException) -> tuple[int, str]:
     """The exit code and the one line (without the ``cosim: error:`` prefix) for ``exc``."""
-    from cosim.yamlfile import InputError
 
     if isinstance(exc, MachineError):
         return EXIT_MACHINE, exc.message

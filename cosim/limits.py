@@ -91,8 +91,8 @@ MAX_TIMEOUT_S = 30 * 86_400.0
 
 def check_at_most(flag: str, value: float, limit: float, what: str = "") -> None:
     """Refuse ``value`` > ``limit`` for ``flag`` with one line (a
-    :class:`~cosim.yamlfile.InputError`, exit code 2)."""
-    from cosim.yamlfile import InputError
+    :class:`~cosim.errors.InputError`, exit code 2)."""
+    from cosim.errors import InputError
 
     if value > limit:
         extra = f" ({what})" if what else ""
@@ -104,7 +104,7 @@ def check_at_most(flag: str, value: float, limit: float, what: str = "") -> None
 def check_batch(flag: str, batch: int, episodes: int, subnetworks: int) -> None:
     """Refuse a batch (episodes simulated together: ``min(batch, episodes)``) whose
     per-batch arrays would exceed :data:`MAX_BATCH_LINKS` numbers (one line, exit code 2)."""
-    from cosim.yamlfile import InputError
+    from cosim.errors import InputError
 
     held = min(batch, episodes) * subnetworks * subnetworks
     if held > MAX_BATCH_LINKS:

@@ -27,18 +27,10 @@ from typing import Any
 
 import yaml
 
+from cosim.errors import InputError  # noqa: F401 - the error of every refused input
 from cosim.limits import MAX_FILE_BYTES, MAX_NODES  # declared once, in cosim/limits.py
 
 __all__ = ["MAX_FILE_BYTES", "MAX_NODES", "InputError", "parse_yaml", "read_yaml"]
-
-
-class InputError(ValueError):
-    """Input that cosim refuses: ``source`` (a file, or ``--set``), ``key`` (a dotted key, a
-    line or ``<file>``) and ``message`` (what is wrong), printed as one line."""
-
-    def __init__(self, source: str, key: str, message: str) -> None:
-        self.source, self.key, self.message = source, key, message
-        super().__init__(f"{source}: {key}: {message}")
 
 
 class _Refused(Exception):
