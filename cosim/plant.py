@@ -12,11 +12,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import control
 import numpy as np
 
-from cosim.scenario import TTI_MS, Plant
+from cosim.timing import TTI_MS
+
+Plant = Any  # cosim.scenario.Plant (not imported: the scenario validates with this module)
 
 
 @dataclass(frozen=True)
