@@ -13,9 +13,18 @@ h ~ CN(0, 1) Rayleigh fading (paper Sec. IV-A1). ``channel.fading_model`` says h
   (Clarke/Jakes; the authors' code, docs/model.md#fading-over-time), with
   f_d = ``doppler_hz`` = v fc / c.
 
-Each episode draws its fading from its own ``FADING`` stream in fixed chunks, so an episode's
-channel does not depend on which other episodes share its batch. The engine only asks
-:meth:`ChannelState.gain_at` for the gains of each TTI.
+Where the draws come from (``channel.fading_generator``):
+
+* ``counter`` (default): a counter-based generator inside the compiled kernels
+  (:mod:`cosim.kernels.counter_rng`): the innovation of link l (flattened (m N + n) K + k) at
+  TTI t is the normal pair of counter t L + l (AR(1)), the block redraw of block b the uniform
+  of counter b L + l (block), keyed by the episode's ``FADING_COUNTER`` words. No draw is
+  made in Python.
+* ``stream``: each episode's numpy ``FADING`` stream, drawn in fixed chunks (the generator
+  of the results stored before the counter existed; kept to reproduce them).
+
+Either way an episode's channel does not depend on which other episodes share its batch.
+The engine only asks :meth:`ChannelState.gain_at` for the gains of each TTI.
 """
 
 from __future__ import annotations
@@ -26,8 +35,8 @@ import numpy as np
 from scipy.special import j0
 
 from cosim.episodes import ChunkedDraws
-from cosim.kernels import ar1_gain
-from cosim.rng import Stream, generator
+from cosim.kernels import ar1_gain, ar1_gain_counter, block_gain_counter
+from cosim.rng import Stream, counter_keys, generator
 from cosim.scenario import Channel
 
 FADING_CHUNK = 16  # draws made per episode at a time (fixed: part of the draw order)
@@ -60,16 +69,23 @@ class ChannelState:
             large = np.ascontiguousarray(np.repeat(large[..., None], subbands, axis=-1))
         self.large, self.static = large, static
         self.model = cfg.fading_model if cfg.fading == "rayleigh" else "static"
+        self.counter = cfg.fading_generator == "counter" and self.model != "static"
         links = large.shape[1:]  # [M, N] or [M, N, K]: the fading of each link (and band)
-        gens = [generator(seed, ep, Stream.FADING) for ep in episodes]
+        if self.model == "ar1":
+            self.rho = jakes_correlation(cfg.doppler_hz, tti_s)
+            self._innovation = np.sqrt(1.0 - self.rho ** 2)
         if self.model == "block":
             self.block = cfg.fading_coherence_ms
+        if self.counter:  # [E, L] views of the gains; the draws are made in the kernels
+            self._keys = counter_keys(seed, episodes, Stream.FADING_COUNTER)
+            self._hr, self._hi = np.zeros(large.shape), np.zeros(large.shape)
+            return
+        gens = [generator(seed, ep, Stream.FADING) for ep in episodes]
+        if self.model == "block":
             shape = (FADING_CHUNK, *links)
             self._draws = ChunkedDraws(gens, FADING_CHUNK, 1,
                                        lambda g: np.abs(complex_normal(g, shape)) ** 2)
         elif self.model == "ar1":
-            self.rho = jakes_correlation(cfg.doppler_hz, tti_s)
-            self._innovation = np.sqrt(1.0 - self.rho ** 2)
             shape = (FADING_CHUNK, *links)
             # row 0 of the stream is h(0); row t >= 1 is the innovation w(t)
             self._draws = ChunkedDraws(gens, FADING_CHUNK, 1, lambda g: complex_normal(g, shape))
@@ -79,9 +95,19 @@ class ChannelState:
         """|gamma(t)|^2 of every link, [E, M, N], if it changed at TTI t; else ``None``."""
         if self.model == "static":
             return self.static if t == 0 else None
+        if self.model == "block" and t % self.block:
+            return None
+        if self.counter:
+            gain = np.empty(self.large.shape)
+            e = self.large.shape[0]
+            flat, out = self.large.reshape(e, -1), gain.reshape(e, -1)
+            if self.model == "block":
+                block_gain_counter(self._keys, t // self.block, flat, out)
+            else:
+                ar1_gain_counter(self._hr.reshape(e, -1), self._hi.reshape(e, -1), self._keys,
+                                 t, self.rho, self._innovation, flat, out)
+            return gain
         if self.model == "block":
-            if t % self.block:
-                return None
             return self.large * self._draws.row(t // self.block)
         w = self._draws.row(t)
         # AR(1) Gauss-Markov fading (Jakes' rho): h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t),

@@ -23,9 +23,36 @@ class Stream(IntEnum):
     PROCESS = 5
     FADING = 6
     ALLOCATION = 7  # a scheme's own random draws (sub-band allocators)
+    FADING_COUNTER = 8  # the counter-based fading draws (cosim/kernels/counter_rng.py)
+    LINK_ERROR = 9  # the finite-blocklength packet-error draws
+    MOBILITY = 10  # headings and waypoint choices of moving subnetworks
+    SHADOW_MAP = 11  # the shadowing map and the LOS uniforms of moving subnetworks
 
 
 def generator(seed: int, episode: int, stream: Stream) -> np.random.Generator:
     """The generator of one purpose of one episode."""
     ss = np.random.SeedSequence(entropy=seed, spawn_key=(int(episode), int(stream)))
     return np.random.Generator(np.random.PCG64(ss))
+
+
+def _odd_gamma(word: int) -> int:
+    """A SplitMix increment from a random word: odd, and with at least 24 bit changes
+    between neighbouring bits (SplitMix64's ``mix_gamma``, Steele et al. 2014: increments
+    with few transitions make poor streams)."""
+    g = word | 1
+    if bin(g ^ (g >> 1)).count("1") < 24:
+        g ^= 0xAAAAAAAAAAAAAAAA
+    return g
+
+
+def counter_keys(seed: int, episodes, stream: Stream) -> np.ndarray:
+    """The counter-based generator's words of each episode for one purpose, [E, 4] uint64:
+    (key, gamma) of the main SplitMix stream and (key2, gamma2) of its retry stream
+    (:mod:`cosim.kernels.counter_rng`), from ``SeedSequence(seed, spawn_key=(episode,
+    stream))`` like every other stream, so a draw is a function of (seed, episode, counter)."""
+    out = np.empty((len(episodes), 4), dtype=np.uint64)
+    for i, ep in enumerate(episodes):
+        ss = np.random.SeedSequence(entropy=seed, spawn_key=(int(ep), int(stream)))
+        w = [int(v) for v in ss.generate_state(4, np.uint64)]
+        out[i] = (w[0], _odd_gamma(w[1]), w[2], _odd_gamma(w[3]))
+    return out

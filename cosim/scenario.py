@@ -89,6 +89,7 @@ class Channel:
     fading_model: Literal["static", "block", "ar1"] = "static"
     fading_coherence_ms: int = 0
     doppler_hz: float = 0.0
+    fading_generator: Literal["counter", "stream"] = "counter"
 
     def validate(self, p: str) -> None:
         _check(0.5 <= self.carrier_ghz <= 100, f"{p}.carrier_ghz", "must be in [0.5, 100] GHz")
@@ -288,15 +289,29 @@ class Scenario:
         before the key existed: what identifies a model across cosim versions (a study or
         a sweep store made before a key existed is the same model at its old value)."""
         out = self.to_dict()
+        unread = [k for k, rule in UNREAD_KEYS.items() if rule(out)]
+        for sec, key in unread:
+            out[sec].pop(key, None)
         for (sec, key), before in LATER_KEYS.items():
             if out.get(sec, {}).get(key) == before:
                 del out[sec][key]
         return out
 
 
-LATER_KEYS: dict[tuple[str, str], Any] = {("radio", "subbands"): 1}
+LATER_KEYS: dict[tuple[str, str], Any] = {
+    ("radio", "subbands"): 1,
+    ("channel", "fading_generator"): "stream",
+}
 """Scenario keys added after results were stored, and the model they had before (issue 16:
-``radio.subbands``; 1 is the single shared band)."""
+``radio.subbands``, 1 is the single shared band; issue 17: ``channel.fading_generator``,
+block and AR(1) fading were drawn from numpy streams)."""
+
+UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
+    ("channel", "fading_generator"): lambda d: d["channel"]["fading_model"] == "static",
+}
+"""Keys the model does not read in some scenarios (predicate on :meth:`Scenario.to_dict`):
+:meth:`Scenario.model_dict` leaves them out there, so they change no identity (a static
+channel draws no fading over time, whatever its generator)."""
 
 
 _SECTIONS: dict[str, type] = {

@@ -30,7 +30,9 @@ N30 = Path(__file__).resolve().parents[1] / "scenarios" / "n30.yaml"
 SEED, EPISODES = 11, 2
 BASE = ["deployment.subnetworks=10", "horizon_steps=300", "deployment.area_m=[12,12]",
         "traffic.packet_bytes=256", "traffic.buffer_packets=2", "plant.process_noise_std=0.002"]
-FADING = {"static": [], "ar1": ["channel.fading_model=ar1", "channel.doppler_hz=100"]}
+FADING = {"static": [], "ar1": ["channel.fading_model=ar1", "channel.doppler_hz=100"],
+          "ar1-stream": ["channel.fading_model=ar1", "channel.doppler_hz=100",
+                         "channel.fading_generator=stream"]}
 # scheme name -> (overrides that set its parameters, kind and parameters for the reference)
 SCHEMES = {
     "no_interference": ([], "no_interference", {}),
@@ -106,6 +108,8 @@ OPTIONS = [
     ["traffic.period_ms=1", "traffic.buffer_packets=3"],
     ["traffic.phase=zero"],
     ["channel.fading_model=block", "channel.fading_coherence_ms=7"],
+    ["channel.fading_model=block", "channel.fading_coherence_ms=7",
+     "channel.fading_generator=stream"],
     ["channel.los_mode=threshold", "channel.fading=none"],
     ["plant.measurement_noise=0.2", "plant.initial_state_spread=0.5"],
     ["plant.process_noise_std=0.02", "horizon_steps=520"],  # noise chunks of 250 steps

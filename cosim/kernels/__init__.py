@@ -18,7 +18,9 @@ arithmetic in a fixed order, so an episode's numbers do not depend on its batch)
 * :func:`decide`    controller: the TTI's inbox into the delay queue (d >= 1) or straight
                     into the force (d = 0); the inbox is emptied
 
-* :func:`ar1_gain`  channel:    the AR(1) fading step and the gains of a TTI (fading.py)
+* :func:`ar1_gain`  channel:    the AR(1) fading step and the gains of a TTI (fading.py),
+                    with given draws; :func:`ar1_gain_counter` and :func:`block_gain_counter`
+                    make their draws from the counter-based generator (counter_rng.py)
 
 Interference is summed transmitter by transmitter in index order; a buffer that does not
 transmit is not touched; the histogram bin of |v| is a table lookup plus edge comparisons
@@ -37,7 +39,7 @@ from __future__ import annotations
 
 from cosim.kernels.buffers import enqueue
 from cosim.kernels.controller import actuate, decide
-from cosim.kernels.fading import ar1_gain
+from cosim.kernels.fading import ar1_gain, ar1_gain_counter, block_gain_counter
 from cosim.kernels.histogram import hist_bins, histogram_edges, histogram_table
 from cosim.kernels.layout import *  # noqa: F403 - the row constants, by name
 from cosim.kernels.layout import pack_model
@@ -45,5 +47,5 @@ from cosim.kernels.medium import subslot
 from cosim.kernels.plant import advance, cost
 from cosim.kernels.subbands import subslot_subbands
 
-__all__ = ["actuate", "advance", "ar1_gain", "cost", "decide", "enqueue", "hist_bins",
+__all__ = ["actuate", "advance", "ar1_gain", "ar1_gain_counter", "block_gain_counter", "cost", "decide", "enqueue", "hist_bins",
            "histogram_edges", "histogram_table", "pack_model", "subslot", "subslot_subbands"]

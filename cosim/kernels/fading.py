@@ -1,10 +1,16 @@
-"""The AR(1) fading step of a TTI, h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t), and the gains
-|h|^2 times the large-scale gain (cosim/fading.py).
+"""The fading of a TTI and the gains |h|^2 times the large-scale gain (cosim/fading.py): the
+AR(1) step h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t), and block redraws, with the draws either
+given (the numpy ``stream`` generator: :func:`ar1_gain`) or made here from a counter-based
+generator (``counter``, the default: :func:`ar1_gain_counter`, :func:`block_gain_counter`).
 """
 
 from __future__ import annotations
 
-from numba import njit
+import math
+
+from numba import njit, uint64
+
+from cosim.kernels.counter_rng import bits, normal_pair, unit
 
 
 @njit(cache=True)
@@ -26,3 +32,41 @@ def ar1_gain(hr, hi, w, rho, innov, large, gain, first):
                 hr[e, m, n] = a
                 hi[e, m, n] = b
                 gain[e, m, n] = large[e, m, n] * (a * a + b * b)
+
+
+@njit(cache=True)
+def ar1_gain_counter(hr, hi, keys, t, rho, innov, large, gain):
+    """AR(1) fading of TTI ``t`` with counter-based innovations (the default generator,
+    :mod:`cosim.kernels.counter_rng`): for episode e and link l (flattened (m N + n) K + k),
+    w = (a + i b) / sqrt(2) with (a, b) = normal_pair of counter t L + l from the episode's
+    keys ``keys[e]``, so w ~ CN(0, 1) (paper Sec. IV-A1); h(0) = w at t = 0, else
+    h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t) (Gauss-Markov, Jakes' rho; cosim/fading.py);
+    gain = large |h|^2. Arrays are [E, L]."""
+    e_n, l_n = large.shape
+    s = 1.0 / math.sqrt(2.0)
+    base = uint64(t) * uint64(l_n)
+    for e in range(e_n):
+        key, gamma, key2, gamma2 = keys[e, 0], keys[e, 1], keys[e, 2], keys[e, 3]
+        for lk in range(l_n):
+            a, b = normal_pair(key, gamma, key2, gamma2, base + uint64(lk))
+            a *= s
+            b *= s
+            if t > 0:
+                a = rho * hr[e, lk] + innov * a
+                b = rho * hi[e, lk] + innov * b
+            hr[e, lk] = a
+            hi[e, lk] = b
+            gain[e, lk] = large[e, lk] * (a * a + b * b)
+
+
+@njit(cache=True)
+def block_gain_counter(keys, block, large, gain):
+    """Block fading of block ``block`` with counter-based draws: |h|^2 ~ Exp(1) (h ~ CN(0, 1):
+    |h|^2 is exponential with mean 1) as -log(u), u the uniform of counter block L + l of the
+    episode's keys; gain = large |h|^2. Arrays are [E, L]."""
+    e_n, l_n = large.shape
+    base = uint64(block) * uint64(l_n)
+    for e in range(e_n):
+        key, gamma = keys[e, 0], keys[e, 1]
+        for lk in range(l_n):
+            gain[e, lk] = large[e, lk] * -math.log(unit(bits(key, gamma, base + uint64(lk))))

@@ -25,8 +25,14 @@ TRACE_EVERY = 3  # keep every 3rd step of the traces (the file stays small)
 
 MOVING = ("horizon_steps=200", "plant.control_delay_ms=2", "plant.process_noise_std=0.01",
           "plant.wrap_angle=true", "channel.fading_model=ar1", "channel.doppler_hz=100",
-          "traffic.buffer_packets=2", "schemes.cica.cost_source=controller")
-BLOCK = ("horizon_steps=120", "channel.fading_model=block", "channel.fading_coherence_ms=9")
+          "traffic.buffer_packets=2", "schemes.cica.cost_source=controller",
+          "channel.fading_generator=stream")
+BLOCK = ("horizon_steps=120", "channel.fading_model=block", "channel.fading_coherence_ms=9",
+         "channel.fading_generator=stream")
+# the counter-based generator (issue 17), recorded when it was written (not from v1)
+COUNTER = ("horizon_steps=200", "channel.fading_model=ar1", "channel.doppler_hz=60")
+COUNTER_BLOCK = ("horizon_steps=120", "channel.fading_model=block",
+                 "channel.fading_coherence_ms=9")
 
 
 def cases() -> dict[str, tuple[tuple[str, ...], str, int, int, bool]]:
@@ -40,6 +46,9 @@ def cases() -> dict[str, tuple[tuple[str, ...], str, int, int, bool]]:
         out[f"moving-{scheme}"] = (MOVING, scheme, 2, 3, False)
     for scheme in ("fixed", "rr5"):
         out[f"block-{scheme}"] = (BLOCK, scheme, 2, 6, True)
+    for scheme in ("fixed", "cica", "mpr"):
+        out[f"counter-ar1-{scheme}"] = (COUNTER, scheme, 2, 5, False)
+    out["counter-block-rr5"] = (COUNTER_BLOCK, "rr5", 2, 6, True)
     return out
 
 

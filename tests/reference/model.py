@@ -28,7 +28,8 @@ The random numbers are re-drawn here from the documented streams of :mod:`cosim.
 (``generator(seed, episode, stream)``): the initial state, the measurement noise (one
 ``uniform`` per step, 4 x N), the process noise (``normal`` in chunks of 250 steps), the channel
 (the LOS draws, the shadowing field, the static Rayleigh fading) and the AR(1)/block fading
-(complex normals in chunks of 16 TTIs). Only the deployment (the positions of APs and sensors)
+(complex normals in chunks of 16 TTIs with ``fading_generator: stream``; with ``counter``
+the counter-based words of :mod:`tests.reference.counter`, written out in plain Python). Only the deployment (the positions of APs and sensors)
 is taken from :func:`cosim.episodes.draw_setup`.
 """
 
@@ -42,7 +43,8 @@ import scipy.linalg
 from scipy.special import j0
 
 from cosim.episodes import draw_setup
-from cosim.rng import Stream, generator
+from cosim.rng import Stream, counter_keys, generator
+from tests.reference import counter
 from cosim.scenario import Scenario
 
 BOLTZMANN = 1.380649e-23  # J/K
@@ -132,12 +134,31 @@ class Fading:
         self.large = large if kk == 1 else np.repeat(large[:, :, None], kk, axis=2)
         self.static = static
         self.rng = generator(seed, episode, Stream.FADING)
+        self.counter = ch.fading_generator == "counter"
+        self.keys = counter_keys(seed, [episode], Stream.FADING_COUNTER)[0]
         self.rows: list[np.ndarray] = []
         self.rho = float(j0(2 * np.pi * ch.doppler_hz * TS))
         self.block = ch.fading_coherence_ms
         self.h: np.ndarray | None = None
 
+    def _counter_row(self, i: int, block: bool) -> np.ndarray:
+        """Row i of the counter-based generator: link l = (m N + n) K + k at counter i L + l;
+        AR(1): w = (a + i b) / sqrt 2 of the normal pair; block: |h|^2 = -log u."""
+        size = int(np.prod(self.links))
+        out = np.empty(size, dtype=float if block else complex)
+        for lk in range(size):
+            c = i * size + lk
+            if block:
+                out[lk] = -np.log(counter.uniform(counter.word(int(self.keys[0]),
+                                                               int(self.keys[1]), c)))
+            else:
+                a, b = counter.normal_pair(self.keys, c)
+                out[lk] = (a + 1j * b) / np.sqrt(2.0)
+        return out.reshape(self.links)
+
     def _row(self, i: int) -> np.ndarray:
+        if self.counter:
+            return self._counter_row(i, False)
         while len(self.rows) <= i:
             z = self.rng.standard_normal((2, 16, *self.links))
             self.rows.extend((z[0][r] + 1j * z[1][r]) / np.sqrt(2.0) for r in range(16))
@@ -147,6 +168,8 @@ class Fading:
         if self.model == "static":
             return self.static
         if self.model == "block":
+            if self.counter:
+                return self.large * self._counter_row(t // self.block, True)
             return self.large * np.abs(self._row(t // self.block)) ** 2
         w = self._row(t)
         if t == 0:

@@ -1,0 +1,170 @@
+"""Counter-based random numbers inside the kernels: a draw is a pure function of its key and
+its counter, so no generator state is carried, no draw loop runs in Python, and an episode's
+numbers do not depend on its batch, its process or on which other draws were made.
+
+The bits. ``bits(key, gamma, c) = mix64(key + c * gamma)`` (mod 2^64) is SplitMix64
+(Steele, Lea and Flood, "Fast splittable pseudorandom number generators", OOPSLA 2014;
+Vigna's ``splitmix64.c``): the c-th output of the SplitMix stream with state ``key`` and odd
+increment ``gamma``. Every episode and purpose has its own (key, gamma) pair, derived from
+``SeedSequence(seed, spawn_key=(episode, stream))`` (:func:`cosim.rng.counter_keys`); two
+streams with different increments are different sequences, not shifted copies of one.
+
+The counter of a draw names what it is for, e.g. ((t L + l) K + k) for the fading of link l,
+sub-band k at TTI t (the caller's docstring says which); retries of a rejection sampler use
+the second pair of the episode (key2, gamma2) with counter (2 c + part) 64 + attempt.
+
+The normals. :func:`normal_pair` turns one 64-bit word into two standard normals with the
+ziggurat method of Marsaglia and Tsang ("The Ziggurat Method for Generating Random
+Variables", J. Stat. Softw. 5(8), 2000), 128 layers: each 32-bit half gives its layer from
+its low 7 bits and a signed 25-bit abscissa from the rest (layer and value from disjoint
+bits, the fix of Doornik 2005 for the original's overlap); about 98.8 % are accepted at once,
+the rest take the exact wedge/tail tests with further counter draws. The result is exactly
+N(0, 1) up to the 2^-24 resolution of the abscissa.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, uint64
+
+M64 = (1 << 64) - 1
+"""Mask of a 64-bit word (for the Python twins in tests and key derivation)."""
+
+_R = 3.442619855899  # the ziggurat's base strip edge (Marsaglia and Tsang 2000, 128 layers)
+_V = 9.91256303526217e-3  # the area of each layer
+_SCALE = float(1 << 24)  # the signed abscissa has 25 bits: j in [-2^24, 2^24)
+
+
+def ziggurat_tables() -> np.ndarray:
+    """The 128-layer tables of Marsaglia and Tsang's ``zigset`` (their Fig. 1 code), for a
+    signed 25-bit abscissa: rows k (acceptance bounds), w (widths), f (densities)."""
+    k, w, f = np.zeros(128), np.zeros(128), np.zeros(128)
+    dn = tn = _R
+    q = _V / math.exp(-0.5 * dn * dn)
+    k[0], k[1] = (dn / q) * _SCALE, 0.0
+    w[0], w[127] = q / _SCALE, dn / _SCALE
+    f[0], f[127] = 1.0, math.exp(-0.5 * dn * dn)
+    for i in range(126, 0, -1):
+        dn = math.sqrt(-2.0 * math.log(_V / dn + math.exp(-0.5 * dn * dn)))
+        k[i + 1] = (dn / tn) * _SCALE
+        tn = dn
+        f[i] = math.exp(-0.5 * dn * dn)
+        w[i] = dn / _SCALE
+    return np.stack([k, w, f])
+
+
+ZIGGURAT = ziggurat_tables()
+"""The tables, a global constant: numba freezes it into the compiled code (no array argument,
+so no reference counting per call: an array argument measured 6x slower per normal)."""
+_ZK, _ZW, _ZF = ZIGGURAT[0].copy(), ZIGGURAT[1].copy(), ZIGGURAT[2].copy()
+
+_GOLDEN = 0x9E3779B97F4A7C15
+
+
+@njit(inline="always")
+def mix64(z):
+    """SplitMix64's finaliser (Vigna, splitmix64.c): a bijection of 64-bit words."""
+    z = (z ^ (z >> uint64(30))) * uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> uint64(27))) * uint64(0x94D049BB133111EB)
+    return z ^ (z >> uint64(31))
+
+
+@njit(inline="always")
+def bits(key, gamma, c):
+    """The c-th 64-bit word of the SplitMix stream (key, gamma): mix64(key + c gamma)."""
+    return mix64(key + uint64(c) * gamma)
+
+
+@njit(inline="always")
+def unit(word):
+    """A uniform in (0, 1) from the top 53 bits of ``word`` (never 0: log(u) is finite)."""
+    return (float(word >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
+
+
+@njit(inline="always")
+def _abscissa(half):
+    """The signed top 25 bits of a 32-bit ``half``, j in [-2^24, 2^24): the 32-bit word read
+    as a signed integer, shifted right by the 7 layer bits (arithmetic shift)."""
+    return float(np.int64(np.int32(np.uint32(half))) >> 7)
+
+
+@njit
+def _normal_slow(half, key2, gamma2, c, part):
+    """The rejection branch of the ziggurat (Marsaglia and Tsang's ``nfix``): the wedge test
+    in layers 1..127, the tail beyond r in layer 0 (Marsaglia 1964), each new 32-bit candidate
+    and uniform taken from the retry stream at counter (2 c + part) 64 + attempt."""
+    base = (uint64(c) * uint64(2) + uint64(part)) * uint64(64)
+    attempt = 0
+    while True:
+        idx = half & uint64(127)
+        j = _abscissa(half)
+        x = j * _ZW[idx]
+        word = bits(key2, gamma2, base + uint64(attempt))
+        attempt += 1
+        if idx == 0:  # the tail: x = r + e1 / r with e2 > e1^2 / 2 (exact)
+            while True:
+                xx = -math.log(unit(word)) / _R
+                word = bits(key2, gamma2, base + uint64(attempt))
+                attempt += 1
+                yy = -math.log(unit(word))
+                word = bits(key2, gamma2, base + uint64(attempt))
+                attempt += 1
+                if yy + yy > xx * xx or attempt >= 64:
+                    return _R + xx if j > 0 else -_R - xx
+        u = unit(word)
+        if _ZF[idx] + u * (_ZF[idx - 1] - _ZF[idx]) < math.exp(-0.5 * x * x):
+            return x
+        if attempt >= 64:  # probability < 1e-100: stop with the last candidate
+            return x
+        half = bits(key2, gamma2, base + uint64(attempt)) >> uint64(32)
+        attempt += 1
+        idx = half & uint64(127)
+        j = _abscissa(half)
+        if abs(j) < _ZK[idx]:
+            return j * _ZW[idx]
+
+
+@njit(inline="always")
+def normal_of(half, key2, gamma2, c, part):
+    """One N(0, 1) from a 32-bit ``half`` (in the low bits of a uint64): the ziggurat's fast
+    path |j| < k[layer] -> j w[layer], else :func:`_normal_slow`."""
+    idx = half & uint64(127)
+    j = _abscissa(half)
+    if abs(j) < _ZK[idx]:
+        return j * _ZW[idx]
+    return _normal_slow(half, key2, gamma2, c, part)
+
+
+@njit(inline="always")
+def normal_pair(key, gamma, key2, gamma2, c):
+    """Two independent N(0, 1) of counter c for the stream (key, gamma) with retries from
+    (key2, gamma2): the low and the high half of bits(key, gamma, c). (Callers pass the
+    four words as scalars read once per episode: reading them from an array on every call
+    measured 6x slower.)"""
+    word = bits(key, gamma, c)
+    a = normal_of(word & uint64(0xFFFFFFFF), key2, gamma2, c, 0)
+    b = normal_of(word >> uint64(32), key2, gamma2, c, 1)
+    return a, b
+
+
+@njit(cache=True)
+def normals(keys, counters):
+    """N(0, 1) pairs for an array of counters (tests and the statistical checks): [n, 2]."""
+    out = np.empty((counters.shape[0], 2))
+    key, gamma, key2, gamma2 = keys[0], keys[1], keys[2], keys[3]
+    for i in range(counters.shape[0]):
+        a, b = normal_pair(key, gamma, key2, gamma2, uint64(counters[i]))
+        out[i, 0] = a
+        out[i, 1] = b
+    return out
+
+
+@njit(cache=True)
+def uniforms(keys, counters):
+    """Uniforms in (0, 1) for an array of counters: ``unit(bits(key, gamma, c))``."""
+    out = np.empty(counters.shape[0])
+    for i in range(counters.shape[0]):
+        out[i] = unit(bits(keys[0], keys[1], uint64(counters[i])))
+    return out

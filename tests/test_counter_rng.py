@@ -1,0 +1,76 @@
+"""The counter-based generator of the kernels (cosim/kernels/counter_rng.py): the same words
+and normals as a plain-Python transcription of SplitMix64 and the ziggurat, N(0, 1) and
+uniform marginals, and draws that are functions of (seed, episode, counter) alone."""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from cosim.kernels.counter_rng import ZIGGURAT, normals, uniforms
+from cosim.rng import Stream, counter_keys
+from tests.reference import counter as ref
+
+KEYS = counter_keys(2024, [3], Stream.FADING_COUNTER)[0]
+
+
+def test_splitmix64_matches_the_published_reference_output():
+    # Vigna's splitmix64.c with state 1234567 (x += 0x9E3779B97F4A7C15, then mix): the first
+    # outputs, as printed by the C program; gamma = the golden increment, key = the seed
+    gamma = 0x9E3779B97F4A7C15
+    got = [ref.word(1234567, gamma, c) for c in (1, 2, 3)]
+    assert got == [6457827717110365317, 3203168211198807973, 9817491932198370423]
+    keys = np.array([1234567, gamma, 1, 1], dtype=np.uint64)
+    u = uniforms(keys, np.array([1, 2, 3], dtype=np.uint64))
+    np.testing.assert_array_equal(u, [ref.uniform(w) for w in got])
+
+
+def test_kernel_normals_equal_the_plain_python_transcription():
+    counters = np.arange(20000, dtype=np.uint64)
+    z = normals(KEYS, counters)
+    want = np.array([ref.normal_pair(KEYS, int(c)) for c in counters])
+    np.testing.assert_array_equal(z, want)  # the same bits, slow paths included
+    slow = (np.abs(z) > 3.442619855899).sum()  # tail draws happened (and agree)
+    assert slow > 0
+
+
+def test_the_ziggurat_layers_have_equal_areas():
+    """Marsaglia and Tsang's construction: 128 layers of area v under f(x) = exp(-x^2/2), the
+    base strip x_127 f(x_127) plus the tail integral beyond r = x_127."""
+    k, w, f = ZIGGURAT
+    x = w * 2.0 ** 24
+    v = 9.91256303526217e-3
+    np.testing.assert_allclose(x[1:] * (f[:-1] - f[1:]), v, rtol=1e-12)
+    r = x[127]
+    base = r * f[127] + np.sqrt(2 * np.pi) * stats.norm.sf(r)
+    assert base == pytest.approx(v, rel=1e-9)
+    assert f[0] == 1.0 and k[1] == 0.0 and np.all(np.diff(x[1:]) > 0)
+
+
+def test_normals_are_standard_normal():
+    z = normals(KEYS, np.arange(500_000, dtype=np.uint64)).ravel()  # 10^6 values
+    n = z.size
+    assert abs(z.mean()) < 4.0 / np.sqrt(n)
+    assert abs(z.var() - 1.0) < 4.0 * np.sqrt(2.0 / n)
+    assert stats.kstest(z, "norm").pvalue > 1e-3
+    # the tail beyond the base strip r (drawn by the slow path) has its normal share
+    tail = np.mean(np.abs(z) > 3.442619855899)
+    p = 2 * stats.norm.sf(3.442619855899)
+    assert abs(tail - p) < 4.0 * np.sqrt(p / n)
+    pair = normals(KEYS, np.arange(200_000, dtype=np.uint64))
+    assert abs(np.corrcoef(pair[:, 0], pair[:, 1])[0, 1]) < 4.0 / np.sqrt(2e5)
+
+
+def test_uniforms_are_uniform_and_never_zero():
+    u = uniforms(KEYS, np.arange(200_000, dtype=np.uint64))
+    assert u.min() > 0.0 and u.max() < 1.0
+    assert stats.kstest(u, "uniform").pvalue > 1e-3
+
+
+@pytest.mark.parametrize("stream", [Stream.FADING_COUNTER, Stream.LINK_ERROR])
+def test_keys_are_a_function_of_seed_episode_and_stream(stream):
+    a = counter_keys(7, [0, 5, 9], stream)
+    b = counter_keys(7, [9], stream)
+    np.testing.assert_array_equal(a[2], b[0])
+    assert np.all(a[:, 1] & np.uint64(1) == 1) and np.all(a[:, 3] & np.uint64(1) == 1)
+    assert len({int(v) for v in a[:, 0]}) == 3
+    assert not np.array_equal(counter_keys(8, [0], stream), a[:1])
