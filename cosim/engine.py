@@ -60,6 +60,7 @@ from cosim.episodes import NoiseSource, UniformBlocks, draw_setup
 from cosim.fading import ChannelState
 from cosim.kernels import layout
 from cosim.medium import RadioMedium
+from cosim.mobility import Motion
 from cosim.plant import PlantModel, build_plant, lqr_cost
 from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
@@ -177,8 +178,13 @@ class BatchSimulation:
         radio = scenario.radio
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
         self.subbands = radio.subbands  # K; each sub-band B / K with the noise k T (B / K) F
-        self.channel = ChannelState(scenario.channel, setup.large_scale, setup.gain, seed,
-                                    episodes, 1e-3 * TTI_MS, self.subbands)
+        mob = scenario.deployment.mobility
+        self.motion = Motion(scenario, seed, episodes, setup.layouts, trace) if mob.moving \
+            else None  # moving subnetworks: their large-scale gains every update_ms
+        large = setup.large_scale if self.motion is None else self.motion.large()
+        static = setup.gain if self.motion is None else large
+        self.channel = ChannelState(scenario.channel, large, static, seed, episodes,
+                                    1e-3 * TTI_MS, self.subbands, self.motion, mob.speed_mps)
         self.medium = RadioMedium(self.channel.gain_at(0), noise_power_mw(
             radio.subband_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)

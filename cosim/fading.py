@@ -30,6 +30,7 @@ The engine only asks :meth:`ChannelState.gain_at` for the gains of each TTI.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.special import j0
@@ -39,12 +40,26 @@ from cosim.kernels import ar1_gain, ar1_gain_counter, block_gain_counter
 from cosim.rng import Stream, counter_keys, generator
 from cosim.scenario import Channel
 
+if TYPE_CHECKING:
+    from cosim.mobility import Motion
+
 FADING_CHUNK = 16  # draws made per episode at a time (fixed: part of the draw order)
+SPEED_OF_LIGHT = 299_792_458.0  # m/s
 
 
 def jakes_correlation(doppler_hz: float, interval_s: float) -> float:
     """rho = J0(2 pi f_d T): Clarke/Jakes autocorrelation of h over one interval T."""
     return float(j0(2.0 * np.pi * doppler_hz * interval_s))
+
+
+def mobile_correlation(speed_mps: float, carrier_ghz: float, interval_s: float) -> float:
+    """rho = J0(2 pi f_d T)^2 with f_d = v fc / c: the correlation over T of a link whose two
+    ends both move at v through isotropic scattering (Akki and Haber, IEEE Trans. Veh.
+    Technol. 35(1), 1986: J0(2 pi f_1 T) J0(2 pi f_2 T) for ends at Doppler f_1, f_2). Every
+    moving access point and its sensor ride at ``speed_mps``, so each link, its own included,
+    has f_1 = f_2 = v fc / c (docs/mobility.md#fading)."""
+    f_d = speed_mps * carrier_ghz * 1e9 / SPEED_OF_LIGHT
+    return jakes_correlation(f_d, interval_s) ** 2
 
 
 def complex_normal(g: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
@@ -61,21 +76,36 @@ class ChannelState:
     TTI t when it differs from that of TTI t - 1 (always at t = 0), else ``None``. With K =
     ``subbands`` > 1 every gain is [e, m, n, k], the fading independent per sub-band and link
     (drawn in one chunk per episode, the K values of a link adjacent; K = 1 draws as ever).
+
+    With ``motion`` (:class:`cosim.mobility.Motion`, moving subnetworks) the large-scale gain
+    is recomputed every ``motion.update_ms`` TTIs, and Rayleigh fading that the scenario calls
+    static becomes AR(1) with the correlation of the subnetworks' speed
+    (:func:`mobile_correlation`); ``fading_model: ar1`` keeps its ``doppler_hz``, block its
+    coherence time.
     """
 
     def __init__(self, cfg: Channel, large: np.ndarray, static: np.ndarray, seed: int,
-                 episodes: Sequence[int], tti_s: float, subbands: int = 1) -> None:
+                 episodes: Sequence[int], tti_s: float, subbands: int = 1,
+                 motion: Motion | None = None, speed_mps: float = 0.0) -> None:
         if subbands > 1:  # [E, M, N, K]: the large-scale gain is common to the sub-bands
             large = np.ascontiguousarray(np.repeat(large[..., None], subbands, axis=-1))
+        if motion is not None:  # the moving large-scale gain is updated in place: a copy
+            static = large.copy()
         self.large, self.static = large, static
+        self.motion, self.subbands = motion, subbands
         self.model = cfg.fading_model if cfg.fading == "rayleigh" else "static"
+        if motion is not None and self.model == "static" and cfg.fading == "rayleigh":
+            self.model = "ar1"  # a moving link fades: AR(1) at the speed's correlation
+            self.rho = mobile_correlation(speed_mps, cfg.carrier_ghz, tti_s)
+        elif self.model == "ar1":
+            self.rho = jakes_correlation(cfg.doppler_hz, tti_s)
+        if self.model == "ar1":
+            self._innovation = np.sqrt(1.0 - self.rho ** 2)
         self.counter = cfg.fading_generator == "counter" and self.model != "static"
         links = large.shape[1:]  # [M, N] or [M, N, K]: the fading of each link (and band)
-        if self.model == "ar1":
-            self.rho = jakes_correlation(cfg.doppler_hz, tti_s)
-            self._innovation = np.sqrt(1.0 - self.rho ** 2)
         if self.model == "block":
             self.block = cfg.fading_coherence_ms
+            self._fade2 = np.ones(large.shape)  # |h|^2 of the current block
         if self.counter:  # [E, L] views of the gains; the draws are made in the kernels
             self._keys = counter_keys(seed, episodes, Stream.FADING_COUNTER)
             self._hr, self._hi = np.zeros(large.shape), np.zeros(large.shape)
@@ -91,33 +121,53 @@ class ChannelState:
             self._draws = ChunkedDraws(gens, FADING_CHUNK, 1, lambda g: complex_normal(g, shape))
             self._hr, self._hi = np.zeros(large.shape), np.zeros(large.shape)
 
+    def _moved(self, t: int) -> bool:
+        """Move the subnetworks if TTI t starts an update; True if the large-scale gain moved."""
+        m = self.motion
+        if m is None or t == 0 or t % m.update_ms:
+            return False
+        m.advance()
+        new = m.large()
+        self.large[...] = new if self.subbands == 1 else new[..., None]
+        return True
+
     def gain_at(self, t: int) -> np.ndarray | None:
         """|gamma(t)|^2 of every link, [E, M, N], if it changed at TTI t; else ``None``."""
-        if self.model == "static":
-            return self.static if t == 0 else None
-        if self.model == "block" and t % self.block:
-            return None
-        if self.counter:
-            gain = np.empty(self.large.shape)
-            e = self.large.shape[0]
-            flat, out = self.large.reshape(e, -1), gain.reshape(e, -1)
-            if self.model == "block":
-                block_gain_counter(self._keys, t // self.block, flat, out)
-            else:
-                ar1_gain_counter(self._hr.reshape(e, -1), self._hi.reshape(e, -1), self._keys,
-                                 t, self.rho, self._innovation, flat, out)
-            return gain
+        moved = self._moved(t)
+        if self.model == "static":  # no fading over time (with motion: fading none)
+            if t == 0:
+                return self.static
+            return self.large.copy() if moved else None
         if self.model == "block":
-            return self.large * self._draws.row(t // self.block)
+            if t % self.block == 0:
+                self._redraw_block(t // self.block)
+            elif not moved:
+                return None
+            return self.large * self._fade2
+        e = self.large.shape[0]
+        gain = np.empty(self.large.shape)
+        if self.counter:
+            ar1_gain_counter(self._hr.reshape(e, -1), self._hi.reshape(e, -1), self._keys,
+                             t, self.rho, self._innovation, self.large.reshape(e, -1),
+                             gain.reshape(e, -1))
+            return gain
         w = self._draws.row(t)
         # AR(1) Gauss-Markov fading (Jakes' rho): h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t),
         # a compiled update over the batch (the numpy expression's arithmetic, same bits)
-        gain = np.empty(self.large.shape)
-        e, m = self.large.shape[:2]  # sub-bands ride along the last axis: [E, M, N K]
+        m = self.large.shape[1]  # sub-bands ride along the last axis: [E, M, N K]
         ar1_gain(self._hr.reshape(e, m, -1), self._hi.reshape(e, m, -1), w.reshape(e, m, -1),
                  self.rho, self._innovation, self.large.reshape(e, m, -1),
                  gain.reshape(e, m, -1), t == 0)
         return gain
+
+    def _redraw_block(self, b: int) -> None:
+        """|h|^2 of block b: counter draws (compiled) or the stream's chunk row."""
+        if self.counter:
+            e = self.large.shape[0]
+            ones = np.ones((e, self._fade2[0].size))
+            block_gain_counter(self._keys, b, ones, self._fade2.reshape(e, -1))
+        else:
+            self._fade2 = self._draws.row(b)
 
     @property
     def h(self) -> np.ndarray:

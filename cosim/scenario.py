@@ -33,6 +33,71 @@ class ScenarioError(InputError):
 _check, _KeyError, _coerce = check, FieldError, coerce
 
 
+MAX_SPEED_MPS = 20.0
+"""Faster than this is no factory robot or AGV (they move at 1-3 m/s; docs/mobility.md)."""
+
+
+@dataclass(frozen=True)
+class Mobility:
+    """How the subnetworks move (docs/mobility.md): ``static`` (the paper), or every access
+    point at ``speed_mps`` in straight lines with a new uniform heading at a wall
+    (``random_direction``, the authors' CADIC code) or along a graph of aisle points
+    (``waypoints``: points [x, y] and undirected ``waypoint_edges`` [i, j]); the sensors keep
+    their offset from their AP. Positions, distances, LOS and path loss are updated every
+    ``update_ms``."""
+
+    model: Literal["static", "random_direction", "waypoints"] = "static"
+    speed_mps: float = 0.0
+    update_ms: int = 10
+    waypoints: tuple[tuple[float, float], ...] = ()
+    waypoint_edges: tuple[tuple[int, int], ...] = ()
+
+    @property
+    def moving(self) -> bool:
+        return self.model != "static"
+
+    def validate(self, p: str, inner: tuple[float, float, float, float] | None = None) -> None:
+        """``inner`` = (x_lo, y_lo, x_hi, y_hi): where an access point may stand (the
+        deployment passes it: the whole check runs then, once the hall is known)."""
+        if inner is None:
+            return
+        if not self.moving:
+            _check(not self.waypoints and not self.waypoint_edges, f"{p}.waypoints",
+                   "waypoints are for model: waypoints")
+            return
+        _check(0 < self.speed_mps <= MAX_SPEED_MPS, f"{p}.speed_mps",
+               f"must be in (0, {MAX_SPEED_MPS:g}] m/s for a moving model, not "
+               f"{self.speed_mps:g}")
+        _check(1 <= self.update_ms <= 1000, f"{p}.update_ms",
+               "must be a whole number of ms in [1, 1000]")
+        if self.model == "random_direction":
+            _check(not self.waypoints, f"{p}.waypoints", "are for model: waypoints")
+            return
+        pts, edges = self.waypoints, self.waypoint_edges
+        _check(len(pts) >= 2, f"{p}.waypoints", "needs at least 2 points [x, y]")
+        x0, y0, x1, y1 = inner
+        for i, (x, y) in enumerate(pts):
+            _check(x0 <= x <= x1 and y0 <= y <= y1, f"{p}.waypoints[{i}]",
+                   f"({x:g}, {y:g}) is outside the area an access point may stand in "
+                   f"([{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] m)")
+        _check(len(edges) >= 1, f"{p}.waypoint_edges", "needs at least one edge [i, j]")
+        for i, (a, b) in enumerate(edges):
+            _check(0 <= a < len(pts) and 0 <= b < len(pts) and a != b,
+                   f"{p}.waypoint_edges[{i}]",
+                   f"[{a}, {b}] must join two different points of 0..{len(pts) - 1}")
+        reach, todo = {0}, [0]  # the graph must be connected (a breadth-first search)
+        while todo:
+            a = todo.pop()
+            for u, v in edges:
+                for x, y in ((u, v), (v, u)):
+                    if x == a and y not in reach:
+                        reach.add(y)
+                        todo.append(y)
+        _check(len(reach) == len(pts), f"{p}.waypoint_edges",
+               f"the waypoint graph is disconnected: points {sorted(set(range(len(pts))) - reach)}"
+               " cannot be reached from point 0")
+
+
 @dataclass(frozen=True)
 class Deployment:
     """Factory hall and subnetwork placement (paper Table I, docs/model.md#deployment)."""
@@ -43,6 +108,7 @@ class Deployment:
     min_ap_distance_m: float = 2.0
     sensor_distance_m: tuple[float, float] = (0.5, 2.0)
     placement_attempts: int = 20000
+    mobility: Mobility = Mobility()
 
     def validate(self, p: str) -> None:
         _check(self.subnetworks >= 1, f"{p}.subnetworks", "must be >= 1")
@@ -58,6 +124,8 @@ class Deployment:
         _check(0 < lo <= hi, f"{p}.sensor_distance_m", "must be [low, high] with 0 < low <= high")
         _check(hi <= self.radius_m, f"{p}.sensor_distance_m", "high must be <= radius_m")
         _check(self.placement_attempts >= 1, f"{p}.placement_attempts", "must be >= 1")
+        r = self.radius_m
+        self.mobility.validate(f"{p}.mobility", (r, r, self.area_m[0] - r, self.area_m[1] - r))
         # Hard upper bound: discs of diameter d around each AP in the inner square grown
         # by d/2 on every side cannot exceed hexagonal packing density pi/(2*sqrt(3)).
         d = self.min_ap_distance_m
@@ -90,6 +158,7 @@ class Channel:
     fading_coherence_ms: int = 0
     doppler_hz: float = 0.0
     fading_generator: Literal["counter", "stream"] = "counter"
+    shadowing_grid_m: float = 0.1
 
     def validate(self, p: str) -> None:
         _check(0.5 <= self.carrier_ghz <= 100, f"{p}.carrier_ghz", "must be in [0.5, 100] GHz")
@@ -99,6 +168,8 @@ class Channel:
         _check(self.shadowing_std_db_nlos >= 0, f"{p}.shadowing_std_db_nlos", "must be >= 0")
         _check(self.shadowing_correlation_m > 0, f"{p}.shadowing_correlation_m", "must be > 0")
         _check(self.min_distance_m > 0, f"{p}.min_distance_m", "must be > 0")
+        _check(0 < self.shadowing_grid_m <= self.shadowing_correlation_m / 4,
+               f"{p}.shadowing_grid_m", "must be in (0, shadowing_correlation_m / 4] m")
         _check(self.fading_coherence_ms >= 0, f"{p}.fading_coherence_ms",
                "must be >= 0 (0: fading static for the episode)")
         # each model reads only its own parameter (block: the coherence, ar1: the Doppler)
@@ -298,16 +369,32 @@ class Scenario:
         return out
 
 
+def _plain(v: Any) -> Any:
+    if isinstance(v, Mapping):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, tuple | list):
+        return [_plain(x) for x in v]
+    return v
+
+
 LATER_KEYS: dict[tuple[str, str], Any] = {
     ("radio", "subbands"): 1,
     ("channel", "fading_generator"): "stream",
+    ("deployment", "mobility"): _plain(dataclasses.asdict(Mobility())),
 }
 """Scenario keys added after results were stored, and the model they had before (issue 16:
 ``radio.subbands``, 1 is the single shared band; issue 17: ``channel.fading_generator``,
-block and AR(1) fading were drawn from numpy streams)."""
+block and AR(1) fading were drawn from numpy streams, and ``deployment.mobility``, static)."""
+
+
+def _moving(d: dict[str, Any]) -> bool:
+    return d["deployment"]["mobility"]["model"] != "static"
+
 
 UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
-    ("channel", "fading_generator"): lambda d: d["channel"]["fading_model"] == "static",
+    ("channel", "fading_generator"):
+        lambda d: d["channel"]["fading_model"] == "static" and not _moving(d),
+    ("channel", "shadowing_grid_m"): lambda d: not _moving(d),
 }
 """Keys the model does not read in some scenarios (predicate on :meth:`Scenario.to_dict`):
 :meth:`Scenario.model_dict` leaves them out there, so they change no identity (a static
@@ -325,21 +412,14 @@ _SECTIONS: dict[str, type] = {
 _TOP = {"name": str, "episodes": int, "horizon_steps": int, "seed": int}
 
 
-def _plain(v: Any) -> Any:
-    if isinstance(v, Mapping):
-        return {k: _plain(x) for k, x in v.items()}
-    if isinstance(v, tuple | list):
-        return [_plain(x) for x in v]
-    return v
-
-
 def _build(cls: type, data: Any, prefix: str) -> Any:
     _check(isinstance(data, Mapping), prefix, "must be a mapping of keys to values")
     hints = typing.get_type_hints(cls)
     names = {f.name for f in dataclasses.fields(cls)}
     for k in data:
         _check(k in names, f"{prefix}.{k}", f"unknown key (known: {', '.join(sorted(names))})")
-    kwargs = {k: _coerce(v, hints[k], f"{prefix}.{k}") for k, v in data.items()}
+    kwargs = {k: _build(hints[k], v, f"{prefix}.{k}") if dataclasses.is_dataclass(hints[k])
+              else _coerce(v, hints[k], f"{prefix}.{k}") for k, v in data.items()}
     obj = cls(**kwargs)
     obj.validate(prefix)
     return obj

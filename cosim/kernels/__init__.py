@@ -47,5 +47,6 @@ from cosim.kernels.medium import subslot
 from cosim.kernels.plant import advance, cost
 from cosim.kernels.subbands import subslot_subbands
 
-__all__ = ["actuate", "advance", "ar1_gain", "ar1_gain_counter", "block_gain_counter", "cost", "decide", "enqueue", "hist_bins",
+__all__ = ["actuate", "advance", "ar1_gain", "ar1_gain_counter", "block_gain_counter", "cost",
+           "decide", "enqueue", "hist_bins",
            "histogram_edges", "histogram_table", "pack_model", "subslot", "subslot_subbands"]

@@ -29,7 +29,8 @@ The random numbers are re-drawn here from the documented streams of :mod:`cosim.
 ``uniform`` per step, 4 x N), the process noise (``normal`` in chunks of 250 steps), the channel
 (the LOS draws, the shadowing field, the static Rayleigh fading) and the AR(1)/block fading
 (complex normals in chunks of 16 TTIs with ``fading_generator: stream``; with ``counter``
-the counter-based words of :mod:`tests.reference.counter`, written out in plain Python). Only the deployment (the positions of APs and sensors)
+the counter-based words of :mod:`tests.reference.counter`, written out in plain Python).
+Only the deployment (the positions of APs and sensors)
 is taken from :func:`cosim.episodes.draw_setup`.
 """
 
@@ -44,8 +45,8 @@ from scipy.special import j0
 
 from cosim.episodes import draw_setup
 from cosim.rng import Stream, counter_keys, generator
-from tests.reference import counter
 from cosim.scenario import Scenario
+from tests.reference import counter
 
 BOLTZMANN = 1.380649e-23  # J/K
 TS = 1e-3  # the plant step and TTI, s

@@ -1,0 +1,151 @@
+"""The moving factory's compiled events (cosim/mobility.py), over [episode, subnetwork]:
+moving the access points by one update, and the large-scale gains of every link at the new
+positions (path loss, LOS, shadowing from the episode's map).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, uint64
+
+from cosim.kernels.counter_rng import bits, unit
+
+LN10_10 = math.log(10.0) / 10.0  # 10^(-x / 10) = exp(-x ln(10) / 10)
+INV_LN10 = 1.0 / math.log(10.0)
+
+
+@njit(cache=True)
+def move_random_direction(ap, heading, keys, update, step_m, min_d, lo_x, lo_y, hi_x, hi_y,
+                          close):
+    """Random direction, the authors' rule (CADIC, System_Environments/
+    static_infactory_env_wCartPole.py, ``generate_mobility``), in their order:
+
+    1. every access point moves ``step_m`` = v dt along its heading;
+    2. one that is now within ``min_d`` of another reverses its heading (+ pi) and moves
+       ``step_m`` again (the minimum AP distance is kept this way);
+    3. positions are clamped into [lo, hi] (the inner hall), and one that was clamped takes a
+       new heading, uniform in [0, 2 pi): the uniform of counter update N + n of the
+       episode's MOBILITY keys.
+
+    ``ap`` [E, N, 2] and ``heading`` [E, N] are updated in place; ``close`` [N] is scratch."""
+    e_n, n_n = heading.shape
+    d2 = min_d * min_d
+    for e in range(e_n):
+        key, gamma = keys[e, 0], keys[e, 1]
+        for n in range(n_n):
+            ap[e, n, 0] += step_m * math.cos(heading[e, n])
+            ap[e, n, 1] += step_m * math.sin(heading[e, n])
+        for n in range(n_n):
+            close[n] = False
+            for m in range(n_n):
+                if m != n:
+                    dx, dy = ap[e, n, 0] - ap[e, m, 0], ap[e, n, 1] - ap[e, m, 1]
+                    if dx * dx + dy * dy <= d2:
+                        close[n] = True
+                        break
+        for n in range(n_n):
+            if close[n]:
+                heading[e, n] += math.pi
+                ap[e, n, 0] += step_m * math.cos(heading[e, n])
+                ap[e, n, 1] += step_m * math.sin(heading[e, n])
+            x, y = ap[e, n, 0], ap[e, n, 1]
+            if x < lo_x or x > hi_x or y < lo_y or y > hi_y:
+                ap[e, n, 0] = min(max(x, lo_x), hi_x)
+                ap[e, n, 1] = min(max(y, lo_y), hi_y)
+                c = uint64(update) * uint64(n_n) + uint64(n)
+                heading[e, n] = 2.0 * math.pi * unit(bits(key, gamma, c))
+
+
+@njit(cache=True)
+def move_waypoints(ap, target, keys, update, step_m, points, ptr, nbr):
+    """Waypoints: every access point walks ``step_m`` towards its target waypoint; on reaching
+    it, the next target is uniform among the reached point's neighbours in the graph
+    (``ptr``/``nbr``: its adjacency in compressed rows), and the rest of the step goes on
+    towards it. The h-th choice of update u of AP n is the uniform of counter
+    (u N + n) 16 + h (at most 16 waypoints are passed per update: a longer step stops at the
+    16th). ``ap`` [E, N, 2] and ``target`` [E, N] are updated in place."""
+    e_n, n_n = target.shape
+    for e in range(e_n):
+        key, gamma = keys[e, 0], keys[e, 1]
+        for n in range(n_n):
+            left = step_m
+            x, y = ap[e, n, 0], ap[e, n, 1]
+            tgt = target[e, n]
+            for h in range(16):
+                dx, dy = points[tgt, 0] - x, points[tgt, 1] - y
+                d = math.sqrt(dx * dx + dy * dy)
+                if left < d:
+                    x += left * dx / d
+                    y += left * dy / d
+                    break
+                x, y = points[tgt, 0], points[tgt, 1]
+                left -= d
+                c = (uint64(update) * uint64(n_n) + uint64(n)) * uint64(16) + uint64(h)
+                deg = ptr[tgt + 1] - ptr[tgt]
+                pick = min(int(unit(bits(key, gamma, c)) * deg), deg - 1)
+                tgt = nbr[ptr[tgt] + pick]
+            ap[e, n, 0] = x
+            ap[e, n, 1] = y
+            target[e, n] = tgt
+
+
+@njit(inline="always")
+def _field(field, e, x, y, grid, r1, r2):
+    """The map value at (x, y): bilinear between the 4 grid nodes, divided by the
+    interpolation's standard deviation (cosim/shadow_map.py:field_at, the numpy twin)."""
+    nx, ny = field.shape[1], field.shape[2]
+    u = min(max(x / grid, 0.0), nx - 1.0)
+    v = min(max(y / grid, 0.0), ny - 1.0)
+    i = min(int(math.floor(u)), nx - 2)
+    j = min(int(math.floor(v)), ny - 2)
+    fx, fy = u - i, v - j
+    w00, w10, w01, w11 = (1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy
+    var = (w00 * w00 + w10 * w10 + w01 * w01 + w11 * w11
+           + 2 * r1 * (w00 * w10 + w01 * w11 + w00 * w01 + w10 * w11)
+           + 2 * r2 * (w00 * w11 + w10 * w01))
+    z = (w00 * field[e, i, j] + w10 * field[e, i + 1, j] + w01 * field[e, i, j + 1]
+         + w11 * field[e, i + 1, j + 1])
+    return z / math.sqrt(var)
+
+
+@njit(cache=True)
+def large_scale_moving(ap, offset, field, los_until, prm, z_tx, z_rx, large):
+    """Large-scale gain 10^(-(PL + S) / 10) of every link m -> n (sensor m = ap m + offset m
+    to access point n) at the current positions, [E, M, N]:
+
+    * d = max(|sensor_m - ap_n|, d_min); LOS iff d < ``los_until[e, m, n]``, the distance
+      at which the link's P_LOS(d) = exp(-d / k_subsce) (TR 38.901 Table 7.4.2-1) falls
+      below its episode's uniform (a spatially consistent LOS state: docs/mobility.md#los);
+    * PL_LOS = 31.84 + 21.5 log10 d + 19 log10 fc, PL_NLOS = max(PL_LOS, 33 + 25.5 log10 d +
+      20 log10 fc, 18.6 + 35.7 log10 d + 20 log10 fc) (TR 38.901 Table 7.4.1-1, InF-DL);
+    * S = sigma (1 - e^(-d/dc)) / (sqrt 2 sqrt(1 + e^(-d/dc))) (z(sensor_m) + z(ap_n))
+      (Adeogun et al.; cosim/shadow_map.py), sigma the LOS or NLOS std of Table I.
+
+    ``prm`` = (fc GHz, sigma LOS, sigma NLOS, d_c, d_min, grid, exp(-g/d_c),
+    exp(-g sqrt 2 / d_c)); ``z_tx``, ``z_rx`` [N] are scratch for the map values."""
+    e_n, n_n = ap.shape[0], ap.shape[1]
+    lfc = math.log10(prm[0])
+    s_los, s_nlos, dc, dmin = prm[1], prm[2], prm[3], prm[4]
+    grid, r1, r2 = prm[5], prm[6], prm[7]
+    for e in range(e_n):
+        for n in range(n_n):
+            z_rx[n] = _field(field, e, ap[e, n, 0], ap[e, n, 1], grid, r1, r2)
+            z_tx[n] = _field(field, e, ap[e, n, 0] + offset[e, n, 0],
+                             ap[e, n, 1] + offset[e, n, 1], grid, r1, r2)
+        for m in range(n_n):
+            sx, sy = ap[e, m, 0] + offset[e, m, 0], ap[e, m, 1] + offset[e, m, 1]
+            for n in range(n_n):
+                dx, dy = sx - ap[e, n, 0], sy - ap[e, n, 1]
+                d = max(math.sqrt(dx * dx + dy * dy), dmin)
+                ld = math.log(d) * INV_LN10  # log10 d
+                pl = 31.84 + 21.5 * ld + 19.0 * lfc
+                if d < los_until[e, m, n]:
+                    sigma = s_los
+                else:
+                    sigma = s_nlos
+                    pl = max(pl, max(33.0 + 25.5 * ld + 20.0 * lfc,
+                                     18.6 + 35.7 * ld + 20.0 * lfc))
+                rho = math.exp(-d / dc)
+                s = sigma * (1.0 - rho) / math.sqrt(2.0 * (1.0 + rho)) * (z_tx[m] + z_rx[n])
+                large[e, m, n] = math.exp(-(pl + s) * LN10_10)  # 10^(-(PL + S) / 10)
