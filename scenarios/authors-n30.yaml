@@ -14,6 +14,8 @@ deployment:
   min_ap_distance_m: 2           # docs/model.md#deployment: APs at least r apart
   sensor_distance_m: [0.5, 2.0]  # docs/model.md#deployment: sensor 0.5-2 m from its AP
   placement_attempts: 20000      # rejection-sampling budget before a density is refused
+  mobility:                      # docs/mobility.md: static (the paper), random_direction, waypoints
+    {model: static, speed_mps: 0, update_ms: 10, waypoints: [], waypoint_edges: []}
 
 channel:
   carrier_ghz: 6                 # Table I
@@ -28,6 +30,8 @@ channel:
   fading_model: ar1              # authors: mobile=True, h <- rho h + sqrt(1-rho^2) w (docs/model.md#fading-over-time)
   fading_coherence_ms: 0         # block only: h redrawn every k TTIs
   doppler_hz: 100                # authors: f_d = v / lambda, 3 m/s at 10 GHz -> rho = 0.904 per ms
+  fading_generator: counter      # block/ar1 draws: counter-based in the kernels (or stream: numpy)
+  shadowing_grid_m: 0.1          # moving subnetworks: the shadowing map's grid (the authors' 0.1 m)
 
 radio:
   bandwidth_hz: 3.0e+6           # Table I

@@ -12,6 +12,8 @@ deployment:
   min_ap_distance_m: 2           # docs/model.md#deployment: APs at least r apart
   sensor_distance_m: [0.5, 2.0]  # docs/model.md#deployment: sensor 0.5-2 m from its AP
   placement_attempts: 20000      # rejection-sampling budget before a density is refused
+  mobility:                      # docs/mobility.md: static (the paper), random_direction, waypoints
+    {model: static, speed_mps: 0, update_ms: 10, waypoints: [], waypoint_edges: []}
 
 channel:
   carrier_ghz: 6                 # Table I
@@ -26,6 +28,8 @@ channel:
   fading_model: static           # Sec. IV-A1 "the channel is static" (or block, ar1)
   fading_coherence_ms: 0         # block only: h redrawn every k TTIs
   doppler_hz: 0                  # ar1 only: rho = J0(2 pi f_d T), f_d = v fc / c
+  fading_generator: counter      # block/ar1 draws: counter-based in the kernels (or stream: numpy)
+  shadowing_grid_m: 0.1          # moving subnetworks: the shadowing map's grid (the authors' 0.1 m)
 
 radio:
   bandwidth_hz: 3.0e+6           # Table I

@@ -6,6 +6,7 @@
 #   cosim sweep sweeps/fading-coherence.yaml
 scenario: scenarios/n30.yaml
 schemes: [fixed, cica, mpr]
+set: {channel.fading_generator: stream}   # the numpy fading draws these results were made with
 cells:
   coherence:                     # block fading every k ms; the last point: static
     episodes: 40

@@ -10,6 +10,7 @@
 #   cosim sweep sweeps/policy-sensitivity.yaml --smoke       (seconds: checks the whole spec)
 scenario: scenarios/n30.yaml
 schemes: [learned, paper, fixed, rr10]
+set: {channel.fading_generator: stream}   # the numpy fading draws these results were made with
 episodes: 100
 seed: 2024
 task_episodes: 25

@@ -5,6 +5,7 @@
 #   cosim sweep sweeps/what-moves-table2.yaml
 scenario: scenarios/n30.yaml
 schemes: [no_interference, cica, fixed, rr5, rr10, mpr]
+set: {channel.fading_generator: stream}   # the numpy fading draws these results were made with
 episodes: 200
 seed: 2024
 cells:

@@ -26,7 +26,7 @@ import json
 from dataclasses import dataclass
 from typing import Any
 
-from cosim.scenario import Scenario
+from cosim.scenario import LATER_KEYS, Scenario
 
 IDENTITY_VERSION = 2
 """Version of the identity recipe (1: :func:`legacy_sha`). The functions here take a plan
@@ -162,6 +162,28 @@ def _legacy_training(t: Any, resolved: dict[str, Any]) -> dict[str, Any]:
             "sampler_seed": p.sampler_seed}
 
 
+def _as_before(resolved: Any) -> Any:
+    """The resolved spec as the code of the legacy recipe saw it: ``set`` entries of keys
+    added later (:data:`cosim.scenario.LATER_KEYS`) at the value they had before are left
+    out (e.g. ``channel.fading_generator: stream``, which committed specs now state)."""
+    if isinstance(resolved, list):
+        return [_as_before(v) for v in resolved]
+    if not isinstance(resolved, dict):
+        return resolved
+    out = {}
+    for k, v in resolved.items():
+        if k == "set" and isinstance(v, dict):
+            v = {key: x for key, x in v.items()
+                 if LATER_KEYS.get(tuple(key.split(".", 1)), _ABSENT) != x}
+            if not v:
+                continue
+        out[k] = _as_before(v)
+    return out
+
+
+_ABSENT = object()
+
+
 def legacy_sha(plan: Any) -> str:
     """The SHA-256 that stores made before :data:`IDENTITY_VERSION` 2 remember: schema 1,
     the resolved spec, each point's coordinates and whole resolved scenario (less its name),
@@ -172,7 +194,8 @@ def legacy_sha(plan: Any) -> str:
         d = p.scenario.model_dict()
         d.pop("name", None)
         points.append({"coords": p.coords, "scenario": d})
-    identity = {"schema": LEGACY_SCHEMA_VERSION, "spec": plan.spec.resolved, "points": points,
+    identity = {"schema": LEGACY_SCHEMA_VERSION, "spec": _as_before(plan.spec.resolved),
+                "points": points,
                 "trainings": [_legacy_training(t, plan.spec.resolved)
                               for t in plan.trainings.values()]}
     return _digest(identity)
