@@ -391,6 +391,8 @@ class BatchSimulation:
             elapsed_s=perf_counter() - start,
             ap=np.stack([lay.ap for lay in self.setup.layouts]),
             sensor=np.stack([lay.sensor for lay in self.setup.layouts]),
+            ap_track=None if self.motion is None or self.motion.track is None
+            else np.stack(self.motion.track, axis=1),
         )
 
 

@@ -195,13 +195,18 @@ def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationRes
     labels = [f"{n:02d}" for n in range(n_sub)]
     rec.log(f"{lay}/area", rr.LineStrips2D([[[0, 0], [w, 0], [w, h], [0, h], [0, 0]]],
                                            colors=[200, 200, 200]), static=True)
-    rec.log(f"{lay}/access_points", rr.Points2D(ap, radii=0.15, labels=labels,
-                                                colors=[230, 230, 230]), static=True)
-    rec.log(f"{lay}/links", rr.LineStrips2D(np.stack([ap, sensor], axis=1), radii=0.02,
-                                            colors=[150, 150, 150]), static=True)
-    rec.log(f"{lay}/subnets", rr.LineStrips2D([_circle(c, r) for c in ap], radii=0.05),
-            static=True)
-    rec.log(f"{lay}/sensors", rr.Points2D(sensor, radii=0.2), static=True)
+    # positions: static, or (moving subnetworks) over time in _log_motion
+    moving = res.ap_track is not None
+    rec.log(f"{lay}/access_points", rr.Points2D.from_fields(
+        positions=None if moving else ap, radii=0.15, labels=labels,
+        colors=[230, 230, 230]), static=True)
+    rec.log(f"{lay}/links", rr.LineStrips2D.from_fields(
+        strips=None if moving else np.stack([ap, sensor], axis=1), radii=0.02,
+        colors=None if moving else [150, 150, 150]), static=True)
+    rec.log(f"{lay}/subnets", rr.LineStrips2D.from_fields(
+        strips=None if moving else [_circle(c, r) for c in ap], radii=0.05), static=True)
+    rec.log(f"{lay}/sensors", rr.Points2D.from_fields(positions=None if moving else sensor,
+                                                      radii=0.2), static=True)
     sizes = np.full(steps, n_sub)
     rec.send_columns(f"{lay}/subnets", indexes=[every], strict=True, columns=rr.LineStrips2D
                      .columns(colors=power_colours(_held(dbm), lo, hi).reshape(-1, 4))
@@ -215,10 +220,54 @@ def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationRes
                          .columns(colors=subband_colours(held_mask(tr.subbands[i]))
                                   .reshape(-1, 4)).partition(sizes))
         rows += steps
+    if moving:  # moving subnetworks: positions at every update
+        rows += _log_motion(rec, scenario, res, i, lay, tr.sinr_db[i])
     rec.log(entity_path(scheme, ep, "mean_lqr"),
             rr.TextDocument(_mean_lqr_table(scheme, ep, res.mean_lqr[i], tr.theta[i], dbm),
                             media_type=rr.MediaType.MARKDOWN), static=True)
     return rows
+
+
+SINR_RANGE_DB = (-10.0, 40.0)
+"""Colour range of the moving links' SINR (a display choice, not a model number)."""
+
+
+def _log_motion(rec: rr.RecordingStream, scenario: Scenario, res: SimulationResult, i: int,
+                lay: str, sinr_db: np.ndarray) -> int:
+    """The moving floor of episode ``i``: access points, sensors, their links and circles at
+    the time of every position update (every ``mobility.update_ms``), and each link coloured
+    by its subnetwork's latest SINR (viridis over :data:`SINR_RANGE_DB`, grey before its first
+    transmission)."""
+    import rerun as rr
+
+    track = res.ap_track[i]  # [U + 1, N, 2]
+    offset = res.sensor[i] - res.ap[i]
+    upd, n_sub = track.shape[0], track.shape[1]
+    period = scenario.deployment.mobility.update_ms
+    at = _time(np.arange(upd) * period)
+    sensors = track + offset
+    sizes = np.full(upd, n_sub)
+    rec.send_columns(f"{lay}/access_points", indexes=[at], strict=True,
+                     columns=rr.Points2D.columns(positions=track.reshape(-1, 2))
+                     .partition(sizes))
+    rec.send_columns(f"{lay}/sensors", indexes=[at], strict=True,
+                     columns=rr.Points2D.columns(positions=sensors.reshape(-1, 2))
+                     .partition(sizes))
+    links = np.stack([track, sensors], axis=2).reshape(-1, 2, 2)
+    r = scenario.deployment.radius_m
+    rings = np.array([_circle(c, r) for c in track.reshape(-1, 2)])
+    rec.send_columns(f"{lay}/links", indexes=[at], strict=True,
+                     columns=rr.LineStrips2D.columns(strips=list(links)).partition(sizes))
+    rec.send_columns(f"{lay}/subnets", indexes=[at], strict=True,
+                     columns=rr.LineStrips2D.columns(strips=list(rings)).partition(sizes))
+    if scenario.radio.subbands == 1:  # (with sub-bands the links show their sub-band)
+        held = _held(sinr_db)
+        colours = power_colours(held, *SINR_RANGE_DB)
+        every = _time(np.arange(sinr_db.shape[0]))
+        rec.send_columns(f"{lay}/links", indexes=[every], strict=True,
+                         columns=rr.LineStrips2D.columns(colors=colours.reshape(-1, 4))
+                         .partition(np.full(sinr_db.shape[0], n_sub)))
+    return 4 * upd + sinr_db.shape[0]
 
 
 def _about(scenario: Scenario, recorded: Sequence[tuple[str, int]], lo: float,
@@ -373,6 +422,29 @@ def read_series(path: str | Path, prefix: str = "/") -> dict[str, tuple[np.ndarr
         order = np.argsort(t, kind="stable")
         out[ent] = (t[order], v[order])
     return out
+
+
+def read_component(path: str | Path, entity: str, column: str
+                   ) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The values of one component of ``entity`` over time, e.g. ``Points2D:positions``:
+    (ms, [one array of that row's values per time]), in time order (chunk API, no viewer)."""
+    import pyarrow as pa
+
+    reader = _reader(path)
+    rows: list[tuple[int, np.ndarray]] = []
+    try:
+        for chunk in reader.stream().filter(content=entity, has_timeline=TIMELINE):
+            batch = chunk.to_record_batch()
+            names = batch.schema.names
+            if column not in names:
+                continue
+            t = batch.column(names.index(TIMELINE)).cast(pa.int64()).to_numpy() // 1_000_000
+            for ms, cell in zip(t, batch.column(names.index(column)).to_pylist(), strict=True):
+                rows.append((int(ms), np.asarray(cell, dtype=float)))
+    except Exception as exc:
+        raise RecordingError(f"{path}: cannot be read ({str(exc).splitlines()[0]})") from None
+    rows.sort(key=lambda r: r[0])
+    return np.array([r[0] for r in rows]), [r[1] for r in rows]
 
 
 # ---- cost ---------------------------------------------------------------------------------

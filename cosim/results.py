@@ -63,6 +63,7 @@ class BatchResult:
     elapsed_s: float
     ap: np.ndarray
     sensor: np.ndarray
+    ap_track: np.ndarray | None = None  # moving, traced: AP positions [E, U + 1, N, 2]
 
 
 _PER_EPISODE = ("episodes", "mean_lqr", "exceed_x", "exceed_theta", "sinr_db_sum", "tx_count",
@@ -130,8 +131,10 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
         for k, v in p.stats.items():
             stats[k] = stats.get(k, 0) + v
     traces = [p.trace for p in parts]
+    tracks = [p.ap_track for p in parts]
     return SimulationResult(
         **joined,
+        ap_track=np.concatenate(tracks) if all(t is not None for t in tracks) else None,
         hist_x=np.sum([p.hist_x for p in parts], axis=0),
         hist_theta=np.sum([p.hist_theta for p in parts], axis=0),
         trace=Trace.concat(traces) if all(t is not None for t in traces) else None,

@@ -190,3 +190,33 @@ def test_bad_mobility_is_refused_naming_the_key(key):
     with pytest.raises(ScenarioError) as err:
         small(*BAD[key])
     assert err.value.key == key.strip()
+
+
+def test_trajectory_plot_draws_the_engines_positions(tmp_path):
+    from viz.plots import plot_trajectories
+
+    sc = small(*RD, "horizon_steps=100")
+    data = plot_trajectories(sc, 1, 100, tmp_path / "t.png")
+    res = engine.simulate(sc, "fixed", episodes=1, seed=sc.seed, first_episode=1, trace=True)
+    np.testing.assert_array_equal(data["track"][:10], res.ap_track[0])  # t = 0, 10, ..., 90
+    assert data["track"].shape == (11, 6, 2)  # and the position at 100 ms
+    assert (tmp_path / "t.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("scenario", ["moving-n30", "aisles-n30"])
+def test_committed_moving_scenarios_load_and_move(scenario):
+    from cosim.scenario import load_scenario
+    from tests.conftest import ROOT
+
+    sc = load_scenario(ROOT / "scenarios" / f"{scenario}.yaml")
+    assert sc.deployment.mobility.moving
+    assert sc.model_dict()["deployment"]["mobility"]["speed_mps"] > 0
+
+
+def test_trajectories_of_a_static_scenario_are_refused(capsys):
+    from cosim.cli import main
+    from tests.conftest import N30
+
+    assert main(["plot", "--trajectories", str(N30)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "static" in err[0]

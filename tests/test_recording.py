@@ -211,3 +211,35 @@ def test_subband_masks_are_recorded_and_colour_the_links(tmp_path):
     colours = subband_colours(np.array([0, 1, 2, 4, 3]))
     np.testing.assert_array_equal(colours[1:4], SUBBAND_RGBA[:3])
     assert (colours[4] == 255).all() and not (colours[0] == colours[1]).all()
+
+
+def test_moving_subnetworks_are_recorded_where_they_are(tmp_path):
+    """With mobility the recording holds the access points' and sensors' positions at every
+    update (equal to the run's track) and the links' SINR colours at every step."""
+    from cosim.entities import entity_path
+    from cosim.recording import power_colours, read_component, record
+    from cosim.scenario import load_scenario
+
+    sc = load_scenario(N30, ["deployment.subnetworks=4", "horizon_steps=60",
+                             "deployment.mobility.model=random_direction",
+                             "deployment.mobility.speed_mps=3"])
+    res = simulate(sc, "fixed", episodes=1, seed=2, trace=True)
+    assert res.ap_track.shape == (1, 6, 4, 2)  # t = 0, 10, ..., 50
+    assert not np.allclose(res.ap_track[0, 0], res.ap_track[0, -1])
+    path = tmp_path / "moving.rrd"
+    record(path, sc, [res])
+    lay = entity_path("fixed", 0, "layout")
+    ms, pos = read_component(path, f"{lay}/access_points", "Points2D:positions")
+    np.testing.assert_array_equal(ms, np.arange(0, 60, 10))
+    np.testing.assert_allclose(np.stack(pos), res.ap_track[0], rtol=0, atol=1e-5)  # float32
+    ms, pos = read_component(path, f"{lay}/sensors", "Points2D:positions")
+    offset = res.sensor[0] - res.ap[0]
+    np.testing.assert_allclose(np.stack(pos)[3], res.ap_track[0, 3] + offset, atol=1e-5)
+    ms, col = read_component(path, f"{lay}/links", "LineStrips2D:colors")
+    np.testing.assert_array_equal(ms, np.arange(60))
+    sinr = res.trace.sinr_db[0]
+    t = int(np.argmax(~np.isnan(sinr[:, 0])))  # plant 0's first transmission
+    want = power_colours(sinr[t, 0], -10.0, 40.0)
+    got = np.asarray(col[t][0], dtype=np.uint32)
+    packed = (int(want[0]) << 24) | (int(want[1]) << 16) | (int(want[2]) << 8) | int(want[3])
+    assert int(got) == packed

@@ -535,3 +535,52 @@ def plot_allocation(scenario: Scenario, scheme: str, episode: int, at_ms: int,
     fig.savefig(out, dpi=130)
     plt.close(fig)
     return data
+
+
+def trajectories_data(scenario: Scenario, episode: int, until_ms: int) -> dict[str, Any]:
+    """The access points' positions of episode ``episode`` (the scenario's seed) at every
+    mobility update up to ``until_ms``, [U + 1, N, 2] in m: the motion alone
+    (:class:`cosim.mobility.Motion`, the same positions a simulation of that episode moves
+    through; nothing else is simulated)."""
+    from cosim.episodes import draw_setup
+    from cosim.mobility import Motion
+
+    setup = draw_setup(scenario, scenario.seed, [episode])
+    motion = Motion(scenario, scenario.seed, [episode], setup.layouts, keep_track=True)
+    for _ in range(until_ms // scenario.deployment.mobility.update_ms):
+        motion.advance()
+    return {"track": np.stack(motion.track, axis=1)[0], "area_m": scenario.deployment.area_m,
+            "update_ms": scenario.deployment.mobility.update_ms,
+            "waypoints": np.array(scenario.deployment.mobility.waypoints, dtype=float),
+            "edges": scenario.deployment.mobility.waypoint_edges}
+
+
+def plot_trajectories(scenario: Scenario, episode: int, until_ms: int,
+                      out: str | Path) -> dict[str, Any]:
+    """The paths of one episode's access points on the factory floor (a circle where each
+    starts, a square where it is at ``until_ms``), over the waypoint graph if there is one."""
+    data = trajectories_data(scenario, episode, until_ms)
+    track = data["track"]
+    fig, ax = plt.subplots(figsize=(5.6, 5.2))
+    w, h = data["area_m"]
+    ax.plot([0, w, w, 0, 0], [0, 0, h, h, 0], color="0.6", lw=1)
+    pts = data["waypoints"]
+    for a, b in data["edges"]:
+        ax.plot(pts[[a, b], 0], pts[[a, b], 1], color="0.85", lw=4, zorder=0)
+    colours = plt.get_cmap("tab20")(np.arange(track.shape[1]) % 20)
+    for n in range(track.shape[1]):
+        ax.plot(track[:, n, 0], track[:, n, 1], color=colours[n], lw=1)
+        ax.scatter(*track[0, n], s=18, color=colours[n], marker="o")
+        ax.scatter(*track[-1, n], s=30, color=colours[n], marker="s", edgecolor="black",
+                   linewidths=0.5, zorder=3)
+    mob = scenario.deployment.mobility
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{scenario.name}: {mob.model} at {mob.speed_mps:g} m/s, episode {episode}, "
+                 f"0-{until_ms} ms", fontsize=9)
+    fig.tight_layout()
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return data

@@ -11,6 +11,10 @@ With ``--allocation SCENARIO --scheme NAME`` it simulates one drop (episode ``--
 the scenario's seed, up to ``--at-ms``) and draws its sub-band allocation map: the access
 points and sensors on the factory floor, coloured by the sub-band each subnetwork used in
 that TTI (``allocation_<scheme>_ep<E>_t<T>.png``).
+
+With ``--trajectories SCENARIO`` (a scenario whose ``deployment.mobility`` moves) it draws the
+paths of one episode's access points up to ``--until-ms`` (default: the horizon)
+(``trajectories_ep<E>.png``).
 """
 
 from __future__ import annotations
@@ -37,6 +41,10 @@ def add_parser(sub, name: str) -> None:
                    "(episode of the scenario's seed; default 0)")
     p.add_argument("--at-ms", type=int, default=0, help="with --allocation: the TTI drawn "
                    "(default 0)")
+    p.add_argument("--trajectories", type=Path, metavar="SCENARIO",
+                   help="draw one episode's access-point paths of this (moving) scenario")
+    p.add_argument("--until-ms", type=int, help="with --trajectories: the end of the paths "
+                   "(default: the scenario's horizon)")
     p.set_defaults(func=main)
 
 
@@ -45,6 +53,8 @@ def main(args: argparse.Namespace) -> int:
 
     if args.allocation is not None:
         return _plot_allocation(args)
+    if args.trajectories is not None:
+        return _plot_trajectories(args)
     if not args.runs:
         raise UsageError("give run directories, a sweep directory, or --allocation SCENARIO")
     for p in args.runs:
@@ -89,6 +99,32 @@ def _plot_allocation(args: argparse.Namespace) -> int:
     with placement_errors_as_scenario_errors(sc):
         plot_allocation(sc, args.scheme, args.episode, args.at_ms, path)
     print(f"allocation: {path}")
+    return 0
+
+
+def _plot_trajectories(args: argparse.Namespace) -> int:
+    """One episode's access-point paths (:func:`viz.plots.plot_trajectories`)."""
+    from cosim.commands.common import placement_errors_as_scenario_errors
+    from cosim.scenario import ScenarioError, load_scenario
+    from viz.plots import plot_trajectories
+
+    try:
+        sc = load_scenario(args.trajectories)
+    except ScenarioError as exc:
+        raise UsageError(str(exc)) from None
+    if not sc.deployment.mobility.moving:
+        raise UsageError(f"--trajectories: {args.trajectories}: deployment.mobility.model is "
+                         "static; nothing moves")
+    until = sc.horizon_steps if args.until_ms is None else args.until_ms
+    if args.episode < 0 or until < 0:
+        raise UsageError("--episode and --until-ms must be >= 0")
+    out = args.out or Path("figures")
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} is not a directory")
+    path = out / f"trajectories_ep{args.episode}.png"
+    with placement_errors_as_scenario_errors(sc):
+        plot_trajectories(sc, args.episode, until, path)
+    print(f"trajectories: {path}")
     return 0
 
 
