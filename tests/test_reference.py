@@ -256,3 +256,30 @@ def test_engine_equals_the_reference_model_on_three_subbands(name, fading):
     assert set(np.unique(bands)) <= set(range(1, 8))
     if kind == "subband" and name != "control_aware":
         assert set(np.unique(bands)) == {1, 2, 4}  # one sub-band each, all three in use
+
+
+MOVING = {
+    "random_direction": ["deployment.mobility.model=random_direction",
+                         "deployment.mobility.speed_mps=3", "deployment.mobility.update_ms=7"],
+    "waypoints": ["deployment.mobility.model=waypoints", "deployment.mobility.speed_mps=2",
+                  "deployment.mobility.waypoints=[[3,3],[9,3],[9,9],[3,9]]",
+                  "deployment.mobility.waypoint_edges=[[0,1],[1,2],[2,3],[3,0],[0,2]]",
+                  "channel.los_mode=threshold"],
+}
+
+
+@pytest.mark.parametrize("name", ["fixed", "rr5", "cica", "mpr"])
+@pytest.mark.parametrize("model", sorted(MOVING))
+@pytest.mark.parametrize("delay", [0, 1])
+def test_engine_equals_the_reference_model_when_subnetworks_move(name, model, delay):
+    """Moving subnetworks: the reference recomputes every link's large-scale gain from the
+    positions the engine traced (its own path loss, LOS rule and map lookup), and fades them
+    with AR(1) at the speed's correlation, to 1e-9 on the whole trace and summary."""
+    extra, kind, params = SCHEMES[name]
+    sc = load_scenario(N30, [*BASE, *MOVING[model], *extra, f"plant.control_delay_ms={delay}"])
+    res = simulate(sc, name, episodes=EPISODES, seed=SEED, trace=True)
+    powers = res.trace.power_mw if kind == "mpr" else None
+    ref = simulate_reference(sc, kind, params, SEED, EPISODES, powers=powers,
+                             tracks=res.ap_track)
+    assert_agree(sc, res, ref)
+    assert not np.allclose(res.ap_track[:, 0], res.ap_track[:, -1])  # they did move

@@ -46,7 +46,7 @@ from scipy.special import j0
 from cosim.episodes import draw_setup
 from cosim.rng import Stream, counter_keys, generator
 from cosim.scenario import Scenario
-from tests.reference import counter
+from tests.reference import counter, moving
 
 BOLTZMANN = 1.380649e-23  # J/K
 TS = 1e-3  # the plant step and TTI, s
@@ -127,9 +127,17 @@ class Fading:
     the chunk first, then imaginary parts)."""
 
     def __init__(self, sc: Scenario, seed: int, episode: int, large: np.ndarray,
-                 static: np.ndarray) -> None:
+                 static: np.ndarray, track: np.ndarray | None = None,
+                 offset: np.ndarray | None = None) -> None:
         ch = sc.channel
         self.model = ch.fading_model if ch.fading == "rayleigh" else "static"
+        self.track, self.offset, self.sc = track, offset, sc
+        if track is not None:  # moving: the large-scale gain of the positions, every update
+            self.every = sc.deployment.mobility.update_ms
+            self.field, self.los_u = moving.episode_map(sc, seed, episode)
+            large = moving.moving_large(sc, self.field, self.los_u, track[0], offset)
+            static = large if sc.radio.subbands == 1 else np.repeat(
+                large[:, :, None], sc.radio.subbands, axis=2)
         kk = sc.radio.subbands
         self.links = large.shape if kk == 1 else (*large.shape, kk)
         self.large = large if kk == 1 else np.repeat(large[:, :, None], kk, axis=2)
@@ -139,6 +147,11 @@ class Fading:
         self.keys = counter_keys(seed, [episode], Stream.FADING_COUNTER)[0]
         self.rows: list[np.ndarray] = []
         self.rho = float(j0(2 * np.pi * ch.doppler_hz * TS))
+        if track is not None and self.model == "static" and ch.fading == "rayleigh":
+            # a moving link: AR(1) with both ends at v, J0(2 pi f_d T)^2 (Akki and Haber)
+            self.model = "ar1"
+            f_d = sc.deployment.mobility.speed_mps * ch.carrier_ghz * 1e9 / 299_792_458.0
+            self.rho = float(j0(2 * np.pi * f_d * TS)) ** 2
         self.block = ch.fading_coherence_ms
         self.h: np.ndarray | None = None
 
@@ -166,6 +179,12 @@ class Fading:
         return self.rows[i]
 
     def gain(self, t: int) -> np.ndarray:
+        if self.track is not None and t > 0 and t % self.every == 0:
+            large = moving.moving_large(self.sc, self.field, self.los_u,
+                                        self.track[t // self.every], self.offset)
+            kk = self.sc.radio.subbands
+            self.large = large if kk == 1 else np.repeat(large[:, :, None], kk, axis=2)
+            self.static = self.large
         if self.model == "static":
             return self.static
         if self.model == "block":
@@ -236,7 +255,8 @@ def log_bin(v: float, lo: float, hi: float, bins: int) -> int:
 
 def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: int,
                        episodes: int, powers: np.ndarray | None = None,
-                       masks: np.ndarray | None = None) -> Reference:
+                       masks: np.ndarray | None = None,
+                       tracks: np.ndarray | None = None) -> Reference:
     """Run ``episodes`` episodes (0, 1, ...) of ``scheme`` (a kind: ``no_interference``,
     ``fixed``, ``round_robin``, ``cica``, ``mpr``, ``subband``) with its parameters
     ``params`` given explicitly. ``powers[e, t, n]`` (mW) are the MPR powers (required for
@@ -244,7 +264,10 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     allocator's decisions, checked on their own; every other scheme uses all K sub-bands).
     With K = ``radio.subbands`` > 1 each sub-band has B / K and noise k T (B / K) F; a
     plant's power is split evenly over its sub-bands, each with co-channel interference only,
-    its bits summed over them, its SINR the mean of its sub-bands' linear SINRs."""
+    its bits summed over them, its SINR the mean of its sub-bands' linear SINRs.
+    ``tracks[e, u, n]`` (moving subnetworks) are the AP positions after each mobility update
+    (the engine's ``ap_track``): the large-scale gains are recomputed from them
+    (:mod:`tests.reference.moving`)."""
     n, J = sc.deployment.subnetworks, sc.horizon_steps
     a, b, q, r, k = plant_matrices(sc)
     p = sc.plant
@@ -273,7 +296,8 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
         lay = setup.layouts[e]
         large, static = channel_gains(sc, seed, e, lay.sensor, lay.ap)
         out.gain[e] = static
-        fading = Fading(sc, seed, e, large, static)
+        fading = Fading(sc, seed, e, large, static, None if tracks is None else tracks[e],
+                        lay.sensor - lay.ap)
         s = p.initial_state_spread
         x = generator(seed, e, Stream.INITIAL_STATE).uniform(-s, s, (4, n)).T.copy()  # [n, 4]
         meas = generator(seed, e, Stream.MEASUREMENT).uniform(
