@@ -60,6 +60,7 @@ nav:
       - What moves Table II: what-moves.md
       - Max product rate (MPR): mpr.md
       - "Beyond the paper: sub-bands": subbands.md
+      - "Beyond the paper: a factory that moves": mobility.md
   - Workflows:
       - Learning the CICA policy: tuning.md
       - Parameter sweeps: sweeps.md

@@ -145,7 +145,7 @@ class ChannelState:
                 return None
             return self.large * self._fade2
         e = self.large.shape[0]
-        gain = np.empty(self.large.shape)
+        gain = self._next_buffer()
         if self.counter:
             ar1_gain_counter(self._hr.reshape(e, -1), self._hi.reshape(e, -1), self._keys,
                              t, self.rho, self._innovation, self.large.reshape(e, -1),
@@ -159,6 +159,16 @@ class ChannelState:
                  self.rho, self._innovation, self.large.reshape(e, m, -1),
                  gain.reshape(e, m, -1), t == 0)
         return gain
+
+    def _next_buffer(self) -> np.ndarray:
+        """The array for this TTI's AR(1) gains: two preallocated buffers in turn (a fresh
+        array per TTI costs page faults; the medium holds only the latest gains, and the
+        one before them is not read again once they are replaced)."""
+        if not hasattr(self, "_buffers"):
+            self._buffers = (np.empty(self.large.shape), np.empty(self.large.shape))
+            self._turn = 0
+        self._turn ^= 1
+        return self._buffers[self._turn]
 
     def _redraw_block(self, b: int) -> None:
         """|h|^2 of block b: counter draws (compiled) or the stream's chunk row."""

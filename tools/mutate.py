@@ -47,6 +47,8 @@ TESTS = [
     "tests/test_schemes.py",
     "tests/test_mpr.py",
     "tests/test_subbands.py",
+    "tests/test_counter_rng.py",
+    "tests/test_mobility.py",
 ]
 # engine-against-engine (v2 against v1) and golden-output comparisons: never used here
 EXCLUDED = re.compile(r"test_engine_v2|test_buffers|golden")  # v1 is gone: golden only
@@ -162,6 +164,26 @@ MUTANTS = [
            "the noise of the whole band on each sub-band"),
     Mutant("sisa_ties_highest", "cosim/subbands.py", "if cost[k] < cost[best]:",
            "if cost[k] <= cost[best]:", "SISA's ties to the highest sub-band"),
+    # issue 17: the counter-based fading and the moving factory
+    Mutant("counter_innovation_unscaled", "cosim/kernels/fading.py", "    s = 1.0 / math.sqrt(2.0)",
+           "    s = 1.0", "CN(0, 2) innovations instead of CN(0, 1)"),
+    Mutant("ziggurat_wedge_skipped", "cosim/kernels/counter_rng.py",
+           "        if _ZF[idx] + u * (_ZF[idx - 1] - _ZF[idx]) < math.exp(-0.5 * x * x):",
+           "        if True:",
+           "every wedge candidate accepted"),
+    Mutant("mobile_rho_one_end", "cosim/fading.py",
+           "    return jakes_correlation(f_d, interval_s) ** 2",
+           "    return jakes_correlation(f_d, interval_s)",
+           "Jakes' correlation of one moving end instead of both (Akki-Haber)"),
+    Mutant("map_not_normalised", "cosim/kernels/mobility.py", "    return z / math.sqrt(var)",
+           "    return z", "the interpolated shadowing map without its variance correction"),
+    Mutant("shadow_one_end", "cosim/kernels/mobility.py", "* (z_tx[m] + z_rx[n])",
+           "* (2.0 * z_rx[n])", "link shadowing from the receiver's map value only"),
+    Mutant("los_flipped", "cosim/kernels/mobility.py", "if d < los_until[e, m, n]:",
+           "if d > los_until[e, m, n]:", "moving links LOS beyond their threshold distance"),
+    Mutant("wall_keeps_heading", "cosim/kernels/mobility.py",
+           "                heading[e, n] = 2.0 * math.pi * unit(bits(key, gamma, c))",
+           "                heading[e, n] = heading[e, n]", "no new heading at a wall"),
 ]
 
 
