@@ -283,3 +283,18 @@ def test_engine_equals_the_reference_model_when_subnetworks_move(name, model, de
                              tracks=res.ap_track)
     assert_agree(sc, res, ref)
     assert not np.allclose(res.ap_track[:, 0], res.ap_track[:, -1])  # they did move
+
+
+@pytest.mark.parametrize("name", ["sisa_cica", "control_aware", "fixed"])
+def test_engine_equals_the_reference_model_on_three_moving_subbands(name):
+    """K = 3 with moving subnetworks: the large-scale gain, recomputed every update, is common
+    to the sub-bands, the AR(1) fading of the speed independent per sub-band."""
+    params, kind = SUBBAND_SCHEMES[name]
+    over = [f"schemes.{name}.{k}={v}" for k, v in params.items()]
+    if kind == "subband":
+        over.append(f"schemes.{name}.kind=subband")
+    sc = load_scenario(N30, [*BASE, *MOVING["random_direction"], "radio.subbands=3", *over])
+    res = simulate(sc, name, episodes=EPISODES, seed=SEED, trace=True)
+    ref = simulate_reference(sc, kind, {**sc.scheme(name).params}, SEED, EPISODES,
+                             masks=res.trace.subbands, tracks=res.ap_track)
+    assert_agree(sc, res, ref)
