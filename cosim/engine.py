@@ -409,7 +409,8 @@ def _run_batch(args: tuple[type, Scenario, SchemeSpec, int, list[int], bool]) ->
 DEFAULT_BATCH = 100
 
 SINGLE_BAND_ONLY = ("mpr",)
-"""Scheme kinds without a sub-band form (K > 1): MPR's solver works on one band."""
+"""Scheme kinds that work on one band (K = 1); with K > 1 MPR is the ``mpr`` power of a
+``subband`` scheme, solved within each co-channel set."""
 
 
 def _scaled(progress: Callable[[float], None], k: int) -> Callable[[float], None]:
@@ -422,8 +423,9 @@ def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
     radio: a single-band-only scheme with K > 1 sub-bands, a sub-band scheme with K = 1."""
     if scenario.radio.subbands > 1 and spec.kind in SINGLE_BAND_ONLY:
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
-                            f"a {spec.kind} scheme has no sub-band form yet: run it with "
-                            "radio.subbands: 1")
+                            f"a {spec.kind} scheme works on one band: with sub-bands use "
+                            "kind: subband, power: mpr (MPR within each co-channel set), or "
+                            "run it with radio.subbands: 1")
     if scenario.radio.subbands == 1 and spec.kind == "subband":
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
                             "a subband scheme needs radio.subbands >= 2")

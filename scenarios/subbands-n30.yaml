@@ -81,5 +81,6 @@ schemes:                         # an allocator (which sub-bands) plus a power p
   least_interfered: {kind: subband, allocator: least_interfered, power: fixed, power_mw: 1.0,
                      update_ms: 10, sensing_window_ms: 10}
   sisa_cica: {kind: subband, allocator: sisa, power: cica, k: 0.12, eta0: 56, update_ms: 10}
+  sisa_mpr: {kind: subband, allocator: sisa, power: mpr, p_min_dbm: -40, update_ms: 10}  # MPR per co-channel set
   control_aware: {kind: subband, allocator: control_aware, k: 0.49, eta0: 16, s2: 100, s3: 186,
                   sensing_window_ms: 10}        # the authors' comment's values at N = 15

@@ -298,3 +298,54 @@ def test_engine_equals_the_reference_model_on_three_moving_subbands(name):
     ref = simulate_reference(sc, kind, {**sc.scheme(name).params}, SEED, EPISODES,
                              masks=res.trace.subbands, tracks=res.ap_track)
     assert_agree(sc, res, ref)
+
+
+@pytest.mark.parametrize("allocator", ["sisa", "random"])
+def test_subband_mpr_powers_are_the_optimum_on_each_co_channel_set(allocator):
+    """power: mpr with K = 3: at TTIs with different sets, the powers on each sub-band k
+    maximise sum log R_n over the subnetworks on k alone, with k's gains and noise (SLSQP from
+    several starts finds no better point, and lands on the same powers to 1e-3 in log-power);
+    the SINRs are those of the co-channel set; the reference model's drain with these powers
+    and masks equals the engine's (to 1e-9)."""
+    over = [*BASE, "radio.subbands=3", "traffic.packet_bytes=512", "horizon_steps=120",
+            "schemes.s.kind=subband", f"schemes.s.allocator={allocator}", "schemes.s.power=mpr",
+            "schemes.s.update_ms=20"]
+    sc = load_scenario(N30, over)
+    res = simulate(sc, "s", episodes=1, seed=SEED, trace=True)
+    ref = simulate_reference(sc, "mpr", {}, SEED, 1, powers=res.trace.power_mw,
+                             masks=res.trace.subbands)
+    assert_agree(sc, res, ref)
+    gain = ref.gain[0]  # [M, N, K]
+    radio = sc.radio
+    noise = BOLTZMANN * radio.temperature_k * radio.bandwidth_hz / 3 * 10 ** (
+        radio.noise_figure_db / 10) * 1e3
+    lo, hi = np.log(1e-4), np.log(1.0)
+    rng = np.random.default_rng(1)
+    seen, checked = set(), 0
+    tr = res.trace
+    for t in range(sc.horizon_steps):
+        for k in range(3):
+            act = tr.subbands[0, t] == (1 << k)
+            key = (k, tuple(act))
+            if act.sum() < 2 or key in seen:
+                continue
+            seen.add(key)
+            g = gain[:, :, k]
+            idx = np.flatnonzero(act)
+            q_eng = np.log(tr.power_mw[0, t, act])
+
+            def f(qa, idx=idx, act=act, g=g):
+                q = np.zeros(act.size)
+                q[idx] = qa
+                return -_log_rate_sum(q, g, act, noise)
+
+            best = min((minimize(f, rng.uniform(lo, hi, idx.size), method="SLSQP",
+                                 bounds=[(lo, hi)] * idx.size,
+                                 options={"ftol": 1e-13, "maxiter": 500})
+                        for _ in range(3)), key=lambda r: r.fun)
+            assert -f(q_eng) >= -best.fun - 1e-7
+            np.testing.assert_allclose(q_eng, best.x, atol=1e-3)
+            checked += 1
+        if checked >= 6:
+            break
+    assert checked >= 3

@@ -223,18 +223,25 @@ def test_ties_go_to_the_lowest_subband():
 
 
 def test_schemes_that_do_not_fit_the_radio_are_refused_before_any_work(tmp_path, capsys):
-    """MPR has no sub-band form: with K > 1 it is refused in one line before anything is
-    simulated; a sub-band scheme with K = 1 likewise."""
+    """kind: mpr works on one band: with K > 1 it is refused in one line (pointing to
+    power: mpr) before anything is simulated; a sub-band scheme with K = 1 likewise; MPR
+    power with control-aware switching (several sub-bands per plant) too."""
     out = tmp_path / "r"
     assert main(["run", str(N30), "--set", "radio.subbands=3", "--schemes", "fixed,mpr",
                  "--episodes", "1", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "schemes.mpr" in err and "radio.subbands: 1" in err
+    assert "power: mpr" in err
     assert not out.exists()
     path = ROOT / "scenarios" / "subbands-n30.yaml"
     assert main(["run", str(path), "--set", "radio.subbands=1", "--schemes", "sisa",
                  "--episodes", "1", "--out", str(out)]) == 2
     assert "needs radio.subbands >= 2" in capsys.readouterr().err
+    assert main(["run", str(path), "--set", "schemes.control_aware.power=mpr", "--schemes",
+                 "control_aware", "--episodes", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "schemes.control_aware.power" in err
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("allocator", ["random", "sisa", "colouring", "least_interfered",

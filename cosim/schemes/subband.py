@@ -21,7 +21,12 @@ the sub-bands it uses and each used sub-band sees co-channel interference only
   sub-band, S2 <= J < S3 its two best, J >= S3 all (for K != 3: 1, min(2, K) and K), each
   TTI, at the logistic power on J (its ``power`` parameter is not used).
 
-Power policies: ``fixed`` (``power_mw``) and ``cica`` (``k``, ``eta0`` on the plant's cost).
+Power policies: ``fixed`` (``power_mw``), ``cica`` (``k``, ``eta0`` on the plant's cost) and
+``mpr``: max product rate within each sub-band's co-channel set (paper Sec. IV-B per
+sub-band): on sub-band k the subnetworks assigned to it with data get the powers that
+maximise the product of their rates on k, the solver and cache of :mod:`cosim.schemes.mpr`
+run once per sub-band on that sub-band's gains (``p_min_dbm`` as MPR's). It needs one
+sub-band per subnetwork, so every allocator but ``control_aware``.
 Sensing: what an access point n hears on sub-band k in a TTI is the interference plus noise
 sum_{m != n} p_{m,k} g_{m,n,k} + sigma_k^2 of that TTI's transmissions (before any). The
 centralised allocators use the channel of the TTI they run in (their channel knowledge).
@@ -40,10 +45,11 @@ from cosim.rng import Stream, generator
 from cosim.schema import check
 from cosim.schemes.base import Allocation, Scheme, SlotView
 from cosim.schemes.cica import cica_power
+from cosim.schemes.mpr import MaxProdRate
 
 ALLOCATORS = ("fixed_random", "random", "sisa", "sequential_greedy", "colouring",
               "least_interfered", "control_aware")
-POWERS = ("fixed", "cica")
+POWERS = ("fixed", "cica", "mpr")
 
 
 class SubbandScheme(Scheme):
@@ -62,6 +68,8 @@ class SubbandScheme(Scheme):
         "eta0": (float, CicaPolicy.PAPER["eta0"], lambda v: v >= 0, "must be >= 0"),
         "s2": (float, 100.0, lambda v: v >= 0, "must be >= 0"),
         "s3": (float, 150.0, lambda v: v >= 0, "must be >= 0"),
+        "p_min_dbm": (float, -40.0, lambda v: -200.0 < v < 100.0,
+                      "must be a power in dBm (power mpr: the lower bound p_lo > 0)"),
     }
 
     @classmethod
@@ -70,6 +78,9 @@ class SubbandScheme(Scheme):
         out = super().validate_params(params, prefix)
         check(out["s3"] >= out["s2"], f"{prefix}.s3",
               f"must be >= s2 = {out['s2']:g} (a plant uses more sub-bands as its cost grows)")
+        check(not (out["power"] == "mpr" and out["allocator"] == "control_aware"),
+              f"{prefix}.power", "mpr needs one sub-band per subnetwork; control_aware "
+              "switching uses several (it has its own logistic power)")
         return out
 
     def __init__(self, name: str, params: Any) -> None:
@@ -87,6 +98,24 @@ class SubbandScheme(Scheme):
         self.mask: np.ndarray | None = None
         self.sensed: np.ndarray | None = None  # ring of the last W sensed [E, N, K]
         self.last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        if self.params["power"] == "mpr":  # one MPR (solver, cache, warm start) per sub-band
+            mpr_params = MaxProdRate.validate_params({"p_min_dbm": self.params["p_min_dbm"]},
+                                                     f"schemes.{self.name}")
+            self.mpr = [MaxProdRate(f"{self.name}/{k}", mpr_params) for k in range(self.k_n)]
+            for k, m in enumerate(self.mpr):
+                m.start_batch(self._band(medium, k))
+
+    @staticmethod
+    def _band(medium: RadioMedium, k: int) -> RadioMedium:
+        """Sub-band k of the medium as a single-band medium (its gains [E, M, N])."""
+        return RadioMedium(np.ascontiguousarray(medium.gain[..., k]), medium.noise_mw,
+                           medium.bandwidth_hz)
+
+    def channel_changed(self, medium: RadioMedium) -> None:
+        """The gains moved (block, AR(1), motion): the per-sub-band MPR problems follow."""
+        if self.params["power"] == "mpr":
+            for k, m in enumerate(self.mpr):
+                m.channel_changed(self._band(medium, k))
 
     def _rngs(self, view: SlotView) -> list[np.random.Generator]:
         if not hasattr(self, "_gens") or self._gens_for is not view.episodes:
@@ -140,6 +169,11 @@ class SubbandScheme(Scheme):
             mask = self._switching(eta, sensed)
             pol = self.policy
             power = cica_power(eta, pol.k, pol.eta0, view.p_max_mw)
+        elif self.params["power"] == "mpr":
+            power = np.zeros(eta.shape)
+            for k, m in enumerate(self.mpr):  # the co-channel sets are disjoint
+                on = view.nonempty & (self.assign == k)
+                power = np.where(on, np.exp(m.optimise(on, view.p_max_mw)), power)
         elif self.policy is not None:
             power = cica_power(eta, self.policy.k, self.policy.eta0, view.p_max_mw)
         else:
@@ -178,7 +212,13 @@ class SubbandScheme(Scheme):
         return np.sum(use * (np.int64(1) << np.arange(k_n)), axis=-1).astype(np.int64)
 
     def stats(self) -> dict[str, Any]:
-        return {}
+        if self.params["power"] != "mpr":
+            return {}
+        out: dict[str, Any] = {}
+        for m in self.mpr:  # summed over the sub-bands' solvers
+            for key, v in m.stats().items():
+                out[key] = out.get(key, 0) + v
+        return out
 
 
 def _popcount(mask: np.ndarray) -> np.ndarray:

@@ -387,7 +387,7 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                     raise ValueError(scheme)
                 isolated = scheme in ("round_robin", "no_interference")
                 if kk > 1:  # the K co-channel sets
-                    bands = (masks[e, t] if scheme == "subband"
+                    bands = (masks[e, t] if masks is not None
                              else np.full(n, (1 << kk) - 1))
                     on = [[k_ for k_ in range(kk) if (int(bands[i]) >> k_) & 1] for i in range(n)]
                 for i in range(n):
