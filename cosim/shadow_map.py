@@ -21,6 +21,8 @@ from the grid correlations), so the marginal stays N(0, 1) everywhere.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy import fft
 
@@ -45,12 +47,24 @@ def shadowing_map(area_m: tuple[float, float], grid_m: float, corr_m: float,
     """One unit-variance Gaussian field with correlation exp(-d / corr_m) on the grid,
     [nx, ny] (node (i, j) at (i grid_m, j grid_m)); one complex normal draw per torus node."""
     shape = grid_shape(area_m, grid_m)
+    amplitude, norm = _amplitudes(shape, grid_m, corr_m)
+    xi = rng.standard_normal((2, *amplitude.shape))
+    z = fft.fft2(amplitude * (xi[0] + 1j * xi[1])).real
+    z /= norm  # unit variance after the clipped eigenvalues
+    return np.ascontiguousarray(z[:shape[0], :shape[1]])
+
+
+@lru_cache(maxsize=4)
+def _amplitudes(shape: tuple[int, int], grid_m: float, corr_m: float
+                ) -> tuple[np.ndarray, float]:
+    """(sqrt(lambda+ / M), sqrt(sum lambda+ / M)) on the torus of M nodes: the spectral
+    amplitudes and the field's standard deviation (the same for every episode of a hall,
+    made once)."""
     lam = np.maximum(_torus_eigenvalues(shape, grid_m, corr_m), 0.0)
     size = lam.size
-    xi = rng.standard_normal((2, *lam.shape))
-    z = fft.fft2(np.sqrt(lam / size) * (xi[0] + 1j * xi[1])).real
-    z /= np.sqrt(lam.sum() / size)  # unit variance after the clipped eigenvalues
-    return np.ascontiguousarray(z[:shape[0], :shape[1]])
+    out = np.sqrt(lam / size)
+    out.setflags(write=False)
+    return out, float(np.sqrt(lam.sum() / size))
 
 
 def field_at(field: np.ndarray, points: np.ndarray, grid_m: float, corr_m: float) -> np.ndarray:
