@@ -349,3 +349,17 @@ def test_subband_mpr_powers_are_the_optimum_on_each_co_channel_set(allocator):
         if checked >= 6:
             break
     assert checked >= 3
+
+
+@pytest.mark.parametrize("fading", [["channel.fading_model=block", "channel.fading_coherence_ms=9"],
+                                    ["channel.fading_model=ar1", "channel.doppler_hz=40"],
+                                    ["channel.fading=none"]], ids=["block", "ar1-doppler", "none"])
+def test_moving_subnetworks_with_the_other_fading_models(fading):
+    """Moving with block fading (the gains recomputed at updates and at block starts), with
+    the scenario's own Doppler (rho = J0(2 pi f_d T), not the speed's), and with no fading."""
+    sc = load_scenario(N30, [*BASE, *MOVING["random_direction"], *fading,
+                             "schemes.cica.k=0.2", "schemes.cica.eta0=20"])
+    res = simulate(sc, "cica", episodes=EPISODES, seed=SEED, trace=True)
+    ref = simulate_reference(sc, "cica", {"k": 0.2, "eta0": 20.0}, SEED, EPISODES,
+                             tracks=res.ap_track)
+    assert_agree(sc, res, ref)
