@@ -272,8 +272,12 @@ def main(argv: list[str] | None = None) -> int:
             original = path.read_text()
             path.write_text(original.replace(m.old, m.new, 1))
             start = time.monotonic()
+            # a cache of its own: a kernel that inlines a function of another module is
+            # cached under its own file's stamp, so a shared cache would hand a later mutant
+            # the previous mutant's compiled code
+            fresh = {**env, "NUMBA_CACHE_DIR": str(Path(tmp) / f"nb-{m.name}")}
             try:
-                passed, why = run_tests(tree, tests, env, args.timeout)
+                passed, why = run_tests(tree, tests, fresh, args.timeout)
             finally:
                 path.write_text(original)
             killed += not passed
