@@ -16,7 +16,9 @@ Six streams (SimPy processes) hand over to each other through recurring events
 * radio      TTI      for each sub-slot j (a Timeout of one tick): the channel state's gains
              of TTI t, the scheme's powers, the shared medium's SINR (eq. (5)), the buffers
              drain B log2(1 + SINR) x duration bits; fires ``slot`` per sub-slot and
-             ``tti_done`` after the last
+             ``tti_done`` after the last (``radio.link_model: finite_blocklength``: each
+             completed packet is then received with probability 1 - epsilon,
+             cosim/kernels/link.py)
 * decision   DECIDE   the newest packet delivered in TTI t (any sub-slot): with d = 0 it sets
              u(t) = -K x~ at once (the paper's loop), with d >= 1 it waits d ms in the delay
              queue; fires ``decided``
@@ -63,7 +65,7 @@ from cosim.medium import RadioMedium
 from cosim.plant import PlantModel, build_plant, lqr_cost
 from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
-from cosim.rng import Stream
+from cosim.rng import Stream, counter_keys
 from cosim.scenario import TTI_MS, Scenario, ScenarioError, SchemeSpec
 from cosim.schemes import Scheme, SlotView, make_scheme
 
@@ -184,6 +186,10 @@ class BatchSimulation:
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)
         self.radio_vec = np.array([self.medium.noise_mw, radio.subband_hz,
                                    1e-3 * TTI_MS / self.I, self.packet_bits])
+        # the finite-blocklength link (cosim/kernels/link.py): its per-episode draw words
+        self.fbl = radio.link_model == "finite_blocklength"
+        self.link_keys = (counter_keys(seed, episodes, Stream.LINK_ERROR) if self.fbl
+                          else np.zeros((e, 4), dtype=np.uint64))
         self.measurement = UniformBlocks(seed, episodes, n, Stream.MEASUREMENT,
                                          scenario.plant.measurement_noise)
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
@@ -263,6 +269,7 @@ class BatchSimulation:
         slot, tti_done = self.slot, self.tti_done
         multi = self.subbands > 1  # K co-channel sets (cosim/kernels/subbands.py)
         subband_slot, used, all_bands = kernels.subslot_subbands, self.used, self.all_bands
+        fbl, link_keys = self.fbl, self.link_keys
         for t in range(self.J):
             yield after.event
             if t:  # t = 0: the gains are the medium's from __init__
@@ -278,10 +285,12 @@ class BatchSimulation:
                 if multi:
                     mask = all_bands if alloc.subbands is None else alloc.subbands
                     subband_slot(*buffers, medium.gain, alloc.power_mw, mask, alloc.active,
-                                 alloc.isolated, radio, meter_f, meter_i, used)
+                                 alloc.isolated, radio, meter_f, meter_i, used, fbl, link_keys,
+                                 t * subslots + j)
                 else:
                     subslot(*buffers, medium.gain, alloc.power_mw, alloc.active, alloc.isolated,
-                            -1 if alloc.only is None else alloc.only, radio, meter_f, meter_i)
+                            -1 if alloc.only is None else alloc.only, radio, meter_f, meter_i,
+                            fbl, link_keys, t * subslots + j)
                 slot.fire(alloc)
             tti_done.fire(t)
 

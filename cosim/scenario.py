@@ -122,16 +122,24 @@ MAX_SUBBANDS = 64
 """More sub-bands than this is not a sane split of one band (the bit mask is an int64)."""
 
 
+LINK_MODELS = ("shannon", "finite_blocklength")
+"""The values of ``radio.link_model``."""
+
+
 @dataclass(frozen=True)
 class Radio:
     """Shared uplink band (paper eq. (5), Table I), split into ``subbands`` = K equal
-    sub-bands of ``bandwidth_hz`` / K each (K = 1: the paper's single shared band)."""
+    sub-bands of ``bandwidth_hz`` / K each (K = 1: the paper's single shared band).
+    ``link_model``: ``shannon`` (a slot drains B log2(1 + SINR) T bits, eq. (6)) or
+    ``finite_blocklength`` (the same schedule, each packet then received with probability
+    1 - epsilon of the normal approximation: cosim/kernels/link.py, docs/short-packets.md)."""
 
     bandwidth_hz: float = 3e6
     noise_figure_db: float = 10.0
     temperature_k: float = 290.0
     p_max_dbm: float = 0.0
     subbands: int = 1
+    link_model: Literal["shannon", "finite_blocklength"] = "shannon"
 
     @property
     def subband_hz(self) -> float:
@@ -144,6 +152,8 @@ class Radio:
                f"must be a whole number of sub-bands in [1, {MAX_SUBBANDS}]")
         _check(0 <= self.noise_figure_db <= 30, f"{p}.noise_figure_db", "must be in [0, 30] dB")
         _check(self.temperature_k > 0, f"{p}.temperature_k", "must be > 0")
+        _check(self.link_model in LINK_MODELS, f"{p}.link_model",
+               f"{self.link_model!r} is not a link model (one of {', '.join(LINK_MODELS)})")
         _check(
             -60 <= self.p_max_dbm <= 30,
             f"{p}.p_max_dbm",
@@ -301,10 +311,12 @@ class Scenario:
 LATER_KEYS: dict[tuple[str, str], Any] = {
     ("radio", "subbands"): 1,
     ("channel", "fading_generator"): "stream",
+    ("radio", "link_model"): "shannon",
 }
 """Scenario keys added after results were stored, and the model they had before (issue 16:
 ``radio.subbands``, 1 is the single shared band; issue 17: ``channel.fading_generator``,
-block and AR(1) fading were drawn from numpy streams)."""
+block and AR(1) fading were drawn from numpy streams; ``radio.link_model``, every packet
+was received once its bits were drained)."""
 
 UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
     ("channel", "fading_generator"): lambda d: d["channel"]["fading_model"] == "static",

@@ -13,9 +13,13 @@ import numpy as np
 # rows of the per-plant float array plant_f[row, e, n]: the state x (X0..X0+3: cart position,
 # velocity, pole angle, angular velocity), the force U, the cost ETA and the controller's view
 # of it ETAV, the controller's newest state XV0..XV0+3, the mean-cost sum COST, the inbox
-# GOT_X0..GOT_X0+3 (newest delivered state), the head packet's bits left, the last SINR
+# GOT_X0..GOT_X0+3 (newest delivered state), the head packet's bits left, the last SINR, and
+# (finite-blocklength link only, cosim/kernels/link.py) what the partly sent head packet has
+# had in earlier (sub-)slots: channel uses ACC_N, information sum n C ACC_I, dispersion sum
+# n V ACC_W (read only while HEAD_BITS < the packet's bits)
 X0, U, ETA, ETAV, XV0, COST, GOT_X0, HEAD_BITS, SINR = 0, 4, 5, 6, 7, 11, 12, 16, 17
-PLANT_F_ROWS = 18
+ACC_N, ACC_I, ACC_W = 18, 19, 20
+PLANT_F_ROWS = 21
 # rows of the per-plant int array plant_i[row, e, n]: buffer head index and packet count,
 # packets dropped / generated / delivered, inbox flag GOT and its sampling time, sensing
 # phase, TX (transmitted in the last sub-slot)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from cosim.kernels.layout import (
     COUNT,
@@ -28,11 +28,12 @@ from cosim.kernels.layout import (
     TX,
     TX_COUNT,
 )
+from cosim.kernels.link import dispersion, fbl_drain
 
 
 @njit(cache=True)
 def subslot(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, active, isolated, owner,
-            radio, meter_f, meter_i):
+            radio, meter_f, meter_i, fbl, link_keys, tick):
     """One (sub-)slot of the shared band: who transmits (``active`` with data; only column
     ``owner`` if >= 0: round robin, one transmitter, so nobody interferes), their SINR
     p g_nn / (sum_{m != n} p_m g_mn + sigma^2) (eq. (5); noise only if ``isolated``), the
@@ -40,7 +41,10 @@ def subslot(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, active, iso
     (oldest packet first: whole packets leave, the head keeps the bits it has left; less than
     1e-9 of a packet left counts as sent, a margin for rounding), the newest completed
     packet's state into the controller's inbox, and the SINR (dB) metric. plant_i[TX] and
-    plant_f[SINR] say who transmitted and at what SINR (observers)."""
+    plant_f[SINR] say who transmitted and at what SINR (observers). ``fbl``: the
+    finite-blocklength link instead of the drain (:func:`cosim.kernels.link.fbl_drain`), with
+    n = B x duration channel uses, the episode's LINK_ERROR words ``link_keys[e]`` and the
+    draws of tick ``tick`` = t I + j at counters ((tick N + n) L + k)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     noise_mw, bw, dur, pbits = radio[R_NOISE], radio[R_BW], radio[R_DUR], radio[R_BITS]
     cap = ring_x.shape[2]
@@ -49,6 +53,8 @@ def subslot(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, active, iso
     rec = np.empty(n_n)
     idx = np.empty(n_n, dtype=np.int64)
     bits_a = np.empty(n_n)
+    disp_a = np.empty(n_n)
+    uses = bw * dur  # n = B T channel uses of the slot (finite blocklength)
     plant_i[TX, :, :] = 0
     for e in range(e_n):
         for n in range(n_lo, n_hi):
@@ -77,6 +83,18 @@ def subslot(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, active, iso
             sinr = plant_f[SINR, e, idx[k]]
             sdb += 10.0 * math.log10(sinr)
             bits_a[k] = bw * math.log2(1.0 + sinr) * dur
+        if fbl:  # the finite-blocklength link: n V of the slot, then its drain
+            key, gamma = link_keys[e, 0], link_keys[e, 1]
+            for k in range(cnt):
+                disp_a[k] = uses * dispersion(plant_f[SINR, e, idx[k]])
+            for k in range(cnt):
+                n = idx[k]
+                c0 = (uint64(tick) * uint64(n_n) + uint64(n)) * uint64(cap)
+                fbl_drain(plant_f, plant_i, nonempty, ring_x, ring_t, e, n, bits_a[k], uses,
+                          disp_a[k], pbits, key, gamma, c0)
+            meter_f[e, SINR_DB_SUM] += sdb
+            meter_i[e, TX_COUNT] += cnt
+            continue
         for k in range(cnt):  # drain rate x duration bits, oldest packet first
             n = idx[k]
             bits = bits_a[k]

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from cosim.kernels.layout import (
     COUNT,
@@ -44,16 +44,20 @@ from cosim.kernels.layout import (
     TX,
     TX_COUNT,
 )
+from cosim.kernels.link import dispersion, fbl_drain
 
 
 @njit(cache=True)
 def subslot_subbands(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, mask, active,
-                     isolated, radio, meter_f, meter_i, used):
+                     isolated, radio, meter_f, meter_i, used, fbl, link_keys, tick):
     """One (sub-)slot on K sub-bands (the module docstring's equations): ``gain[e, m, n, k]``,
     total powers ``power[e, n]``, sub-band masks ``mask[e, n]``, ``radio`` with the noise and
     the bandwidth of one sub-band (``isolated``: no interference at all); ``used[e, n]``
     receives the mask each transmitter used (0: silent). The drain and the inbox as in the
-    single-band kernel."""
+    single-band kernel; ``fbl``: the finite-blocklength link
+    (:func:`cosim.kernels.link.fbl_drain`) with one codeword over the used sub-bands:
+    n = |S_n| (B / K) x duration channel uses, n C and n V the sums over the sub-bands, one
+    draw per completed packet as in :func:`cosim.kernels.medium.subslot`."""
     e_n, n_n, k_n = gain.shape[0], gain.shape[1], gain.shape[3]
     noise_mw, bw, dur, pbits = radio[R_NOISE], radio[R_BW], radio[R_DUR], radio[R_BITS]
     cap = ring_x.shape[2]
@@ -61,6 +65,8 @@ def subslot_subbands(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, ma
     share = np.empty(n_n)
     idx = np.empty(n_n, dtype=np.int64)
     bits_a = np.empty(n_n)
+    disp_a = np.empty(n_n)
+    uses_a = np.empty(n_n)
     plant_i[TX, :, :] = 0
     for e in range(e_n):
         for n in range(n_n):
@@ -85,7 +91,7 @@ def subslot_subbands(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, ma
         for n in range(n_n):
             if not plant_i[TX, e, n]:
                 continue
-            bits, total, c = 0.0, 0.0, 0
+            bits, total, c, disp = 0.0, 0.0, 0, 0.0
             for k in range(k_n):
                 if (used[e, n] >> k) & 1:
                     signal = share[n] * gain[e, n, n, k]
@@ -94,12 +100,26 @@ def subslot_subbands(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, ma
                     bits += bw * math.log2(1.0 + sinr) * dur
                     total += sinr
                     c += 1
+                    if fbl:  # n_k V_k of this sub-band (PPV 2010), summed
+                        disp += bw * dur * dispersion(sinr)
             sinr_mean = total / c
             plant_f[SINR, e, n] = sinr_mean
             sdb += 10.0 * math.log10(sinr_mean)
             idx[cnt] = n
             bits_a[cnt] = bits
+            disp_a[cnt] = disp
+            uses_a[cnt] = c * (bw * dur)
             cnt += 1
+        if fbl:  # the finite-blocklength link: one codeword over the used sub-bands
+            key, gamma = link_keys[e, 0], link_keys[e, 1]
+            for j in range(cnt):
+                n = idx[j]
+                c0 = (uint64(tick) * uint64(n_n) + uint64(n)) * uint64(cap)
+                fbl_drain(plant_f, plant_i, nonempty, ring_x, ring_t, e, n, bits_a[j],
+                          uses_a[j], disp_a[j], pbits, key, gamma, c0)
+            meter_f[e, SINR_DB_SUM] += sdb
+            meter_i[e, TX_COUNT] += cnt
+            continue
         for j in range(cnt):  # drain bits, oldest packet first (the single-band kernel's)
             n = idx[j]
             bits = bits_a[j]
