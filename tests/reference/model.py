@@ -29,12 +29,21 @@ The random numbers are re-drawn here from the documented streams of :mod:`cosim.
 ``uniform`` per step, 4 x N), the process noise (``normal`` in chunks of 250 steps), the channel
 (the LOS draws, the shadowing field, the static Rayleigh fading) and the AR(1)/block fading
 (complex normals in chunks of 16 TTIs with ``fading_generator: stream``; with ``counter``
-the counter-based words of :mod:`tests.reference.counter`, written out in plain Python). Only the deployment (the positions of APs and sensors)
-is taken from :func:`cosim.episodes.draw_setup`.
+the counter-based words of :mod:`tests.reference.counter`, written out in plain Python). Only
+the deployment (the positions of APs and sensors) is taken from :func:`cosim.episodes.draw_setup`.
+
+The finite-blocklength link (``radio.link_model: finite_blocklength``, docs/short-packets.md):
+the slot's bits are scheduled as above; each packet is one codeword over the segments it was
+sent in, each segment taking the share (its bits / the slot's bits) of the slot's channel uses
+n = B T and of its sums n C and n V (over the sub-bands with K > 1); when its last bit is sent,
+epsilon = Q((n C - b + log2(n) / 2) / sqrt(n V)) (Polyanskiy, Poor and Verdu 2010) and one
+uniform u of the LINK_ERROR counter words at counter ((t I + j) N + i) L + k (k-th completion
+in the slot) decides: u < epsilon loses it (back to b bits at the head, the slot ends).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -44,8 +53,8 @@ from scipy.special import j0
 
 from cosim.episodes import draw_setup
 from cosim.rng import Stream, counter_keys, generator
-from tests.reference import counter
 from cosim.scenario import Scenario
+from tests.reference import counter
 
 BOLTZMANN = 1.380649e-23  # J/K
 TS = 1e-3  # the plant step and TTI, s
@@ -185,6 +194,20 @@ class Packet:
     state: np.ndarray
     t: int
     bits_left: float
+    uses: float = 0.0  # finite blocklength: channel uses, sum n C, sum n V sent so far
+    info: float = 0.0
+    disp: float = 0.0
+
+
+LOG2E = 1.0 / np.log(2.0)
+
+
+def block_error(uses: float, info: float, disp: float, b: float) -> float:
+    """epsilon = Q((n C - b + log2(n) / 2) / sqrt(n V)), Q(x) = erfc(x / sqrt 2) / 2
+    (Polyanskiy, Poor and Verdu 2010, eq. (296))."""
+    if disp <= 0.0:
+        return 1.0
+    return 0.5 * math.erfc((info - b + 0.5 * math.log2(uses)) / math.sqrt(disp) / math.sqrt(2.0))
 
 
 @dataclass
@@ -264,6 +287,7 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     out = Reference(*(np.zeros(shape) for _ in range(7)), mean_lqr=np.zeros((episodes, n)),
                     gain=np.zeros((episodes, n, n) if kk == 1 else (episodes, n, n, kk)))
     out.sinr_db[:] = np.nan
+    fbl = radio.link_model == "finite_blocklength"
     sums = dict(exceed_x=0, exceed_theta=0, sinr_db_sum=0.0, tx=0, generated=0, delivered=0,
                 dropped=0, age=0, updates=0, hist_x=np.zeros(met.histogram_bins + 2, int),
                 hist_theta=np.zeros(met.histogram_bins + 2, int))
@@ -290,6 +314,8 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
         decided: dict[int, list[Packet | None]] = {}  # TTI -> newest delivered packet per plant
         eta_seen = np.array([x[i] @ q @ x[i] for i in range(n)])  # eta(-1): x(0), u = 0
         total = np.zeros(n)
+        lk = counter_keys(seed, [e], Stream.LINK_ERROR)[0]
+        lkey, lgamma = int(lk[0]), int(lk[1])
 
         def set_force(pkts: list[Packet | None], t: int) -> None:
             for i in range(n):
@@ -380,6 +406,7 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                                          / (interference + noise_mw))
                         sinr = sum(sinrs) / len(sinrs)
                         bits = sum(bw * np.log2(1 + s_) * dur for s_ in sinrs)
+                        blocks = sinrs
                     else:
                         interference = 0.0
                         if not isolated:
@@ -388,11 +415,40 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                                     interference += pw[m] * g[m, i]
                         sinr = pw[i] * g[i, i] / (interference + noise_mw)
                         bits = bw * np.log2(1 + sinr) * dur  # eq. (5): drained this slot
+                        blocks = [sinr]
                     out.sinr_db[e, t, i] = 10 * np.log10(sinr)
                     out.power_mw[e, t, i] = max(out.power_mw[e, t, i], pw[i])
                     sums["sinr_db_sum"] += 10 * np.log10(sinr)
                     sums["tx"] += 1
                     buf = buffers[i]
+                    if fbl:  # one codeword per packet over its segments (docstring)
+                        n_slot = len(blocks) * bw * dur  # n = B T per (sub-)band
+                        v_slot = sum(bw * dur * (1 - (1 + s_) ** -2) * LOG2E ** 2
+                                     for s_ in blocks)
+                        drained = min(bits, sum(pk.bits_left for pk in buf))
+                        rest = drained
+                        for pos, pk in enumerate(list(buf)):
+                            if drained <= 0:
+                                break
+                            if rest >= pk.bits_left - 1e-9 * pbits:  # its last segment
+                                f = pk.bits_left / drained
+                                eps = block_error(pk.uses + f * n_slot, pk.info + f * bits,
+                                                  pk.disp + f * v_slot, pbits)
+                                rest -= pk.bits_left
+                                c = ((t * subslots + j) * n + i) * cap + pos
+                                if counter.uniform(counter.word(lkey, lgamma, c)) < eps:
+                                    pk.bits_left, pk.uses, pk.info, pk.disp = pbits, 0, 0, 0
+                                    break
+                                newest[i] = buf.pop(0)
+                                sums["delivered"] += 1
+                            else:  # partly sent: the rest of the slot is its
+                                f = rest / drained
+                                pk.bits_left -= rest
+                                pk.uses += f * n_slot
+                                pk.info += f * bits
+                                pk.disp += f * v_slot
+                                break
+                        continue
                     while buf and bits > 0:
                         take = min(bits, buf[0].bits_left)
                         buf[0].bits_left -= take
