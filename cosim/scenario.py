@@ -122,10 +122,6 @@ MAX_SUBBANDS = 64
 """More sub-bands than this is not a sane split of one band (the bit mask is an int64)."""
 
 
-LINK_MODELS = ("shannon", "finite_blocklength")
-"""The values of ``radio.link_model``."""
-
-
 @dataclass(frozen=True)
 class Radio:
     """Shared uplink band (paper eq. (5), Table I), split into ``subbands`` = K equal
@@ -152,8 +148,6 @@ class Radio:
                f"must be a whole number of sub-bands in [1, {MAX_SUBBANDS}]")
         _check(0 <= self.noise_figure_db <= 30, f"{p}.noise_figure_db", "must be in [0, 30] dB")
         _check(self.temperature_k > 0, f"{p}.temperature_k", "must be > 0")
-        _check(self.link_model in LINK_MODELS, f"{p}.link_model",
-               f"{self.link_model!r} is not a link model (one of {', '.join(LINK_MODELS)})")
         _check(
             -60 <= self.p_max_dbm <= 30,
             f"{p}.p_max_dbm",
