@@ -47,20 +47,12 @@ from numba import njit, uint64
 
 from cosim.kernels.counter_rng import bits as counter_bits
 from cosim.kernels.counter_rng import unit
-from cosim.kernels.layout import (
-    ACC_I,
-    ACC_N,
-    ACC_W,
-    COUNT,
-    DELIVERED,
-    GOT,
-    GOT_TIME,
-    GOT_X0,
-    HEAD,
-    HEAD_BITS,
-)
 
 LOG2E_SQ = (1.0 / math.log(2.0)) ** 2  # log2(e)^2 of the dispersion V (PPV 2010, eq. (293))
+SURE = 8.5
+"""Beyond this argument of Q, epsilon = Q(x) < Q(8.5) = 9.5e-18 is below the smallest uniform
+:func:`~cosim.kernels.counter_rng.unit` can return (2^-54 = 5.6e-17): the packet is received
+whatever the draw, so neither erfc nor the draw is computed (the same decision, cheaper)."""
 
 
 @njit(inline="always")
@@ -70,46 +62,51 @@ def dispersion(sinr):
 
 
 @njit(inline="always")
-def error_probability(uses, info, disp, b):
-    """epsilon = Q((n C - b + log2(n) / 2) / sqrt(n V)) (PPV 2010, eq. (296)) from the
-    totals n = ``uses``, n C = ``info`` and n V = ``disp``; Q(x) = erfc(x / sqrt 2) / 2."""
-    if disp <= 0.0:  # V = 0 only if the SINR is 0: nothing can be coded
-        return 1.0
-    x = (info - b + 0.5 * math.log2(uses)) / math.sqrt(disp)
-    return 0.5 * math.erfc(x / math.sqrt(2.0))
+def q_argument(uses, info, disp, b):
+    """x = (n C - b + log2(n) / 2) / sqrt(n V), the argument of Q in the normal approximation
+    (PPV 2010, eq. (296)), from the totals n = ``uses``, n C = ``info``, n V = ``disp``;
+    -inf if V = 0 (SINR 0: nothing can be coded)."""
+    if disp <= 0.0:
+        return -math.inf
+    return (info - b + 0.5 * math.log2(uses)) / math.sqrt(disp)
 
 
 @njit(inline="always")
-def fbl_drain(plant_f, plant_i, nonempty, ring_x, ring_t, e, n, info, uses, disp, pbits, key,
-              gamma, c0):
-    """One transmitter's slot under the finite-blocklength rule of the module docstring:
-    ``info`` = n C bits the Shannon drain would move, ``uses`` = n channel uses and ``disp``
-    = n V of the slot (summed over its sub-bands), packets of ``pbits`` bits, the draws at
-    counters c0 + k. Updates the buffer, the delivered count and the inbox."""
-    cap = ring_x.shape[2]
-    count = plant_i[COUNT, e, n]
-    head_left = plant_f[HEAD_BITS, e, n]
+def error_probability(uses, info, disp, b):
+    """epsilon = Q(x) = erfc(x / sqrt 2) / 2 with x of :func:`q_argument` (PPV 2010,
+    eq. (296))."""
+    return 0.5 * math.erfc(q_argument(uses, info, disp, b) / math.sqrt(2.0))
+
+
+@njit(inline="always")
+def fbl_slot(count, head_left, acc_n, acc_i, acc_w, info, uses, disp, pbits, key, gamma, c0):
+    """One transmitter's slot under the finite-blocklength rule of the module docstring, on
+    scalars only (no array arguments: no reference counting per call): a buffer of ``count``
+    packets of ``pbits`` bits whose head has ``head_left`` bits left and the totals
+    (``acc_n``, ``acc_i``, ``acc_w``) from its earlier slots; the slot's n C = ``info`` bits
+    (what the Shannon drain would move), n = ``uses`` channel uses, n V = ``disp``; the draws
+    at counters c0 + k. Returns (packets delivered, the head's bits left afterwards, its
+    totals); the caller moves the buffer and the inbox."""
     backlog = head_left + (count - 1) * pbits
     drained = min(info, backlog)
     if not drained > 0.0:
-        return
-    if head_left < pbits:  # the partly sent head's totals from its earlier slots
-        acc_n, acc_i, acc_w = plant_f[ACC_N, e, n], plant_f[ACC_I, e, n], plant_f[ACC_W, e, n]
-    else:
+        return 0, head_left, acc_n, acc_i, acc_w
+    if not head_left < pbits:  # a fresh head (also one after a drop) has no totals yet
         acc_n, acc_i, acc_w = 0.0, 0.0, 0.0
     rest = drained
     done = 0
-    new_left = pbits  # the head's bits left afterwards
+    new_left = pbits
     for k in range(count):
         seg = head_left if k == 0 else pbits
         if rest >= seg - 1e-9 * pbits:  # its last segment is in this slot (rounding margin)
             f = seg / drained
-            eps = error_probability(acc_n + f * uses, acc_i + f * info, acc_w + f * disp,
-                                    pbits)
+            x = q_argument(acc_n + f * uses, acc_i + f * info, acc_w + f * disp, pbits)
             rest -= seg
             acc_n, acc_i, acc_w = 0.0, 0.0, 0.0
-            if unit(counter_bits(key, gamma, c0 + uint64(k))) < eps:
-                break  # lost: it stays at the head with all its bits, the slot ends
+            if x < SURE:  # else epsilon < every possible u: received (SURE)
+                eps = 0.5 * math.erfc(x / math.sqrt(2.0))
+                if unit(counter_bits(key, gamma, c0 + uint64(k))) < eps:
+                    break  # lost: it stays at the head with all its bits, the slot ends
             done += 1
         else:  # partly sent: the rest of the slot is its, its totals carry over
             f = rest / drained
@@ -118,22 +115,4 @@ def fbl_drain(plant_f, plant_i, nonempty, ring_x, ring_t, e, n, info, uses, disp
             acc_i += f * info
             acc_w += f * disp
             break
-    plant_f[ACC_N, e, n] = acc_n
-    plant_f[ACC_I, e, n] = acc_i
-    plant_f[ACC_W, e, n] = acc_w
-    remaining = count - done
-    if done != 0:
-        head = plant_i[HEAD, e, n]
-        newest = head + done - 1  # < 2 cap: a wrap is one subtraction
-        if newest >= cap:
-            newest -= cap
-        plant_i[GOT, e, n] = 1
-        for i in range(4):
-            plant_f[GOT_X0 + i, e, n] = ring_x[e, n, newest, i]
-        plant_i[GOT_TIME, e, n] = ring_t[e, n, newest]
-        head += done
-        plant_i[HEAD, e, n] = head - cap if head >= cap else head
-        plant_i[DELIVERED, e, n] += done
-    plant_i[COUNT, e, n] = remaining
-    plant_f[HEAD_BITS, e, n] = new_left
-    nonempty[e, n] = remaining > 0
+    return done, new_left, acc_n, acc_i, acc_w

@@ -12,6 +12,9 @@ import numpy as np
 from numba import njit, uint64
 
 from cosim.kernels.layout import (
+    ACC_I,
+    ACC_N,
+    ACC_W,
     COUNT,
     DELIVERED,
     GOT,
@@ -28,7 +31,7 @@ from cosim.kernels.layout import (
     TX,
     TX_COUNT,
 )
-from cosim.kernels.link import dispersion, fbl_drain
+from cosim.kernels.link import dispersion, fbl_slot
 
 
 @njit(cache=True)
@@ -42,7 +45,7 @@ def subslot(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, active, iso
     1e-9 of a packet left counts as sent, a margin for rounding), the newest completed
     packet's state into the controller's inbox, and the SINR (dB) metric. plant_i[TX] and
     plant_f[SINR] say who transmitted and at what SINR (observers). ``fbl``: the
-    finite-blocklength link instead of the drain (:func:`cosim.kernels.link.fbl_drain`), with
+    finite-blocklength link instead of the drain (:func:`cosim.kernels.link.fbl_slot`), with
     n = B x duration channel uses, the episode's LINK_ERROR words ``link_keys[e]`` and the
     draws of tick ``tick`` = t I + j at counters ((tick N + n) L + k)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
@@ -90,8 +93,28 @@ def subslot(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, active, iso
             for k in range(cnt):
                 n = idx[k]
                 c0 = (uint64(tick) * uint64(n_n) + uint64(n)) * uint64(cap)
-                fbl_drain(plant_f, plant_i, nonempty, ring_x, ring_t, e, n, bits_a[k], uses,
-                          disp_a[k], pbits, key, gamma, c0)
+                count = plant_i[COUNT, e, n]
+                done, left, a_n, a_i, a_w = fbl_slot(
+                    count, plant_f[HEAD_BITS, e, n], plant_f[ACC_N, e, n], plant_f[ACC_I, e, n],
+                    plant_f[ACC_W, e, n], bits_a[k], uses, disp_a[k], pbits, key, gamma, c0)
+                if done != 0:  # the inbox and the buffer as in the Shannon drain
+                    head = plant_i[HEAD, e, n]
+                    newest = head + done - 1
+                    if newest >= cap:
+                        newest -= cap
+                    plant_i[GOT, e, n] = 1
+                    for i in range(4):
+                        plant_f[GOT_X0 + i, e, n] = ring_x[e, n, newest, i]
+                    plant_i[GOT_TIME, e, n] = ring_t[e, n, newest]
+                    head += done
+                    plant_i[HEAD, e, n] = head - cap if head >= cap else head
+                    plant_i[DELIVERED, e, n] += done
+                plant_i[COUNT, e, n] = count - done
+                plant_f[HEAD_BITS, e, n] = left
+                plant_f[ACC_N, e, n] = a_n
+                plant_f[ACC_I, e, n] = a_i
+                plant_f[ACC_W, e, n] = a_w
+                nonempty[e, n] = count > done
             meter_f[e, SINR_DB_SUM] += sdb
             meter_i[e, TX_COUNT] += cnt
             continue

@@ -28,6 +28,9 @@ import numpy as np
 from numba import njit, uint64
 
 from cosim.kernels.layout import (
+    ACC_I,
+    ACC_N,
+    ACC_W,
     COUNT,
     DELIVERED,
     GOT,
@@ -44,7 +47,7 @@ from cosim.kernels.layout import (
     TX,
     TX_COUNT,
 )
-from cosim.kernels.link import dispersion, fbl_drain
+from cosim.kernels.link import dispersion, fbl_slot
 
 
 @njit(cache=True)
@@ -55,7 +58,7 @@ def subslot_subbands(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, ma
     the bandwidth of one sub-band (``isolated``: no interference at all); ``used[e, n]``
     receives the mask each transmitter used (0: silent). The drain and the inbox as in the
     single-band kernel; ``fbl``: the finite-blocklength link
-    (:func:`cosim.kernels.link.fbl_drain`) with one codeword over the used sub-bands:
+    (:func:`cosim.kernels.link.fbl_slot`) with one codeword over the used sub-bands:
     n = |S_n| (B / K) x duration channel uses, n C and n V the sums over the sub-bands, one
     draw per completed packet as in :func:`cosim.kernels.medium.subslot`."""
     e_n, n_n, k_n = gain.shape[0], gain.shape[1], gain.shape[3]
@@ -115,8 +118,28 @@ def subslot_subbands(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, ma
             for j in range(cnt):
                 n = idx[j]
                 c0 = (uint64(tick) * uint64(n_n) + uint64(n)) * uint64(cap)
-                fbl_drain(plant_f, plant_i, nonempty, ring_x, ring_t, e, n, bits_a[j],
-                          uses_a[j], disp_a[j], pbits, key, gamma, c0)
+                count = plant_i[COUNT, e, n]
+                done, left, a_n, a_i, a_w = fbl_slot(
+                    count, plant_f[HEAD_BITS, e, n], plant_f[ACC_N, e, n], plant_f[ACC_I, e, n],
+                    plant_f[ACC_W, e, n], bits_a[j], uses_a[j], disp_a[j], pbits, key, gamma, c0)
+                if done != 0:  # the inbox and the buffer as in the Shannon drain
+                    head = plant_i[HEAD, e, n]
+                    newest = head + done - 1
+                    if newest >= cap:
+                        newest -= cap
+                    plant_i[GOT, e, n] = 1
+                    for i in range(4):
+                        plant_f[GOT_X0 + i, e, n] = ring_x[e, n, newest, i]
+                    plant_i[GOT_TIME, e, n] = ring_t[e, n, newest]
+                    head += done
+                    plant_i[HEAD, e, n] = head - cap if head >= cap else head
+                    plant_i[DELIVERED, e, n] += done
+                plant_i[COUNT, e, n] = count - done
+                plant_f[HEAD_BITS, e, n] = left
+                plant_f[ACC_N, e, n] = a_n
+                plant_f[ACC_I, e, n] = a_i
+                plant_f[ACC_W, e, n] = a_w
+                nonempty[e, n] = count > done
             meter_f[e, SINR_DB_SUM] += sdb
             meter_i[e, TX_COUNT] += cnt
             continue
