@@ -60,6 +60,7 @@ nav:
       - What moves Table II: what-moves.md
       - Max product rate (MPR): mpr.md
       - "Beyond the paper: sub-bands": subbands.md
+      - "Short packets: the finite-blocklength link": short-packets.md
   - Workflows:
       - Learning the CICA policy: tuning.md
       - Parameter sweeps: sweeps.md

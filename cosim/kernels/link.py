@@ -37,6 +37,10 @@ tau = t I + j (TTI t, sub-slot j of I) has u = unit(bits(key, gamma, c)) with
     c = ((tau N + n) L + k),  k < L (the buffer length: at most L packets complete in a slot),
 
 so an episode's draws depend on neither its batch nor the other draws.
+
+The helpers are inlined into :func:`cosim.kernels.medium.subslot` and
+:func:`cosim.kernels.subbands.subslot_subbands`; numba keys its on-disk cache on the
+caller's file, so after an edit of this file alone clear the kernels' ``__pycache__``.
 """
 
 from __future__ import annotations

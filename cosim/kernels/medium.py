@@ -2,6 +2,8 @@
 p_n g_nn / (sum_{m != n} p_m g_mn + sigma^2), summed transmitter by transmitter), the Shannon
 rate B log2(1 + SINR), the buffer drain (eq. (6)), the newest delivered packet into the
 controller's inbox and the SINR metric; in a round-robin sub-slot only the owner's column.
+With ``radio.link_model: finite_blocklength`` the drained packets are decoded with the normal
+approximation (cosim/kernels/link.py) and a lost one stays in the buffer.
 """
 
 from __future__ import annotations

@@ -17,7 +17,9 @@ The plant's SINR (the metric and the trace) is the power-weighted mean over its 
 sub-bands, sum_k p_{n,k} SINR_{n,k} / sum_k p_{n,k}, which with the even split is the
 arithmetic mean of the linear SINRs. The drain itself is the single-band kernel's
 (:func:`cosim.kernels.medium.subslot`), written out again here on purpose: a compiled call
-per plant with array arguments would cost more than the arithmetic.
+per plant with array arguments would cost more than the arithmetic. With the
+finite-blocklength link a packet is one codeword over the used sub-bands: n = |S_n| (B / K)
+x duration channel uses, n C and n V summed over them (cosim/kernels/link.py).
 """
 
 from __future__ import annotations
