@@ -303,14 +303,13 @@ class Scenario:
 
 
 LATER_KEYS: dict[tuple[str, str], Any] = {
+    ("radio", "link_model"): "shannon",  # issue 17: every drained packet was received
     ("radio", "subbands"): 1,
     ("channel", "fading_generator"): "stream",
-    ("radio", "link_model"): "shannon",
 }
 """Scenario keys added after results were stored, and the model they had before (issue 16:
 ``radio.subbands``, 1 is the single shared band; issue 17: ``channel.fading_generator``,
-block and AR(1) fading were drawn from numpy streams; ``radio.link_model``, every packet
-was received once its bits were drained)."""
+block and AR(1) fading were drawn from numpy streams)."""
 
 UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
     ("channel", "fading_generator"): lambda d: d["channel"]["fading_model"] == "static",

@@ -29,8 +29,9 @@ The random numbers are re-drawn here from the documented streams of :mod:`cosim.
 ``uniform`` per step, 4 x N), the process noise (``normal`` in chunks of 250 steps), the channel
 (the LOS draws, the shadowing field, the static Rayleigh fading) and the AR(1)/block fading
 (complex normals in chunks of 16 TTIs with ``fading_generator: stream``; with ``counter``
-the counter-based words of :mod:`tests.reference.counter`, written out in plain Python). Only
-the deployment (the positions of APs and sensors) is taken from :func:`cosim.episodes.draw_setup`.
+the counter-based words of :mod:`tests.reference.counter`, written out in plain Python).
+Only the deployment (the positions of APs and sensors)
+is taken from :func:`cosim.episodes.draw_setup`.
 
 The finite-blocklength link (``radio.link_model: finite_blocklength``, docs/short-packets.md):
 the slot's bits are scheduled as above; each packet is one codeword over the segments it was
