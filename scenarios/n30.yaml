@@ -33,7 +33,7 @@ radio:
   temperature_k: 290
   p_max_dbm: 0                   # Table I: Pmax
   subbands: 1                    # K = 1: the paper's one shared band (docs/subbands.md)
-  link_model: shannon           # or finite_blocklength: short-packet errors (docs/short-packets.md)
+  link_model: shannon            # or finite_blocklength: short-packet errors (docs/short-packets.md)
 
 traffic:
   period_ms: 2                   # Table I: T_n

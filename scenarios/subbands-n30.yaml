@@ -35,7 +35,7 @@ radio:
   temperature_k: 290
   p_max_dbm: 0                   # Table I: Pmax
   subbands: 3                    # K: three sub-bands of 1 MHz, noise k T (B/K) F each
-  link_model: shannon           # or finite_blocklength: short-packet errors (docs/short-packets.md)
+  link_model: shannon            # or finite_blocklength: short-packet errors (docs/short-packets.md)
 
 traffic:
   period_ms: 2                   # Table I: T_n
