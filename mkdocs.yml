@@ -59,8 +59,8 @@ nav:
       - Reproducing Table II: table2.md
       - What moves Table II: what-moves.md
       - Max product rate (MPR): mpr.md
-      - "Beyond the paper: sub-bands": subbands.md
       - "Short packets: the finite-blocklength link": short-packets.md
+      - "Beyond the paper: sub-bands": subbands.md
   - Workflows:
       - Learning the CICA policy: tuning.md
       - Parameter sweeps: sweeps.md

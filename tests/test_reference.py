@@ -97,6 +97,46 @@ def test_the_stress_case_has_drops_and_fallen_plants():
     assert_agree(sc, res, ref)
 
 
+FBL = "radio.link_model=finite_blocklength"
+
+
+@pytest.mark.parametrize("fading", ["static", "ar1"])
+@pytest.mark.parametrize("delay", [0, 1])
+@pytest.mark.parametrize("name", ["fixed", "rr5", "cica", "mpr"])
+def test_engine_equals_the_reference_model_with_short_packets(name, delay, fading):
+    """The finite-blocklength link (docs/short-packets.md): the engine's kernels against the
+    reference's plain loop written from the normal approximation, to 1e-9, with every packet
+    decision equal (delivered counts exactly). rr5 sends 1024-byte packets over 600 channel
+    uses per sub-slot, so packets span sub-slots (the carried totals); in the interference
+    cases packets are lost that the Shannon drain delivers."""
+    extra, kind, params = SCHEMES[name]
+    over = [*FADING[fading], *extra, f"plant.control_delay_ms={delay}"]
+    sc, res, ref = run_both([*over, FBL], name, kind, params)
+    assert_agree(sc, res, ref)
+    shannon = simulate(load_scenario(N30, [*BASE, *over]), name, episodes=EPISODES, seed=SEED)
+    got, base = res.summary()["packets_delivered"], shannon.summary()["packets_delivered"]
+    assert 0 < got <= base
+    if name != "rr5":
+        assert got < base
+
+
+@pytest.mark.parametrize("name", ["fixed", "cica"])
+def test_engine_equals_the_reference_model_with_short_packets_on_three_subbands(name):
+    """K = 3 with the finite-blocklength link: one codeword over the used sub-bands (n, n C
+    and n V summed over them), engine against reference to 1e-9, static and AR(1)."""
+    params, kind = SUBBAND_SCHEMES[name]
+    over = [f"schemes.{name}.{k}={v}" for k, v in params.items()]
+    for fading in ("static", "ar1"):
+        sc = load_scenario(N30, [*BASE, *FADING[fading], "radio.subbands=3", *over, FBL])
+        res = simulate(sc, name, episodes=EPISODES, seed=SEED, trace=True)
+        ref = simulate_reference(sc, kind, {**sc.scheme(name).params}, SEED, EPISODES,
+                                 masks=res.trace.subbands)
+        assert_agree(sc, res, ref)
+        shannon = simulate(load_scenario(N30, [*BASE, *FADING[fading], "radio.subbands=3",
+                                               *over]), name, episodes=EPISODES, seed=SEED)
+        assert res.summary()["packets_delivered"] < shannon.summary()["packets_delivered"]
+
+
 OPTIONS = [
     ["plant.discretisation=zoh"],
     ["plant.gain=lqr"],
@@ -257,42 +297,3 @@ def test_engine_equals_the_reference_model_on_three_subbands(name, fading):
     if kind == "subband" and name != "control_aware":
         assert set(np.unique(bands)) == {1, 2, 4}  # one sub-band each, all three in use
 
-
-FBL = "radio.link_model=finite_blocklength"
-
-
-@pytest.mark.parametrize("fading", ["static", "ar1"])
-@pytest.mark.parametrize("delay", [0, 1])
-@pytest.mark.parametrize("name", ["fixed", "rr5", "cica", "mpr"])
-def test_engine_equals_the_reference_model_with_short_packets(name, delay, fading):
-    """The finite-blocklength link (docs/short-packets.md): the engine's kernels against the
-    reference's plain loop written from the normal approximation, to 1e-9, with every packet
-    decision equal (delivered counts exactly). rr5 sends 1024-byte packets over 600 channel
-    uses per sub-slot, so packets span sub-slots (the carried totals); in the interference
-    cases packets are lost that the Shannon drain delivers."""
-    extra, kind, params = SCHEMES[name]
-    over = [*FADING[fading], *extra, f"plant.control_delay_ms={delay}"]
-    sc, res, ref = run_both([*over, FBL], name, kind, params)
-    assert_agree(sc, res, ref)
-    shannon = simulate(load_scenario(N30, [*BASE, *over]), name, episodes=EPISODES, seed=SEED)
-    got, base = res.summary()["packets_delivered"], shannon.summary()["packets_delivered"]
-    assert 0 < got <= base
-    if name != "rr5":
-        assert got < base
-
-
-@pytest.mark.parametrize("name", ["fixed", "cica"])
-def test_engine_equals_the_reference_model_with_short_packets_on_three_subbands(name):
-    """K = 3 with the finite-blocklength link: one codeword over the used sub-bands (n, n C
-    and n V summed over them), engine against reference to 1e-9, static and AR(1)."""
-    params, kind = SUBBAND_SCHEMES[name]
-    over = [f"schemes.{name}.{k}={v}" for k, v in params.items()]
-    for fading in ("static", "ar1"):
-        sc = load_scenario(N30, [*BASE, *FADING[fading], "radio.subbands=3", *over, FBL])
-        res = simulate(sc, name, episodes=EPISODES, seed=SEED, trace=True)
-        ref = simulate_reference(sc, kind, {**sc.scheme(name).params}, SEED, EPISODES,
-                                 masks=res.trace.subbands)
-        assert_agree(sc, res, ref)
-        shannon = simulate(load_scenario(N30, [*BASE, *FADING[fading], "radio.subbands=3",
-                                               *over]), name, episodes=EPISODES, seed=SEED)
-        assert res.summary()["packets_delivered"] < shannon.summary()["packets_delivered"]

@@ -54,8 +54,8 @@ from scipy.special import j0
 
 from cosim.episodes import draw_setup
 from cosim.rng import Stream, counter_keys, generator
-from cosim.scenario import Scenario
 from tests.reference import counter
+from cosim.scenario import Scenario
 
 BOLTZMANN = 1.380649e-23  # J/K
 TS = 1e-3  # the plant step and TTI, s
