@@ -296,4 +296,3 @@ def test_engine_equals_the_reference_model_on_three_subbands(name, fading):
     assert set(np.unique(bands)) <= set(range(1, 8))
     if kind == "subband" and name != "control_aware":
         assert set(np.unique(bands)) == {1, 2, 4}  # one sub-band each, all three in use
-
