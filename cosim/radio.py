@@ -30,7 +30,7 @@ def fbl_error_probability(sinr: float | np.ndarray, n: float | np.ndarray,
                           b: float | np.ndarray) -> np.ndarray:
     """The block error probability of b bits over n channel uses at SINR ``sinr`` (linear),
     by the normal approximation of Polyanskiy, Poor and Verdu ("Channel coding rate in the
-    finite blocklength regime", IEEE Trans. Inf. Theory 56(5), 2010, eq. (296)):
+    finite blocklength regime", IEEE Trans. Inf. Theory 56(5), 2010, AWGN, complex baseband):
 
         epsilon = Q((n C - b + log2(n) / 2) / sqrt(n V)),
         C = log2(1 + SINR),  V = (1 - (1 + SINR)^-2) log2(e)^2.
@@ -42,8 +42,8 @@ def fbl_error_probability(sinr: float | np.ndarray, n: float | np.ndarray,
 
     s = np.asarray(sinr, dtype=float)
     n_, b_ = np.asarray(n, dtype=float), np.asarray(b, dtype=float)
-    c = np.log2(1.0 + s)  # PPV 2010, eq. (292): capacity, bit per channel use
-    v = (1.0 - (1.0 + s) ** -2) * np.log2(np.e) ** 2  # PPV 2010, eq. (293): dispersion
+    c = np.log2(1.0 + s)  # PPV 2010: capacity, bit per channel use
+    v = (1.0 - (1.0 + s) ** -2) * np.log2(np.e) ** 2  # PPV 2010: dispersion
     with np.errstate(divide="ignore", invalid="ignore"):
         x = (n_ * c - b_ + 0.5 * np.log2(n_)) / np.sqrt(n_ * v)
     return np.where(v > 0, 0.5 * erfc(x / np.sqrt(2.0)), 1.0)

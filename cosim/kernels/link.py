@@ -3,7 +3,8 @@ transmitter in one (sub-)slot when a packet is received only with probability 1 
 
 The error probability. A packet of b bits coded over n channel uses of SINR s is lost with
 the normal approximation of Polyanskiy, Poor and Verdu ("Channel coding rate in the finite
-blocklength regime", IEEE Trans. Inf. Theory 56(5), 2010, eq. (296) for the AWGN channel):
+blocklength regime", IEEE Trans. Inf. Theory 56(5), 2010, Sec. IV, the AWGN channel; here in
+its complex-baseband form, C and V per complex channel use, twice the real-channel values):
 
     epsilon = Q((n C - b + log2(n) / 2) / sqrt(n V)),
     C = log2(1 + s)  (bit per channel use),  V = (1 - (1 + s)^-2) log2(e)^2,
@@ -52,7 +53,7 @@ from numba import njit, uint64
 from cosim.kernels.counter_rng import bits as counter_bits
 from cosim.kernels.counter_rng import unit
 
-LOG2E_SQ = (1.0 / math.log(2.0)) ** 2  # log2(e)^2 of the dispersion V (PPV 2010, eq. (293))
+LOG2E_SQ = (1.0 / math.log(2.0)) ** 2  # log2(e)^2 of the dispersion V (PPV 2010)
 SURE = 8.5
 """Beyond this argument of Q, epsilon = Q(x) < Q(8.5) = 9.5e-18 is below the smallest uniform
 :func:`~cosim.kernels.counter_rng.unit` can return (2^-54 = 5.6e-17): the packet is received
@@ -61,15 +62,15 @@ whatever the draw, so neither erfc nor the draw is computed (the same decision, 
 
 @njit(inline="always")
 def dispersion(sinr):
-    """V = (1 - (1 + s)^-2) log2(e)^2, bit^2 per channel use (PPV 2010, eq. (293))."""
+    """V = (1 - (1 + s)^-2) log2(e)^2, bit^2 per channel use (PPV 2010)."""
     return (1.0 - 1.0 / ((1.0 + sinr) * (1.0 + sinr))) * LOG2E_SQ
 
 
 @njit(inline="always")
 def q_argument(uses, info, disp, b):
     """x = (n C - b + log2(n) / 2) / sqrt(n V), the argument of Q in the normal approximation
-    (PPV 2010, eq. (296)), from the totals n = ``uses``, n C = ``info``, n V = ``disp``;
-    -inf if V = 0 (SINR 0: nothing can be coded)."""
+    (PPV 2010, AWGN, complex baseband), from the totals n = ``uses``, n C = ``info`` and
+    n V = ``disp``; -inf if V = 0 (SINR 0: nothing can be coded)."""
     if disp <= 0.0:
         return -math.inf
     return (info - b + 0.5 * math.log2(uses)) / math.sqrt(disp)
@@ -78,7 +79,7 @@ def q_argument(uses, info, disp, b):
 @njit(inline="always")
 def error_probability(uses, info, disp, b):
     """epsilon = Q(x) = erfc(x / sqrt 2) / 2 with x of :func:`q_argument` (PPV 2010,
-    eq. (296))."""
+    AWGN, complex baseband)."""
     return 0.5 * math.erfc(q_argument(uses, info, disp, b) / math.sqrt(2.0))
 
 

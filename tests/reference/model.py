@@ -205,7 +205,7 @@ LOG2E = 1.0 / np.log(2.0)
 
 def block_error(uses: float, info: float, disp: float, b: float) -> float:
     """epsilon = Q((n C - b + log2(n) / 2) / sqrt(n V)), Q(x) = erfc(x / sqrt 2) / 2
-    (Polyanskiy, Poor and Verdu 2010, eq. (296))."""
+    (Polyanskiy, Poor and Verdu 2010, AWGN, complex baseband)."""
     if disp <= 0.0:
         return 1.0
     return 0.5 * math.erfc((info - b + 0.5 * math.log2(uses)) / math.sqrt(disp) / math.sqrt(2.0))
