@@ -59,6 +59,7 @@ nav:
       - Reproducing Table II: table2.md
       - What moves Table II: what-moves.md
       - Max product rate (MPR): mpr.md
+      - "Short packets: the finite-blocklength link": short-packets.md
       - "Beyond the paper: sub-bands": subbands.md
       - "Beyond the paper: a factory that moves": mobility.md
   - Workflows:

@@ -196,13 +196,17 @@ MAX_SUBBANDS = 64
 @dataclass(frozen=True)
 class Radio:
     """Shared uplink band (paper eq. (5), Table I), split into ``subbands`` = K equal
-    sub-bands of ``bandwidth_hz`` / K each (K = 1: the paper's single shared band)."""
+    sub-bands of ``bandwidth_hz`` / K each (K = 1: the paper's single shared band).
+    ``link_model``: ``shannon`` (a slot drains B log2(1 + SINR) T bits, eq. (6)) or
+    ``finite_blocklength`` (the same schedule, each packet then received with probability
+    1 - epsilon of the normal approximation: cosim/kernels/link.py, docs/short-packets.md)."""
 
     bandwidth_hz: float = 3e6
     noise_figure_db: float = 10.0
     temperature_k: float = 290.0
     p_max_dbm: float = 0.0
     subbands: int = 1
+    link_model: Literal["shannon", "finite_blocklength"] = "shannon"
 
     @property
     def subband_hz(self) -> float:
@@ -378,6 +382,7 @@ def _plain(v: Any) -> Any:
 
 
 LATER_KEYS: dict[tuple[str, str], Any] = {
+    ("radio", "link_model"): "shannon",  # issue 17: every drained packet was received
     ("radio", "subbands"): 1,
     ("channel", "fading_generator"): "stream",
     ("deployment", "mobility"): _plain(dataclasses.asdict(Mobility())),
