@@ -403,3 +403,18 @@ def test_moving_subnetworks_with_the_other_fading_models(fading):
     ref = simulate_reference(sc, "cica", {"k": 0.2, "eta0": 20.0}, SEED, EPISODES,
                              tracks=res.ap_track)
     assert_agree(sc, res, ref)
+
+
+@pytest.mark.parametrize("name", ["fixed", "cica"])
+def test_moving_subnetworks_over_the_finite_blocklength_link(name):
+    """Motion and short-packet errors together: the reference's moving gains and its own
+    normal-approximation errors (same counter draws) against the engine, to 1e-9."""
+    extra, kind, params = SCHEMES[name]
+    sc = load_scenario(N30, [*BASE, *MOVING["random_direction"], *extra,
+                             "radio.link_model=finite_blocklength"])
+    res = simulate(sc, name, episodes=EPISODES, seed=SEED, trace=True)
+    ref = simulate_reference(sc, kind, params, SEED, EPISODES, tracks=res.ap_track)
+    assert_agree(sc, res, ref)
+    shannon = simulate(load_scenario(N30, [*BASE, *MOVING["random_direction"], *extra]), name,
+                       episodes=EPISODES, seed=SEED)
+    assert res.delivered.sum() < shannon.delivered.sum()  # errors cost deliveries
