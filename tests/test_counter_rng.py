@@ -74,3 +74,24 @@ def test_keys_are_a_function_of_seed_episode_and_stream(stream):
     assert np.all(a[:, 1] & np.uint64(1) == 1) and np.all(a[:, 3] & np.uint64(1) == 1)
     assert len({int(v) for v in a[:, 0]}) == 3
     assert not np.array_equal(counter_keys(8, [0], stream), a[:1])
+
+
+def test_kernel_caches_are_dropped_when_any_kernel_source_changes(tmp_path):
+    """An edit of one module (e.g. the draws inlined into the fading kernel) empties the
+    cache folder of the whole package once; an unchanged tree keeps its caches."""
+    from cosim.kernels import drop_stale_caches
+
+    pkg, cache = tmp_path / "kernels", tmp_path / "kernels" / "__pycache__"
+    cache.mkdir(parents=True)
+    (pkg / "helper.py").write_text("x = 1\n")
+    (pkg / "caller.py").write_text("y = 2\n")
+    (cache / "caller.f-1.py311.nbi").write_text("old")
+    assert drop_stale_caches(pkg, [cache]) == [cache]  # no stamp yet: dropped
+    assert not list(cache.glob("*.nbi"))
+    (cache / "caller.f-1.py311.nbi").write_text("fresh")
+    assert drop_stale_caches(pkg, [cache]) == []  # unchanged sources: kept
+    assert (cache / "caller.f-1.py311.nbi").read_text() == "fresh"
+    (pkg / "helper.py").write_text("x = 3\n")  # the helper, not the caller, changes
+    assert drop_stale_caches(pkg, [cache]) == [cache]
+    assert not list(cache.glob("*.nb*"))
+    assert drop_stale_caches(pkg, [tmp_path / "missing"]) == []

@@ -37,6 +37,49 @@ which per link or per plant cost more than the arithmetic.
 
 from __future__ import annotations
 
+import hashlib
+import os
+from pathlib import Path
+
+
+def drop_stale_caches(package: Path, caches: list[Path]) -> list[Path]:
+    """numba keys a function's on-disk cache on its own file's stamp only, but the kernels
+    inline helpers of sibling modules (``counter_rng``'s draws, ``link``'s error model): an
+    edit of a helper would leave its callers' cached machine code stale, silently. So the
+    caches of the package are dropped whenever any of its sources changes: the digest of its
+    ``*.py`` files is kept beside the caches (``cosim-kernels.sha256``). Returns the cache
+    folders that were emptied."""
+    sources = sorted(package.glob("*.py"))
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
+    emptied = []
+    for cache in caches:
+        stamp = cache / "cosim-kernels.sha256"
+        try:
+            if not cache.is_dir() or (stamp.is_file() and stamp.read_text() == digest):
+                continue
+            for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
+                f.unlink(missing_ok=True)
+            tmp = cache / f".cosim-kernels.{os.getpid()}.tmp"
+            tmp.write_text(digest)
+            tmp.replace(stamp)
+            emptied.append(cache)
+        except OSError:  # a read-only install: numba then caches elsewhere or not at all
+            continue
+    return emptied
+
+
+def _numba_caches(package: Path) -> list[Path]:
+    """Where numba caches this package's kernels: ``__pycache__`` beside them, or the mirror
+    of their folder under ``NUMBA_CACHE_DIR``."""
+    out = [package / "__pycache__"]
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        out.append(Path(os.environ["NUMBA_CACHE_DIR"]) / str(package).lstrip(os.sep))
+    return out
+
+
+_HERE = Path(__file__).resolve().parent
+drop_stale_caches(_HERE, _numba_caches(_HERE))
+
 from cosim.kernels.buffers import enqueue
 from cosim.kernels.controller import actuate, decide
 from cosim.kernels.fading import ar1_gain, ar1_gain_counter, block_gain_counter
