@@ -94,4 +94,8 @@ def test_kernel_caches_are_dropped_when_any_kernel_source_changes(tmp_path):
     (pkg / "helper.py").write_text("x = 3\n")  # the helper, not the caller, changes
     assert drop_stale_caches(pkg, [cache]) == [cache]
     assert not list(cache.glob("*.nb*"))
-    assert drop_stale_caches(pkg, [tmp_path / "missing"]) == []
+    fresh = tmp_path / "nothing-yet"  # a new install: stamped, so its first caches are kept
+    assert drop_stale_caches(pkg, [fresh]) == []
+    assert (fresh / "cosim-kernels.sha256").is_file()
+    (fresh / "caller.f-1.py311.nbi").write_text("first")
+    assert drop_stale_caches(pkg, [fresh]) == [] and (fresh / "caller.f-1.py311.nbi").exists()

@@ -55,14 +55,17 @@ def drop_stale_caches(package: Path, caches: list[Path]) -> list[Path]:
     for cache in caches:
         stamp = cache / "cosim-kernels.sha256"
         try:
-            if not cache.is_dir() or (stamp.is_file() and stamp.read_text() == digest):
+            if stamp.is_file() and stamp.read_text() == digest:
                 continue
-            for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
-                f.unlink(missing_ok=True)
+            if cache.is_dir():
+                for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
+                    f.unlink(missing_ok=True)
+                emptied.append(cache)
+            else:  # nothing cached yet: stamp the folder the caches will be written to
+                cache.mkdir(parents=True, exist_ok=True)
             tmp = cache / f".cosim-kernels.{os.getpid()}.tmp"
             tmp.write_text(digest)
             tmp.replace(stamp)
-            emptied.append(cache)
         except OSError:  # a read-only install: numba then caches elsewhere or not at all
             continue
     return emptied
