@@ -224,3 +224,19 @@ def test_study_from_before_a_new_default_option_still_resumes(tmp_path):
         setup.scenario, ["channel.fading_model=ar1", "channel.doppler_hz=60"])})
     with pytest.raises(TuningError, match="different scenario"):
         open_study(moved)
+
+
+def test_a_killed_workers_running_trial_is_failed_by_its_parent(tmp_path):
+    """A worker SIGKILLed after the stop grace (a loaded machine) cannot end its trial; the
+    parent marks the RUNNING trials that worker named itself in FAIL, and only those."""
+    from cosim.tuning.study import fail_running_trials_of, worker_name
+
+    setup = _setup(tmp_path, trials=3)
+    study = open_study(setup, open_storage(setup.storage_url, setup.heartbeat_s))
+    mine, other = study.ask(), study.ask()
+    mine.set_user_attr("worker", worker_name(4242))
+    other.set_user_attr("worker", worker_name(4343))  # another live worker's trial
+    assert fail_running_trials_of(setup, {worker_name(4242)}) == 1
+    states = {t.number: t.state for t in _study(tmp_path, "s").trials}
+    assert states == {mine.number: TrialState.FAIL, other.number: TrialState.RUNNING}
+    assert fail_running_trials_of(setup, {worker_name(4242)}) == 0

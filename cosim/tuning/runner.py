@@ -169,7 +169,7 @@ def postfix(study: optuna.Study) -> str:
 def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> int:
     """Run ``jobs`` workers until the study holds ``setup.trials`` complete trials; 0, or 1
     if a worker process failed (said in one line on stderr)."""
-    from cosim.tuning.study import count_trials, run_worker
+    from cosim.tuning.study import count_trials, fail_running_trials_of, run_worker, worker_name
 
     done0, _ = count_trials(study)
     with progress(setup.trials, f"tune {setup.study_name}", "trial", show=show,
@@ -194,6 +194,9 @@ def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> in
                 refresh(study)
         finally:  # normally all have ended; on Ctrl-C / SIGTERM / an error: stop them now
             stop_processes(procs, grace_s=STOP_GRACE_S)
+            killed = {worker_name(pr.pid) for pr in procs if pr.exitcode == -signal.SIGKILL}
+            if killed:  # too slow to end their trials (a loaded machine): end them here
+                fail_running_trials_of(setup, killed)
         refresh(study)
     bad = [(pr.name, pr.exitcode) for pr in procs if pr.exitcode != 0]
     if bad:

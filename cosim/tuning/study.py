@@ -321,6 +321,24 @@ def evaluate_policy(scenario: Scenario, scheme: str, policy: Policy, episodes: i
                         seconds=perf_counter() - start, fallen=fallen_share(m, diverged))
 
 
+def worker_name(pid: int) -> str:
+    """How a worker process names itself in its trials (user attribute ``worker``)."""
+    return f"{socket.gethostname()}:{pid}"
+
+
+def fail_running_trials_of(setup: TuneSetup, workers: set[str]) -> int:
+    """Mark FAIL the RUNNING trials of the named workers (processes that had to be killed
+    before they could end their trials themselves), so that a resumption does not wait for
+    their heartbeats to go stale; returns how many."""
+    study = open_study(setup, create=False)
+    storage = study._storage  # the study's own storage object (Optuna's BaseStorage API)
+    stuck = [t for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+             if t.user_attrs.get("worker") in workers]
+    for t in stuck:
+        storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+    return len(stuck)
+
+
 def count_trials(study: optuna.Study) -> tuple[int, int]:
     """(complete, running) trials of the study."""
     trials = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.RUNNING))
@@ -340,7 +358,7 @@ class Objective:
 
     def __init__(self, setup: TuneSetup, guard: Any = None) -> None:
         self.setup = setup
-        self.worker = f"{socket.gethostname()}:{os.getpid()}"
+        self.worker = worker_name(os.getpid())
         self.guard = guard
 
     def __call__(self, trial: optuna.Trial) -> tuple[float, float]:
@@ -364,6 +382,9 @@ class Objective:
         if _ahead(others, trial.number) >= s.trials:
             trial.set_user_attr("surplus", True)
             raise optuna.TrialPruned(f"{s.trials} trials are already complete or running")
+        # whose trial this is, before the work: a worker killed in it can be named
+        # (fail_running_trials_of)
+        trial.set_user_attr("worker", self.worker)
         # in the order of the policy's parameters; an open end (K = (0, 1): CICA needs k > 0)
         # drawn exactly is moved to the next double (Param.usable)
         policy = s.policy_type.suggest(trial, s.ranges)
@@ -372,7 +393,6 @@ class Objective:
         trial.set_user_attr("p99", out.p99)
         trial.set_user_attr("fallen", out.fallen)
         trial.set_user_attr("seconds", out.seconds)
-        trial.set_user_attr("worker", self.worker)
         if not (math.isfinite(out.f1) and math.isfinite(out.f2)):
             raise RuntimeError(f"non-finite objectives f1={out.f1}, f2={out.f2}")
         return out.f1, out.f2
