@@ -16,8 +16,9 @@ lowest sub-band index, so each function is deterministic given its inputs.
   interference plus noise (the distributed greedy baseline of Adeogun et al.);
 - :func:`random_assignment`: uniform sub-bands.
 
-:func:`sisa_batch` and :func:`greedy_batch` are the compiled forms the engine runs over the
-[episode, subnetwork] batch.
+:func:`sisa_batch`, :func:`greedy_batch` and :func:`colouring_batch` are the compiled forms
+the engine runs over the [episode, subnetwork] batch (:func:`colouring` itself calls networkx
+and is the reference the compiled form is tested against).
 """
 
 from __future__ import annotations
@@ -187,3 +188,182 @@ def greedy_batch(gain, k_n, a):
     """:func:`sequential_greedy` over a batch: ``gain[e, m, n, k]`` -> ``a[e, n]``."""
     for e in range(gain.shape[0]):
         _greedy(gain[e], k_n, a[e])
+
+
+@njit(cache=True)
+def _interference_graphs(gain, k_n, adj, deg, seq, bounds, count):
+    """Per episode: the graph of :func:`interference_graph` (each subnetwork joined to its
+    K - 1 strongest interferers by mean gain over the sub-bands, ties to the lower index;
+    ``adj[e, u, :deg[e, u]]`` the neighbours in the order they were first joined, as
+    networkx keeps them) and its connected components as networkx's ``connected_components``
+    finds them: for each node v not yet seen, in order, the breadth-first insertion sequence
+    from v (``seq[e, bounds[e, c]:bounds[e, c + 1]]``, ``count[e]`` components)."""
+    e_n, n_n, kk = gain.shape[0], gain.shape[1], gain.shape[3]
+    g = np.empty((n_n, n_n))
+    seen = np.empty(n_n, dtype=np.bool_)
+    pick = np.empty(n_n, dtype=np.int64)
+    picks = min(k_n - 1, n_n - 1)
+    for e in range(e_n):
+        for m in range(n_n):
+            for n in range(n_n):
+                acc = 0.0
+                for k in range(kk):
+                    acc += gain[e, m, n, k]
+                g[m, n] = acc / kk  # the mean over the sub-bands
+        deg[e, :] = 0
+        for i in range(n_n):
+            seen[:] = False
+            seen[i] = True
+            for r in range(picks):
+                best = -1
+                for m in range(n_n):
+                    if not seen[m] and (best < 0 or g[m, i] > g[best, i]):
+                        best = m
+                seen[best] = True
+                pick[r] = best
+            for r in range(picks):  # the edges (i, m) in that order (an existing one: kept)
+                a, b = i, pick[r]
+                new = True
+                for j in range(deg[e, a]):
+                    if adj[e, a, j] == b:
+                        new = False
+                if new:
+                    adj[e, a, deg[e, a]] = b
+                    deg[e, a] += 1
+                    adj[e, b, deg[e, b]] = a
+                    deg[e, b] += 1
+        seen[:] = False
+        filled, c = 0, 0
+        for v in range(n_n):
+            if seen[v]:
+                continue
+            bounds[e, c] = filled
+            seen[v] = True
+            seq[e, filled] = v
+            head, filled = filled, filled + 1
+            while head < filled:
+                u = seq[e, head]
+                head += 1
+                for j in range(deg[e, u]):
+                    w = adj[e, u, j]
+                    if not seen[w]:
+                        seen[w] = True
+                        seq[e, filled] = w
+                        filled += 1
+            c += 1
+        bounds[e, c] = filled
+        count[e] = c
+
+
+@njit(cache=True)
+def _greedy_interchange(adj, deg, sources, count, colour):
+    """Per episode: the nodes component by component, breadth first from each component's
+    source, neighbours in adjacency order (networkx's ``connected_sequential_bfs``), coloured
+    greedily with Kempe-chain interchange (Syslo, Deo and Kowalik 1983, pp. 415-424, as
+    networkx's ``greedy_color(..., interchange=True)``): a node whose smallest free colour
+    would open a new one first looks for colours col1 < col2 among those used whose
+    (col1, col2) component of its col1-neighbours holds none of its col2-neighbours, swaps
+    them there and takes col1."""
+    e_n, n_n = colour.shape
+    order = np.empty(n_n, dtype=np.int64)
+    seen = np.empty(n_n, dtype=np.bool_)
+    comp = np.empty(n_n, dtype=np.int64)
+    for e in range(e_n):
+        seen[:] = False
+        filled = 0
+        for c in range(count[e]):
+            s = sources[e, c]
+            seen[s] = True
+            order[filled] = s
+            head, filled = filled, filled + 1
+            while head < filled:
+                u = order[head]
+                head += 1
+                for j in range(deg[e, u]):
+                    w = adj[e, u, j]
+                    if not seen[w]:
+                        seen[w] = True
+                        order[filled] = w
+                        filled += 1
+        col = colour[e]
+        col[:] = -1
+        k = 0
+        for idx in range(n_n):
+            v = order[idx]
+            k1 = 0
+            while True:  # the smallest colour no neighbour has
+                used = False
+                for j in range(deg[e, v]):
+                    if col[adj[e, v, j]] == k1:
+                        used = True
+                        break
+                if not used:
+                    break
+                k1 += 1
+            if k1 > k:
+                connected = True
+                col1, col2, size = -1, -1, 0
+                while connected and col1 < k:
+                    col1 += 1
+                    col2 = col1
+                    while connected and col2 < k:
+                        col2 += 1
+                        seen[:] = False
+                        size = 0
+                        for j in range(deg[e, v]):
+                            w = adj[e, v, j]
+                            if col[w] == col1 and not seen[w]:
+                                seen[w] = True
+                                comp[size] = w
+                                size += 1
+                        head = 0
+                        while head < size:
+                            u = comp[head]
+                            head += 1
+                            opp = col2 if col[u] == col1 else col1
+                            for j in range(deg[e, u]):
+                                w = adj[e, u, j]
+                                if col[w] == opp and not seen[w]:
+                                    seen[w] = True
+                                    comp[size] = w
+                                    size += 1
+                        connected = False
+                        for j in range(deg[e, v]):
+                            w = adj[e, v, j]
+                            if col[w] == col2 and seen[w]:
+                                connected = True
+                                break
+                if not connected:  # swap col1 and col2 there: v takes col1
+                    for j in range(size):
+                        u = comp[j]
+                        col[u] = col2 if col[u] == col1 else col1
+                    k1 = col1
+            col[v] = k1
+            k = max(k, k1)
+
+
+def colouring_batch(gain: np.ndarray, subbands: int) -> np.ndarray:
+    """:func:`colouring`'s colours over a batch, ``gain[e, m, n, k]`` -> ``colour[e, n]``
+    (colours >= K not yet folded), compiled: the same graph, node order and greedy colouring
+    with interchange as networkx, bit for bit (tested against it). networkx starts each
+    component's search at ``arbitrary_element`` of the component's set, i.e. the first
+    element in the set's iteration order; that choice is reproduced exactly by building the
+    set from the same insertion sequence (it is the smallest node whenever the graph is
+    connected; only disconnected episodes take this Python step)."""
+    gain = np.ascontiguousarray(gain, dtype=float)
+    e_n, n_n = gain.shape[0], gain.shape[1]
+    adj = np.empty((e_n, n_n, n_n), dtype=np.int64)
+    deg = np.empty((e_n, n_n), dtype=np.int64)
+    seq = np.empty((e_n, n_n), dtype=np.int64)
+    bounds = np.zeros((e_n, n_n + 1), dtype=np.int64)
+    count = np.empty(e_n, dtype=np.int64)
+    _interference_graphs(gain, subbands, adj, deg, seq, bounds, count)
+    # the first of each sequence (the entries past count[e] are not read)
+    sources = seq[np.arange(e_n)[:, None], np.minimum(bounds[:, :n_n], n_n - 1)]
+    for e in np.flatnonzero(count > 1):  # networkx's arbitrary_element of each component
+        for c in range(count[e]):
+            members = seq[e, bounds[e, c]:bounds[e, c + 1]].tolist()
+            sources[e, c] = next(iter(set(members)))
+    colour = np.empty((e_n, n_n), dtype=np.int64)
+    _greedy_interchange(adj, deg, np.ascontiguousarray(sources), count, colour)
+    return colour

@@ -15,7 +15,7 @@ grid:
 zip:
   deployment.subnetworks: [20, 30, 40, 60]
   deployment.area_m: [[20, 20], [20, 20], [21.38, 21.38], [26.19, 26.19]]
-set: {channel.doppler_hz: 60.0}
+set: {channel.doppler_hz: 60.0, channel.fading_generator: stream}   # the numpy fading draws these results were made with
 cells:
   single:
     set: {radio.subbands: 1}

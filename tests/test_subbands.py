@@ -256,3 +256,45 @@ def test_subband_episodes_do_not_depend_on_the_batch(allocator):
     alone = simulate(sc, "a", episodes=3, seed=4, batch_size=1, trace=True)
     np.testing.assert_array_equal(together.mean_lqr, alone.mean_lqr)
     np.testing.assert_array_equal(together.trace.subbands, alone.trace.subbands)
+
+
+def test_compiled_colouring_is_networkx_bit_for_bit():
+    """colouring_batch against networkx's greedy_color(connected_sequential_bfs,
+    interchange=True) on the same graphs: random gains, N = 2..50, K = 2..6, connected and
+    disconnected graphs (where networkx's arbitrary start of each component matters), and a
+    proper colouring whenever it fits in K colours."""
+    import networkx as nx
+
+    from cosim.subbands import colouring_batch, interference_graph
+
+    rng = np.random.default_rng(3)
+    disconnected = 0
+    for _ in range(150):
+        n, k = int(rng.integers(2, 51)), int(rng.integers(2, 7))
+        g = rng.exponential(1.0, (2, n, n, k)) * np.exp(rng.normal(0, 2, (2, n, n, 1)))
+        got = colouring_batch(g, k)
+        for e in range(2):
+            graph = interference_graph(g[e], k)
+            want = nx.coloring.greedy_color(graph, strategy="connected_sequential_bfs",
+                                            interchange=True)
+            np.testing.assert_array_equal(got[e], [want[i] for i in range(n)])
+            assert all(got[e, a] != got[e, b] for a, b in graph.edges())
+            disconnected += not nx.is_connected(graph)
+    assert disconnected >= 10
+
+
+def test_colouring_scheme_folds_like_the_networkx_reference():
+    """The scheme's compiled colouring gives the assignments of colouring() (networkx, with
+    the same ALLOCATION draws folding colours >= K) for every episode of a batch."""
+    from cosim.rng import Stream, generator
+    from cosim.subbands import colouring
+
+    sc = load_scenario(N30, ["deployment.subnetworks=12", "horizon_steps=1", "radio.subbands=2",
+                             "schemes.c.kind=subband", "schemes.c.allocator=colouring",
+                             "schemes.c.update_ms=1"])
+    res = simulate(sc, "c", episodes=4, seed=9, trace=True)
+    setup = __import__("cosim.episodes", fromlist=["draw_setup"]).draw_setup(sc, 9, range(4))
+    for e in range(4):
+        want = colouring(setup.gain[e], 2, generator(9, e, Stream.ALLOCATION))
+        tx = res.trace.subbands[e, 0] > 0
+        np.testing.assert_array_equal(res.trace.subbands[e, 0][tx], (1 << want)[tx])

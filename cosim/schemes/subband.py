@@ -12,7 +12,8 @@ the sub-bands it uses and each used sub-band sees co-channel interference only
 - ``sisa``: the authors' sequential iterative allocation, ``sweeps`` sweeps re-run every
   ``update_ms`` on the current gains from the current assignment (a random one at t = 0);
 - ``sequential_greedy``: the authors' sequential greedy, re-run every ``update_ms``;
-- ``colouring``: centralised graph colouring (networkx, one graph per episode), re-run every
+- ``colouring``: centralised graph colouring (networkx's greedy colouring with interchange,
+  compiled over the batch: :func:`cosim.subbands.colouring_batch`), re-run every
   ``update_ms``;
 - ``least_interfered``: each access point the sub-band of least interference plus noise it
   sensed, averaged over the last ``sensing_window_ms`` TTIs, re-chosen every ``update_ms``;
@@ -193,9 +194,13 @@ class SubbandScheme(Scheme):
             out = np.zeros(view.nonempty.shape, dtype=np.int64)
             alloc.greedy_batch(np.ascontiguousarray(g), self.k_n, out)
             return out
-        if a == "colouring":  # networkx: one graph per episode, at each update only
+        if a == "colouring":  # compiled over the batch (networkx's algorithm, bit for bit)
+            colour = alloc.colouring_batch(g, self.k_n)
+            over = colour >= self.k_n
             gens = self._rngs(view)
-            return np.stack([alloc.colouring(g[e], self.k_n, gens[e]) for e in range(len(g))])
+            for e in np.flatnonzero(over.any(axis=1)):  # fold them as colouring() does
+                colour[e, over[e]] = gens[e].integers(0, self.k_n, int(over[e].sum()))
+            return colour
         # least_interfered and control_aware: the least sensed sub-band
         return alloc.least_interfered(sensed)
 
