@@ -88,8 +88,8 @@ def test_compiled_ar1_update_is_the_numpy_expression():
 
     rng = np.random.default_rng(5)
     large = rng.uniform(1e-9, 1e-6, (2, 4, 4))
-    ch = ChannelState(Channel(fading_model="ar1", doppler_hz=100.0), large, large, 7, [0, 3],
-                      1e-3)
+    ch = ChannelState(Channel(fading_model="ar1", doppler_hz=100.0, fading_generator="stream"),
+                      large, large, 7, [0, 3], 1e-3)
     draws = ChunkedDraws([generator(7, ep, Stream.FADING) for ep in (0, 3)], FADING_CHUNK, 1,
                          lambda g: complex_normal(g, (FADING_CHUNK, 4, 4)))
     h = None
@@ -97,6 +97,29 @@ def test_compiled_ar1_update_is_the_numpy_expression():
         w = draws.row(t)
         h = w if t == 0 else ch.rho * h + ch._innovation * w
         np.testing.assert_array_equal(ch.gain_at(t), large * (h.real ** 2 + h.imag ** 2))
+
+
+def test_counter_ar1_update_is_the_numpy_expression_of_its_normals():
+    """The counter-based AR(1) kernel: w(t) of link l is (a + i b) / sqrt 2 of the normal pair
+    at counter t L + l of the episode's FADING_COUNTER keys; h and the gains as numpy."""
+    from cosim.fading import ChannelState
+    from cosim.kernels.counter_rng import normals
+    from cosim.rng import Stream, counter_keys
+    from cosim.scenario import Channel
+
+    rng = np.random.default_rng(5)
+    large = rng.uniform(1e-9, 1e-6, (2, 4, 4))
+    ch = ChannelState(Channel(fading_model="ar1", doppler_hz=100.0), large, large, 7, [0, 3],
+                      1e-3)
+    keys = counter_keys(7, [0, 3], Stream.FADING_COUNTER)
+    h = None
+    for t in range(40):
+        c = np.arange(t * 16, (t + 1) * 16, dtype=np.uint64)
+        w = np.stack([normals(keys[e], c) for e in range(2)])  # [E, L, 2]
+        w = ((w[..., 0] / np.sqrt(2.0)) + 1j * (w[..., 1] / np.sqrt(2.0))).reshape(2, 4, 4)
+        h = w if t == 0 else ch.rho * h + ch._innovation * w
+        np.testing.assert_allclose(ch.gain_at(t), large * (h.real ** 2 + h.imag ** 2),
+                                   rtol=1e-13, atol=0)
 
 
 def test_cica_power_is_the_logistic_of_scipy_bit_for_bit():
