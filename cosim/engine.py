@@ -336,13 +336,15 @@ class BatchSimulation:
             self.progress(tick / self.J)
 
     # ---- running ------------------------------------------------------------------------
-    def run(self, observers: Sequence[Callable[[BatchSimulation], Generator]] = ()
-            ) -> BatchResult:
-        """Run the batch. Each of ``observers`` is called with this simulation and returns a
-        generator: a process started before the streams, which may wait on their signals
-        (``sampled``, ``actuated``, ``sensed``, ``costed``, ``slot``, ``tti_done``,
-        ``decided``) and read the state; the trace and progress are such observers."""
-        start = perf_counter()
+    def start(self, observers: Sequence[Callable[[BatchSimulation], Generator]] = ()
+              ) -> simpy.Environment:
+        """Make the SimPy environment and start the streams without running it: the caller
+        advances it (:meth:`run` to the end; :mod:`cosim.rl` one ms at a time with
+        ``env.run(until=(t + 1) * I)``, which stops before any event of ms t + 1). Each of
+        ``observers`` is called with this simulation and returns a generator: a process
+        started before the streams, which may wait on their signals (``sampled``,
+        ``actuated``, ``sensed``, ``costed``, ``slot``, ``tti_done``, ``decided``) and read
+        the state; the trace and progress are such observers."""
         env = self.env = simpy.Environment()
         for name in SIGNALS:
             setattr(self, name, Signal(env))
@@ -362,7 +364,13 @@ class BatchSimulation:
         env.process(self.sensor_process())
         env.process(self.plant_process())
         self.ms_done = 0
-        env.run()
+        return env
+
+    def run(self, observers: Sequence[Callable[[BatchSimulation], Generator]] = ()
+            ) -> BatchResult:
+        """Run the batch to its horizon (``observers``: :meth:`start`)."""
+        start = perf_counter()
+        self.start(observers).run()
         if self.ms_done != self.J:  # a stream waited for an event nobody fired
             raise RuntimeError(f"the event streams stalled after {self.ms_done} of {self.J} ms")
         st = self.state

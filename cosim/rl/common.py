@@ -1,0 +1,73 @@
+"""What the three environments share: the scenario, the stepper, the action codec, the
+reward, the observation space, and seeding."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from os import PathLike
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+
+from cosim.radio import dbm_to_mw
+from cosim.rl.actions import ActionCodec
+from cosim.rl.observe import feature_lows
+from cosim.rl.rewards import Reward
+from cosim.rl.stepper import EpisodeStepper
+from cosim.scenario import Scenario, load_scenario
+
+
+class EnvParts:
+    """The pieces of an environment, from its constructor's arguments (see
+    :class:`cosim.rl.SubnetworkVecEnv` for their meaning)."""
+
+    def __init__(self, scenario: Scenario | str | PathLike, episodes: int, *,
+                 terminate_on_fall: bool, power_levels: int | None, p_min_dbm: float,
+                 subband_actions: bool | None, clip_actions: bool, reward: str,
+                 power_penalty: float, team_reward: bool, autoreset: bool,
+                 overrides: Sequence[str] = ()) -> None:
+        if isinstance(scenario, Scenario):
+            if overrides:
+                raise ValueError("overrides apply to a scenario path, not a loaded Scenario")
+            self.sc = scenario
+        else:
+            self.sc = load_scenario(scenario, overrides=list(overrides))
+        self.stepper = EpisodeStepper(self.sc, episodes, terminate_on_fall, autoreset)
+        self.N, self.K, self.J = self.stepper.N, self.stepper.K, self.stepper.J
+        self.codec = ActionCodec(float(dbm_to_mw(self.sc.radio.p_max_dbm)), self.K,
+                                 power_levels, p_min_dbm, subband_actions, clip_actions)
+        self.reward = Reward(reward, power_penalty, team_reward)
+        self.features = self.stepper.features
+        self.seed: int | None = None
+
+    def obs_space(self, shape: tuple[int, ...]) -> spaces.Box:
+        """Observations are real features in their units (:mod:`cosim.rl.observe`), bounded
+        below (:func:`~cosim.rl.observe.feature_lows`), not above (costs, SINRs and
+        interference have no finite bound in the model); ``shape`` ends with F or is a
+        multiple of F."""
+        lows = feature_lows(self.K, self.stepper.noise_mw)
+        low = np.resize(lows, int(np.prod(shape))).reshape(shape)
+        return spaces.Box(low, np.full(shape, np.inf), shape, dtype=np.float64)
+
+    def reset(self, seed: int | None, options: dict[str, Any] | None
+              ) -> tuple[np.ndarray, np.random.Generator | None]:
+        """Reset the stepper: with ``seed`` the episodes ``first_episode`` (option, default
+        0; other options are ignored, as PettingZoo's API test expects), ... of that cosim
+        seed (:func:`cosim.engine.simulate`'s seed); without one the next episodes of the
+        last seed (a seed drawn from fresh entropy the first time).
+        Returns the observation [E, N, F] and the new ``np_random`` (or ``None``: unchanged)."""
+        first = (options or {}).get("first_episode")  # other keys: not ours, ignored
+        rng = None
+        if seed is not None or self.seed is None:
+            rng, drawn = seeding.np_random(seed)
+            self.seed = int(seed) if seed is not None else int(drawn % 2**31)
+            start = 0
+        else:
+            start = self.stepper.next_episode
+        if first is not None:
+            if int(first) != first or first < 0:
+                raise ValueError(f"first_episode must be a whole number >= 0, got {first!r}")
+            start = int(first)
+        return self.stepper.reset(self.seed, start), rng

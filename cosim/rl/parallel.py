@@ -1,0 +1,112 @@
+"""``SubnetworkParallelEnv``: one episode as a PettingZoo ``ParallelEnv``, one agent per
+subnetwork (``subnetwork_0`` .. ``subnetwork_{N-1}``), the form multi-agent libraries
+(MAPPO, QMIX) train on. The same stepper, actions, observations and rewards as
+:class:`cosim.rl.SubnetworkVecEnv` with one episode; :meth:`state` is the global state for
+centralised critics. When the episode ends (horizon, or a plant falls with
+``terminate_on_fall``) every agent leaves it at once: the fallen ones terminated, the others
+truncated; :meth:`reset` starts the next episode (or, with a seed, episode 0 of that seed).
+The dict API builds its dicts agent by agent: for speed use the vector environment.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from os import PathLike
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from cosim.rl.common import EnvParts
+from cosim.scenario import Scenario
+
+
+class SubnetworkParallelEnv(ParallelEnv):
+    """One episode of ``scenario``, one agent per subnetwork (module docstring; the
+    arguments as :class:`cosim.rl.SubnetworkVecEnv`'s)."""
+
+    metadata = {"name": "cosim_subnetworks_v0", "render_modes": []}
+
+    def __init__(self, scenario: Scenario | str | PathLike, *, terminate_on_fall: bool = True,
+                 power_levels: int | None = None, p_min_dbm: float = -40.0,
+                 subband_actions: bool | None = None, clip_actions: bool = False,
+                 reward: str = "cost", power_penalty: float = 0.0, team_reward: bool = False,
+                 overrides: Sequence[str] = ()) -> None:
+        self.parts = EnvParts(scenario, 1, terminate_on_fall=terminate_on_fall,
+                              power_levels=power_levels, p_min_dbm=p_min_dbm,
+                              subband_actions=subband_actions, clip_actions=clip_actions,
+                              reward=reward, power_penalty=power_penalty,
+                              team_reward=team_reward, autoreset=False, overrides=overrides)
+        self.scenario = self.parts.sc
+        self.N = self.parts.N
+        self.possible_agents = [f"subnetwork_{n}" for n in range(self.N)]
+        self.agents: list[str] = []
+        self._index = {a: n for n, a in enumerate(self.possible_agents)}
+        self._obs_space = self.parts.obs_space((len(self.parts.features),))
+        self._act_space = self.parts.codec.space()
+        self.state_space = self.parts.obs_space((self.N * len(self.parts.features),))
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        """The observation space of ``agent`` (the same object for every agent)."""
+        self._known(agent)
+        return self._obs_space
+
+    def action_space(self, agent: str) -> spaces.Space:
+        """The action space of ``agent`` (the same object for every agent)."""
+        self._known(agent)
+        return self._act_space
+
+    def _known(self, agent: str) -> None:
+        if agent not in self._index:
+            raise ValueError(f"no agent {agent!r} (agents: subnetwork_0 .. "
+                             f"subnetwork_{self.N - 1})")
+
+    def _dicts(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        return {a: obs[0, n] for n, a in enumerate(self.possible_agents)}
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
+        obs, _ = self.parts.reset(seed, options)
+        self.agents = list(self.possible_agents)
+        return self._dicts(obs), {a: {} for a in self.agents}
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("the episode is over: call reset() before step()")
+        missing = [a for a in self.agents if a not in actions]
+        extra = [a for a in actions if a not in self.agents]
+        if missing or extra:
+            raise ValueError(f"actions must name every live agent once: missing "
+                             f"{missing[:3]}{'...' if len(missing) > 3 else ''}, unknown "
+                             f"{extra[:3]}")
+        joint = [actions[a] for a in self.possible_agents]
+        if isinstance(self._act_space, spaces.Dict):
+            joint = {"power": np.array([np.asarray(a["power"]).reshape(-1)[0] if
+                                        isinstance(a, dict) else np.nan for a in joint]),
+                     "subbands": np.array([a["subbands"] if isinstance(a, dict) else -1
+                                           for a in joint])}
+        p = self.parts
+        power, mask = p.codec.decode(joint if isinstance(joint, dict) else np.asarray(joint),
+                                     self.N, self._name)
+        out = p.stepper.step(power.reshape(1, -1), None if mask is None else mask.reshape(1, -1))
+        r = p.reward(out.cost, power.reshape(1, -1))[0]
+        names = self.possible_agents
+        obs = self._dicts(out.obs)
+        rewards = {a: float(r[n]) for n, a in enumerate(names)}
+        term = {a: bool(out.fallen[0, n]) for n, a in enumerate(names)}
+        trunc = {a: bool(out.truncated[0, n]) for n, a in enumerate(names)}
+        infos: dict[str, dict] = {a: {} for a in names}
+        if out.ended[0]:
+            for n, a in enumerate(names):
+                infos[a] = {"episode": int(out.episode[0]), "length": int(out.length[0]),
+                            "mean_lqr": float(out.mean_lqr[0, n])}
+            self.agents = []
+        return obs, rewards, term, trunc, infos
+
+    def _name(self, i: int) -> str:
+        return f"agent {self.possible_agents[i]!r}"
+
+    def state(self) -> np.ndarray:
+        """Every agent's features, [N F] (centralised critics)."""
+        return self.parts.stepper.global_state()[0]

@@ -1,0 +1,60 @@
+"""``SubnetworkEnv``: one episode as a single Gymnasium ``Env`` whose action is the vector of
+all N powers (and masks) and whose reward is the team reward (the mean over the N agents of
+:mod:`cosim.rl.rewards`' per-agent reward): a centralised controller's view, and the form
+``gymnasium.utils.env_checker.check_env`` checks. The observation is every agent's features,
+[N, F] (:mod:`cosim.rl.observe`). The episode terminates when a plant falls
+(``terminate_on_fall``) and is truncated at ``horizon_steps``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from os import PathLike
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from cosim.rl.common import EnvParts
+from cosim.scenario import Scenario
+
+
+class SubnetworkEnv(gym.Env):
+    """One episode of ``scenario`` with a joint action (module docstring; the arguments as
+    :class:`cosim.rl.SubnetworkVecEnv`'s)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: Scenario | str | PathLike, *, terminate_on_fall: bool = True,
+                 power_levels: int | None = None, p_min_dbm: float = -40.0,
+                 subband_actions: bool | None = None, clip_actions: bool = False,
+                 reward: str = "cost", power_penalty: float = 0.0,
+                 overrides: Sequence[str] = ()) -> None:
+        self.parts = EnvParts(scenario, 1, terminate_on_fall=terminate_on_fall,
+                              power_levels=power_levels, p_min_dbm=p_min_dbm,
+                              subband_actions=subband_actions, clip_actions=clip_actions,
+                              reward=reward, power_penalty=power_penalty, team_reward=True,
+                              autoreset=False, overrides=overrides)
+        self.scenario = self.parts.sc
+        self.N = self.parts.N
+        self.observation_space = self.parts.obs_space((self.N, len(self.parts.features)))
+        self.action_space = self.parts.codec.joint_space(self.N)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        obs, _ = self.parts.reset(seed, options)
+        return obs[0], {}
+
+    def step(self, action) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        p = self.parts
+        power, mask = p.codec.decode(action, self.N, lambda i: f"subnetwork {i}")
+        out = p.stepper.step(power.reshape(1, -1), None if mask is None else mask.reshape(1, -1))
+        reward = float(p.reward(out.cost, power.reshape(1, -1))[0, 0])
+        terminated = bool(out.fallen.any())
+        truncated = bool(out.ended[0]) and not terminated
+        info: dict[str, Any] = {}
+        if out.ended[0]:
+            info = {"episode": int(out.episode[0]), "length": int(out.length[0]),
+                    "mean_lqr": out.mean_lqr[0].copy()}
+        return out.obs[0], reward, terminated, truncated, info

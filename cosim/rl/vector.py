@@ -1,0 +1,118 @@
+"""``SubnetworkVecEnv``: the parameter-sharing view, a Gymnasium ``VectorEnv`` whose every
+sub-environment is one subnetwork's agent.
+
+``num_envs = episodes x N``, episode-major: sub-environment i is subnetwork i % N of the
+episode in slot i // N. All of them step together: one :meth:`step` is one ms of every
+episode (:mod:`cosim.rl.stepper`), the whole batch in compiled kernels and numpy (no Python
+loop over agents or episodes on a step that ends no episode).
+
+Autoreset: the N agents of an episode share one world, so they end and reset together.
+The mode is same-step (``metadata["autoreset_mode"] = AutoresetMode.SAME_STEP``, the
+convention of Stable-Baselines3): on the step an episode ends its N sub-environments return
+the first observation of their next episode, and ``infos["final_obs"]`` (an object array,
+with the mask ``infos["_final_obs"]``) holds their last one; ``infos["final_info"]`` holds
+``episode`` (its index), ``length`` (ms) and ``mean_lqr`` (each plant's mean LQR cost over
+the episode, :func:`cosim.engine.simulate`'s number at the horizon). An episode ends at
+``horizon_steps`` (truncated) or, with ``terminate_on_fall`` (default), when one of its
+plants falls (its LQR cost exceeds ``metrics.diverged_cost``): the fallen plants are then
+terminated and the episode's other plants truncated.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from os import PathLike
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from cosim.rl.common import EnvParts
+from cosim.scenario import Scenario
+
+
+class SubnetworkVecEnv(VectorEnv):
+    """Every subnetwork of ``episodes`` parallel episodes of ``scenario`` (a loaded
+    :class:`~cosim.scenario.Scenario` or a path, with ``overrides`` like ``cosim run``'s
+    ``--set``) as one sub-environment (module docstring).
+
+    - ``terminate_on_fall``: end an episode when a plant falls (default True); with False a
+      fallen plant keeps running, as in :func:`cosim.engine.simulate`;
+    - actions (:mod:`cosim.rl.actions`): power in mW in [0, Pmax] (``Box``), or
+      ``power_levels`` levels in dBm from ``p_min_dbm`` to Pmax (``Discrete``); with K > 1
+      sub-bands ``subband_actions`` adds the sub-band mask; ``clip_actions`` clips powers
+      instead of refusing them;
+    - observations (:mod:`cosim.rl.observe`): the agent's LQR cost, age of its controller's
+      state, queue, last SINR and the interference heard per sub-band; :meth:`state` is the
+      global state of every episode (centralised critics);
+    - reward (:mod:`cosim.rl.rewards`): ``"cost"`` (minus the LQR cost) or ``"log_cost"``,
+      minus ``power_penalty`` per mW, the episode's mean with ``team_reward``.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+
+    def __init__(self, scenario: Scenario | str | PathLike, episodes: int = 1, *,
+                 terminate_on_fall: bool = True, power_levels: int | None = None,
+                 p_min_dbm: float = -40.0, subband_actions: bool | None = None,
+                 clip_actions: bool = False, reward: str = "cost", power_penalty: float = 0.0,
+                 team_reward: bool = False, overrides: Sequence[str] = ()) -> None:
+        self.parts = EnvParts(scenario, episodes, terminate_on_fall=terminate_on_fall,
+                              power_levels=power_levels, p_min_dbm=p_min_dbm,
+                              subband_actions=subband_actions, clip_actions=clip_actions,
+                              reward=reward, power_penalty=power_penalty,
+                              team_reward=team_reward, autoreset=True, overrides=overrides)
+        self.scenario = self.parts.sc
+        self.episodes, self.N = episodes, self.parts.N
+        self.num_envs = episodes * self.N
+        self.features = self.parts.features
+        self.single_observation_space = self.parts.obs_space((len(self.features),))
+        self.single_action_space = self.parts.codec.space()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+    def _name(self, i: int) -> str:
+        return f"sub-environment {i} (episode slot {i // self.N}, subnetwork {i % self.N})"
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start ``episodes`` episodes: with ``seed`` episodes 0 .. episodes - 1 of that seed
+        (``options={"first_episode": k}``: from k on), without one the next ones."""
+        obs, rng = self.parts.reset(seed, options)
+        if rng is not None:
+            self._np_random, self._np_random_seed = rng, self.parts.seed
+        return obs.reshape(self.num_envs, -1), {}
+
+    def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                     dict[str, Any]]:
+        """One ms of every episode with ``actions`` (one per sub-environment)."""
+        p = self.parts
+        power, mask = p.codec.decode(actions, self.num_envs, self._name)
+        shape = (self.episodes, self.N)
+        out = p.stepper.step(power.reshape(shape), None if mask is None else mask.reshape(shape))
+        rewards = p.reward(out.cost, power.reshape(shape)).reshape(-1)
+        infos: dict[str, Any] = {}
+        if out.final_obs is not None:
+            ended = np.repeat(out.ended, self.N)
+            final = out.final_obs.reshape(self.num_envs, -1)
+            final_obs = np.full(self.num_envs, None, dtype=object)
+            for i in np.flatnonzero(ended):  # an episode's end only
+                final_obs[i] = final[i]
+            infos = {"final_obs": final_obs, "_final_obs": ended,
+                     "final_info": {"episode": np.repeat(out.episode, self.N),
+                                    "_episode": ended,
+                                    "length": np.repeat(out.length, self.N),
+                                    "_length": ended,
+                                    "mean_lqr": out.mean_lqr.reshape(-1), "_mean_lqr": ended},
+                     "_final_info": ended}
+        return (out.obs.reshape(self.num_envs, -1), rewards, out.fallen.reshape(-1),
+                out.truncated.reshape(-1), infos)
+
+    def state(self) -> np.ndarray:
+        """The global state of every episode, [episodes, N F]: all its agents' features."""
+        return self.parts.stepper.global_state()
+
+    @property
+    def episode_index(self) -> np.ndarray:
+        """The episode each sub-environment is in now, (num_envs,)."""
+        return np.repeat(self.parts.stepper.episode, self.N)
