@@ -116,21 +116,23 @@ class ActionCodec:
         bad = np.isnan(p)
         if bad.any():
             i = int(np.argmax(bad))
-            raise ValueError(f"{name(i)}: power {p[i]} mW is not a number")
+            raise ValueError(f"{name(i)}: power {float(p[i])} mW is not a number")
         if self.clip:
             return np.clip(p, 0.0, self.p_max_mw)
         lo, hi = p < 0.0, p > self.p_max_mw
         if lo.any() or hi.any():
             i = int(np.argmax(lo | hi))
-            raise ValueError(f"{name(i)}: power {p[i]!r} mW is outside [0, {self.p_max_mw:g}] "
-                             "mW (Pmax = radio.p_max_dbm; clip=True clips instead)")
+            raise ValueError(f"{name(i)}: power {float(p[i])!r} mW is outside "
+                             f"[0, {self.p_max_mw:g}] mW (Pmax = radio.p_max_dbm; "
+                             "clip_actions=True clips instead)")
         return p
 
 
 def _integers(value, n: int, what: str, name: AgentName) -> np.ndarray:
     a = np.asarray(value)
     if a.dtype.kind not in "iu":
-        raise ValueError(f"{what} must be whole numbers (an integer dtype), got dtype {a.dtype}")
+        raise ValueError(f"{what} must be whole numbers (an integer dtype), got dtype "
+                         f"{a.dtype}")
     if a.shape not in ((n,), (n, 1)):
         raise ValueError(f"expected {n} values of {what} of shape ({n},), got shape {a.shape}")
     return a.reshape(n).astype(np.int64, copy=False)
