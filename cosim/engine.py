@@ -373,6 +373,10 @@ class BatchSimulation:
         self.start(observers).run()
         if self.ms_done != self.J:  # a stream waited for an event nobody fired
             raise RuntimeError(f"the event streams stalled after {self.ms_done} of {self.J} ms")
+        return self.result(perf_counter() - start)
+
+    def result(self, elapsed_s: float) -> BatchResult:
+        """The batch's accumulators after its J ms (``elapsed_s``: the time it took)."""
         st = self.state
         return BatchResult(
             episodes=self.setup.episodes,
@@ -390,7 +394,7 @@ class BatchSimulation:
             dropped=st.plant_i[layout.DROPPED].copy(),
             trace=self.trace,
             stats=self.scheme.stats(),
-            elapsed_s=perf_counter() - start,
+            elapsed_s=elapsed_s,
             ap=np.stack([lay.ap for lay in self.setup.layouts]),
             sensor=np.stack([lay.sensor for lay in self.setup.layouts]),
         )

@@ -299,3 +299,32 @@ def test_the_three_views_are_one_episode():
     with pytest.raises(ValueError, match="missing"):
         par.reset(seed=3)
         par.step({"subnetwork_0": np.ones(1)})
+
+
+def test_evaluate_gives_simulates_table2_row():
+    """The CICA curve evaluated through the environment (batches of 3) has simulate's summary,
+    key by key (the engine's own accumulators, merged by the same code)."""
+    from cosim.rl.evaluate import evaluate
+
+    sc = small("horizon_steps=200", "deployment.subnetworks=30")
+    got = evaluate(sc, lambda o: cica_power(o[:, :1], 0.12, 56.0, 1.0), "cica", episodes=7,
+                   batch=3).summary()
+    want = simulate(sc, "cica", episodes=7).summary()
+    timing = {"kind", "elapsed_s", "plant_steps_per_s"}
+    assert {k: v for k, v in got.items() if k not in timing} == \
+        {k: v for k, v in want.items() if k not in timing}
+    assert got["episodes"] == 7 and got["kind"] == "rl"
+
+
+def test_bench_rl_prints_both_rates_and_their_ratio(capsys):
+    from cosim.cli import main
+
+    assert main(["bench-rl", str(N30), "--set", "horizon_steps=30", "--steps", "5",
+                 "--episodes", "2,3"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    rows = [line.split() for line in out if line.split()[:2] in (["env", "agent-steps"],
+                                                              ["simulate", "fixed"])]
+    assert [(r[-6], r[-5]) for r in rows] == [("2", "60"), ("2", "60"), ("3", "90"),
+                                              ("3", "90")]
+    assert sum("ratio env / simulate" in line for line in out) == 2
+    assert main(["bench-rl", str(N30), "--reference", "nope"]) == 2

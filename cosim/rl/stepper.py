@@ -28,12 +28,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from time import perf_counter
 
 import numpy as np
 
 from cosim.engine import BatchSimulation
 from cosim.kernels.layout import COST, GOT_TIME, PHASE
 from cosim.radio import noise_power_mw
+from cosim.results import BatchResult
 from cosim.rl.observe import feature_names, observe
 from cosim.scenario import Scenario
 from cosim.schemes.base import Allocation, Scheme, SlotView
@@ -144,7 +146,10 @@ class EpisodeStepper:
     """E episode slots of ``scenario`` stepped one ms at a time (the module docstring).
     ``terminate_on_fall``: a slot ends when one of its plants falls (its cost exceeds
     ``metrics.diverged_cost``); else only at ``horizon_steps``. ``autoreset``: ended slots
-    start their next episode at once (else the batch stops: :meth:`reset` again)."""
+    start their next episode at once (else the batch stops: :meth:`reset` again). When all
+    slots reach the horizon together (always with ``terminate_on_fall=False``) the batch's
+    :class:`~cosim.results.BatchResult` is kept in ``last_batch``: the accumulators
+    :func:`cosim.engine.simulate` merges into its result (Table II's numbers)."""
 
     def __init__(self, scenario: Scenario, episodes: int, terminate_on_fall: bool,
                  autoreset: bool = True) -> None:
@@ -169,6 +174,7 @@ class EpisodeStepper:
         self.autoreset = autoreset
         self.scheme = ActionScheme((self.E, self.N), self.K)
         self.sim: SteppedBatch | None = None
+        self.last_batch: BatchResult | None = None  # of the last batch that ran to J together
         self.over = False
         radio = scenario.radio  # the noise of one sub-band, k T (B / K) F (cosim.radio)
         self.noise_mw = noise_power_mw(radio.subband_hz, radio.noise_figure_db,
@@ -189,6 +195,7 @@ class EpisodeStepper:
         clock = CLOCK_MS if self.in_place else self.J
         self.sim = SteppedBatch(self.sc, self.scheme, self.seed, eps, clock)
         self.sim.start([SteppedBatch.x0_writer] if self.in_place else [])
+        self.drawn_at = perf_counter()
         self.now = 0
         self.t0 = np.zeros(self.E, dtype=np.int64)
         self.episode = np.asarray(eps, dtype=np.int64)
@@ -239,6 +246,8 @@ class EpisodeStepper:
                                length, None)
         mean = sim.state.plant_f[COST] / length[:, None]  # the engine's mean-cost sum
         episode = self.episode.copy()
+        if ended.all() and sim.J == self.J:  # a whole batch at its horizon: simulate's result
+            self.last_batch = sim.result(perf_counter() - self.drawn_at)
         if not self.autoreset:
             self.over = True
             return StepOutcome(obs, cost, fallen, truncated, ended, obs, episode, length, mean)
