@@ -198,6 +198,14 @@ def test_reward_options():
         SubnetworkVecEnv(sc, reward="profit")
     with pytest.raises(ValueError, match="power_penalty"):
         SubnetworkVecEnv(sc, power_penalty=-1)
+    with pytest.raises(ValueError, match=r"a weight in \[0, 1\], got 1.5"):
+        SubnetworkVecEnv(sc, team_reward=1.5)
+    half = SubnetworkVecEnv(sc, episodes=2, terminate_on_fall=False, team_reward=0.25)
+    half.reset(seed=1)
+    for _ in range(5):
+        _, r2, *_ = half.step(p)
+    team = np.repeat(r0.reshape(2, 6).mean(axis=1), 6)
+    np.testing.assert_allclose(r2, 0.75 * r0 + 0.25 * team, rtol=1e-12)
 
 
 @pytest.mark.parametrize("kw", [{}, {"power_levels": 6}, {"clip_actions": True}])

@@ -26,7 +26,7 @@ class EnvParts:
     def __init__(self, scenario: Scenario | str | PathLike, episodes: int, *,
                  terminate_on_fall: bool, power_levels: int | None, p_min_dbm: float,
                  subband_actions: bool | None, clip_actions: bool, reward: str,
-                 power_penalty: float, team_reward: bool, autoreset: bool,
+                 power_penalty: float, team_reward: bool | float, autoreset: bool,
                  overrides: Sequence[str] = ()) -> None:
         if isinstance(scenario, Scenario):
             if overrides:

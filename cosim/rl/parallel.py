@@ -31,8 +31,8 @@ class SubnetworkParallelEnv(ParallelEnv):
     def __init__(self, scenario: Scenario | str | PathLike, *, terminate_on_fall: bool = True,
                  power_levels: int | None = None, p_min_dbm: float = -40.0,
                  subband_actions: bool | None = None, clip_actions: bool = False,
-                 reward: str = "cost", power_penalty: float = 0.0, team_reward: bool = False,
-                 overrides: Sequence[str] = ()) -> None:
+                 reward: str = "cost", power_penalty: float = 0.0,
+                 team_reward: bool | float = False, overrides: Sequence[str] = ()) -> None:
         self.parts = EnvParts(scenario, 1, terminate_on_fall=terminate_on_fall,
                               power_levels=power_levels, p_min_dbm=p_min_dbm,
                               subband_actions=subband_actions, clip_actions=clip_actions,

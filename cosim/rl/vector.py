@@ -47,7 +47,8 @@ class SubnetworkVecEnv(VectorEnv):
       state, queue, last SINR and the interference heard per sub-band; :meth:`state` is the
       global state of every episode (centralised critics);
     - reward (:mod:`cosim.rl.rewards`): ``"cost"`` (minus the LQR cost) or ``"log_cost"``,
-      minus ``power_penalty`` per mW, the episode's mean with ``team_reward``.
+      minus ``power_penalty`` per mW, mixed with the episode's mean by ``team_reward`` (a
+      weight in [0, 1]; True: every agent gets the mean).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
@@ -56,7 +57,7 @@ class SubnetworkVecEnv(VectorEnv):
                  terminate_on_fall: bool = True, power_levels: int | None = None,
                  p_min_dbm: float = -40.0, subband_actions: bool | None = None,
                  clip_actions: bool = False, reward: str = "cost", power_penalty: float = 0.0,
-                 team_reward: bool = False, overrides: Sequence[str] = ()) -> None:
+                 team_reward: bool | float = False, overrides: Sequence[str] = ()) -> None:
         self.parts = EnvParts(scenario, episodes, terminate_on_fall=terminate_on_fall,
                               power_levels=power_levels, p_min_dbm=p_min_dbm,
                               subband_actions=subband_actions, clip_actions=clip_actions,
