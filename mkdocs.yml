@@ -63,6 +63,7 @@ nav:
   - Workflows:
       - Learning the CICA policy: tuning.md
       - Parameter sweeps: sweeps.md
+      - "Reinforcement learning": rl.md
       - Speed: speed.md
       - Recordings and figures: recordings.md
       - "Robustness: outputs, signals, bad input": robustness.md
