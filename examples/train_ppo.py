@@ -5,9 +5,13 @@ One policy is shared by every subnetwork (:class:`cosim.rl.SubnetworkVecEnv`: ea
 sub-environment is one agent, ``num_envs = episodes x N``) and sees only its agent's local
 features, scaled for the network (:func:`features`). Its action is one of ``--levels`` power
 levels evenly spaced in dBm from ``--p-min-dbm`` to Pmax (0 dBm). The training reward is
-minus ln(1 + LQR cost) mixed with the team's mean (``--team-reward``, default 1: every agent
-gets its episode's mean, the shared objective; 0: its own); training episodes use their own
-seed (``--train-seed``), never the evaluation's. Evaluation: the deterministic policy on the
+minus ln(1 + LQR cost) minus ``--power-penalty`` per mW (default 1), half its own, half its
+episode's mean (``--team-reward 0.5``; 1: the team's mean alone, 0: its own); training
+episodes use their own seed (``--train-seed``), never the evaluation's. The defaults come
+from four-minute pilots on this machine (20 evaluation episodes each): with 128-step
+rollouts and lr 3e-4 the team reward alone stayed near the uniform start, and own or
+half-team rewards with 0.5 or 2 per mW learned coarser curves (3.5-3.7 % fallen) than 32-step
+rollouts with lr 1e-3 (1.7 %). Evaluation: the deterministic policy on the
 scenario's episodes and seed (500 x 4000 steps, seed 2024 for n30.yaml), every episode to the
 horizon, its Table II row from the engine's own accumulators (:mod:`cosim.rl.evaluate`), and
 CICA, fixed and MPR from :func:`cosim.engine.simulate` on the same episodes.
@@ -60,12 +64,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--train-seed", type=int, default=1)
     p.add_argument("--levels", type=int, default=9)
     p.add_argument("--p-min-dbm", type=float, default=-40.0)
-    p.add_argument("--team-reward", type=float, default=1.0)
-    p.add_argument("--power-penalty", type=float, default=0.0, help="reward per mW")
-    p.add_argument("--n-steps", type=int, default=128)
+    p.add_argument("--team-reward", type=float, default=0.5, help="weight of the team mean")
+    p.add_argument("--power-penalty", type=float, default=1.0, help="reward per mW")
+    p.add_argument("--n-steps", type=int, default=32, help="steps per env per rollout")
     p.add_argument("--batch-size", type=int, default=8000, help="PPO minibatch")
     p.add_argument("--epochs", type=int, default=4)
-    p.add_argument("--lr", type=float, default=3e-4)
+    p.add_argument("--lr", type=float, default=1e-3)
     p.add_argument("--gamma", type=float, default=0.99)
     p.add_argument("--ent-coef", type=float, default=0.01)
     p.add_argument("--threads", type=int, default=1,
