@@ -336,3 +336,24 @@ def test_bench_rl_prints_both_rates_and_their_ratio(capsys):
                                               ("3", "90")]
     assert sum("ratio env / simulate" in line for line in out) == 2
     assert main(["bench-rl", str(N30), "--reference", "nope"]) == 2
+
+
+def test_parallel_bad_actions_and_seeds_are_refused_in_one_line():
+    par = SubnetworkParallelEnv(small("horizon_steps=10"))
+    par.reset(seed=0)
+    acts = {a: np.ones(1) for a in par.agents}
+    acts["subnetwork_2"] = np.ones(3)
+    with pytest.raises(ValueError, match=r"agent 'subnetwork_2': an action is a power of shape "
+                                         r"\(1,\) in mW, got array"):
+        par.step(acts)
+    acts["subnetwork_2"] = np.array([-1.0])
+    with pytest.raises(ValueError, match=r"agent 'subnetwork_2': power -1.0 mW is outside"):
+        par.step(acts)
+    with pytest.raises(ValueError, match=r"agent 'subnetwork_9'"):
+        par.observation_space("subnetwork_9")
+    env = SubnetworkVecEnv(small("horizon_steps=10"), episodes=2)
+    with pytest.raises(ValueError, match=r"one whole number >= 0 for the whole batch.*\[1, 2\]"):
+        env.reset(seed=[1, 2])
+    a, _ = env.reset(seed=np.int64(5))
+    b, _ = env.reset(seed=5)
+    np.testing.assert_array_equal(a, b)

@@ -59,6 +59,12 @@ class EnvParts:
         last seed (a seed drawn from fresh entropy the first time).
         Returns the observation [E, N, F] and the new ``np_random`` (or ``None``: unchanged)."""
         first = (options or {}).get("first_episode")  # other keys: not ours, ignored
+        if isinstance(seed, np.integer):
+            seed = int(seed)
+        if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)
+                                 or seed < 0):
+            raise ValueError(f"seed must be one whole number >= 0 for the whole batch (episode "
+                             f"i of the batch draws from its own streams), got {seed!r}")
         rng = None
         if seed is not None or self.seed is None:
             rng, drawn = seeding.np_random(seed)

@@ -80,15 +80,9 @@ class SubnetworkParallelEnv(ParallelEnv):
             raise ValueError(f"actions must name every live agent once: missing "
                              f"{missing[:3]}{'...' if len(missing) > 3 else ''}, unknown "
                              f"{extra[:3]}")
-        joint = [actions[a] for a in self.possible_agents]
-        if isinstance(self._act_space, spaces.Dict):
-            joint = {"power": np.array([np.asarray(a["power"]).reshape(-1)[0] if
-                                        isinstance(a, dict) else np.nan for a in joint]),
-                     "subbands": np.array([a["subbands"] if isinstance(a, dict) else -1
-                                           for a in joint])}
+        joint = self._joint([actions[a] for a in self.possible_agents])
         p = self.parts
-        power, mask = p.codec.decode(joint if isinstance(joint, dict) else np.asarray(joint),
-                                     self.N, self._name)
+        power, mask = p.codec.decode(joint, self.N, self._name)
         out = p.stepper.step(power.reshape(1, -1), None if mask is None else mask.reshape(1, -1))
         r = p.reward(out.cost, power.reshape(1, -1))[0]
         names = self.possible_agents
@@ -103,6 +97,26 @@ class SubnetworkParallelEnv(ParallelEnv):
                             "mean_lqr": float(out.mean_lqr[0, n])}
             self.agents = []
         return obs, rewards, term, trunc, infos
+
+    def _joint(self, acts: list[Any]):
+        """The agents' actions as one batch for the codec; an action of the wrong form
+        raises a ValueError naming its agent."""
+        space = self._act_space
+        for n, a in enumerate(acts):
+            if isinstance(space, spaces.Dict):
+                ok = isinstance(a, dict) and set(a) == {"power", "subbands"} and \
+                    np.size(a["power"]) == 1 and np.ndim(a["subbands"]) == 0
+                form = "a dict {'power': (1,) mW, 'subbands': mask}"
+            elif isinstance(space, spaces.Discrete):
+                ok, form = np.ndim(a) == 0, "one whole number"
+            else:
+                ok, form = np.shape(a) in ((), (1,)), "a power of shape (1,) in mW"
+            if not ok:
+                raise ValueError(f"{self._name(n)}: an action is {form}, got {a!r}")
+        if isinstance(space, spaces.Dict):
+            return {"power": np.array([np.reshape(a["power"], -1)[0] for a in acts]),
+                    "subbands": np.array([a["subbands"] for a in acts])}
+        return np.array([np.reshape(a, -1)[0] for a in acts])
 
     def _name(self, i: int) -> str:
         return f"agent {self.possible_agents[i]!r}"
