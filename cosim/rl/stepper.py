@@ -246,7 +246,7 @@ class EpisodeStepper:
                                length, None)
         mean = sim.state.plant_f[COST] / length[:, None]  # the engine's mean-cost sum
         episode = self.episode.copy()
-        if ended.all() and sim.J == self.J:  # a whole batch at its horizon: simulate's result
+        if sim.J == self.J == self.now:  # the whole batch at its horizon: simulate's result
             self.last_batch = sim.result(perf_counter() - self.drawn_at)
         if not self.autoreset:
             self.over = True
