@@ -17,8 +17,9 @@ horizon, its Table II row from the engine's own accumulators (:mod:`cosim.rl.eva
 CICA, fixed and MPR from :func:`cosim.engine.simulate` on the same episodes.
 
 Writes into ``--out``: ``ppo_model.zip``, ``train_log.csv``, ``summary.csv``,
-``summary.json``, ``power_vs_cost.csv`` and ``ppo_power_vs_cost.png`` (the learned power as a
-function of the observed LQR cost beside the CICA curve), and ``README.md`` with the command.
+``summary.json``, ``power_vs_cost.csv`` (the learned power's percentiles per bin of observed
+LQR cost, over every 50th step of the evaluation) and ``ppo_power_vs_cost.png`` (those beside
+the CICA curve), and ``README.md`` with the command.
 Needs the ``rl`` extra (``pip install -e ".[rl]"``).
 
     nice -n 5 python examples/train_ppo.py --minutes 30 --out results/rl
@@ -166,16 +167,14 @@ def main(argv: list[str] | None = None) -> int:
             w.writerow([r[k] for k in ROW])
     levels = SubnetworkVecEnv(sc, **action).parts.codec.levels_mw
     pairs = np.concatenate(samples)
-    power_dbm = 10 * np.log10(levels[pairs[:, 1].astype(int)])
-    np.savetxt(out / "power_vs_cost.csv", np.stack([pairs[:, 0], power_dbm], axis=1),
-               delimiter=",", header="observed_lqr_cost,ppo_power_dbm", comments="",
-               fmt="%.6g")
+    bins = binned(pairs[:, 0], 10 * np.log10(levels[pairs[:, 1].astype(int)]))
+    write_bins(out / "power_vs_cost.csv", bins)
     meta = {"command": shlex.join([sys.executable.split("/")[-1], *sys.argv]),
             "scenario": args.scenario, "eval_episodes": rows[0]["episodes"],
             "eval_seed": sc.seed, "train_seconds": trained_s, "train_agent_steps": timesteps,
             "args": vars(args), "rows": rows}
     (out / "summary.json").write_text(json.dumps(meta, indent=1, default=float))
-    plot(out / "ppo_power_vs_cost.png", pairs[:, 0], power_dbm, sc)
+    plot(out / "ppo_power_vs_cost.png", bins, sc)
     write_readme(out, meta)
     for r in rows:
         print("  ".join(f"{k}={r[k]:.4g}" if isinstance(r[k], float) else f"{k}={r[k]}"
@@ -183,9 +182,29 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def plot(path: Path, cost: np.ndarray, power_dbm: np.ndarray, sc) -> None:
+def binned(cost: np.ndarray, power_dbm: np.ndarray, bins: int = 40) -> dict[str, np.ndarray]:
+    """The learned power's 10 %, 50 % and 90 % points (dBm) over the decisions whose observed
+    LQR cost falls in each of ``bins`` log-spaced bins (bins with >= 20 decisions)."""
+    edges = np.logspace(np.log10(max(cost.min(), 1e-3)), np.log10(cost.max()) + 1e-9, bins + 1)
+    rows = []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        sel = (cost >= a) & (cost < b)
+        if sel.sum() >= 20:
+            rows.append([a, b, sel.sum(), *np.percentile(power_dbm[sel], [10, 50, 90])])
+    t = np.array(rows)
+    return {"cost_lo": t[:, 0], "cost_hi": t[:, 1], "decisions": t[:, 2], "p10_dbm": t[:, 3],
+            "median_dbm": t[:, 4], "p90_dbm": t[:, 5]}
+
+
+def write_bins(path: Path, bins: dict[str, np.ndarray]) -> None:
+    np.savetxt(path, np.stack(list(bins.values()), axis=1), delimiter=",",
+               header=",".join(bins), comments="", fmt="%.6g")
+
+
+def plot(path: Path, bins: dict[str, np.ndarray], sc) -> None:
     """The learned power (median and 10-90 % band over the evaluation's decisions, binned by
-    the observed LQR cost) beside the CICA curve of the scenario (paper eq. (8))."""
+    the observed LQR cost, :func:`binned`) beside the CICA curve of the scenario (paper
+    eq. (8))."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -194,21 +213,12 @@ def plot(path: Path, cost: np.ndarray, power_dbm: np.ndarray, sc) -> None:
     from cosim.schemes.cica import cica_power_dbm
 
     par = sc.scheme("cica").params
-    edges = np.logspace(np.log10(max(cost.min(), 1e-3)), np.log10(cost.max()) + 1e-9, 41)
-    mid, med, lo, hi, n = [], [], [], [], []
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        sel = (cost >= a) & (cost < b)
-        if sel.sum() >= 20:
-            mid.append(np.sqrt(a * b))
-            q = np.percentile(power_dbm[sel], [10, 50, 90])
-            lo.append(q[0])
-            med.append(q[1])
-            hi.append(q[2])
-            n.append(int(sel.sum()))
+    mid = np.sqrt(bins["cost_lo"] * bins["cost_hi"])
+    lo, med, hi = bins["p10_dbm"], bins["median_dbm"], bins["p90_dbm"]
     fig, ax = plt.subplots(figsize=(7, 4.2))
     ax.fill_between(mid, lo, hi, color="tab:orange", alpha=0.25, label="PPO, 10-90 %")
     ax.plot(mid, med, color="tab:orange", lw=2, label="PPO, median")
-    eta = np.logspace(np.log10(edges[0]), np.log10(edges[-1]), 400)
+    eta = np.logspace(np.log10(bins["cost_lo"][0]), np.log10(bins["cost_hi"][-1]), 400)
     ax.plot(eta, cica_power_dbm(eta, par["k"], par["eta0"], sc.radio.p_max_dbm), color="k",
             lw=1.5, ls="--", label=f"CICA (k={par['k']:g}, eta0={par['eta0']:g})")
     ax.set_xscale("log")
