@@ -145,7 +145,7 @@ def test_signal_ends_a_jobs_2_run_mid_run(tmp_path, sig):
     assert not (tmp_path / "runs").exists() or not list((tmp_path / "runs").iterdir())
 
 
-TUNE_LONG = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=500000",
+TUNE_LONG = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=150000",
              "--episodes", "1", "--trials", "40", "--jobs", "2", "--no-progress"]
 
 
