@@ -108,7 +108,10 @@ class ChannelState:
             self._fade2 = np.ones(large.shape)  # |h|^2 of the current block
         if self.counter:  # [E, L] views of the gains; the draws are made in the kernels
             self._keys = counter_keys(seed, episodes, Stream.FADING_COUNTER)
-            self._hr, self._hi = np.zeros(large.shape), np.zeros(large.shape)
+            self._h = np.zeros((2, 2, large.shape[0], large[0].size))  # [turn, re/im, E, L]
+            self._h_turn = 0
+            self._miss = np.empty(large[0].size)
+            self._redo = np.empty(large[0].size, dtype=np.int64)
             return
         gens = [generator(seed, ep, Stream.FADING) for ep in episodes]
         if self.model == "block":
@@ -146,10 +149,12 @@ class ChannelState:
             return self.large * self._fade2
         e = self.large.shape[0]
         gain = self._next_buffer()
-        if self.counter:
-            ar1_gain_counter(self._hr.reshape(e, -1), self._hi.reshape(e, -1), self._keys,
-                             t, self.rho, self._innovation, self.large.reshape(e, -1),
-                             gain.reshape(e, -1))
+        if self.counter:  # h(t-1) in turn 1 - turn, h(t) into turn (two buffers in turn)
+            self._h_turn ^= 1
+            old, new = self._h[1 - self._h_turn], self._h[self._h_turn]
+            ar1_gain_counter(old[0], old[1], new[0], new[1], self._keys, t, self.rho,
+                             self._innovation, self.large.reshape(e, -1), gain.reshape(e, -1),
+                             self._miss, self._redo)
             return gain
         w = self._draws.row(t)
         # AR(1) Gauss-Markov fading (Jakes' rho): h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t),
@@ -182,4 +187,7 @@ class ChannelState:
     @property
     def h(self) -> np.ndarray:
         """The AR(1) fading h of the last TTI asked for, complex [E, M, N]."""
+        if self.counter:
+            hr, hi = self._h[self._h_turn]
+            return (hr + 1j * hi).reshape(self.large.shape)
         return self._hr + 1j * self._hi

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from cosim.kernels.counter_rng import ZIGGURAT, normals, uniforms
+from cosim.kernels.counter_rng import ZIGGURAT, normals, normals_fast, uniforms
 from cosim.rng import Stream, counter_keys
 from tests.reference import counter as ref
 
@@ -31,6 +31,23 @@ def test_kernel_normals_equal_the_plain_python_transcription():
     np.testing.assert_array_equal(z, want)  # the same bits, slow paths included
     slow = (np.abs(z) > 3.442619855899).sum()  # tail draws happened (and agree)
     assert slow > 0
+
+
+def test_the_branch_free_fast_path_agrees_with_the_normals_wherever_it_accepts():
+    # the vectorised loop of the AR(1) kernel keeps (a, b) where miss < 0 and redoes the rest
+    counters = np.arange(200_000, dtype=np.uint64)
+    fast, z = normals_fast(KEYS, counters), normals(KEYS, counters)
+    kept = fast[:, 2] < 0
+    np.testing.assert_array_equal(fast[kept, :2], z[kept])
+    # miss >= 0 exactly where a half of the plain transcription leaves its rectangle
+    words = [ref.word(int(KEYS[0]), int(KEYS[1]), int(c)) for c in counters[:20000]]
+    want = np.array([ref.in_rectangle(w & 0xFFFFFFFF) and ref.in_rectangle(w >> 32)
+                     for w in words])
+    np.testing.assert_array_equal(kept[:20000], want)
+    # the share redone is the tables' 1 - (mean k / 2^24)^2 = 5.44 %, within 4 std errors
+    p = 1 - np.minimum(ZIGGURAT[0] / 2 ** 24, 1).mean() ** 2
+    assert abs((~kept).mean() - p) < 4 * np.sqrt(p * (1 - p) / kept.size)
+    assert p == pytest.approx(0.0544, abs=5e-4)
 
 
 def test_the_ziggurat_layers_have_equal_areas():

@@ -8,6 +8,7 @@ from scipy.special import j0
 
 from cosim.fading import ChannelState, jakes_correlation
 from cosim.scenario import Channel
+from tests.reference import counter as ref
 
 
 def state(episodes, n=3, **cfg) -> ChannelState:
@@ -57,6 +58,30 @@ def test_ar1_fading_has_unit_power_and_lag_one_correlation_rho():
     assert abs(lag1.imag) < 0.01
     # |h|^2 is Exp(1) marginally
     assert np.mean(p < 0.1) == pytest.approx(1 - math.exp(-0.1), abs=0.015)
+
+
+def test_counter_ar1_follows_the_recursion_on_the_plain_python_normals():
+    # h(0) = w(0), h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t), w = (a + i b) / sqrt 2 with
+    # (a, b) the transcribed normal pair of counter t L + l, every link (redone ones too)
+    src = state([0, 2], n=5, fading_model="ar1", doppler_hz=60.0)
+    keys, links = src._keys, 25
+    rho, q = src.rho, math.sqrt(1 - src.rho ** 2)
+    h = np.zeros((2, links), dtype=complex)
+    redone = 0
+    for t in range(30):
+        gain = src.gain_at(t)
+        for e in range(2):
+            for lk in range(links):
+                c = t * links + lk
+                a, b = ref.normal_pair(keys[e], c)
+                w = complex(a / math.sqrt(2.0), b / math.sqrt(2.0))
+                h[e, lk] = w if t == 0 else rho * h[e, lk] + q * w
+                word = ref.word(int(keys[e, 0]), int(keys[e, 1]), c)
+                redone += not (ref.in_rectangle(word & 0xFFFFFFFF)
+                               and ref.in_rectangle(word >> 32))
+        np.testing.assert_allclose(src.h.reshape(2, links), h, rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(gain.reshape(2, links), np.abs(h) ** 2, rtol=1e-12)
+    assert redone > 0  # some links took the exact (slow) path
 
 
 def test_ar1_fading_changes_every_tti_and_is_batch_independent():

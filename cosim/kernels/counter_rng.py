@@ -138,6 +138,23 @@ def normal_of(half, key2, gamma2, c, part):
 
 
 @njit(inline="always")
+def normal_pair_fast(word):
+    """The ziggurat's fast path for both halves of one 64-bit ``word``, without a branch, so
+    that the compiler can vectorise a loop of them: (a, b, miss) with a, b the candidates
+    j w[layer] of the low and the high half and miss = max(|j| - k[layer]) over the halves.
+    Where miss < 0 both halves lie inside their layer's rectangle and (a, b) is exactly what
+    :func:`normal_pair` returns for the word (the same products; |j| - k < 0 iff |j| < k);
+    where miss >= 0 the caller redoes the pair with :func:`normal_pair` (about 5.4 % of
+    pairs: 2.76 % of halves miss, layer 1 always). The abscissae are the signed top 25 bits
+    of each half by arithmetic shifts of the word: (word << 32) >> 39 and word >> 39."""
+    ia = word & uint64(127)
+    ib = (word >> uint64(32)) & uint64(127)
+    ja = float(np.int64(word << uint64(32)) >> np.int64(39))
+    jb = float(np.int64(word) >> np.int64(39))
+    return ja * _ZW[ia], jb * _ZW[ib], max(abs(ja) - _ZK[ia], abs(jb) - _ZK[ib])
+
+
+@njit(inline="always")
 def normal_pair(key, gamma, key2, gamma2, c):
     """Two independent N(0, 1) of counter c for the stream (key, gamma) with retries from
     (key2, gamma2): the low and the high half of bits(key, gamma, c). (Callers pass the
@@ -158,6 +175,19 @@ def normals(keys, counters):
         a, b = normal_pair(key, gamma, key2, gamma2, uint64(counters[i]))
         out[i, 0] = a
         out[i, 1] = b
+    return out
+
+
+@njit(cache=True)
+def normals_fast(keys, counters):
+    """The branch-free fast path of each counter's pair (:func:`normal_pair_fast`): [n, 3]
+    rows (a, b, miss), for the tests that it agrees with :func:`normals` where miss < 0."""
+    out = np.empty((counters.shape[0], 3))
+    for i in range(counters.shape[0]):
+        a, b, miss = normal_pair_fast(bits(keys[0], keys[1], uint64(counters[i])))
+        out[i, 0] = a
+        out[i, 1] = b
+        out[i, 2] = miss
     return out
 
 

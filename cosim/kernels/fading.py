@@ -10,7 +10,7 @@ import math
 
 from numba import njit, uint64
 
-from cosim.kernels.counter_rng import bits, normal_pair, unit
+from cosim.kernels.counter_rng import bits, normal_pair, normal_pair_fast, unit
 
 
 @njit(cache=True)
@@ -35,25 +35,45 @@ def ar1_gain(hr, hi, w, rho, innov, large, gain, first):
 
 
 @njit(cache=True)
-def ar1_gain_counter(hr, hi, keys, t, rho, innov, large, gain):
+def ar1_gain_counter(hr0, hi0, hr, hi, keys, t, rho, innov, large, gain, miss, redo):
     """AR(1) fading of TTI ``t`` with counter-based innovations (the default generator,
     :mod:`cosim.kernels.counter_rng`): for episode e and link l (flattened (m N + n) K + k),
     w = (a + i b) / sqrt(2) with (a, b) = normal_pair of counter t L + l from the episode's
     keys ``keys[e]``, so w ~ CN(0, 1) (paper Sec. IV-A1); h(0) = w at t = 0, else
     h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t) (Gauss-Markov, Jakes' rho; cosim/fading.py);
-    gain = large |h|^2. Arrays are [E, L]."""
+    gain = large |h|^2. h(t-1) is read from ``hr0``, ``hi0`` and h(t) written to ``hr``,
+    ``hi`` (two buffers in turn), all arrays [E, L]; ``miss`` [L] and ``redo`` [L] are scratch.
+
+    Per episode, in three loops: (1) every link with the ziggurat's branch-free fast path
+    (:func:`normal_pair_fast`; the compiler vectorises this loop); (2) the links where a half
+    missed its rectangle are listed (about 5.4 %); (3) those are redone with the exact
+    :func:`normal_pair`, from the unchanged h(t-1). The numbers are those of normal_pair for
+    every link, bit for bit. (At t = 0, r = 0 and q = 1: 0 h + 1 w = w exactly.)"""
     e_n, l_n = large.shape
     s = 1.0 / math.sqrt(2.0)
     base = uint64(t) * uint64(l_n)
+    r = rho if t > 0 else 0.0
+    q = innov if t > 0 else 1.0
     for e in range(e_n):
-        key, gamma, key2, gamma2 = keys[e, 0], keys[e, 1], keys[e, 2], keys[e, 3]
+        key, gamma = keys[e, 0], keys[e, 1]
         for lk in range(l_n):
+            a, b, m = normal_pair_fast(bits(key, gamma, base + uint64(lk)))
+            a = r * hr0[e, lk] + q * (a * s)
+            b = r * hi0[e, lk] + q * (b * s)
+            hr[e, lk] = a
+            hi[e, lk] = b
+            gain[e, lk] = large[e, lk] * (a * a + b * b)
+            miss[lk] = m
+        n_redo = 0
+        for lk in range(l_n):
+            redo[n_redo] = lk
+            n_redo += miss[lk] >= 0.0
+        key2, gamma2 = keys[e, 2], keys[e, 3]
+        for i in range(n_redo):
+            lk = redo[i]
             a, b = normal_pair(key, gamma, key2, gamma2, base + uint64(lk))
-            a *= s
-            b *= s
-            if t > 0:
-                a = rho * hr[e, lk] + innov * a
-                b = rho * hi[e, lk] + innov * b
+            a = r * hr0[e, lk] + q * (a * s)
+            b = r * hi0[e, lk] + q * (b * s)
             hr[e, lk] = a
             hi[e, lk] = b
             gain[e, lk] = large[e, lk] * (a * a + b * b)

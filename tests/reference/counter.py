@@ -52,6 +52,12 @@ def _split(half: int) -> tuple[int, int]:
     return half & 127, signed >> 7  # Python's >> on a negative int is the arithmetic shift
 
 
+def in_rectangle(half: int) -> bool:
+    """The ziggurat's fast acceptance: the abscissa lies inside its layer's rectangle."""
+    idx, j = _split(half)
+    return abs(j) < K[idx]
+
+
 def normal(half: int, key2: int, gamma2: int, c: int, part: int) -> float:
     idx, j = _split(half)
     if abs(j) < K[idx]:
