@@ -110,7 +110,7 @@ def _field(field, e, x, y, grid, r1, r2):
 
 
 @njit(cache=True)
-def large_scale_moving(ap, offset, field, los_until, prm, z_tx, z_rx, large):
+def large_scale_moving(ap, offset, field, los_until, prm, z_tx, z_rx, large, scratch):
     """Large-scale gain 10^(-(PL + S) / 10) of every link m -> n (sensor m = ap m + offset m
     to access point n) at the current positions, [E, M, N]:
 
@@ -123,11 +123,15 @@ def large_scale_moving(ap, offset, field, los_until, prm, z_tx, z_rx, large):
       (Adeogun et al.; cosim/shadow_map.py), sigma the LOS or NLOS std of Table I.
 
     ``prm`` = (fc GHz, sigma LOS, sigma NLOS, d_c, d_min, grid, exp(-g/d_c),
-    exp(-g sqrt 2 / d_c)); ``z_tx``, ``z_rx`` [N] are scratch for the map values."""
+    exp(-g sqrt 2 / d_c)); ``z_tx``, ``z_rx`` [N] are scratch for the map values and
+    ``scratch`` [3, N] for one sensor's links. Per sensor, the loops with a logarithm or an
+    exponential (library calls) are kept apart from the arithmetic ones, which the compiler
+    vectorises; every link gets the same operations in the same order either way."""
     e_n, n_n = ap.shape[0], ap.shape[1]
     lfc = math.log10(prm[0])
     s_los, s_nlos, dc, dmin = prm[1], prm[2], prm[3], prm[4]
     grid, r1, r2 = prm[5], prm[6], prm[7]
+    dist, logd, corr = scratch[0], scratch[1], scratch[2]
     for e in range(e_n):
         for n in range(n_n):
             z_rx[n] = _field(field, e, ap[e, n, 0], ap[e, n, 1], grid, r1, r2)
@@ -135,17 +139,23 @@ def large_scale_moving(ap, offset, field, los_until, prm, z_tx, z_rx, large):
                              ap[e, n, 1] + offset[e, n, 1], grid, r1, r2)
         for m in range(n_n):
             sx, sy = ap[e, m, 0] + offset[e, m, 0], ap[e, m, 1] + offset[e, m, 1]
-            for n in range(n_n):
+            for n in range(n_n):  # vectorised: square roots and arithmetic
                 dx, dy = sx - ap[e, n, 0], sy - ap[e, n, 1]
-                d = max(math.sqrt(dx * dx + dy * dy), dmin)
-                ld = math.log(d) * INV_LN10  # log10 d
+                dist[n] = max(math.sqrt(dx * dx + dy * dy), dmin)
+            for n in range(n_n):  # the library calls
+                logd[n] = math.log(dist[n])
+                corr[n] = math.exp(-dist[n] / dc)
+            out = large[e, m]
+            for n in range(n_n):  # vectorised: path loss, LOS choice, shadowing
+                d, ld = dist[n], logd[n] * INV_LN10  # log10 d
                 pl = 31.84 + 21.5 * ld + 19.0 * lfc
-                if d < los_until[e, m, n]:
-                    sigma = s_los
-                else:
-                    sigma = s_nlos
-                    pl = max(pl, max(33.0 + 25.5 * ld + 20.0 * lfc,
-                                     18.6 + 35.7 * ld + 20.0 * lfc))
-                rho = math.exp(-d / dc)
+                los = d < los_until[e, m, n]
+                nlos_pl = max(pl, max(33.0 + 25.5 * ld + 20.0 * lfc,
+                                      18.6 + 35.7 * ld + 20.0 * lfc))
+                sigma = s_los if los else s_nlos
+                pl = pl if los else nlos_pl
+                rho = corr[n]
                 s = sigma * (1.0 - rho) / math.sqrt(2.0 * (1.0 + rho)) * (z_tx[m] + z_rx[n])
-                large[e, m, n] = math.exp(-(pl + s) * LN10_10)  # 10^(-(PL + S) / 10)
+                out[n] = -(pl + s) * LN10_10
+            for n in range(n_n):  # the library call: 10^(-(PL + S) / 10)
+                out[n] = math.exp(out[n])
