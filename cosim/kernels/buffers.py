@@ -1,12 +1,25 @@
-"""The sensors' event: the due plants' noisy states into their FIFO buffers of L packets
-(paper Sec. II), dropping the oldest packet of a full buffer.
+"""The sensors' FIFO buffers of L packets (paper Sec. II): the due plants' noisy states go in
+(:func:`enqueue`, dropping the oldest packet of a full buffer), received packets come out
+(:func:`deliver`, called by the drains of cosim/kernels/medium.py and subbands.py).
 """
 
 from __future__ import annotations
 
 from numba import njit
 
-from cosim.kernels.layout import COUNT, DROPPED, GENERATED, HEAD, HEAD_BITS, PHASE, X0
+from cosim.kernels.layout import (
+    COUNT,
+    DELIVERED,
+    DROPPED,
+    GENERATED,
+    GOT,
+    GOT_TIME,
+    GOT_X0,
+    HEAD,
+    HEAD_BITS,
+    PHASE,
+    X0,
+)
 
 
 @njit(cache=True)
@@ -45,3 +58,23 @@ def enqueue(plant_f, plant_i, nonempty, ring_x, ring_t, t, period, noise, row, h
             plant_i[COUNT, e, n] = count + 1
             plant_i[GENERATED, e, n] += 1
             nonempty[e, n] = True
+
+
+@njit(inline="always")
+def deliver(plant_f, plant_i, ring_x, ring_t, e, n, done):
+    """The ``done`` oldest packets of buffer (e, n) have been received (``done`` > 0): the
+    newest of them, its state and sampling time, goes to the access point's inbox (``GOT``:
+    the controller uses the freshest state it has, paper Sec. II), the ring's head moves past
+    them and ``DELIVERED`` counts them. The count and the head's bits are the caller's."""
+    cap = ring_x.shape[2]
+    head = plant_i[HEAD, e, n]
+    newest = head + done - 1  # < 2 cap: a wrap is one subtraction
+    if newest >= cap:
+        newest -= cap
+    plant_i[GOT, e, n] = 1
+    for i in range(4):
+        plant_f[GOT_X0 + i, e, n] = ring_x[e, n, newest, i]
+    plant_i[GOT_TIME, e, n] = ring_t[e, n, newest]
+    head += done
+    plant_i[HEAD, e, n] = head - cap if head >= cap else head
+    plant_i[DELIVERED, e, n] += done

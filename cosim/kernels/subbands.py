@@ -29,16 +29,12 @@ import math
 import numpy as np
 from numba import njit, uint64
 
+from cosim.kernels.buffers import deliver
 from cosim.kernels.layout import (
     ACC_I,
     ACC_N,
     ACC_W,
     COUNT,
-    DELIVERED,
-    GOT,
-    GOT_TIME,
-    GOT_X0,
-    HEAD,
     HEAD_BITS,
     R_BITS,
     R_BW,
@@ -125,17 +121,7 @@ def subslot_subbands(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, ma
                     count, plant_f[HEAD_BITS, e, n], plant_f[ACC_N, e, n], plant_f[ACC_I, e, n],
                     plant_f[ACC_W, e, n], bits_a[j], uses_a[j], disp_a[j], pbits, key, gamma, c0)
                 if done != 0:  # the inbox and the buffer as in the Shannon drain
-                    head = plant_i[HEAD, e, n]
-                    newest = head + done - 1
-                    if newest >= cap:
-                        newest -= cap
-                    plant_i[GOT, e, n] = 1
-                    for i in range(4):
-                        plant_f[GOT_X0 + i, e, n] = ring_x[e, n, newest, i]
-                    plant_i[GOT_TIME, e, n] = ring_t[e, n, newest]
-                    head += done
-                    plant_i[HEAD, e, n] = head - cap if head >= cap else head
-                    plant_i[DELIVERED, e, n] += done
+                    deliver(plant_f, plant_i, ring_x, ring_t, e, n, done)
                 plant_i[COUNT, e, n] = count - done
                 plant_f[HEAD_BITS, e, n] = left
                 plant_f[ACC_N, e, n] = a_n
@@ -156,17 +142,7 @@ def subslot_subbands(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, ma
                 remaining = int(math.ceil(left / pbits - 1e-9))
             done = count - remaining
             if done != 0:
-                head = plant_i[HEAD, e, n]
-                newest = head + done - 1
-                if newest >= cap:
-                    newest -= cap
-                plant_i[GOT, e, n] = 1
-                for i in range(4):
-                    plant_f[GOT_X0 + i, e, n] = ring_x[e, n, newest, i]
-                plant_i[GOT_TIME, e, n] = ring_t[e, n, newest]
-                head += done
-                plant_i[HEAD, e, n] = head - cap if head >= cap else head
-                plant_i[DELIVERED, e, n] += done
+                deliver(plant_f, plant_i, ring_x, ring_t, e, n, done)
             plant_i[COUNT, e, n] = remaining
             plant_f[HEAD_BITS, e, n] = left - (remaining - 1) * pbits if remaining > 0 else pbits
             nonempty[e, n] = remaining > 0
