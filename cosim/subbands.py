@@ -190,6 +190,26 @@ def greedy_batch(gain, k_n, a):
         _greedy(gain[e], k_n, a[e])
 
 
+@njit(inline="always")
+def _breadth_first(adj, deg, source, seen, out, filled):
+    """Append the breadth-first insertion sequence from ``source`` to ``out[filled:]``
+    (neighbours in the order of ``adj[u, :deg[u]]``, nodes already ``seen`` skipped, as
+    networkx's BFS visits them); returns the new fill."""
+    seen[source] = True
+    out[filled] = source
+    head, filled = filled, filled + 1
+    while head < filled:
+        u = out[head]
+        head += 1
+        for j in range(deg[u]):
+            w = adj[u, j]
+            if not seen[w]:
+                seen[w] = True
+                out[filled] = w
+                filled += 1
+    return filled
+
+
 @njit(cache=True)
 def _interference_graphs(gain, k_n, adj, deg, seq, bounds, count):
     """Per episode: the graph of :func:`interference_graph` (each subnetwork joined to its
@@ -238,18 +258,7 @@ def _interference_graphs(gain, k_n, adj, deg, seq, bounds, count):
             if seen[v]:
                 continue
             bounds[e, c] = filled
-            seen[v] = True
-            seq[e, filled] = v
-            head, filled = filled, filled + 1
-            while head < filled:
-                u = seq[e, head]
-                head += 1
-                for j in range(deg[e, u]):
-                    w = adj[e, u, j]
-                    if not seen[w]:
-                        seen[w] = True
-                        seq[e, filled] = w
-                        filled += 1
+            filled = _breadth_first(adj[e], deg[e], v, seen, seq[e], filled)
             c += 1
         bounds[e, c] = filled
         count[e] = c
@@ -272,19 +281,7 @@ def _greedy_interchange(adj, deg, sources, count, colour):
         seen[:] = False
         filled = 0
         for c in range(count[e]):
-            s = sources[e, c]
-            seen[s] = True
-            order[filled] = s
-            head, filled = filled, filled + 1
-            while head < filled:
-                u = order[head]
-                head += 1
-                for j in range(deg[e, u]):
-                    w = adj[e, u, j]
-                    if not seen[w]:
-                        seen[w] = True
-                        order[filled] = w
-                        filled += 1
+            filled = _breadth_first(adj[e], deg[e], sources[e, c], seen, order, filled)
         col = colour[e]
         col[:] = -1
         k = 0

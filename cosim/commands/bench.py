@@ -21,6 +21,7 @@ import time
 
 from cosim.commands.common import (
     add_scenario_args,
+    batch_sizes,
     check_seed,
     placement_errors_as_scenario_errors,
     positive_int,
@@ -32,25 +33,11 @@ from cosim.limits import check_at_most, check_batch
 from cosim.workers import bound_preexec
 
 
-def _sizes(text: str) -> list[int]:
-    try:
-        out = [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of whole "
-                                         "numbers") from None
-    if not out or min(out) < 1:
-        raise argparse.ArgumentTypeError("episode counts must be >= 1")
-    twice = sorted({v for v in out if out.count(v) > 1})
-    if twice:
-        raise argparse.ArgumentTypeError(f"{', '.join(map(str, twice))} given more than once")
-    return out
-
-
 def add_parser(sub, name: str) -> None:
     p = sub.add_parser(name, help="measure simulation speed per scheme", description=__doc__,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     add_scenario_args(p)
-    p.add_argument("--episodes", type=_sizes, default=[1, 20, 100],
+    p.add_argument("--episodes", type=batch_sizes, default=[1, 20, 100],
                    help="batch sizes E to measure, comma-separated (default 1,20,100); each "
                         "is one batch of E episodes")
     p.add_argument("--steps", type=positive_int, help="horizon (default: the scenario's)")

@@ -10,10 +10,10 @@ import argparse
 import os
 import platform
 
-from cosim.commands.bench import _sizes
 from cosim.commands.common import (
     UsageError,
     add_scenario_args,
+    batch_sizes,
     check_seed,
     placement_errors_as_scenario_errors,
     positive_int,
@@ -27,7 +27,7 @@ def add_parser(sub, name: str) -> None:
     p = sub.add_parser(name, help="measure the RL environment's agent-steps per second",
                        description=__doc__)
     add_scenario_args(p)
-    p.add_argument("--episodes", type=_sizes, default=[20, 100],
+    p.add_argument("--episodes", type=batch_sizes, default=[20, 100],
                    help="batch sizes E, comma-separated (default 20,100)")
     p.add_argument("--steps", type=positive_int, default=2000,
                    help="timed env steps (ms) per batch (default 2000)")

@@ -150,3 +150,18 @@ def selected_schemes(scenario: Scenario, names: str | None) -> list[str]:
 def check_seed(seed: int | None) -> None:
     if seed is not None and seed < 0:
         raise UsageError(f"--seed: must be >= 0, not {seed}")
+
+
+def batch_sizes(text: str) -> list[int]:
+    """``--episodes 1,20,100`` of the bench commands: distinct batch sizes, each >= 1."""
+    try:
+        out = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of whole "
+                                         "numbers") from None
+    if not out or min(out) < 1:
+        raise argparse.ArgumentTypeError("episode counts must be >= 1")
+    twice = sorted({v for v in out if out.count(v) > 1})
+    if twice:
+        raise argparse.ArgumentTypeError(f"{', '.join(map(str, twice))} given more than once")
+    return out
