@@ -1,0 +1,122 @@
+"""Where a time-varying TTI goes: the fading and moving kernels timed alone, per link.
+
+    python tools/bench_fading.py [--episodes 20] [--subnetworks 30] [--ttis 4000]
+
+Times, in this process (CPU time, so a busy second core matters less), over one batch of
+E episodes x N^2 links:
+
+* ``ar1_gain_counter``: the AR(1) kernel of cosim/kernels/fading.py, ns per link and TTI;
+* its branch-free pass alone (the ziggurat's fast path, the AR(1) update and the gain, no
+  redo): the floor of any exact normal pair drawn this way, ns per link and TTI;
+* the share of pairs redone and what one redo costs (the difference over the redone links);
+* ``large_scale_moving``: one position update's large-scale gains (cosim/kernels/mobility.py),
+  ms per update, on random positions and a random map.
+
+``cosim bench`` gives the whole engine's plant-steps per second; this splits out the parts
+docs/speed.md#time-varying reasons about.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+from numba import njit, uint64
+
+from cosim.kernels.counter_rng import bits, normal_pair_fast
+from cosim.kernels.fading import ar1_gain_counter
+from cosim.kernels.mobility import large_scale_moving
+from cosim.rng import Stream, counter_keys
+
+
+@njit(cache=True)
+def _run_kernel(h, keys, rho, innov, large, gain, miss, redo, t0, t1):
+    for t in range(t0, t1):
+        i = t & 1
+        ar1_gain_counter(h[1 - i, 0], h[1 - i, 1], h[i, 0], h[i, 1], keys, t, rho, innov,
+                         large, gain, miss, redo)
+
+
+@njit(cache=True)
+def _run_fast_pass(h, keys, rho, innov, large, gain, miss, t0, t1):
+    s = 1.0 / math.sqrt(2.0)
+    e_n, l_n = large.shape
+    for t in range(t0, t1):
+        i = t & 1
+        hr0, hi0, hr, hi = h[1 - i, 0], h[1 - i, 1], h[i, 0], h[i, 1]
+        base = uint64(t) * uint64(l_n)
+        for e in range(e_n):
+            key, gamma = keys[e, 0], keys[e, 1]
+            for lk in range(l_n):
+                a, b, m = normal_pair_fast(bits(key, gamma, base + uint64(lk)))
+                a = rho * hr0[e, lk] + innov * (a * s)
+                b = rho * hi0[e, lk] + innov * (b * s)
+                hr[e, lk] = a
+                hi[e, lk] = b
+                gain[e, lk] = large[e, lk] * (a * a + b * b)
+                miss[lk] = m
+
+
+@njit(cache=True)
+def _redone(keys, l_n, t0, t1):
+    n = 0
+    for t in range(t0, t1):
+        base = uint64(t) * uint64(l_n)
+        for e in range(keys.shape[0]):
+            for lk in range(l_n):
+                n += normal_pair_fast(bits(keys[e, 0], keys[e, 1], base + uint64(lk)))[2] >= 0.0
+    return n
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--subnetworks", type=int, default=30)
+    ap.add_argument("--ttis", type=int, default=4000)
+    args = ap.parse_args(argv)
+    e, n, steps = args.episodes, args.subnetworks, args.ttis
+    links = n * n
+    keys = counter_keys(2024, list(range(e)), Stream.FADING_COUNTER)
+    rng = np.random.default_rng(1)
+    large = rng.random((e, links))
+    h, gain = np.zeros((2, 2, e, links)), np.empty((e, links))
+    miss, redo = np.empty(links), np.empty(links, dtype=np.int64)
+    rho = 0.96
+    innov = math.sqrt(1 - rho * rho)
+    _run_kernel(h, keys, rho, innov, large, gain, miss, redo, 0, 2)  # compile or load
+    _run_fast_pass(h, keys, rho, innov, large, gain, miss, 0, 2)
+    per = e * links * steps
+    t0 = time.process_time()
+    _run_kernel(h, keys, rho, innov, large, gain, miss, redo, 2, 2 + steps)
+    kernel = (time.process_time() - t0) / per * 1e9
+    t0 = time.process_time()
+    _run_fast_pass(h, keys, rho, innov, large, gain, miss, 2, 2 + steps)
+    fast = (time.process_time() - t0) / per * 1e9
+    share = _redone(keys, links, 2, 2 + steps) / per
+    print(f"E = {e}, N = {n}: {e * links} links, {steps} TTIs (CPU time)")
+    print(f"  ar1_gain_counter       {kernel:6.2f} ns per link and TTI")
+    print(f"  its fast pass alone    {fast:6.2f} ns per link and TTI")
+    print(f"  pairs redone           {share * 100:6.2f} %, "
+          f"{(kernel - fast) / share:6.1f} ns per redone pair (with the list of them)")
+    ap_xy = rng.uniform(0, 20, (e, n, 2))
+    offset = rng.uniform(-2, 2, (e, n, 2))
+    field = rng.standard_normal((e, 201, 201))
+    los_until = rng.uniform(0, 15, (e, n, n))
+    prm = np.array([6.0, 4.0, 7.2, 10.0, 0.5, 0.1, math.exp(-0.01),
+                    math.exp(-0.1 * math.sqrt(2.0) / 10.0)])
+    z, scratch, out = np.empty((2, n)), np.empty((3, n)), np.empty((e, n, n))
+    large_scale_moving(ap_xy, offset, field, los_until, prm, z[0], z[1], out, scratch)
+    updates = max(steps // 10, 1)
+    t0 = time.process_time()
+    for _ in range(updates):
+        large_scale_moving(ap_xy, offset, field, los_until, prm, z[0], z[1], out, scratch)
+    moving = (time.process_time() - t0) / updates * 1e3
+    print(f"  large_scale_moving     {moving:6.3f} ms per update "
+          f"({moving * 1e6 / (e * links):.1f} ns per link)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
