@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit, uint64
 
 from cosim.kernels.counter_rng import bits, normal_pair_fast
-from cosim.kernels.fading import ar1_gain_counter
+from cosim.kernels.fading import ar1_fast_pass, ar1_gain_counter
 from cosim.kernels.mobility import large_scale_moving
 from cosim.rng import Stream, counter_keys
 
@@ -45,18 +45,10 @@ def _run_fast_pass(h, keys, rho, innov, large, gain, miss, t0, t1):
     e_n, l_n = large.shape
     for t in range(t0, t1):
         i = t & 1
-        hr0, hi0, hr, hi = h[1 - i, 0], h[1 - i, 1], h[i, 0], h[i, 1]
         base = uint64(t) * uint64(l_n)
         for e in range(e_n):
-            key, gamma = keys[e, 0], keys[e, 1]
-            for lk in range(l_n):
-                a, b, m = normal_pair_fast(bits(key, gamma, base + uint64(lk)))
-                a = rho * hr0[e, lk] + innov * (a * s)
-                b = rho * hi0[e, lk] + innov * (b * s)
-                hr[e, lk] = a
-                hi[e, lk] = b
-                gain[e, lk] = large[e, lk] * (a * a + b * b)
-                miss[lk] = m
+            ar1_fast_pass(h[1 - i, 0, e], h[1 - i, 1, e], h[i, 0, e], h[i, 1, e], keys[e, 0],
+                          keys[e, 1], base, rho, innov, s, large[e], gain[e], miss)
 
 
 @njit(cache=True)

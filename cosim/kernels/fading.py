@@ -34,6 +34,22 @@ def ar1_gain(hr, hi, w, rho, innov, large, gain, first):
                 gain[e, m, n] = large[e, m, n] * (a * a + b * b)
 
 
+@njit(inline="always")
+def ar1_fast_pass(hr0, hi0, hr, hi, key, gamma, base, r, q, s, large, gain, miss):
+    """The branch-free loop of :func:`ar1_gain_counter` over one episode's links [L]: the
+    fast-path pair (a, b) of word base + l (:func:`normal_pair_fast`), h = r h0 + q s (a + i b),
+    gain = large |h|^2 and ``miss[l]`` (>= 0: the pair must be redone). Inlined, so that the
+    compiler vectorises it in place (``tools/bench_fading.py`` times it alone)."""
+    for lk in range(large.shape[0]):
+        a, b, m = normal_pair_fast(bits(key, gamma, base + uint64(lk)))
+        a = r * hr0[lk] + q * (a * s)
+        b = r * hi0[lk] + q * (b * s)
+        hr[lk] = a
+        hi[lk] = b
+        gain[lk] = large[lk] * (a * a + b * b)
+        miss[lk] = m
+
+
 @njit(cache=True)
 def ar1_gain_counter(hr0, hi0, hr, hi, keys, t, rho, innov, large, gain, miss, redo):
     """AR(1) fading of TTI ``t`` with counter-based innovations (the default generator,
@@ -56,14 +72,8 @@ def ar1_gain_counter(hr0, hi0, hr, hi, keys, t, rho, innov, large, gain, miss, r
     q = innov if t > 0 else 1.0
     for e in range(e_n):
         key, gamma = keys[e, 0], keys[e, 1]
-        for lk in range(l_n):
-            a, b, m = normal_pair_fast(bits(key, gamma, base + uint64(lk)))
-            a = r * hr0[e, lk] + q * (a * s)
-            b = r * hi0[e, lk] + q * (b * s)
-            hr[e, lk] = a
-            hi[e, lk] = b
-            gain[e, lk] = large[e, lk] * (a * a + b * b)
-            miss[lk] = m
+        ar1_fast_pass(hr0[e], hi0[e], hr[e], hi[e], key, gamma, base, r, q, s, large[e], gain[e],
+                      miss)
         n_redo = 0
         for lk in range(l_n):
             redo[n_redo] = lk
