@@ -10,7 +10,12 @@ E episodes x N^2 links:
   redo): the floor of any exact normal pair drawn this way, ns per link and TTI;
 * the share of pairs redone and what one redo costs (the difference over the redone links);
 * ``large_scale_moving``: one position update's large-scale gains (cosim/kernels/mobility.py),
-  ms per update, on random positions and a random map.
+  ms per update, on random positions and a random map;
+* with ``--lazy SCHEME``, the design docs/mobility.md#speed weighs and cosim does not use: AR(1)
+  drawn only on the links whose two ends transmit in a TTI (taken from a traced AR(1) run of
+  scenarios/n30.yaml with SCHEME, 1000 TTIs), with exact jumps h(t) = rho^k h(t-k) +
+  sqrt(1 - rho^2k) w over the k TTIs a link was skipped, one exact normal pair per drawn
+  link, beside the kernel over the same TTIs.
 
 ``cosim bench`` gives the whole engine's plant-steps per second; this splits out the parts
 docs/speed.md#time-varying reasons about.
@@ -25,7 +30,7 @@ import time
 import numpy as np
 from numba import njit, uint64
 
-from cosim.kernels.counter_rng import bits, normal_pair_fast
+from cosim.kernels.counter_rng import bits, normal_pair, normal_pair_fast
 from cosim.kernels.fading import ar1_fast_pass, ar1_gain_counter
 from cosim.kernels.mobility import large_scale_moving
 from cosim.rng import Stream, counter_keys
@@ -62,11 +67,74 @@ def _redone(keys, l_n, t0, t1):
     return n
 
 
+@njit(cache=True)
+def _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, t0, t1):
+    """AR(1) on the links m -> n with both m and n transmitting at TTI t (``tx[e, t]``), each
+    jumped over the k = t - last TTIs since it was last drawn."""
+    e_n, n_n = tx.shape[0], tx.shape[2]
+    s = 1.0 / math.sqrt(2.0)
+    l_n = n_n * n_n
+    for t in range(t0, t1):
+        base = uint64(t) * uint64(l_n)
+        for e in range(e_n):
+            key, gamma, key2, gamma2 = keys[e, 0], keys[e, 1], keys[e, 2], keys[e, 3]
+            c = 0
+            for n in range(n_n):
+                if tx[e, t, n]:
+                    sel[c] = n
+                    c += 1
+            for i in range(c):
+                for j in range(c):
+                    lk = sel[i] * n_n + sel[j]
+                    k = t - last[e, lk]
+                    a, b = normal_pair(key, gamma, key2, gamma2, base + uint64(lk))
+                    hr = rho_pow[k] * h[0, e, lk] + q_pow[k] * (a * s)
+                    hi = rho_pow[k] * h[1, e, lk] + q_pow[k] * (b * s)
+                    h[0, e, lk] = hr
+                    h[1, e, lk] = hi
+                    gain[e, lk] = large[e, lk] * (hr * hr + hi * hi)
+                    last[e, lk] = t
+
+
+def lazy_versus_kernel(scheme: str, e: int) -> None:
+    """Print the lazy design's time per TTI beside the kernel's, on a traced run's masks."""
+    from cosim.engine import simulate
+    from cosim.scenario import load_scenario
+
+    steps = 1000
+    sc = load_scenario("scenarios/n30.yaml", overrides=[
+        "channel.fading_model=ar1", "channel.doppler_hz=60", f"horizon_steps={steps}"])
+    tx = np.ascontiguousarray(simulate(sc, scheme, episodes=e, trace=True).trace.power_mw > 0)
+    n = tx.shape[2]
+    links = n * n
+    keys = counter_keys(2024, list(range(e)), Stream.FADING_COUNTER)
+    rho = 0.965
+    rho_pow = rho ** np.arange(steps + 1)
+    q_pow = np.sqrt(1.0 - rho_pow ** 2)
+    large, gain = np.ones((e, links)), np.empty((e, links))
+    h, last = np.zeros((2, e, links)), np.zeros((e, links), dtype=np.int64)
+    sel = np.empty(n, dtype=np.int64)
+    hh, miss, redo = np.zeros((2, 2, e, links)), np.empty(links), np.empty(links, dtype=np.int64)
+    _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, 0, 1)
+    _run_kernel(hh, keys, rho, q_pow[1], large, gain, miss, redo, 0, 1)
+    t0 = time.process_time()
+    _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, 1, steps)
+    lazy = (time.process_time() - t0) / (steps - 1) * 1e6
+    t0 = time.process_time()
+    _run_kernel(hh, keys, rho, q_pow[1], large, gain, miss, redo, 1, steps)
+    full = (time.process_time() - t0) / (steps - 1) * 1e6
+    share = float((tx.sum(axis=-1) ** 2).mean() / links)
+    print(f"  lazy, {scheme}: {share * 100:.1f} % of the links drawn per TTI, {lazy:.1f} us per "
+          f"TTI against the kernel's {full:.1f} us ({lazy / full:.2f}x)")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--subnetworks", type=int, default=30)
     ap.add_argument("--ttis", type=int, default=4000)
+    ap.add_argument("--lazy", metavar="SCHEME", action="append", default=[],
+                    help="also time the lazy design on SCHEME's transmit masks (repeatable)")
     args = ap.parse_args(argv)
     e, n, steps = args.episodes, args.subnetworks, args.ttis
     links = n * n
@@ -107,6 +175,8 @@ def main(argv: list[str] | None = None) -> int:
     moving = (time.process_time() - t0) / updates * 1e3
     print(f"  large_scale_moving     {moving:6.3f} ms per update "
           f"({moving * 1e6 / (e * links):.1f} ns per link)")
+    for scheme in args.lazy:
+        lazy_versus_kernel(scheme, e)
     return 0
 
 
