@@ -353,8 +353,11 @@ def _ahead(trials: list[FrozenTrial], number: int) -> int:
 class Objective:
     """Optuna objective of one worker: one policy -> (f1, f2) of the setup's objectives;
     p99 and fallen share as user attributes. With a ``guard``
-    (:class:`cosim.tuning.runner.StopGuard`) it marks the time it runs, where a stop signal
-    ends the trial safely (Optuna marks it FAIL), and raises a stop held until then."""
+    (:class:`cosim.tuning.runner.StopGuard`) it marks the time its simulation runs, the one
+    place inside the trial where a stop signal may land (the trial ends and Optuna marks it
+    FAIL): a stop that comes while the trial reads or writes the storage (its user attributes,
+    its suggested parameters) is held until the simulation starts, so no storage write is cut
+    short (a cut write can leave the trial RUNNING)."""
 
     def __init__(self, setup: TuneSetup, guard: Any = None) -> None:
         self.setup = setup
@@ -365,15 +368,26 @@ class Objective:
         g = self.guard
         if g is None:
             return self._evaluate(trial)
-        g.running = True
         try:
             g.checkpoint()  # a stop held during Optuna's asking: now inside the trial
             return self._evaluate(trial)
         except KeyboardInterrupt:
             g.delivered()  # the stop reached the trial; Optuna marks it FAIL
             raise
+
+    def _simulate(self, policy: Policy) -> TrialOutcome:
+        """The trial's simulation, where a stop may land (``guard.running``)."""
+        s, g = self.setup, self.guard
+        if g is not None:
+            g.running = True
+        try:
+            if g is not None:
+                g.checkpoint()  # a stop held during the storage writes before it
+            return evaluate_policy(s.scenario, s.scheme, policy, s.episodes, s.train_seed,
+                                   s.batch_size, s.objectives)
         finally:
-            g.running = False
+            if g is not None:
+                g.running = False
 
     def _evaluate(self, trial: optuna.Trial) -> tuple[float, float]:
         s = self.setup
@@ -388,8 +402,7 @@ class Objective:
         # in the order of the policy's parameters; an open end (K = (0, 1): CICA needs k > 0)
         # drawn exactly is moved to the next double (Param.usable)
         policy = s.policy_type.suggest(trial, s.ranges)
-        out = evaluate_policy(s.scenario, s.scheme, policy, s.episodes, s.train_seed,
-                              s.batch_size, s.objectives)
+        out = self._simulate(policy)
         trial.set_user_attr("p99", out.p99)
         trial.set_user_attr("fallen", out.fallen)
         trial.set_user_attr("seconds", out.seconds)
