@@ -108,8 +108,8 @@ class ChannelState:
             self._fade2 = np.ones(large.shape)  # |h|^2 of the current block
         if self.counter:  # [E, L] views of the gains; the draws are made in the kernels
             self._keys = counter_keys(seed, episodes, Stream.FADING_COUNTER)
-            self._h = np.zeros((2, 2, large.shape[0], large[0].size))  # [turn, re/im, E, L]
-            self._h_turn = 0
+            # [turn, re/im, E, L]: h(t) in the turn of the gain buffer of TTI t (_next_buffer)
+            self._h = np.zeros((2, 2, large.shape[0], large[0].size))
             self._miss = np.empty(large[0].size)
             self._redo = np.empty(large[0].size, dtype=np.int64)
             return
@@ -149,9 +149,8 @@ class ChannelState:
             return self.large * self._fade2
         e = self.large.shape[0]
         gain = self._next_buffer()
-        if self.counter:  # h(t-1) in turn 1 - turn, h(t) into turn (two buffers in turn)
-            self._h_turn ^= 1
-            old, new = self._h[1 - self._h_turn], self._h[self._h_turn]
+        if self.counter:  # h(t-1) in the other turn, h(t) into this TTI's turn
+            old, new = self._h[1 - self._turn], self._h[self._turn]
             ar1_gain_counter(old[0], old[1], new[0], new[1], self._keys, t, self.rho,
                              self._innovation, self.large.reshape(e, -1), gain.reshape(e, -1),
                              self._miss, self._redo)
@@ -188,6 +187,6 @@ class ChannelState:
     def h(self) -> np.ndarray:
         """The AR(1) fading h of the last TTI asked for, complex [E, M, N]."""
         if self.counter:
-            hr, hi = self._h[self._h_turn]
+            hr, hi = self._h[self._turn]
             return (hr + 1j * hi).reshape(self.large.shape)
         return self._hr + 1j * self._hi
