@@ -3,9 +3,14 @@ compiled: :mod:`cosim.kernels.plant`).
 
 The paper prints A, B of eq. (13) without the sampling step (docs/model.md#plant-matrices);
 they are the linearised cart-pole A_c, B_c, discretised with Ts = 1 ms either by forward
-Euler (A = I + A_c Ts, B = B_c Ts; the default) or exactly by zero-order hold (``c2d``).
-The gain K of u = -K x is the discrete LQR gain of that model (``dlqr``; default) or
-the continuous one of (A_c, B_c) (``lqr``), docs/model.md#lqr-gain.
+Euler (A = I + A_c Ts, B = B_c Ts; the default) or exactly by zero-order hold (:func:`zoh`).
+The gain K of u = -K x is the discrete LQR gain of that model (:func:`dlqr`; default) or
+the continuous one of (A_c, B_c) (:func:`lqr`), docs/model.md#lqr-gain.
+
+:func:`zoh`, :func:`dlqr` and :func:`lqr` make the scipy calls that python-control 0.10's
+``c2d``, ``dlqr`` and ``lqr`` make (without slycot), in the same order, so their numbers are
+python-control's bit for bit (``tests/test_plant_matrices.py`` compares them); importing
+python-control itself (with scipy.signal and matplotlib) costs every command about 1.4 s.
 """
 
 from __future__ import annotations
@@ -14,8 +19,8 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
-import control
 import numpy as np
+import scipy.linalg as sla
 
 from cosim.timing import TTI_MS
 
@@ -36,23 +41,60 @@ class PlantModel:
     wrap_angle: bool = False
 
 
+def zoh(ac: np.ndarray, bc: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation of dx/dt = A_c x + B_c u over a step ``ts``:
+
+        expm([[A_c, B_c], [0, 0]] ts) = [[A, B], [0, I]],
+
+    the block exponential of scipy.signal's ``cont2discrete(method="zoh")``, which
+    python-control's ``c2d`` calls (control/statesp.py, ``StateSpace.sample``)."""
+    n, m = bc.shape
+    em = np.vstack((np.hstack((ac, bc)), np.zeros((m, n + m))))
+    ms = sla.expm(ts * em)[:n, :]
+    return np.array(ms[:, :n]), np.array(ms[:, n:])  # contiguous, as python-control stores them
+
+
+def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Discrete LQR gain K [m, n] of x(t+1) = A x + B u minimising sum x'Qx + u'Ru:
+
+        K = (B'XB + R)^-1 B'XA,   X = A'XA - A'XB (B'XB + R)^-1 B'XA + Q,
+
+    X the stabilising solution of the discrete Riccati equation. python-control's
+    ``dlqr`` (control/statefbk.py) with scipy's ``solve_discrete_are`` and a zero cross
+    weight (control/mateqn.py, ``dare``)."""
+    a, b = np.array(a, ndmin=2, dtype=float), np.array(b, ndmin=2, dtype=float)
+    q, r = np.array(q, ndmin=2, dtype=float), np.array(r, ndmin=2, dtype=float)
+    s = np.zeros((q.shape[0], r.shape[1]))  # the cross weight N = 0, passed as dlqr does
+    x = sla.solve_discrete_are(a, b, q, r, e=None, s=s)
+    return sla.solve(b.T @ x @ b + r, b.T @ x @ a + s.T)
+
+
+def lqr(ac: np.ndarray, bc: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Continuous LQR gain K = R^-1 B_c'X, X the stabilising solution of
+    A_c'X + X A_c - X B_c R^-1 B_c'X + Q = 0: python-control's ``lqr`` with scipy's
+    ``solve_continuous_are`` (control/mateqn.py, ``care``)."""
+    ac, bc = np.array(ac, ndmin=2, dtype=float), np.array(bc, ndmin=2, dtype=float)
+    q, r = np.array(q, ndmin=2, dtype=float), np.array(r, ndmin=2, dtype=float)
+    x = sla.solve_continuous_are(ac, bc, q, r)
+    return np.linalg.solve(r, bc.T @ x)
+
+
 def discretise(cfg: Plant) -> tuple[np.ndarray, np.ndarray]:
     """(A, B) of the 1 ms plant step (docs/model.md#plant-matrices)."""
     ac, bc = np.array(cfg.A_c), np.array(cfg.B_c)
     ts = TTI_MS * 1e-3  # the plant step is the 1 ms TTI
     if cfg.discretisation == "euler":
         return np.eye(4) + ac * ts, bc * ts
-    sysd = control.c2d(control.ss(ac, bc, np.eye(4), np.zeros((4, 1))), ts, method="zoh")
-    return np.asarray(sysd.A), np.asarray(sysd.B)
+    return zoh(ac.astype(float), bc.astype(float), ts)
 
 
 def lqr_gain(cfg: Plant, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """K from the Riccati equation: discrete (dlqr on A, B) or continuous (lqr on A_c, B_c)."""
     q, r = np.array(cfg.Q), np.array(cfg.R)
     if cfg.gain == "dlqr":
-        k, _, _ = control.dlqr(a, b, q, r)
+        k = dlqr(a, b, q, r)
     else:
-        k, _, _ = control.lqr(np.array(cfg.A_c), np.array(cfg.B_c), q, r)
+        k = lqr(np.array(cfg.A_c, dtype=float), np.array(cfg.B_c, dtype=float), q, r)
     return np.asarray(k)[0]
 
 
