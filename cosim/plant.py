@@ -10,7 +10,7 @@ the continuous one of (A_c, B_c) (:func:`lqr`), docs/model.md#lqr-gain.
 :func:`zoh`, :func:`dlqr` and :func:`lqr` make the scipy calls that python-control 0.10's
 ``c2d``, ``dlqr`` and ``lqr`` make (without slycot), in the same order, so their numbers are
 python-control's bit for bit (``tests/test_plant_matrices.py`` compares them); importing
-python-control itself (with scipy.signal and matplotlib) costs every command about 1.4 s.
+python-control itself (with scipy.signal and matplotlib) costs every command about 1.1 s.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The plant's matrices and gains against python-control, the library they replicate.
 
 cosim.plant makes python-control's scipy calls itself (its start-up costs every command
-about 1.4 s, docs/model.md#plant-matrices); these tests hold the two to the same bits, on
+about 1.1 s, docs/model.md#plant-numbers); these tests hold the two to the same bits, on
 every committed scenario and on random systems, and to the gains the docs print."""
 
 import glob
