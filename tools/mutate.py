@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # independent checks, fastest killers first
 TESTS = [
+    "tests/test_plant_matrices.py",
     "tests/test_summary_by_hand.py",
     "tests/test_reference.py",
     "tests/test_timeline.py",
@@ -106,6 +107,13 @@ MUTANTS = [
     # the plant and controller
     Mutant("euler_B", "cosim/plant.py", "return np.eye(4) + ac * ts, bc * ts",
            "return np.eye(4) + ac * ts, bc * ts * 1.01", "B x 1.01"),
+    Mutant("zoh_B_euler", "cosim/plant.py",
+           "return np.array(ms[:, :n]), np.array(ms[:, n:])  # contiguous, as python-control",
+           "return np.array(ms[:, :n]), ts * bc  # contiguous, as python-control",
+           "the zero-order hold's B replaced by Euler's B_c Ts"),
+    Mutant("dlqr_R_x1.01", "cosim/plant.py", "return sla.solve(b.T @ x @ b + r, b.T @ x @ a + s.T)",
+           "return sla.solve(b.T @ x @ b + 1.01 * r, b.T @ x @ a + s.T)",
+           "R x 1.01 in the discrete LQR gain (not in the Riccati solution)"),
     Mutant("force_clip", "cosim/kernels/controller.py",
            "u = -bound if u < -bound else (bound if u > bound else u)",
            "u = -bound if u < -bound else u", "the force not clipped from above"),
