@@ -6,7 +6,9 @@ the noises, the thresholds, the percentiles, ...). For each, the tree is copied 
 temporary directory, the mutant applied there (the working tree is never touched), a chosen
 subset of the tests run against the copy (stopping at the first failure), and the mutant
 reported **killed** (by the first failing test) or **survived**. The copy is restored
-between mutants.
+between mutants. A mutant that crashes the test process (an out-of-bounds write in a kernel)
+is run again with numba's bounds checks (``NUMBA_BOUNDSCHECK=1``), so that the report names
+the test whose run reaches the bad index.
 
 The subset leaves out every engine-against-engine or golden-output comparison
 (``EXCLUDED``): a mutant must be caught by an independent check (the reference model of
@@ -290,6 +292,11 @@ def main(argv: list[str] | None = None) -> int:
             fresh = {**env, "NUMBA_CACHE_DIR": str(Path(tmp) / f"nb-{m.name}")}
             try:
                 passed, why = run_tests(tree, tests, fresh, args.timeout)
+                if why.startswith("exit code -"):  # a crash: name the test that reaches it
+                    checked = {**fresh, "NUMBA_BOUNDSCHECK": "1",
+                               "NUMBA_CACHE_DIR": str(Path(tmp) / f"nb-{m.name}-checked")}
+                    _, named = run_tests(tree, tests, checked, args.timeout)
+                    why = f"{why}; with numba's bounds checks: {named}"
             finally:
                 path.write_text(original)
             killed += not passed
