@@ -18,7 +18,7 @@ from collections.abc import Sequence
 
 from cosim.commands import COMMANDS
 from cosim.errors import EXIT_CODES_HELP, call_guarded, debug_wanted
-from cosim.workers import Terminated, raise_interrupt, raise_terminated
+from cosim.workers import Terminated, install_stop_handlers, stop_reached
 
 _ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
 
@@ -55,6 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _interrupted(exc: KeyboardInterrupt) -> int:
     """One line for a Ctrl-C or SIGTERM: what stopped cosim and what was kept."""
+    stop_reached()
     signum = exc.signum if isinstance(exc, Terminated) else signal.SIGINT
     name = signal.Signals(signum).name
     kept = getattr(exc, "kept", None) or "nothing half-written was left behind"
@@ -73,10 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2, already printed)
         return int(exc.code or 0)
-    for sig in (signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, raise_terminated)
-    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        signal.signal(signal.SIGINT, raise_interrupt)
+    install_stop_handlers()
     return call_guarded(lambda: args.func(args), debug=debug_wanted(args.debug),
                         on_interrupt=_interrupted)
 

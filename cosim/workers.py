@@ -88,8 +88,17 @@ def _quiet_optuna() -> None:
 _deferring = 0
 _pending_stop: int | None = None
 
+RETRY_S = 0.05
+"""How soon a stop that Python dropped in a finalizer is raised again (:func:`_on_unraisable`)."""
+
+_in_flight: int | None = None
+"""The signal of the stop cosim's handlers raised, until it reaches the top
+(:func:`stop_reached`)."""
+
 
 def _raise_stop(signum: int) -> None:
+    global _in_flight
+    _in_flight = int(signum)
     _quiet_optuna()
     if signum == signal.SIGINT:
         raise KeyboardInterrupt
@@ -131,6 +140,50 @@ def raise_interrupt(signum: int, frame: object) -> None:
         _pending_stop = int(signum)
         return
     _raise_stop(signal.SIGINT)
+
+
+def _retry_stop(signum: int, frame: object) -> None:
+    """SIGALRM handler: raise again the stop that a finalizer dropped."""
+    global _pending_stop
+    if _in_flight is None:
+        return
+    if _deferring:
+        _pending_stop = _in_flight
+        return
+    _raise_stop(_in_flight)
+
+
+def _on_unraisable(unraisable: Any) -> None:
+    """``sys.unraisablehook``. A signal handler's exception is raised in whatever Python code
+    runs when the signal arrives; if that is a finalizer or a weakref callback (importlib's
+    module locks have one), Python prints "Exception ignored in ..." and drops it, and the
+    stop is lost (seen in a loop of suite runs: a SIGTERM at start-up landed in importlib's
+    callback and the run went on to its end). Such a stop is raised again from a timer in :data:`RETRY_S`, in ordinary
+    code; any other unraisable exception is printed as Python would."""
+    if isinstance(unraisable.exc_value, KeyboardInterrupt) and _in_flight is not None:
+        signal.signal(signal.SIGALRM, _retry_stop)
+        signal.setitimer(signal.ITIMER_REAL, RETRY_S)
+        return
+    sys.__unraisablehook__(unraisable)
+
+
+def install_stop_handlers() -> None:
+    """cosim's stops in this (main) process: SIGTERM and SIGHUP raise :class:`Terminated`,
+    SIGINT a KeyboardInterrupt (unless SIGINT is ignored), and a stop dropped by a finalizer
+    is raised again (:func:`_on_unraisable`)."""
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, raise_terminated)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, raise_interrupt)
+    sys.unraisablehook = _on_unraisable
+
+
+def stop_reached() -> None:
+    """The stop reached cosim's top level: nothing to raise again."""
+    global _in_flight
+    if _in_flight is not None:
+        _in_flight = None
+        signal.setitimer(signal.ITIMER_REAL, 0)
 
 
 def available_cpus() -> int:

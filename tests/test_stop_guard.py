@@ -1,14 +1,18 @@
 """The tuning's stop guard (cosim/tuning/runner.py): where a stop signal may end a trial, and
-that a stop dropped by a finalizer is raised again."""
+that a stop dropped by a finalizer is raised again; the same for every command's handlers
+(cosim/workers.py, ``install_stop_handlers``)."""
 
 import gc
 import os
 import signal
+import subprocess
+import sys
 
 import pytest
 
 from cosim.tuning.runner import StopGuard
 from cosim.workers import Terminated
+from tests.conftest import ROOT
 
 
 def test_a_stop_in_optunas_bookkeeping_is_held_until_the_objective_starts():
@@ -44,3 +48,39 @@ def test_a_stop_swallowed_by_a_finalizer_is_raised_again():
         for _ in range(10**9):  # the retry timer raises it again here, in our code (50 ms)
             pass
     assert g.pending is None  # and Python's "Exception ignored" report of it was not made
+
+
+_DROPPED = r"""
+import os, signal, sys, time
+from cosim.workers import Terminated, install_stop_handlers, stop_reached
+install_stop_handlers()
+
+class Finalized:
+    def __del__(self):  # the signal lands here: Python drops what this raises
+        os.kill(os.getpid(), signal.%s)
+        for _ in range(10**5):
+            pass
+
+try:
+    Finalized()
+    time.sleep(0.5)  # (a dropped stop is lost: the script goes on)
+    for _ in range(10**9):  # the retry timer raises it again here (50 ms)
+        pass
+except KeyboardInterrupt as exc:
+    stop_reached()
+    print("stopped by", type(exc).__name__)
+    sys.exit(3)
+print("the stop was lost")
+"""
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGINT"])
+def test_a_commands_stop_dropped_by_a_finalizer_is_raised_again(sig):
+    """A SIGTERM or Ctrl-C that lands in a finalizer (as one did in importlib's module-lock
+    callback at a run's start-up) stops the command all the same, without Python's
+    "Exception ignored" report."""
+    r = subprocess.run([sys.executable, "-c", _DROPPED % sig], capture_output=True, text=True,
+                       cwd=ROOT, timeout=120)
+    kind = "Terminated" if sig == "SIGTERM" else "KeyboardInterrupt"
+    assert (r.returncode, r.stdout.strip()) == (3, f"stopped by {kind}"), r.stdout + r.stderr
+    assert "Exception ignored" not in r.stderr, r.stderr
