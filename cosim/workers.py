@@ -158,8 +158,9 @@ def _on_unraisable(unraisable: Any) -> None:
     runs when the signal arrives; if that is a finalizer or a weakref callback (importlib's
     module locks have one), Python prints "Exception ignored in ..." and drops it, and the
     stop is lost (seen in a loop of suite runs: a SIGTERM at start-up landed in importlib's
-    callback and the run went on to its end). Such a stop is raised again from a timer in :data:`RETRY_S`, in ordinary
-    code; any other unraisable exception is printed as Python would."""
+    callback and the run went on to its end). Such a stop is raised again from a timer in
+    :data:`RETRY_S`, in ordinary code; any other unraisable exception is printed as Python
+    would."""
     if isinstance(unraisable.exc_value, KeyboardInterrupt) and _in_flight is not None:
         signal.signal(signal.SIGALRM, _retry_stop)
         signal.setitimer(signal.ITIMER_REAL, RETRY_S)
