@@ -89,7 +89,8 @@ _deferring = 0
 _pending_stop: int | None = None
 
 RETRY_S = 0.05
-"""How soon a stop that Python dropped in a finalizer is raised again (:func:`_on_unraisable`)."""
+"""How soon a stop that has not propagated is raised again: one dropped in a finalizer
+(:func:`_on_unraisable`), or one the tuning's StopGuard holds."""
 
 _in_flight: int | None = None
 """The signal of the stop cosim's handlers raised, until it reaches the top

@@ -30,7 +30,7 @@ from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
 from cosim.progress import progress
-from cosim.workers import raise_interrupt, raise_terminated, start_process, stop_processes
+from cosim.workers import RETRY_S, raise_interrupt, raise_terminated, start_process, stop_processes
 
 if TYPE_CHECKING:  # optuna loads only when a study runs
     import optuna
@@ -48,8 +48,6 @@ STOP_GRACE_S = 10.0
 for another worker's) before they are killed; a killed worker's trial stays RUNNING until its
 heartbeat goes stale."""
 
-RETRY_S = 0.05
-"""How soon a stop that has not propagated yet is raised again (see :class:`StopGuard`)."""
 
 
 class StopGuard:
