@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
+from numpy.typing import ArrayLike
 
 from cosim.timing import TTI_MS
 
@@ -41,20 +42,21 @@ class PlantModel:
     wrap_angle: bool = False
 
 
-def zoh(ac: np.ndarray, bc: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
+def zoh(ac: ArrayLike, bc: ArrayLike, ts: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretisation of dx/dt = A_c x + B_c u over a step ``ts``:
 
         expm([[A_c, B_c], [0, 0]] ts) = [[A, B], [0, I]],
 
     the block exponential of scipy.signal's ``cont2discrete(method="zoh")``, which
     python-control's ``c2d`` calls (control/statesp.py, ``StateSpace.sample``)."""
+    ac, bc = np.array(ac, ndmin=2, dtype=float), np.array(bc, ndmin=2, dtype=float)
     n, m = bc.shape
     em = np.vstack((np.hstack((ac, bc)), np.zeros((m, n + m))))
     ms = sla.expm(ts * em)[:n, :]
     return np.array(ms[:, :n]), np.array(ms[:, n:])  # contiguous, as python-control stores them
 
 
-def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+def dlqr(a: ArrayLike, b: ArrayLike, q: ArrayLike, r: ArrayLike) -> np.ndarray:
     """Discrete LQR gain K [m, n] of x(t+1) = A x + B u minimising sum x'Qx + u'Ru:
 
         K = (B'XB + R)^-1 B'XA,   X = A'XA - A'XB (B'XB + R)^-1 B'XA + Q,
@@ -69,7 +71,7 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarr
     return sla.solve(b.T @ x @ b + r, b.T @ x @ a + s.T)
 
 
-def lqr(ac: np.ndarray, bc: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+def lqr(ac: ArrayLike, bc: ArrayLike, q: ArrayLike, r: ArrayLike) -> np.ndarray:
     """Continuous LQR gain K = R^-1 B_c'X, X the stabilising solution of
     A_c'X + X A_c - X B_c R^-1 B_c'X + Q = 0: python-control's ``lqr`` with scipy's
     ``solve_continuous_are`` (control/mateqn.py, ``care``)."""
@@ -85,7 +87,7 @@ def discretise(cfg: Plant) -> tuple[np.ndarray, np.ndarray]:
     ts = TTI_MS * 1e-3  # the plant step is the 1 ms TTI
     if cfg.discretisation == "euler":
         return np.eye(4) + ac * ts, bc * ts
-    return zoh(ac.astype(float), bc.astype(float), ts)
+    return zoh(ac, bc, ts)
 
 
 def lqr_gain(cfg: Plant, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -94,7 +96,7 @@ def lqr_gain(cfg: Plant, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if cfg.gain == "dlqr":
         k = dlqr(a, b, q, r)
     else:
-        k = lqr(np.array(cfg.A_c, dtype=float), np.array(cfg.B_c, dtype=float), q, r)
+        k = lqr(cfg.A_c, cfg.B_c, q, r)
     return np.asarray(k)[0]
 
 
