@@ -11,14 +11,17 @@ E episodes x N^2 links:
 * the share of pairs redone and what one redo costs (the difference over the redone links);
 * ``large_scale_moving``: one position update's large-scale gains (cosim/kernels/mobility.py),
   ms per update, on random positions and a random map;
-* with ``--lazy SCHEME``, the design docs/mobility.md#speed weighs and cosim does not use: AR(1)
+* ``shadowing_map``: one episode's shadowing map of the 20 m x 20 m hall on the 0.1 m grid
+  (cosim/shadow_map.py), ms per episode;
+* with ``--lazy SCHEME``, the design docs/mobility.md#budget weighs and cosim does not use: AR(1)
   drawn only on the links whose two ends transmit in a TTI (taken from a traced AR(1) run of
   scenarios/n30.yaml with SCHEME, 1000 TTIs), with exact jumps h(t) = rho^k h(t-k) +
   sqrt(1 - rho^2k) w over the k TTIs a link was skipped, one exact normal pair per drawn
-  link, beside the kernel over the same TTIs.
+  link, beside the kernel over the same TTIs; once link by link, once as the kernel does it
+  (the links listed, one branch-free pass over the list, the misses redone; same numbers).
 
 ``cosim bench`` gives the whole engine's plant-steps per second; this splits out the parts
-docs/speed.md#time-varying reasons about.
+docs/mobility.md#budget weighs against issue 17's targets.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from cosim.kernels.counter_rng import bits, normal_pair, normal_pair_fast
 from cosim.kernels.fading import ar1_fast_pass, ar1_gain_counter
 from cosim.kernels.mobility import large_scale_moving
 from cosim.rng import Stream, counter_keys
+from cosim.shadow_map import shadowing_map
 
 
 @njit(cache=True)
@@ -96,6 +100,59 @@ def _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, t0, t1):
                     last[e, lk] = t
 
 
+@njit(cache=True)
+def _run_lazy_vec(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, lks, xr, xi, miss, redo,
+                  t0, t1):
+    """The lazy design at its best: the same links and numbers as :func:`_run_lazy`, but per
+    episode and TTI the links are listed first, then one branch-free pass over the list (fast
+    path, jump, gain into scratch, gathering h and the last TTI), the misses redone exactly,
+    and the scratch scattered back: the AR(1) kernel's scheme on a gathered list."""
+    e_n, n_n = tx.shape[0], tx.shape[2]
+    s = 1.0 / math.sqrt(2.0)
+    l_n = n_n * n_n
+    for t in range(t0, t1):
+        base = uint64(t) * uint64(l_n)
+        for e in range(e_n):
+            key, gamma, key2, gamma2 = keys[e, 0], keys[e, 1], keys[e, 2], keys[e, 3]
+            c = 0
+            for n in range(n_n):
+                sel[c] = n
+                c += tx[e, t, n]
+            cnt = 0
+            for i in range(c):
+                row = sel[i] * n_n
+                for j in range(c):
+                    lks[cnt + j] = row + sel[j]
+                cnt += c
+            hr, hi, la = h[0, e], h[1, e], last[e]
+            for i in range(cnt):
+                lk = lks[i]
+                k = t - la[lk]
+                a, b, m = normal_pair_fast(bits(key, gamma, base + uint64(lk)))
+                xr[i] = rho_pow[k] * hr[lk] + q_pow[k] * (a * s)
+                xi[i] = rho_pow[k] * hi[lk] + q_pow[k] * (b * s)
+                miss[i] = m
+            n_redo = 0
+            for i in range(cnt):
+                redo[n_redo] = i
+                n_redo += miss[i] >= 0.0
+            for r in range(n_redo):
+                i = redo[r]
+                lk = lks[i]
+                k = t - la[lk]
+                a, b = normal_pair(key, gamma, key2, gamma2, base + uint64(lk))
+                xr[i] = rho_pow[k] * hr[lk] + q_pow[k] * (a * s)
+                xi[i] = rho_pow[k] * hi[lk] + q_pow[k] * (b * s)
+            g = gain[e]
+            lg = large[e]
+            for i in range(cnt):
+                lk = lks[i]
+                hr[lk] = xr[i]
+                hi[lk] = xi[i]
+                g[lk] = lg[lk] * (xr[i] * xr[i] + xi[i] * xi[i])
+                la[lk] = t
+
+
 def lazy_versus_kernel(scheme: str, e: int) -> None:
     """Print the lazy design's time per TTI beside the kernel's, on a traced run's masks."""
     from cosim.engine import simulate
@@ -115,17 +172,29 @@ def lazy_versus_kernel(scheme: str, e: int) -> None:
     h, last = np.zeros((2, e, links)), np.zeros((e, links), dtype=np.int64)
     sel = np.empty(n, dtype=np.int64)
     hh, miss, redo = np.zeros((2, 2, e, links)), np.empty(links), np.empty(links, dtype=np.int64)
+    hv, lastv = np.zeros((2, e, links)), np.zeros((e, links), dtype=np.int64)
+    lks, xr, xi = np.empty(links, dtype=np.int64), np.empty(links), np.empty(links)
+    gain_v = np.empty((e, links))
     _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, 0, 1)
+    _run_lazy_vec(hv, lastv, keys, tx, rho_pow, q_pow, large, gain_v, sel, lks, xr, xi, miss,
+                  redo, 0, 1)
     _run_kernel(hh, keys, rho, q_pow[1], large, gain, miss, redo, 0, 1)
     t0 = time.process_time()
     _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, 1, steps)
     lazy = (time.process_time() - t0) / (steps - 1) * 1e6
     t0 = time.process_time()
+    _run_lazy_vec(hv, lastv, keys, tx, rho_pow, q_pow, large, gain_v, sel, lks, xr, xi, miss,
+                  redo, 1, steps)
+    vec = (time.process_time() - t0) / (steps - 1) * 1e6
+    if not (np.array_equal(hv, h) and np.array_equal(lastv, last)):
+        raise SystemExit("the listed lazy pass differs from the scalar one")
+    t0 = time.process_time()
     _run_kernel(hh, keys, rho, q_pow[1], large, gain, miss, redo, 1, steps)
     full = (time.process_time() - t0) / (steps - 1) * 1e6
     share = float((tx.sum(axis=-1) ** 2).mean() / links)
     print(f"  lazy, {scheme}: {share * 100:.1f} % of the links drawn per TTI, {lazy:.1f} us per "
-          f"TTI against the kernel's {full:.1f} us ({lazy / full:.2f}x)")
+          f"TTI against the kernel's {full:.1f} us ({lazy / full:.2f}x); listed and "
+          f"vectorised: {vec:.1f} us ({vec / full:.2f}x)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -175,6 +244,14 @@ def main(argv: list[str] | None = None) -> int:
     moving = (time.process_time() - t0) / updates * 1e3
     print(f"  large_scale_moving     {moving:6.3f} ms per update "
           f"({moving * 1e6 / (e * links):.1f} ns per link)")
+    maps = np.random.default_rng(2)
+    shadowing_map((20.0, 20.0), 0.1, 10.0, maps)  # the spectral amplitudes, made once
+    t0 = time.process_time()
+    for _ in range(e):
+        shadowing_map((20.0, 20.0), 0.1, 10.0, maps)
+    per_map = (time.process_time() - t0) / e * 1e3
+    print(f"  shadowing_map          {per_map:6.1f} ms per episode (20 m x 20 m hall, 0.1 m grid;"
+          f" {per_map * 1e3 / steps:.2f} us per TTI of a {steps}-TTI episode)")
     for scheme in args.lazy:
         lazy_versus_kernel(scheme, e)
     return 0
