@@ -49,9 +49,13 @@ def shadowing_map(area_m: tuple[float, float], grid_m: float, corr_m: float,
     shape = grid_shape(area_m, grid_m)
     amplitude, norm = _amplitudes(shape, grid_m, corr_m)
     xi = rng.standard_normal((2, *amplitude.shape))
-    z = fft.fft2(amplitude * (xi[0] + 1j * xi[1])).real
-    z /= norm  # unit variance after the clipped eigenvalues
-    return np.ascontiguousarray(z[:shape[0], :shape[1]])
+    spectrum = np.empty(amplitude.shape, dtype=complex)  # amplitude (xi_0 + i xi_1)
+    np.multiply(amplitude, xi[0], out=spectrum.real)
+    np.multiply(amplitude, xi[1], out=spectrum.imag)
+    # the 2-D FFT as its two passes (fft2's own order, the same bits), the second one only
+    # over the rows the hall keeps: 201 of 605 at 0.1 m (16.6 -> 11.6 ms per episode)
+    z = fft.fft(fft.fft(spectrum, axis=0, overwrite_x=True)[:shape[0]], axis=1).real
+    return z[:, :shape[1]] / norm  # unit variance after the clipped eigenvalues
 
 
 @lru_cache(maxsize=4)

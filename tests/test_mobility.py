@@ -134,6 +134,25 @@ def test_shadowing_map_has_the_table_i_statistics():
                                maps[0][2, 3])
 
 
+@pytest.mark.parametrize("area, grid", [((20.0, 20.0), 0.1), ((31.0, 12.5), 0.25)])
+def test_shadowing_map_is_the_circulant_embedding_formula(area, grid):
+    """The map is Re FFT2(sqrt(lambda+ / M) (xi_0 + i xi_1)) / sigma cut to the hall, the
+    embedding written as one call (the committed moving results were drawn with it): the
+    same bits, though the map makes the second FFT pass only over the rows the hall keeps."""
+    from scipy import fft
+
+    from cosim.shadow_map import _amplitudes, grid_shape
+
+    shape = grid_shape(area, grid)
+    amplitude, norm = _amplitudes(shape, grid, 10.0)
+    for seed in (3, 4):
+        xi = np.random.default_rng(seed).standard_normal((2, *amplitude.shape))
+        want = (fft.fft2(amplitude * (xi[0] + 1j * xi[1])).real / norm)[:shape[0], :shape[1]]
+        got = shadowing_map(area, grid, 10.0, np.random.default_rng(seed))
+        assert got.shape == shape and got.flags.c_contiguous
+        np.testing.assert_array_equal(got, want)
+
+
 def test_link_shadowing_is_reciprocal():
     rng = np.random.default_rng(2)
     f = shadowing_map((20.0, 20.0), 0.1, 10.0, rng)
