@@ -10,6 +10,7 @@ no process of the command is left and that the earlier results are unchanged.
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -82,11 +83,18 @@ def handlers_installed(pid: int) -> bool:
 
 
 @pytest.fixture(scope="module")
-def earlier(tmp_path_factory):
+def earlier_run(tmp_path_factory):
     base = tmp_path_factory.mktemp("earlier")
     subprocess.run([*COSIM, "run", str(N30), *TINY, "--no-progress", "--out",
                     str(base / "old")], check=True, capture_output=True, timeout=TIMEOUT)
     return base
+
+
+@pytest.fixture
+def earlier(earlier_run, tmp_path):
+    """A results folder holding one earlier run ("old"), this test's own copy: what a failing
+    test leaves in it cannot fail the next test."""
+    return Path(shutil.copytree(earlier_run, tmp_path / "results"))
 
 
 def start(*argv: str, cwd: Path, **kw) -> subprocess.Popen:
