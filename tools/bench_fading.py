@@ -71,10 +71,26 @@ def _redone(keys, l_n, t0, t1):
     return n
 
 
+@njit(inline="always")
+def _listed_links(tx_t, sel, lks):
+    """The links m -> n with both m and n transmitting (``tx_t`` [N]) into ``lks``, row by
+    row; returns how many."""
+    n_n = tx_t.shape[0]
+    c = 0
+    for n in range(n_n):
+        sel[c] = n
+        c += tx_t[n]
+    for i in range(c):
+        row = sel[i] * n_n
+        for j in range(c):
+            lks[i * c + j] = row + sel[j]
+    return c * c
+
+
 @njit(cache=True)
-def _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, t0, t1):
+def _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, lks, t0, t1):
     """AR(1) on the links m -> n with both m and n transmitting at TTI t (``tx[e, t]``), each
-    jumped over the k = t - last TTIs since it was last drawn."""
+    jumped over the k = t - last TTIs since it was last drawn, link by link."""
     e_n, n_n = tx.shape[0], tx.shape[2]
     s = 1.0 / math.sqrt(2.0)
     l_n = n_n * n_n
@@ -82,22 +98,16 @@ def _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, t0, t1):
         base = uint64(t) * uint64(l_n)
         for e in range(e_n):
             key, gamma, key2, gamma2 = keys[e, 0], keys[e, 1], keys[e, 2], keys[e, 3]
-            c = 0
-            for n in range(n_n):
-                if tx[e, t, n]:
-                    sel[c] = n
-                    c += 1
-            for i in range(c):
-                for j in range(c):
-                    lk = sel[i] * n_n + sel[j]
-                    k = t - last[e, lk]
-                    a, b = normal_pair(key, gamma, key2, gamma2, base + uint64(lk))
-                    hr = rho_pow[k] * h[0, e, lk] + q_pow[k] * (a * s)
-                    hi = rho_pow[k] * h[1, e, lk] + q_pow[k] * (b * s)
-                    h[0, e, lk] = hr
-                    h[1, e, lk] = hi
-                    gain[e, lk] = large[e, lk] * (hr * hr + hi * hi)
-                    last[e, lk] = t
+            for i in range(_listed_links(tx[e, t], sel, lks)):
+                lk = lks[i]
+                k = t - last[e, lk]
+                a, b = normal_pair(key, gamma, key2, gamma2, base + uint64(lk))
+                hr = rho_pow[k] * h[0, e, lk] + q_pow[k] * (a * s)
+                hi = rho_pow[k] * h[1, e, lk] + q_pow[k] * (b * s)
+                h[0, e, lk] = hr
+                h[1, e, lk] = hi
+                gain[e, lk] = large[e, lk] * (hr * hr + hi * hi)
+                last[e, lk] = t
 
 
 @njit(cache=True)
@@ -114,16 +124,7 @@ def _run_lazy_vec(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, lks, xr, 
         base = uint64(t) * uint64(l_n)
         for e in range(e_n):
             key, gamma, key2, gamma2 = keys[e, 0], keys[e, 1], keys[e, 2], keys[e, 3]
-            c = 0
-            for n in range(n_n):
-                sel[c] = n
-                c += tx[e, t, n]
-            cnt = 0
-            for i in range(c):
-                row = sel[i] * n_n
-                for j in range(c):
-                    lks[cnt + j] = row + sel[j]
-                cnt += c
+            cnt = _listed_links(tx[e, t], sel, lks)
             hr, hi, la = h[0, e], h[1, e], last[e]
             for i in range(cnt):
                 lk = lks[i]
@@ -175,12 +176,12 @@ def lazy_versus_kernel(scheme: str, e: int) -> None:
     hv, lastv = np.zeros((2, e, links)), np.zeros((e, links), dtype=np.int64)
     lks, xr, xi = np.empty(links, dtype=np.int64), np.empty(links), np.empty(links)
     gain_v = np.empty((e, links))
-    _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, 0, 1)
+    _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, lks, 0, 1)
     _run_lazy_vec(hv, lastv, keys, tx, rho_pow, q_pow, large, gain_v, sel, lks, xr, xi, miss,
                   redo, 0, 1)
     _run_kernel(hh, keys, rho, q_pow[1], large, gain, miss, redo, 0, 1)
     t0 = time.process_time()
-    _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, 1, steps)
+    _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, lks, 1, steps)
     lazy = (time.process_time() - t0) / (steps - 1) * 1e6
     t0 = time.process_time()
     _run_lazy_vec(hv, lastv, keys, tx, rho_pow, q_pow, large, gain_v, sel, lks, xr, xi, miss,
