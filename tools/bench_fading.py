@@ -113,10 +113,11 @@ def _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, lks, t0, t1):
 @njit(cache=True)
 def _run_lazy_vec(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, lks, xr, xi, miss, redo,
                   t0, t1):
-    """The lazy design at its best: the same links and numbers as :func:`_run_lazy`, but per
-    episode and TTI the links are listed first, then one branch-free pass over the list (fast
-    path, jump, gain into scratch, gathering h and the last TTI), the misses redone exactly,
-    and the scratch scattered back: the AR(1) kernel's scheme on a gathered list."""
+    """The lazy design as the AR(1) kernel draws: the same links and numbers as
+    :func:`_run_lazy`, but one branch-free pass over the list (fast path, jump, gain into
+    scratch, gathering h and the last TTI), the misses redone exactly, and the scratch
+    scattered back (measured slower than link by link: the gathers cost what the branches
+    saved)."""
     e_n, n_n = tx.shape[0], tx.shape[2]
     s = 1.0 / math.sqrt(2.0)
     l_n = n_n * n_n
