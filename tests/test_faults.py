@@ -10,8 +10,10 @@ Signals, full output streams and child processes are in tests/test_fault_signals
 
 from __future__ import annotations
 
+import shutil
 import socket
 import sqlite3
+from pathlib import Path
 
 import pytest
 from faults import N30, REAL_ONLY, TINY, cli, file_kinds, make_place, one_line, snapshot
@@ -462,6 +464,55 @@ def test_a_stop_while_a_worker_starts_is_held_until_it_has_started():
         signal.signal(signal.SIGTERM, old)
 
 
+# ---- a set of files replaced together ----------------------------------------------------
+def test_atomic_paths_replaces_the_whole_set_or_none(tmp_path):
+    from cosim.atomic import atomic_paths
+
+    a, b = tmp_path / "a.csv", tmp_path / "b.png"
+    a.write_text("old a")
+    with atomic_paths(a, b) as (ta, tb):
+        assert ta.parent == tmp_path and ta.suffix == ".csv" and tb.suffix == ".png"
+        ta.write_text("new a")
+        tb.write_text("new b")
+        assert a.read_text() == "old a" and not b.exists()  # nothing in place before the end
+    assert (a.read_text(), b.read_text()) == ("new a", "new b")
+    with pytest.raises(OSError, match="disk full"):
+        with atomic_paths(a, b) as (ta, tb):
+            ta.write_text("newer a")
+            raise OSError("disk full")
+    assert (a.read_text(), b.read_text()) == ("new a", "new b")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "b.png"]  # no temporary
+
+
+def test_a_stop_between_the_renames_is_held_until_the_set_is_in_place(tmp_path, monkeypatch):
+    import os
+    import signal
+
+    from cosim import atomic
+    from cosim.workers import Terminated, raise_terminated
+
+    real, renamed = os.replace, []
+
+    def replace(src, dst):  # the stop arrives right after the first rename
+        real(src, dst)
+        renamed.append(Path(dst).name)
+        if len(renamed) == 1:
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):
+                pass
+
+    monkeypatch.setattr(atomic.os, "replace", replace)
+    old = signal.signal(signal.SIGTERM, raise_terminated)
+    try:
+        with pytest.raises(Terminated):
+            with atomic.atomic_paths(tmp_path / "a", tmp_path / "b") as (ta, tb):
+                ta.write_text("a")
+                tb.write_text("b")
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    assert renamed == ["a", "b"] and sorted(p.name for p in tmp_path.iterdir()) == ["a", "b"]
+
+
 # ---- a signal at write time -------------------------------------------------------------
 def _stop_at_write(monkeypatch, module, name, sig):
     """Make ``module.name`` (a writer) receive ``sig`` in the middle of its work."""
@@ -511,3 +562,33 @@ def test_signal_at_write_time_leaves_earlier_results(what, sig, done, tmp_path, 
     assert snapshot(done) == before and snapshot(tmp_path) == folder  # nothing new, no part
     assert sorted(p.name for p in tmp_path.iterdir()) == (
         ["t.csv"] if what == "tune-report-csv" else [])
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_stop_while_tune_writes_its_report_leaves_the_earlier_report(sig, done, tmp_path,
+                                                                       capsys, monkeypatch):
+    """The report files are one set: a stop once chosen.yaml is written (into its temporary)
+    and pareto.png is being drawn leaves every earlier file, the study's trials and no
+    temporary behind."""
+    import signal
+
+    import cosim.tuning.report
+
+    signum = getattr(signal, sig)
+    study = Path(shutil.copytree(done / "study", tmp_path / "study"))
+    with open(study / "chosen.yaml", "a") as f:
+        f.write("# the earlier report\n")
+    (study / "pareto.png").write_bytes(b"the earlier figure")
+    files = {p.name: p.read_bytes() for p in study.iterdir() if p.suffix in (".yaml", ".png")}
+    _stop_at_write(monkeypatch, cosim.tuning.report, "_save", signum)
+    code, _, err = cli(capsys, "tune", *S, *TUNE, "--out", study)
+    assert code == 128 + signum
+    one_line(err, f"stopped by {sig}", "nothing half-written")
+    assert {p.name: p.read_bytes() for p in study.iterdir()
+            if p.suffix in (".yaml", ".png")} == files
+    assert not [p.name for p in study.iterdir() if p.name.startswith(".")]
+    monkeypatch.undo()  # the same command, not stopped, writes the whole new set
+    code, out, _ = cli(capsys, "tune", *S, *TUNE, "--out", study)
+    assert code == 0 and "1 complete trials" in out  # the study's trial was kept
+    assert (study / "pareto.png").read_bytes().startswith(b"\x89PNG")
+    assert b"the earlier report" not in (study / "chosen.yaml").read_bytes()

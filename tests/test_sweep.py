@@ -131,6 +131,40 @@ def test_resume_computes_only_missing_and_refuses_another_spec(tmp_path, cluster
     assert "\n" not in err and "holds a sweep of another spec" in err and "episodes" in err
 
 
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_while_the_table_is_written_leaves_the_earlier_pair(sig, tmp_path, cluster,
+                                                                   capsys, monkeypatch):
+    """results.parquet and results.csv are one set: a stop once the parquet is written (into
+    its temporary) and while the csv is written leaves both earlier files and no temporary;
+    the stored tasks stay, and the same command then writes the whole pair."""
+    spec = write_spec(tmp_path)
+    out = tmp_path / "out"
+    run_sweep(make_plan(load_spec(spec)), out, scheduler=cluster.scheduler_address,
+              progress=False, log=lambda s: None)
+    for name in ("results.parquet", "results.csv"):
+        (out / name).write_text("an earlier table\n")
+    real = pd.DataFrame.to_csv
+
+    def to_csv(self, *a, **k):  # the csv is written, and the stop comes before the renames
+        real(self, *a, **k)
+        os.kill(os.getpid(), sig)
+        for _ in range(1000):
+            pass
+
+    monkeypatch.setattr(pd.DataFrame, "to_csv", to_csv)
+    again = ["sweep", str(spec), "--out", str(out), "--scheduler", "tcp://127.0.0.1:1",
+             "--no-progress"]  # every task is stored: no cluster is needed
+    assert main(again) == 128 + sig
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and f"stopped by {signal.Signals(sig).name}" in err
+    assert [(out / n).read_text() for n in ("results.parquet", "results.csv")] == [
+        "an earlier table\n"] * 2
+    assert not [p.name for p in out.iterdir() if p.name.startswith(".")]
+    monkeypatch.undo()
+    assert main(again) == 0 and "computed 0 of 16 tasks" in capsys.readouterr().out
+    assert_same_as_single_runs(pd.read_parquet(out / "results.parquet"))
+
+
 def test_store_refuses_another_plan_once_something_is_stored(tmp_path):
     Store.open(tmp_path / "d", "a" * 64, {"episodes": 3}).close()
     store = Store.open(tmp_path / "d", "b" * 64, {"episodes": 4})  # empty: takes the new plan

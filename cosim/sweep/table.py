@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from cosim.atomic import atomic_path
+from cosim.atomic import atomic_paths
 from cosim.policy import POLICIES, Policy
 from cosim.results import merge
 from cosim.sweep.plan import Plan
@@ -98,14 +98,11 @@ def results_table(plan: Plan, store: Store) -> pd.DataFrame:
 
 
 def write_table(df: pd.DataFrame, directory: Path) -> tuple[Path, Path]:
-    """Write ``results.parquet`` and ``results.csv`` into ``directory``, each to a temporary
-    name first and renamed into place, so a reader never sees a half-written file."""
-    directory = Path(directory)
-    out = []
-    for name, write in ((RESULTS_PARQUET, lambda p: df.to_parquet(p, index=False)),
-                        (RESULTS_CSV, lambda p: df.to_csv(p, index=False))):
-        final = directory / name
-        with atomic_path(final) as tmp:
-            write(tmp)
-        out.append(final)
-    return out[0], out[1]
+    """Write ``results.parquet`` and ``results.csv`` into ``directory`` as one set: both to
+    temporary names first, then renamed into place together (:func:`atomic_paths`), so a
+    reader never sees a half-written file and an interrupted write leaves the earlier pair."""
+    parquet, csv = Path(directory) / RESULTS_PARQUET, Path(directory) / RESULTS_CSV
+    with atomic_paths(parquet, csv) as (tmp_parquet, tmp_csv):
+        df.to_parquet(tmp_parquet, index=False)
+        df.to_csv(tmp_csv, index=False)
+    return parquet, csv

@@ -35,7 +35,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from optuna.trial import FrozenTrial, TrialState
 
-from cosim.atomic import atomic_path
+from cosim.atomic import atomic_path, atomic_paths
 from cosim.policy import CicaPolicy, Policy
 from cosim.schemes.cica import cica_power_dbm
 from cosim.tuning.objectives import Saturation, objective_set, saturation
@@ -142,11 +142,6 @@ def format_front(front: Sequence[FrozenTrial], chosen: FrozenTrial, kind: type[P
         lines.append(f"{mark} {r['trial']:>5}  {vals}  "
                      f"{r['f1']:>11.4g}  {r['f2']:>11.4g}  {r['p99']:>11.4g}  {fallen:>7}")
     return "\n".join(lines)
-
-
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    with atomic_path(path) as tmp:
-        tmp.write_bytes(data)
 
 
 def _save(fig: Figure, path: Path) -> None:
@@ -309,8 +304,9 @@ def _trial_by_number(front: Sequence[FrozenTrial], number: int | None) -> Frozen
 def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: StudyReport,
                  validation_episodes: int, validation_seed: int) -> list[Path]:
     """Write ``chosen.yaml``, ``validation.csv`` (when validated), ``pareto.png`` and
-    ``policy.png`` into ``folder`` (each written whole, then renamed into place); returns
-    their paths. No absolute path goes into the files (:func:`portable_url`)."""
+    ``policy.png`` into ``folder`` as one set (each written whole to a temporary, then all
+    renamed into place together: :func:`cosim.atomic.atomic_paths`); returns their paths.
+    No absolute path goes into the files (:func:`portable_url`)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
@@ -363,16 +359,23 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
             "rows": [r.to_dict(names) for r in rep.rows],
         }
         paths.append(folder / "validation.csv")
-        _atomic_write_bytes(paths[-1], table_csv(rep.rows, rep.validated, names).encode())
-    _atomic_write_bytes(paths[0], yaml.safe_dump(data, sort_keys=False).encode())
     paths.append(folder / "pareto.png")
-    plot_front(study, rep.front, t, paths[-1], setup.objectives,
-               chosen_trial if chosen_trial is not None and chosen_trial.number != t.number
-               else None)
-    if isinstance(rep.chosen, CicaPolicy):  # the curve of Fig. 2
+    curve = isinstance(rep.chosen, CicaPolicy)  # the curve of Fig. 2
+    if curve:
         paths.append(folder / "policy.png")
-        plot_policy(rep.chosen, CicaPolicy.paper(), sc.radio.p_max_dbm,
-                    max(100.0, setup.ranges["eta0"][1]), paths[-1])
+    # one set: a stop or a failure while writing leaves the earlier report files, all of them
+    with atomic_paths(*paths) as tmps:
+        out = dict(zip((p.name for p in paths), tmps, strict=True))
+        if rep.rows:
+            out["validation.csv"].write_bytes(
+                table_csv(rep.rows, rep.validated, names).encode())
+        out["chosen.yaml"].write_bytes(yaml.safe_dump(data, sort_keys=False).encode())
+        plot_front(study, rep.front, t, out["pareto.png"], setup.objectives,
+                   chosen_trial if chosen_trial is not None and chosen_trial.number != t.number
+                   else None)
+        if curve:
+            plot_policy(rep.chosen, CicaPolicy.paper(), sc.radio.p_max_dbm,
+                        max(100.0, setup.ranges["eta0"][1]), out["policy.png"])
     return paths
 
 
