@@ -592,3 +592,39 @@ def test_a_stop_while_tune_writes_its_report_leaves_the_earlier_report(sig, done
     assert code == 0 and "1 complete trials" in out  # the study's trial was kept
     assert (study / "pareto.png").read_bytes().startswith(b"\x89PNG")
     assert b"the earlier report" not in (study / "chosen.yaml").read_bytes()
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_stop_while_plot_draws_leaves_the_earlier_figures(sig, done, tmp_path, capsys,
+                                                            monkeypatch):
+    """The three figures are one set: a stop once the first is drawn (into its temporary)
+    leaves all three earlier figures of the folder and no temporary."""
+    import os
+    import signal
+
+    import viz.plots
+
+    signum = getattr(signal, sig)
+    figs = tmp_path / "figs"
+    figs.mkdir()
+    for name in viz.plots.FIGURES.values():
+        (figs / name).write_bytes(b"an earlier figure")
+    real, drawn = viz.plots._save, []
+
+    def save(fig, out, dpi):  # the stop comes while the second figure is drawn
+        real(fig, out, dpi)
+        drawn.append(out)
+        if len(drawn) == 2:
+            os.kill(os.getpid(), signum)
+            for _ in range(1000):
+                pass
+
+    monkeypatch.setattr(viz.plots, "_save", save)
+    code, _, err = cli(capsys, "plot", done / "run", "--out", figs)
+    assert code == 128 + signum and len(drawn) == 2
+    one_line(err, f"stopped by {sig}")
+    assert {p.name: p.read_bytes() for p in figs.iterdir()} == {
+        name: b"an earlier figure" for name in viz.plots.FIGURES.values()}
+    monkeypatch.undo()
+    assert cli(capsys, "plot", done / "run", "--out", figs)[0] == 0
+    assert all((figs / n).read_bytes().startswith(b"\x89PNG") for n in viz.plots.FIGURES.values())

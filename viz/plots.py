@@ -28,6 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from cosim.atomic import atomic_path, atomic_paths  # noqa: E402
 from cosim.data import paper_results  # noqa: E402
 from cosim.paper import paper_p99  # noqa: E402
 from cosim.policy import CicaPolicy  # noqa: E402
@@ -107,8 +108,6 @@ def load_run(path: str | Path) -> Run:
 def _save(fig: Any, out: str | Path, dpi: int) -> None:
     """Save ``fig`` as ``out`` atomically (:func:`cosim.atomic.atomic_path`): a full disk
     leaves the earlier figure, or none, never half a PNG."""
-    from cosim.atomic import atomic_path
-
     with atomic_path(out) as tmp:
         fig.savefig(tmp, dpi=dpi)
 
@@ -350,13 +349,17 @@ def plot_fig2(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
 
 
 def plot_all(runs: Sequence[Run], out_dir: str | Path) -> dict[str, Path]:
-    """Write the three figures into ``out_dir``; figure key -> PNG path."""
+    """Write the three figures into ``out_dir`` as one set (:func:`cosim.atomic.atomic_paths`);
+    figure key -> PNG path."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {k: out_dir / name for k, name in FIGURES.items()}
-    plot_table2(runs, paths["table2"])
-    plot_fig3(runs, paths["fig3"])
-    plot_fig2(runs, paths["fig2"])
+    # one set: a stop or a failure while drawing leaves the earlier figures, all of them
+    with atomic_paths(*paths.values()) as tmps:
+        tmp = dict(zip(paths, tmps, strict=True))
+        plot_table2(runs, tmp["table2"])
+        plot_fig3(runs, tmp["fig3"])
+        plot_fig2(runs, tmp["fig2"])
     return paths
 
 
@@ -419,6 +422,57 @@ def sweep_data(df: Any, axis: str, metric: str) -> list[dict[str, Any]]:
     return lines
 
 
+def _sweep_figure(df: Any, path: str | Path, axis: str, metrics: list[str],
+                  colours: dict[str, Any]) -> Any:
+    """The figure of one axis of a sweep: each metric against ``axis``, a line per scheme."""
+    styles = ["-", "--", ":", "-."]
+    ncol = 2
+    nrow = math.ceil(len(metrics) / ncol)
+    fig, grid = plt.subplots(nrow, ncol, figsize=(11, 2.6 * nrow + 0.8), squeeze=False)
+    for ax, metric in zip(grid.flat, metrics, strict=False):
+        lines = sweep_data(df, axis, metric)
+        seen: dict[str, int] = {}
+        cats: list[str] = []
+        for line in lines:
+            k = seen[line["scheme"]] = seen.get(line["scheme"], -1) + 1
+            if line["numeric"]:
+                x = np.asarray(line["x"], dtype=float)
+            else:
+                for v in map(str, line["x"]):
+                    if v not in cats:
+                        cats.append(v)
+                x = np.array([cats.index(str(v)) for v in line["x"]], dtype=float)
+            ax.plot(x, line["y"], styles[k % len(styles)], marker="o", ms=3,
+                    color=colours[line["scheme"]], label=line["label"])
+        if cats:
+            ax.set_xticks(range(len(cats)), cats, fontsize=7, rotation=20)
+        elif lines and _spans_decades(np.concatenate([np.asarray(ln["x"], float)
+                                                      for ln in lines])):
+            ax.set_xscale("log")
+        ys = np.concatenate([ln["y"] for ln in lines]) if lines else np.array([])
+        finite = ys[np.isfinite(ys)]
+        if (finite >= 0).all() and _spans_decades(finite):  # dB values stay linear
+            if (finite > 0).all():
+                ax.set_yscale("log")
+            else:  # zeros (e.g. no plant diverged) next to values decades apart
+                ax.set_yscale("symlog", linthresh=float(finite[finite > 0].min()))
+        ax.set_title(metric, fontsize=9)
+        ax.set_xlabel(axis, fontsize=8)
+        ax.grid(True, which="major", alpha=0.3)
+        ax.tick_params(labelsize=7)
+    for ax in list(grid.flat)[len(metrics):]:
+        ax.axis("off")
+    handles, labels = grid.flat[0].get_legend_handles_labels()
+    height = fig.get_figheight()
+    rows = math.ceil(len(labels) / 4)
+    fig.suptitle(f"sweep {Path(path).name}: metrics against {axis}", fontsize=10,
+                 y=1 - 0.08 / height)
+    fig.legend(handles, labels, loc="upper center", ncol=min(4, max(1, len(labels))),
+               fontsize=7, frameon=False, bbox_to_anchor=(0.5, 1 - 0.3 / height))
+    fig.tight_layout(rect=(0, 0, 1, 1 - (0.35 + 0.2 * rows) / height))
+    return fig
+
+
 def plot_sweep(path: str | Path, out_dir: str | Path | None = None) -> dict[str, Path]:
     """One PNG per axis of a sweep directory: every metric of :data:`SWEEP_METRICS` against
     that axis, one line per scheme (and per value of the other axes); log axes where the
@@ -430,59 +484,15 @@ def plot_sweep(path: str | Path, out_dir: str | Path | None = None) -> dict[str,
     schemes = list(dict.fromkeys(df["scheme"]))
     colours = dict(zip(schemes, plt.get_cmap("tab10")(np.arange(len(schemes)) % 10),
                        strict=True))
-    styles = ["-", "--", ":", "-."]
-    paths = {}
-    for axis in axes:
-        if df[axis].astype(str)[df[axis].notna()].nunique() < 2:
-            continue
-        ncol = 2
-        nrow = math.ceil(len(metrics) / ncol)
-        fig, grid = plt.subplots(nrow, ncol, figsize=(11, 2.6 * nrow + 0.8), squeeze=False)
-        for ax, metric in zip(grid.flat, metrics, strict=False):
-            lines = sweep_data(df, axis, metric)
-            seen: dict[str, int] = {}
-            cats: list[str] = []
-            for line in lines:
-                k = seen[line["scheme"]] = seen.get(line["scheme"], -1) + 1
-                if line["numeric"]:
-                    x = np.asarray(line["x"], dtype=float)
-                else:
-                    for v in map(str, line["x"]):
-                        if v not in cats:
-                            cats.append(v)
-                    x = np.array([cats.index(str(v)) for v in line["x"]], dtype=float)
-                ax.plot(x, line["y"], styles[k % len(styles)], marker="o", ms=3,
-                        color=colours[line["scheme"]], label=line["label"])
-            if cats:
-                ax.set_xticks(range(len(cats)), cats, fontsize=7, rotation=20)
-            elif lines and _spans_decades(np.concatenate([np.asarray(ln["x"], float)
-                                                          for ln in lines])):
-                ax.set_xscale("log")
-            ys = np.concatenate([ln["y"] for ln in lines]) if lines else np.array([])
-            finite = ys[np.isfinite(ys)]
-            if (finite >= 0).all() and _spans_decades(finite):  # dB values stay linear
-                if (finite > 0).all():
-                    ax.set_yscale("log")
-                else:  # zeros (e.g. no plant diverged) next to values decades apart
-                    ax.set_yscale("symlog", linthresh=float(finite[finite > 0].min()))
-            ax.set_title(metric, fontsize=9)
-            ax.set_xlabel(axis, fontsize=8)
-            ax.grid(True, which="major", alpha=0.3)
-            ax.tick_params(labelsize=7)
-        for ax in list(grid.flat)[len(metrics):]:
-            ax.axis("off")
-        handles, labels = grid.flat[0].get_legend_handles_labels()
-        height = fig.get_figheight()
-        rows = math.ceil(len(labels) / 4)
-        fig.suptitle(f"sweep {Path(path).name}: metrics against {axis}", fontsize=10,
-                     y=1 - 0.08 / height)
-        fig.legend(handles, labels, loc="upper center", ncol=min(4, max(1, len(labels))),
-                   fontsize=7, frameon=False, bbox_to_anchor=(0.5, 1 - 0.3 / height))
-        fig.tight_layout(rect=(0, 0, 1, 1 - (0.35 + 0.2 * rows) / height))
-        name = "sweep_" + "".join(c if c.isalnum() or c in "-_" else "_" for c in axis) + ".png"
-        _save(fig, out_dir / name, 110)
-        plt.close(fig)
-        paths[axis] = out_dir / name
+    shown = [a for a in axes if df[a].astype(str)[df[a].notna()].nunique() >= 2]
+    paths = {a: out_dir / ("sweep_" + "".join(c if c.isalnum() or c in "-_" else "_"
+                                              for c in a) + ".png") for a in shown}
+    # one set: a stop or a failure while drawing leaves the earlier figures, all of them
+    with atomic_paths(*paths.values()) as tmps:
+        for axis, tmp in zip(shown, tmps, strict=True):
+            fig = _sweep_figure(df, path, axis, metrics, colours)
+            _save(fig, tmp, 110)
+            plt.close(fig)
     return paths
 
 
