@@ -38,7 +38,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 def atomic_paths(*paths: str | Path) -> Iterator[list[Path]]:
     """Several files replaced as one set: a temporary beside each target, in the order
     given; only when the block succeeds are they renamed into place, all of them, with a stop
-    (SIGINT, SIGTERM) held until the last rename (:func:`cosim.workers.signals_deferred`).
+    (SIGINT, SIGTERM through cosim's handlers) held until the last rename
+    (:func:`cosim.workers.signals_deferred`).
     A failure or a stop inside the block removes every temporary and leaves every earlier
     file as it was, so a set is not left part old and part new by an interrupted writer (a
     sweep's parquet and csv tables, a study's report files)."""

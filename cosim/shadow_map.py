@@ -53,7 +53,7 @@ def shadowing_map(area_m: tuple[float, float], grid_m: float, corr_m: float,
     np.multiply(amplitude, xi[0], out=spectrum.real)
     np.multiply(amplitude, xi[1], out=spectrum.imag)
     # the 2-D FFT as its two passes (fft2's own order, the same bits), the second one only
-    # over the rows the hall keeps: 201 of 605 at 0.1 m (16.6 -> 11.6 ms per episode)
+    # over the rows the hall keeps (201 of 605 at 0.1 m)
     z = fft.fft(fft.fft(spectrum, axis=0, overwrite_x=True)[:shape[0]], axis=1).real
     return z[:, :shape[1]] / norm  # unit variance after the clipped eigenvalues
 
