@@ -18,13 +18,48 @@ from tests.conftest import ROOT
 def test_a_stop_in_optunas_bookkeeping_is_held_until_the_objective_starts():
     g = StopGuard()
     with g.installed((signal.SIGTERM,)):
-        g.optimizing = True  # inside optimize, outside the objective: unsafe
+        g.working = True  # in the worker loop, outside the simulation: unsafe
         os.kill(os.getpid(), signal.SIGTERM)
         assert g.pending == signal.SIGTERM  # held, nothing raised
-        g.running = True  # the objective starts: its checkpoint raises it
+        g.running = True  # the simulation starts: its checkpoint raises it
         with pytest.raises(Terminated):
             g.checkpoint()
         assert g.pending is None
+
+
+def test_a_stop_in_the_worker_loops_storage_reads_is_held_until_its_checkpoint(
+        tmp_path, monkeypatch):
+    """A stop that comes while the worker loop reads the storage between trials (here: its
+    count of the trials) is held until the read is done and raised at the loop's checkpoint,
+    not inside SQLAlchemy (where it cut a query short and SQLAlchemy logged a traceback: 1 in
+    15 suite runs of cd0354b, test_signal_stops_a_jobs_2_tune_and_its_workers[SIGINT])."""
+    from cosim.scenario import load_scenario
+    from cosim.tuning import study as study_mod
+    from tests.conftest import N30
+
+    sc = load_scenario(N30, ["horizon_steps=20", "deployment.subnetworks=3"])
+    setup = study_mod.TuneSetup(scenario=sc, scheme="cica", trials=2, episodes=1,
+                                train_seed=7, startup_trials=2, ei_candidates=24,
+                                storage_url=f"sqlite:///{tmp_path / 'study.db'}",
+                                study_name="s", sampler_seed=1)
+    real, reads = study_mod.count_trials, []
+
+    def count(study):  # the stop arrives inside the loop's read, after the first trial
+        out = real(study)
+        if out[0] == 1:
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):
+                pass
+            reads.append(out)  # reached: the read was not cut short
+        return out
+
+    monkeypatch.setattr(study_mod, "count_trials", count)
+    g = StopGuard()
+    with pytest.raises(Terminated), g.installed((signal.SIGTERM,)):
+        study_mod.run_worker(setup, guard=g)
+    assert reads == [(1, 0)]  # the read finished; the stop came at the next checkpoint
+    storage = study_mod.open_storage(setup.storage_url, setup.heartbeat_s)
+    assert real(study_mod.open_study(setup, storage, create=False)) == (1, 0)  # none RUNNING
 
 
 def test_a_stop_outside_optimize_is_raised_at_once():

@@ -7,12 +7,15 @@ with it), with a progress display (:mod:`cosim.progress`).
 
 Stopping. A stop signal (Ctrl-C, SIGTERM, SIGHUP) must not leave a trial RUNNING in the
 storage (a resumed study would wait for it until its heartbeat goes stale). Optuna marks a
-trial FAIL when the stop is raised inside the objective; the unsafe place is Optuna's own
-bookkeeping inside ``Study.optimize`` (asking for a trial before the objective starts,
-telling its result after it returns). :class:`StopGuard` knows where the worker is from two
-flags, set around ``optimize`` by the worker loop and around the objective by
-:class:`~cosim.tuning.study.Objective`: a stop that arrives in bookkeeping is held and
-raised at the next safe point (the objective's start, or the return of ``optimize``).
+trial FAIL when the stop is raised inside the objective; the unsafe places are the storage
+reads and writes of the worker loop: Optuna's own bookkeeping inside ``Study.optimize``
+(asking for a trial before the objective starts, telling its result after it returns) and
+the loop's reads between trials (stale trials, counts), where a stop raised inside
+SQLAlchemy cuts a query short (and SQLAlchemy logs a traceback of it). :class:`StopGuard`
+knows where the worker is from two flags, set around the worker loop by
+:func:`~cosim.tuning.study.run_worker` and around the simulation by
+:class:`~cosim.tuning.study.Objective`: a stop that arrives in storage work is held and
+raised at the next safe point (the simulation's start, or a checkpoint of the loop).
 
 A stop raised from a signal handler lands in whatever Python code runs at that instant; if
 that is a finalizer (a ``__del__``, a weakref callback: numba's and llvmlite's caches have
@@ -30,7 +33,14 @@ from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
 from cosim.progress import progress
-from cosim.workers import RETRY_S, raise_interrupt, raise_terminated, start_process, stop_processes
+from cosim.workers import (
+    RETRY_S,
+    raise_interrupt,
+    raise_terminated,
+    signals_deferred,
+    start_process,
+    stop_processes,
+)
 
 if TYPE_CHECKING:  # optuna loads only when a study runs
     import optuna
@@ -51,23 +61,24 @@ heartbeat goes stale."""
 
 
 class StopGuard:
-    """Where a stop signal may end this tuning process, from two flags: ``optimizing``
-    (inside ``Study.optimize``, set by :func:`~cosim.tuning.study.run_worker`) and
-    ``running`` (inside the objective, set by the objective). A stop is safe unless the
-    process is optimizing outside the objective; an unsafe one is held in :attr:`pending`
+    """Where a stop signal may end this tuning process, from two flags: ``working``
+    (inside the worker loop, its storage work included, set by
+    :func:`~cosim.tuning.study.run_worker`) and ``running`` (inside a trial's simulation, set
+    by the objective). A stop is safe unless the process is working outside the simulation;
+    an unsafe one is held in :attr:`pending`
     and raised by :meth:`checkpoint`, which the worker loop and the objective call where it
     is safe. A stop raised from the handler is raised again every :data:`RETRY_S` (a timer,
     SIGALRM) until :meth:`delivered` says it propagated."""
 
     def __init__(self) -> None:
-        self.optimizing = False
+        self.working = False
         self.running = False
         self.pending: int | None = None
         self._unraisable = sys.unraisablehook
 
     @property
     def safe(self) -> bool:
-        return self.running or not self.optimizing
+        return self.running or not self.working
 
     def install(self, signals: tuple[int, ...] = STOP_SIGNALS) -> dict[int, Any]:
         """Handle ``signals`` in this process with :meth:`on_signal` (and SIGALRM, the retry
@@ -189,7 +200,8 @@ def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> in
         try:
             while any(pr.is_alive() for pr in procs):
                 time.sleep(POLL_S)
-                refresh(study)
+                with signals_deferred():  # a stop is raised after the read, not inside it
+                    refresh(study)
         finally:  # normally all have ended; on Ctrl-C / SIGTERM / an error: stop them now
             stop_processes(procs, grace_s=STOP_GRACE_S)
             killed = {worker_name(pr.pid) for pr in procs if pr.exitcode == -signal.SIGKILL}

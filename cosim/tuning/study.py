@@ -426,13 +426,32 @@ def run_worker(setup: TuneSetup, worker: int = 0,
     """Run trials until the study holds ``setup.trials`` complete ones; returns how many
     trials this worker completed. Several workers may run this on one storage at once.
     With a ``guard`` (:class:`cosim.tuning.runner.StopGuard`) a stop signal never lands in
-    Optuna's bookkeeping: it is held there and raised at the next safe point."""
+    the storage work (opening the study, the loop's reads, Optuna's bookkeeping): it is held
+    there and raised at the next safe point (a checkpoint of the loop, or a trial's
+    simulation)."""
+    if guard is None:
+        return _work(setup, worker, on_trial, guard)
+    guard.working = True  # storage work: a stop is held until a checkpoint or the simulation
+    try:
+        completed = _work(setup, worker, on_trial, guard)
+    finally:
+        guard.working = False
+    guard.checkpoint()  # a stop held in the last storage work
+    return completed
+
+
+def _work(setup: TuneSetup, worker: int, on_trial: Callable[[optuna.Study], None] | None,
+          guard: Any) -> int:
+    """The worker loop of :func:`run_worker`: open the study, then trials until it is
+    complete."""
     storage = open_storage(setup.storage_url, setup.heartbeat_s)
     probe = open_study(setup, storage)
     seed = worker_seed(setup.sampler_seed, len(probe.get_trials(deepcopy=False)), worker)
     study = open_study(setup, storage, sampler_seed=seed)
     objective = Objective(setup, guard)
     while True:
+        if guard is not None:
+            guard.checkpoint()  # a stop held in the storage work of the last round
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ExperimentalWarning)
             optuna.storages.fail_stale_trials(study)
@@ -443,14 +462,6 @@ def run_worker(setup: TuneSetup, worker: int = 0,
         if done + running >= setup.trials:  # others' trials may still finish (or go stale)
             time.sleep(POLL_S)
             continue
-        if guard is not None:
-            guard.optimizing = True
-        try:
-            study.optimize(objective, n_trials=1, catch=(), gc_after_trial=False)
-        finally:
-            if guard is not None:
-                guard.optimizing = False
-        if guard is not None:
-            guard.checkpoint()  # a stop held during Optuna's telling
+        study.optimize(objective, n_trials=1, catch=(), gc_after_trial=False)
         if on_trial is not None:
             on_trial(study)
