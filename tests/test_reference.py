@@ -172,9 +172,10 @@ def test_plant_options_change_the_model():
     k_c = plant_matrices(load_scenario(N30, [*BASE, "plant.gain=lqr"]))[4]
     a_e = plant_matrices(base)[0]
     a_z = plant_matrices(load_scenario(N30, [*BASE, "plant.discretisation=zoh"]))[0]
-    assert k_d == pytest.approx([-2.377, -9.474, -74.36, -25.01], abs=0.01)  # MODEL-NOTES 2
+    # the gains and the unstable eigenvalue of docs/model.md#plant-numbers and #plant-matrices
+    assert k_d == pytest.approx([-2.377, -9.474, -74.36, -25.01], abs=0.01)
     assert k_c == pytest.approx([-3.162, -12.595, -96.78, -33.17], abs=0.01)
-    assert max(abs(np.linalg.eigvals(a_e))) == pytest.approx(1.0104, abs=1e-4)  # MODEL-NOTES 1
+    assert max(abs(np.linalg.eigvals(a_e))) == pytest.approx(1.0104, abs=1e-4)
     assert 0 < np.max(np.abs(a_z - a_e)) < 1e-3
     for opts in (["plant.gain=lqr"], ["plant.discretisation=zoh"], ["plant.force_bound=2"],
                  ["plant.wrap_angle=true", "plant.state_bound=[100,.inf,.inf,.inf]",
