@@ -29,7 +29,7 @@ MOVING = ("horizon_steps=200", "plant.control_delay_ms=2", "plant.process_noise_
           "channel.fading_generator=stream")
 BLOCK = ("horizon_steps=120", "channel.fading_model=block", "channel.fading_coherence_ms=9",
          "channel.fading_generator=stream")
-# the counter-based generator (issue 17), recorded when it was written (not from v1)
+# the counter-based generator, recorded when it was written (not from v1)
 COUNTER = ("horizon_steps=200", "channel.fading_model=ar1", "channel.doppler_hz=60")
 COUNTER_BLOCK = ("horizon_steps=120", "channel.fading_model=block",
                  "channel.fading_coherence_ms=9")
@@ -66,6 +66,45 @@ def record(res, name: str) -> dict[str, np.ndarray]:
         for f in TRACED:
             out[f"{name}/trace.{f}"] = getattr(res.trace, f)[:, ::TRACE_EVERY]
     return out
+
+
+RTOL = 1e-9
+"""How far a float field of a golden run may be from the committed one, relative to the field's
+largest magnitude (docs/reproducibility.md). Measured with ``python -m tools.nudge_goldens``:
+another BLAS kernel (OpenBLAS Haswell or Sandybridge against the SkylakeX kernel that recorded
+the file) moves the LQR gain by about 5e-12 relative (the DARE solve) and the fields by at most
+1e-11 of their magnitude; nudging the gain, the channel gains or the initial states by 1e-11
+moves them by at most 1.2e-10 (the traced block-fading cases, whose traces cross zero, are the
+most sensitive), so 1e-9 leaves a margin of 8x over the worst nudge and 100x over the measured
+kernels, while a relative 1e-7 change of the gain moves every case past it. Integer fields
+(counts, histograms) never moved in these experiments and are compared exactly."""
+
+
+def gap(got: dict[str, np.ndarray], want: dict[str, np.ndarray]) -> tuple[float, int, str]:
+    """How far ``got`` is from ``want``: (the largest ``|got - want|`` of a float field relative to
+    that field's largest finite magnitude, the count of integer entries that differ, the key
+    of the float field where the largest gap is). A gap of ``inf`` means a float field's
+    pattern of non-finite entries changed (a plant that fell in one run and not the other).
+
+    Relative to the field, not to each entry: a trace that crosses zero has entries whose own
+    relative error is meaningless (a force of 1e-6 N off by 1e-16 N)."""
+    worst, where, changed = 0.0, "", 0
+    for key, w in want.items():
+        g = np.asarray(got[key])
+        if w.dtype.kind in "iu":
+            changed += int(np.count_nonzero(g != w))
+            continue
+        finite = np.isfinite(w)
+        if not np.array_equal(finite, np.isfinite(g)) or not np.array_equal(g[~finite], w[~finite]):
+            return float("inf"), changed, key
+        if not finite.any():
+            continue
+        scale = float(np.abs(w[finite]).max())
+        diff = float(np.abs(g[finite] - w[finite]).max())
+        rel = diff / scale if scale > 0 else (0.0 if diff == 0 else float("inf"))
+        if rel > worst:
+            worst, where = rel, key
+    return worst, changed, where
 
 
 def write() -> None:
