@@ -69,6 +69,7 @@ nav:
       - Speed: speed.md
       - Recordings and figures: recordings.md
       - "Robustness: outputs, signals, bad input": robustness.md
+      - "Reproducibility: bit for bit, tolerance, statistics": reproducibility.md
   - API (from the docstrings):
       - api/index.md
       - 1 Scenario: api/scenario.md

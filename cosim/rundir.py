@@ -30,6 +30,7 @@ import numpy as np
 import yaml
 
 from cosim.atomic import atomic_path
+from cosim.provenance import made_with
 from cosim.results import SimulationResult
 from cosim.scenario import Scenario
 
@@ -208,7 +209,8 @@ def write_run(directory: Path, scenario: Scenario, results: Sequence[SimulationR
 
     ``mean_lqr.csv`` has one row per (scheme, episode, plant): ``pandas.read_csv`` reads it.
     ``summary.json`` holds each scheme's Table II row and the fixed-bin histograms of
-    |x| and |theta| behind the CCDFs (bin edges in log10, with under/overflow bins).
+    |x| and |theta| behind the CCDFs (bin edges in log10, with under/overflow bins), and
+    what the run was made with (:func:`cosim.provenance.made_with`).
     """
     directory = Path(directory)
     (directory / "scenario.yaml").write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))
@@ -219,6 +221,7 @@ def write_run(directory: Path, scenario: Scenario, results: Sequence[SimulationR
         "subnetworks": scenario.deployment.subnetworks,
         "horizon_steps": scenario.horizon_steps,
         **(extra or {}),
+        "made_with": made_with(),
         "histogram_edges_log10": np.linspace(lo, hi, scenario.metrics.histogram_bins + 1).tolist(),
         "schemes": [
             {**r.summary(), "hist_abs_x": r.hist_x.tolist(),

@@ -1,4 +1,4 @@
-"""Sub-bands (issue 16): K = 1 is the single band bit for bit; the K co-channel medium by hand;
+"""Sub-bands: K = 1 is the single band bit for bit; the K co-channel medium by hand;
 the allocators' properties (SISA, greedy, colouring); bad input in one line."""
 
 from __future__ import annotations
@@ -24,20 +24,65 @@ from cosim.subbands import (
     sisa_trace,
 )
 from tests.conftest import N30, ROOT
+from tests.montecarlo import disagreements
+from tests.perturb import INPUTS, nudged
 
 SUB = ["radio.subbands=3", "schemes.sisa.kind=subband", "schemes.sisa.allocator=sisa"]
 
 
-def test_one_subband_is_the_committed_table2_bit_for_bit():
-    """Every Table II scheme at N = 30 with ``radio.subbands: 1`` written out reproduces the
-    committed results/n30 (first 20 episodes of 500, every plant's mean LQR cost, exactly)."""
+SCHEMES_N30 = ("no_interference", "fixed", "rr5", "rr10", "cica", "mpr")
+
+
+@pytest.fixture(scope="module")
+def n30_one_subband():
+    """The first 20 episodes of every Table II scheme at N = 30, ``radio.subbands: 1`` written
+    out, with the committed results/n30 for those episodes: scheme -> (got, committed)."""
     sc = load_scenario(N30, ["radio.subbands=1"])
     committed = pd.read_csv(ROOT / "results" / "n30" / "mean_lqr.csv")
-    for scheme in ("no_interference", "fixed", "rr5", "rr10", "cica", "mpr"):
+    out = {}
+    for scheme in SCHEMES_N30:
         want = committed[(committed.scheme == scheme) & (committed.episode < 20)]
-        got = simulate(sc, scheme, episodes=20, seed=sc.seed).mean_lqr
-        np.testing.assert_array_equal(got.ravel(), want.sort_values(["episode", "plant"])
-                                      .mean_lqr.to_numpy(), err_msg=scheme)
+        want = want.sort_values(["episode", "plant"]).mean_lqr.to_numpy().reshape(20, -1)
+        out[scheme] = (simulate(sc, scheme, episodes=20, seed=sc.seed).mean_lqr, want)
+    return sc, out
+
+
+def test_one_subband_is_the_single_band_bit_for_bit(n30_one_subband):
+    """On one machine, ``radio.subbands: 1`` written out and the single band of the paper are
+    the same run: every plant's mean LQR cost, exactly."""
+    sc, runs = n30_one_subband
+    single = load_scenario(N30)
+    for scheme in ("rr5", "cica", "mpr"):
+        got = simulate(single, scheme, episodes=20, seed=single.seed).mean_lqr
+        np.testing.assert_array_equal(runs[scheme][0], got, err_msg=scheme)
+
+
+def test_one_subband_gives_the_committed_table2_within_its_monte_carlo_error(n30_one_subband):
+    """Across machines the committed results/n30 hold statistically (tests/montecarlo.py): on
+    one with another BLAS kernel the per-plant costs of RR I=5 move by 2e-4 relative and CICA's
+    by up to 60 % (the chaotic loop, docs/reproducibility.md), its fallen count and quantiles
+    stay within their error. The check is not vacuous: RR I=10's run is rejected as the
+    no-interference one, and fixed power's as MPR's."""
+    sc, runs = n30_one_subband
+    for scheme, (got, want) in runs.items():
+        assert disagreements(got, want, sc.metrics.diverged_cost) == [], scheme
+    assert disagreements(runs["rr10"][0], runs["no_interference"][1], sc.metrics.diverged_cost)
+    assert disagreements(runs["fixed"][0], runs["mpr"][1], sc.metrics.diverged_cost)
+
+
+@pytest.mark.parametrize("what", INPUTS)
+def test_committed_table2_holds_with_inputs_nudged_by_a_kernel_difference(what):
+    """The statistical check passes with the LQR gain, the channel gains or the initial states
+    moved by 2e-11 (4x the measured kernel difference of the gain) for the two schemes whose
+    per-plant costs a kernel difference moves (RR I=5 and CICA)."""
+    sc = load_scenario(N30, ["radio.subbands=1"])
+    committed = pd.read_csv(ROOT / "results" / "n30" / "mean_lqr.csv")
+    for scheme in ("rr5", "cica"):
+        want = committed[(committed.scheme == scheme) & (committed.episode < 20)]
+        want = want.sort_values(["episode", "plant"]).mean_lqr.to_numpy().reshape(20, -1)
+        with nudged(what, 2e-11):
+            got = simulate(sc, scheme, episodes=20, seed=sc.seed).mean_lqr
+        assert disagreements(got, want, sc.metrics.diverged_cost) == [], scheme
 
 
 def _four_node_scenario():

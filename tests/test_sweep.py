@@ -20,6 +20,7 @@ import yaml
 
 from cosim.cli import main
 from cosim.engine import simulate
+from cosim.provenance import made_with
 from cosim.scenario import ScenarioError, load_scenario
 from cosim.schemes.cica import CicaPolicy
 from cosim.sweep.execute import run_sweep
@@ -94,6 +95,8 @@ def test_grid_on_local_cluster_equals_single_runs(tmp_path, capsys):
     assert df[df.scheme == "cica"].k.eq(0.12).all() and df[df.scheme == "fixed"].k.isna().all()
     resolved = yaml.safe_load((out / "spec.yaml").read_text())
     assert resolved["grid"] == GRID and resolved["task_episodes"] == 2
+    # the installation that computed it: this process and its two workers, one and the same
+    assert json.loads((out / "made_with.json").read_text()) == [made_with()]
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
     # cosim plot on the sweep directory: every metric against each axis, a line per scheme
     assert main(["plot", str(out)]) == 0
@@ -243,6 +246,12 @@ def test_real_dask_scheduler_and_worker_processes(tmp_path):
         assert main(["sweep", str(write_spec(tmp_path)), "--out", str(out), "--scheduler",
                      address, "--no-progress"]) == 0
         assert_same_as_single_runs(pd.read_parquet(out / "results.parquet"))
+        # the workers' installation is recorded as they report it, beside the client's
+        store = Store(out / STORE_NAME)
+        assert store.made_with() == [made_with()]
+        store.add_made_with([{**made_with(), "python": "3.99.0"}])  # a worker elsewhere
+        assert [r["python"] for r in store.made_with()] == [made_with()["python"], "3.99.0"]
+        store.close()
     finally:
         for p in reversed(procs):
             p.terminate()

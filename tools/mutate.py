@@ -52,6 +52,7 @@ TESTS = [
     "tests/test_subbands.py",
     "tests/test_counter_rng.py",
     "tests/test_mobility.py",
+    "tests/test_provenance.py",
 ]
 # engine-against-engine (v2 against v1) and golden-output comparisons: never used here
 EXCLUDED = re.compile(r"test_engine_v2|test_buffers|golden")  # v1 is gone: golden only
@@ -198,6 +199,15 @@ MUTANTS = [
     Mutant("wall_keeps_heading", "cosim/kernels/mobility.py",
            "                heading[e, n] = 2.0 * math.pi * unit(bits(key, gamma, c))",
            "                heading[e, n] = heading[e, n]", "no new heading at a wall"),
+    # what a result was made with
+    Mutant("made_with_ignores_blas", "cosim/provenance.py",
+           'groups: tuple[str, ...] = ("python", "packages", "blas")) -> list[str]:',
+           'groups: tuple[str, ...] = ("python", "packages")) -> list[str]:',
+           "another BLAS kernel not named as a difference"),
+    Mutant("made_with_one_version", "cosim/provenance.py",
+           '"packages": {name: _version(name) for name in PACKAGES},',
+           '"packages": {name: _version("numpy") for name in PACKAGES},',
+           "every package recorded with numpy's version"),
 ]
 
 

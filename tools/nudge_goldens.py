@@ -1,7 +1,7 @@
 """How far the golden runs move when their inputs move by a relative 1e-14 to 1e-7: the
 experiment behind the tolerance of tests/test_golden.py (docs/reproducibility.md).
 
-    python -m tools.nudge_goldens [--relative 1e-14 1e-11 1e-9 1e-7] [--cases d0-cica moving-mpr ...]
+    python -m tools.nudge_goldens [--relative 1e-14 1e-11 1e-9 1e-7] [--cases d0-cica ...]
     python -m tools.nudge_goldens --committed      # this machine's runs against tests/golden
 
 For every golden case and every input of :mod:`tests.perturb` (the LQR gain, the channel

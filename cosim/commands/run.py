@@ -8,7 +8,7 @@ import json
 import os
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from cosim.commands import UsageError
 from cosim.commands.common import (
@@ -52,7 +52,54 @@ def add_parser(sub, name: str) -> None:
                    "(open it with `cosim view FILE.rrd`)")
     p.add_argument("--record-episodes", type=positive_int, metavar="K",
                    help="episodes 0..K-1 of each scheme go into the recording (default 1)")
+    p.add_argument("--compare", type=Path, metavar="RUN",
+                   help="a saved run (e.g. results/n30) to set each scheme's p99 and fallen "
+                   "share beside, with a note when it was made with other libraries")
     p.set_defaults(func=main)
+
+
+def read_compared(run: Path | None) -> dict[str, Any] | None:
+    """The ``summary.json`` of ``--compare RUN``; :class:`UsageError` if it cannot be read."""
+    if run is None:
+        return None
+    path = run / "summary.json" if run.is_dir() else run
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) else "not a cosim summary.json"
+        raise UsageError(f"--compare: cannot read {path}: {reason}") from None
+    if not isinstance(data, dict) or not isinstance(data.get("schemes"), list):
+        raise UsageError(f"--compare: {path} is not a cosim summary.json (no schemes)")
+    return data
+
+
+def comparison_lines(rows: list[dict[str, Any]], compared: dict[str, Any], run: Path) -> list[str]:
+    """Each scheme's p99 and fallen share beside the compared run's, and one line on the
+    libraries when they differ (docs/reproducibility.md)."""
+    from cosim.provenance import differences
+
+    theirs = {r.get("scheme"): r for r in compared["schemes"] if isinstance(r, dict)}
+    out = [f"against {run}:"]
+    for row in rows:
+        other = theirs.get(row["scheme"])
+        if other is None:
+            out.append(f"  {row['scheme']:>16}: not in {run}")
+            continue
+        out.append(f"  {row['scheme']:>16}: p99 {row['p99_mean_lqr']:.4g} (there "
+                   f"{other.get('p99_mean_lqr', float('nan')):.4g}), fallen "
+                   f"{row['diverged_share']:.2%} ({other.get('diverged_share', float('nan')):.2%})")
+    recorded = compared.get("made_with")
+    if recorded is None:
+        out.append(f"note: {run} does not record the libraries it was made with; expect its "
+                   "statistics within their Monte Carlo error, not its numbers bit for bit")
+    elif changed := differences(recorded):
+        libraries = differences(recorded, groups=("python", "packages"))
+        how = ("reinstall its versions (constraints/results.txt) for those" if libraries else
+               "the BLAS kernel follows the processor")
+        out.append(f"note: {run} was made with other libraries ({', '.join(changed)}); expect "
+                   f"its statistics within their Monte Carlo error, not its numbers bit for "
+                   f"bit ({how}; docs/reproducibility.md)")
+    return out
 
 
 def check_record_args(args: argparse.Namespace, episodes: int) -> int:
@@ -101,6 +148,7 @@ def main(args: argparse.Namespace) -> int:
     out = args.out or fresh_run_dir(Path("runs"), scenario.name)
     check_output_dir("--out", out)
     record_episodes = check_record_args(args, episodes)
+    compared = read_compared(args.compare)
     jobs = effective_jobs(args.jobs)
     results = []
     rc = 0
@@ -134,6 +182,8 @@ def main(args: argparse.Namespace) -> int:
     print(format_table(rows, title, paper=paper))
     if note:
         print(f"({note})")
+    if compared is not None:
+        print("\n".join(comparison_lines(rows, compared, args.compare)))
     print(f"\nsaved to {out}", flush=True)
     if args.record is None:
         return rc

@@ -101,7 +101,8 @@ def main(args: argparse.Namespace) -> int:
         print(res.table[cols].to_string(index=False))
     print(f"\ncomputed {res.computed} of {res.tasks} tasks ({res.tasks - res.computed} were "
           f"stored) and {res.trained} of {res.trainings} trainings in {res.seconds:.1f} s")
-    print(f"saved {out / 'results.parquet'}, {out / 'results.csv'}, {out / 'spec.yaml'}; "
+    print(f"saved {out / 'results.parquet'}, {out / 'results.csv'}, {out / 'spec.yaml'}, "
+          f"{out / 'made_with.json'}; "
           f"plot with: cosim plot {out}")
     sys.stdout.flush()
     return 0

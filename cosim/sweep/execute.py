@@ -37,9 +37,11 @@ from cosim.deployment import PlacementError
 from cosim.engine import DEFAULT_BATCH, simulate
 from cosim.policy import Policy
 from cosim.progress import progress as progress_display
+from cosim.provenance import made_with
+from cosim.rundir import write_json
 from cosim.scenario import Scenario, ScenarioError
 from cosim.sweep.plan import Plan, Task, Training
-from cosim.sweep.store import Store, StoreMismatch, encode_result
+from cosim.sweep.store import MADE_WITH, Store, StoreMismatch, encode_result
 from cosim.sweep.table import results_table, write_table
 from cosim.workers import available_cpus, signals_deferred
 
@@ -225,10 +227,12 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
               scheduler: str | None = None, timeout_s: float = 10.0, progress: bool = True,
               log: Callable[[str], None] = print) -> SweepOutcome:
     """Compute what the store under ``directory`` lacks of ``plan``, persisting each training
-    and task as it completes, then write ``results.parquet``, ``results.csv`` and
-    ``spec.yaml``. Raises :class:`SweepError` for a store of another spec, an unreachable
-    scheduler or a task that failed on its worker (one line; the tasks finished before it
-    stay stored, and a directory this call created with nothing in it is removed again)."""
+    and task as it completes, then write ``results.parquet``, ``results.csv``, ``spec.yaml``
+    and ``made_with.json`` (every installation, client and Dask workers, that computed part
+    of the store: :func:`cosim.provenance.made_with`). Raises :class:`SweepError` for a store
+    of another spec, an unreachable scheduler or a task that failed on its worker (one line;
+    the tasks finished before it stay stored, and a directory this call created with nothing
+    in it is removed again)."""
     start = time.perf_counter()
     directory = Path(directory)
     created = not directory.exists()
@@ -253,6 +257,7 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
                         f"workers at {client.scheduler.address}")
                     if dashboard:
                         log(f"dashboard: {dashboard}")
+                    store.add_made_with([made_with(), *client.run(made_with).values()])
                     n_tr, n_tasks = _compute(plan, store, client, todo_tr, todo, trained,
                                              directory, progress)
                 finally:
@@ -266,6 +271,7 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
                 raise
         table = results_table(plan, store)
         write_table(table, directory)
+        write_json(directory / MADE_WITH, store.made_with())
     finally:
         store.close()
     return SweepOutcome(directory, table, len(plan.tasks), n_tasks, len(plan.trainings), n_tr,

@@ -32,6 +32,8 @@ from cosim.policy import Policy, policy_type
 from cosim.results import BatchResult
 
 STORE_NAME = "store.sqlite"
+MADE_WITH = "made_with.json"
+"""Beside the results: every installation that computed part of the sweep."""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -153,6 +155,17 @@ class Store:
     def set_meta(self, key: str, value: str) -> None:
         with self.db:
             self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, value))
+
+    def made_with(self) -> list[dict[str, Any]]:
+        """Every distinct installation that computed part of this store
+        (:func:`cosim.provenance.made_with` of the client and of each Dask worker)."""
+        return json.loads(self.meta("made_with") or "[]")
+
+    def add_made_with(self, records: list[dict[str, Any]]) -> None:
+        """Remember ``records`` beside those already kept (each distinct one once)."""
+        kept = self.made_with()
+        kept += [r for i, r in enumerate(records) if r not in kept and r not in records[:i]]
+        self.set_meta("made_with", json.dumps(kept))
 
     # ---- tasks ---------------------------------------------------------------------------
     def done_tasks(self) -> set[str]:

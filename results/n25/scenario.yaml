@@ -13,6 +13,12 @@ deployment:
   - 0.5
   - 2.0
   placement_attempts: 20000
+  mobility:
+    model: static
+    speed_mps: 0.0
+    update_ms: 10
+    waypoints: []
+    waypoint_edges: []
 channel:
   carrier_ghz: 6.0
   clutter_density: 0.6
@@ -26,11 +32,15 @@ channel:
   fading_model: static
   fading_coherence_ms: 0
   doppler_hz: 0.0
+  fading_generator: counter
+  shadowing_grid_m: 0.1
 radio:
   bandwidth_hz: 3000000.0
   noise_figure_db: 10.0
   temperature_k: 290.0
   p_max_dbm: 0.0
+  subbands: 1
+  link_model: shannon
 traffic:
   period_ms: 2
   phase: random

@@ -72,12 +72,13 @@ RTOL = 1e-9
 """How far a float field of a golden run may be from the committed one, relative to the field's
 largest magnitude (docs/reproducibility.md). Measured with ``python -m tools.nudge_goldens``:
 another BLAS kernel (OpenBLAS Haswell or Sandybridge against the SkylakeX kernel that recorded
-the file) moves the LQR gain by about 5e-12 relative (the DARE solve) and the fields by at most
-1e-11 of their magnitude; nudging the gain, the channel gains or the initial states by 1e-11
-moves them by at most 1.2e-10 (the traced block-fading cases, whose traces cross zero, are the
-most sensitive), so 1e-9 leaves a margin of 8x over the worst nudge and 100x over the measured
-kernels, while a relative 1e-7 change of the gain moves every case past it. Integer fields
-(counts, histograms) never moved in these experiments and are compared exactly."""
+the file) moves the LQR gain by about 5e-12 relative (the DARE solve) and the fields by at
+most 9.3e-12 of their magnitude; nudging the gain, the channel gains or the initial states by
+1e-11 moves them by at most 3.8e-11 (block fading with a trace is the most sensitive case).
+1e-9 leaves a margin of 26x over the worst nudge and 100x over the measured kernels, while a
+relative 1e-7 change of the gain or the initial states moves every case past it by 20x.
+Integer fields (counts, histograms) never moved in these experiments and are compared
+exactly."""
 
 
 def gap(got: dict[str, np.ndarray], want: dict[str, np.ndarray]) -> tuple[float, int, str]:
@@ -95,7 +96,8 @@ def gap(got: dict[str, np.ndarray], want: dict[str, np.ndarray]) -> tuple[float,
             changed += int(np.count_nonzero(g != w))
             continue
         finite = np.isfinite(w)
-        if not np.array_equal(finite, np.isfinite(g)) or not np.array_equal(g[~finite], w[~finite]):
+        same_pattern = np.array_equal(finite, np.isfinite(g))
+        if not same_pattern or not np.array_equal(g[~finite], w[~finite], equal_nan=True):
             return float("inf"), changed, key
         if not finite.any():
             continue
