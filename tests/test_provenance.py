@@ -31,11 +31,11 @@ def test_made_with_names_this_installation():
 def test_differences_name_each_changed_library():
     m = made_with()
     other = {**m, "python": "3.9.0", "packages": {**m["packages"], "numpy": "1.0"},
-             "blas": {**m["blas"], "scipy": "openblas 0.3.30 SkylakeX"}}
+             "blas": {**m["blas"], "scipy": "openblas 0.1 Prescott"}}
     assert differences(m, m) == []
     assert differences(other, m) == [
         "python 3.9.0 -> " + m["python"], f"numpy 1.0 -> {m['packages']['numpy']}",
-        f"scipy openblas 0.3.30 SkylakeX -> {m['blas']['scipy']}"]
+        f"scipy openblas 0.1 Prescott -> {m['blas']['scipy']}"]
 
 
 def test_run_records_what_it_was_made_with_and_compares(tmp_path, capsys):
