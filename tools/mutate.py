@@ -235,12 +235,13 @@ def check_anchors(mutants: list[Mutant], root: Path) -> None:
 def copy_tree(dst: Path) -> None:
     ignore = shutil.ignore_patterns(".git", "__pycache__", "*.egg-info", ".venv", "runs",
                                     ".pytest_cache", ".ruff_cache", ".ci", "results", "docs")
-    for name in ("cosim", "tests", "viz", "scenarios", "sweeps"):
+    for name in ("cosim", "tests", "viz", "scenarios", "sweeps", "constraints"):
         if (ROOT / name).exists():
             shutil.copytree(ROOT / name, dst / name, ignore=ignore)
     shutil.copy2(ROOT / "pyproject.toml", dst / "pyproject.toml")
-    if (ROOT / "results" / "n30").exists():  # the committed run a K = 1 test compares with
-        shutil.copytree(ROOT / "results" / "n30", dst / "results" / "n30")
+    for density in ("n25", "n30", "n35"):  # the committed runs K = 1 and provenance tests read
+        if (ROOT / "results" / density).exists():
+            shutil.copytree(ROOT / "results" / density, dst / "results" / density)
 
 
 def run_tests(tree: Path, tests: list[str], env: dict[str, str], timeout: float
