@@ -76,7 +76,7 @@ the file) moves the LQR gain by about 5e-12 relative (the DARE solve) and the fi
 most 9.3e-12 of their magnitude; nudging the gain, the channel gains or the initial states by
 1e-11 moves them by at most 3.8e-11 (block fading with a trace is the most sensitive case).
 1e-9 leaves a margin of 26x over the worst nudge and 100x over the measured kernels, while a
-relative 1e-7 change of the gain or the initial states moves every case past it by 20x.
+relative 1e-7 change of the gain or the initial states moves every case past it by 100x.
 Integer fields (counts, histograms) never moved in these experiments and are compared
 exactly."""
 
