@@ -17,11 +17,19 @@ from cosim import workers as _workers
 _workers.bind_early()  # a worker being spawned: die with the parent even while importing
 
 _LAZY = {"simulate": "engine", "SimulationResult": "results", "Trace": "results",
-         "Scenario": "scenario", "ScenarioError": "scenario", "load_scenario": "scenario"}
+         "Scenario": "scenario", "ScenarioError": "scenario", "load_scenario": "scenario",
+         "SchemeSpec": "scenario",
+         # the extension API (docs/extending.md): what a plugin subclasses and sees
+         "Scheme": "schemes.base", "SlotView": "schemes.base", "Allocation": "schemes.base",
+         "Allocator": "schemes.base", "PowerPolicy": "schemes.base",
+         "AllocationError": "schemes.base", "SchemeFailure": "errors",
+         "Policy": "policy", "Param": "policy", "PluginError": "registry"}
 """Names loaded from their module on first use, so ``import cosim`` (and ``cosim --help``)
 stays fast."""
 
-__all__ = ["Scenario", "ScenarioError", "SimulationResult", "Trace", "load_scenario", "simulate"]
+__all__ = ["Allocation", "AllocationError", "Allocator", "Param", "PluginError", "Policy",
+           "PowerPolicy", "Scenario", "ScenarioError", "Scheme", "SchemeFailure", "SchemeSpec",
+           "SimulationResult", "SlotView", "Trace", "load_scenario", "simulate"]
 __version__ = "0.1.0"
 
 

@@ -68,7 +68,7 @@ from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
 from cosim.rng import Stream, counter_keys
 from cosim.scenario import TTI_MS, Scenario, ScenarioError, SchemeSpec
-from cosim.schemes import Scheme, SlotView, make_scheme
+from cosim.schemes import Scheme, SchemeFailure, SlotView, check_allocation, make_scheme
 
 TIMELINE: dict[str, tuple[str | None, str]] = {
     # stream:   (waits on with d = 0, waits on with d >= 1); None: not started
@@ -148,6 +148,7 @@ class BatchState:
         self.eta, self.eta_view = f[layout.ETA], f[layout.ETAV]
         self.x_view, self.sinr = f[layout.XV0:layout.XV0 + 4], f[layout.SINR]
         self.count, self.tx = i[layout.COUNT], i[layout.TX]
+        self.got_time, self.delivered = i[layout.GOT_TIME], i[layout.DELIVERED]
 
     @property
     def buffers(self) -> tuple[np.ndarray, ...]:
@@ -269,7 +270,9 @@ class BatchSimulation:
         medium, channel = self.medium, self.channel
         after, subslot = self.signal("radio"), kernels.subslot
         view = SlotView(0, 0, st.nonempty, st.eta, st.eta_view, medium, self.p_max_mw,
-                        self.setup.episodes, self.seed)
+                        self.setup.episodes, self.seed, st, self.packet_bits)
+        feedback = scheme.FEEDBACK  # the per-TTI copy of the delivered counts, when read
+        delivered_before = st.delivered.copy()
         buffers = st.buffers
         radio, meter_f, meter_i = self.radio_vec, st.meter_f, st.meter_i
         slot, tti_done = self.slot, self.tti_done
@@ -283,12 +286,23 @@ class BatchSimulation:
                 if gain is not None:  # the fading moved (cosim/fading.py)
                     medium.set_gain(gain)
                     scheme.channel_changed(medium)
+            if feedback:
+                view.delivered_last = st.delivered - delivered_before
+                delivered_before[:] = st.delivered
             for j in range(subslots):
                 if j:
                     yield self.env.timeout(1)
                 view.t, view.subslot = t, j
-                alloc = scheme.allocate(view)
+                try:
+                    alloc = scheme.allocate(view)
+                    if t == 0:  # the first decisions of a batch: shapes, dtypes, ranges
+                        check_allocation(alloc, self.shape, self.p_max_mw, self.subbands)
+                except Exception as exc:  # noqa: BLE001 - the scheme's fault, named
+                    raise SchemeFailure.of(scheme, t, exc) from exc
                 if multi:
+                    if feedback and alloc.subbands is not None:  # for sinr_db_subbands
+                        view.last = (medium.gain, alloc.power_mw, alloc.subbands,
+                                     st.nonempty & alloc.active)
                     mask = all_bands if alloc.subbands is None else alloc.subbands
                     subband_slot(*buffers, medium.gain, alloc.power_mw, mask, alloc.active,
                                  alloc.isolated, radio, meter_f, meter_i, used, fbl, link_keys,
@@ -452,12 +466,53 @@ def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
                             "a subband scheme needs radio.subbands >= 2")
 
 
-def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None = None,
+def scheme_spec(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Scheme
+                ) -> tuple[SchemeSpec, Scheme | None]:
+    """The validated spec of ``scheme`` (and the instance itself when one was given): the
+    name of one of ``scenario``'s schemes, a :class:`~cosim.scenario.SchemeSpec`, a
+    :class:`~cosim.schemes.base.Scheme` subclass (its default parameters) or an instance.
+    :class:`~cosim.scenario.ScenarioError` (one line, the key) for anything unusable."""
+    from cosim.registry import PluginError
+    from cosim.schema import FieldError
+    from cosim.schemes import scheme_class
+
+    source = scenario.source
+    if isinstance(scheme, str):
+        return scenario.scheme(scheme), None
+    if isinstance(scheme, Scheme):
+        cls = type(scheme)
+        spec = SchemeSpec(scheme.name, f"{cls.__module__}:{cls.__qualname__}", scheme.params)
+        instance: Scheme | None = scheme
+    elif isinstance(scheme, type) and issubclass(scheme, Scheme):
+        name = str(getattr(scheme, "kind", None) or scheme.__name__)
+        spec = SchemeSpec(name, f"{scheme.__module__}:{scheme.__qualname__}", {})
+        instance = None
+    elif isinstance(scheme, SchemeSpec):
+        spec, instance = scheme, None
+    else:
+        raise ScenarioError(source, "scheme", "must be a scheme's name, a SchemeSpec, a "
+                            f"Scheme subclass or instance, not {type(scheme).__name__}")
+    key = f"schemes.{spec.name}"
+    try:
+        cls = type(instance) if instance is not None else scheme_class(spec.kind)
+        params = cls.validate_params(dict(spec.params), key)
+    except PluginError as exc:
+        raise ScenarioError(source, f"{key}.kind", exc.message) from None
+    except FieldError as exc:
+        raise ScenarioError(source, exc.key, exc.message) from None
+    return SchemeSpec(spec.name, spec.kind, params), instance
+
+
+def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Scheme,
+             episodes: int | None = None,
              seed: int | None = None, trace: bool = False, first_episode: int = 0,
              batch_size: int = DEFAULT_BATCH, jobs: int = 1,
              progress: Callable[[float], None] | None = None,
              batch_class: type | None = None) -> SimulationResult:
-    """Simulate ``episodes`` episodes of one scheme of ``scenario``.
+    """Simulate ``episodes`` episodes of one scheme of ``scenario``: ``scheme`` is the name
+    of one of its schemes, a spec, a :class:`~cosim.schemes.base.Scheme` subclass or an
+    instance (:func:`scheme_spec`; with ``jobs`` > 1 each worker makes its own from the
+    class's import path, so the class must be importable there).
 
     Episode i (for i = first_episode, ...) is a function of (scenario, seed, i) only:
     the result is the same for any ``batch_size`` and any number of worker processes
@@ -468,7 +523,7 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None 
     add observers or replace a stream).
     """
     batch_class = BatchSimulation if batch_class is None else batch_class
-    spec = scenario.scheme(scheme) if isinstance(scheme, str) else scheme
+    spec, instance = scheme_spec(scenario, scheme)
     check_runnable(scenario, spec)
     episodes = scenario.episodes if episodes is None else episodes
     seed = scenario.seed if seed is None else seed
@@ -480,7 +535,7 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec, episodes: int | None 
     parts: list[BatchResult] = []
     jobs = min(jobs, len(batches))  # a worker process per batch at most
     if jobs == 1:
-        scheme_obj = make_scheme(spec.name, spec.kind, spec.params)
+        scheme_obj = instance or make_scheme(spec.name, spec.kind, spec.params)
         for batch in batches:
             per_ep = None if progress is None else _scaled(progress, len(batch))
             parts.append(batch_class(scenario, scheme_obj, seed, batch, trace, per_ep).run())

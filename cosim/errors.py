@@ -12,7 +12,9 @@ Exit codes (also in ``cosim --help`` and ``docs/robustness.md``):
 code   meaning
 =====  =====================================================================================
 0      done
-1      the results are saved, but something after them failed (e.g. the recording)
+1      the results are saved, but something after them failed (e.g. the recording); or a
+       scheme failed while running (an exception in its code, an unusable decision): nothing
+       of that run is saved, earlier results stay
 2      bad input: a flag, a file's content, a path of the wrong kind (missing, a folder where
        a file is expected, already there, unwritable, a name that would leave its folder)
 70     an internal error of cosim (a bug: please report the line; ``--debug`` shows where)
@@ -54,7 +56,8 @@ EXIT_INTERNAL = 70  # sysexits.h EX_SOFTWARE
 EXIT_MACHINE = 74  # sysexits.h EX_IOERR
 
 EXIT_CODES_HELP = (
-    "exit codes: 0 done; 1 results saved but a later step failed; 2 bad input (flags, files, "
+    "exit codes: 0 done; 1 results saved but a later step failed, or a scheme failed while "
+    "running (nothing of that run saved); 2 bad input (flags, files, "
     "paths); 70 internal error (a bug); 74 a fault of the machine (disk full, read-only or "
     "unwritable place, I/O error, port in use, out of memory, full output stream); "
     "128+n stopped by signal n (130 Ctrl-C, 143 SIGTERM). Add --debug for a traceback.")
@@ -72,6 +75,41 @@ _RERUN_WRITER = "File-writer thread shut down prematurely"
 
 class UsageError(ValueError):
     """A flag or argument is wrong (printed as one line, exit code :data:`EXIT_INPUT`)."""
+
+
+class SchemeFailure(RuntimeError):
+    """A scheme failed while it ran (exit code :data:`EXIT_PARTIAL`): an exception inside its
+    code or an unusable :class:`~cosim.schemes.base.Allocation`. ``message`` is one line
+    naming the scheme, the time, the cause and the plugin's frame (file:line); ``details`` the
+    full traceback, for a log."""
+
+    def __init__(self, message: str, details: str = "") -> None:
+        super().__init__(message)
+        self.message, self.details = message, details
+
+    def __reduce__(self) -> tuple[Any, ...]:  # crosses process boundaries (--jobs, Dask)
+        return (type(self), (self.message, self.details))
+
+    @classmethod
+    def of(cls, scheme: Any, t: int, exc: BaseException) -> SchemeFailure:
+        """The failure of ``scheme`` (a :class:`~cosim.schemes.base.Scheme`) at ms ``t``."""
+        if isinstance(exc, SchemeFailure):
+            return exc
+        kind = getattr(scheme, "kind", None) or type(scheme).__name__
+        who = f"scheme {scheme.name!r} ({kind})"
+        details = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+        from cosim.schemes.base import AllocationError
+
+        if isinstance(exc, AllocationError):
+            return cls(f"{who} at t = {t} ms: {exc}", details)
+        here = Path(__file__).resolve().parent
+        frames = [f for f in traceback.extract_tb(exc.__traceback__)
+                  if here not in Path(f.filename).resolve().parents]
+        where = f" (at {frames[-1].filename}:{frames[-1].lineno} in {frames[-1].name})" \
+            if frames else ""
+        text = _first_line(exc)
+        return cls(f"{who} failed at t = {t} ms: {type(exc).__name__}"
+                   f"{': ' + text if text else ''}{where}", details)
 
 
 class MachineError(Exception):
@@ -222,6 +260,8 @@ def error_line(exc: BaseException) -> tuple[int, str]:
 
     if isinstance(exc, MachineError):
         return EXIT_MACHINE, exc.message
+    if isinstance(exc, SchemeFailure):
+        return EXIT_PARTIAL, exc.message
     if isinstance(exc, InputError | UsageError):
         return EXIT_INPUT, _first_line(exc)
     cause = machine_cause(exc)

@@ -232,7 +232,8 @@ def policy_for(kind: str, params: Mapping[str, Any]) -> type[Policy]:
     allocator's (control_aware) or its power policy's (cica); :class:`ValueError` if none."""
     if kind == "subband":
         for key in ("allocator", "power"):
-            found = SUBBAND_POLICIES.get(str(params.get(key)))
+            found = SUBBAND_POLICIES.get(str(params.get(key))) or _plugin_policy(
+                key, params.get(key))
             if found is not None:
                 return found
         raise ValueError(f"a subband scheme with allocator {params.get('allocator')} and "
@@ -242,12 +243,29 @@ def policy_for(kind: str, params: Mapping[str, Any]) -> type[Policy]:
 
 
 def policy_type(kind: str) -> type[Policy]:
-    """The policy type of a scheme kind; :class:`ValueError` if that kind has none."""
-    try:
-        return POLICIES[kind]
-    except KeyError:
+    """The policy type of a scheme kind (a plugin's: its class's ``POLICY``);
+    :class:`ValueError` if that kind has none."""
+    found = POLICIES.get(kind) or _plugin_policy("scheme", kind)
+    if found is None:
         raise ValueError(f"{kind} schemes have no tunable policy (tunable: "
-                         f"{', '.join(sorted(POLICIES)) or 'none'})") from None
+                         f"{', '.join(sorted(POLICIES)) or 'none'}, or a plugin scheme "
+                         "whose class names a POLICY)")
+    return found
+
+
+def _plugin_policy(role: str, name: Any) -> type[Policy] | None:
+    """The ``POLICY`` of a plugin of ``role`` called ``name`` (None for a built-in, an
+    unknown name or a plugin without one)."""
+    from cosim import registry
+
+    if not isinstance(name, str) or name in registry.builtins(role):
+        return None
+    try:
+        target = registry.resolve(role, name).target
+    except registry.PluginError:
+        return None
+    policy = getattr(target, "POLICY", None)
+    return policy if isinstance(policy, type) and issubclass(policy, Policy) else None
 
 
 def range_flags(kinds: Iterable[str] | None = None) -> dict[str, tuple[float, float]]:

@@ -433,7 +433,8 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
 def _parse_schemes(data: Any) -> tuple[SchemeSpec, ...]:
     # late, for import time only (the schemes pull in numba and scipy; they do not import
     # this module, so there is no circle): building the CLI parser loads no engine
-    from cosim.schemes import SCHEME_KINDS
+    from cosim.registry import PluginError
+    from cosim.schemes import scheme_class
 
     _check(isinstance(data, Mapping) and len(data) > 0, "schemes",
            "must be a non-empty mapping of scheme name to its parameters")
@@ -446,9 +447,11 @@ def _parse_schemes(data: Any) -> tuple[SchemeSpec, ...]:
         _check(isinstance(params, Mapping), key, "must be a mapping of parameters")
         params = dict(params)
         kind = params.pop("kind", name)
-        _check(kind in SCHEME_KINDS, f"{key}.kind",
-               f"unknown scheme kind {kind!r} (known: {', '.join(sorted(SCHEME_KINDS))})")
-        validated = SCHEME_KINDS[kind].validate_params(params, key)
+        try:  # a built-in, an installed plugin or an import path (cosim/registry.py)
+            cls = scheme_class(kind)
+        except PluginError as exc:
+            raise _KeyError(f"{key}.kind", exc.message) from None
+        validated = cls.validate_params(params, key)
         specs.append(SchemeSpec(name=name, kind=kind, params=validated))
     return tuple(specs)
 

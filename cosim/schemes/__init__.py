@@ -1,30 +1,56 @@
-"""Power-control schemes, registered by kind, and their typed policies.
+"""Power-control schemes, found by kind through :mod:`cosim.registry`, and their policies.
 
-Add a scheme: subclass :class:`~cosim.schemes.base.Scheme` in its own module and list it
-here; if it has tunable parameters, give it a :class:`~cosim.policy.Policy`
-(listed in :data:`~cosim.policy.POLICIES`) and name it in ``POLICY``."""
+cosim's own schemes, sub-band allocators and power policies register here under their
+scenario names; a plugin's are found the same way (an entry point or an import path,
+:mod:`cosim.registry`). A scheme subclasses :class:`~cosim.schemes.base.Scheme`; one with
+tunable parameters names its :class:`~cosim.policy.Policy` in ``POLICY``."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
+from cosim import registry
+from cosim.errors import SchemeFailure
 from cosim.policy import POLICIES, Param, Policy, policy_type
-from cosim.schemes.base import Allocation, Scheme, SlotView
+from cosim.schemes.base import (
+    Allocation,
+    AllocationError,
+    Allocator,
+    PowerPolicy,
+    Scheme,
+    SlotView,
+    check_allocation,
+)
 from cosim.schemes.cica import Cica, CicaPolicy, cica_power
 from cosim.schemes.fixed import FixedPower
 from cosim.schemes.mpr import MaxProdRate
 from cosim.schemes.no_interference import NoInterference
 from cosim.schemes.round_robin import RoundRobin
-from cosim.schemes.subband import SubbandScheme
+from cosim.schemes.subband import ALLOCATORS, POWERS, SubbandScheme
 
-SCHEME_KINDS: dict[str, type[Scheme]] = {
-    cls.kind: cls for cls in (NoInterference, FixedPower, RoundRobin, Cica, MaxProdRate,
-                              SubbandScheme)
-}
+for _cls in (NoInterference, FixedPower, RoundRobin, Cica, MaxProdRate, SubbandScheme):
+    registry.register("scheme", _cls.kind, _cls)
+for _name in ALLOCATORS:  # run by SubbandScheme itself
+    registry.register("allocator", _name, _name)
+for _name in POWERS:
+    registry.register("power", _name, _name)
+
+SCHEME_KINDS: dict[str, type[Scheme]] = registry.builtins("scheme")
+"""The built-in scheme kinds (a plugin is not listed here: :func:`scheme_class`)."""
 
 
-def make_scheme(name: str, kind: str, params) -> Scheme:
+def scheme_class(kind: str) -> type[Scheme]:
+    """The scheme class of ``kind``: a built-in, an entry point or an import path
+    (:class:`~cosim.registry.PluginError` if none)."""
+    return registry.resolve("scheme", kind).target
+
+
+def make_scheme(name: str, kind: str, params: Mapping[str, Any]) -> Scheme:
     """Instantiate the scheme of ``kind`` with validated ``params``."""
-    return SCHEME_KINDS[kind](name, params)
+    return scheme_class(kind)(name, params)
 
 
-__all__ = ["POLICIES", "SCHEME_KINDS", "Allocation", "CicaPolicy", "Param", "Policy", "Scheme",
-           "SlotView", "cica_power", "make_scheme", "policy_type"]
+__all__ = ["POLICIES", "SCHEME_KINDS", "Allocation", "AllocationError", "Allocator",
+           "CicaPolicy", "Param", "Policy", "PowerPolicy", "Scheme", "SchemeFailure", "SlotView",
+           "check_allocation", "cica_power", "make_scheme", "policy_type", "scheme_class"]

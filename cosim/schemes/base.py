@@ -1,4 +1,6 @@
-"""What every power-control scheme is: a per-TTI (or per-sub-slot) power decision.
+"""What every power-control scheme is: a per-TTI (or per-sub-slot) power decision; the
+public contract of schemes, allocators and power policies (``from cosim import Scheme,
+SlotView, Allocation, Allocator, PowerPolicy``).
 
 A scheme sees a :class:`SlotView` (time, which buffers hold data, the plants' costs,
 and, for schemes allowed to know it, the channel) and returns an :class:`Allocation`:
@@ -10,7 +12,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
@@ -24,10 +26,35 @@ from cosim.schema import check, coerce
 class SlotView:
     """What a scheme may look at when it decides the powers of one (sub-)slot.
 
-    ``eta_plant`` is each plant's current instantaneous LQR cost; ``eta_controller``
-    the cost the controller computes from the newest state it received. ``episodes`` and
-    ``seed`` name the batch's episodes (for schemes with random draws of their own, from the
-    episode's ``ALLOCATION`` stream).
+    Every array is over the batch, [episodes, subnetworks] (``E x N``), unless said otherwise;
+    the engine reuses them between calls (copy what you keep).
+
+    - ``t`` (ms) and ``subslot`` (0 .. I - 1 for a scheme with I sub-slots);
+    - ``nonempty`` (bool): whose buffer holds data;
+    - ``eta_plant`` (float): each plant's current instantaneous LQR cost x'Qx + u'Ru;
+      ``eta_controller`` the cost the controller computes from the newest state it received;
+    - ``medium`` (:class:`~cosim.medium.RadioMedium`): the channel of this TTI, ``gain``
+      [E, M, N] (linear power gain from transmitter m to receiver n; [E, M, N, K] with K > 1
+      sub-bands), ``noise_mw`` per (sub-)band, ``bandwidth_hz``; a scheme that claims no
+      channel knowledge does not read it;
+    - ``p_max_mw``: the largest transmit power;
+    - ``episodes`` (int [E]) and ``seed``: the batch's episodes (for random draws of a
+      scheme's own, from the episode's ``ALLOCATION`` stream).
+
+    **Measured feedback**: what an access point knows after the TTIs before this one, read
+    from the engine's state when asked (nothing is computed for a scheme that does not look):
+
+    - :attr:`sinr_db` (float, dB): the SINR each link's last transmission got (NaN before
+      its first); with K > 1 the power-weighted mean over its sub-bands, and
+      :attr:`sinr_db_subbands` [E, N, K] per sub-band (NaN on sub-bands it did not use);
+    - :attr:`transmitted` (bool): whether the link transmitted in the last (sub-)slot;
+    - :attr:`delivered` (int): packets delivered to the controller in the previous TTI (with
+      ``radio.link_model: finite_blocklength``, decoded: a packet that was sent but not
+      decoded stays at the head of its buffer); the scheme's class sets ``FEEDBACK = True``;
+    - :attr:`age_ms` (float, ms): the age of information at the controller, t minus the
+      generation time of the newest sample delivered (counted from t = 0 before the first);
+    - :attr:`queue_packets` (int) and :attr:`queue_bits` (float): each buffer's packets and
+      the bits left of them.
     """
 
     t: int
@@ -39,15 +66,96 @@ class SlotView:
     p_max_mw: float
     episodes: np.ndarray | None = None
     seed: int = 0
+    state: Any = field(default=None, repr=False)  # the engine's BatchState (feedback)
+    packet_bits: float = 0.0
+    last: Any = field(default=None, repr=False)  # (gain, power, mask, tx) of the last slot
+    delivered_last: np.ndarray | None = field(default=None, repr=False)
+
+    def _state(self, what: str) -> Any:
+        if self.state is None:
+            raise AttributeError(f"SlotView.{what}: this view carries no engine state "
+                                 "(a view made outside a simulation)")
+        return self.state
+
+    @property
+    def sinr_db(self) -> np.ndarray:
+        """[E, N] dB: the SINR of each link's last transmission (NaN before its first)."""
+        sinr = self._state("sinr_db").sinr
+        with np.errstate(divide="ignore"):
+            return np.where(sinr > 0, 10.0 * np.log10(np.where(sinr > 0, sinr, 1.0)), np.nan)
+
+    @property
+    def sinr_db_subbands(self) -> np.ndarray:
+        """[E, N, K] dB: with K sub-bands, the SINR each link's last transmission got on each
+        sub-band it used (NaN elsewhere), from the gains and powers of that slot:
+        p_{n,k} g_{n,n,k} / (sum_{m != n} p_{m,k} g_{m,n,k} + sigma_k^2), p_{n,k} = P_n / |S_n|
+        (cosim/kernels/subbands.py)."""
+        self._state("sinr_db_subbands")
+        if self.last is None:
+            k_n = self.medium.gain.shape[3] if self.medium.gain.ndim == 4 else 1
+            return np.full(self.nonempty.shape + (k_n,), np.nan)
+        return subband_sinr_db(*self.last, self.medium.noise_mw)
+
+    @property
+    def transmitted(self) -> np.ndarray:
+        """[E, N] bool: who transmitted in the last (sub-)slot."""
+        return self._state("transmitted").tx.astype(bool)
+
+    @property
+    def delivered(self) -> np.ndarray:
+        """[E, N] int: packets delivered to the controller in the previous TTI."""
+        self._state("delivered")
+        if self.delivered_last is None:
+            raise AttributeError("SlotView.delivered: the scheme's class must set "
+                                 "FEEDBACK = True for the engine to keep it")
+        return self.delivered_last
+
+    @property
+    def age_ms(self) -> np.ndarray:
+        """[E, N] ms: the age of information at the controller."""
+        return (self.t - self._state("age_ms").got_time).astype(float)
+
+    @property
+    def queue_packets(self) -> np.ndarray:
+        """[E, N] int: packets in each buffer."""
+        return self._state("queue_packets").count
+
+    @property
+    def queue_bits(self) -> np.ndarray:
+        """[E, N] bits: what is left to send of each buffer's packets."""
+        return self._state("queue_bits").backlog_bits(self.packet_bits)
+
+
+def subband_sinr_db(gain: np.ndarray, power: np.ndarray, mask: np.ndarray, tx: np.ndarray,
+                    noise_mw: float) -> np.ndarray:
+    """[E, N, K] dB: the SINR of each transmitter on each sub-band it uses (NaN elsewhere)
+    with the even split p_{n,k} = P_n / |S_n| over the sub-bands of its bit mask S_n."""
+    gain = gain if gain.ndim == 4 else gain[..., None]
+    k_n = gain.shape[3]
+    on = ((mask[..., None] >> np.arange(k_n)) & 1).astype(bool) & tx[..., None]
+    count = np.maximum(on.sum(axis=-1, keepdims=True), 1)
+    p_k = np.where(on, power[..., None] / count, 0.0)  # [E, M, K]
+    received = np.einsum("emk,emnk->enk", p_k, gain)
+    signal = p_k * np.diagonal(gain, axis1=1, axis2=2).transpose(0, 2, 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sinr = signal / (np.maximum(received - signal, 0.0) + noise_mw)
+        return np.where(on, 10.0 * np.log10(sinr), np.nan)
 
 
 @dataclass
 class Allocation:
-    """Transmit powers (mW) and the transmitting set; ``isolated`` removes interference.
-    ``only`` names the one subnetwork that may transmit (round robin): the engine then
-    works on that subnetwork alone, which must agree with ``active``. ``subbands`` holds each
-    subnetwork's sub-band bit mask (bit k: sub-band k; K > 1 only; ``None``: every sub-band,
-    the whole band as one shared channel), over which ``power_mw`` is split evenly."""
+    """A scheme's decision for one (sub-)slot, over the batch [E, N]:
+
+    - ``power_mw`` (float [E, N], mW, finite, in [0, ``p_max_mw``]): each sensor's transmit
+      power (with sub-bands, its total, split evenly over its sub-bands);
+    - ``active`` (bool [E, N]): who may transmit (only those with data do);
+    - ``isolated``: no interference at all (the no-interference benchmark);
+    - ``only``: the one subnetwork that may transmit (round robin): the engine then works on
+      that subnetwork alone, which must agree with ``active``;
+    - ``subbands`` (int64 [E, N], K > 1 only): each subnetwork's sub-band bit mask (bit k:
+      sub-band k, each in 1 .. 2^K - 1); ``None``: every sub-band.
+
+    The engine checks the first decision of every batch (:func:`check_allocation`)."""
 
     power_mw: np.ndarray
     active: np.ndarray
@@ -56,19 +164,61 @@ class Allocation:
     subbands: np.ndarray | None = None
 
 
-class Scheme(ABC):
-    """Base of all schemes. Subclasses set ``kind`` and declare their parameters in
-    ``PARAMS`` as ``name: (type, default, check, explanation)``; a scheme with tunable
-    parameters names their typed policy in ``POLICY`` (:mod:`cosim.policy`)."""
+class AllocationError(ValueError):
+    """A scheme returned an unusable :class:`Allocation` (``message``: which field, why)."""
 
-    kind: ClassVar[str]
+
+def check_allocation(alloc: Any, shape: tuple[int, int], p_max_mw: float, subbands: int
+                     ) -> None:
+    """:class:`AllocationError` unless ``alloc`` is an :class:`Allocation` whose fields have
+    the shapes, dtypes and ranges its docstring states."""
+    if not isinstance(alloc, Allocation):
+        raise AllocationError(f"allocate returned {type(alloc).__name__}, not an Allocation")
+    for name, want in (("power_mw", "f"), ("active", "b")):
+        v = getattr(alloc, name)
+        if not isinstance(v, np.ndarray) or v.shape != shape:
+            got = v.shape if isinstance(v, np.ndarray) else type(v).__name__
+            raise AllocationError(f"Allocation.{name} must be an array of shape {shape} "
+                                  f"[episodes, subnetworks], not {got}")
+        if v.dtype.kind != want and not (want == "f" and v.dtype.kind in "iu"):
+            raise AllocationError(f"Allocation.{name} must be of dtype "
+                                  f"{'float' if want == 'f' else 'bool'}, not {v.dtype}")
+    p = alloc.power_mw
+    if not np.isfinite(p).all():
+        raise AllocationError("Allocation.power_mw holds NaN or infinite powers")
+    if (p < 0).any():
+        raise AllocationError(f"Allocation.power_mw holds a negative power ({p.min():g} mW)")
+    if (p > p_max_mw * (1 + 1e-12)).any():
+        raise AllocationError(f"Allocation.power_mw holds {p.max():g} mW, above the radio's "
+                              f"Pmax of {p_max_mw:g} mW")
+    if alloc.subbands is not None:
+        m = alloc.subbands
+        if subbands < 2:
+            raise AllocationError("Allocation.subbands given, but the radio has one band")
+        if not isinstance(m, np.ndarray) or m.shape != shape or m.dtype.kind not in "iu":
+            raise AllocationError(f"Allocation.subbands must be an int64 array of shape "
+                                  f"{shape} (bit masks)")
+        if ((m < 1) | (m >= 1 << subbands)).any():
+            raise AllocationError(f"Allocation.subbands holds a mask outside 1 .. "
+                                  f"{(1 << subbands) - 1} (an unknown or no sub-band of "
+                                  f"K = {subbands})")
+    if alloc.only is not None and not 0 <= int(alloc.only) < shape[1]:
+        raise AllocationError(f"Allocation.only = {alloc.only} is no subnetwork")
+
+
+class Parameterised:
+    """Declared, validated parameters: ``PARAMS`` maps each name to ``(type, default, check,
+    explanation)`` (``check`` a predicate or ``None``); a class with tunable parameters names
+    their typed policy in ``POLICY`` (:mod:`cosim.policy`). Schemes, allocators and power
+    policies share this, built-in or plugin alike."""
+
     PARAMS: ClassVar[Mapping[str, tuple[type, Any, Any, str]]] = {}
     POLICY: ClassVar[type[Policy] | None] = None
-    subslots: int = 1
 
-    def __init__(self, name: str, params: Mapping[str, Any]) -> None:
-        self.name = name
-        self.params = dict(params)
+    @classmethod
+    def label(cls) -> str:
+        """The class's ``kind`` or, for a plugin that sets none, its name."""
+        return str(getattr(cls, "kind", None) or cls.__name__)
 
     @classmethod
     def validate_params(cls, params: Mapping[str, Any], prefix: str) -> dict[str, Any]:
@@ -76,20 +226,35 @@ class Scheme(ABC):
         (:func:`cosim.schema.coerce`: the same types and messages as every scenario key);
         fill defaults; raise :class:`~cosim.schema.FieldError` on unknown keys."""
         for k in params:
-            check(k in cls.PARAMS, f"{prefix}.{k}", f"unknown parameter for {cls.kind} "
+            check(k in cls.PARAMS, f"{prefix}.{k}", f"unknown parameter for {cls.label()} "
                   f"(known: {', '.join(sorted(cls.PARAMS)) or 'none'})")
         out: dict[str, Any] = {}
         for k, (tp, default, ok, why) in cls.PARAMS.items():
             v = coerce(params.get(k, default), tp, f"{prefix}.{k}")
-            check(ok is None or ok(v), f"{prefix}.{k}", why)
+            check(ok is None or bool(ok(v)), f"{prefix}.{k}", why)
             out[k] = v
         return out
+
+
+class Scheme(Parameterised, ABC):
+    """Base of all schemes: built-in (``kind`` is its scenario name) or plugin. A scheme
+    decides, every (sub-)slot, who transmits at what power: :meth:`allocate` gets a
+    :class:`SlotView` and returns an :class:`Allocation`. ``subslots`` > 1 splits the TTI
+    (round robin); ``FEEDBACK = True`` asks the engine to keep :attr:`SlotView.delivered`."""
+
+    kind: ClassVar[str]
+    subslots: int = 1
+    FEEDBACK: ClassVar[bool] = False
+
+    def __init__(self, name: str, params: Mapping[str, Any]) -> None:
+        self.name = name
+        self.params = dict(params)
 
     def start_batch(self, medium: RadioMedium) -> None:  # noqa: B027 - optional hook
         """Called once per episode batch before the first TTI."""
 
     def channel_changed(self, medium: RadioMedium) -> None:  # noqa: B027 - optional hook
-        """Called when block fading has redrawn the gains (``channel.fading_coherence_ms``)."""
+        """Called when the gains moved (block or AR(1) fading, motion)."""
 
     @abstractmethod
     def allocate(self, view: SlotView) -> Allocation:
@@ -98,3 +263,37 @@ class Scheme(ABC):
     def stats(self) -> dict[str, Any]:
         """Scheme-specific counters for the run summary (e.g. solver fallbacks)."""
         return {}
+
+
+class Allocator(Parameterised, ABC):
+    """A sub-band allocator of a ``kind: subband`` scheme (``allocator: ...``): every TTI,
+    the sub-bands each subnetwork uses, as bit masks (bit k: sub-band k). Its parameters sit
+    beside the scheme's (``schemes.x: {kind: subband, allocator: mylab:Mine, alpha: 2}``)."""
+
+    def __init__(self, name: str, params: Mapping[str, Any]) -> None:
+        self.name = name
+        self.params = dict(params)
+
+    def start_batch(self, medium: RadioMedium) -> None:  # noqa: B027 - optional hook
+        """Called once per episode batch before the first TTI."""
+
+    @abstractmethod
+    def assign(self, view: SlotView) -> np.ndarray:
+        """int64 [E, N]: each subnetwork's sub-band bit mask for this TTI (each in
+        1 .. 2^K - 1; K = ``view.medium.gain.shape[3]``)."""
+
+
+class PowerPolicy(Parameterised, ABC):
+    """A power policy of a ``kind: subband`` scheme (``power: ...``): each subnetwork's total
+    transmit power (mW, split evenly over its sub-bands), given the sub-bands it uses."""
+
+    def __init__(self, name: str, params: Mapping[str, Any]) -> None:
+        self.name = name
+        self.params = dict(params)
+
+    def start_batch(self, medium: RadioMedium) -> None:  # noqa: B027 - optional hook
+        """Called once per episode batch before the first TTI."""
+
+    @abstractmethod
+    def power(self, view: SlotView, masks: np.ndarray) -> np.ndarray:
+        """float [E, N] mW in [0, ``view.p_max_mw``]: the power of each subnetwork."""

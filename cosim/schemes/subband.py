@@ -39,12 +39,13 @@ from typing import Any
 
 import numpy as np
 
+from cosim import registry
 from cosim import subbands as alloc
 from cosim.medium import RadioMedium
 from cosim.policy import CicaPolicy, ControlAwarePolicy
 from cosim.rng import Stream, generator
-from cosim.schema import check
-from cosim.schemes.base import Allocation, Scheme, SlotView
+from cosim.schema import FieldError, check
+from cosim.schemes.base import Allocation, AllocationError, Scheme, SlotView
 from cosim.schemes.cica import cica_power
 from cosim.schemes.mpr import MaxProdRate
 
@@ -58,9 +59,8 @@ class SubbandScheme(Scheme):
 
     kind = "subband"
     PARAMS = {
-        "allocator": (str, "fixed_random", lambda v: v in ALLOCATORS,
-                      f"must be one of {', '.join(ALLOCATORS)}"),
-        "power": (str, "fixed", lambda v: v in POWERS, f"must be one of {', '.join(POWERS)}"),
+        "allocator": (str, "fixed_random", None, ""),  # resolved by cosim.registry
+        "power": (str, "fixed", None, ""),
         "update_ms": (int, 10, lambda v: 1 <= v <= 10**6, "must be a whole number of ms >= 1"),
         "sweeps": (int, 10, lambda v: 1 <= v <= 1000, "must be in [1, 1000]"),
         "sensing_window_ms": (int, 10, lambda v: 1 <= v <= 1000, "must be in [1, 1000] ms"),
@@ -73,10 +73,32 @@ class SubbandScheme(Scheme):
                       "must be a power in dBm (power mpr: the lower bound p_lo > 0)"),
     }
 
+    @staticmethod
+    def plugins(params: Any, prefix: str) -> dict[str, type]:
+        """The plugin classes of ``params``' allocator and power (role -> class; a built-in
+        is not listed), resolved by :mod:`cosim.registry`; :class:`FieldError` naming the
+        key when one cannot be."""
+        out = {}
+        for role, default in (("allocator", "fixed_random"), ("power", "fixed")):
+            try:
+                found = registry.resolve(role, params.get(role, default))
+            except registry.PluginError as exc:
+                raise FieldError(f"{prefix}.{role}", exc.message) from None
+            if isinstance(found.target, type):
+                out[role] = found.target
+        return out
+
     @classmethod
     def validate_params(cls, params: Any, prefix: str) -> dict[str, Any]:
-        """The parameters (:meth:`Scheme.validate_params`) and S2 <= S3."""
-        out = super().validate_params(params, prefix)
+        """The parameters (:meth:`Scheme.validate_params`) and S2 <= S3; a plugin
+        allocator's or power's own parameters (its ``PARAMS``) sit beside them."""
+        plugins = cls.plugins(params, prefix)
+        theirs = {k for p in plugins.values() for k in p.PARAMS}
+        out = super().validate_params({k: v for k, v in params.items() if k in cls.PARAMS
+                                       or k not in theirs}, prefix)
+        for plugin in plugins.values():
+            out.update(plugin.validate_params({k: v for k, v in params.items()
+                                               if k in plugin.PARAMS}, prefix))
         check(out["s3"] >= out["s2"], f"{prefix}.s3",
               f"must be >= s2 = {out['s2']:g} (a plant uses more sub-bands as its cost grows)")
         check(not (out["power"] == "mpr" and out["allocator"] == "control_aware"),
@@ -90,10 +112,16 @@ class SubbandScheme(Scheme):
         self.allocator, self.update = p["allocator"], p["update_ms"]
         self.policy = (ControlAwarePolicy.of(p) if self.allocator == "control_aware"
                        else CicaPolicy.of(p) if p["power"] == "cica" else None)
+        plugins = self.plugins(p, f"schemes.{name}")
+        self.own_allocator = plugins.get("allocator", lambda *a: None)(name, p)
+        self.own_power = plugins.get("power", lambda *a: None)(name, p)
 
     # ---- per batch ---------------------------------------------------------------------
     def start_batch(self, medium: RadioMedium) -> None:
         self.medium = medium
+        for plugin in (self.own_allocator, self.own_power):
+            if plugin is not None:
+                plugin.start_batch(medium)
         self.k_n = medium.gain.shape[3] if medium.gain.ndim == 4 else 1
         self.assign: np.ndarray | None = None  # [E, N] sub-band of each subnetwork
         self.mask: np.ndarray | None = None
@@ -161,12 +189,18 @@ class SubbandScheme(Scheme):
         sensed = self._sense(view) if self.allocator in ("least_interfered",
                                                           "control_aware") else None
         a = self.allocator
-        if self.assign is None or (due and a not in ("fixed_random",)):
+        if self.own_allocator is not None:  # a plugin's masks, every TTI
+            self.mask = np.asarray(self.own_allocator.assign(view))
+            if self.params["power"] == "mpr":
+                self.assign = _single_band(self.mask, self.name)
+        elif self.assign is None or (due and a not in ("fixed_random",)):
             self.assign = self._assignment(view, sensed)
             self.mask = alloc.masks(self.assign)
         mask = self.mask
         eta = view.eta_plant
-        if a == "control_aware":
+        if self.own_power is not None:
+            power = np.asarray(self.own_power.power(view, mask), dtype=float)
+        elif a == "control_aware":
             mask = self._switching(eta, sensed)
             pol = self.policy
             power = cica_power(eta, pol.k, pol.eta0, view.p_max_mw)
@@ -224,6 +258,15 @@ class SubbandScheme(Scheme):
             for key, v in m.stats().items():
                 out[key] = out.get(key, 0) + v
         return out
+
+
+def _single_band(mask: np.ndarray, name: str) -> np.ndarray:
+    """The sub-band index of one-bit masks (power mpr needs one sub-band per subnetwork)."""
+    mask = np.asarray(mask, dtype=np.int64)
+    if ((mask <= 0) | (mask & (mask - 1) != 0)).any():
+        raise AllocationError(f"scheme {name!r}: power mpr needs one sub-band per subnetwork, "
+                              "but the allocator gave a mask of several (or none)")
+    return np.log2(mask).astype(np.int64)
 
 
 def _popcount(mask: np.ndarray) -> np.ndarray:

@@ -1,0 +1,152 @@
+"""Where cosim finds the code a scenario names: schemes, sub-band allocators, power policies.
+
+A ``kind`` (``schemes.x.kind``), an ``allocator`` or a ``power`` of a ``subband`` scheme is
+resolved in one of three ways, the same for built-ins and plugins:
+
+1. a **built-in** name (``cica``, ``sisa``, ...), registered by cosim itself with
+   :func:`register`;
+2. the name of an **entry point** of an installed distribution, in the group of its role
+   (:data:`GROUPS`: ``cosim.schemes``, ``cosim.allocators``, ``cosim.powers``), as pytest and
+   Gymnasium find their plugins (``importlib.metadata``)::
+
+       [project.entry-points."cosim.schemes"]
+       mine = "mylab.power:MyPolicy"
+
+3. an **import path** ``package.module:Class`` written in the scenario.
+
+The class found must subclass the role's base (:class:`cosim.schemes.base.Scheme`,
+:class:`cosim.schemes.base.Allocator`, :class:`cosim.schemes.base.PowerPolicy`). Anything
+wrong (no such name, a module that does not import, a missing attribute, a class of the
+wrong base, an entry point that fails to load) is one :class:`PluginError` naming the route
+and the cause; the scenario loader turns it into ``file: schemes.x.kind: ...`` (exit code 2).
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from importlib import metadata
+from typing import Any
+
+GROUPS = {"scheme": "cosim.schemes", "allocator": "cosim.allocators", "power": "cosim.powers"}
+"""Role -> the entry-point group its plugins are listed in."""
+
+_WORD = {"scheme": "scheme kind", "allocator": "allocator", "power": "power policy"}
+_BUILTIN: dict[str, dict[str, Any]] = {role: {} for role in GROUPS}
+_FOUND: dict[tuple[str, str], Any] = {}  # resolved plugins (a process imports each once)
+
+
+class PluginError(ValueError):
+    """A kind, allocator or power that cannot be resolved: ``message`` says why in one line."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+
+@dataclass(frozen=True)
+class Found:
+    """What a name resolved to: the ``target`` (a class, or for a built-in allocator or
+    power its name), and the ``route`` it came by (``built-in``, ``entry point <dist>`` or
+    ``import path``)."""
+
+    target: Any
+    route: str
+
+
+def register(role: str, name: str, target: Any) -> None:
+    """Make ``name`` a built-in of ``role`` (cosim's own schemes, allocators and powers)."""
+    _BUILTIN[role][name] = target
+
+
+def builtins(role: str) -> dict[str, Any]:
+    """The built-in names of ``role`` and what they stand for."""
+    _load_builtins()
+    return dict(_BUILTIN[role])
+
+
+def installed(role: str) -> dict[str, metadata.EntryPoint]:
+    """The entry points of ``role``'s group in the installed distributions, by name."""
+    return {ep.name: ep for ep in metadata.entry_points(group=GROUPS[role])}
+
+
+def known(role: str) -> str:
+    """The names a scenario may use for ``role``, for messages."""
+    plugins = sorted(installed(role))
+    text = ", ".join(sorted(builtins(role)))
+    if plugins:
+        text += f"; installed plugins: {', '.join(plugins)}"
+    return text + "; or an import path package.module:Class"
+
+
+def resolve(role: str, name: str) -> Found:
+    """The built-in, entry point or import path ``name`` of ``role``; :class:`PluginError`
+    if there is none or it is not usable."""
+    if not isinstance(name, str) or not name:
+        raise PluginError(f"must be a name or an import path package.module:Class, not {name!r}")
+    table = builtins(role)
+    if name in table:
+        return Found(table[name], "built-in")
+    key = (role, name)
+    if key not in _FOUND:
+        _FOUND[key] = _load(role, name)
+    return _FOUND[key]
+
+
+def _load(role: str, name: str) -> Found:
+    if ":" in name:
+        target, route = _import(name), "import path"
+    else:
+        ep = installed(role).get(name)
+        if ep is None:
+            raise PluginError(f"unknown {_WORD[role]} {name!r} (known: {known(role)})")
+        dist = f"{ep.dist.name} {ep.dist.version}" if ep.dist is not None else "?"
+        try:
+            target = ep.load()
+        except Exception as exc:  # noqa: BLE001 - whatever the plugin raises: one line
+            raise PluginError(f"the entry point {name!r} of {dist} (group {GROUPS[role]}, "
+                              f"{ep.value}) does not load: {type(exc).__name__}: "
+                              f"{_first_line(exc)}") from None
+        route = f"entry point of {dist}"
+    _check_base(role, name, target)
+    return Found(target, route)
+
+
+def _import(path: str) -> Any:
+    module_name, _, attribute = path.partition(":")
+    if not module_name or not attribute or ":" in attribute:
+        raise PluginError(f"{path!r} is not an import path package.module:Class")
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        raise PluginError(f"cannot import {module_name!r} for {path!r}: no module named "
+                          f"{exc.name!r} (is the plugin installed in this environment?)"
+                          ) from None
+    except Exception as exc:  # noqa: BLE001 - an error inside the plugin's module
+        raise PluginError(f"importing {module_name!r} for {path!r} failed: "
+                          f"{type(exc).__name__}: {_first_line(exc)}") from None
+    target: Any = module
+    for part in attribute.split("."):
+        if not hasattr(target, part):
+            raise PluginError(f"module {module_name!r} has no attribute {attribute!r}")
+        target = getattr(target, part)
+    return target
+
+
+def _check_base(role: str, name: str, target: Any) -> None:
+    from cosim.schemes.base import Allocator, PowerPolicy, Scheme
+
+    base = {"scheme": Scheme, "allocator": Allocator, "power": PowerPolicy}[role]
+    if not (isinstance(target, type) and issubclass(target, base)):
+        what = type(target).__name__ if not isinstance(target, type) else target.__name__
+        raise PluginError(f"{name!r} is not a {base.__module__}.{base.__name__} subclass "
+                          f"(it is {what})")
+
+
+def _first_line(exc: BaseException) -> str:
+    return (str(exc).strip().splitlines() or [""])[0]
+
+
+def _load_builtins() -> None:
+    if not _BUILTIN["scheme"]:
+        importlib.import_module("cosim.schemes")  # registers cosim's own
