@@ -245,6 +245,12 @@ class Reference:
     mean_lqr: np.ndarray
     gain: np.ndarray
     sums: dict[str, Any] = field(default_factory=dict)
+    # what an access point knows as TTI t starts (the feedback of a scheme's view): packets
+    # and bits queued, packets delivered in TTI t - 1, age of the newest delivered sample
+    queue_packets: np.ndarray | None = None
+    queue_bits: np.ndarray | None = None
+    delivered_before: np.ndarray | None = None
+    age_ms: np.ndarray | None = None
 
     def summary(self, sc: Scenario) -> dict[str, float]:
         """The summary fields from the paper's definitions (Sec. IV-C)."""
@@ -311,6 +317,8 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     out = Reference(*(np.zeros(shape) for _ in range(7)), mean_lqr=np.zeros((episodes, n)),
                     gain=np.zeros((episodes, n, n) if kk == 1 else (episodes, n, n, kk)))
     out.sinr_db[:] = np.nan
+    out.queue_packets, out.delivered_before = np.zeros(shape, int), np.zeros(shape, int)
+    out.queue_bits, out.age_ms = np.zeros(shape), np.zeros(shape)
     fbl = radio.link_model == "finite_blocklength"
     sums = dict(exceed_x=0, exceed_theta=0, sinr_db_sum=0.0, tx=0, generated=0, delivered=0,
                 dropped=0, age=0, updates=0, hist_x=np.zeros(met.histogram_bins + 2, int),
@@ -341,6 +349,8 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
         total = np.zeros(n)
         lk = counter_keys(seed, [e], Stream.LINK_ERROR)[0]
         lkey, lgamma = int(lk[0]), int(lk[1])
+        newest_t = np.zeros(n, int)  # generation time of the newest delivered sample
+        got = np.zeros(n, int)  # packets delivered in the TTI before
 
         def set_force(pkts: list[Packet | None], t: int) -> None:
             for i in range(n):
@@ -387,6 +397,12 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                 cost(t)
             # TTI
             g = fading.gain(t)
+            for i in range(n):  # what the access point knows as it starts
+                out.queue_packets[e, t, i] = len(buffers[i])
+                out.queue_bits[e, t, i] = sum(pk.bits_left for pk in buffers[i])
+                out.age_ms[e, t, i] = t - newest_t[i]
+            out.delivered_before[e, t] = got
+            got = np.zeros(n, int)
             newest: list[Packet | None] = [None] * n
             for j in range(subslots):
                 has = np.array([len(buf) > 0 for buf in buffers])
@@ -466,6 +482,7 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                                     break
                                 newest[i] = buf.pop(0)
                                 sums["delivered"] += 1
+                                got[i] += 1
                             else:  # partly sent: the rest of the slot is its
                                 f = rest / drained
                                 pk.bits_left -= rest
@@ -481,8 +498,11 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                         if buf[0].bits_left <= 1e-9 * pbits:  # sent (a rounding margin)
                             newest[i] = buf.pop(0)
                             sums["delivered"] += 1
+                            got[i] += 1
             for i in range(n):
                 out.backlog[e, t, i] = sum(pk.bits_left for pk in buffers[i])
+                if newest[i] is not None:
+                    newest_t[i] = newest[i].t
             # DECIDE
             if d == 0:
                 set_force(newest, t)

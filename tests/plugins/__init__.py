@@ -1,0 +1,1 @@
+"""Plugin schemes the tests load by import path (``tests.plugins.<module>:<Class>``)."""
