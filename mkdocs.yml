@@ -63,6 +63,7 @@ nav:
       - "Beyond the paper: sub-bands": subbands.md
       - "Beyond the paper: a factory that moves": mobility.md
   - Workflows:
+      - "Extending cosim: your own scheme, allocator, power": extending.md
       - Learning the CICA policy: tuning.md
       - Parameter sweeps: sweeps.md
       - "Reinforcement learning": rl.md

@@ -53,6 +53,7 @@ TESTS = [
     "tests/test_counter_rng.py",
     "tests/test_mobility.py",
     "tests/test_provenance.py",
+    "tests/test_plugins.py",
 ]
 # engine-against-engine (v2 against v1) and golden-output comparisons: never used here
 EXCLUDED = re.compile(r"test_engine_v2|test_buffers|golden")  # v1 is gone: golden only
@@ -199,6 +200,21 @@ MUTANTS = [
     Mutant("wall_keeps_heading", "cosim/kernels/mobility.py",
            "                heading[e, n] = 2.0 * math.pi * unit(bits(key, gamma, c))",
            "                heading[e, n] = heading[e, n]", "no new heading at a wall"),
+    # the measured feedback of a scheme's view, and the check of its decisions
+    Mutant("feedback_age+1", "cosim/schemes/base.py",
+           'return (self.t - self._state("age_ms").got_time).astype(float)',
+           'return (self.t + 1 - self._state("age_ms").got_time).astype(float)',
+           "the age of information one ms too old"),
+    Mutant("feedback_delivered_total", "cosim/engine.py",
+           "view.delivered_last = st.delivered - delivered_before",
+           "view.delivered_last = st.delivered.copy()",
+           "delivered since the start instead of in the previous TTI"),
+    Mutant("feedback_sinr_linear", "cosim/schemes/base.py",
+           "return np.where(sinr > 0, 10.0 * np.log10(np.where(sinr > 0, sinr, 1.0)), np.nan)",
+           "return np.where(sinr > 0, sinr, np.nan)", "the last SINR in linear units, not dB"),
+    Mutant("check_pmax_off", "cosim/schemes/base.py",
+           "if (p > p_max_mw * (1 + 1e-12)).any():", "if (p > 10 * p_max_mw).any():",
+           "powers up to 10 Pmax accepted"),
     # what a result was made with
     Mutant("made_with_ignores_blas", "cosim/provenance.py",
            'groups: tuple[str, ...] = ("python", "packages", "blas")) -> list[str]:',

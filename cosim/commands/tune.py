@@ -1,4 +1,6 @@
-"""``cosim tune``: learn the CICA policy (k, eta0) with multi-objective TPE (paper Algorithm 1).
+"""``cosim tune``: learn a scheme's policy with multi-objective TPE (paper Algorithm 1): CICA's
+(k, eta0) by default, or the typed policy of any scheme that has one (a control-aware or CICA
+sub-band scheme, a plugin whose class names a ``POLICY``).
 
 The study lives in an Optuna storage (default: SQLite file ``runs/tune-<study>/study.db``) and
 is named after the scenario and a short hash of the whole setup (resolved scenario, training
@@ -55,7 +57,8 @@ if TYPE_CHECKING:  # optuna and matplotlib load only when `cosim tune` runs
 
 def add_parser(sub, name: str) -> None:
     paper = paper_training()  # defaults: the paper's training specification (Sec. IV-A3)
-    p = sub.add_parser(name, help="learn the CICA policy (k, eta0) with multi-objective TPE",
+    p = sub.add_parser(name, help="learn a scheme's policy (default CICA's k, eta0) with "
+                       "multi-objective TPE",
                        description=__doc__)
     p.add_argument("scenario", help="scenario YAML file (e.g. scenarios/n30.yaml); its "
                    "horizon_steps and deployment.subnetworks are the training J and N")
@@ -88,7 +91,8 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--out", type=Path,
                    help="the study's folder (default: runs/tune-<study>)")
     p.add_argument("--scheme", default="cica",
-                   help="the scenario's CICA scheme to tune (default cica)")
+                   help="the scenario's scheme to tune: any scheme with a typed policy (CICA, "
+                   "a control_aware or cica subband scheme, a plugin with a POLICY; default cica)")
     p.add_argument("--jobs", type=positive_int, default=None,
                    help="worker processes on the study (default: one per available CPU)")
     add_batch_arg(p, "episodes advanced together in a trial")
