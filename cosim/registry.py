@@ -32,7 +32,8 @@ GROUPS = {"scheme": "cosim.schemes", "allocator": "cosim.allocators", "power": "
 """Role -> the entry-point group its plugins are listed in."""
 
 _WORD = {"scheme": "scheme kind", "allocator": "allocator", "power": "power policy"}
-_BUILTIN: dict[str, dict[str, Any]] = {role: {} for role in GROUPS}
+BUILTINS: dict[str, dict[str, Any]] = {role: {} for role in GROUPS}
+"""Role -> name -> what a built-in name stands for (filled by :func:`register`)."""
 _FOUND: dict[tuple[str, str], Any] = {}  # resolved plugins (a process imports each once)
 
 
@@ -56,13 +57,13 @@ class Found:
 
 def register(role: str, name: str, target: Any) -> None:
     """Make ``name`` a built-in of ``role`` (cosim's own schemes, allocators and powers)."""
-    _BUILTIN[role][name] = target
+    BUILTINS[role][name] = target
 
 
 def builtins(role: str) -> dict[str, Any]:
     """The built-in names of ``role`` and what they stand for."""
     _load_builtins()
-    return dict(_BUILTIN[role])
+    return dict(BUILTINS[role])
 
 
 def installed(role: str) -> dict[str, metadata.EntryPoint]:
@@ -148,5 +149,5 @@ def _first_line(exc: BaseException) -> str:
 
 
 def _load_builtins() -> None:
-    if not _BUILTIN["scheme"]:
+    if not BUILTINS["scheme"]:
         importlib.import_module("cosim.schemes")  # registers cosim's own

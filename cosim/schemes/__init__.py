@@ -36,8 +36,9 @@ for _name in ALLOCATORS:  # run by SubbandScheme itself
 for _name in POWERS:
     registry.register("power", _name, _name)
 
-SCHEME_KINDS: dict[str, type[Scheme]] = registry.builtins("scheme")
-"""The built-in scheme kinds (a plugin is not listed here: :func:`scheme_class`)."""
+SCHEME_KINDS: dict[str, type[Scheme]] = registry.BUILTINS["scheme"]
+"""The built-in scheme kinds, the registry's own table (a plugin is not listed here:
+:func:`scheme_class`)."""
 
 
 def scheme_class(kind: str) -> type[Scheme]:
