@@ -254,3 +254,25 @@ def test_registry_errors_are_one_line():
                         ("tests.plugins.faulty:NotAScheme", "it is NotAScheme")):
         with pytest.raises(PluginError, match=words):
             resolve("scheme", name)
+
+
+@pytest.mark.parametrize("scheme", ["sisa", "least_interfered", "sw"])
+def test_rl_agents_choose_powers_while_an_allocator_chooses_sub_bands(mylab, scheme):
+    """``subbands_from``: the agents' powers with a scheme's allocator (built-in, sensing, or
+    the plugin's SINR switch): agents at the scheme's 1 mW give simulate's run of it."""
+    pytest.importorskip("gymnasium")
+    from cosim.rl import SubnetworkVecEnv
+
+    sc = load_scenario(ROOT / "scenarios" / "subbands-n30.yaml",
+                       ["horizon_steps=300", "schemes.sw.kind=subband",
+                        "schemes.sw.allocator=sinr_switch", "schemes.sw.threshold_db=5"])
+    e, seed = 2, 3
+    env = SubnetworkVecEnv(sc, episodes=e, terminate_on_fall=False, subbands_from=scheme)
+    env.reset(seed=seed)
+    rewards = [env.step(np.ones((env.num_envs, 1)))[1] for _ in range(300)]
+    want = simulate(sc, scheme, episodes=e, seed=seed).mean_lqr.ravel()
+    np.testing.assert_allclose(-np.mean(rewards, axis=0), want, rtol=1e-9, atol=1e-9)
+    every = simulate(sc, "fixed", episodes=e, seed=seed).mean_lqr.ravel()
+    assert np.abs(every - want).max() > 1e-3  # the allocator matters: the test can fail
+    with pytest.raises(ValueError, match="needs a kind: subband scheme"):
+        SubnetworkVecEnv(sc, episodes=1, subbands_from="cica")

@@ -27,20 +27,41 @@ class EnvParts:
                  terminate_on_fall: bool, power_levels: int | None, p_min_dbm: float,
                  subband_actions: bool | None, clip_actions: bool, reward: str,
                  power_penalty: float, team_reward: bool | float, autoreset: bool,
-                 overrides: Sequence[str] = ()) -> None:
+                 overrides: Sequence[str] = (), subbands_from: str | None = None) -> None:
         if isinstance(scenario, Scenario):
             if overrides:
                 raise ValueError("overrides apply to a scenario path, not a loaded Scenario")
             self.sc = scenario
         else:
             self.sc = load_scenario(scenario, overrides=list(overrides))
-        self.stepper = EpisodeStepper(self.sc, episodes, terminate_on_fall, autoreset)
+        allocator = self._allocator(subbands_from, subband_actions)
+        if allocator is not None:
+            subband_actions = False  # the allocator's sub-bands; the agents' powers
+        self.stepper = EpisodeStepper(self.sc, episodes, terminate_on_fall, autoreset,
+                                      allocator)
         self.N, self.K, self.J = self.stepper.N, self.stepper.K, self.stepper.J
         self.codec = ActionCodec(float(dbm_to_mw(self.sc.radio.p_max_dbm)), self.K,
                                  power_levels, p_min_dbm, subband_actions, clip_actions)
         self.reward = Reward(reward, power_penalty, team_reward)
         self.features = self.stepper.features
         self.seed: int | None = None
+
+    def _allocator(self, name: str | None, subband_actions: bool | None) -> Any:
+        """The scenario's subband scheme ``name`` whose allocator (a built-in or a plugin)
+        chooses the sub-bands while the agents choose the powers."""
+        if name is None:
+            return None
+        from cosim.schemes import make_scheme
+
+        spec = self.sc.scheme(name)
+        if spec.kind != "subband" or self.sc.radio.subbands < 2:
+            raise ValueError(f"subbands_from={name!r}: needs a kind: subband scheme and "
+                             f"radio.subbands >= 2 (it is {spec.kind}, K = "
+                             f"{self.sc.radio.subbands})")
+        if subband_actions:
+            raise ValueError("subbands_from and subband_actions=True both choose the "
+                             "sub-bands; give one")
+        return make_scheme(spec.name, spec.kind, spec.params)
 
     def obs_space(self, shape: tuple[int, ...]) -> spaces.Box:
         """Observations are real features in their units (:mod:`cosim.rl.observe`), bounded

@@ -32,12 +32,14 @@ class SubnetworkParallelEnv(ParallelEnv):
                  power_levels: int | None = None, p_min_dbm: float = -40.0,
                  subband_actions: bool | None = None, clip_actions: bool = False,
                  reward: str = "cost", power_penalty: float = 0.0,
-                 team_reward: bool | float = False, overrides: Sequence[str] = ()) -> None:
+                 team_reward: bool | float = False, overrides: Sequence[str] = (),
+                 subbands_from: str | None = None) -> None:
         self.parts = EnvParts(scenario, 1, terminate_on_fall=terminate_on_fall,
                               power_levels=power_levels, p_min_dbm=p_min_dbm,
                               subband_actions=subband_actions, clip_actions=clip_actions,
                               reward=reward, power_penalty=power_penalty,
-                              team_reward=team_reward, autoreset=False, overrides=overrides)
+                              team_reward=team_reward, autoreset=False, overrides=overrides,
+                              subbands_from=subbands_from)
         self.scenario = self.parts.sc
         self.N = self.parts.N
         self.possible_agents = [f"subnetwork_{n}" for n in range(self.N)]

@@ -51,8 +51,10 @@ class ActionScheme(Scheme):
 
     kind = "actions"
 
-    def __init__(self, shape: tuple[int, int], subbands: int) -> None:
+    def __init__(self, shape: tuple[int, int], subbands: int,
+                 allocator: Scheme | None = None) -> None:
         super().__init__("actions", {})
+        self.allocator = allocator  # a subband scheme whose masks the agents use
         self.power = np.zeros(shape)
         self.on = np.zeros(shape, dtype=bool)
         self.active = np.zeros(shape, dtype=bool)
@@ -68,8 +70,19 @@ class ActionScheme(Scheme):
         if self.mask is not None:
             self.mask[:] = self.all_bands if mask is None else mask
 
+    def start_batch(self, medium) -> None:
+        if self.allocator is not None:
+            self.allocator.start_batch(medium)
+
+    def channel_changed(self, medium) -> None:
+        if self.allocator is not None:
+            self.allocator.channel_changed(medium)
+
     def allocate(self, view: SlotView) -> Allocation:
         np.logical_and(view.nonempty, self.on, out=self.active)
+        if self.allocator is not None:  # its sub-bands; what it senses next: the agents' powers
+            self.mask[:] = self.allocator.allocate(view).subbands
+            self.allocator.last = (self.power.copy(), self.mask.copy(), view.nonempty.copy())
         return self.alloc
 
 
@@ -152,7 +165,7 @@ class EpisodeStepper:
     :func:`cosim.engine.simulate` merges into its result (Table II's numbers)."""
 
     def __init__(self, scenario: Scenario, episodes: int, terminate_on_fall: bool,
-                 autoreset: bool = True) -> None:
+                 autoreset: bool = True, allocator: Scheme | None = None) -> None:
         if episodes < 1:
             raise ValueError(f"episodes must be >= 1, got {episodes}")
         self.sc = scenario
@@ -175,7 +188,7 @@ class EpisodeStepper:
                     "clock); give terminate_on_fall=False (every episode then runs to "
                     "horizon_steps)")
         self.autoreset = autoreset
-        self.scheme = ActionScheme((self.E, self.N), self.K)
+        self.scheme = ActionScheme((self.E, self.N), self.K, allocator)
         self.sim: SteppedBatch | None = None
         self.last_batch: BatchResult | None = None  # of the last batch that ran to J together
         self.over = False

@@ -41,8 +41,10 @@ class SubnetworkVecEnv(VectorEnv):
       fallen plant keeps running, as in :func:`cosim.engine.simulate`;
     - actions (:mod:`cosim.rl.actions`): power in mW in [0, Pmax] (``Box``), or
       ``power_levels`` levels in dBm from ``p_min_dbm`` to Pmax (``Discrete``); with K > 1
-      sub-bands ``subband_actions`` adds the sub-band mask; ``clip_actions`` clips powers
-      instead of refusing them;
+      sub-bands ``subband_actions`` adds the sub-band mask, or ``subbands_from`` names a
+      ``kind: subband`` scheme of the scenario whose allocator (a built-in or a plugin:
+      docs/extending.md) chooses the sub-bands while the agents choose the powers;
+      ``clip_actions`` clips powers instead of refusing them;
     - observations (:mod:`cosim.rl.observe`): the agent's LQR cost, age of its controller's
       state, queue, last SINR and the interference heard per sub-band; :meth:`state` is the
       global state of every episode (centralised critics);
@@ -57,12 +59,14 @@ class SubnetworkVecEnv(VectorEnv):
                  terminate_on_fall: bool = True, power_levels: int | None = None,
                  p_min_dbm: float = -40.0, subband_actions: bool | None = None,
                  clip_actions: bool = False, reward: str = "cost", power_penalty: float = 0.0,
-                 team_reward: bool | float = False, overrides: Sequence[str] = ()) -> None:
+                 team_reward: bool | float = False, overrides: Sequence[str] = (),
+                 subbands_from: str | None = None) -> None:
         self.parts = EnvParts(scenario, episodes, terminate_on_fall=terminate_on_fall,
                               power_levels=power_levels, p_min_dbm=p_min_dbm,
                               subband_actions=subband_actions, clip_actions=clip_actions,
                               reward=reward, power_penalty=power_penalty,
-                              team_reward=team_reward, autoreset=True, overrides=overrides)
+                              team_reward=team_reward, autoreset=True, overrides=overrides,
+                              subbands_from=subbands_from)
         self.scenario = self.parts.sc
         self.episodes, self.N = episodes, self.parts.N
         self.num_envs = episodes * self.N
