@@ -84,8 +84,11 @@ class SchemeFailure(RuntimeError):
     full traceback, for a log."""
 
     def __init__(self, message: str, details: str = "") -> None:
-        super().__init__(message)
+        super().__init__(message, details)  # both in args: SimPy re-raises type(e)(*e.args)
         self.message, self.details = message, details
+
+    def __str__(self) -> str:
+        return self.message
 
     def __reduce__(self) -> tuple[Any, ...]:  # crosses process boundaries (--jobs, Dask)
         return (type(self), (self.message, self.details))

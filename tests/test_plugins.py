@@ -123,6 +123,26 @@ def test_a_plugin_policy_is_tuned(mylab, tmp_path, capsys):
                  "--validation-episodes", "2"]) == 0
     chosen = yaml.safe_load((out / "chosen.yaml").read_text())
     assert chosen["complete_trials"] == 3 and "schemes.mine.k=" in chosen["cosim_run"]
+    capsys.readouterr()
+    assert main(["tune-report", str(out)]) == 0
+    assert "trial " in capsys.readouterr().out
+
+
+def test_a_plugin_is_recorded_and_read_back(mylab, tmp_path):
+    """``--record``: the plugin's episodes in the Rerun recording are its run's episodes."""
+    from cosim.recording import read_series
+
+    out, rrd = tmp_path / "run", tmp_path / "rec.rrd"
+    assert main(["run", str(N30), "--episodes", "2", "--schemes", "mine", "--out", str(out),
+                 "--record", str(rrd), "--set", "schemes.mine.kind=numpy_cica",
+                 "--set", "deployment.subnetworks=4", "--set", "horizon_steps=120",
+                 "--no-progress"]) == 0
+    t, eta = read_series(rrd)["/mine/ep0/subnet/02/eta"]
+    import pandas as pd
+
+    df = pd.read_csv(out / "mean_lqr.csv")
+    assert len(t) == 120 and eta.mean() == pytest.approx(
+        df[(df.episode == 0) & (df.plant == 2)].mean_lqr.item(), rel=1e-12)
 
 
 def test_plugin_allocator_and_power_on_subbands(mylab):
@@ -198,6 +218,8 @@ def test_a_plugin_failing_while_it_runs_is_one_line_and_exit_1(tmp_path, capsys,
     assert len(err.splitlines()) == 1 and "scheme 'bad'" in err and words in err, err
     if cls == "Raises":
         assert "tests/plugins/faulty.py:" in err and "in divide" in err
+    log = tmp_path / "run.failed.log"  # the whole traceback, beside the run not made
+    assert f"traceback: {log})" in err and "Traceback" in log.read_text()
     assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 

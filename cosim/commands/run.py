@@ -23,7 +23,7 @@ from cosim.commands.common import (
     scenario_from_args,
     selected_schemes,
 )
-from cosim.errors import MACHINE_ERRNOS, WriteError, machine_cause
+from cosim.errors import MACHINE_ERRNOS, SchemeFailure, WriteError, machine_cause
 from cosim.limits import check_batch
 from cosim.paper import comparable_paper_p99
 from cosim.paths import writing
@@ -56,6 +56,18 @@ def add_parser(sub, name: str) -> None:
                    help="a saved run (e.g. results/n30) to set each scheme's p99 and fallen "
                    "share beside, with a note when it was made with other libraries")
     p.set_defaults(func=main)
+
+
+def failure_log(out: Path, exc: SchemeFailure) -> Path | str:
+    """Write a scheme's traceback to ``<out>.failed.log`` beside the run folder that was not
+    made; the path, or why it could not be written."""
+    log = out.with_name(out.name + ".failed.log")
+    try:
+        log.parent.mkdir(parents=True, exist_ok=True)
+        log.write_text(exc.details or exc.message)
+    except OSError as err:
+        return f"not written: {err.strerror}"
+    return log
 
 
 def read_compared(run: Path | None) -> dict[str, Any] | None:
@@ -163,6 +175,9 @@ def main(args: argparse.Namespace) -> int:
                 results.append(res)
             with writing("--out", out, kept="nothing saved; earlier runs are untouched"):
                 write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
+    except SchemeFailure as exc:  # nothing of the run saved; the traceback beside it
+        raise SchemeFailure(f"{exc.message}; nothing saved (traceback: "
+                            f"{failure_log(out, exc)})", exc.details) from None
     except OutputError as exc:
         if exc.errno in MACHINE_ERRNOS:  # the disk, not the path, refused
             raise WriteError("--out", out, os.strerror(exc.errno),
