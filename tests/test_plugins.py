@@ -298,3 +298,29 @@ def test_rl_agents_choose_powers_while_an_allocator_chooses_sub_bands(mylab, sch
     assert np.abs(every - want).max() > 1e-3  # the allocator matters: the test can fail
     with pytest.raises(ValueError, match="needs a kind: subband scheme"):
         SubnetworkVecEnv(sc, episodes=1, subbands_from="cica")
+
+
+def test_a_plugin_failing_in_a_sweep_is_one_line_and_exit_1(tmp_path, capsys):
+    """On a Dask worker: one line naming the task and the scheme, exit 1, the tasks that
+    finished stay stored (the same command resumes once the plugin is fixed)."""
+    spec = {"scenario": str(N30), "schemes": ["cica", "bad"], "episodes": 2, "seed": 7,
+            "task_episodes": 1, "set": {"horizon_steps": 20,
+                                        "schemes.bad.kind": "tests.plugins.faulty:Raises"},
+            "grid": {"deployment.subnetworks": [4]}}
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get(
+        "PYTHONPATH")]))}
+    proc = subprocess.run([sys.executable, "-m", "cosim.cli", "sweep", str(path), "--out",
+                           str(out), "--workers", "1", "--no-progress"], env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 1, proc.stderr
+    err = proc.stderr.strip().splitlines()
+    assert len(err) == 1 and "task p0/bad/" in err[0] and "ZeroDivisionError" in err[0]
+    import sqlite3
+
+    with sqlite3.connect(out / "store.sqlite") as db:
+        kept = {k for (k,) in db.execute("SELECT key FROM tasks")}
+    assert all(k.startswith("p0/cica/") for k in kept)  # whatever finished first stays
+    assert not (out / "results.csv").exists()

@@ -35,6 +35,7 @@ import yaml
 from cosim.atomic import atomic_path
 from cosim.deployment import PlacementError
 from cosim.engine import DEFAULT_BATCH, simulate
+from cosim.errors import SchemeFailure
 from cosim.policy import Policy
 from cosim.progress import progress as progress_display
 from cosim.provenance import made_with
@@ -264,7 +265,7 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
                     client.close()
                     if cluster is not None:
                         cluster.close()
-            except (SweepError, ScenarioError):
+            except (SweepError, ScenarioError, SchemeFailure):
                 if created and store.empty():  # nothing computed: leave nothing behind
                     store.close()
                     shutil.rmtree(directory, ignore_errors=True)
@@ -321,6 +322,10 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
                         other.cancel()
                     what = (f"training of policy {training.key}" if training is not None else
                             f"task {task.key} ({_labels(plan)[task.point]})")
+                    if isinstance(exc, SchemeFailure):  # the scheme's code, not the spec
+                        raise SchemeFailure(f"{plan.spec.path}: {what}: {exc.message}; the "
+                                            "tasks finished before it stay stored",
+                                            exc.details)
                     raise SweepError(f"{plan.spec.path}: {what} failed: {_first_line(exc)}")
                 result = fut.result()
                 failed = (result.message if isinstance(result, _Failed) else
