@@ -262,7 +262,20 @@ def bind_early() -> None:
     once, so a parent killed meanwhile does not leave the half-started worker behind."""
     parent = os.environ.get(PARENT_ENV, "")
     if parent.isdigit() and getattr(multiprocessing.current_process(), "_inheriting", False):
-        bind_to_parent(int(parent))
+        pid = int(parent)
+        if os.getppid() != pid and _alive(pid):
+            return  # the mark of a cosim further up (inherited through a program it ran)
+        bind_to_parent(pid)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _announce_parent() -> None:
