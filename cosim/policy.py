@@ -232,7 +232,7 @@ def policy_for(kind: str, params: Mapping[str, Any]) -> type[Policy]:
     allocator's (control_aware) or its power policy's (cica); :class:`ValueError` if none."""
     if kind == "subband":
         for key in ("allocator", "power"):
-            found = SUBBAND_POLICIES.get(str(params.get(key))) or _plugin_policy(
+            found = SUBBAND_POLICIES.get(str(params.get(key))) or plugin_policy(
                 key, params.get(key))
             if found is not None:
                 return found
@@ -245,7 +245,7 @@ def policy_for(kind: str, params: Mapping[str, Any]) -> type[Policy]:
 def policy_type(kind: str) -> type[Policy]:
     """The policy type of a scheme kind (a plugin's: its class's ``POLICY``);
     :class:`ValueError` if that kind has none."""
-    found = POLICIES.get(kind) or _plugin_policy("scheme", kind)
+    found = POLICIES.get(kind) or plugin_policy("scheme", kind)
     if found is None:
         raise ValueError(f"{kind} schemes have no tunable policy (tunable: "
                          f"{', '.join(sorted(POLICIES)) or 'none'}, or a plugin scheme "
@@ -253,7 +253,7 @@ def policy_type(kind: str) -> type[Policy]:
     return found
 
 
-def _plugin_policy(role: str, name: Any) -> type[Policy] | None:
+def plugin_policy(role: str, name: Any) -> type[Policy] | None:
     """The ``POLICY`` of a plugin of ``role`` called ``name`` (None for a built-in, an
     unknown name or a plugin without one)."""
     from cosim import registry

@@ -98,8 +98,12 @@ def test_simulate_takes_a_class_an_instance_and_a_spec(mylab):
 
 
 def test_a_plugin_in_sweep_on_dask_workers(mylab, tmp_path):
-    spec = {"scenario": str(N30), "schemes": ["cica", "mine"], "episodes": 3, "seed": 7,
-            "task_episodes": 2, "set": {"horizon_steps": 80, "schemes.mine.kind": "numpy_cica"},
+    spec = {"scenario": str(N30), "schemes": ["cica", "mine", "paper_k"], "episodes": 3,
+            "seed": 7, "task_episodes": 2,
+            "set": {"horizon_steps": 80, "schemes.mine.kind": "numpy_cica",
+                    "schemes.mine.k": 0.5},
+            "policies": {"paper_k": {"scheme": "mine", "kind": "numpy_cica", "k": 0.12,
+                                     "eta0": 56}},
             "grid": {"deployment.subnetworks": [4, 8]}}
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(spec))
@@ -110,7 +114,10 @@ def test_a_plugin_in_sweep_on_dask_workers(mylab, tmp_path):
     df = pd.read_csv(out / "results.csv")
     for n in (4, 8):
         rows = df[df["deployment.subnetworks"] == n].set_index("scheme")
-        assert rows.loc["mine", "p99_mean_lqr"] == rows.loc["cica", "p99_mean_lqr"]
+        # the plugin's fixed policy in the sweep (its k of 0.12) is CICA; its own k = 0.5 not
+        assert rows.loc["paper_k", "p99_mean_lqr"] == rows.loc["cica", "p99_mean_lqr"]
+        assert rows.loc["paper_k", "k"] == 0.12 and rows.loc["mine", "k"] == 0.5
+        assert rows.loc["mine", "p99_mean_lqr"] != rows.loc["cica", "p99_mean_lqr"]
 
 
 def test_a_plugin_policy_is_tuned(mylab, tmp_path, capsys):

@@ -161,8 +161,9 @@ class PolicyEntry:
 
     @property
     def policy_type(self) -> type[Policy]:
-        """The typed policy of :attr:`kind` (:func:`cosim.policy.policy_type`)."""
-        return _policy_types()[self.kind]
+        """The typed policy of :attr:`kind` (:func:`cosim.policy.policy_type`: a built-in's
+        or a plugin scheme's ``POLICY``)."""
+        return _type_of(self.kind)
 
 
 @dataclass(frozen=True)
@@ -316,14 +317,33 @@ def _policy_types() -> dict[str, type[Policy]]:
     return cosim.schemes.POLICIES
 
 
+def _type_of(kind: str) -> type[Policy]:
+    """The policy type of a scheme kind, built-in or plugin."""
+    from cosim.policy import policy_type
+
+    return _policy_types().get(kind) or policy_type(kind)
+
+
+def _plugin_policy(kind: str) -> bool:
+    """Whether ``kind`` is a plugin scheme (entry point or import path) with a ``POLICY``."""
+    from cosim.policy import policy_type
+
+    try:
+        policy_type(kind)
+    except ValueError:
+        return False
+    return True
+
+
 def _kind(v: Mapping[str, Any], key: str, names: list[str]) -> str:
     """The policy kind of an entry: ``kind`` if given, else the one whose parameters include
     ``names`` (CICA first: the default scheme is ``cica``)."""
     types = _policy_types()
     if "kind" in v:
         kind = v["kind"]
-        _check(isinstance(kind, str) and kind in types, f"{key}.kind",
-               f"must be a scheme kind with a tunable policy ({', '.join(sorted(types))})")
+        _check(isinstance(kind, str) and (kind in types or _plugin_policy(kind)), f"{key}.kind",
+               f"must be a scheme kind with a tunable policy ({', '.join(sorted(types))}, or "
+               "a plugin scheme whose class names a POLICY)")
         return kind
     fits = [k for k, t in types.items() if set(names) <= set(t.names())]
     if not fits:
@@ -346,7 +366,7 @@ def _policy(name: str, v: Any, key: str) -> PolicyEntry:
            "must be the name of the scenario's scheme whose policy this is")
     if "train" not in v:
         kind = _kind(v, key, [k for k in v if k not in _FIXED_POLICY_KEYS])
-        ptype = _policy_types()[kind]
+        ptype = _type_of(kind)
         known = (*_FIXED_POLICY_KEYS, *ptype.names())
         for k in v:
             _check(k in known, f"{key}.{k}", "unknown key (known: "
@@ -362,7 +382,7 @@ def _policy(name: str, v: Any, key: str) -> PolicyEntry:
         return PolicyEntry(name, scheme, kind, policy=ptype.of(vals))
     ranged = [k[:-len("_range")] for k in v if isinstance(k, str) and k.endswith("_range")]
     kind = _kind({k: x for k, x in v.items() if k == "kind"}, key, ranged)
-    ptype = _policy_types()[kind]
+    ptype = _type_of(kind)
     known = (*_LEARNED_POLICY_KEYS, *(f"{n}_range" for n in ptype.names()))
     for k in v:
         _check(k in known, f"{key}.{k}", f"unknown key (known: {', '.join(known)})")

@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from cosim.atomic import atomic_paths
-from cosim.policy import POLICIES, Policy
+from cosim.policy import POLICIES, Policy, plugin_policy
 from cosim.results import merge
 from cosim.sweep.plan import Plan
 from cosim.sweep.store import Store, decode_result
@@ -48,7 +48,7 @@ def row_policy(plan: Plan, scheme: str, point: int, trainings: dict[str, dict[st
     if training is not None:
         return plan.trainings[training].policy.policy_type.of(trainings[training]["policy"])
     spec = plan.points[point].scenario.scheme(scheme)
-    ptype = POLICIES.get(spec.kind)
+    ptype = POLICIES.get(spec.kind) or plugin_policy("scheme", spec.kind)
     return None if ptype is None else ptype.of_spec(spec)
 
 
