@@ -133,6 +133,21 @@ def test_a_plugin_policy_is_tuned(mylab, tmp_path, capsys):
     capsys.readouterr()
     assert main(["tune-report", str(out)]) == 0
     assert "trial " in capsys.readouterr().out
+    # the same study of the built-in CICA draws the same policies and measures the same costs
+    import optuna
+
+    ref = tmp_path / "cica"
+    assert main(["tune", str(N30), "--scheme", "cica", "--trials", "3", "--sampler-seed", "3",
+                 "--out", str(ref), "--set", "deployment.subnetworks=3",
+                 "--set", "horizon_steps=40", "--episodes", "2", "--startup-trials", "2",
+                 "--no-progress", "--jobs", "1", "--validation-episodes", "2"]) == 0
+
+    def trials(folder):
+        study = optuna.load_study(study_name=None, storage=f"sqlite:///{folder / 'study.db'}")
+        return sorted((t.number, t.params["k"], t.params["eta0"], tuple(t.values))
+                      for t in study.trials)
+
+    assert trials(out) == trials(ref)
 
 
 def test_a_plugin_is_recorded_and_read_back(mylab, tmp_path):
