@@ -121,7 +121,8 @@ class UniformBlocks:
     ``NoiseSource(kind="uniform")``, kept as the generator's raw U[0, 1) numbers u in one
     preallocated episode-major chunk [E, step, 4, N] (refilled in place, no stacking); the
     noise is ``lower + width * u``, numpy's own formula for ``Generator.uniform``, so the
-    values are the same bit for bit (tests/test_engine_v2.py). The chunk is step-major,
+    values are the same bit for bit (tests/test_engine.py,
+    ``test_raw_uniform_blocks_are_numpys_uniform_draws``). The chunk is step-major,
     [step, E, 4, N]: one step's numbers are contiguous, as the sensors read them."""
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,

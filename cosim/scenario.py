@@ -382,14 +382,14 @@ def _plain(v: Any) -> Any:
 
 
 LATER_KEYS: dict[tuple[str, str], Any] = {
-    ("radio", "link_model"): "shannon",  # issue 17: every drained packet was received
+    ("radio", "link_model"): "shannon",  # before short packets: every drained packet was received
     ("radio", "subbands"): 1,
     ("channel", "fading_generator"): "stream",
     ("deployment", "mobility"): _plain(dataclasses.asdict(Mobility())),
 }
-"""Scenario keys added after results were stored, and the model they had before (issue 16:
-``radio.subbands``, 1 is the single shared band; issue 17: ``channel.fading_generator``,
-block and AR(1) fading were drawn from numpy streams, and ``deployment.mobility``, static)."""
+"""Scenario keys added after results were stored, and the model they had before (``radio.subbands``:
+1 is the single shared band; ``channel.fading_generator``: block and AR(1) fading were drawn
+from numpy streams; ``deployment.mobility``: static))."""
 
 
 def _moving(d: dict[str, Any]) -> bool:

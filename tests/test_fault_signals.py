@@ -1,4 +1,4 @@
-"""Fault injection with real processes (issue 19): full output streams, SIGINT/SIGTERM at
+"""Fault injection with real processes: full output streams, SIGINT/SIGTERM at
 start-up and mid-run, SIGKILL mid-run and of ``cosim bench``'s compile probe.
 
 Every case waits for an event, never for a time: start-up is "the signal handlers are

@@ -1,4 +1,4 @@
-"""Fault injection over the whole CLI (issue 19): bad values of every flag of every
+"""Fault injection over the whole CLI: bad values of every flag of every
 sub-command, every kind of file a path can name, plants without an LQR solution, names that
 would leave their folder, full and read-only places, and the boundary's own promises.
 
@@ -374,7 +374,7 @@ BOUNDARY = {
 @pytest.mark.parametrize("command", ["sweep", "plot"])
 def test_every_command_goes_through_the_boundary(command, case, monkeypatch, capsys,
                                                  tmp_path):
-    """Whatever a sub-command raises (here: sweep's TypeError of issue 19, a full disk, a
+    """Whatever a sub-command raises (here: a TypeError such as sweep once raised, a full disk, a
     database, memory) ends as one line with the documented code; --debug adds the traceback."""
     exc, code, words = BOUNDARY[case]
     mod = __import__(f"cosim.commands.{command}", fromlist=["main"])

@@ -262,7 +262,7 @@ def test_mpr_powers_are_the_optimum_of_the_product_of_rates():
     assert checked >= 3
 
 
-# ---- K > 1 sub-bands (issue 16) ------------------------------------------------------------
+# ---- K > 1 sub-bands ------------------------------------------------------------------
 SUBBAND_SCHEMES = {  # name -> (its allocator and power, the reference's parameters)
     "sisa": ({"allocator": "sisa", "power": "fixed", "power_mw": 0.5, "update_ms": 5},
              "subband"),

@@ -1,4 +1,4 @@
-"""The RL environments (issue 18): the same model as ``simulate`` (fixed and CICA to 1e-9, K > 1
+"""The RL environments: the same model as ``simulate`` (fixed and CICA to 1e-9, K > 1
 sub-band masks against a sub-band scheme), seeding independent of the batch, restarts in
 place, the observations against the engine's trace, the API checkers of Gymnasium and
 PettingZoo, and bad actions in one clear line."""

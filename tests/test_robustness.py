@@ -499,7 +499,7 @@ def test_tune_setups_never_share_a_default_study(tmp_path, capsys):
             "--episodes", "1", "--startup-trials", "1", "--no-progress",
             "--set", "deployment.subnetworks=3"]
     assert main([*base, "--set", "horizon_steps=20"]) == 0
-    # the same folder would mean overwriting the first study's chosen.yaml: refused (issue 19)
+    # the same folder would mean overwriting the first study's chosen.yaml: refused
     assert main([*base, "--set", "horizon_steps=30"]) == 2
     assert "holds the results of study" in capsys.readouterr().err
     base[base.index("--out") + 1] = str(tmp_path / "second")

@@ -1,5 +1,5 @@
 """Sweeps pass typed policies: fixed ones as the policy object, learned ones as search ranges
-by parameter name; a policy of four parameters (as the sub-band issue's will be) goes through
+by parameter name; a policy of four parameters (as the control-aware one) goes through
 the spec, the plan, the workers' tasks, the store and the table without k or eta0."""
 
 from __future__ import annotations

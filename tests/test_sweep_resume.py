@@ -188,8 +188,8 @@ def test_store_of_the_old_identity_resumes_and_is_upgraded(tmp_path, cluster, mo
 def test_failed_task_is_one_line_and_leaves_nothing(tmp_path, cluster, capsys):
     spec, _ = _setup(tmp_path, schemes=["fixed"], policies={})
     out = tmp_path / "out"
-    # a plant without an LQR solution: refused when the spec's points are validated (issue 19;
-    # it used to pass validation and fail on the worker), before any task or file
+    # a plant without an LQR solution: refused when the spec's points are validated (it
+    # used to pass validation and fail on the worker), before any task or file
     assert main(["sweep", str(spec), "--out", str(out), "--scheduler", cluster.scheduler_address,
                  "--set", "plant.B_c=[[0], [0], [0], [0]]", "--no-progress"]) == 2
     err = capsys.readouterr().err

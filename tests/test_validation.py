@@ -1,4 +1,4 @@
-"""Issue 12: held-out validation chooses the policy, the objectives (paper, fallen-then-cost,
+"""Held-out validation chooses the policy, the objectives (paper, fallen-then-cost,
 log-cost) are what their docstrings say, saturation is warned about, chosen.yaml holds no
 absolute path, a study refuses other objectives, and ``cosim tune-report`` compares studies."""
 

@@ -21,7 +21,7 @@ E episodes x N^2 links:
   (the links listed, one branch-free pass over the list, the misses redone; same numbers).
 
 ``cosim bench`` gives the whole engine's plant-steps per second; this splits out the parts
-docs/mobility.md#budget weighs against issue 17's targets.
+docs/mobility.md#budget weighs against the time-varying channels' speed targets.
 """
 
 from __future__ import annotations

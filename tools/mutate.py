@@ -69,7 +69,7 @@ class Mutant:
 
 
 MUTANTS = [
-    # the seven of issue 20
+    # the first seven: noise, rate, gain, cost, CICA, self-interference, age
     Mutant("noise_x1.5", "cosim/kernels/medium.py",
            "sinr = signal / (max(rec[n] - signal, 0.0) + noise_mw)",
            "sinr = signal / (max(rec[n] - signal, 0.0) + 1.5 * noise_mw)",
@@ -164,7 +164,7 @@ MUTANTS = [
            "return Allocation(np.where(active, np.exp(q), 0.0), active)",
            "return Allocation(np.where(active, 0.9 * np.exp(q), 0.0), active)",
            "MPR transmits 10 % below its optimum"),
-    # sub-bands (issue 16)
+    # sub-bands
     Mutant("subband_no_split", "cosim/kernels/subbands.py", "share[n] = power[e, n] / c",
            "share[n] = power[e, n]", "the power not split over the used sub-bands"),
     Mutant("subband_cross_channel", "cosim/kernels/subbands.py",
@@ -177,7 +177,7 @@ MUTANTS = [
            "the noise of the whole band on each sub-band"),
     Mutant("sisa_ties_highest", "cosim/subbands.py", "if cost[k] < cost[best]:",
            "if cost[k] <= cost[best]:", "SISA's ties to the highest sub-band"),
-    # issue 17: the counter-based fading and the moving factory
+    # the counter-based fading and the moving factory
     Mutant("counter_innovation_unscaled", "cosim/kernels/fading.py", "    s = 1.0 / math.sqrt(2.0)",
            "    s = 1.0", "CN(0, 2) innovations instead of CN(0, 1)"),
     Mutant("ar1_redo_skipped", "cosim/kernels/fading.py", "n_redo += miss[lk] >= 0.0",

@@ -1,7 +1,7 @@
 """``cosim tune-report``: compare what several tuning studies chose (e.g. one per
 ``--objectives``) and how each choice does on validation, from their chosen.yaml files; with
 ``--unseen-seed`` also simulate each choice, the paper's policy and fixed power on episodes of
-a seed that no study used (the acceptance measurement of issue 12).
+a seed that no study used (a measurement no study could have fitted).
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float,
     Pmax expit(k (eta - eta0)), expit(z) = 1 / (1 + exp(-z)). The one definition of the curve
     (:func:`cica_power_dbm` is the same curve in dBm), one compiled pass over ``eta``;
     ``out`` (C-contiguous, shaped like ``eta``) receives it. The same bits as
-    ``p_max_mw * scipy.special.expit(k * (eta - eta0))`` (tests/test_engine_v2.py)."""
+    ``p_max_mw * scipy.special.expit(k * (eta - eta0))`` (tests/test_engine.py)."""
     e = np.ascontiguousarray(eta, dtype=float)
     res = np.empty(e.shape) if out is None else out
     _curve(e.reshape(-1), float(k), float(eta0), float(p_max_mw), res.reshape(-1))

@@ -7,8 +7,8 @@ power come from the validation tables too. Studies are only comparable on the sa
 episodes: :func:`comparability` says where their scenario or validation differ.
 
 Optionally (``unseen_seed``) every chosen policy, the paper's and fixed power are simulated
-again on episodes of a seed that no study used (neither a training nor a validation seed): the
-acceptance measurement of issue 12.
+again on episodes of a seed that no study used (neither a training nor a validation seed): a
+measurement no study could have fitted.
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ class StudyChoice:
 
     @property
     def objectives(self) -> str:
-        return str(self.data.get("objectives", "paper"))  # chosen.yaml from before issue 12
+        return str(self.data.get("objectives", "paper"))  # chosen.yaml of an older study
 
     @property
     def policy(self) -> str:

@@ -1,9 +1,10 @@
-"""Replay the failing invocations of issue 19, reconstructed from its text, and count them.
+"""Replay the CLI invocations that once failed (bad flags, odd paths, full and read-only
+places, signals) and count how many are handled.
 
 Not a pytest module (its cases are in tests/test_faults*.py); run it by hand after a change
 of the CLI's boundary or of the sweep command::
 
-    python tests/replay_issue19.py            # prints one line per case and the tally
+    python tests/replay_faults.py            # prints one line per case and the tally
 
 Each case runs ``cosim`` in a fresh folder (full and read-only places are small tmpfs mounts,
 so it needs root on Linux; without, those cases are reported as not tried) and is *handled*
