@@ -375,3 +375,20 @@ def test_parallel_bad_actions_and_seeds_are_refused_in_one_line():
     a, _ = env.reset(seed=np.int64(5))
     b, _ = env.reset(seed=5)
     np.testing.assert_array_equal(a, b)
+
+
+def test_gymnasium_make_and_make_vec_find_the_environments():
+    """Registered with Gymnasium: ``make`` gives the single environment, ``make_vec`` the
+    vector one with num_envs = E N; a num_envs that N does not divide is refused."""
+    import gymnasium
+
+    kw = {"scenario": N30, "overrides": ["deployment.subnetworks=3", "horizon_steps=20"]}
+    env = gymnasium.make("cosim.rl:cosim/Subnetworks-v0", terminate_on_fall=False, **kw)
+    assert isinstance(env.unwrapped, SubnetworkEnv) and env.unwrapped.N == 3
+    obs, _ = env.reset(seed=1)
+    assert obs.shape == env.observation_space.shape
+    env.step(np.ones((3, 1)))
+    vec = gymnasium.make_vec("cosim/Subnetworks-v0", num_envs=6, **kw)
+    assert isinstance(vec, SubnetworkVecEnv) and vec.episodes == 2 and vec.num_envs == 6
+    with pytest.raises(ValueError, match="multiple of 3"):
+        gymnasium.make_vec("cosim/Subnetworks-v0", num_envs=7, **kw)

@@ -17,6 +17,15 @@ _LAZY = {"SubnetworkVecEnv": "vector", "SubnetworkParallelEnv": "parallel",
 __all__ = ["EpisodeStepper", "SubnetworkEnv", "SubnetworkParallelEnv", "SubnetworkVecEnv"]
 
 
+try:  # Gymnasium's registry: gymnasium.make("cosim/Subnetworks-v0", scenario=...)
+    from cosim.rl.registration import register as _register
+
+    _register()
+except ModuleNotFoundError as _exc:  # without gymnasium: the error comes on first use
+    if _exc.name != "gymnasium":
+        raise
+
+
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
         try:

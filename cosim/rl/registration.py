@@ -1,0 +1,40 @@
+"""The environments in Gymnasium's registry: ``gymnasium.make("cosim/Subnetworks-v0",
+scenario=...)`` (one episode, a joint action: :class:`~cosim.rl.single.SubnetworkEnv`) and
+``gymnasium.make_vec("cosim/Subnetworks-v0", num_envs=E * N, scenario=...)`` (every
+subnetwork of E episodes, parameter sharing: :class:`~cosim.rl.vector.SubnetworkVecEnv`),
+registered when :mod:`cosim.rl` is imported, so ``gymnasium.make("cosim.rl:cosim/
+Subnetworks-v0", ...)`` finds them without an import of its own (Gymnasium's convention for
+packages, as procgen's port does)."""
+
+from __future__ import annotations
+
+from os import PathLike
+from typing import Any
+
+ENV_ID = "cosim/Subnetworks-v0"
+
+
+def register() -> None:
+    """Register :data:`ENV_ID` with its single and vector entry points (once)."""
+    import gymnasium
+
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=ENV_ID, entry_point="cosim.rl.single:SubnetworkEnv",
+                           vector_entry_point="cosim.rl.registration:make_vector")
+
+
+def make_vector(num_envs: int, scenario: Any, overrides: tuple[str, ...] | list[str] = (),
+                **kwargs: Any) -> Any:
+    """The vector entry point: ``num_envs`` sub-environments are the N subnetworks of
+    ``num_envs / N`` episodes (:class:`ValueError` when N does not divide it)."""
+    from cosim.rl.vector import SubnetworkVecEnv
+    from cosim.scenario import Scenario, load_scenario
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(
+        scenario if isinstance(scenario, str | PathLike) else str(scenario),
+        overrides=list(overrides))
+    n = sc.deployment.subnetworks
+    if num_envs < n or num_envs % n:
+        raise ValueError(f"num_envs={num_envs}: the sub-environments are the {n} subnetworks "
+                         f"of each episode, so num_envs must be a multiple of {n}")
+    return SubnetworkVecEnv(sc, episodes=num_envs // n, **kwargs)
