@@ -488,6 +488,9 @@ def scenario_from_dict(data: Any, source: str = "<scenario>",
     """Validate plain data (as read from YAML) into a :class:`Scenario`."""
     try:
         _check(isinstance(data, Mapping), "<top>", "the file must hold a mapping of sections")
+        _check(not isinstance(overrides, str | bytes), "overrides",
+               f"must be a list of section.key=value strings, not one string (give "
+               f"[{overrides!r}])")
         data = _deepcopy(data)
         for text in overrides:
             _apply_override(data, *parse_override(text))

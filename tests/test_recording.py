@@ -169,6 +169,9 @@ def test_view_errors_are_one_line(tmp_path, capsys, monkeypatch, recorded):
     assert "--web" in err and len(err.strip().splitlines()) == 1
     assert main(["view", str(recorded[2]), "--web", "--dry-run", "--port", "9123"]) == 0
     assert "--serve-web --web-viewer-port 9123" in capsys.readouterr().out
+    # a dry run says what would run, display or not
+    assert main(["view", str(recorded[2]), "--dry-run"]) == 0
+    assert str(recorded[2]) in capsys.readouterr().out
 
 
 def test_viewer_command_uses_installed_sdk(tmp_path):

@@ -57,3 +57,12 @@ def test_no_import_circle(a, b):
                                  if n not in seen)
 
     assert not (reaches(a, b) and reaches(b, a)), f"{a} and {b} import each other"
+
+
+def test_overrides_given_as_one_string_are_one_clear_line():
+    from cosim.scenario import ScenarioError, load_scenario
+    from tests.conftest import N30
+
+    with pytest.raises(ScenarioError, match=r"overrides: must be a list of section.key=value "
+                       r"strings, not one string \(give \['horizon_steps=5'\]\)"):
+        load_scenario(N30, overrides="horizon_steps=5")

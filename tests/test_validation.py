@@ -388,3 +388,4 @@ def test_tune_report_unseen_seed_simulates_the_real_studies(tmp_path):
         assert float(row["fallen_share"]) == s["diverged_share"]
         assert float(row["failure_rate"]) == s["failure_rate"]
     assert float(rows[0]["k"]) == chosen["k"] and float(rows[0]["eta0"]) == chosen["eta0"]
+

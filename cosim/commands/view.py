@@ -59,15 +59,15 @@ def main(args: argparse.Namespace) -> int:
     if args.web and args.port == args.grpc_port:
         raise UsageError(f"--port and --grpc-port are both {args.port}; give two different "
                          "ports")
+    cmd = viewer_command(args.file, args.web, args.port, args.grpc_port)
+    if args.dry_run:  # what would run, display or not
+        print(" ".join(cmd))
+        return 0
     if not args.web and not has_display():
         raise UsageError(f"no display to open the viewer on; serve it to a browser instead: "
                          f"cosim view {args.file} --web [--port {args.port}], then open "
                          f"http://localhost:{args.port} (forward the ports {args.port} and "
                          f"{args.grpc_port} over ssh if the machine is remote)")
-    cmd = viewer_command(args.file, args.web, args.port, args.grpc_port)
-    if args.dry_run:
-        print(" ".join(cmd))
-        return 0
     ports = [("--grpc-port", args.grpc_port)] + ([("--port", args.port)] if args.web else [])
     for flag, port in ports:  # the viewer's own error would be a multi-line log
         check_port_free(flag, port)
