@@ -25,7 +25,8 @@ arithmetic in a fixed order, so an episode's numbers do not depend on its batch)
 Interference is summed transmitter by transmitter in index order; a buffer that does not
 transmit is not touched; the histogram bin of |v| is a table lookup plus edge comparisons
 instead of a log10 (:func:`histogram_edges`: the same bins as the log10 formula). The
-numbers of whole runs are pinned by tests/test_golden.py.
+numbers of whole runs are pinned by tests/test_golden.py (bit for bit on one machine; within
+1e-9 of each field's magnitude across BLAS kernels and builds: docs/reproducibility.md).
 
 State lives in a few packed arrays (fewer arguments: a numba call costs ~0.1 us per array
 argument), indexed by the row constants below; :class:`cosim.engine.BatchState` owns them

@@ -3,8 +3,10 @@ recorded from the engine as it was when the previous numpy engine (v1) and the c
 (v2) agreed on them to 1e-12 (they were the same numbers; v1 then left the package).
 
 Every committed result was computed by an engine that reproduces these numbers, so a change
-that moves any of them moves the results too. Regenerate (only for a deliberate model
-change, and say why in the commit) with ``python -m tests.golden``.
+that moves any of them moves the results too. They were recorded with OpenBLAS's SkylakeX
+kernel; elsewhere they hold within :data:`RTOL` of each field's magnitude, not bit for bit
+(docs/reproducibility.md). Regenerate (only for a deliberate model change, and say why in
+the commit) with ``python -m tests.golden``.
 """
 
 from __future__ import annotations
