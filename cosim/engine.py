@@ -149,6 +149,7 @@ class BatchState:
         self.x_view, self.sinr = f[layout.XV0:layout.XV0 + 4], f[layout.SINR]
         self.count, self.tx = i[layout.COUNT], i[layout.TX]
         self.got_time, self.delivered = i[layout.GOT_TIME], i[layout.DELIVERED]
+        self.lost = i[layout.LOST]
 
     @property
     def buffers(self) -> tuple[np.ndarray, ...]:
@@ -289,6 +290,8 @@ class BatchSimulation:
             if feedback:
                 view.delivered_last = st.delivered - delivered_before
                 delivered_before[:] = st.delivered
+                view.lost_last = st.lost.astype(bool)
+                st.lost[:] = 0
             for j in range(subslots):
                 if j:
                     yield self.env.timeout(1)

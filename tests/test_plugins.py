@@ -259,7 +259,10 @@ def _feedback_case(*overrides: str):
     # interference and queues that fill and drop (big packets), and idle queues (small ones)
     ("traffic.packet_bytes=20000", "traffic.period_ms=1"),
     ("traffic.packet_bytes=16", "traffic.period_ms=5"),
-    ("deployment.subnetworks=1",), ("deployment.subnetworks=3",)])
+    ("deployment.subnetworks=1",), ("deployment.subnetworks=3",),
+    # short packets: some are not decoded and stay at the head
+    ("radio.link_model=finite_blocklength", "deployment.subnetworks=8",
+     "deployment.area_m=[10, 10]", "traffic.packet_bytes=400")])
 def test_feedback_fields_against_the_reference_model(case):
     """What the view says before TTI t is what the reference model knows then: the SINR of
     each link's last transmission, the packets delivered in TTI t - 1, the age of the
@@ -268,6 +271,7 @@ def test_feedback_fields_against_the_reference_model(case):
     np.testing.assert_array_equal(seen["queue_packets"], ref.queue_packets)
     np.testing.assert_allclose(seen["queue_bits"], ref.queue_bits, rtol=1e-12, atol=1e-6)
     np.testing.assert_array_equal(seen["delivered"], ref.delivered_before)
+    np.testing.assert_array_equal(seen["lost"], ref.lost_before)
     np.testing.assert_array_equal(seen["age_ms"], ref.age_ms)
     last = np.full(ref.sinr_db.shape, np.nan)  # the SINR of the last transmission before t
     for t in range(1, last.shape[1]):
@@ -277,6 +281,10 @@ def test_feedback_fields_against_the_reference_model(case):
     assert np.isnan(seen["sinr_db"][:, 0]).all()
     if case[0] == "traffic.packet_bytes=20000":  # the case is what it claims
         assert ref.sums["dropped"] > 0 and (ref.queue_packets == 2).any()
+    if case[0] == "radio.link_model=finite_blocklength":
+        assert ref.lost_before.any() and ref.delivered_before.any()
+    else:
+        assert not ref.lost_before.any()
     if case[0] == "traffic.packet_bytes=16":
         assert (ref.queue_packets == 0).any() and ref.sums["dropped"] == 0
 

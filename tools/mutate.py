@@ -212,6 +212,8 @@ MUTANTS = [
     Mutant("feedback_sinr_linear", "cosim/schemes/base.py",
            "return np.where(sinr > 0, 10.0 * np.log10(np.where(sinr > 0, sinr, 1.0)), np.nan)",
            "return np.where(sinr > 0, sinr, np.nan)", "the last SINR in linear units, not dB"),
+    Mutant("feedback_lost_kept", "cosim/engine.py", "                st.lost[:] = 0\n",
+           "", "a lost packet stays flagged after its TTI"),
     Mutant("check_pmax_off", "cosim/schemes/base.py",
            "if (p > p_max_mw * (1 + 1e-12)).any():", "if (p > 10 * p_max_mw).any():",
            "powers up to 10 Pmax accepted"),

@@ -22,9 +22,10 @@ ACC_N, ACC_I, ACC_W = 18, 19, 20
 PLANT_F_ROWS = 21
 # rows of the per-plant int array plant_i[row, e, n]: buffer head index and packet count,
 # packets dropped / generated / delivered, inbox flag GOT and its sampling time, sensing
-# phase, TX (transmitted in the last sub-slot)
-HEAD, COUNT, DROPPED, GENERATED, DELIVERED, GOT, GOT_TIME, PHASE, TX = range(9)
-PLANT_I_ROWS = 9
+# phase, TX (transmitted in the last sub-slot), LOST (finite blocklength: a packet was not
+# decoded since the engine last cleared it, once per TTI for a scheme that reads feedback)
+HEAD, COUNT, DROPPED, GENERATED, DELIVERED, GOT, GOT_TIME, PHASE, TX, LOST = range(10)
+PLANT_I_ROWS = 10
 # columns of the per-episode meters meter_f[e, col] (float) and meter_i[e, col] (int)
 SINR_DB_SUM, AGE_SUM = 0, 1
 EXCEED_X, EXCEED_THETA, TX_COUNT, UPDATES = 0, 1, 2, 3

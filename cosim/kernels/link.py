@@ -91,15 +91,16 @@ def fbl_slot(count, head_left, acc_n, acc_i, acc_w, info, uses, disp, pbits, key
     (``acc_n``, ``acc_i``, ``acc_w``) from its earlier slots; the slot's n C = ``info`` bits
     (what the Shannon drain would move), n = ``uses`` channel uses, n V = ``disp``; the draws
     at counters c0 + k. Returns (packets delivered, the head's bits left afterwards, its
-    totals); the caller moves the buffer and the inbox."""
+    totals, whether a packet was lost); the caller moves the buffer and the inbox."""
     backlog = head_left + (count - 1) * pbits
     drained = min(info, backlog)
     if not drained > 0.0:
-        return 0, head_left, acc_n, acc_i, acc_w
+        return 0, head_left, acc_n, acc_i, acc_w, False
     if not head_left < pbits:  # a fresh head (also one after a drop) has no totals yet
         acc_n, acc_i, acc_w = 0.0, 0.0, 0.0
     rest = drained
     done = 0
+    lost = False
     new_left = pbits
     for k in range(count):
         seg = head_left if k == 0 else pbits
@@ -111,6 +112,7 @@ def fbl_slot(count, head_left, acc_n, acc_i, acc_w, info, uses, disp, pbits, key
             if x < SURE:  # else epsilon < every possible u: received (SURE)
                 eps = 0.5 * math.erfc(x / math.sqrt(2.0))
                 if unit(counter_bits(key, gamma, c0 + uint64(k))) < eps:
+                    lost = True
                     break  # lost: it stays at the head with all its bits, the slot ends
             done += 1
         else:  # partly sent: the rest of the slot is its, its totals carry over
@@ -120,4 +122,4 @@ def fbl_slot(count, head_left, acc_n, acc_i, acc_w, info, uses, disp, pbits, key
             acc_i += f * info
             acc_w += f * disp
             break
-    return done, new_left, acc_n, acc_i, acc_w
+    return done, new_left, acc_n, acc_i, acc_w, lost

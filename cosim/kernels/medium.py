@@ -20,6 +20,7 @@ from cosim.kernels.layout import (
     ACC_W,
     COUNT,
     HEAD_BITS,
+    LOST,
     R_BITS,
     R_BW,
     R_DUR,
@@ -92,11 +93,13 @@ def subslot(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, active, iso
                 n = idx[k]
                 c0 = (uint64(tick) * uint64(n_n) + uint64(n)) * uint64(cap)
                 count = plant_i[COUNT, e, n]
-                done, left, a_n, a_i, a_w = fbl_slot(
+                done, left, a_n, a_i, a_w, lost = fbl_slot(
                     count, plant_f[HEAD_BITS, e, n], plant_f[ACC_N, e, n], plant_f[ACC_I, e, n],
                     plant_f[ACC_W, e, n], bits_a[k], uses, disp_a[k], pbits, key, gamma, c0)
                 if done != 0:  # the inbox and the buffer as in the Shannon drain
                     deliver(plant_f, plant_i, ring_x, ring_t, e, n, done)
+                if lost:  # a packet not decoded (the scheme's feedback; cleared per TTI)
+                    plant_i[LOST, e, n] = 1
                 plant_i[COUNT, e, n] = count - done
                 plant_f[HEAD_BITS, e, n] = left
                 plant_f[ACC_N, e, n] = a_n

@@ -50,7 +50,8 @@ class SlotView:
     - :attr:`transmitted` (bool): whether the link transmitted in the last (sub-)slot;
     - :attr:`delivered` (int): packets delivered to the controller in the previous TTI (with
       ``radio.link_model: finite_blocklength``, decoded: a packet that was sent but not
-      decoded stays at the head of its buffer); the scheme's class sets ``FEEDBACK = True``;
+      decoded stays at the head of its buffer, and :attr:`lost` says so); the scheme's
+      class sets ``FEEDBACK = True`` for both;
     - :attr:`age_ms` (float, ms): the age of information at the controller, t minus the
       generation time of the newest sample delivered (counted from t = 0 before the first);
     - :attr:`queue_packets` (int) and :attr:`queue_bits` (float): each buffer's packets and
@@ -70,6 +71,7 @@ class SlotView:
     packet_bits: float = 0.0
     last: Any = field(default=None, repr=False)  # (gain, power, mask, tx) of the last slot
     delivered_last: np.ndarray | None = field(default=None, repr=False)
+    lost_last: np.ndarray | None = field(default=None, repr=False)
 
     def _state(self, what: str) -> Any:
         if self.state is None:
@@ -109,6 +111,17 @@ class SlotView:
             raise AttributeError("SlotView.delivered: the scheme's class must set "
                                  "FEEDBACK = True for the engine to keep it")
         return self.delivered_last
+
+    @property
+    def lost(self) -> np.ndarray:
+        """[E, N] bool: with ``radio.link_model: finite_blocklength``, a packet of the link
+        was sent whole in the previous TTI but not decoded (it stays at the head of its
+        buffer); always False with the Shannon link."""
+        self._state("lost")
+        if self.lost_last is None:
+            raise AttributeError("SlotView.lost: the scheme's class must set "
+                                 "FEEDBACK = True for the engine to keep it")
+        return self.lost_last
 
     @property
     def age_ms(self) -> np.ndarray:

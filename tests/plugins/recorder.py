@@ -10,7 +10,8 @@ class Recorder(Scheme):
 
     FEEDBACK = True
     PARAMS = {"power_mw": (float, 1.0, lambda v: v > 0, "must be > 0 mW")}
-    FIELDS = ("sinr_db", "transmitted", "delivered", "age_ms", "queue_packets", "queue_bits")
+    FIELDS = ("sinr_db", "transmitted", "delivered", "lost", "age_ms", "queue_packets",
+              "queue_bits")
     last = None  # the instance of the last run, for the test to read
 
     def start_batch(self, medium) -> None:

@@ -250,6 +250,7 @@ class Reference:
     queue_packets: np.ndarray | None = None
     queue_bits: np.ndarray | None = None
     delivered_before: np.ndarray | None = None
+    lost_before: np.ndarray | None = None  # finite blocklength: a packet lost in TTI t - 1
     age_ms: np.ndarray | None = None
 
     def summary(self, sc: Scenario) -> dict[str, float]:
@@ -318,6 +319,7 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                     gain=np.zeros((episodes, n, n) if kk == 1 else (episodes, n, n, kk)))
     out.sinr_db[:] = np.nan
     out.queue_packets, out.delivered_before = np.zeros(shape, int), np.zeros(shape, int)
+    out.lost_before = np.zeros(shape, bool)
     out.queue_bits, out.age_ms = np.zeros(shape), np.zeros(shape)
     fbl = radio.link_model == "finite_blocklength"
     sums = dict(exceed_x=0, exceed_theta=0, sinr_db_sum=0.0, tx=0, generated=0, delivered=0,
@@ -351,6 +353,7 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
         lkey, lgamma = int(lk[0]), int(lk[1])
         newest_t = np.zeros(n, int)  # generation time of the newest delivered sample
         got = np.zeros(n, int)  # packets delivered in the TTI before
+        lost = np.zeros(n, bool)  # a packet lost in the TTI before (finite blocklength)
 
         def set_force(pkts: list[Packet | None], t: int) -> None:
             for i in range(n):
@@ -402,7 +405,9 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                 out.queue_bits[e, t, i] = sum(pk.bits_left for pk in buffers[i])
                 out.age_ms[e, t, i] = t - newest_t[i]
             out.delivered_before[e, t] = got
+            out.lost_before[e, t] = lost
             got = np.zeros(n, int)
+            lost = np.zeros(n, bool)
             newest: list[Packet | None] = [None] * n
             for j in range(subslots):
                 has = np.array([len(buf) > 0 for buf in buffers])
@@ -479,6 +484,7 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                                 c = ((t * subslots + j) * n + i) * cap + pos
                                 if counter.uniform(counter.word(lkey, lgamma, c)) < eps:
                                     pk.bits_left, pk.uses, pk.info, pk.disp = pbits, 0, 0, 0
+                                    lost[i] = True
                                     break
                                 newest[i] = buf.pop(0)
                                 sums["delivered"] += 1
