@@ -156,3 +156,28 @@ def test_run_prints_the_numbers_of_a_direct_simulation(tmp_path, capsys):
                 f"{s['failure_rate']:.2e}", f"{s['mean_sinr_db']:.1f}",
                 f"{s['delivered_share']:.3f}", f"{s['packets_dropped']:d}"]
         assert rows[name] == want
+
+
+def test_a_cold_kernel_cache_is_said_once_on_a_terminal(tmp_path, monkeypatch):
+    """The first run after an install compiles the kernels for ~10 s: one line on a terminal
+    says so (never on a pipe or a file: scripts and tests read stderr)."""
+    import io
+
+    from cosim import kernels
+    from cosim.commands.common import note_first_compile
+
+    assert kernels.cache_is_cold([tmp_path / "none", tmp_path])
+    (tmp_path / "advance-1.py311.nbi").write_bytes(b"")
+    assert not kernels.cache_is_cold([tmp_path])
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    for tty, cold, said in ((True, True, 1), (False, True, 0), (True, False, 0)):
+        err = Terminal() if tty else io.StringIO()
+        monkeypatch.setattr("sys.stderr", err)
+        monkeypatch.setattr(kernels, "COLD", cold)
+        note_first_compile()
+        note_first_compile()  # once per process
+        assert err.getvalue().count("compiling the engine's kernels") == said

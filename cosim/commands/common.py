@@ -94,7 +94,21 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         paths.check_input_file(str(args.scenario), args.scenario)
     except paths.PathError as exc:
         raise ScenarioError(str(args.scenario), "<file>", f"cannot read: {exc.message}") from None
-    return load_scenario(args.scenario, overrides=args.overrides, on_defaults=note_defaults)
+    scenario = load_scenario(args.scenario, overrides=args.overrides, on_defaults=note_defaults)
+    note_first_compile()
+    return scenario
+
+
+def note_first_compile() -> None:
+    """One line on a terminal's stderr when the kernels are about to be compiled (no numba
+    cache yet: the first run after an install or an edit), so ~10 s of silence is explained."""
+    from cosim import kernels
+
+    if kernels.COLD and sys.stderr is not None and sys.stderr.isatty():
+        print("cosim: compiling the engine's kernels (the first run after an install or an "
+              "edit, about 10 s; later runs load them from the cache)", file=sys.stderr,
+              flush=True)
+        kernels.COLD = False
 
 
 def check_output_dir(flag: str, path: Path) -> None:

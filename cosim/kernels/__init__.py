@@ -81,8 +81,16 @@ def _numba_caches(package: Path) -> list[Path]:
     return out
 
 
+def cache_is_cold(caches: list[Path]) -> bool:
+    """Whether none of ``caches`` holds a compiled kernel yet (the first run after an install
+    or an edit compiles every kernel: about 10 s)."""
+    return not any(cache.is_dir() and any(cache.glob("*.nbi")) for cache in caches)
+
+
 _HERE = Path(__file__).resolve().parent
 drop_stale_caches(_HERE, _numba_caches(_HERE))
+COLD = cache_is_cold(_numba_caches(_HERE))
+"""No kernel was cached when this process started: its first simulation compiles them."""
 
 from cosim.kernels.buffers import enqueue
 from cosim.kernels.controller import actuate, decide
