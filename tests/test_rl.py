@@ -126,7 +126,7 @@ def test_restart_in_place_replays_the_episode_from_its_start():
     (or at the horizon), with the trace's mean cost: restarted in place mid-batch they run
     as from t = 0."""
     sc = small("horizon_steps=300", "deployment.subnetworks=30")
-    env = SubnetworkVecEnv(sc, episodes=3)
+    env = SubnetworkVecEnv(sc, episodes=3, terminate_on_fall=True)
     env.reset(seed=7)
     p = np.ones((90, 1))
     p[:30] = 0.0
@@ -266,13 +266,13 @@ def test_sub_band_actions_need_sub_bands_and_bad_masks_are_refused():
 def test_restart_in_place_refuses_a_moving_channel():
     with pytest.raises(ValueError, match="channel.fading_model: static"):
         SubnetworkVecEnv(small("channel.fading_model=block", "channel.fading_coherence_ms=5"),
-                         episodes=2)
+                         episodes=2, terminate_on_fall=True)
     env = SubnetworkVecEnv(small("channel.fading_model=block", "channel.fading_coherence_ms=5"),
                            episodes=2, terminate_on_fall=False)
     assert env.num_envs == 12
     for moving in (MOVING, ["radio.link_model=finite_blocklength"]):
         with pytest.raises(ValueError, match="mobility.model: static"):
-            SubnetworkVecEnv(small(*moving), episodes=2)
+            SubnetworkVecEnv(small(*moving), episodes=2, terminate_on_fall=True)
 
 
 MOVING = ["deployment.mobility.model=random_direction", "deployment.mobility.speed_mps=3"]
@@ -392,3 +392,23 @@ def test_gymnasium_make_and_make_vec_find_the_environments():
     assert isinstance(vec, SubnetworkVecEnv) and vec.episodes == 2 and vec.num_envs == 6
     with pytest.raises(ValueError, match="multiple of 3"):
         gymnasium.make_vec("cosim/Subnetworks-v0", num_envs=7, **kw)
+
+
+
+def test_the_default_episode_runs_to_the_horizon_and_a_fall_keeps_costing():
+    """By default an episode is truncated at the horizon, never ended by a fall: a fallen
+    plant keeps its (large) cost as reward, so falling early never pays (it did when a fall
+    ended the episode and with it the negative rewards)."""
+    sc = small("horizon_steps=200", "deployment.subnetworks=30")
+    env = SubnetworkVecEnv(sc, episodes=1)
+    env.reset(seed=7)
+    silent = np.zeros((30, 1))  # nobody transmits: plants fall
+    total, ends, last = np.zeros(30), [], None
+    for _ in range(200):
+        _, last, term, trunc, _ = env.step(silent)
+        total += last
+        ends.append(term.any() or trunc.any())
+    assert not any(ends[:-1]) and ends[-1]  # truncated at the horizon only
+    assert (last < -sc.metrics.diverged_cost).sum() >= 3  # fallen, still costing
+    fixed = simulate(sc, "fixed", episodes=1, seed=7).mean_lqr.ravel()
+    assert np.median(-total / 200) > 10 * np.median(fixed)  # silence never pays

@@ -28,7 +28,7 @@ class SubnetworkParallelEnv(ParallelEnv):
 
     metadata = {"name": "cosim_subnetworks_v0", "render_modes": []}
 
-    def __init__(self, scenario: Scenario | str | PathLike, *, terminate_on_fall: bool = True,
+    def __init__(self, scenario: Scenario | str | PathLike, *, terminate_on_fall: bool = False,
                  power_levels: int | None = None, p_min_dbm: float = -40.0,
                  subband_actions: bool | None = None, clip_actions: bool = False,
                  reward: str = "cost", power_penalty: float = 0.0,

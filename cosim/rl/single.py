@@ -2,8 +2,8 @@
 all N powers (and masks) and whose reward is the team reward (the mean over the N agents of
 :mod:`cosim.rl.rewards`' per-agent reward): a centralised controller's view, and the form
 ``gymnasium.utils.env_checker.check_env`` checks. The observation is every agent's features,
-[N, F] (:mod:`cosim.rl.observe`). The episode terminates when a plant falls
-(``terminate_on_fall``) and is truncated at ``horizon_steps``.
+[N, F] (:mod:`cosim.rl.observe`). The episode is truncated at ``horizon_steps`` (and, with
+``terminate_on_fall=True``, terminates when a plant falls).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ class SubnetworkEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scenario: Scenario | str | PathLike, *, terminate_on_fall: bool = True,
+    def __init__(self, scenario: Scenario | str | PathLike, *, terminate_on_fall: bool = False,
                  power_levels: int | None = None, p_min_dbm: float = -40.0,
                  subband_actions: bool | None = None, clip_actions: bool = False,
                  reward: str = "cost", power_penalty: float = 0.0,

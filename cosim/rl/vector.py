@@ -13,7 +13,7 @@ the first observation of their next episode, and ``infos["final_obs"]`` (an obje
 with the mask ``infos["_final_obs"]``) holds their last one; ``infos["final_info"]`` holds
 ``episode`` (its index), ``length`` (ms) and ``mean_lqr`` (each plant's mean LQR cost over
 the episode, :func:`cosim.engine.simulate`'s number at the horizon). An episode ends at
-``horizon_steps`` (truncated) or, with ``terminate_on_fall`` (default), when one of its
+``horizon_steps`` (truncated) or, with ``terminate_on_fall=True``, when one of its
 plants falls (its LQR cost exceeds ``metrics.diverged_cost``): the fallen plants are then
 terminated and the episode's other plants truncated.
 """
@@ -37,8 +37,8 @@ class SubnetworkVecEnv(VectorEnv):
     :class:`~cosim.scenario.Scenario` or a path, with ``overrides`` like ``cosim run``'s
     ``--set``) as one sub-environment (module docstring).
 
-    - ``terminate_on_fall``: end an episode when a plant falls (default True); with False a
-      fallen plant keeps running, as in :func:`cosim.engine.simulate`;
+    - ``terminate_on_fall``: end an episode when a plant falls (default False: a fallen plant
+      keeps running and costing, as in :func:`cosim.engine.simulate`, so falling never pays);
     - actions (:mod:`cosim.rl.actions`): power in mW in [0, Pmax] (``Box``), or
       ``power_levels`` levels in dBm from ``p_min_dbm`` to Pmax (``Discrete``); with K > 1
       sub-bands ``subband_actions`` adds the sub-band mask, or ``subbands_from`` names a
@@ -56,7 +56,7 @@ class SubnetworkVecEnv(VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
     def __init__(self, scenario: Scenario | str | PathLike, episodes: int = 1, *,
-                 terminate_on_fall: bool = True, power_levels: int | None = None,
+                 terminate_on_fall: bool = False, power_levels: int | None = None,
                  p_min_dbm: float = -40.0, subband_actions: bool | None = None,
                  clip_actions: bool = False, reward: str = "cost", power_penalty: float = 0.0,
                  team_reward: bool | float = False, overrides: Sequence[str] = (),
