@@ -181,3 +181,22 @@ def test_a_cold_kernel_cache_is_said_once_on_a_terminal(tmp_path, monkeypatch):
         note_first_compile()
         note_first_compile()  # once per process
         assert err.getvalue().count("compiling the engine's kernels") == said
+
+
+@pytest.mark.parametrize("good", [True, False])
+def test_a_closed_stderr_changes_no_exit_code(tmp_path, good):
+    """stderr closed (``2>&-``): a run still saves and exits 0, bad input still exits 2, and
+    nothing crashes on the missing stream."""
+    import os
+
+    out = tmp_path / "run"
+    argv = [sys.executable, "-m", "cosim.cli", "run", str(N30), "--episodes", "1",
+            "--schemes", "fixed", "--out", str(out), *TINY]
+    if not good:
+        argv += ["--set", "traffic.period_ms=0"]
+    proc = subprocess.run(argv, stdout=subprocess.PIPE, text=True, timeout=120,
+                          preexec_fn=lambda: os.close(2))
+    assert proc.returncode == (0 if good else 2)
+    assert out.exists() == good
+    if good:
+        assert "saved to" in proc.stdout
