@@ -359,3 +359,22 @@ def test_a_plugin_failing_in_a_sweep_is_one_line_and_exit_1(tmp_path, capsys):
         kept = {k for (k,) in db.execute("SELECT key FROM tasks")}
     assert all(k.startswith("p0/cica/") for k in kept)  # whatever finished first stays
     assert not (out / "results.csv").exists()
+
+
+def test_an_entry_point_that_fails_to_load_is_one_line(tmp_path, monkeypatch, capsys):
+    """A distribution whose entry point's module raises on import: the scenario naming it
+    gets one line naming the distribution, the group and the error, exit 2."""
+    site = tmp_path / "site"
+    (site / "brokenlab").mkdir(parents=True)
+    (site / "brokenlab" / "__init__.py").write_text("raise RuntimeError('half-installed')\n")
+    info = site / "brokenlab-0.3.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: brokenlab\nVersion: 0.3\n")
+    (info / "entry_points.txt").write_text("[cosim.schemes]\nbroken = brokenlab:Scheme\n")
+    monkeypatch.syspath_prepend(str(site))
+    assert main(["run", str(N30), "--episodes", "1", "--schemes", "b", "--out",
+                 str(tmp_path / "run"), "--no-progress", "--set", "schemes.b.kind=broken"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "schemes.b.kind: the entry point 'broken' of " \
+        "brokenlab 0.3 (group cosim.schemes, brokenlab:Scheme) does not load: RuntimeError: " \
+        "half-installed" in err, err
