@@ -103,25 +103,25 @@ class SlotView:
         """[E, N] bool: who transmitted in the last (sub-)slot."""
         return self._state("transmitted").tx.astype(bool)
 
+    def _kept(self, what: str, value: np.ndarray | None) -> np.ndarray:
+        """A per-TTI copy the engine keeps only for a scheme that asks (``FEEDBACK``)."""
+        self._state(what)
+        if value is None:
+            raise AttributeError(f"SlotView.{what}: the scheme's class must set "
+                                 "FEEDBACK = True for the engine to keep it")
+        return value
+
     @property
     def delivered(self) -> np.ndarray:
         """[E, N] int: packets delivered to the controller in the previous TTI."""
-        self._state("delivered")
-        if self.delivered_last is None:
-            raise AttributeError("SlotView.delivered: the scheme's class must set "
-                                 "FEEDBACK = True for the engine to keep it")
-        return self.delivered_last
+        return self._kept("delivered", self.delivered_last)
 
     @property
     def lost(self) -> np.ndarray:
         """[E, N] bool: with ``radio.link_model: finite_blocklength``, a packet of the link
         was sent whole in the previous TTI but not decoded (it stays at the head of its
         buffer); always False with the Shannon link."""
-        self._state("lost")
-        if self.lost_last is None:
-            raise AttributeError("SlotView.lost: the scheme's class must set "
-                                 "FEEDBACK = True for the engine to keep it")
-        return self.lost_last
+        return self._kept("lost", self.lost_last)
 
     @property
     def age_ms(self) -> np.ndarray:
