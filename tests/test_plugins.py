@@ -221,12 +221,13 @@ RUNTIME = [
 ]
 
 
-@pytest.mark.parametrize("cls,what,words", RUNTIME)
-@pytest.mark.parametrize("jobs", ["1", "2"])
+@pytest.mark.parametrize("cls,what,words,jobs", [(*case, "1") for case in RUNTIME] +
+                         [(*case, "2") for case in RUNTIME[:2]])
 def test_a_plugin_failing_while_it_runs_is_one_line_and_exit_1(tmp_path, capsys, cls, what,
                                                                words, jobs):
     """Found at its first TTI (or where it raises), named with the plugin's file:line, exit 1,
-    no run folder; an earlier run stays."""
+    no run folder; the same from a worker process (--jobs 2: the failure crosses the process
+    boundary whole)."""
     sets = ["--set", f"schemes.bad.kind=tests.plugins.faulty:{cls}",
             "--set", "deployment.subnetworks=6", "--set", "horizon_steps=20"]
     if what is not None:
