@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import typing
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -599,7 +600,7 @@ def check_limits(scenario: Scenario) -> None:
                             f"{MAX_WORK:.0e} (years of computing)")
 
 
-def load_scenario(path: str | Path, overrides: Sequence[str] = (),
+def load_scenario(path: str | os.PathLike[str], overrides: Sequence[str] = (),
                   on_defaults: Callable[[str, list[str]], None] | None = None) -> Scenario:
     """Read, override and validate a scenario YAML file.
 

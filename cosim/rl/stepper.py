@@ -29,6 +29,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from time import perf_counter
+from typing import Any
 
 import numpy as np
 
@@ -52,7 +53,7 @@ class ActionScheme(Scheme):
     kind = "actions"
 
     def __init__(self, shape: tuple[int, int], subbands: int,
-                 allocator: Scheme | None = None) -> None:
+                 allocator: Any = None) -> None:
         super().__init__("actions", {})
         self.allocator = allocator  # a subband scheme whose masks the agents use
         self.power = np.zeros(shape)
@@ -80,8 +81,8 @@ class ActionScheme(Scheme):
 
     def allocate(self, view: SlotView) -> Allocation:
         np.logical_and(view.nonempty, self.on, out=self.active)
-        if self.allocator is not None:  # its sub-bands; what it senses next: the agents' powers
-            self.mask[:] = self.allocator.allocate(view).subbands
+        if self.allocator is not None and self.mask is not None:  # its sub-bands; it senses
+            self.mask[:] = self.allocator.allocate(view).subbands  # the agents' powers next
             self.allocator.last = (self.power.copy(), self.mask.copy(), view.nonempty.copy())
         return self.alloc
 
@@ -165,7 +166,7 @@ class EpisodeStepper:
     :func:`cosim.engine.simulate` merges into its result (Table II's numbers)."""
 
     def __init__(self, scenario: Scenario, episodes: int, terminate_on_fall: bool,
-                 autoreset: bool = True, allocator: Scheme | None = None) -> None:
+                 autoreset: bool = True, allocator: Any = None) -> None:
         if episodes < 1:
             raise ValueError(f"episodes must be >= 1, got {episodes}")
         self.sc = scenario

@@ -96,7 +96,8 @@ class SlotView:
         if self.last is None:
             k_n = self.medium.gain.shape[3] if self.medium.gain.ndim == 4 else 1
             return np.full(self.nonempty.shape + (k_n,), np.nan)
-        return subband_sinr_db(*self.last, self.medium.noise_mw)
+        gain, power, mask, tx = self.last
+        return subband_sinr_db(gain, power, mask, tx, self.medium.noise_mw)
 
     @property
     def transmitted(self) -> np.ndarray:

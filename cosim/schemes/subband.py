@@ -35,7 +35,7 @@ centralised allocators use the channel of the TTI they run in (their channel kno
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -45,7 +45,14 @@ from cosim.medium import RadioMedium
 from cosim.policy import CicaPolicy, ControlAwarePolicy
 from cosim.rng import Stream, generator
 from cosim.schema import FieldError, check
-from cosim.schemes.base import Allocation, AllocationError, Scheme, SlotView
+from cosim.schemes.base import (
+    Allocation,
+    AllocationError,
+    Allocator,
+    PowerPolicy,
+    Scheme,
+    SlotView,
+)
 from cosim.schemes.cica import cica_power
 from cosim.schemes.mpr import MaxProdRate
 
@@ -74,7 +81,7 @@ class SubbandScheme(Scheme):
     }
 
     @staticmethod
-    def plugins(params: Any, prefix: str) -> dict[str, type]:
+    def plugins(params: Any, prefix: str) -> dict[str, type[Allocator] | type[PowerPolicy]]:
         """The plugin classes of ``params``' allocator and power (role -> class; a built-in
         is not listed), resolved by :mod:`cosim.registry`; :class:`FieldError` naming the
         key when one cannot be."""
@@ -113,8 +120,9 @@ class SubbandScheme(Scheme):
         self.policy = (ControlAwarePolicy.of(p) if self.allocator == "control_aware"
                        else CicaPolicy.of(p) if p["power"] == "cica" else None)
         plugins = self.plugins(p, f"schemes.{name}")
-        self.own_allocator = plugins.get("allocator", lambda *a: None)(name, p)
-        self.own_power = plugins.get("power", lambda *a: None)(name, p)
+        allocator, power = plugins.get("allocator"), plugins.get("power")
+        self.own_allocator = None if allocator is None else cast(Allocator, allocator(name, p))
+        self.own_power = None if power is None else cast(PowerPolicy, power(name, p))
 
     # ---- per batch ---------------------------------------------------------------------
     def start_batch(self, medium: RadioMedium) -> None:
