@@ -30,8 +30,6 @@ class ScenarioError(InputError):
     and ``message`` (:class:`~cosim.yamlfile.InputError`)."""
 
 
-# the typed loader shared with the schemes' parameters (cosim/schema.py)
-_check, _KeyError, _coerce = check, FieldError, coerce
 
 
 MAX_SPEED_MPS = 20.0
@@ -63,27 +61,27 @@ class Mobility:
         if inner is None:
             return
         if not self.moving:
-            _check(not self.waypoints and not self.waypoint_edges, f"{p}.waypoints",
+            check(not self.waypoints and not self.waypoint_edges, f"{p}.waypoints",
                    "waypoints are for model: waypoints")
             return
-        _check(0 < self.speed_mps <= MAX_SPEED_MPS, f"{p}.speed_mps",
+        check(0 < self.speed_mps <= MAX_SPEED_MPS, f"{p}.speed_mps",
                f"must be in (0, {MAX_SPEED_MPS:g}] m/s for a moving model, not "
                f"{self.speed_mps:g}")
-        _check(1 <= self.update_ms <= 1000, f"{p}.update_ms",
+        check(1 <= self.update_ms <= 1000, f"{p}.update_ms",
                "must be a whole number of ms in [1, 1000]")
         if self.model == "random_direction":
-            _check(not self.waypoints, f"{p}.waypoints", "are for model: waypoints")
+            check(not self.waypoints, f"{p}.waypoints", "are for model: waypoints")
             return
         pts, edges = self.waypoints, self.waypoint_edges
-        _check(len(pts) >= 2, f"{p}.waypoints", "needs at least 2 points [x, y]")
+        check(len(pts) >= 2, f"{p}.waypoints", "needs at least 2 points [x, y]")
         x0, y0, x1, y1 = inner
         for i, (x, y) in enumerate(pts):
-            _check(x0 <= x <= x1 and y0 <= y <= y1, f"{p}.waypoints[{i}]",
+            check(x0 <= x <= x1 and y0 <= y <= y1, f"{p}.waypoints[{i}]",
                    f"({x:g}, {y:g}) is outside the area an access point may stand in "
                    f"([{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] m)")
-        _check(len(edges) >= 1, f"{p}.waypoint_edges", "needs at least one edge [i, j]")
+        check(len(edges) >= 1, f"{p}.waypoint_edges", "needs at least one edge [i, j]")
         for i, (a, b) in enumerate(edges):
-            _check(0 <= a < len(pts) and 0 <= b < len(pts) and a != b,
+            check(0 <= a < len(pts) and 0 <= b < len(pts) and a != b,
                    f"{p}.waypoint_edges[{i}]",
                    f"[{a}, {b}] must join two different points of 0..{len(pts) - 1}")
         reach, todo = {0}, [0]  # the graph must be connected (a breadth-first search)
@@ -94,7 +92,7 @@ class Mobility:
                     if x == a and y not in reach:
                         reach.add(y)
                         todo.append(y)
-        _check(len(reach) == len(pts), f"{p}.waypoint_edges",
+        check(len(reach) == len(pts), f"{p}.waypoint_edges",
                f"the waypoint graph is disconnected: points {sorted(set(range(len(pts))) - reach)}"
                " cannot be reached from point 0")
 
@@ -112,19 +110,19 @@ class Deployment:
     mobility: Mobility = Mobility()
 
     def validate(self, p: str) -> None:
-        _check(self.subnetworks >= 1, f"{p}.subnetworks", "must be >= 1")
-        _check(all(a > 0 for a in self.area_m), f"{p}.area_m", "sides must be > 0")
-        _check(self.radius_m > 0, f"{p}.radius_m", "must be > 0")
-        _check(
+        check(self.subnetworks >= 1, f"{p}.subnetworks", "must be >= 1")
+        check(all(a > 0 for a in self.area_m), f"{p}.area_m", "sides must be > 0")
+        check(self.radius_m > 0, f"{p}.radius_m", "must be > 0")
+        check(
             all(a > 2 * self.radius_m for a in self.area_m),
             f"{p}.radius_m",
             "the hall must be wider than one subnetwork (2 x radius)",
         )
-        _check(self.min_ap_distance_m >= 0, f"{p}.min_ap_distance_m", "must be >= 0")
+        check(self.min_ap_distance_m >= 0, f"{p}.min_ap_distance_m", "must be >= 0")
         lo, hi = self.sensor_distance_m
-        _check(0 < lo <= hi, f"{p}.sensor_distance_m", "must be [low, high] with 0 < low <= high")
-        _check(hi <= self.radius_m, f"{p}.sensor_distance_m", "high must be <= radius_m")
-        _check(self.placement_attempts >= 1, f"{p}.placement_attempts", "must be >= 1")
+        check(0 < lo <= hi, f"{p}.sensor_distance_m", "must be [low, high] with 0 < low <= high")
+        check(hi <= self.radius_m, f"{p}.sensor_distance_m", "high must be <= radius_m")
+        check(self.placement_attempts >= 1, f"{p}.placement_attempts", "must be >= 1")
         r = self.radius_m
         self.mobility.validate(f"{p}.mobility", (r, r, self.area_m[0] - r, self.area_m[1] - r))
         # Hard upper bound: discs of diameter d around each AP in the inner square grown
@@ -133,7 +131,7 @@ class Deployment:
         if d > 0:
             w = [a - 2 * self.radius_m + d for a in self.area_m]
             bound = w[0] * w[1] / (d * d * math.sqrt(3) / 2)
-            _check(
+            check(
                 self.subnetworks <= bound,
                 f"{p}.subnetworks",
                 f"{self.subnetworks} access points {d} m apart cannot be placed in the "
@@ -162,31 +160,31 @@ class Channel:
     shadowing_grid_m: float = 0.1
 
     def validate(self, p: str) -> None:
-        _check(0.5 <= self.carrier_ghz <= 100, f"{p}.carrier_ghz", "must be in [0.5, 100] GHz")
-        _check(0 <= self.clutter_density < 1, f"{p}.clutter_density", "must be in [0, 1)")
-        _check(self.clutter_size_m > 0, f"{p}.clutter_size_m", "must be > 0")
-        _check(self.shadowing_std_db_los >= 0, f"{p}.shadowing_std_db_los", "must be >= 0")
-        _check(self.shadowing_std_db_nlos >= 0, f"{p}.shadowing_std_db_nlos", "must be >= 0")
-        _check(self.shadowing_correlation_m > 0, f"{p}.shadowing_correlation_m", "must be > 0")
-        _check(self.min_distance_m > 0, f"{p}.min_distance_m", "must be > 0")
-        _check(0 < self.shadowing_grid_m <= self.shadowing_correlation_m / 4,
+        check(0.5 <= self.carrier_ghz <= 100, f"{p}.carrier_ghz", "must be in [0.5, 100] GHz")
+        check(0 <= self.clutter_density < 1, f"{p}.clutter_density", "must be in [0, 1)")
+        check(self.clutter_size_m > 0, f"{p}.clutter_size_m", "must be > 0")
+        check(self.shadowing_std_db_los >= 0, f"{p}.shadowing_std_db_los", "must be >= 0")
+        check(self.shadowing_std_db_nlos >= 0, f"{p}.shadowing_std_db_nlos", "must be >= 0")
+        check(self.shadowing_correlation_m > 0, f"{p}.shadowing_correlation_m", "must be > 0")
+        check(self.min_distance_m > 0, f"{p}.min_distance_m", "must be > 0")
+        check(0 < self.shadowing_grid_m <= self.shadowing_correlation_m / 4,
                f"{p}.shadowing_grid_m", "must be in (0, shadowing_correlation_m / 4] m")
-        _check(self.fading_coherence_ms >= 0, f"{p}.fading_coherence_ms",
+        check(self.fading_coherence_ms >= 0, f"{p}.fading_coherence_ms",
                "must be >= 0 (0: fading static for the episode)")
         # each model reads only its own parameter (block: the coherence, ar1: the Doppler)
         if self.fading_model == "block":
-            _check(self.fading_coherence_ms >= 1, f"{p}.fading_coherence_ms",
+            check(self.fading_coherence_ms >= 1, f"{p}.fading_coherence_ms",
                    "fading_model block redraws h every k >= 1 TTIs; give k")
         if self.fading_model == "static":  # the legacy meaning of k > 0 was block fading
-            _check(self.fading_coherence_ms == 0, f"{p}.fading_coherence_ms",
+            check(self.fading_coherence_ms == 0, f"{p}.fading_coherence_ms",
                    "the fading is static (fading_model: static); to redraw it every k TTIs "
                    "set channel.fading_model=block as well")
-        _check(0 <= self.doppler_hz <= 10_000, f"{p}.doppler_hz", "must be in [0, 10000] Hz")
+        check(0 <= self.doppler_hz <= 10_000, f"{p}.doppler_hz", "must be in [0, 10000] Hz")
         if self.fading_model == "ar1":
-            _check(self.doppler_hz > 0, f"{p}.doppler_hz",
+            check(self.doppler_hz > 0, f"{p}.doppler_hz",
                    "fading_model ar1 needs a Doppler frequency f_d > 0 (f_d = v fc / c)")
         if self.fading == "none":
-            _check(self.fading_model == "static", f"{p}.fading_model",
+            check(self.fading_model == "static", f"{p}.fading_model",
                    "fading: none has no fading to evolve; use fading_model: static")
 
 
@@ -215,12 +213,12 @@ class Radio:
         return self.bandwidth_hz / self.subbands
 
     def validate(self, p: str) -> None:
-        _check(self.bandwidth_hz > 0, f"{p}.bandwidth_hz", "must be > 0")
-        _check(1 <= self.subbands <= MAX_SUBBANDS, f"{p}.subbands",
+        check(self.bandwidth_hz > 0, f"{p}.bandwidth_hz", "must be > 0")
+        check(1 <= self.subbands <= MAX_SUBBANDS, f"{p}.subbands",
                f"must be a whole number of sub-bands in [1, {MAX_SUBBANDS}]")
-        _check(0 <= self.noise_figure_db <= 30, f"{p}.noise_figure_db", "must be in [0, 30] dB")
-        _check(self.temperature_k > 0, f"{p}.temperature_k", "must be > 0")
-        _check(
+        check(0 <= self.noise_figure_db <= 30, f"{p}.noise_figure_db", "must be in [0, 30] dB")
+        check(self.temperature_k > 0, f"{p}.temperature_k", "must be > 0")
+        check(
             -60 <= self.p_max_dbm <= 30,
             f"{p}.p_max_dbm",
             f"{self.p_max_dbm} dBm is not a sane sensor power (allowed -60..30 dBm)",
@@ -237,9 +235,9 @@ class Traffic:
     buffer_packets: int = 4
 
     def validate(self, p: str) -> None:
-        _check(self.period_ms >= 1, f"{p}.period_ms", "must be a positive whole number of ms")
-        _check(self.packet_bytes >= 1, f"{p}.packet_bytes", "must be >= 1")
-        _check(self.buffer_packets >= 1, f"{p}.buffer_packets", "must be >= 1")
+        check(self.period_ms >= 1, f"{p}.period_ms", "must be a positive whole number of ms")
+        check(self.packet_bytes >= 1, f"{p}.packet_bytes", "must be >= 1")
+        check(self.buffer_packets >= 1, f"{p}.buffer_packets", "must be >= 1")
 
 
 def _square(m: Any, n: int) -> bool:
@@ -275,23 +273,23 @@ class Plant:
     control_delay_ms: int = 0
 
     def validate(self, p: str) -> None:
-        _check(_square(self.A_c, 4), f"{p}.A_c", "must be a 4 x 4 matrix")
-        _check(len(self.B_c) == 4 and all(len(r) == 1 for r in self.B_c), f"{p}.B_c",
+        check(_square(self.A_c, 4), f"{p}.A_c", "must be a 4 x 4 matrix")
+        check(len(self.B_c) == 4 and all(len(r) == 1 for r in self.B_c), f"{p}.B_c",
                "must be a 4 x 1 matrix")
-        _check(_square(self.Q, 4), f"{p}.Q", "must be a 4 x 4 matrix")
-        _check(_square(self.R, 1) and self.R[0][0] > 0, f"{p}.R", "must be [[r]] with r > 0")
-        _check(self.initial_state_spread >= 0, f"{p}.initial_state_spread", "must be >= 0")
-        _check(self.measurement_noise >= 0, f"{p}.measurement_noise", "must be >= 0")
-        _check(self.process_noise_std >= 0, f"{p}.process_noise_std", "must be >= 0")
-        _check(all(b > 0 for b in self.state_bound), f"{p}.state_bound", "bounds must be > 0")
-        _check(self.force_bound > 0, f"{p}.force_bound", "must be > 0")
-        _check(0 <= self.control_delay_ms <= 1000, f"{p}.control_delay_ms",
+        check(_square(self.Q, 4), f"{p}.Q", "must be a 4 x 4 matrix")
+        check(_square(self.R, 1) and self.R[0][0] > 0, f"{p}.R", "must be [[r]] with r > 0")
+        check(self.initial_state_spread >= 0, f"{p}.initial_state_spread", "must be >= 0")
+        check(self.measurement_noise >= 0, f"{p}.measurement_noise", "must be >= 0")
+        check(self.process_noise_std >= 0, f"{p}.process_noise_std", "must be >= 0")
+        check(all(b > 0 for b in self.state_bound), f"{p}.state_bound", "bounds must be > 0")
+        check(self.force_bound > 0, f"{p}.force_bound", "must be > 0")
+        check(0 <= self.control_delay_ms <= 1000, f"{p}.control_delay_ms",
                "must be a whole number of ms in [0, 1000] (0: the paper's loop)")
         from cosim.plant import lqr_problem  # late: the plant module imports this one
 
         problem = lqr_problem(self)
         if problem is not None:
-            raise _KeyError(f"{p}.{problem[0]}", problem[1])
+            raise FieldError(f"{p}.{problem[0]}", problem[1])
 
 
 @dataclass(frozen=True)
@@ -314,12 +312,12 @@ class Metrics:
     diverged_cost: float = 1000.0
 
     def validate(self, p: str) -> None:
-        _check(self.x_threshold_m > 0, f"{p}.x_threshold_m", "must be > 0")
-        _check(self.theta_threshold_rad > 0, f"{p}.theta_threshold_rad", "must be > 0")
-        _check(self.histogram_bins >= 1, f"{p}.histogram_bins", "must be >= 1")
-        _check(self.diverged_cost > 0, f"{p}.diverged_cost", "must be > 0")
+        check(self.x_threshold_m > 0, f"{p}.x_threshold_m", "must be > 0")
+        check(self.theta_threshold_rad > 0, f"{p}.theta_threshold_rad", "must be > 0")
+        check(self.histogram_bins >= 1, f"{p}.histogram_bins", "must be >= 1")
+        check(self.diverged_cost > 0, f"{p}.diverged_cost", "must be > 0")
         lo, hi = self.histogram_range_log10
-        _check(lo < hi, f"{p}.histogram_range_log10", "must be [low, high] with low < high")
+        check(lo < hi, f"{p}.histogram_range_log10", "must be [low, high] with low < high")
 
 
 @dataclass(frozen=True)
@@ -419,13 +417,13 @@ _TOP = {"name": str, "episodes": int, "horizon_steps": int, "seed": int}
 
 
 def _build(cls: type, data: Any, prefix: str) -> Any:
-    _check(isinstance(data, Mapping), prefix, "must be a mapping of keys to values")
+    check(isinstance(data, Mapping), prefix, "must be a mapping of keys to values")
     hints = typing.get_type_hints(cls)
     names = {f.name for f in dataclasses.fields(cls)}
     for k in data:
-        _check(k in names, f"{prefix}.{k}", f"unknown key (known: {', '.join(sorted(names))})")
+        check(k in names, f"{prefix}.{k}", f"unknown key (known: {', '.join(sorted(names))})")
     kwargs = {k: _build(hints[k], v, f"{prefix}.{k}") if dataclasses.is_dataclass(hints[k])
-              else _coerce(v, hints[k], f"{prefix}.{k}") for k, v in data.items()}
+              else coerce(v, hints[k], f"{prefix}.{k}") for k, v in data.items()}
     obj = cls(**kwargs)
     obj.validate(prefix)
     return obj
@@ -437,21 +435,21 @@ def _parse_schemes(data: Any) -> tuple[SchemeSpec, ...]:
     from cosim.registry import PluginError
     from cosim.schemes import scheme_class
 
-    _check(isinstance(data, Mapping) and len(data) > 0, "schemes",
+    check(isinstance(data, Mapping) and len(data) > 0, "schemes",
            "must be a non-empty mapping of scheme name to its parameters")
     specs = []
     for name, params in data.items():
         key = f"schemes.{name}"
-        _check(isinstance(name, str) and name.replace("_", "").isalnum(), key,
+        check(isinstance(name, str) and name.replace("_", "").isalnum(), key,
                "scheme names are letters, digits and underscores")
         params = {} if params is None else params
-        _check(isinstance(params, Mapping), key, "must be a mapping of parameters")
+        check(isinstance(params, Mapping), key, "must be a mapping of parameters")
         params = dict(params)
         kind = params.pop("kind", name)
         try:  # a built-in, an installed plugin or an import path (cosim/registry.py)
             cls = scheme_class(kind)
         except PluginError as exc:
-            raise _KeyError(f"{key}.kind", exc.message) from None
+            raise FieldError(f"{key}.kind", exc.message) from None
         validated = cls.validate_params(params, key)
         specs.append(SchemeSpec(name=name, kind=kind, params=validated))
     return tuple(specs)
@@ -460,15 +458,15 @@ def _parse_schemes(data: Any) -> tuple[SchemeSpec, ...]:
 def parse_override(text: str) -> tuple[str, Any]:
     """Split ``section.key=value`` and read the value as a YAML scalar or list."""
     if "=" not in text:
-        raise _KeyError(text, "an override must look like section.key=value")
+        raise FieldError(text, "an override must look like section.key=value")
     key, raw = text.split("=", 1)
     key = key.strip()
     if not key or any(not part for part in key.split(".")):
-        raise _KeyError(text, "an override must look like section.key=value")
+        raise FieldError(text, "an override must look like section.key=value")
     try:
         value = yamlfile.parse_yaml(raw, "--set", "value") if raw.strip() else ""
     except InputError as exc:
-        raise _KeyError(key, f"cannot read value {raw!r}: {exc.message}") from None
+        raise FieldError(key, f"cannot read value {raw!r}: {exc.message}") from None
     return key, value
 
 
@@ -479,7 +477,7 @@ def _apply_override(data: dict[str, Any], key: str, value: Any) -> None:
         nxt = node.get(part)
         if nxt is None:
             nxt = node[part] = {}
-        _check(isinstance(nxt, dict), key, f"{part!r} is not a section")
+        check(isinstance(nxt, dict), key, f"{part!r} is not a section")
         node = nxt
     node[parts[-1]] = value
 
@@ -488,8 +486,8 @@ def scenario_from_dict(data: Any, source: str = "<scenario>",
                        overrides: Sequence[str] = ()) -> Scenario:
     """Validate plain data (as read from YAML) into a :class:`Scenario`."""
     try:
-        _check(isinstance(data, Mapping), "<top>", "the file must hold a mapping of sections")
-        _check(not isinstance(overrides, str | bytes), "overrides",
+        check(isinstance(data, Mapping), "<top>", "the file must hold a mapping of sections")
+        check(not isinstance(overrides, str | bytes), "overrides",
                f"must be a list of section.key=value strings, not one string (give "
                f"[{overrides!r}])")
         data = _deepcopy(data)
@@ -497,22 +495,22 @@ def scenario_from_dict(data: Any, source: str = "<scenario>",
             _apply_override(data, *parse_override(text))
         allowed = set(_TOP) | set(_SECTIONS) | {"schemes"}
         for k in data:
-            _check(k in allowed, str(k), f"unknown key (known: {', '.join(sorted(allowed))})")
+            check(k in allowed, str(k), f"unknown key (known: {', '.join(sorted(allowed))})")
         top: dict[str, Any] = {}
         for k, tp in _TOP.items():
-            _check(k in data, k, "is required")
-            top[k] = _coerce(data[k], tp, k)
-        _check(top["episodes"] >= 1, "episodes", "must be >= 1")
-        _check(top["horizon_steps"] >= 1, "horizon_steps", "must be >= 1")
-        _check(top["seed"] >= 0, "seed", "must be >= 0")
+            check(k in data, k, "is required")
+            top[k] = coerce(data[k], tp, k)
+        check(top["episodes"] >= 1, "episodes", "must be >= 1")
+        check(top["horizon_steps"] >= 1, "horizon_steps", "must be >= 1")
+        check(top["seed"] >= 0, "seed", "must be >= 0")
         problem = name_problem(top["name"])  # it becomes part of output paths
-        _check(problem is None, "name", str(problem))
+        check(problem is None, "name", str(problem))
         _legacy_fading_model(data)
         _legacy_step_lengths(data)
         sections = {k: _build(cls, data.get(k, {}) or {}, k) for k, cls in _SECTIONS.items()}
-        _check("schemes" in data, "schemes", "is required")
+        check("schemes" in data, "schemes", "is required")
         schemes = _parse_schemes(data["schemes"])
-    except _KeyError as exc:
+    except FieldError as exc:
         raise ScenarioError(source, exc.key, exc.message) from None
     return Scenario(**top, **sections, schemes=schemes, source=source)
 
@@ -540,7 +538,7 @@ def _legacy_step_lengths(data: dict[str, Any]) -> None:
         node = data.get(sec)
         if isinstance(node, dict) and key in node:
             v = node.pop(key)
-            _check(v == TTI_MS and not isinstance(v, bool), f"{sec}.{key}",
+            check(v == TTI_MS and not isinstance(v, bool), f"{sec}.{key}",
                    f"{what} is the fixed 1 ms of the model (numerology 0; the key is gone and "
                    f"only 1 is accepted from old files): a shorter TTI is a scheme's "
                    f"sub-slots, e.g. round_robin subslots")
@@ -620,7 +618,7 @@ def load_scenario(path: str | os.PathLike[str], overrides: Sequence[str] = (),
         try:
             for text in overrides:
                 _apply_override(applied, *parse_override(text))
-        except _KeyError:  # pragma: no cover - scenario_from_dict has refused it already
+        except FieldError:  # pragma: no cover - scenario_from_dict has refused it already
             applied = data
         missing = missing_defaults(applied)
         if missing:

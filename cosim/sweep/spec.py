@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from cosim.scenario import ScenarioError
+from cosim.schema import FieldError, check
 from cosim.yamlfile import read_yaml
 
 if TYPE_CHECKING:  # (cosim.schemes loads numba: only a spec with policies needs it)
@@ -61,16 +62,6 @@ _CELL_KEYS = ("scenario", "schemes", "episodes", "seed", "set", "grid", "zip")
 _FIXED_POLICY_KEYS = ("scheme", "kind")  # and the policy's parameters, e.g. k, eta0
 _LEARNED_POLICY_KEYS = ("scheme", "kind", "train", "trials", "episodes", "startup_trials",
                         "ei_candidates", "train_seed", "sampler_seed")  # and <name>_range
-
-
-class _SpecError(Exception):
-    def __init__(self, key: str, message: str) -> None:
-        self.key, self.message = key, message
-
-
-def _check(cond: bool, key: str, message: str) -> None:
-    if not cond:
-        raise _SpecError(key, message)
 
 
 def yaml_value(v: Any) -> str:
@@ -198,35 +189,35 @@ class SweepSpec:
 
 def _mapping(v: Any, key: str) -> Mapping[str, Any]:
     v = {} if v is None else v
-    _check(isinstance(v, Mapping), key, "must be a mapping")
+    check(isinstance(v, Mapping), key, "must be a mapping")
     for k in v:
-        _check(isinstance(k, str) and k.strip() != "" and all(k.split(".")), f"{key}.{k}",
+        check(isinstance(k, str) and k.strip() != "" and all(k.split(".")), f"{key}.{k}",
                "keys are dotted scenario keys such as traffic.packet_bytes")
     return v
 
 
 def _int(v: Any, key: str, low: int) -> int:
-    _check(isinstance(v, int) and not isinstance(v, bool), key, f"must be a whole number, "
+    check(isinstance(v, int) and not isinstance(v, bool), key, f"must be a whole number, "
            f"not {v!r}")
-    _check(v >= low, key, f"must be >= {low}, not {v}")
+    check(v >= low, key, f"must be >= {low}, not {v}")
     return int(v)
 
 
 def _names(v: Any, key: str) -> tuple[str, ...]:
     if isinstance(v, str):
         v = [s.strip() for s in v.split(",")]
-    _check(isinstance(v, list) and len(v) > 0, key, "must be a non-empty list of names")
+    check(isinstance(v, list) and len(v) > 0, key, "must be a non-empty list of names")
     for i, s in enumerate(v):
-        _check(isinstance(s, str) and s != "", f"{key}[{i}]", f"must be a name, not {s!r}")
-    _check(len(set(v)) == len(v), key, "names must not repeat")
+        check(isinstance(s, str) and s != "", f"{key}[{i}]", f"must be a name, not {s!r}")
+    check(len(set(v)) == len(v), key, "names must not repeat")
     return tuple(v)
 
 
 def _scenarios(v: Any, key: str) -> tuple[str, ...]:
     v = [v] if isinstance(v, str) else v
-    _check(isinstance(v, list) and len(v) > 0 and all(isinstance(s, str) and s for s in v), key,
+    check(isinstance(v, list) and len(v) > 0 and all(isinstance(s, str) and s for s in v), key,
            "must be a scenario file or a non-empty list of them")
-    _check(len(set(v)) == len(v), key, "files must not repeat")
+    check(len(set(v)) == len(v), key, "files must not repeat")
     return tuple(v)
 
 
@@ -235,22 +226,22 @@ def _overrides(v: Any, key: str) -> list[Override]:
 
 
 def _grid(v: Any, key: str) -> list[Axis]:
-    _check(isinstance(v, Mapping), key, "must be a mapping of scenario keys to lists of values")
-    _check(len(v) > 0, key, "empty grid: give at least one key with a list of values")
+    check(isinstance(v, Mapping), key, "must be a mapping of scenario keys to lists of values")
+    check(len(v) > 0, key, "empty grid: give at least one key with a list of values")
     axes = []
     for k, values in _mapping(v, key).items():
         schemes = None
         if isinstance(values, Mapping):  # long form: {values: [...], schemes: [...]}
             for kk in values:
-                _check(kk in ("values", "schemes"), f"{key}.{k}.{kk}",
+                check(kk in ("values", "schemes"), f"{key}.{k}.{kk}",
                        "unknown key (known: values, schemes)")
-            _check("values" in values, f"{key}.{k}.values", "is required")
+            check("values" in values, f"{key}.{k}.values", "is required")
             if "schemes" in values:
                 schemes = _names(values["schemes"], f"{key}.{k}.schemes")
             values = values["values"]
-        _check(isinstance(values, list), f"{key}.{k}", "must be a list of values")
-        _check(len(values) > 0, f"{key}.{k}", "empty list: give at least one value")
-        _check(len({json.dumps(x, sort_keys=True) for x in values}) == len(values), f"{key}.{k}",
+        check(isinstance(values, list), f"{key}.{k}", "must be a list of values")
+        check(len(values) > 0, f"{key}.{k}", "empty list: give at least one value")
+        check(len({json.dumps(x, sort_keys=True) for x in values}) == len(values), f"{key}.{k}",
                "values must not repeat")
         axes.append(Axis((k,), tuple((x,) for x in values), f"{key}.{k}", schemes))
     return axes
@@ -258,23 +249,23 @@ def _grid(v: Any, key: str) -> list[Axis]:
 
 def _zip(v: Any, key: str) -> list[Axis]:
     groups = [v] if isinstance(v, Mapping) else v
-    _check(isinstance(groups, list) and len(groups) > 0, key,
+    check(isinstance(groups, list) and len(groups) > 0, key,
            "must be a mapping of keys to equal-length lists, or a list of such mappings")
     axes = []
     for i, g in enumerate(groups):
         gk = f"{key}[{i}]" if not isinstance(v, Mapping) else key
-        _check(isinstance(g, Mapping) and len(g) > 0, gk,
+        check(isinstance(g, Mapping) and len(g) > 0, gk,
                "must be a non-empty mapping of keys to equal-length lists")
         g = dict(g)
         schemes = _names(g.pop("schemes"), f"{gk}.schemes") if "schemes" in g else None
-        _check(len(g) > 0, gk, "must be a non-empty mapping of keys to equal-length lists")
+        check(len(g) > 0, gk, "must be a non-empty mapping of keys to equal-length lists")
         g = _mapping(g, gk)
         lengths = set()
         for k, values in g.items():
-            _check(isinstance(values, list) and len(values) > 0, f"{gk}.{k}",
+            check(isinstance(values, list) and len(values) > 0, f"{gk}.{k}",
                    "must be a non-empty list of values")
             lengths.add(len(values))
-        _check(len(lengths) == 1, gk, f"lists of a zip group must have equal lengths, not "
+        check(len(lengths) == 1, gk, f"lists of a zip group must have equal lengths, not "
                f"{sorted(lengths)}")
         n = lengths.pop()
         keys = tuple(g)
@@ -306,7 +297,7 @@ def _range(v: Any, key: str, space: tuple[float, float]) -> tuple[float, float]:
         return lo, hi
     ok = (isinstance(v, list) and len(v) == 2
           and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v))
-    _check(ok and math.isfinite(v[0]) and math.isfinite(v[1]) and space[0] <= v[0] < v[1], key,
+    check(ok and math.isfinite(v[0]) and math.isfinite(v[1]) and space[0] <= v[0] < v[1], key,
            f"must be [low, high] with {space[0]:g} <= low < high")
     return float(v[0]), float(v[1])
 
@@ -341,43 +332,43 @@ def _kind(v: Mapping[str, Any], key: str, names: list[str]) -> str:
     types = _policy_types()
     if "kind" in v:
         kind = v["kind"]
-        _check(isinstance(kind, str) and (kind in types or _plugin_policy(kind)), f"{key}.kind",
+        check(isinstance(kind, str) and (kind in types or _plugin_policy(kind)), f"{key}.kind",
                f"must be a scheme kind with a tunable policy ({', '.join(sorted(types))}, or "
                "a plugin scheme whose class names a POLICY)")
         return kind
     fits = [k for k, t in types.items() if set(names) <= set(t.names())]
     if not fits:
         for n in names:
-            _check(any(n in t.names() for t in types.values()), f"{key}.{n}",
+            check(any(n in t.names() for t in types.values()), f"{key}.{n}",
                    "unknown key (known: scheme, kind, the parameters of a policy such as "
                    f"{', '.join(types['cica'].names())}; or train: ... for a learned policy)")
-        _check(False, key, f"{', '.join(names)} are not the parameters of one policy; give kind")
+        check(False, key, f"{', '.join(names)} are not the parameters of one policy; give kind")
     return "cica" if "cica" in fits else fits[0]
 
 
 def _policy(name: str, v: Any, key: str) -> PolicyEntry:
     from cosim.tuning import paper_training
 
-    _check(isinstance(name, str) and name.replace("_", "").isalnum(), key,
+    check(isinstance(name, str) and name.replace("_", "").isalnum(), key,
            "policy names are letters, digits and underscores")
-    _check(isinstance(v, Mapping), key, "must be a mapping: {k, eta0} or {train, trials, ...}")
+    check(isinstance(v, Mapping), key, "must be a mapping: {k, eta0} or {train, trials, ...}")
     scheme = v.get("scheme", "cica")
-    _check(isinstance(scheme, str) and scheme != "", f"{key}.scheme",
+    check(isinstance(scheme, str) and scheme != "", f"{key}.scheme",
            "must be the name of the scenario's scheme whose policy this is")
     if "train" not in v:
         kind = _kind(v, key, [k for k in v if k not in _FIXED_POLICY_KEYS])
         ptype = _type_of(kind)
         known = (*_FIXED_POLICY_KEYS, *ptype.names())
         for k in v:
-            _check(k in known, f"{key}.{k}", "unknown key (known: "
+            check(k in known, f"{key}.{k}", "unknown key (known: "
                    f"{', '.join(known)}; or give train: ... for a learned policy)")
         vals = {}
         for prm in ptype.PARAMS:
             x = v.get(prm.name)
-            _check(isinstance(x, int | float) and not isinstance(x, bool), f"{key}.{prm.name}",
+            check(isinstance(x, int | float) and not isinstance(x, bool), f"{key}.{prm.name}",
                    f"must be a number, not {x!r}" if prm.name in v else
                    "is required (or give train:)")
-            _check(math.isfinite(x) and prm.valid(float(x)), f"{key}.{prm.name}", prm.why)
+            check(math.isfinite(x) and prm.valid(float(x)), f"{key}.{prm.name}", prm.why)
             vals[prm.name] = float(x)
         return PolicyEntry(name, scheme, kind, policy=ptype.of(vals))
     ranged = [k[:-len("_range")] for k in v if isinstance(k, str) and k.endswith("_range")]
@@ -385,19 +376,19 @@ def _policy(name: str, v: Any, key: str) -> PolicyEntry:
     ptype = _type_of(kind)
     known = (*_LEARNED_POLICY_KEYS, *(f"{n}_range" for n in ptype.names()))
     for k in v:
-        _check(k in known, f"{key}.{k}", f"unknown key (known: {', '.join(known)})")
+        check(k in known, f"{key}.{k}", f"unknown key (known: {', '.join(known)})")
     paper = paper_training()
     train = v["train"]
     if train == "cell":
         at, scen, over = "cell", None, ()
     else:
-        _check(isinstance(train, Mapping), f"{key}.train",
+        check(isinstance(train, Mapping), f"{key}.train",
                "must be `cell` (learn at each point) or a mapping {scenario, set}")
         for k in train:
-            _check(k in ("scenario", "set"), f"{key}.train.{k}",
+            check(k in ("scenario", "set"), f"{key}.train.{k}",
                    "unknown key (known: scenario, set)")
         scen = train.get("scenario")
-        _check(scen is None or (isinstance(scen, str) and scen != ""), f"{key}.train.scenario",
+        check(scen is None or (isinstance(scen, str) and scen != ""), f"{key}.train.scenario",
                "must be a scenario file")
         at, over = "spec", tuple(_overrides(train.get("set"), f"{key}.train.set"))
     seed = v.get("train_seed")
@@ -431,13 +422,13 @@ def spec_from_dict(data: Any, path: str = "<spec>", extra: Sequence[str] = (),
     every point and training configuration (the command line's ``--set``); ``smoke`` appends
     :data:`SMOKE_SET` and cuts learned policies to 2 trials of 1 episode."""
     try:
-        _check(isinstance(data, Mapping), "<top>", "the file must hold a mapping")
+        check(isinstance(data, Mapping), "<top>", "the file must hold a mapping")
         for k in data:
-            _check(k in _TOP_KEYS, str(k), f"unknown key (known: {', '.join(_TOP_KEYS)})")
-        _check("scenario" in data, "scenario", "is required")
-        _check("schemes" in data or "cells" in data, "schemes", "is required")
+            check(k in _TOP_KEYS, str(k), f"unknown key (known: {', '.join(_TOP_KEYS)})")
+        check("scenario" in data, "scenario", "is required")
+        check("schemes" in data or "cells" in data, "schemes", "is required")
         name = data.get("name", Path(path).stem)
-        _check(isinstance(name, str) and name.replace("_", "").replace("-", "").isalnum(),
+        check(isinstance(name, str) and name.replace("_", "").replace("-", "").isalnum(),
                "name", "must be letters, digits, - and _")
         scenarios = _scenarios(data["scenario"], "scenario")
         schemes = _names(data["schemes"], "schemes") if "schemes" in data else None
@@ -448,23 +439,23 @@ def spec_from_dict(data: Any, path: str = "<spec>", extra: Sequence[str] = (),
         if cells_data is None:
             blocks.append(Block(None, scenarios, schemes or (), tuple(top_over), tuple(top_axes)))
         else:
-            _check(isinstance(cells_data, Mapping) and len(cells_data) > 0, "cells",
+            check(isinstance(cells_data, Mapping) and len(cells_data) > 0, "cells",
                    "must be a non-empty mapping of cell name to {set, grid, zip, schemes}")
             for cname, cell in cells_data.items():
                 ck = f"cells.{cname}"
-                _check(isinstance(cname, str) and cname.replace("_", "").replace("-", "")
+                check(isinstance(cname, str) and cname.replace("_", "").replace("-", "")
                        .isalnum(), ck, "cell names are letters, digits, - and _")
                 cell = {} if cell is None else cell
-                _check(isinstance(cell, Mapping), ck, "must be a mapping")
+                check(isinstance(cell, Mapping), ck, "must be a mapping")
                 for k in cell:
-                    _check(k in _CELL_KEYS, f"{ck}.{k}",
+                    check(k in _CELL_KEYS, f"{ck}.{k}",
                            f"unknown key (known: {', '.join(_CELL_KEYS)})")
                 c_over, c_axes = _top_like(cell, ck)
                 c_scen = (_scenarios(cell["scenario"], f"{ck}.scenario") if "scenario" in cell
                           else scenarios)
                 c_schemes = _names(cell["schemes"], f"{ck}.schemes") if "schemes" in cell \
                     else schemes
-                _check(c_schemes is not None, f"{ck}.schemes",
+                check(c_schemes is not None, f"{ck}.schemes",
                        "is required (no top-level schemes to inherit)")
                 blocks.append(Block(cname, c_scen, c_schemes, tuple(top_over + c_over),
                                     tuple(top_axes + c_axes)))
@@ -472,23 +463,23 @@ def spec_from_dict(data: Any, path: str = "<spec>", extra: Sequence[str] = (),
             seen: dict[str, str] = {}
             for ax in b.axes:
                 for i, scheme in enumerate(ax.schemes or ()):
-                    _check(scheme in b.schemes, f"{ax.origin}.schemes[{i}]",
+                    check(scheme in b.schemes, f"{ax.origin}.schemes[{i}]",
                            f"{scheme!r} is not in the schemes list ({', '.join(b.schemes)})")
                 for k in ax.keys:
-                    _check(k not in seen, ax.origin, f"key {k} is already an axis ({seen.get(k)})")
-                    _check(k not in ("scheme", "scenario", "cell"), ax.origin,
+                    check(k not in seen, ax.origin, f"key {k} is already an axis ({seen.get(k)})")
+                    check(k not in ("scheme", "scenario", "cell"), ax.origin,
                            f"{k!r} is a column of its own; use another key")
                     seen[k] = ax.origin
         pol_data = data.get("policies") or {}
-        _check(isinstance(pol_data, Mapping), "policies", "must be a mapping of policy name to "
+        check(isinstance(pol_data, Mapping), "policies", "must be a mapping of policy name to "
                "{k, eta0} or {train, trials, episodes, ...}")
         policies = {n: _policy(n, v, f"policies.{n}") for n, v in pol_data.items()}
         if smoke:
             policies = {n: _smoke_policy(p) for n, p in policies.items()}
         used = {s for b in blocks for s in b.schemes}
         for n in policies:
-            _check(n in used, f"policies.{n}", "is not used by any schemes list")
-    except _SpecError as exc:
+            check(n in used, f"policies.{n}", "is not used by any schemes list")
+    except FieldError as exc:
         raise ScenarioError(path, exc.key, exc.message) from None
     resolved = _resolve(data, name, task_eps, policies)
     extra = tuple(extra) + (SMOKE_SET if smoke else ())
