@@ -64,6 +64,10 @@ def comparable_paper_p99(scenario: Scenario) -> tuple[dict[str, float], str]:
              if mine["schemes"].get(name) is not None
              and mine["schemes"].get(name) == reference["schemes"].get(name)}
     others = [s.name for s in scenario.schemes if s.name not in shown]
-    note = (f"paper p99 '-': no comparable Table II row for {', '.join(others)}"
-            if others else "")
-    return shown, note
+    notes = [f"paper p99 '-': no comparable Table II row for {', '.join(others)}"] if others \
+        else []
+    evaluated = int(paper_results()["evaluation"]["episodes"])
+    if shown and scenario.episodes < evaluated:  # a short run's p99 is a noisy estimate
+        notes.append(f"the paper's p99 is over {evaluated} episodes, ours over "
+                     f"{scenario.episodes}: compare with care")
+    return shown, "; ".join(notes)

@@ -474,7 +474,9 @@ def test_hostile_files_are_refused_quickly(tmp_path):
 # ---- misleading output --------------------------------------------------------------------
 def test_paper_p99_only_for_the_papers_setup(tmp_path, capsys):
     paper, note = comparable_paper_p99(load_scenario(N30, overrides=["seed=3", "episodes=9"]))
-    assert set(paper) >= {"fixed", "cica", "mpr"} and note == ""
+    assert set(paper) >= {"fixed", "cica", "mpr"}
+    assert note == "the paper's p99 is over 500 episodes, ours over 9: compare with care"
+    assert comparable_paper_p99(load_scenario(N30))[1] == ""  # the paper's 500
     paper, note = comparable_paper_p99(load_scenario(N30, overrides=["horizon_steps=50"]))
     assert paper == {} and "horizon_steps" in note
     paper, note = comparable_paper_p99(load_scenario(N30, overrides=["schemes.cica.k=0.5"]))
