@@ -113,6 +113,7 @@ class SimulationResult(BatchResult):
             "packets_delivered": int(self.delivered.sum()),
             "delivered_share": float(self.delivered.sum() / gen) if gen else float("nan"),
             "packets_dropped": int(self.dropped.sum()),
+            "dropped_share": float(self.dropped.sum() / gen) if gen else float("nan"),
             "mean_age_ms": float(self.age_sum.sum() / upd) if upd else float("nan"),
             "elapsed_s": float(self.elapsed_s),
             "plant_steps_per_s": float(samples / self.elapsed_s) if self.elapsed_s else 0.0,

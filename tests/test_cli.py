@@ -142,8 +142,8 @@ def test_bench_measures_each_batch_size(capsys):
 
 def test_run_prints_the_numbers_of_a_direct_simulation(tmp_path, capsys):
     """Each printed row of ``cosim run`` is the summary of simulate() with the same scenario
-    and seed, in the table's formats (p99, median, mean, diverged, FR, SINR, delivered,
-    dropped)."""
+    and seed, in the table's formats (p99, median, mean, fallen, FR, SINR, delivered,
+    dropped: both shares of the packets generated)."""
     assert main(["run", str(N30), "--episodes", "2", "--schemes", "fixed,cica", "--seed", "5",
                  "--out", str(tmp_path / "r"), *TINY]) == 0
     lines = capsys.readouterr().out.splitlines()
@@ -154,7 +154,8 @@ def test_run_prints_the_numbers_of_a_direct_simulation(tmp_path, capsys):
         want = [name, f"{s['p99_mean_lqr']:.3g}", f"{s['median_mean_lqr']:.3g}",
                 f"{s['mean_mean_lqr']:.3g}", f"{s['diverged_share']:.2%}",
                 f"{s['failure_rate']:.2e}", f"{s['mean_sinr_db']:.1f}",
-                f"{s['delivered_share']:.3f}", f"{s['packets_dropped']:d}"]
+                f"{s['delivered_share']:.3f}", f"{s['dropped_share']:.3f}"]
+        assert s["dropped_share"] == s["packets_dropped"] / s["packets_generated"]
         assert rows[name] == want
 
 

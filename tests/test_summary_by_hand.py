@@ -136,6 +136,7 @@ def test_a_full_buffer_drops_its_oldest_packet():
     s = simulate(sc, "no_interference", episodes=1, seed=3).summary()
     assert s["packets_generated"] == 40 and s["packets_delivered"] == 0
     assert s["packets_dropped"] == 39 and s["delivered_share"] == 0.0
+    assert s["dropped_share"] == 39 / s["packets_generated"]
     assert math.isnan(s["mean_age_ms"])
 
 
