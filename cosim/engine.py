@@ -4,7 +4,7 @@ kernels (:mod:`cosim.kernels`) over a batch of E episodes x N subnetworks.
 What is simulated. Time is counted in ticks of 1/I ms (I = the scheme's sub-slots per TTI;
 the TTI is the 1 ms plant step, numerology mu = 0: a shorter TTI is expressed as sub-slots).
 Six streams (SimPy processes) hand over to each other through recurring events
-(:class:`Signal`); within one integer millisecond t each does its work once:
+(:class:`RecurringEvent`); within one integer millisecond t each does its work once:
 
 * plant      ADVANCE  x(t) = A x(t-1) + B u(t-1) + w(t-1)  (paper eq. (1)), fires ``sampled``;
              later COST  eta(t) = x(t)'Q x(t) + u(t)'R u(t) and the sample's metrics,
@@ -97,7 +97,7 @@ def _histogram_bins(lo: float, hi: float, bins: int) -> tuple[np.ndarray, np.nda
     return edges, kernels.histogram_table(edges)
 
 
-class Signal:
+class RecurringEvent:
     """A recurring event of one stream: ``event`` is its next occurrence (wait on it with
     ``yield signal.event``), :meth:`fire` triggers it and opens the next one. An occurrence
     nobody waits for is not scheduled at all (observers cost nothing when absent)."""
@@ -328,7 +328,7 @@ class BatchSimulation:
                    st.meter_i)
             self.decided.fire(t)
 
-    def signal(self, stream: str) -> Signal:
+    def signal(self, stream: str) -> RecurringEvent:
         """The signal ``stream`` waits on at this loop delay (:data:`TIMELINE`)."""
         return getattr(self, self.waits_on[stream])
 
@@ -379,7 +379,7 @@ class BatchSimulation:
         the state; the trace and progress are such observers."""
         env = self.env = simpy.Environment()
         for name in SIGNALS:
-            setattr(self, name, Signal(env))
+            setattr(self, name, RecurringEvent(env))
         self.scheme.start_batch(self.medium)
         # observers and consumers first: every stream waits before the plant's first event
         if self.trace is not None:
