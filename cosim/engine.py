@@ -168,8 +168,8 @@ class BatchSimulation:
     def __init__(self, scenario: Scenario, scheme: Scheme, seed: int, episodes: Sequence[int],
                  trace: bool = False, progress: Callable[[float], None] | None = None) -> None:
         self.sc, self.scheme, self.seed = scenario, scheme, seed
-        self.J = scenario.horizon_steps
-        self.I = scheme.subslots
+        self.steps = scenario.horizon_steps
+        self.subslots = scheme.subslots
         self.progress = progress
         setup = draw_setup(scenario, seed, episodes)
         self.setup = setup
@@ -193,7 +193,7 @@ class BatchSimulation:
             radio.subband_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)
         self.radio_vec = np.array([self.medium.noise_mw, radio.subband_hz,
-                                   1e-3 * TTI_MS / self.I, self.packet_bits])
+                                   1e-3 * TTI_MS / self.subslots, self.packet_bits])
         # the finite-blocklength link (cosim/kernels/link.py): its per-episode draw words
         self.fbl = radio.link_model == "finite_blocklength"
         self.link_keys = (counter_keys(seed, episodes, Stream.LINK_ERROR) if self.fbl
@@ -214,20 +214,20 @@ class BatchSimulation:
         # K > 1: the mask each plant transmitted with in the last sub-slot, and "every band"
         self.used = np.zeros((e, n), dtype=np.int64)
         self.all_bands = np.full((e, n), (1 << self.subbands) - 1, dtype=np.int64)
-        self.trace = Trace.empty(e, self.J, n) if trace else None
+        self.trace = Trace.empty(e, self.steps, n) if trace else None
         self._no_noise = (np.zeros((1, 1, 4, 1)), 0)  # (chunk, row) when a noise is off
 
     # ---- the event streams (each waits on what TIMELINE says for this loop delay) -------
     def plant_process(self):
         """The plant samples every 1 ms: ADVANCE to x(t), then, once the signal of its row in
         :data:`TIMELINE` has fired, the COST of ms t; then a Timeout to the next ms."""
-        st, plant_f, model, ticks = self.state, self.state.plant_f, self.model_vec, self.I
+        st, plant_f, model, ticks = self.state, self.state.plant_f, self.model_vec, self.subslots
         cost_after = self.signal("cost")
         process, has_w = self.process, self.process.active
         no_w = self._no_noise
         plant_bits, edges, table = plant_f.view(np.int64), self.edges, self.table
         advance, cost = kernels.advance, kernels.cost
-        for t in range(self.J):
+        for t in range(self.steps):
             if t:
                 yield self.env.timeout(t * ticks - self.env.now)
                 w, row = process.block(t - 1) if has_w else no_w
@@ -242,7 +242,7 @@ class BatchSimulation:
         """(d >= 1) ACTUATE: the decision of TTI t - d sets the force of ms t."""
         st, d, model = self.state, self.delay, self.model_vec
         after, actuate = self.signal("actuator"), kernels.actuate
-        for t in range(self.J):
+        for t in range(self.steps):
             yield after.event
             if t >= d:
                 actuate(st.plant_f, st.delay_x, st.delay_i, t, d, model, st.meter_f, st.meter_i)
@@ -256,7 +256,7 @@ class BatchSimulation:
         meas, noisy, no_noise = self.measurement, self.measurement.active, self._no_noise
         after, enqueue = self.signal("sensors"), kernels.enqueue
         bits, lower, width = self.packet_bits, meas.lower, meas.width
-        for t in range(self.J):
+        for t in range(self.steps):
             yield after.event
             if t % period in offsets:
                 noise, row = meas.block(t) if noisy else no_noise
@@ -267,7 +267,7 @@ class BatchSimulation:
         """The TTI of every ms, split into the scheme's sub-slots (Timeouts of 1 tick),
         through the shared medium; ``slot`` fires after each sub-slot, ``tti_done`` after
         the TTI."""
-        st, subslots, scheme = self.state, self.I, self.scheme
+        st, subslots, scheme = self.state, self.subslots, self.scheme
         medium, channel = self.medium, self.channel
         after, subslot = self.signal("radio"), kernels.subslot
         view = SlotView(0, 0, st.nonempty, st.eta, st.eta_view, medium, self.p_max_mw,
@@ -280,7 +280,7 @@ class BatchSimulation:
         multi = self.subbands > 1  # K co-channel sets (cosim/kernels/subbands.py)
         subband_slot, used, all_bands = kernels.subslot_subbands, self.used, self.all_bands
         fbl, link_keys = self.fbl, self.link_keys
-        for t in range(self.J):
+        for t in range(self.steps):
             yield after.event
             if t:  # t = 0: the gains are the medium's from __init__
                 gain = channel.gain_at(t)
@@ -322,7 +322,7 @@ class BatchSimulation:
         in the delay queue (d >= 1)."""
         st, d, model = self.state, self.delay, self.model_vec
         after, decide = self.signal("decision"), kernels.decide
-        for t in range(self.J):
+        for t in range(self.steps):
             yield after.event
             decide(st.plant_f, st.plant_i, st.delay_x, st.delay_i, t, d, model, st.meter_f,
                    st.meter_i)
@@ -336,7 +336,7 @@ class BatchSimulation:
     def trace_plant(self):
         """Records every ms's state, force and cost (on ``costed``)."""
         st, tr = self.state, self.trace
-        for t in range(self.J):
+        for t in range(self.steps):
             yield self.costed.event
             tr.eta[:, t], tr.x[:, t], tr.theta[:, t] = st.eta, st.x[0], st.x[2]
             tr.force[:, t] = st.u
@@ -345,11 +345,11 @@ class BatchSimulation:
         """Records each TTI's largest transmit power, the SINR of its last transmission
         and the backlog after it (on every ``slot``; the last one ends the TTI)."""
         st, tr = self.state, self.trace
-        for t in range(self.J):
+        for t in range(self.steps):
             power = np.zeros(self.shape)
             sinr_db = np.full(self.shape, np.nan)
             bands = np.zeros(self.shape, dtype=np.int64)
-            for _ in range(self.I):
+            for _ in range(self.subslots):
                 alloc = yield self.slot.event
                 tx = st.tx.astype(bool)
                 power = np.maximum(power, np.where(tx, alloc.power_mw, 0))
@@ -362,10 +362,10 @@ class BatchSimulation:
 
     def progress_process(self):
         """Reports finished fractions of the horizon about 50 times per batch."""
-        tick = max(1, self.J // 50)
-        for t in range(tick, self.J + 1, tick):
-            yield self.env.timeout(t * self.I - self.env.now)
-            self.progress(tick / self.J)
+        tick = max(1, self.steps // 50)
+        for t in range(tick, self.steps + 1, tick):
+            yield self.env.timeout(t * self.subslots - self.env.now)
+            self.progress(tick / self.steps)
 
     # ---- running ------------------------------------------------------------------------
     def start(self, observers: Sequence[Callable[[BatchSimulation], Generator]] = ()
@@ -403,8 +403,8 @@ class BatchSimulation:
         """Run the batch to its horizon (``observers``: :meth:`start`)."""
         start = perf_counter()
         self.start(observers).run()
-        if self.ms_done != self.J:  # a stream waited for an event nobody fired
-            raise RuntimeError(f"the event streams stalled after {self.ms_done} of {self.J} ms")
+        if self.ms_done != self.steps:  # a stream waited for an event nobody fired
+            raise RuntimeError(f"the event streams stalled after {self.ms_done} of {self.steps} ms")
         return self.result(perf_counter() - start)
 
     def result(self, elapsed_s: float) -> BatchResult:
@@ -412,7 +412,7 @@ class BatchSimulation:
         st = self.state
         return BatchResult(
             episodes=self.setup.episodes,
-            mean_lqr=st.plant_f[layout.COST] / self.J,
+            mean_lqr=st.plant_f[layout.COST] / self.steps,
             exceed_x=st.meter_i[:, layout.EXCEED_X].copy(),
             exceed_theta=st.meter_i[:, layout.EXCEED_THETA].copy(),
             sinr_db_sum=st.meter_f[:, layout.SINR_DB_SUM].copy(),

@@ -96,7 +96,7 @@ MUTANTS = [
            "10.0 ** (noise_figure_db / 20.0) * 1e3", "noise figure taken as an amplitude"),
     Mutant("sinr_db_metric", "cosim/kernels/medium.py", "sdb += 10.0 * math.log10(sinr)",
            "sdb += 10.0 * math.log10(1.0 + sinr)", "mean SINR metric of 1 + SINR"),
-    Mutant("subslot_duration", "cosim/engine.py", "1e-3 * TTI_MS / self.I,",
+    Mutant("subslot_duration", "cosim/engine.py", "1e-3 * TTI_MS / self.subslots,",
            "1e-3 * TTI_MS,", "a round-robin sub-slot drains a whole TTI"),
     # the buffers
     Mutant("drain_backlog", "cosim/kernels/medium.py",

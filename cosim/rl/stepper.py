@@ -94,7 +94,7 @@ class SteppedBatch(BatchSimulation):
     def __init__(self, scenario: Scenario, scheme: Scheme, seed: int, episodes: Sequence[int],
                  clock_ms: int) -> None:
         super().__init__(scenario, scheme, seed, episodes)
-        self.J = clock_ms
+        self.steps = clock_ms
         if clock_ms > scenario.horizon_steps:  # shifted phases: any offset may be due
             self.sensing_offsets = frozenset(range(scenario.traffic.period_ms))
         self.pending: list[tuple[int, np.ndarray]] = []
@@ -263,7 +263,7 @@ class EpisodeStepper:
                                length, None)
         mean = sim.state.plant_f[COST] / length[:, None]  # the engine's mean-cost sum
         episode = self.episode.copy()
-        if sim.J == self.J == self.now:  # the whole batch at its horizon: simulate's result
+        if sim.steps == self.J == self.now:  # the whole batch at its horizon: simulate's result
             self.last_batch = sim.result(perf_counter() - self.drawn_at)
         if not self.autoreset:
             self.over = True
