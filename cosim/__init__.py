@@ -22,7 +22,7 @@ _LAZY = {"simulate": "engine", "SimulationResult": "results", "Trace": "results"
          # the extension API (docs/extending.md): what a plugin subclasses and sees
          "Scheme": "schemes.base", "SlotView": "schemes.base", "Allocation": "schemes.base",
          "Allocator": "schemes.base", "PowerPolicy": "schemes.base",
-         "AllocationError": "schemes.base", "SchemeFailure": "errors",
+         "AllocationError": "errors", "SchemeFailure": "errors",
          "Policy": "policy", "Param": "policy", "PluginError": "registry"}
 """Names loaded from their module on first use, so ``import cosim`` (and ``cosim --help``)
 stays fast."""

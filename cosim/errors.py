@@ -77,6 +77,11 @@ class UsageError(ValueError):
     """A flag or argument is wrong (printed as one line, exit code :data:`EXIT_INPUT`)."""
 
 
+class AllocationError(ValueError):
+    """A scheme returned an unusable :class:`~cosim.schemes.base.Allocation` (which field,
+    why); the engine turns it into a :class:`SchemeFailure` naming the scheme."""
+
+
 class SchemeFailure(RuntimeError):
     """A scheme failed while it ran (exit code :data:`EXIT_PARTIAL`): an exception inside its
     code or an unusable :class:`~cosim.schemes.base.Allocation`. ``message`` is one line
@@ -101,8 +106,6 @@ class SchemeFailure(RuntimeError):
         kind = getattr(scheme, "kind", None) or type(scheme).__name__
         who = f"scheme {scheme.name!r} ({kind})"
         details = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
-        from cosim.schemes.base import AllocationError
-
         if isinstance(exc, AllocationError):
             return cls(f"{who} at t = {t} ms: {exc}", details)
         here = Path(__file__).resolve().parent

@@ -253,18 +253,23 @@ def policy_type(kind: str) -> type[Policy]:
     return found
 
 
+PluginLookup = Callable[[str, str], Any]
+_plugin_lookup: list[PluginLookup] = []  # set by cosim.schemes (the registry lives above)
+
+
+def set_plugin_lookup(lookup: PluginLookup) -> None:
+    """Let :func:`plugin_policy` find plugins: ``lookup(role, name)`` returns the plugin class
+    of ``role`` called ``name``, or None for a built-in or an unknown name (installed by
+    :mod:`cosim.schemes`, which owns the registry; this module stays below it)."""
+    _plugin_lookup[:] = [lookup]
+
+
 def plugin_policy(role: str, name: Any) -> type[Policy] | None:
     """The ``POLICY`` of a plugin of ``role`` called ``name`` (None for a built-in, an
     unknown name or a plugin without one)."""
-    from cosim import registry
-
-    if not isinstance(name, str) or name in registry.builtins(role):
+    if not isinstance(name, str) or not _plugin_lookup:
         return None
-    try:
-        target = registry.resolve(role, name).target
-    except registry.PluginError:
-        return None
-    policy = getattr(target, "POLICY", None)
+    policy = getattr(_plugin_lookup[0](role, name), "POLICY", None)
     return policy if isinstance(policy, type) and issubclass(policy, Policy) else None
 
 

@@ -55,14 +55,23 @@ class Found:
     route: str
 
 
+BASES: dict[str, type] = {}
+"""Role -> the class its plugins subclass (registered by :mod:`cosim.schemes.base`)."""
+
+
+def register_base(role: str, base: type) -> None:
+    """Make ``base`` the class a plugin of ``role`` must subclass."""
+    BASES[role] = base
+
+
 def register(role: str, name: str, target: Any) -> None:
     """Make ``name`` a built-in of ``role`` (cosim's own schemes, allocators and powers)."""
     BUILTINS[role][name] = target
 
 
 def builtins(role: str) -> dict[str, Any]:
-    """The built-in names of ``role`` and what they stand for."""
-    _load_builtins()
+    """The built-in names of ``role`` and what they stand for (registered by
+    :mod:`cosim.schemes` when it is imported: every route to a scheme imports it)."""
     return dict(BUILTINS[role])
 
 
@@ -86,6 +95,9 @@ def resolve(role: str, name: str) -> Found:
     if not isinstance(name, str) or not name:
         raise PluginError(f"must be a name or an import path package.module:Class, not {name!r}")
     table = builtins(role)
+    if not table:  # the registry is a table below the schemes: they fill it on import
+        raise PluginError("cosim's built-ins are not registered yet: import cosim.schemes "
+                          "(cosim.schemes.scheme_class resolves a kind)")
     if name in table:
         return Found(table[name], "built-in")
     key = (role, name)
@@ -135,9 +147,7 @@ def _import(path: str) -> Any:
 
 
 def _check_base(role: str, name: str, target: Any) -> None:
-    from cosim.schemes.base import Allocator, PowerPolicy, Scheme
-
-    base = {"scheme": Scheme, "allocator": Allocator, "power": PowerPolicy}[role]
+    base = BASES[role]
     if not (isinstance(target, type) and issubclass(target, base)):
         what = type(target).__name__ if not isinstance(target, type) else target.__name__
         raise PluginError(f"{name!r} is not a {base.__module__}.{base.__name__} subclass "
@@ -147,7 +157,3 @@ def _check_base(role: str, name: str, target: Any) -> None:
 def _first_line(exc: BaseException) -> str:
     return (str(exc).strip().splitlines() or [""])[0]
 
-
-def _load_builtins() -> None:
-    if not BUILTINS["scheme"]:
-        importlib.import_module("cosim.schemes")  # registers cosim's own

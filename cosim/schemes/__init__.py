@@ -11,11 +11,10 @@ from collections.abc import Mapping
 from typing import Any
 
 from cosim import registry
-from cosim.errors import SchemeFailure
-from cosim.policy import POLICIES, Param, Policy, policy_type
+from cosim.errors import AllocationError, SchemeFailure
+from cosim.policy import POLICIES, Param, Policy, policy_type, set_plugin_lookup
 from cosim.schemes.base import (
     Allocation,
-    AllocationError,
     Allocator,
     PowerPolicy,
     Scheme,
@@ -35,6 +34,18 @@ for _name in ALLOCATORS:  # run by SubbandScheme itself
     registry.register("allocator", _name, _name)
 for _name in POWERS:
     registry.register("power", _name, _name)
+
+def _plugin_class(role: str, name: str) -> Any:
+    """A plugin's class for :func:`cosim.policy.plugin_policy` (None: a built-in or none)."""
+    if name in registry.BUILTINS[role]:
+        return None
+    try:
+        return registry.resolve(role, name).target
+    except registry.PluginError:
+        return None
+
+
+set_plugin_lookup(_plugin_class)
 
 SCHEME_KINDS: dict[str, type[Scheme]] = registry.BUILTINS["scheme"]
 """The built-in scheme kinds, the registry's own table (a plugin is not listed here:

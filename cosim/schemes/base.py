@@ -17,6 +17,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from cosim import registry
+from cosim.errors import AllocationError
 from cosim.medium import RadioMedium
 from cosim.policy import Policy
 from cosim.schema import check, coerce
@@ -178,10 +180,6 @@ class Allocation:
     subbands: np.ndarray | None = None
 
 
-class AllocationError(ValueError):
-    """A scheme returned an unusable :class:`Allocation` (``message``: which field, why)."""
-
-
 def check_allocation(alloc: Any, shape: tuple[int, int], p_max_mw: float, subbands: int
                      ) -> None:
     """:class:`AllocationError` unless ``alloc`` is an :class:`Allocation` whose fields have
@@ -311,3 +309,7 @@ class PowerPolicy(Parameterised, ABC):
     @abstractmethod
     def power(self, view: SlotView, masks: np.ndarray) -> np.ndarray:
         """float [E, N] mW in [0, ``view.p_max_mw``]: the power of each subnetwork."""
+
+
+for _role, _base in (("scheme", Scheme), ("allocator", Allocator), ("power", PowerPolicy)):
+    registry.register_base(_role, _base)

@@ -41,13 +41,13 @@ import numpy as np
 
 from cosim import registry
 from cosim import subbands as alloc
+from cosim.errors import AllocationError
 from cosim.medium import RadioMedium
 from cosim.policy import CicaPolicy, ControlAwarePolicy
 from cosim.rng import Stream, generator
 from cosim.schema import FieldError, check
 from cosim.schemes.base import (
     Allocation,
-    AllocationError,
     Allocator,
     PowerPolicy,
     Scheme,
