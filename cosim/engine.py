@@ -119,34 +119,38 @@ class BatchState:
     """The state of a batch in the packed arrays the kernels work on
     (:mod:`cosim.kernels.layout` names their rows), with named views:
 
-    - ``plant_f[row, e, n]`` (float): the plant state ``x`` (4 rows), the force ``u``, the
-      cost ``eta`` and the controller's ``eta_view`` of it, the controller's newest state
-      ``x_view``, the mean-cost sum, the inbox (newest delivered state), the head packet's
-      bits left, the last ``sinr``;
+    - ``plant_f[row, e, n]`` (float): the cost ``eta`` and the controller's ``eta_view`` of
+      it, the mean-cost sum, the head packet's bits left, the last ``sinr``; the plant state
+      ``x`` (n rows), the controller's newest state ``x_view``, the inbox (newest delivered
+      state) and the inputs ``u`` (m rows);
     - ``plant_i[row, e, n]`` (int): buffer head and ``count``, dropped / generated /
       delivered packets, the inbox flag and sampling time, the sensing phase, ``tx``;
-    - ``ring_x[e, n, L, 4]``, ``ring_t[e, n, L]``: each buffer's L packets (state, time);
+    - ``ring_x[e, n, L, n_states]``, ``ring_t[e, n, L]``: each buffer's L packets (state,
+      time);
     - ``delay_x``, ``delay_i``: the decisions waiting d ms (loop delay d >= 1);
     - ``meter_f[e, col]``, ``meter_i[e, col]``: per-episode meters (SINR dB sum, age sum;
-      exceedances, transmissions, updates); ``hist[2, bins + 2]``: |x| and |theta| counts.
+      transmissions, updates, the failure tests' exceedances); ``hist[F, bins + 2]``: the
+      |x_f| counts of the F failure tests.
     """
 
-    def __init__(self, e: int, n: int, capacity: int, delay: int, bins: int) -> None:
-        self.plant_f = np.zeros((layout.PLANT_F_ROWS, e, n))
+    def __init__(self, e: int, n: int, capacity: int, delay: int, bins: int,
+                 states: int = 4, inputs: int = 1, failures: int = 2) -> None:
+        xv0, got0, u0, rows = layout.plant_rows(states, inputs)
+        self.plant_f = np.zeros((rows, e, n))
         self.plant_i = np.zeros((layout.PLANT_I_ROWS, e, n), dtype=np.int64)
         self.nonempty = np.zeros((e, n), dtype=bool)
-        self.ring_x = np.zeros((e, n, capacity, 4))
+        self.ring_x = np.zeros((e, n, capacity, states))
         self.ring_t = np.zeros((e, n, capacity), dtype=np.int64)
         slots = max(delay, 1)
-        self.delay_x = np.zeros((slots, 4, e, n))
+        self.delay_x = np.zeros((slots, states, e, n))
         self.delay_i = np.zeros((slots, 2, e, n), dtype=np.int64)
         self.meter_f = np.zeros((e, 2))
-        self.meter_i = np.zeros((e, 4), dtype=np.int64)
-        self.hist = np.zeros((2, bins + 2), dtype=np.int64)
+        self.meter_i = np.zeros((e, layout.EXCEED0 + failures), dtype=np.int64)
+        self.hist = np.zeros((failures, bins + 2), dtype=np.int64)
         f, i = self.plant_f, self.plant_i
-        self.x, self.u = f[layout.X0:layout.X0 + 4], f[layout.U]
+        self.x, self.u = f[layout.X0:xv0], f[u0:rows]
         self.eta, self.eta_view = f[layout.ETA], f[layout.ETAV]
-        self.x_view, self.sinr = f[layout.XV0:layout.XV0 + 4], f[layout.SINR]
+        self.x_view, self.sinr = f[xv0:got0], f[layout.SINR]
         self.count, self.tx = i[layout.COUNT], i[layout.TX]
         self.got_time, self.delivered = i[layout.GOT_TIME], i[layout.DELIVERED]
         self.lost = i[layout.LOST]
@@ -175,9 +179,9 @@ class BatchSimulation:
         self.setup = setup
         e, n = len(episodes), scenario.deployment.subnetworks
         self.shape = (e, n)
-        self.model: PlantModel = build_plant(scenario.plant)
         met = scenario.metrics
-        self.model_vec = layout.pack_model(self.model, met.x_threshold_m, met.theta_threshold_rad)
+        self.model: PlantModel = build_plant(scenario.plant, met)
+        self.model_vec = layout.pack_model(self.model)
         self.edges, self.table = _histogram_bins(*met.histogram_range_log10, met.histogram_bins)
         radio = scenario.radio
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
@@ -198,13 +202,15 @@ class BatchSimulation:
         self.fbl = radio.link_model == "finite_blocklength"
         self.link_keys = (counter_keys(seed, episodes, Stream.LINK_ERROR) if self.fbl
                           else np.zeros((e, 4), dtype=np.uint64))
+        plant = scenario.plant
         self.measurement = UniformBlocks(seed, episodes, n, Stream.MEASUREMENT,
-                                         scenario.plant.measurement_noise)
+                                         plant.per_state("measurement_noise"))
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
-                                   scenario.plant.process_noise_std, step_major=True)
+                                   plant.per_state("process_noise_std"), step_major=True)
         self.delay = scenario.plant.control_delay_ms
         self.waits_on = wiring(self.delay)
-        st = BatchState(e, n, scenario.traffic.buffer_packets, self.delay, met.histogram_bins)
+        st = BatchState(e, n, scenario.traffic.buffer_packets, self.delay, met.histogram_bins,
+                        self.model.n_states, self.model.n_inputs, len(self.model.failure))
         self.state = st
         st.x[:] = setup.x0
         st.plant_i[layout.PHASE] = setup.phase
@@ -214,8 +220,9 @@ class BatchSimulation:
         # K > 1: the mask each plant transmitted with in the last sub-slot, and "every band"
         self.used = np.zeros((e, n), dtype=np.int64)
         self.all_bands = np.full((e, n), (1 << self.subbands) - 1, dtype=np.int64)
-        self.trace = Trace.empty(e, self.steps, n) if trace else None
-        self._no_noise = (np.zeros((1, 1, 4, 1)), 0)  # (chunk, row) when a noise is off
+        self.trace = Trace.empty(e, self.steps, n, self.model.n_states, self.model.n_inputs,
+                                 self.model.states) if trace else None
+        self._no_noise = (np.zeros((1, 1, self.model.n_states, 1)), 0)  # a noise that is off
 
     # ---- the event streams (each waits on what TIMELINE says for this loop delay) -------
     def plant_process(self):
@@ -338,8 +345,8 @@ class BatchSimulation:
         st, tr = self.state, self.trace
         for t in range(self.steps):
             yield self.costed.event
-            tr.eta[:, t], tr.x[:, t], tr.theta[:, t] = st.eta, st.x[0], st.x[2]
-            tr.force[:, t] = st.u
+            tr.eta[:, t], tr.states[:, t] = st.eta, st.x.transpose(1, 0, 2)
+            tr.inputs[:, t] = st.u.transpose(1, 0, 2)
 
     def trace_radio(self):
         """Records each TTI's largest transmit power, the SINR of its last transmission
@@ -413,14 +420,12 @@ class BatchSimulation:
         return BatchResult(
             episodes=self.setup.episodes,
             mean_lqr=st.plant_f[layout.COST] / self.steps,
-            exceed_x=st.meter_i[:, layout.EXCEED_X].copy(),
-            exceed_theta=st.meter_i[:, layout.EXCEED_THETA].copy(),
+            exceed=st.meter_i[:, layout.EXCEED0:].copy(),
             sinr_db_sum=st.meter_f[:, layout.SINR_DB_SUM].copy(),
             tx_count=st.meter_i[:, layout.TX_COUNT].copy(),
             age_sum=st.meter_f[:, layout.AGE_SUM].copy(),
             updates=st.meter_i[:, layout.UPDATES].copy(),
-            hist_x=st.hist[0].copy(),
-            hist_theta=st.hist[1].copy(),
+            hist=st.hist.copy(),
             generated=st.plant_i[layout.GENERATED].copy(),
             delivered=st.plant_i[layout.DELIVERED].copy(),
             dropped=st.plant_i[layout.DROPPED].copy(),

@@ -37,7 +37,7 @@ class BatchSetup:
 
 def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchSetup:
     """Deployment, channel, phases and initial states of ``episodes`` (setup, not hot path)."""
-    n = scenario.deployment.subnetworks
+    n, n_states = scenario.deployment.subnetworks, scenario.plant.n_states
     layouts, gains, larges, phases, x0 = [], [], [], [], []
     for ep in episodes:
         layout = place(scenario.deployment, generator(seed, ep, Stream.DEPLOYMENT))
@@ -51,8 +51,8 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchS
             phases.append(rng.integers(0, scenario.traffic.period_ms, n))
         else:
             phases.append(np.zeros(n, dtype=np.int64))
-        s = scenario.plant.initial_state_spread
-        x0.append(generator(seed, ep, Stream.INITIAL_STATE).uniform(-s, s, (4, n)))
+        s = _scale(scenario.plant.per_state("initial_state_spread"))
+        x0.append(generator(seed, ep, Stream.INITIAL_STATE).uniform(-s, s, (n_states, n)))
     return BatchSetup(
         episodes=np.asarray(episodes, dtype=np.int64),
         layouts=layouts,
@@ -61,6 +61,14 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchS
         phase=np.stack(phases),
         x0=np.stack(x0, axis=1),
     )
+
+
+def _scale(values: Sequence[float]) -> float | np.ndarray:
+    """One number when every state has the same (numpy then draws with a scalar, as cosim
+    always has), else a column [n, 1] that broadcasts over the subnetworks."""
+    if len(set(values)) == 1:
+        return float(values[0])
+    return np.asarray(values, dtype=float)[:, None]
 
 
 class ChunkedDraws:
@@ -88,21 +96,24 @@ class ChunkedDraws:
 
 
 class NoiseSource:
-    """Per-step noise of a batch, component-major: ``at(t)`` has shape [4, E, N]. With
-    ``step_major`` the chunks are stacked [step, E, 4, N] instead (each step's rows
-    contiguous, copied in blocks of 4 N; :meth:`block` hands them to the compiled engine);
-    the draws are the same."""
+    """Per-step noise of a batch, component-major: ``at(t)`` has shape [n_states, E, N].
+    With ``step_major`` the chunks are stacked [step, E, n_states, N] instead (each step's
+    rows contiguous; :meth:`block` hands them to the compiled engine); the draws are the
+    same. ``scales``: one scale per state (or one for all)."""
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
-                 kind: str, scale: float, step_major: bool = False) -> None:
-        shape = (NOISE_CHUNK_STEPS, 4, n)
+                 kind: str, scales: float | Sequence[float], step_major: bool = False
+                 ) -> None:
+        scales = (scales,) * 4 if isinstance(scales, int | float) else tuple(scales)
+        scale = _scale(scales)
+        shape = (NOISE_CHUNK_STEPS, len(scales), n)
         if kind == "uniform":
             def draw(g: np.random.Generator) -> np.ndarray:
                 return g.uniform(-scale, scale, shape)
         else:
             def draw(g: np.random.Generator) -> np.ndarray:
                 return g.normal(0.0, scale, shape)
-        self.active = scale > 0
+        self.active = max(scales) > 0
         # stacked as [step, component, episode, n]
         self._rows = ChunkedDraws([generator(seed, ep, stream) for ep in episodes],
                                    NOISE_CHUNK_STEPS, 1 if step_major else 2, draw)
@@ -123,18 +134,21 @@ class UniformBlocks:
     noise is ``lower + width * u``, numpy's own formula for ``Generator.uniform``, so the
     values are the same bit for bit (tests/test_engine.py,
     ``test_raw_uniform_blocks_are_numpys_uniform_draws``). The chunk is step-major,
-    [step, E, 4, N]: one step's numbers are contiguous, as the sensors read them."""
+    [step, E, n_states, N]: one step's numbers are contiguous, as the sensors read them.
+    ``scales``: one per state; ``lower`` and ``width`` are per state."""
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
-                 scale: float, steps: int = 25) -> None:
+                 scales: float | Sequence[float], steps: int = 25) -> None:
         # a generator's doubles are one stream: ``steps`` per refill change no value
         # (NOISE_CHUNK_STEPS of NoiseSource neither); a small chunk stays in cache
+        scales = (scales,) * 4 if isinstance(scales, int | float) else tuple(scales)
         self.gens = [generator(seed, ep, stream) for ep in episodes]
-        self.active = scale > 0
+        scale = np.asarray(scales, dtype=float)
+        self.active = bool(scale.max() > 0)
         self.lower, self.width = -scale, scale - (-scale)
         self.steps = steps
-        self.chunk = np.zeros((steps, len(self.gens), 4, n))
-        self._one = np.empty((steps, 4, n))
+        self.chunk = np.zeros((steps, len(self.gens), len(scales), n))
+        self._one = np.empty((steps, len(scales), n))
         self.start = -steps
 
     def block(self, t: int) -> tuple[np.ndarray, int]:

@@ -1,5 +1,6 @@
-"""The cart-pole plant: its discrete model, LQR gain and cost (the per-ms update itself is
-compiled: :mod:`cosim.kernels.plant`).
+"""The plant: its discrete model, LQR gain and cost (the per-ms update itself is compiled:
+:mod:`cosim.kernels.plant`). Any linear plant of n states and m inputs; by default the
+paper's cart-pole.
 
 The paper prints A, B of eq. (13) without the sampling step (docs/model.md#plant-matrices);
 they are the linearised cart-pole A_c, B_c, discretised with Ts = 1 ms either by forward
@@ -30,16 +31,29 @@ Plant = Any  # cosim.scenario.Plant (not imported: the scenario validates with t
 
 @dataclass(frozen=True)
 class PlantModel:
-    """Discrete model x(t+1) = A x(t) + B u(t) + w(t), cost eta = x'Qx + u'Ru."""
+    """Discrete model x(t+1) = A x(t) + B u(t) + w(t) of n states and m inputs, cost
+    eta = x'Qx + u'Ru, gain u = -K x (clipped to ``force_bound``), states clipped to
+    ``state_bound`` (+inf: unbounded), state ``wrap`` wrapped into [-pi, pi) (-1: none) and
+    the failure tests |x_i| > threshold of ``failure`` (state index, threshold)."""
 
-    A: np.ndarray
-    B: np.ndarray  # shape [4]: a single force input
-    Q: np.ndarray
-    R: float
-    K: np.ndarray  # shape [4]: u = -K x
-    state_bound: np.ndarray  # +inf: unbounded
-    force_bound: float
-    wrap_angle: bool = False
+    A: np.ndarray  # [n, n]
+    B: np.ndarray  # [n, m]
+    Q: np.ndarray  # [n, n]
+    R: np.ndarray  # [m, m]
+    K: np.ndarray  # [m, n]
+    state_bound: np.ndarray  # [n]
+    force_bound: np.ndarray  # [m]
+    wrap: int = -1
+    states: tuple[str, ...] = ()
+    failure: tuple[tuple[int, float], ...] = ()
+
+    @property
+    def n_states(self) -> int:
+        return int(self.A.shape[0])
+
+    @property
+    def n_inputs(self) -> int:
+        return int(self.B.shape[1])
 
 
 def zoh(ac: ArrayLike, bc: ArrayLike, ts: float) -> tuple[np.ndarray, np.ndarray]:
@@ -82,22 +96,28 @@ def lqr(ac: ArrayLike, bc: ArrayLike, q: ArrayLike, r: ArrayLike) -> np.ndarray:
 
 
 def discretise(cfg: Plant) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of the 1 ms plant step (docs/model.md#plant-matrices)."""
-    ac, bc = np.array(cfg.A_c), np.array(cfg.B_c)
+    """(A [n, n], B [n, m]) of the 1 ms plant step (docs/model.md#plant-matrices): the
+    scenario's discrete A, B, or A_c, B_c by forward Euler or zero-order hold."""
+    if not cfg.continuous:
+        return np.array(cfg.A, dtype=float), np.array(cfg.B, dtype=float)
+    ac, bc = np.array(cfg.A_c, dtype=float), np.array(cfg.B_c, dtype=float)
     ts = TTI_MS * 1e-3  # the plant step is the 1 ms TTI
     if cfg.discretisation == "euler":
-        return np.eye(4) + ac * ts, bc * ts
+        return np.eye(ac.shape[0]) + ac * ts, bc * ts
     return zoh(ac, bc, ts)
 
 
 def lqr_gain(cfg: Plant, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """K from the Riccati equation: discrete (dlqr on A, B) or continuous (lqr on A_c, B_c)."""
+    """K [m, n] of u = -K x: discrete LQR (dlqr on A, B), continuous (lqr on A_c, B_c) or the
+    scenario's own (``gain: given``)."""
+    if cfg.gain == "given":
+        return np.array(cfg.K, dtype=float)
     q, r = np.array(cfg.Q), np.array(cfg.R)
     if cfg.gain == "dlqr":
         k = dlqr(a, b, q, r)
     else:
         k = lqr(cfg.A_c, cfg.B_c, q, r)
-    return np.asarray(k)[0]
+    return np.asarray(k)
 
 
 MAX_ENTRY = 1e6
@@ -134,7 +154,9 @@ def lqr_problem(cfg: Plant) -> tuple[str, str] | None:
     ``dlqr``, (A_c, B_c) for ``lqr``); and a gain that the Riccati solver finds, finite and
     stabilising. Called by :meth:`cosim.scenario.Plant.validate`, so such a scenario is
     refused when it is read, in one line."""
-    for key in ("A_c", "B_c", "Q", "R"):
+    a_key, b_key = ("A_c", "B_c") if cfg.continuous else ("A", "B")
+    keys = (a_key, b_key, "Q", "R") + (("K",) if cfg.gain == "given" else ())
+    for key in keys:
         if not _finite_matrix(getattr(cfg, key)):
             return key, f"entries must be finite numbers of magnitude at most {MAX_ENTRY:g}"
     q, r = np.array(cfg.Q, dtype=float), np.array(cfg.R, dtype=float)
@@ -147,12 +169,12 @@ def lqr_problem(cfg: Plant) -> tuple[str, str] | None:
     try:
         a, b = discretise(cfg)
     except Exception as exc:  # noqa: BLE001 - the solver's own words, in one line
-        return "A_c", f"cannot be discretised ({str(exc).splitlines()[0]})"
-    discrete = cfg.gain == "dlqr"
+        return a_key, f"cannot be discretised ({str(exc).splitlines()[0]})"
+    discrete = cfg.gain != "lqr"
     am, bm = (a, b) if discrete else (np.array(cfg.A_c), np.array(cfg.B_c))
-    if not _stabilisable(am, np.reshape(bm, (4, -1)), discrete):
-        return "B_c", ("(A, B) is not stabilisable: an unstable mode of A_c cannot be moved "
-                       "by the force (the LQR has no solution)")
+    if cfg.gain != "given" and not _stabilisable(am, bm, discrete):
+        return b_key, (f"(A, B) is not stabilisable: an unstable mode of {a_key} cannot be "
+                       "moved by the inputs (the LQR has no solution)")
     try:
         k = lqr_gain(cfg, a, b)
     except Exception as exc:  # noqa: BLE001
@@ -160,33 +182,45 @@ def lqr_problem(cfg: Plant) -> tuple[str, str] | None:
     if not np.all(np.isfinite(k)):
         return "Q", "the LQR gain is not finite"
     if discrete:
-        closed = np.abs(np.linalg.eigvals(a - np.outer(b[:, 0], k))).max() < 1
+        closed = np.abs(np.linalg.eigvals(a - b @ k)).max() < 1
     else:
-        closed = np.linalg.eigvals(am - np.outer(bm[:, 0], k)).real.max() < 0
+        closed = np.linalg.eigvals(am - bm @ k).real.max() < 0
     if not closed:
+        if cfg.gain == "given":
+            return "K", "the given gain does not stabilise the plant (|eig(A - B K)| >= 1)"
         return "Q", ("the LQR gain does not stabilise the plant ((Q, A) not detectable: "
                      "weight the unstable states in Q)")
     return None
 
 
 @lru_cache(maxsize=16)
-def build_plant(cfg: Plant) -> PlantModel:
-    """The discrete model and gain of ``cfg`` (made once per configuration: every batch of
-    a run shares it, read-only)."""
+def build_plant(cfg: Plant, metrics: Any = None) -> PlantModel:
+    """The discrete model and gain of ``cfg`` and, given the scenario's ``metrics``, its
+    failure tests (made once per configuration: every batch of a run shares it, read-only)."""
     a, b = discretise(cfg)
-    return PlantModel(A=a, B=b[:, 0], Q=np.array(cfg.Q), R=float(cfg.R[0][0]),
-                      K=lqr_gain(cfg, a, b), state_bound=np.array(cfg.state_bound),
-                      force_bound=cfg.force_bound, wrap_angle=cfg.wrap_angle)
+    names = cfg.state_names
+    return PlantModel(A=a, B=b, Q=np.array(cfg.Q, dtype=float),
+                      R=np.array(cfg.R, dtype=float), K=lqr_gain(cfg, a, b),
+                      state_bound=np.array(cfg.per_state("state_bound")),
+                      force_bound=np.array(cfg.per_input("force_bound")),
+                      wrap=names.index("theta") if cfg.wrap_angle else -1, states=names,
+                      failure=() if metrics is None else failure_tests(cfg, metrics))
+
+
+def failure_tests(cfg: Plant, metrics: Any) -> tuple[tuple[int, float], ...]:
+    """(state index, threshold) of each failure test of the plant (Sec. IV-C)."""
+    names = cfg.state_names
+    return tuple((names.index(s), v) for s, v in cfg.failure_thresholds(metrics))
 
 
 def linear_map(m: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """y[i] = sum_j m[i, j] x[j] for component-major states x of shape [4, ...].
+    """y[i] = sum_j m[i, j] x[j] for component-major states x of shape [n, ...].
 
     Written as elementwise multiply-adds (zero entries skipped) rather than a BLAS
     product so that every episode's arithmetic is identical whatever the batch size.
     """
     out = np.zeros((m.shape[0], *x.shape[1:]))
-    for i in range(m.shape[0]):  # over the 4 state components, not over plants
+    for i in range(m.shape[0]):  # over the state components, not over plants
         for j in range(m.shape[1]):
             if m[i, j] != 0.0:
                 out[i] += m[i, j] * x[j]
@@ -194,5 +228,12 @@ def linear_map(m: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 def lqr_cost(model: PlantModel, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Instantaneous LQR cost eta = x'Qx + u'Ru (paper Sec. III-A); x is [4, ...]."""
-    return np.sum(x * linear_map(model.Q, x), axis=0) + model.R * u * u
+    """Instantaneous LQR cost eta = x'Qx + u'Ru (paper Sec. III-A); x is [n, ...], u [m, ...].
+
+    u'Ru is summed over R's nonzero entries as the compiled cost does (for m = 1: r u u)."""
+    ru = np.zeros(x.shape[1:])
+    for i in range(model.R.shape[0]):
+        for j in range(model.R.shape[1]):
+            if model.R[i, j] != 0.0:
+                ru = ru + model.R[i, j] * u[i] * u[j]
+    return np.sum(x * linear_map(model.Q, x), axis=0) + ru

@@ -51,6 +51,24 @@ DENSE: dict[str, str] = {"theta": "theta", "x": "x", "force": "force", "eta": "e
                          "backlog_bits": "backlog"}
 """Entity leaf -> :class:`~cosim.results.Trace` field, logged at every step."""
 
+def dense_series(tr: Any) -> dict[str, np.ndarray]:
+    """Entity leaf -> [episode, step, plant] values logged at every step: for the cart-pole
+    :data:`DENSE`; for any other plant each state by its name, each input (``u``, or
+    ``u0``, ``u1``, ... with several), the cost and the backlog."""
+    if {"x", "theta"} <= set(tr.state_names) and tr.inputs.shape[2] == 1:
+        return {leaf: getattr(tr, field) for leaf, field in DENSE.items()}
+    out = {name: tr.states[:, :, k] for k, name in enumerate(tr.state_names)}
+    m = tr.inputs.shape[2]
+    out.update({("u" if m == 1 else f"u{j}"): tr.inputs[:, :, j] for j in range(m)})
+    out.update({"eta": tr.eta, "backlog_bits": tr.backlog})
+    return out
+
+
+def styled_state(tr: Any) -> str:
+    """The state plotted per subnetwork in the blueprint: the pole angle, or the first."""
+    return "theta" if "theta" in tr.state_names else tr.state_names[0]
+
+
 SPARSE: tuple[str, ...] = ("power_dbm", "sinr_db")
 """Entity leaves logged only in the TTIs where the subnetwork transmits."""
 
@@ -137,10 +155,11 @@ def _circle(centre: np.ndarray, radius: float, points: int = 48) -> np.ndarray:
 
 
 def _mean_lqr_table(scheme: str, episode: int, mean_lqr: np.ndarray, theta: np.ndarray,
-                    dbm: np.ndarray) -> str:
+                    dbm: np.ndarray, state: str = "theta") -> str:
     tx = ~np.isnan(dbm)
+    unit = " (rad)" if state == "theta" else ""
     lines = [f"### {scheme}, episode {episode}: per-plant mean LQR cost", "",
-             "| subnet | mean LQR cost | max abs(theta) (rad) | TTIs transmitting | "
+             f"| subnet | mean LQR cost | max abs({state}){unit} | TTIs transmitting | "
              "mean power (dBm) |", "|---:|---:|---:|---:|---:|"]
     for n, cost in enumerate(mean_lqr):
         p = f"{np.nanmean(dbm[:, n]):.1f}" if tx[:, n].any() else "-"
@@ -157,7 +176,9 @@ def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationRes
     tr = res.trace
     assert tr is not None
     scheme, ep = res.scheme, int(res.episodes[i])
-    steps, n_sub = tr.theta.shape[1], tr.theta.shape[2]
+    steps, n_sub = tr.eta.shape[1], tr.eta.shape[2]
+    series = dense_series(tr)
+    styled = (styled_state(tr), "power_dbm")
     ms = np.arange(steps)
     every = _time(ms)
     dbm = power_dbm(tr.power_mw[i])
@@ -166,9 +187,9 @@ def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationRes
     rows = 0
     for n in range(n_sub):
         base = entity_path(scheme, ep, "subnet", n)
-        for leaf, field in DENSE.items():
+        for leaf, values in series.items():
             rec.send_columns(f"{base}/{leaf}", indexes=[every],
-                             columns=rr.Scalars.columns(scalars=getattr(tr, field)[i, :, n]),
+                             columns=rr.Scalars.columns(scalars=values[i, :, n]),
                              strict=True)
             rows += steps
         when = ms[tx[:, n]]
@@ -184,7 +205,7 @@ def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationRes
             rec.send_columns(f"{base}/subband_mask", indexes=[every], strict=True,
                              columns=rr.Scalars.columns(scalars=tr.subbands[i, :, n]))
             rows += steps
-        for leaf in STYLED:  # one colour per subnetwork in the blueprint's two plots
+        for leaf in styled:  # one colour per subnetwork in the blueprint's two plots
             rec.log(f"{base}/{leaf}", rr.SeriesLines(colors=colours[n], names=f"{n:02d}"),
                     static=True)
     # the layout: static geometry, colours over time
@@ -223,7 +244,8 @@ def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationRes
     if moving:  # moving subnetworks: positions at every update
         rows += _log_motion(rec, scenario, res, i, lay, tr.sinr_db[i])
     rec.log(entity_path(scheme, ep, "mean_lqr"),
-            rr.TextDocument(_mean_lqr_table(scheme, ep, res.mean_lqr[i], tr.theta[i], dbm),
+            rr.TextDocument(_mean_lqr_table(scheme, ep, res.mean_lqr[i], series[styled[0]][i],
+                                            dbm, styled[0]),
                             media_type=rr.MediaType.MARKDOWN), static=True)
     return rows
 

@@ -13,32 +13,62 @@ from cosim.scenario import Scenario
 
 @dataclass
 class Trace:
-    """Per-step arrays of shape [episode, step, plant]: the states, the force, the power
-    (mW, while transmitting; 0 when silent), the SINR (dB, NaN when silent; with K > 1
-    sub-bands the power-weighted mean of the linear SINRs of the used sub-bands, in dB), the
-    buffer backlog (bits, after the TTI) and ``subbands``, the bit mask of the sub-bands a
-    plant transmitted on (bit k: sub-band k; 1 with a single band; 0 when silent)."""
+    """Per-step arrays of shape [episode, step, plant]: the cost, the power (mW, while
+    transmitting; 0 when silent), the SINR (dB, NaN when silent; with K > 1 sub-bands the
+    power-weighted mean of the linear SINRs of the used sub-bands, in dB), the buffer
+    backlog (bits, after the TTI) and ``subbands``, the bit mask of the sub-bands a plant
+    transmitted on (bit k: sub-band k; 1 with a single band; 0 when silent); ``states``
+    [episode, step, state, plant] and ``inputs`` [episode, step, input, plant], the states
+    named by ``state_names`` (the cart-pole's ``x`` and ``theta`` and its ``force`` also as
+    attributes)."""
 
     eta: np.ndarray
-    x: np.ndarray
-    theta: np.ndarray
-    force: np.ndarray
+    states: np.ndarray
+    inputs: np.ndarray
     power_mw: np.ndarray
     sinr_db: np.ndarray
     backlog: np.ndarray
     subbands: np.ndarray
+    state_names: tuple[str, ...] = ()
 
     @classmethod
-    def empty(cls, e: int, j: int, n: int) -> Trace:
-        arrays = {f.name: np.zeros((e, j, n)) for f in fields(cls)}
+    def empty(cls, e: int, j: int, n: int, n_states: int = 4, n_inputs: int = 1,
+              state_names: tuple[str, ...] = ("x", "x_dot", "theta", "theta_dot")) -> Trace:
+        arrays = {f.name: np.zeros((e, j, n)) for f in _ARRAYS}
         arrays["sinr_db"][:] = np.nan
         arrays["subbands"] = np.zeros((e, j, n), dtype=np.int64)
-        return cls(**arrays)
+        arrays["states"] = np.zeros((e, j, n_states, n))
+        arrays["inputs"] = np.zeros((e, j, n_inputs, n))
+        return cls(**arrays, state_names=tuple(state_names))
 
     @classmethod
     def concat(cls, parts: Sequence[Trace]) -> Trace:
         return cls(**{f.name: np.concatenate([getattr(p, f.name) for p in parts])
-                      for f in fields(cls)})
+                      for f in _ARRAYS}, state_names=parts[0].state_names)
+
+    def state(self, name: str) -> np.ndarray:
+        """The state called ``name``, [episode, step, plant]."""
+        if name not in self.state_names:
+            raise KeyError(f"no state {name!r} (states: {', '.join(self.state_names)})")
+        return self.states[:, :, self.state_names.index(name)]
+
+    @property
+    def x(self) -> np.ndarray:
+        """The cart position (the state named x)."""
+        return self.state("x")
+
+    @property
+    def theta(self) -> np.ndarray:
+        """The pole angle (the state named theta)."""
+        return self.state("theta")
+
+    @property
+    def force(self) -> np.ndarray:
+        """The first input (the cart-pole's force), [episode, step, plant]."""
+        return self.inputs[:, :, 0]
+
+
+_ARRAYS = [f for f in fields(Trace) if f.name != "state_names"]
 
 
 @dataclass
@@ -47,8 +77,7 @@ class BatchResult:
 
     episodes: np.ndarray
     mean_lqr: np.ndarray
-    exceed_x: np.ndarray
-    exceed_theta: np.ndarray
+    exceed: np.ndarray  # [episode, failure test]: samples with |x_f| > its threshold
     sinr_db_sum: np.ndarray
     tx_count: np.ndarray
     age_sum: np.ndarray
@@ -56,8 +85,7 @@ class BatchResult:
     generated: np.ndarray
     delivered: np.ndarray
     dropped: np.ndarray
-    hist_x: np.ndarray
-    hist_theta: np.ndarray
+    hist: np.ndarray  # [failure test, bins + 2]: the |x_f| histogram of every sample
     trace: Trace | None
     stats: dict[str, Any]
     elapsed_s: float
@@ -66,7 +94,7 @@ class BatchResult:
     ap_track: np.ndarray | None = None  # moving, traced: AP positions [E, U + 1, N, 2]
 
 
-_PER_EPISODE = ("episodes", "mean_lqr", "exceed_x", "exceed_theta", "sinr_db_sum", "tx_count",
+_PER_EPISODE = ("episodes", "mean_lqr", "exceed", "sinr_db_sum", "tx_count",
                 "age_sum", "updates", "generated", "delivered", "dropped", "ap", "sensor")
 
 
@@ -78,8 +106,7 @@ class SimulationResult(BatchResult):
     scheme: str = ""
     kind: str = ""
     horizon_steps: int = 0
-    x_threshold_m: float = 0.0
-    theta_threshold_rad: float = 0.0
+    failure: tuple[tuple[str, float], ...] = ()  # (state, threshold) of each failure test
     histogram_range_log10: tuple[float, float] = (0.0, 0.0)
     diverged_cost: float = float("inf")
 
@@ -87,10 +114,44 @@ class SimulationResult(BatchResult):
     def plant_steps(self) -> int:
         return int(self.mean_lqr.size * self.horizon_steps)
 
+    def _test(self, state: str) -> int:
+        names = [name for name, _ in self.failure]
+        if state not in names:
+            raise AttributeError(f"no failure test on state {state!r} (tests: {names})")
+        return names.index(state)
+
+    @property
+    def x_threshold_m(self) -> float:
+        """The cart-pole's |x| threshold (its failure test on state x)."""
+        return self.failure[self._test("x")][1]
+
+    @property
+    def theta_threshold_rad(self) -> float:
+        return self.failure[self._test("theta")][1]
+
+    @property
+    def exceed_x(self) -> np.ndarray:
+        """Samples per episode with |x| over its threshold (the cart-pole's test on x)."""
+        return self.exceed[:, self._test("x")]
+
+    @property
+    def exceed_theta(self) -> np.ndarray:
+        return self.exceed[:, self._test("theta")]
+
+    @property
+    def hist_x(self) -> np.ndarray:
+        """The |x| histogram (bins of ``histogram_range_log10``, under- and overflow)."""
+        return self.hist[self._test("x")]
+
+    @property
+    def hist_theta(self) -> np.ndarray:
+        return self.hist[self._test("theta")]
+
     def summary(self) -> dict[str, Any]:
         """Table II row and more: percentiles of the per-plant mean LQR cost, the failure
         rate FR = max(P(|x| > x_thr), P(|theta| > theta_thr)) over all steps, plants and
-        episodes (paper Sec. IV-C), mean SINR over transmissions, packet accounting."""
+        episodes (paper Sec. IV-C; for any plant the max over its failure tests, each also
+        as ``p_<state>_exceed``), mean SINR over transmissions, packet accounting."""
         m = self.mean_lqr.ravel()
         samples = self.plant_steps
         gen = int(self.generated.sum())
@@ -105,9 +166,10 @@ class SimulationResult(BatchResult):
             "mean_mean_lqr": float(np.mean(m)),
             "max_mean_lqr": float(np.max(m)),
             "diverged_share": float(np.mean(m > self.diverged_cost)),
-            "failure_rate": float(max(self.exceed_x.sum(), self.exceed_theta.sum()) / samples),
-            "p_x_exceed": float(self.exceed_x.sum() / samples),
-            "p_theta_exceed": float(self.exceed_theta.sum() / samples),
+            "failure_rate": float(self.exceed.sum(axis=0).max() / samples) if self.failure
+            else float("nan"),
+            **{f"p_{name}_exceed": float(self.exceed[:, f].sum() / samples)
+               for f, (name, _) in enumerate(self.failure)},
             "mean_sinr_db": float(self.sinr_db_sum.sum() / tx) if tx else float("nan"),
             "packets_generated": gen,
             "packets_delivered": int(self.delivered.sum()),
@@ -136,16 +198,14 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
     return SimulationResult(
         **joined,
         ap_track=np.concatenate(tracks) if all(t is not None for t in tracks) else None,
-        hist_x=np.sum([p.hist_x for p in parts], axis=0),
-        hist_theta=np.sum([p.hist_theta for p in parts], axis=0),
+        hist=np.sum([p.hist for p in parts], axis=0),
         trace=Trace.concat(traces) if all(t is not None for t in traces) else None,
         stats=stats,
         elapsed_s=elapsed_s,
         scheme=scheme,
         kind=kind,
         horizon_steps=scenario.horizon_steps,
-        x_threshold_m=scenario.metrics.x_threshold_m,
-        theta_threshold_rad=scenario.metrics.theta_threshold_rad,
+        failure=scenario.plant.failure_thresholds(scenario.metrics),
         histogram_range_log10=scenario.metrics.histogram_range_log10,
         diverged_cost=scenario.metrics.diverged_cost,
     )

@@ -224,8 +224,8 @@ def write_run(directory: Path, scenario: Scenario, results: Sequence[SimulationR
         "made_with": made_with(),
         "histogram_edges_log10": np.linspace(lo, hi, scenario.metrics.histogram_bins + 1).tolist(),
         "schemes": [
-            {**r.summary(), "hist_abs_x": r.hist_x.tolist(),
-             "hist_abs_theta": r.hist_theta.tolist()}
+            {**r.summary(), **{f"hist_abs_{name}": r.hist[f].tolist()
+                               for f, (name, _) in enumerate(r.failure)}}
             for r in results
         ],
     }

@@ -21,7 +21,7 @@ from typing import Any, Literal
 
 from cosim import limits, yamlfile
 from cosim.paths import name_problem
-from cosim.schema import Bound, FieldError, check, coerce
+from cosim.schema import Bound, FieldError, Thresholds, check, coerce
 from cosim.yamlfile import InputError
 
 
@@ -244,45 +244,155 @@ def _square(m: Any, n: int) -> bool:
     return len(m) == n and all(len(r) == n for r in m)
 
 
+def _shaped(m: Any, rows: int, cols: int) -> bool:
+    return len(m) == rows and all(len(r) == cols for r in m)
+
+
+Matrix = tuple[tuple[float, ...], ...]
+PerState = float | tuple[float, ...]
+"""A number for every state (or input), or a list with one number each."""
+
+CARTPOLE_A_C: Matrix = ((0.0, 1.0, 0.0, 0.0), (0.0, 0.0, -1.78, 0.0), (0.0, 0.0, 0.0, 1.0),
+                        (0.0, 0.0, 106.91, 0.0))
+"""The linearised cart-pole of the paper's eq. (13), continuous time (docs/model.md)."""
+CARTPOLE_B_C: Matrix = ((0.0,), (1.97,), (0.0,), (-18.18,))
+CARTPOLE_STATES = ("x", "x_dot", "theta", "theta_dot")
+"""The cart-pole's states: cart position (m), velocity, pole angle (rad), angular velocity;
+the names a 4-state plant gets when ``states`` is not given."""
+
+
 @dataclass(frozen=True)
 class Plant:
-    """The cart-pole, its LQR controller, its noises and its divergence bounds."""
+    """The controlled plant, its LQR controller, its noises and its failure thresholds.
 
-    A_c: tuple[tuple[float, ...], ...] = (
-        (0.0, 1.0, 0.0, 0.0),
-        (0.0, 0.0, -1.78, 0.0),
-        (0.0, 0.0, 0.0, 1.0),
-        (0.0, 0.0, 106.91, 0.0),
-    )
-    B_c: tuple[tuple[float, ...], ...] = ((0.0,), (1.97,), (0.0,), (-18.18,))
-    Q: tuple[tuple[float, ...], ...] = (
+    Any linear plant x(t+1) = A x(t) + B u(t) + w(t) of n states and m inputs: continuous
+    ``A_c`` (n x n), ``B_c`` (n x m) discretised at the 1 ms step (``discretisation``), or the
+    discrete ``A``, ``B`` themselves; cost weights ``Q`` (n x n), ``R`` (m x m); the gain of
+    u = -K x from ``dlqr`` (on A, B), ``lqr`` (on A_c, B_c) or ``given`` as ``K`` (m x n).
+    Without matrices it is the paper's cart-pole. ``states`` names the states (a 4-state
+    plant defaults to the cart-pole's names x, x_dot, theta, theta_dot; others to s0, s1,
+    ...); ``failure`` maps state names to |state| thresholds (docs/model.md#failure);
+    ``initial_state_spread``, ``measurement_noise``, ``process_noise_std`` and
+    ``state_bound`` take one number for every state or a list of n, ``force_bound`` one for
+    every input or a list of m. ``wrap_angle`` wraps the state named ``theta``."""
+
+    A_c: Matrix = ()
+    B_c: Matrix = ()
+    A: Matrix = ()
+    B: Matrix = ()
+    Q: Matrix = (
         (1.0, 0.0, 0.0, 0.0),
         (0.0, 10.0, 0.0, 0.0),
         (0.0, 0.0, 10.0, 0.0),
         (0.0, 0.0, 0.0, 100.0),
     )
-    R: tuple[tuple[float, ...], ...] = ((0.1,),)
+    R: Matrix = ((0.1,),)
     discretisation: Literal["euler", "zoh"] = "euler"
-    gain: Literal["dlqr", "lqr"] = "dlqr"
-    initial_state_spread: float = 0.2
-    measurement_noise: float = 0.05
-    process_noise_std: float = 0.0
-    state_bound: tuple[Bound, Bound, Bound, Bound] = (100.0, 1000.0, 1000.0, 1000.0)
-    force_bound: float = 1000.0
+    gain: Literal["dlqr", "lqr", "given"] = "dlqr"
+    K: Matrix = ()
+    states: tuple[str, ...] = ()
+    failure: Thresholds = Thresholds()
+    initial_state_spread: PerState = 0.2
+    measurement_noise: PerState = 0.05
+    process_noise_std: PerState = 0.0
+    state_bound: tuple[Bound, ...] | Bound = (100.0, 1000.0, 1000.0, 1000.0)
+    force_bound: PerState = 1000.0
     wrap_angle: bool = False
     control_delay_ms: int = 0
 
+    def __post_init__(self) -> None:
+        if not self.A_c and not self.A:  # no model given: the paper's cart-pole
+            object.__setattr__(self, "A_c", CARTPOLE_A_C)
+            if not self.B_c:
+                object.__setattr__(self, "B_c", CARTPOLE_B_C)
+
+    @property
+    def continuous(self) -> bool:
+        """Whether the model is given in continuous time (A_c, B_c)."""
+        return not self.A
+
+    @property
+    def n_states(self) -> int:
+        return len(self.A_c) if self.continuous else len(self.A)
+
+    @property
+    def n_inputs(self) -> int:
+        b = self.B_c if self.continuous else self.B
+        return len(b[0]) if b and b[0] else 0
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        n = self.n_states
+        if self.states:
+            return self.states
+        return CARTPOLE_STATES if n == 4 else tuple(f"s{i}" for i in range(n))
+
+    def per_state(self, name: str) -> tuple[float, ...]:
+        """The value of the per-state key ``name`` for each of the n states."""
+        v = getattr(self, name)
+        return tuple(v) if isinstance(v, tuple) else (float(v),) * self.n_states
+
+    def per_input(self, name: str) -> tuple[float, ...]:
+        v = getattr(self, name)
+        return tuple(v) if isinstance(v, tuple) else (float(v),) * self.n_inputs
+
+    def failure_thresholds(self, metrics: Metrics) -> tuple[tuple[str, float], ...]:
+        """(state, threshold) of each failure test: ``failure``, or for a plant with states
+        named x and theta the paper's thresholds of ``metrics`` (Sec. IV-C)."""
+        if self.failure:
+            return tuple(self.failure)
+        names = self.state_names
+        if "x" in names and "theta" in names:
+            return (("x", metrics.x_threshold_m), ("theta", metrics.theta_threshold_rad))
+        return ()
+
     def validate(self, p: str) -> None:
-        check(_square(self.A_c, 4), f"{p}.A_c", "must be a 4 x 4 matrix")
-        check(len(self.B_c) == 4 and all(len(r) == 1 for r in self.B_c), f"{p}.B_c",
-               "must be a 4 x 1 matrix")
-        check(_square(self.Q, 4), f"{p}.Q", "must be a 4 x 4 matrix")
-        check(_square(self.R, 1) and self.R[0][0] > 0, f"{p}.R", "must be [[r]] with r > 0")
-        check(self.initial_state_spread >= 0, f"{p}.initial_state_spread", "must be >= 0")
-        check(self.measurement_noise >= 0, f"{p}.measurement_noise", "must be >= 0")
-        check(self.process_noise_std >= 0, f"{p}.process_noise_std", "must be >= 0")
-        check(all(b > 0 for b in self.state_bound), f"{p}.state_bound", "bounds must be > 0")
-        check(self.force_bound > 0, f"{p}.force_bound", "must be > 0")
+        check(not (self.A and self.A_c), f"{p}.A",
+              "give the continuous A_c, B_c or the discrete A, B, not both")
+        a_key, b_key = ("A_c", "B_c") if self.continuous else ("A", "B")
+        a, b = getattr(self, a_key), getattr(self, b_key)
+        n = len(a)
+        check(n >= 1 and _square(a, n), f"{p}.{a_key}", "must be a square n x n matrix")
+        check(n <= MAX_STATES, f"{p}.{a_key}", f"at most {MAX_STATES} states")
+        m = len(b[0]) if b and b[0] else 0
+        check(len(b) == n and m >= 1 and _shaped(b, n, m), f"{p}.{b_key}",
+              f"must be a {n} x m matrix (one row per state of {a_key}, m >= 1 inputs)")
+        check(m <= MAX_INPUTS, f"{p}.{b_key}", f"at most {MAX_INPUTS} inputs")
+        check(_square(self.Q, n), f"{p}.Q", f"must be a {n} x {n} matrix (the plant has {n} "
+              "states)")
+        check(_square(self.R, m), f"{p}.R", f"must be a {m} x {m} matrix (the plant has {m} "
+              f"input{'s' if m > 1 else ''})")
+        if self.gain == "given":
+            check(_shaped(self.K, m, n), f"{p}.K", f"gain: given needs K, a {m} x {n} matrix")
+        else:
+            check(not self.K, f"{p}.K", "K is read only with gain: given")
+        if self.gain == "lqr":
+            check(self.continuous, f"{p}.gain", "lqr needs the continuous A_c, B_c")
+        check(self.discretisation == "euler" or self.continuous, f"{p}.discretisation",
+              "the discrete A, B need no discretisation")
+        names = self.state_names
+        check(len(names) == n, f"{p}.states", f"must name the {n} states")
+        check(len(set(names)) == n and all(s.isidentifier() for s in names), f"{p}.states",
+              "must be different names (letters, digits, underscores)")
+        for name, _ in self.failure:
+            check(name in names, f"{p}.failure.{name}",
+                  f"no such state (states: {', '.join(names)})")
+        check(all(v > 0 for _, v in self.failure), f"{p}.failure", "thresholds must be > 0")
+        for key in ("initial_state_spread", "measurement_noise", "process_noise_std"):
+            v = getattr(self, key)
+            check(not isinstance(v, tuple) or len(v) == n, f"{p}.{key}",
+                  f"must be one number or a list of {n} (one per state)")
+            check(all(x >= 0 for x in self.per_state(key)), f"{p}.{key}", "must be >= 0")
+        check(not isinstance(self.state_bound, tuple) or len(self.state_bound) == n,
+              f"{p}.state_bound", f"must be one bound or a list of {n} (one per state)")
+        check(all(b > 0 for b in self.per_state("state_bound")), f"{p}.state_bound",
+              "bounds must be > 0")
+        check(not isinstance(self.force_bound, tuple) or len(self.force_bound) == m,
+              f"{p}.force_bound", f"must be one bound or a list of {m} (one per input)")
+        check(all(b > 0 for b in self.per_input("force_bound")), f"{p}.force_bound",
+              "must be > 0")
+        check(not self.wrap_angle or "theta" in names, f"{p}.wrap_angle",
+              "wraps the state named theta; the plant has none")
         check(0 <= self.control_delay_ms <= 1000, f"{p}.control_delay_ms",
                "must be a whole number of ms in [0, 1000] (0: the paper's loop)")
         from cosim.plant import lqr_problem  # late: the plant module imports this one
@@ -290,6 +400,11 @@ class Plant:
         problem = lqr_problem(self)
         if problem is not None:
             raise FieldError(f"{p}.{problem[0]}", problem[1])
+
+
+MAX_STATES = 16
+"""More states than this is no plant a sensor packet carries (the kernels loop over them)."""
+MAX_INPUTS = 8
 
 
 @dataclass(frozen=True)
@@ -373,6 +488,8 @@ class Scenario:
 
 
 def _plain(v: Any) -> Any:
+    if isinstance(v, Thresholds):
+        return {k: x for k, x in v}
     if isinstance(v, Mapping):
         return {k: _plain(x) for k, x in v.items()}
     if isinstance(v, tuple | list):
@@ -385,6 +502,9 @@ LATER_KEYS: dict[tuple[str, str], Any] = {
     ("radio", "subbands"): 1,
     ("channel", "fading_generator"): "stream",
     ("deployment", "mobility"): _plain(dataclasses.asdict(Mobility())),
+    # before any linear plant: the cart-pole given by A_c, B_c, its gain computed
+    ("plant", "A"): [], ("plant", "B"): [], ("plant", "K"): [], ("plant", "states"): [],
+    ("plant", "failure"): {},
 }
 """Scenario keys added after results were stored, and the model they had before (``radio.subbands``:
 1 is the single shared band; ``channel.fading_generator``: block and AR(1) fading were drawn
@@ -569,7 +689,9 @@ def read_yaml(path: str | Path) -> Any:
 
 def missing_defaults(data: Any) -> list[str]:
     """Dotted keys of the model sections that ``data`` leaves out (filled with the
-    dataclasses' defaults); a missing section counts as one key."""
+    dataclasses' defaults); a missing section counts as one key. Keys that only say "not
+    used" when absent (the discrete A, B beside A_c, B_c; K without ``gain: given``; state
+    names; the plant's own failure tests) are not listed."""
     if not isinstance(data, Mapping):
         return []
     out = []
@@ -579,7 +701,14 @@ def missing_defaults(data: Any) -> list[str]:
             out.append(sec)
         elif isinstance(given, Mapping):
             out += [f"{sec}.{f.name}" for f in dataclasses.fields(cls) if f.name not in given]
-    return out
+    plant = data.get("plant")
+    plant = plant if isinstance(plant, Mapping) else {}
+    unused = {"plant.A", "plant.B", "plant.K", "plant.states", "plant.failure"}
+    if "A" in plant:  # a discrete model: no continuous one to default
+        unused |= {"plant.A_c", "plant.B_c", "plant.discretisation"}
+    if "failure" in plant:  # the failure tests are the plant's, not the cart-pole's
+        unused |= {"metrics.x_threshold_m", "metrics.theta_threshold_rad"}
+    return [key for key in out if key not in unused]
 
 
 def check_limits(scenario: Scenario) -> None:

@@ -32,6 +32,11 @@ class Bound(float):
     """A saturation bound: a number > 0, or ``.inf`` for none."""
 
 
+class Thresholds(tuple):
+    """A mapping of names to numbers (``{x: 0.68, theta: 0.17}``), kept as a tuple of
+    (name, number) pairs in the given order so the frozen scenario stays hashable."""
+
+
 def type_name(tp: Any) -> str:
     return getattr(tp, "__name__", str(tp))
 
@@ -72,6 +77,26 @@ def coerce(value: Any, tp: Any, key: str) -> Any:
     if tp is str:
         check(isinstance(value, str), key, f"must be a string, not {value!r}")
         return value
-    if isinstance(tp, types.UnionType):  # pragma: no cover - not used by the schema
-        raise TypeError(tp)
+    if tp is Thresholds:
+        check(isinstance(value, dict | tuple | list), key,
+              "must be a mapping of names to numbers")
+        pairs = list(value.items()) if isinstance(value, dict) else list(value)
+        out = []
+        for i, pair in enumerate(pairs):
+            check(isinstance(pair, tuple | list) and len(pair) == 2, f"{key}[{i}]",
+                  "must be a name and a number")
+            name, number = pair
+            check(isinstance(name, str) and name, f"{key}", f"{name!r} is not a name")
+            out.append((name, coerce(number, float, f"{key}.{name}")))
+        return Thresholds(out)
+    if isinstance(tp, types.UnionType):  # a number or a list: the alternative of its shape
+        alternatives = typing.get_args(tp)
+        listed = isinstance(value, list | tuple)
+        for alternative in alternatives:
+            if (typing.get_origin(alternative) is tuple) == listed or value is None and \
+                    alternative is type(None):
+                return coerce(value, alternative, key)
+        names = " or ".join("a list" if typing.get_origin(a) is tuple else
+                            f"a {type_name(a).replace('float', 'number')}" for a in alternatives)
+        raise FieldError(key, f"must be {names}, not {value!r}")
     raise TypeError(f"unsupported annotation {tp!r}")

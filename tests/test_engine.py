@@ -76,7 +76,7 @@ def test_raw_uniform_blocks_are_numpys_uniform_draws():
     raw = UniformBlocks(4, [3, 7], 5, Stream.MEASUREMENT, 0.05)  # 25 steps a refill
     for t in (0, 1, 24, 25, 26, 249, 250, 600, 601):
         chunk, row = raw.block(t)
-        got = raw.lower + raw.width * chunk[row]  # [E, 4, N]
+        got = raw.lower[:, None] + raw.width[:, None] * chunk[row]  # [E, 4, N], per state
         np.testing.assert_array_equal(got, ref.at(t).transpose(1, 0, 2))
 
 

@@ -79,4 +79,4 @@ def test_the_gains_solve_their_riccati_equations():
     assert np.allclose(lqr(ac, bc, q, r)[0], [-3.162, -12.595, -96.78, -33.17], atol=6e-3)
     # and the engine's model uses them: K of dlqr on the Euler model
     model = build_plant(plant)
-    assert np.array_equal(model.K, k[0]) and np.array_equal(model.A, a)
+    assert np.array_equal(model.K, k) and np.array_equal(model.A, a)

@@ -71,8 +71,8 @@ def assert_agree(sc, res, ref) -> None:
             assert got[key] == v, key
         else:
             assert got[key] == pytest.approx(v, rel=1e-9, abs=1e-12), key
-    np.testing.assert_array_equal(res.hist_x, ref.sums["hist_x"])
-    np.testing.assert_array_equal(res.hist_theta, ref.sums["hist_theta"])
+    np.testing.assert_array_equal(res.hist, ref.sums["hist"])
+    np.testing.assert_array_equal(res.exceed.sum(axis=0), ref.sums["exceed"])
 
 
 @pytest.mark.parametrize("fading", sorted(FADING))

@@ -20,7 +20,7 @@ def reference_costs(x0, period, steps, delivered_after=1):
     bc = np.array([0, 1.97, 0, -18.18])
     a, b = np.eye(4) + ac * ts, bc * ts
     q, r = np.diag([1.0, 10, 10, 100]), 0.1
-    k = build_plant(small().plant).K
+    k = build_plant(small().plant).K[0]
     x, u, samples, etas = np.array(x0, float), 0.0, {}, []
     for t in range(steps):
         if t % period == 0:
@@ -33,7 +33,7 @@ def reference_costs(x0, period, steps, delivered_after=1):
 
 
 def test_gain_is_the_dlqr_gain_of_the_1ms_model():
-    k = build_plant(small().plant).K
+    k = build_plant(small().plant).K[0]
     assert k == pytest.approx([-2.377, -9.474, -74.36, -25.01], abs=0.01)  # docs/model.md#lqr-gain
 
 

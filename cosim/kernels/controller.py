@@ -8,25 +8,30 @@ from __future__ import annotations
 
 from numba import njit
 
-from cosim.kernels.layout import AGE_SUM, GOT, GOT_TIME, GOT_X0, M_FORCE, M_K, UPDATES, XV0, U
+from cosim.kernels.layout import AGE_SUM, GOT, GOT_TIME, M_NX, UPDATES, X0
+from cosim.kernels.plant import _sizes
 
 
 @njit(cache=True)
 def _act(plant_f, model, meter_f, meter_i, got, got_x, got_t, t):
-    """Force from the decisions in ``got``/``got_x``/``got_t`` (x~ into plant_f[XV0:]), ages."""
+    """Forces from the decisions in ``got``/``got_x``/``got_t`` (x~ into the controller's
+    view), ages."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
-    bound = model[M_FORCE]
+    nx, nu, _, _, _, ok, _, oforce, _ = _sizes(model)
+    xv0, u0 = X0 + nx, X0 + 3 * nx
     for e in range(e_n):
         age, upd = 0, 0
         for n in range(n_n):
             if got[e, n]:
-                for i in range(4):
-                    plant_f[XV0 + i, e, n] = got_x[i, e, n]
-                u = 0.0  # u = -K x~ (eq. (2)), clipped to the actuator bound
-                for j in range(4):
-                    u -= model[M_K + j] * got_x[j, e, n]
-                u = -bound if u < -bound else (bound if u > bound else u)
-                plant_f[U, e, n] = u
+                for i in range(nx):
+                    plant_f[xv0 + i, e, n] = got_x[i, e, n]
+                for i in range(nu):
+                    u = 0.0  # u = -K x~ (eq. (2)), clipped to the actuator bound
+                    for j in range(nx):
+                        u -= model[ok + nx * i + j] * got_x[j, e, n]
+                    bound = model[oforce + i]
+                    u = -bound if u < -bound else (bound if u > bound else u)
+                    plant_f[u0 + i, e, n] = u
                 age += t - got_t[e, n]
                 upd += 1
         meter_f[e, AGE_SUM] += age
@@ -44,12 +49,14 @@ def actuate(plant_f, delay_x, delay_i, t, delay, model, meter_f, meter_i):
 def decide(plant_f, plant_i, delay_x, delay_i, t, delay, model, meter_f, meter_i):
     """After TTI t: its inbox waits d ms in queue slot t mod d (d >= 1) or, with d = 0,
     sets the force at once; then the inbox is emptied."""
+    nx = int(model[M_NX])
+    got0 = X0 + 2 * nx
     if delay == 0:
-        _act(plant_f, model, meter_f, meter_i, plant_i[GOT], plant_f[GOT_X0:GOT_X0 + 4],
+        _act(plant_f, model, meter_f, meter_i, plant_i[GOT], plant_f[got0:got0 + nx],
              plant_i[GOT_TIME], t)
     else:
         k = t % delay
-        delay_x[k, :, :, :] = plant_f[GOT_X0:GOT_X0 + 4]
+        delay_x[k, :, :, :] = plant_f[got0:got0 + nx]
         delay_i[k, 0] = plant_i[GOT]
         delay_i[k, 1] = plant_i[GOT_TIME]
     plant_i[GOT, :, :] = 0

@@ -10,44 +10,68 @@ from __future__ import annotations
 
 import numpy as np
 
-# rows of the per-plant float array plant_f[row, e, n]: the state x (X0..X0+3: cart position,
-# velocity, pole angle, angular velocity), the force U, the cost ETA and the controller's view
-# of it ETAV, the controller's newest state XV0..XV0+3, the mean-cost sum COST, the inbox
-# GOT_X0..GOT_X0+3 (newest delivered state), the head packet's bits left, the last SINR, and
+# rows of the per-plant float array plant_f[row, e, n]: the cost ETA and the controller's
+# view of it ETAV, the mean-cost sum COST, the head packet's bits left, the last SINR, and
 # (finite-blocklength link only, cosim/kernels/link.py) what the partly sent head packet has
 # had in earlier (sub-)slots: channel uses ACC_N, information sum n C ACC_I, dispersion sum
-# n V ACC_W (read only while HEAD_BITS < the packet's bits)
-X0, U, ETA, ETAV, XV0, COST, GOT_X0, HEAD_BITS, SINR = 0, 4, 5, 6, 7, 11, 12, 16, 17
-ACC_N, ACC_I, ACC_W = 18, 19, 20
-PLANT_F_ROWS = 21
+# n V ACC_W (read only while HEAD_BITS < the packet's bits); then, for a plant of n states
+# and m inputs (:func:`plant_rows`), the state x (X0..X0+n-1), the controller's newest state
+# (x_view, X0+n..), the inbox (the newest delivered state, X0+2n..) and the inputs u
+# (X0+3n..X0+3n+m-1)
+ETA, ETAV, COST, HEAD_BITS, SINR, ACC_N, ACC_I, ACC_W = range(8)
+X0 = 8
+
+
+def plant_rows(n: int, m: int) -> tuple[int, int, int, int]:
+    """(XV0, GOT_X0, U0, rows): the first rows of the controller's view, the inbox and the
+    inputs of a plant of ``n`` states and ``m`` inputs, and the number of rows of plant_f."""
+    return X0 + n, X0 + 2 * n, X0 + 3 * n, X0 + 3 * n + m
+
+
 # rows of the per-plant int array plant_i[row, e, n]: buffer head index and packet count,
 # packets dropped / generated / delivered, inbox flag GOT and its sampling time, sensing
 # phase, TX (transmitted in the last sub-slot), LOST (finite blocklength: a packet was not
 # decoded since the engine last cleared it, once per TTI for a scheme that reads feedback)
 HEAD, COUNT, DROPPED, GENERATED, DELIVERED, GOT, GOT_TIME, PHASE, TX, LOST = range(10)
 PLANT_I_ROWS = 10
-# columns of the per-episode meters meter_f[e, col] (float) and meter_i[e, col] (int)
+# columns of the per-episode meters meter_f[e, col] (float) and meter_i[e, col] (int): the
+# failure tests' exceedance counts follow TX_COUNT and UPDATES (EXCEED0 + f: test f)
 SINR_DB_SUM, AGE_SUM = 0, 1
-EXCEED_X, EXCEED_THETA, TX_COUNT, UPDATES = 0, 1, 2, 3
-# the packed model vector
-M_A, M_B, M_Q, M_R, M_K, M_BOUND, M_FORCE, M_WRAP, M_XTHR, M_THTHR = (
-    0, 16, 20, 36, 37, 41, 45, 46, 47, 48)
-MODEL_LEN = 49
+TX_COUNT, UPDATES, EXCEED0 = 0, 1, 2
+# the packed model vector: a header (states n, inputs m, the wrapped state or -1, the
+# number of failure tests F), then A [n, n], B [n, m], Q [n, n], R [m, m], K [m, n], the
+# state bounds [n], the input bounds [m] and F pairs (state index, threshold), row-major
+# (:func:`model_offsets`)
+M_NX, M_NU, M_WRAP, M_NFAIL, M_A = range(5)
 # the packed radio vector
 R_NOISE, R_BW, R_DUR, R_BITS = range(4)
 
 
-def pack_model(model, x_threshold: float, theta_threshold: float) -> np.ndarray:
-    """The plant model and the failure thresholds as one float vector (kernel argument)."""
-    v = np.zeros(MODEL_LEN)
-    v[M_A:M_A + 16] = np.asarray(model.A, float).ravel()
-    v[M_B:M_B + 4] = model.B
-    v[M_Q:M_Q + 16] = np.asarray(model.Q, float).ravel()
-    v[M_R] = model.R
-    v[M_K:M_K + 4] = model.K
-    v[M_BOUND:M_BOUND + 4] = model.state_bound
-    v[M_FORCE] = model.force_bound
-    v[M_WRAP] = 1.0 if model.wrap_angle else 0.0
-    v[M_XTHR] = x_threshold
-    v[M_THTHR] = theta_threshold
+def model_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int]:
+    """Where B, Q, R, K, the state bounds, the input bounds and the failure tests start in
+    the packed model vector (A starts at :data:`M_A`)."""
+    b = M_A + n * n
+    q = b + n * m
+    r = q + n * n
+    k = r + m * m
+    bound = k + m * n
+    force = bound + n
+    return b, q, r, k, bound, force, force + m
+
+
+def pack_model(model) -> np.ndarray:
+    """The plant model and its failure tests as one float vector (kernel argument)."""
+    n, m = model.n_states, model.n_inputs
+    b, q, r, k, bound, force, fail = model_offsets(n, m)
+    v = np.zeros(fail + 2 * len(model.failure))
+    v[M_NX], v[M_NU], v[M_WRAP], v[M_NFAIL] = n, m, model.wrap, len(model.failure)
+    v[M_A:b] = np.asarray(model.A, float).ravel()
+    v[b:q] = np.asarray(model.B, float).ravel()
+    v[q:r] = np.asarray(model.Q, float).ravel()
+    v[r:k] = np.asarray(model.R, float).ravel()
+    v[k:bound] = np.asarray(model.K, float).ravel()
+    v[bound:force] = model.state_bound
+    v[force:fail] = model.force_bound
+    for f, (index, threshold) in enumerate(model.failure):
+        v[fail + 2 * f], v[fail + 2 * f + 1] = index, threshold
     return v

@@ -62,27 +62,60 @@ TS = 1e-3  # the plant step and TTI, s
 
 
 # ---- plant -------------------------------------------------------------------------------
-def plant_matrices(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray]:
-    """(A, B, Q, R, K) of the 1 ms step: Euler A = I + A_c Ts or the zero-order hold
-    (expm of [[A_c, B_c], [0, 0]] Ts); K from the discrete Riccati equation of (A, B)
-    (K = (R + B'PB)^-1 B'PA) or the continuous one of (A_c, B_c) (K = R^-1 B'P)."""
+def plant_matrices(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                           np.ndarray]:
+    """(A [n, n], B [n, m], Q, R [m, m], K [m, n]) of the 1 ms step: the scenario's discrete
+    A, B, or Euler A = I + A_c Ts or the zero-order hold (expm of [[A_c, B_c], [0, 0]] Ts);
+    K given, or from the discrete Riccati equation of (A, B) (K = (R + B'PB)^-1 B'PA) or
+    the continuous one of (A_c, B_c) (K = R^-1 B'P)."""
     p = sc.plant
-    ac, bc = np.array(p.A_c, float), np.array(p.B_c, float)
     q, r = np.array(p.Q, float), np.array(p.R, float)
-    if p.discretisation == "euler":
-        a, b = np.eye(4) + ac * TS, bc * TS
+    if p.A:  # discrete
+        a, b = np.array(p.A, float), np.array(p.B, float)
+        ac = bc = None
     else:
-        m = np.zeros((5, 5))
-        m[:4, :4], m[:4, 4:] = ac, bc
-        e = scipy.linalg.expm(m * TS)
-        a, b = e[:4, :4], e[:4, 4:]
-    if p.gain == "dlqr":
+        ac, bc = np.array(p.A_c, float), np.array(p.B_c, float)
+        nx, nu = bc.shape
+        if p.discretisation == "euler":
+            a, b = np.eye(nx) + ac * TS, bc * TS
+        else:
+            m = np.zeros((nx + nu, nx + nu))
+            m[:nx, :nx], m[:nx, nx:] = ac, bc
+            e = scipy.linalg.expm(m * TS)
+            a, b = e[:nx, :nx], e[:nx, nx:]
+    if p.gain == "given":
+        k = np.array(p.K, float)
+    elif p.gain == "dlqr":
         s = scipy.linalg.solve_discrete_are(a, b, q, r)
         k = np.linalg.solve(r + b.T @ s @ b, b.T @ s @ a)
     else:
         s = scipy.linalg.solve_continuous_are(ac, bc, q, r)
         k = np.linalg.solve(r, bc.T @ s)
-    return a, b[:, 0], q, float(r[0, 0]), k[0]
+    return a, b, q, r, k
+
+
+def state_names(sc: Scenario) -> list[str]:
+    """The states' names: the scenario's, else the cart-pole's for 4 states, s0.. else."""
+    p = sc.plant
+    nx = len(p.A) if p.A else len(p.A_c)
+    if p.states:
+        return list(p.states)
+    return ["x", "x_dot", "theta", "theta_dot"] if nx == 4 else [f"s{i}" for i in range(nx)]
+
+
+def failure_tests(sc: Scenario) -> list[tuple[int, float]]:
+    """(state index, threshold): the plant's ``failure``, else |x| and |theta| (Sec. IV-C)."""
+    names, met = state_names(sc), sc.metrics
+    pairs = list(sc.plant.failure) or ([("x", met.x_threshold_m),
+                                        ("theta", met.theta_threshold_rad)]
+                                       if {"x", "theta"} <= set(names) else [])
+    return [(names.index(name), thr) for name, thr in pairs]
+
+
+def per_state(value: Any, count: int) -> np.ndarray:
+    """A per-state (or per-input) key as a column [count, 1]: one number or a list."""
+    v = np.array(value, float).reshape(-1)
+    return (np.full(count, v[0]) if v.size == 1 else v)[:, None]
 
 
 # ---- channel -----------------------------------------------------------------------------
@@ -235,9 +268,8 @@ class Reference:
     """What the reference computed, per episode e, step t, plant n (engine's Trace layout)
     and the accumulators of the summary."""
 
-    x: np.ndarray
-    theta: np.ndarray
-    force: np.ndarray
+    states: np.ndarray  # [episode, step, state, plant]
+    inputs: np.ndarray  # [episode, step, input, plant]
     eta: np.ndarray
     power_mw: np.ndarray
     sinr_db: np.ndarray
@@ -253,19 +285,36 @@ class Reference:
     lost_before: np.ndarray | None = None  # finite blocklength: a packet lost in TTI t - 1
     age_ms: np.ndarray | None = None
 
+    names: list[str] = field(default_factory=list)
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.states[:, :, self.names.index("x")]
+
+    @property
+    def theta(self) -> np.ndarray:
+        return self.states[:, :, self.names.index("theta")]
+
+    @property
+    def force(self) -> np.ndarray:
+        return self.inputs[:, :, 0]
+
     def summary(self, sc: Scenario) -> dict[str, float]:
-        """The summary fields from the paper's definitions (Sec. IV-C)."""
+        """The summary fields from the paper's definitions (Sec. IV-C): the failure rate is
+        the largest exceedance probability of the plant's failure tests."""
         s, m = self.sums, self.mean_lqr.ravel()
         samples = m.size * sc.horizon_steps
+        tests = failure_tests(sc)
+        exceed = {f"p_{self.names[i]}_exceed": s["exceed"][f] / samples
+                  for f, (i, _) in enumerate(tests)}
         return {
             "p99_mean_lqr": float(np.percentile(m, 99)),
             "median_mean_lqr": float(np.median(m)),
             "mean_mean_lqr": float(m.mean()),
             "max_mean_lqr": float(m.max()),
             "diverged_share": float(np.mean(m > sc.metrics.diverged_cost)),
-            "failure_rate": max(s["exceed_x"], s["exceed_theta"]) / samples,
-            "p_x_exceed": s["exceed_x"] / samples,
-            "p_theta_exceed": s["exceed_theta"] / samples,
+            "failure_rate": max(exceed.values()) if exceed else float("nan"),
+            **exceed,
             "mean_sinr_db": s["sinr_db_sum"] / s["tx"] if s["tx"] else float("nan"),
             "packets_generated": s["generated"],
             "packets_delivered": s["delivered"],
@@ -301,7 +350,9 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     n, J = sc.deployment.subnetworks, sc.horizon_steps
     a, b, q, r, k = plant_matrices(sc)
     p = sc.plant
-    bound, fbound = np.array(p.state_bound, float), float(p.force_bound)
+    nx, nu = b.shape
+    names, tests = state_names(sc), failure_tests(sc)
+    bound, fbound = per_state(p.state_bound, nx)[:, 0], per_state(p.force_bound, nu)[:, 0]
     radio = sc.radio
     kk = radio.subbands
     bw = radio.bandwidth_hz / kk
@@ -315,16 +366,17 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     lo, hi = met.histogram_range_log10
     setup = draw_setup(sc, seed, list(range(episodes)))
     shape = (episodes, J, n)
-    out = Reference(*(np.zeros(shape) for _ in range(7)), mean_lqr=np.zeros((episodes, n)),
+    out = Reference(np.zeros((episodes, J, nx, n)), np.zeros((episodes, J, nu, n)),
+                    *(np.zeros(shape) for _ in range(4)), mean_lqr=np.zeros((episodes, n)), names=names,
                     gain=np.zeros((episodes, n, n) if kk == 1 else (episodes, n, n, kk)))
     out.sinr_db[:] = np.nan
     out.queue_packets, out.delivered_before = np.zeros(shape, int), np.zeros(shape, int)
     out.lost_before = np.zeros(shape, bool)
     out.queue_bits, out.age_ms = np.zeros(shape), np.zeros(shape)
     fbl = radio.link_model == "finite_blocklength"
-    sums = dict(exceed_x=0, exceed_theta=0, sinr_db_sum=0.0, tx=0, generated=0, delivered=0,
-                dropped=0, age=0, updates=0, hist_x=np.zeros(met.histogram_bins + 2, int),
-                hist_theta=np.zeros(met.histogram_bins + 2, int))
+    sums = dict(exceed=np.zeros(len(tests), int), sinr_db_sum=0.0, tx=0, generated=0,
+                delivered=0, dropped=0, age=0, updates=0,
+                hist=np.zeros((len(tests), met.histogram_bins + 2), int))
     def episode(e: int) -> None:
         """One episode, millisecond by millisecond."""
         lay = setup.layouts[e]
@@ -332,19 +384,20 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
         out.gain[e] = static
         fading = Fading(sc, seed, e, large, static, None if tracks is None else tracks[e],
                         lay.sensor - lay.ap)
-        s = p.initial_state_spread
-        x = generator(seed, e, Stream.INITIAL_STATE).uniform(-s, s, (4, n)).T.copy()  # [n, 4]
-        meas = generator(seed, e, Stream.MEASUREMENT).uniform(
-            -p.measurement_noise, p.measurement_noise, (J, 4, n))
+        s = per_state(p.initial_state_spread, nx)
+        x = generator(seed, e, Stream.INITIAL_STATE).uniform(-s, s, (nx, n)).T.copy()  # [n, nx]
+        a_meas = per_state(p.measurement_noise, nx)
+        meas = generator(seed, e, Stream.MEASUREMENT).uniform(-a_meas, a_meas, (J, nx, n))
         prng = generator(seed, e, Stream.PROCESS)
         chunks = -(-J // 250)
-        w = np.concatenate([prng.normal(0.0, p.process_noise_std, (250, 4, n))
-                            for _ in range(chunks)]) if p.process_noise_std > 0 else None
+        w_std = per_state(p.process_noise_std, nx)
+        w = np.concatenate([prng.normal(0.0, w_std, (250, nx, n))
+                            for _ in range(chunks)]) if w_std.max() > 0 else None
         if sc.traffic.phase == "random":
             phase = generator(seed, e, Stream.PHASE).integers(0, period, n)
         else:
             phase = np.zeros(n, int)
-        u = np.zeros(n)
+        u = np.zeros((n, nu))
         buffers: list[list[Packet]] = [[] for _ in range(n)]
         decided: dict[int, list[Packet | None]] = {}  # TTI -> newest delivered packet per plant
         eta_seen = np.array([x[i] @ q @ x[i] for i in range(n)])  # eta(-1): x(0), u = 0
@@ -358,32 +411,32 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
         def set_force(pkts: list[Packet | None], t: int) -> None:
             for i in range(n):
                 if pkts[i] is not None:
-                    u[i] = min(max(-(k @ pkts[i].state), -fbound), fbound)
+                    u[i] = np.minimum(np.maximum(-(k @ pkts[i].state), -fbound), fbound)
                     sums["age"] += t - pkts[i].t
                     sums["updates"] += 1
 
         def cost(t: int) -> None:
             for i in range(n):
-                eta = x[i] @ q @ x[i] + r * u[i] * u[i]
+                eta = x[i] @ q @ x[i] + u[i] @ r @ u[i]
                 out.eta[e, t, i] = eta
                 total[i] += eta
                 eta_seen[i] = eta
-                sums["exceed_x"] += abs(x[i, 0]) > met.x_threshold_m
-                sums["exceed_theta"] += abs(x[i, 2]) > met.theta_threshold_rad
-                sums["hist_x"][log_bin(x[i, 0], lo, hi, met.histogram_bins)] += 1
-                sums["hist_theta"][log_bin(x[i, 2], lo, hi, met.histogram_bins)] += 1
-            out.x[e, t], out.theta[e, t], out.force[e, t] = x[:, 0], x[:, 2], u
+                for f, (state, threshold) in enumerate(tests):
+                    sums["exceed"][f] += abs(x[i, state]) > threshold
+                    sums["hist"][f, log_bin(x[i, state], lo, hi, met.histogram_bins)] += 1
+            out.states[e, t], out.inputs[e, t] = x.T, u.T
 
         for t in range(J):
             # ADVANCE (eq. (1))
             if t > 0:
                 for i in range(n):
-                    nxt = a @ x[i] + b * u[i]
+                    nxt = a @ x[i] + b @ u[i]
                     if w is not None:
                         nxt = nxt + w[t - 1, :, i]
                     nxt = np.minimum(np.maximum(nxt, -bound), bound)
                     if p.wrap_angle:
-                        nxt[2] = np.mod(nxt[2] + np.pi, 2 * np.pi) - np.pi
+                        th = names.index("theta")
+                        nxt[th] = np.mod(nxt[th] + np.pi, 2 * np.pi) - np.pi
                     x[i] = nxt
             # ACTUATE (d >= 1): the decision of TTI t - d
             if d >= 1 and t - d in decided:

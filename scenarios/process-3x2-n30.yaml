@@ -1,0 +1,76 @@
+# A 3-state, 2-input process in the paper's N = 30 factory (docs/model.md).
+# Every number of the model lives here; cosim has no hidden constants.
+name: process-3x2-n30
+episodes: 100            # a short evaluation (the paper runs 500)
+horizon_steps: 4000      # J = 4000 steps of 1 ms
+seed: 2024               # evaluation seed (tuning uses its own, see `cosim tune`)
+
+deployment:
+  subnetworks: 30
+  area_m: [20, 20]               # Table I: factory area
+  radius_m: 2                    # Table I: subnetwork radius
+  min_ap_distance_m: 2           # docs/model.md#deployment: APs at least r apart
+  sensor_distance_m: [0.5, 2.0]  # docs/model.md#deployment: sensor 0.5-2 m from its AP
+  placement_attempts: 20000      # rejection-sampling budget before a density is refused
+  mobility:                      # docs/mobility.md: static (the paper), random_direction, waypoints
+    {model: static, speed_mps: 0, update_ms: 10, waypoints: [], waypoint_edges: []}
+
+channel:
+  carrier_ghz: 6                 # Table I
+  clutter_density: 0.6           # Table I: InF-DL clutter density r
+  clutter_size_m: 2              # Table I: clutter size
+  los_mode: random               # 3GPP Bernoulli draw per link (authors' code: threshold)
+  shadowing_std_db_los: 4.0      # Table I
+  shadowing_std_db_nlos: 7.2     # Table I
+  shadowing_correlation_m: 10    # Table I: correlation distance
+  min_distance_m: 0.5            # links shorter than this use this distance in the path loss
+  fading: rayleigh               # h ~ CN(0, 1) (Sec. IV-A1)
+  fading_model: static           # Sec. IV-A1 "the channel is static" (or block, ar1)
+  fading_coherence_ms: 0         # block only: h redrawn every k TTIs
+  doppler_hz: 0                  # ar1 only: rho = J0(2 pi f_d T), f_d = v fc / c
+  fading_generator: counter      # block/ar1 draws: counter-based in the kernels (or stream: numpy)
+  shadowing_grid_m: 0.1          # moving subnetworks: the shadowing map's grid (the authors' 0.1 m)
+
+radio:
+  bandwidth_hz: 3.0e+6           # Table I
+  noise_figure_db: 10            # Table I
+  temperature_k: 290
+  p_max_dbm: 0                   # Table I: Pmax
+  subbands: 1                    # K = 1: the paper's one shared band (docs/subbands.md)
+  link_model: shannon            # or finite_blocklength: short-packet errors (docs/short-packets.md)
+
+traffic:
+  period_ms: 2                   # Table I: T_n
+  phase: random                  # per-plant sampling phase in [0, T)
+  packet_bytes: 128              # Table I: D_n
+  buffer_packets: 4              # L_n (the paper leaves it open; docs/model.md#buffer)
+
+plant:                           # docs/model.md#any-linear-plant
+  # an illustrative unstable process of 3 states and 2 inputs (no physical source: a test
+  # bed for multi-input control); eigenvalues of A_c 1.05 and -0.77 +- 0.15j per second
+  A_c: [[1.0, 0.5, 0.0], [0.0, -0.5, 1.0], [0.3, 0.0, -1.0]]
+  B_c: [[1, 0], [0, 0], [0, 1]]
+  states: [level, flow, temperature]
+  Q: [[10, 0, 0], [0, 1, 0], [0, 0, 1]]
+  R: [[0.1, 0], [0, 0.1]]
+  discretisation: euler          # A = I + A_c Ts, B = B_c Ts
+  gain: dlqr
+  failure: {level: 0.5, temperature: 1.0}
+  initial_state_spread: 0.2
+  measurement_noise: 0.02
+  process_noise_std: 0.005
+  state_bound: 1000
+  force_bound: [20, 20]          # saturation of each input
+  wrap_angle: false
+  control_delay_ms: 0
+
+metrics:
+  histogram_bins: 140                       # CCDF histograms of |state| of each failure test
+  histogram_range_log10: [-4, 3]
+  diverged_cost: 1000                       # a plant whose mean LQR cost exceeds this has fallen
+
+schemes:                         # the benchmarks (the cart-pole's CICA parameters, not re-tuned
+  no_interference: {}            # for this plant: `cosim tune` learns its own)
+  fixed: {power_mw: 1.0}
+  rr5: {kind: round_robin, subslots: 5}
+  cica: {k: 0.12, eta0: 56, cost_source: plant}
