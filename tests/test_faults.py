@@ -181,7 +181,7 @@ PLANTS = {
     "B-zero": ("plant.B_c=[[0],[0],[0],[0]]", "plant.B_c", "stabilisable"),
     "A-huge": ("plant.A_c=[[1.0e+300,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]", "plant.A_c",
                "finite"),
-    "R-negative": ("plant.R=[[-0.1]]", "plant.R", "r > 0"),
+    "R-negative": ("plant.R=[[-0.1]]", "plant.R", "positive definite"),
 }
 
 

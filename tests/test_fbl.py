@@ -67,7 +67,7 @@ SINR = 2.0 ** (INFO / (BW * DUR)) - 1.0
 
 def _state(count: int):
     st = layout
-    plant_f = np.zeros((st.PLANT_F_ROWS, 1, 1))
+    plant_f = np.zeros((st.plant_rows(4, 1)[3], 1, 1))
     plant_i = np.zeros((st.PLANT_I_ROWS, 1, 1), dtype=np.int64)
     plant_f[st.HEAD_BITS] = PBITS
     plant_i[st.COUNT] = count

@@ -30,11 +30,12 @@ def test_zoh_and_gains_are_python_controls_bit_for_bit(path):
     cfg = load_scenario(path).plant
     ac, bc = np.array(cfg.A_c, dtype=float), np.array(cfg.B_c, dtype=float)
     q, r = np.array(cfg.Q, dtype=float), np.array(cfg.R, dtype=float)
-    sysd = control.c2d(control.ss(ac, bc, np.eye(4), np.zeros((4, 1))), TS, method="zoh")
+    n, m = bc.shape
+    sysd = control.c2d(control.ss(ac, bc, np.eye(n), np.zeros((n, m))), TS, method="zoh")
     a, b = zoh(ac, bc, TS)
     assert np.array_equal(a, sysd.A) and np.array_equal(b, sysd.B)
     assert np.array_equal(dlqr(a, b, q, r), control.dlqr(sysd.A, sysd.B, q, r)[0])
-    euler_a, euler_b = np.eye(4) + ac * TS, bc * TS
+    euler_a, euler_b = np.eye(n) + ac * TS, bc * TS
     assert np.array_equal(dlqr(euler_a, euler_b, q, r),
                           control.dlqr(euler_a, euler_b, q, r)[0])
     assert np.array_equal(lqr(ac, bc, q, r), control.lqr(ac, bc, q, r)[0])

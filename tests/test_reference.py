@@ -173,6 +173,7 @@ def test_plant_options_change_the_model():
     a_e = plant_matrices(base)[0]
     a_z = plant_matrices(load_scenario(N30, [*BASE, "plant.discretisation=zoh"]))[0]
     # the gains and the unstable eigenvalue of docs/model.md#plant-numbers and #plant-matrices
+    k_d, k_c = k_d[0], k_c[0]
     assert k_d == pytest.approx([-2.377, -9.474, -74.36, -25.01], abs=0.01)
     assert k_c == pytest.approx([-3.162, -12.595, -96.78, -33.17], abs=0.01)
     assert max(abs(np.linalg.eigvals(a_e))) == pytest.approx(1.0104, abs=1e-4)

@@ -367,7 +367,8 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     setup = draw_setup(sc, seed, list(range(episodes)))
     shape = (episodes, J, n)
     out = Reference(np.zeros((episodes, J, nx, n)), np.zeros((episodes, J, nu, n)),
-                    *(np.zeros(shape) for _ in range(4)), mean_lqr=np.zeros((episodes, n)), names=names,
+                    *(np.zeros(shape) for _ in range(4)), mean_lqr=np.zeros((episodes, n)),
+                    names=names,
                     gain=np.zeros((episodes, n, n) if kk == 1 else (episodes, n, n, kk)))
     out.sinr_db[:] = np.nan
     out.queue_packets, out.delivered_before = np.zeros(shape, int), np.zeros(shape, int)
