@@ -27,8 +27,8 @@ def enqueue(plant_f, plant_i, nonempty, ring_x, ring_t, t, period, noise, row, h
     """Sensors whose phase is t mod period add x(t) (+ measurement noise lower + width u,
     u = noise[row, e, i, n] the generator's raw U[0, 1) draw; lower, width per state) to
     their buffer, a FIFO ring of L packets (head index, count); a full buffer first drops
-    its oldest packet (the head moves on, ``DROPPED`` counts it). A packet that arrives in an empty buffer, or becomes
-    the head after a drop, has all its bits left to send."""
+    its oldest packet (the head moves on, ``DROPPED`` counts it). A packet that arrives in
+    an empty buffer, or becomes the head after a drop, has all its bits left to send."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     cap, nx = ring_x.shape[2], ring_x.shape[3]
     off = t % period
