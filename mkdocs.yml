@@ -24,6 +24,10 @@ markdown_extensions:
   - pymdownx.superfences
   - pymdownx.details
 
+hooks:
+  # a raw Sphinx role left in a docstring fails the strict build
+  - tools/docs_hooks.py
+
 plugins:
   - search
   - mkdocstrings:
@@ -32,7 +36,7 @@ plugins:
         python:
           paths: [.]
           options:
-            docstring_style: null
+            docstring_style: numpy
             show_source: false
             show_root_heading: true
             show_root_full_path: true

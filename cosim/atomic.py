@@ -1,9 +1,9 @@
 """Writing files so that a reader never sees one half-written: the atomic-write helpers.
 
-:func:`atomic_path` hands out a temporary sibling of the target; the temporary replaces the
-target (``os.replace``, atomic on one file system) only when the block finishes, and is
+[`atomic_path`][cosim.atomic.atomic_path] hands out a temporary sibling of the target; the temporary
+replaces the target (``os.replace``, atomic on one file system) only when the block finishes, and is
 removed when it fails, so an interrupted write leaves the old file, or none, behind.
-:func:`atomic_paths` does the same for a set of files that belong together.
+[`atomic_paths`][cosim.atomic.atomic_paths] does the same for a set of files that belong together.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def atomic_paths(*paths: str | Path) -> Iterator[list[Path]]:
     """Several files replaced as one set: a temporary beside each target, in the order
     given; only when the block succeeds are they renamed into place, all of them, with a stop
     (SIGINT, SIGTERM through cosim's handlers) held until the last rename
-    (:func:`cosim.workers.signals_deferred`).
+    ([`cosim.workers.signals_deferred`][cosim.workers.signals_deferred]).
     A failure or a stop inside the block removes every temporary and leaves every earlier
     file as it was, so a set is not left part old and part new by an interrupted writer (a
     sweep's parquet and csv tables, a study's report files)."""

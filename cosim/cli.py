@@ -1,11 +1,12 @@
-"""The ``cosim`` command: one sub-command per module in :mod:`cosim.commands`.
+"""The ``cosim`` command: one sub-command per module in [`cosim.commands`][cosim.commands].
 
-Every sub-command runs through one boundary (:func:`cosim.errors.call_guarded`): errors in
-what the user gave (scenario file, flags, paths) end with one line on stderr and exit code
-2, faults of the machine (disk full, read-only place, port in use) with one line and exit
-code 74, anything else with one line and 70; nothing half-written is left behind and no
-traceback is shown unless ``cosim --debug``. Ctrl-C (SIGINT) and SIGTERM/SIGHUP stop cosim
-and its worker processes promptly, with one line saying what was kept (exit 130, 143, 129).
+Every sub-command runs through one boundary
+([`cosim.errors.call_guarded`][cosim.errors.call_guarded]): errors in what the user gave (scenario
+file, flags, paths) end with one line on stderr and exit code 2, faults of the machine (disk full,
+read-only place, port in use) with one line and exit code 74, anything else with one line and 70;
+nothing half-written is left behind and no traceback is shown unless ``cosim --debug``. Ctrl-C
+(SIGINT) and SIGTERM/SIGHUP stop cosim and its worker processes promptly, with one line saying what
+was kept (exit 130, 143, 129).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ _ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
 
 
 def plain_text(doc: str | None) -> str | None:
-    """A docstring as plain text for ``--help``: ``:mod:`x``` -> x, ````x```` -> x."""
+    """A docstring as plain text for ``--help``: ````x```` -> x, ````x```` -> x."""
     if doc is None:
         return None
     return _ROLE.sub(r"\1", doc).replace("``", "")

@@ -29,7 +29,8 @@ class Layout:
 
 
 def place(cfg: Deployment, rng: np.random.Generator) -> Layout:
-    """Draw one deployment. Raises :class:`PlacementError` rather than looping forever."""
+    """Draw one deployment. Raises [`PlacementError`][cosim.deployment.PlacementError] rather than
+    looping forever."""
     n = cfg.subnetworks
     lo = np.array([cfg.radius_m, cfg.radius_m])
     span = np.array(cfg.area_m) - 2 * cfg.radius_m
@@ -55,7 +56,7 @@ def place(cfg: Deployment, rng: np.random.Generator) -> Layout:
 
 
 def _accept(ap, placed, cand, d2):
-    """:func:`_accept_loop`, compiled on first use (importing this module loads no numba:
+    """``_accept_loop``, compiled on first use (importing this module loads no numba:
     the CLI imports it to build its parser)."""
     return _compiled_accept()(ap, placed, cand, d2)
 

@@ -1,10 +1,11 @@
 """The co-simulation engine: interacting SimPy event streams whose events run compiled batch
-kernels (:mod:`cosim.kernels`) over a batch of E episodes x N subnetworks.
+kernels ([`cosim.kernels`][cosim.kernels]) over a batch of E episodes x N subnetworks.
 
 What is simulated. Time is counted in ticks of 1/I ms (I = the scheme's sub-slots per TTI;
 the TTI is the 1 ms plant step, numerology mu = 0: a shorter TTI is expressed as sub-slots).
 Six streams (SimPy processes) hand over to each other through recurring events
-(:class:`RecurringEvent`); within one integer millisecond t each does its work once:
+([`RecurringEvent`][cosim.engine.RecurringEvent]); within one integer millisecond t each does its
+work once:
 
 * plant      ADVANCE  x(t) = A x(t-1) + B u(t-1) + w(t-1)  (paper eq. (1)), fires ``sampled``;
              later COST  eta(t) = x(t)'Q x(t) + u(t)'R u(t) and the sample's metrics,
@@ -24,7 +25,7 @@ Six streams (SimPy processes) hand over to each other through recurring events
              queue; fires ``decided``
 
 What each stream waits on is the only thing the loop delay d = ``plant.control_delay_ms``
-changes, and it is all in one table, :data:`TIMELINE`:
+changes, and it is all in one table, [`TIMELINE`][cosim.engine.TIMELINE]:
 
     stream     waits on (d = 0)   waits on (d >= 1)
     plant/cost decided            sensed
@@ -44,7 +45,7 @@ is touched. The timeline and its sources: docs/model.md#timeline.
 Each step above is one call of a compiled kernel over the [episode, subnetwork] batch (no
 Python loop over plants or episodes; the Python work per event is O(1)). Trace, progress
 and any other observer are separate processes that wait on the same signals: the hot path
-has no ``if trace``. Episodes are independent given their random streams (:mod:`cosim.rng`),
+has no ``if trace``. Episodes are independent given their random streams ([`cosim.rng`][cosim.rng]),
 so results do not depend on batching or on the process count.
 """
 
@@ -85,21 +86,22 @@ SIGNALS = ("sampled", "actuated", "sensed", "costed", "slot", "tti_done", "decid
 
 
 def wiring(delay: int) -> dict[str, str | None]:
-    """The :data:`TIMELINE` column of a loop delay of ``delay`` ms: stream -> signal."""
+    """The [`TIMELINE`][cosim.engine.TIMELINE] column of a loop delay of ``delay`` ms: stream ->
+    signal."""
     return {stream: waits[0 if delay == 0 else 1] for stream, waits in TIMELINE.items()}
 
 
 @lru_cache(maxsize=8)
 def _histogram_bins(lo: float, hi: float, bins: int) -> tuple[np.ndarray, np.ndarray]:
-    """Edges and cell table of the log10 histograms (:mod:`cosim.kernels.histogram`), made
-    once per process."""
+    """Edges and cell table of the log10 histograms
+    ([`cosim.kernels.histogram`][cosim.kernels.histogram]), made once per process."""
     edges = kernels.histogram_edges(lo, hi, bins)
     return edges, kernels.histogram_table(edges)
 
 
 class RecurringEvent:
     """A recurring event of one stream: ``event`` is its next occurrence (wait on it with
-    ``yield signal.event``), :meth:`fire` triggers it and opens the next one. An occurrence
+    ``yield signal.event``), ``fire`` triggers it and opens the next one. An occurrence
     nobody waits for is not scheduled at all (observers cost nothing when absent)."""
 
     __slots__ = ("env", "event")
@@ -117,7 +119,7 @@ class RecurringEvent:
 
 class BatchState:
     """The state of a batch in the packed arrays the kernels work on
-    (:mod:`cosim.kernels.layout` names their rows), with named views:
+    ([`cosim.kernels.layout`][cosim.kernels.layout] names their rows), with named views:
 
     - ``plant_f[row, e, n]`` (float): the plant state ``x`` (4 rows), the force ``u``, the
       cost ``eta`` and the controller's ``eta_view`` of it, the controller's newest state
@@ -220,7 +222,8 @@ class BatchSimulation:
     # ---- the event streams (each waits on what TIMELINE says for this loop delay) -------
     def plant_process(self):
         """The plant samples every 1 ms: ADVANCE to x(t), then, once the signal of its row in
-        :data:`TIMELINE` has fired, the COST of ms t; then a Timeout to the next ms."""
+        [`TIMELINE`][cosim.engine.TIMELINE] has fired, the COST of ms t; then a Timeout to the next
+        ms."""
         st, plant_f, model, ticks = self.state, self.state.plant_f, self.model_vec, self.subslots
         cost_after = self.signal("cost")
         process, has_w = self.process, self.process.active
@@ -329,7 +332,8 @@ class BatchSimulation:
             self.decided.fire(t)
 
     def signal(self, stream: str) -> RecurringEvent:
-        """The signal ``stream`` waits on at this loop delay (:data:`TIMELINE`)."""
+        """The signal ``stream`` waits on at this loop delay
+        ([`TIMELINE`][cosim.engine.TIMELINE])."""
         return getattr(self, self.waits_on[stream])
 
     # ---- observers -----------------------------------------------------------------------
@@ -371,9 +375,9 @@ class BatchSimulation:
     def start(self, observers: Sequence[Callable[[BatchSimulation], Generator]] = ()
               ) -> simpy.Environment:
         """Make the SimPy environment and start the streams without running it: the caller
-        advances it (:meth:`run` to the end; :mod:`cosim.rl` one ms at a time with
-        ``env.run(until=(t + 1) * I)``, which stops before any event of ms t + 1). Each of
-        ``observers`` is called with this simulation and returns a generator: a process
+        advances it ([`run`][cosim.engine.BatchSimulation.run] to the end; [`cosim.rl`][cosim.rl]
+        one ms at a time with ``env.run(until=(t + 1) * I)``, which stops before any event of ms t +
+        1). Each of ``observers`` is called with this simulation and returns a generator: a process
         started before the streams, which may wait on their signals (``sampled``,
         ``actuated``, ``sensed``, ``costed``, ``slot``, ``tti_done``, ``decided``) and read
         the state; the trace and progress are such observers."""
@@ -400,7 +404,8 @@ class BatchSimulation:
 
     def run(self, observers: Sequence[Callable[[BatchSimulation], Generator]] = ()
             ) -> BatchResult:
-        """Run the batch to its horizon (``observers``: :meth:`start`)."""
+        """Run the batch to its horizon (``observers``:
+        [`start`][cosim.engine.BatchSimulation.start])."""
         start = perf_counter()
         self.start(observers).run()
         if self.ms_done != self.steps:  # a stream waited for an event nobody fired
@@ -457,7 +462,7 @@ def _scaled(progress: Callable[[float], None], k: int) -> Callable[[float], None
 
 
 def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
-    """:class:`~cosim.scenario.ScenarioError` if the scheme cannot run on the scenario's
+    """[`ScenarioError`][cosim.scenario.ScenarioError] if the scheme cannot run on the scenario's
     radio: a single-band-only scheme with K > 1 sub-bands, a sub-band scheme with K = 1."""
     if scenario.radio.subbands > 1 and spec.kind in SINGLE_BAND_ONLY:
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
@@ -472,9 +477,9 @@ def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
 def scheme_spec(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Scheme
                 ) -> tuple[SchemeSpec, Scheme | None]:
     """The validated spec of ``scheme`` (and the instance itself when one was given): the
-    name of one of ``scenario``'s schemes, a :class:`~cosim.scenario.SchemeSpec`, a
-    :class:`~cosim.schemes.base.Scheme` subclass (its default parameters) or an instance.
-    :class:`~cosim.scenario.ScenarioError` (one line, the key) for anything unusable."""
+    name of one of ``scenario``'s schemes, a [`SchemeSpec`][cosim.scenario.SchemeSpec], a
+    [`Scheme`][cosim.schemes.base.Scheme] subclass (its default parameters) or an instance.
+    [`ScenarioError`][cosim.scenario.ScenarioError] (one line, the key) for anything unusable."""
     from cosim.registry import PluginError
     from cosim.schema import FieldError
     from cosim.schemes import scheme_class
@@ -513,17 +518,17 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
              progress: Callable[[float], None] | None = None,
              batch_class: type | None = None) -> SimulationResult:
     """Simulate ``episodes`` episodes of one scheme of ``scenario``: ``scheme`` is the name
-    of one of its schemes, a spec, a :class:`~cosim.schemes.base.Scheme` subclass or an
-    instance (:func:`scheme_spec`; with ``jobs`` > 1 each worker makes its own from the
-    class's import path, so the class must be importable there).
+    of one of its schemes, a spec, a [`Scheme`][cosim.schemes.base.Scheme] subclass or an
+    instance ([`scheme_spec`][cosim.engine.scheme_spec]; with ``jobs`` > 1 each worker makes its own
+    from the class's import path, so the class must be importable there).
 
     Episode i (for i = first_episode, ...) is a function of (scenario, seed, i) only:
     the result is the same for any ``batch_size`` and any number of worker processes
     ``jobs``. ``progress`` receives finished fractions of an episode as they complete.
-    Returns a :class:`~cosim.results.SimulationResult` with ``mean_lqr[episode, plant]``
+    Returns a [`SimulationResult`][cosim.results.SimulationResult] with ``mean_lqr[episode, plant]``
     and, when ``trace`` is true, per-step arrays of shape [episode, step, plant].
-    ``batch_class`` runs the batches (default :class:`BatchSimulation`; a subclass may
-    add observers or replace a stream).
+    ``batch_class`` runs the batches (default [`BatchSimulation`][cosim.engine.BatchSimulation]; a
+    subclass may add observers or replace a stream).
     """
     batch_class = BatchSimulation if batch_class is None else batch_class
     spec, instance = scheme_spec(scenario, scheme)

@@ -1,5 +1,5 @@
-"""Names shared by the Rerun recording (:mod:`cosim.recording`) and its blueprint
-(:mod:`viz.blueprint`): the timeline and the entity paths. Neither imports the other."""
+"""Names shared by the Rerun recording ([`cosim.recording`][cosim.recording]) and its blueprint
+([`viz.blueprint`][viz.blueprint]): the timeline and the entity paths. Neither imports the other."""
 
 from __future__ import annotations
 

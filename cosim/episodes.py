@@ -1,8 +1,8 @@
 """Everything random about a batch of episodes, drawn per episode from its own streams.
 
-:func:`draw_setup` gives the static part (layout, channel gains, traffic phases,
-initial states); :class:`NoiseSource` hands out per-step measurement and process
-noise, drawn in fixed-size chunks from each episode's generator, so an episode's
+[`draw_setup`][cosim.episodes.draw_setup] gives the static part (layout, channel gains, traffic
+phases, initial states); [`NoiseSource`][cosim.episodes.NoiseSource] hands out per-step measurement
+and process noise, drawn in fixed-size chunks from each episode's generator, so an episode's
 numbers never depend on which other episodes share its batch.
 """
 
@@ -90,8 +90,8 @@ class ChunkedDraws:
 class NoiseSource:
     """Per-step noise of a batch, component-major: ``at(t)`` has shape [4, E, N]. With
     ``step_major`` the chunks are stacked [step, E, 4, N] instead (each step's rows
-    contiguous, copied in blocks of 4 N; :meth:`block` hands them to the compiled engine);
-    the draws are the same."""
+    contiguous, copied in blocks of 4 N; [`block`][cosim.episodes.NoiseSource.block] hands them to
+    the compiled engine); the draws are the same."""
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
                  kind: str, scale: float, step_major: bool = False) -> None:

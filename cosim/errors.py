@@ -3,8 +3,9 @@
 The idea: whatever goes wrong inside a sub-command, the user sees one line on stderr that
 names the cause (the file, the key or flag, the path and the system's reason) and an exit
 code that says whose fault it was; a traceback only with ``cosim --debug`` (or
-``COSIM_DEBUG=1``), and then the full one. :func:`call_guarded` is that boundary; the CLI
-(:mod:`cosim.cli`) runs every sub-command through it, so a command never handles this itself.
+``COSIM_DEBUG=1``), and then the full one. [`call_guarded`][cosim.errors.call_guarded] is that
+boundary; the CLI ([`cosim.cli`][cosim.cli]) runs every sub-command through it, so a command never
+handles this itself.
 
 Exit codes (also in ``cosim --help`` and ``docs/robustness.md``):
 
@@ -23,10 +24,11 @@ code   meaning
 128+n  stopped by signal n (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP)
 =====  =====================================================================================
 
-Library code raises :class:`~cosim.yamlfile.InputError` (and its subclasses) for bad input
-and :class:`MachineError` for a fault of the machine; ordinary ``OSError``, ``MemoryError``
-and database errors (sqlite3, SQLAlchemy) that escape are classified here as faults of the
-machine too (:func:`machine_cause`), so a forgotten ``try`` still ends in one line.
+Library code raises [`InputError`][cosim.yamlfile.InputError] (and its subclasses) for bad input
+and [`MachineError`][cosim.errors.MachineError] for a fault of the machine; ordinary ``OSError``,
+``MemoryError`` and database errors (sqlite3, SQLAlchemy) that escape are classified here as faults
+of the machine too ([`machine_cause`][cosim.errors.machine_cause]), so a forgotten ``try`` still
+ends in one line.
 """
 
 from __future__ import annotations
@@ -74,17 +76,18 @@ _RERUN_WRITER = "File-writer thread shut down prematurely"
 
 
 class UsageError(ValueError):
-    """A flag or argument is wrong (printed as one line, exit code :data:`EXIT_INPUT`)."""
+    """A flag or argument is wrong (printed as one line, exit code ``EXIT_INPUT``)."""
 
 
 class AllocationError(ValueError):
-    """A scheme returned an unusable :class:`~cosim.schemes.base.Allocation` (which field,
-    why); the engine turns it into a :class:`SchemeFailure` naming the scheme."""
+    """A scheme returned an unusable [`Allocation`][cosim.schemes.base.Allocation] (which field,
+    why); the engine turns it into a [`SchemeFailure`][cosim.errors.SchemeFailure] naming the
+    scheme."""
 
 
 class SchemeFailure(RuntimeError):
-    """A scheme failed while it ran (exit code :data:`EXIT_PARTIAL`): an exception inside its
-    code or an unusable :class:`~cosim.schemes.base.Allocation`. ``message`` is one line
+    """A scheme failed while it ran (exit code ``EXIT_PARTIAL``): an exception inside its
+    code or an unusable [`Allocation`][cosim.schemes.base.Allocation]. ``message`` is one line
     naming the scheme, the time, the cause and the plugin's frame (file:line); ``details`` the
     full traceback, for a log."""
 
@@ -100,7 +103,7 @@ class SchemeFailure(RuntimeError):
 
     @classmethod
     def of(cls, scheme: Any, t: int, exc: BaseException) -> SchemeFailure:
-        """The failure of ``scheme`` (a :class:`~cosim.schemes.base.Scheme`) at ms ``t``."""
+        """The failure of ``scheme`` (a [`Scheme`][cosim.schemes.base.Scheme]) at ms ``t``."""
         if isinstance(exc, SchemeFailure):
             return exc
         kind = getattr(scheme, "kind", None) or type(scheme).__name__
@@ -120,7 +123,7 @@ class SchemeFailure(RuntimeError):
 
 class MachineError(Exception):
     """A fault of the machine (disk, permissions, ports, memory), printed as one line with
-    exit code :data:`EXIT_MACHINE`; ``message`` names the place and the cause."""
+    exit code ``EXIT_MACHINE``; ``message`` names the place and the cause."""
 
     def __init__(self, message: str) -> None:
         self.message = message
@@ -187,8 +190,8 @@ def machine_cause(exc: BaseException, path: str | Path | None = None) -> str | N
 
 class _GuardedStream:
     """``sys.stdout`` as cosim uses it: a write that the OS refuses (a full disk or
-    ``/dev/full`` behind a redirect) raises :class:`StreamError` naming standard output, so
-    the boundary prints one line; a closed pipe stays a ``BrokenPipeError``."""
+    ``/dev/full`` behind a redirect) raises [`StreamError`][cosim.errors.StreamError] naming
+    standard output, so the boundary prints one line; a closed pipe stays a ``BrokenPipeError``."""
 
     def __init__(self, stream: Any, name: str) -> None:
         self._stream, self._name = stream, name
@@ -292,10 +295,11 @@ def debug_wanted(argv_flag: bool = False) -> bool:
 def call_guarded(fn: Callable[[], int | None], debug: bool = False,
                  on_interrupt: Callable[[KeyboardInterrupt], int] | None = None) -> int:
     """Run ``fn()`` (a sub-command) and return its exit code; any exception becomes one
-    line on stderr (``cosim: error: ...``) and the code of :func:`error_line`, with the full
-    traceback first if ``debug``. Standard output is guarded (:class:`StreamError`) and
-    flushed before returning, so a full output stream is reported here too. A Ctrl-C or
-    SIGTERM goes to ``on_interrupt`` (re-raised when it is ``None``)."""
+    line on stderr (``cosim: error: ...``) and the code of [`error_line`][cosim.errors.error_line],
+    with the full traceback first if ``debug``. Standard output is guarded
+    ([`StreamError`][cosim.errors.StreamError]) and flushed before returning, so a full output
+    stream is reported here too. A Ctrl-C or SIGTERM goes to ``on_interrupt`` (re-raised when it is
+    ``None``)."""
     stdout = sys.stdout
     sys.stdout = _GuardedStream(stdout if stdout is not None else _ClosedStream(),
                                 "standard output")

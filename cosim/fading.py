@@ -1,11 +1,13 @@
 """How the channel of a batch evolves over the episode: the small-scale fading over time.
 
 The power gain of link m -> n at TTI t is |gamma_mn(t)|^2 = |h_mn(t)|^2 G_mn, with G the
-large-scale part (path loss and shadowing, :func:`cosim.channel.large_scale_gain`) and
-h ~ CN(0, 1) Rayleigh fading (paper Sec. IV-A1). ``channel.fading_model`` says how h moves:
+large-scale part (path loss and shadowing,
+[`cosim.channel.large_scale_gain`][cosim.channel.large_scale_gain]) and h ~ CN(0, 1) Rayleigh fading
+(paper Sec. IV-A1). ``channel.fading_model`` says how h moves:
 
 * ``static``: one draw for the whole episode (the paper: "we assume that the channel is
-  static"); the draw is part of the episode's setup (:func:`cosim.episodes.draw_setup`).
+  static"); the draw is part of the episode's setup
+  ([`cosim.episodes.draw_setup`][cosim.episodes.draw_setup]).
 * ``block``: h redrawn independently every ``fading_coherence_ms`` TTIs (block fading).
 * ``ar1``: a first-order Gauss-Markov process, h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t),
   w ~ CN(0, 1) i.i.d., h(0) ~ CN(0, 1), so the marginal stays CN(0, 1) and the lag-k
@@ -16,15 +18,16 @@ h ~ CN(0, 1) Rayleigh fading (paper Sec. IV-A1). ``channel.fading_model`` says h
 Where the draws come from (``channel.fading_generator``):
 
 * ``counter`` (default): a counter-based generator inside the compiled kernels
-  (:mod:`cosim.kernels.counter_rng`): the innovation of link l (flattened (m N + n) K + k) at
-  TTI t is the normal pair of counter t L + l (AR(1)), the block redraw of block b the uniform
-  of counter b L + l (block), keyed by the episode's ``FADING_COUNTER`` words. No draw is
-  made in Python.
+  ([`cosim.kernels.counter_rng`][cosim.kernels.counter_rng]): the innovation of link l (flattened (m
+  N + n) K + k) at TTI t is the normal pair of counter t L + l (AR(1)), the block redraw of block b
+  the uniform of counter b L + l (block), keyed by the episode's ``FADING_COUNTER`` words. No draw
+  is made in Python.
 * ``stream``: each episode's numpy ``FADING`` stream, drawn in fixed chunks (the generator
   of the results stored before the counter existed; kept to reproduce them).
 
 Either way an episode's channel does not depend on which other episodes share its batch.
-The engine only asks :meth:`ChannelState.gain_at` for the gains of each TTI.
+The engine only asks [`ChannelState.gain_at`][cosim.fading.ChannelState.gain_at] for the gains of
+each TTI.
 """
 
 from __future__ import annotations
@@ -77,11 +80,11 @@ class ChannelState:
     ``subbands`` > 1 every gain is [e, m, n, k], the fading independent per sub-band and link
     (drawn in one chunk per episode, the K values of a link adjacent; K = 1 draws as ever).
 
-    With ``motion`` (:class:`cosim.mobility.Motion`, moving subnetworks) the large-scale gain
-    is recomputed every ``motion.update_ms`` TTIs, and Rayleigh fading that the scenario calls
-    static becomes AR(1) with the correlation of the subnetworks' speed
-    (:func:`mobile_correlation`); ``fading_model: ar1`` keeps its ``doppler_hz``, block its
-    coherence time.
+    With ``motion`` ([`cosim.mobility.Motion`][cosim.mobility.Motion], moving subnetworks) the
+    large-scale gain is recomputed every ``motion.update_ms`` TTIs, and Rayleigh fading that the
+    scenario calls static becomes AR(1) with the correlation of the subnetworks' speed
+    ([`mobile_correlation`][cosim.fading.mobile_correlation]); ``fading_model: ar1`` keeps its
+    ``doppler_hz``, block its coherence time.
     """
 
     def __init__(self, cfg: Channel, large: np.ndarray, static: np.ndarray, seed: int,

@@ -2,7 +2,7 @@
 has data (``cosim rates``).
 
 A snapshot, no plant and no time: the scheme picks the powers with every buffer non-empty
-and every plant at cost ``eta``, the shared medium (:class:`~cosim.medium.RadioMedium`)
+and every plant at cost ``eta``, the shared medium ([`RadioMedium`][cosim.medium.RadioMedium])
 resolves the SINRs (paper eq. (5)) and the rates B log2(1 + SINR) of all links are returned.
 It shows how far MPR's rates are from fixed power's.
 """

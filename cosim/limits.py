@@ -4,9 +4,10 @@ The idea: a hostile or careless input (``--episodes 10**12``, a 2 GB "scenario",
 million points, a 300-character name) is refused at once, in one line, before any memory is
 taken or any file is written, instead of exhausting the machine or ending in a traceback.
 Each limit is far above any real study of the paper's model, so no honest use meets it.
-The modules that enforce them import them from here (the scenario's :data:`SCENARIO` and
-:data:`MAX_WORK`, the YAML reader's :data:`MAX_FILE_BYTES` and :data:`MAX_NODES`, the path
-checks' :data:`MAX_NAME_CHARS`, ...); ``docs/robustness.md`` lists them.
+The modules that enforce them import them from here (the scenario's
+[`SCENARIO`][cosim.limits.SCENARIO] and [`MAX_WORK`][cosim.limits.MAX_WORK], the YAML reader's
+[`MAX_FILE_BYTES`][cosim.limits.MAX_FILE_BYTES] and [`MAX_NODES`][cosim.limits.MAX_NODES], the path
+checks' [`MAX_NAME_CHARS`][cosim.limits.MAX_NAME_CHARS], ...); ``docs/robustness.md`` lists them.
 
 ================================  ===============  ========================================
 limit                             value            refuses
@@ -91,7 +92,7 @@ MAX_TIMEOUT_S = 30 * 86_400.0
 
 def check_at_most(flag: str, value: float, limit: float, what: str = "") -> None:
     """Refuse ``value`` > ``limit`` for ``flag`` with one line (a
-    :class:`~cosim.errors.InputError`, exit code 2)."""
+    [`InputError`][cosim.errors.InputError], exit code 2)."""
     from cosim.errors import InputError
 
     if value > limit:
@@ -103,7 +104,8 @@ def check_at_most(flag: str, value: float, limit: float, what: str = "") -> None
 
 def check_batch(flag: str, batch: int, episodes: int, subnetworks: int) -> None:
     """Refuse a batch (episodes simulated together: ``min(batch, episodes)``) whose
-    per-batch arrays would exceed :data:`MAX_BATCH_LINKS` numbers (one line, exit code 2)."""
+    per-batch arrays would exceed [`MAX_BATCH_LINKS`][cosim.limits.MAX_BATCH_LINKS] numbers (one
+    line, exit code 2)."""
     from cosim.errors import InputError
 
     held = min(batch, episodes) * subnetworks * subnetworks

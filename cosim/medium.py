@@ -18,8 +18,9 @@ class RadioMedium:
     """Interference resolution over a batch of static channels.
 
     ``gain[e, m, n]`` is the power gain from sensor m to access point n in episode e
-    (``gain[e, m, n, k]`` on sub-band k with K > 1 sub-bands; then :meth:`sinr` is not used:
-    the engine's sub-band kernel resolves each co-channel set).
+    (``gain[e, m, n, k]`` on sub-band k with K > 1 sub-bands; then
+    [`sinr`][cosim.medium.RadioMedium.sinr] is not used: the engine's sub-band kernel resolves each
+    co-channel set).
     """
 
     def __init__(self, gain: np.ndarray, noise_mw: float, bandwidth_hz: float) -> None:

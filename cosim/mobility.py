@@ -17,8 +17,8 @@ What is simulated (docs/mobility.md):
   shadowing of all links are recomputed; in between the large-scale gain is held (at 3 m/s and
   10 ms the path loss moves by at most 35.7 log10((d + 0.03) / d) dB: 0.45 dB at 1 m, 0.09 dB at
   5 m);
-* the shadowing comes from one Gaussian map per episode (:mod:`cosim.shadow_map`), so it is
-  spatially consistent and reciprocal; the LOS state of a link compares one uniform per link
+* the shadowing comes from one Gaussian map per episode ([`cosim.shadow_map`][cosim.shadow_map]), so
+  it is spatially consistent and reciprocal; the LOS state of a link compares one uniform per link
   and episode with P_LOS(d(t)), so it changes only when the distance crosses that link's
   threshold (docs/mobility.md#los).
 
@@ -66,9 +66,9 @@ def los_until(u: np.ndarray, clutter_density: float, clutter_size_m: float,
 
 class Motion:
     """The moving positions of a batch: ``ap[e, n]`` now, ``offset[e, n]`` = sensor - AP,
-    and :meth:`large` the large-scale gains [E, M, N] at the current positions.
-    :meth:`advance` moves everything by one update; ``track`` (when kept) holds the AP
-    positions after every update [E, U + 1, N, 2]."""
+    and [`large`][cosim.mobility.Motion.large] the large-scale gains [E, M, N] at the current
+    positions. [`advance`][cosim.mobility.Motion.advance] moves everything by one update; ``track``
+    (when kept) holds the AP positions after every update [E, U + 1, N, 2]."""
 
     def __init__(self, scenario: Scenario, seed: int, episodes: Sequence[int],
                  layouts: Sequence[Layout], keep_track: bool = False) -> None:

@@ -2,7 +2,8 @@
 
 Sub-band k has the k-th of eight distinguishable colours (cycled beyond eight); a link on
 several sub-bands is white; a silent one grey. Used by the Rerun recording's factory floor
-(:mod:`cosim.recording`) and by ``cosim plot --allocation`` (:mod:`viz.plots`).
+([`cosim.recording`][cosim.recording]) and by ``cosim plot --allocation``
+([`viz.plots`][viz.plots]).
 """
 
 from __future__ import annotations

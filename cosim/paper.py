@@ -1,5 +1,6 @@
 """The paper's Table II beside ours: which of a scenario's schemes are comparable with the
-paper's published p99 (the numbers themselves: :func:`cosim.data.paper_results`)."""
+paper's published p99 (the numbers themselves:
+[`cosim.data.paper_results`][cosim.data.paper_results])."""
 
 from __future__ import annotations
 

@@ -4,22 +4,25 @@ The idea: a path is refused in one line naming the flag, the path and what is wr
 before anything is simulated or written, and every write that fails anyway (a disk filling
 up meanwhile) is reported the same way with nothing partial left. Four kinds of check:
 
-- :func:`name_problem` / :func:`check_name`: a *name* that becomes part of a path (the
-  scenario's ``name`` in ``runs/<name>-...``, ``tune --study``) stays one plain file-name
-  component: not empty, no ``/`` or ``\\``, no NUL or other control character, not ``.``/``..``
-  nor starting with a dot, at most :data:`~cosim.limits.MAX_NAME_CHARS` characters.
-- :func:`check_output_dir` / :func:`check_output_file`: an output place is of the right kind
-  (a folder, a file, not under a file, not a symlink loop), new unless ``exist_ok``, within
-  the length limits, and its nearest existing folder is writable (a read-only file system is
-  named as such).
-- :func:`check_input_file` / :func:`check_input_dir`: an input exists, is of the right kind,
-  is readable (a FIFO or device, which could block or never end, is refused).
-- :func:`writing`: a block that writes an output; an ``OSError`` (or database error, or
-  Rerun's stopped writer) inside it becomes a :class:`~cosim.errors.WriteError` naming the
-  path and the cause. :func:`removed_on_failure` deletes what a failed block created.
+- [`name_problem`][cosim.paths.name_problem] / [`check_name`][cosim.paths.check_name]: a *name* that
+  becomes part of a path (the scenario's ``name`` in ``runs/<name>-...``, ``tune --study``) stays
+  one plain file-name component: not empty, no ``/`` or ``\\``, no NUL or other control character,
+  not ``.``/``..`` nor starting with a dot, at most [`MAX_NAME_CHARS`][cosim.limits.MAX_NAME_CHARS]
+  characters.
+- [`check_output_dir`][cosim.paths.check_output_dir] /
+  [`check_output_file`][cosim.paths.check_output_file]: an output place is of the right kind (a
+  folder, a file, not under a file, not a symlink loop), new unless ``exist_ok``, within the length
+  limits, and its nearest existing folder is writable (a read-only file system is named as such).
+- [`check_input_file`][cosim.paths.check_input_file] /
+  [`check_input_dir`][cosim.paths.check_input_dir]: an input exists, is of the right kind, is
+  readable (a FIFO or device, which could block or never end, is refused).
+- [`writing`][cosim.paths.writing]: a block that writes an output; an ``OSError`` (or database
+  error, or Rerun's stopped writer) inside it becomes a [`WriteError`][cosim.errors.WriteError]
+  naming the path and the cause. [`removed_on_failure`][cosim.paths.removed_on_failure] deletes what
+  a failed block created.
 
-Refusals are :class:`PathError` (an :class:`~cosim.yamlfile.InputError`: exit code 2);
-faults while writing are :class:`~cosim.errors.WriteError` (exit code 74).
+Refusals are [`PathError`][cosim.paths.PathError] (an [`InputError`][cosim.yamlfile.InputError]:
+exit code 2); faults while writing are [`WriteError`][cosim.errors.WriteError] (exit code 74).
 """
 
 from __future__ import annotations
@@ -69,8 +72,9 @@ def name_problem(name: object) -> str | None:
 
 
 def check_name(source: str, key: str, name: object) -> None:
-    """Refuse (:class:`~cosim.yamlfile.InputError` naming ``source`` and ``key``) a name
-    that would not stay one plain file-name component (:func:`name_problem`)."""
+    """Refuse ([`InputError`][cosim.yamlfile.InputError] naming ``source`` and ``key``) a name
+    that would not stay one plain file-name component
+    ([`name_problem`][cosim.paths.name_problem])."""
     problem = name_problem(name)
     if problem is not None:
         raise InputError(source, key, problem)
@@ -92,8 +96,8 @@ def path_problem(path: str | Path) -> str | None:
 
 
 def _stat(flag: str, path: Path) -> os.stat_result | None:
-    """``os.stat`` of ``path``, ``None`` if nothing is there; :class:`PathError` for a
-    symlink loop, a path through a file, or a folder we may not look into."""
+    """``os.stat`` of ``path``, ``None`` if nothing is there; [`PathError`][cosim.paths.PathError]
+    for a symlink loop, a path through a file, or a folder we may not look into."""
     try:
         return os.stat(path)
     except FileNotFoundError:
@@ -153,7 +157,7 @@ def _check_creatable(flag: str, path: Path) -> None:
 def check_output_dir(flag: str, path: str | Path, exist_ok: bool = False) -> Path:
     """Check an output folder before work starts: new (unless ``exist_ok``: then an
     existing one must be a writable folder), creatable (its nearest existing ancestor a
-    writable folder), within the length limits. Returns it as a :class:`Path`."""
+    writable folder), within the length limits. Returns it as a ``Path``."""
     path = Path(path)
     _check_text(flag, path)
     st = _stat(flag, path)
@@ -199,7 +203,7 @@ def check_output_file(flag: str, path: str | Path, exist_ok: bool = False,
 
 def check_input_file(flag: str, path: str | Path) -> Path:
     """Check an input file: it exists, is a regular file (not a folder, FIFO or device, not
-    a symlink loop) and is readable. Returns it as a :class:`Path`."""
+    a symlink loop) and is readable. Returns it as a ``Path``."""
     path = Path(path)
     _check_text(flag, path)
     st = _stat(flag, path)
@@ -220,7 +224,7 @@ def check_input_file(flag: str, path: str | Path) -> Path:
 def check_input_dir(flag: str, path: str | Path, what: str = "folder") -> Path:
     """Check an input folder: it exists, is a folder (not a file, not a symlink loop) and
     can be listed; ``what`` names it in the message ("no such run directory"). Returns it
-    as a :class:`Path`."""
+    as a ``Path``."""
     path = Path(path)
     _check_text(flag, path)
     st = _stat(flag, path)
@@ -240,7 +244,7 @@ def check_input_dir(flag: str, path: str | Path, what: str = "folder") -> Path:
 def writing(flag: str, path: str | Path, kept: str = "") -> Iterator[None]:
     """Run a block that writes the output ``path`` of ``flag``: a fault of the machine
     inside it (``OSError``, a database error, ``MemoryError``, Rerun's stopped file writer)
-    becomes one :class:`~cosim.errors.WriteError` naming the path and the cause (``kept``:
+    becomes one [`WriteError`][cosim.errors.WriteError] naming the path and the cause (``kept``:
     what is safe, e.g. "earlier results are untouched"). Refusals (``InputError``) and
     signals pass through unchanged."""
     try:

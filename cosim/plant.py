@@ -1,16 +1,18 @@
 """The cart-pole plant: its discrete model, LQR gain and cost (the per-ms update itself is
-compiled: :mod:`cosim.kernels.plant`).
+compiled: [`cosim.kernels.plant`][cosim.kernels.plant]).
 
 The paper prints A, B of eq. (13) without the sampling step (docs/model.md#plant-matrices);
 they are the linearised cart-pole A_c, B_c, discretised with Ts = 1 ms either by forward
-Euler (A = I + A_c Ts, B = B_c Ts; the default) or exactly by zero-order hold (:func:`zoh`).
-The gain K of u = -K x is the discrete LQR gain of that model (:func:`dlqr`; default) or
-the continuous one of (A_c, B_c) (:func:`lqr`), docs/model.md#lqr-gain.
+Euler (A = I + A_c Ts, B = B_c Ts; the default) or exactly by zero-order hold
+([`zoh`][cosim.plant.zoh]). The gain K of u = -K x is the discrete LQR gain of that model
+([`dlqr`][cosim.plant.dlqr]; default) or the continuous one of (A_c, B_c)
+([`lqr`][cosim.plant.lqr]), docs/model.md#lqr-gain.
 
-:func:`zoh`, :func:`dlqr` and :func:`lqr` make the scipy calls that python-control 0.10's
-``c2d``, ``dlqr`` and ``lqr`` make (without slycot), in the same order, so their numbers are
-python-control's bit for bit (``tests/test_plant_matrices.py`` compares them); importing
-python-control itself (with scipy.signal and matplotlib) costs every command about 1.1 s.
+[`zoh`][cosim.plant.zoh], [`dlqr`][cosim.plant.dlqr] and [`lqr`][cosim.plant.lqr] make the scipy
+calls that python-control 0.10's ``c2d``, ``dlqr`` and ``lqr`` make (without slycot), in the same
+order, so their numbers are python-control's bit for bit (``tests/test_plant_matrices.py`` compares
+them); importing python-control itself (with scipy.signal and matplotlib) costs every command about
+1.1 s.
 """
 
 from __future__ import annotations
@@ -129,10 +131,10 @@ def lqr_problem(cfg: Plant) -> tuple[str, str] | None:
     """Why the plant ``cfg`` has no LQR controller, as (key, message), or ``None``.
 
     Checked in order, each naming what fails: finite entries of A_c, B_c, Q, R (at most
-    :data:`MAX_ENTRY` in magnitude); Q symmetric positive semi-definite; R symmetric positive
-    definite; (A, B) stabilisable (of the model the gain is computed on: the discrete one for
-    ``dlqr``, (A_c, B_c) for ``lqr``); and a gain that the Riccati solver finds, finite and
-    stabilising. Called by :meth:`cosim.scenario.Plant.validate`, so such a scenario is
+    [`MAX_ENTRY`][cosim.plant.MAX_ENTRY] in magnitude); Q symmetric positive semi-definite; R
+    symmetric positive definite; (A, B) stabilisable (of the model the gain is computed on: the
+    discrete one for ``dlqr``, (A_c, B_c) for ``lqr``); and a gain that the Riccati solver finds,
+    finite and stabilising. Called by ``cosim.scenario.Plant.validate``, so such a scenario is
     refused when it is read, in one line."""
     for key in ("A_c", "B_c", "Q", "R"):
         if not _finite_matrix(getattr(cfg, key)):

@@ -1,15 +1,16 @@
 """A scheme's tunable parameters as a small typed object with its declared search space.
 
 A *policy* is the part of a scheme that a study learns: for CICA the slope k and the
-midpoint eta0 of its logistic curve (:class:`~cosim.schemes.cica.CicaPolicy`). Tuning
-(:mod:`cosim.tuning`), validation, sweeps and plots pass policies, never loose dicts: a
-policy knows its parameters (:attr:`Policy.PARAMS`, each with its search interval and its
-validity rule), the paper's learned values (:meth:`Policy.paper`), how to be suggested by an
-Optuna trial (:meth:`Policy.suggest`) and how to become a scheme's parameters
-(:meth:`Policy.apply`). A new policy (e.g. a four-parameter sub-band policy) is a frozen
-dataclass with one float field per :class:`Param`, listed in :data:`POLICIES` under its
-scheme kind; everything that tunes or reports policies works on it unchanged. This module
-is light (no numba): the CLI builds its ``--<name>-range`` options from it.
+midpoint eta0 of its logistic curve ([`CicaPolicy`][cosim.schemes.cica.CicaPolicy]). Tuning
+([`cosim.tuning`][cosim.tuning]), validation, sweeps and plots pass policies, never loose dicts: a
+policy knows its parameters (``Policy.PARAMS``, each with its search interval and its
+validity rule), the paper's learned values ([`Policy.paper`][cosim.policy.Policy.paper]), how to be
+suggested by an Optuna trial ([`Policy.suggest`][cosim.policy.Policy.suggest]) and how to become a
+scheme's parameters ([`Policy.apply`][cosim.policy.Policy.apply]). A new policy (e.g. a
+four-parameter sub-band policy) is a frozen dataclass with one float field per
+[`Param`][cosim.policy.Param], listed in [`POLICIES`][cosim.policy.POLICIES] under its scheme kind;
+everything that tunes or reports policies works on it unchanged. This module is light (no numba):
+the CLI builds its ``--<name>-range`` options from it.
 """
 
 from __future__ import annotations
@@ -59,8 +60,8 @@ class Param:
 
 class Policy:
     """Base of the typed policies. A subclass is a frozen dataclass whose float fields are
-    its :attr:`PARAMS`, in order, and sets :attr:`kind` (the scheme kind it parameterises)
-    and :attr:`PAPER` (the paper's learned values, or ``None`` if the paper has none)."""
+    its ``PARAMS``, in order, and sets ``kind`` (the scheme kind it parameterises)
+    and ``PAPER`` (the paper's learned values, or ``None`` if the paper has none)."""
 
     kind: ClassVar[str]
     PARAMS: ClassVar[tuple[Param, ...]] = ()
@@ -85,13 +86,14 @@ class Policy:
 
     @classmethod
     def paper_or_none(cls: type[P]) -> P | None:
-        """:meth:`paper`, or ``None`` where the paper has no learned policy of this type."""
+        """[`paper`][cosim.policy.Policy.paper], or ``None`` where the paper has no learned policy
+        of this type."""
         return None if cls.PAPER is None else cls.paper()
 
     @classmethod
     def of(cls: type[P], values: Mapping[str, Any]) -> P:
         """The policy whose parameters are ``values[name]`` (extra keys, e.g. a scheme's
-        other parameters, are ignored); :class:`ValueError` naming a missing or invalid one."""
+        other parameters, are ignored); ``ValueError`` naming a missing or invalid one."""
         out = {}
         for p in cls.PARAMS:
             if p.name not in values:
@@ -116,20 +118,20 @@ class Policy:
     @classmethod
     def usable(cls: type[P], values: Mapping[str, Any]) -> P:
         """The policy of raw search values (an Optuna trial's ``params``), each moved off an
-        open end of its interval (:meth:`Param.usable`)."""
+        open end of its interval ([`Param.usable`][cosim.policy.Param.usable])."""
         return cls.of({p.name: p.usable(values[p.name]) for p in cls.PARAMS})
 
     @classmethod
     def suggest(cls: type[P], trial: _Trial,
                 ranges: Mapping[str, tuple[float, float]] | None = None) -> P:
         """The policy an Optuna trial draws: each parameter uniformly from ``ranges[name]``
-        (default: the declared space), in the order of :attr:`PARAMS`."""
+        (default: the declared space), in the order of ``PARAMS``."""
         ranges = cls.space() if ranges is None else ranges
         raw = {p.name: trial.suggest_float(p.name, *ranges[p.name]) for p in cls.PARAMS}
         return cls.usable(raw)
 
     def values(self) -> dict[str, float]:
-        """name -> value, in the order of :attr:`PARAMS` (for tables, YAML and storage)."""
+        """name -> value, in the order of ``PARAMS`` (for tables, YAML and storage)."""
         return {name: float(getattr(self, name)) for name in self.names()}
 
     def apply(self, spec: _Spec) -> Any:
@@ -155,9 +157,9 @@ def _paper_range(name: str) -> tuple[float, float]:
 class CicaPolicy(Policy):
     """CICA's two parameters (eq. (8)): the slope ``k`` (per unit of LQR cost) and the
     midpoint ``eta0`` (the cost at which p = Pmax / 2); the curve itself is
-    :func:`cosim.schemes.cica.cica_power` (mW) and :func:`~cosim.schemes.cica.cica_power_dbm`.
-    Search space: the paper's K = (0, 1) and Lambda = (0, 200) (Sec. IV-A3); learned policy
-    k* = 0.12, eta0* = 56."""
+    [`cosim.schemes.cica.cica_power`][cosim.schemes.cica.cica_power] (mW) and
+    [`cica_power_dbm`][cosim.schemes.cica.cica_power_dbm]. Search space: the paper's K = (0, 1) and
+    Lambda = (0, 200) (Sec. IV-A3); learned policy k* = 0.12, eta0* = 56."""
 
     k: float
     eta0: float
@@ -181,7 +183,7 @@ class ControlAwarePolicy(Policy):
     the number of sub-bands it uses (J < S2: its best one; S2 <= J < S3: its two best;
     J >= S3: all). The authors' search space: k in [0, 1], eta0 in [0, 50], S2 in [eta0, 100],
     S3 in [S2, 150] (the lower ends of S2 and S3 follow the draws before them:
-    :meth:`suggest`)."""
+    [`suggest`][cosim.policy.ControlAwarePolicy.suggest])."""
 
     k: float
     eta0: float
@@ -229,7 +231,7 @@ SUBBAND_POLICIES: dict[str, type[Policy]] = {"control_aware": ControlAwarePolicy
 
 def policy_for(kind: str, params: Mapping[str, Any]) -> type[Policy]:
     """The policy type of a scheme of ``kind`` with ``params``: a sub-band scheme's is its
-    allocator's (control_aware) or its power policy's (cica); :class:`ValueError` if none."""
+    allocator's (control_aware) or its power policy's (cica); ``ValueError`` if none."""
     if kind == "subband":
         for key in ("allocator", "power"):
             found = SUBBAND_POLICIES.get(str(params.get(key))) or plugin_policy(
@@ -244,7 +246,7 @@ def policy_for(kind: str, params: Mapping[str, Any]) -> type[Policy]:
 
 def policy_type(kind: str) -> type[Policy]:
     """The policy type of a scheme kind (a plugin's: its class's ``POLICY``);
-    :class:`ValueError` if that kind has none."""
+    ``ValueError`` if that kind has none."""
     found = POLICIES.get(kind) or plugin_policy("scheme", kind)
     if found is None:
         raise ValueError(f"{kind} schemes have no tunable policy (tunable: "
@@ -258,9 +260,10 @@ _plugin_lookup: list[PluginLookup] = []  # set by cosim.schemes (the registry li
 
 
 def set_plugin_lookup(lookup: PluginLookup) -> None:
-    """Let :func:`plugin_policy` find plugins: ``lookup(role, name)`` returns the plugin class
-    of ``role`` called ``name``, or None for a built-in or an unknown name (installed by
-    :mod:`cosim.schemes`, which owns the registry; this module stays below it)."""
+    """Let [`plugin_policy`][cosim.policy.plugin_policy] find plugins: ``lookup(role, name)``
+    returns the plugin class of ``role`` called ``name``, or None for a built-in or an unknown name
+    (installed by [`cosim.schemes`][cosim.schemes], which owns the registry; this module stays below
+    it)."""
     _plugin_lookup[:] = [lookup]
 
 

@@ -1,10 +1,10 @@
 """Progress of a long command, shown where someone can see it and logged where nobody does.
 
-On a terminal (stderr is a TTY) a :func:`progress` is a live tqdm bar. Elsewhere (stderr
-redirected to a log file, a CI job, a pipe) redrawing a bar would write every redraw into the
-log, so it writes instead at most one line per :data:`LOG_STEP` of the total (and one at the
-end): ``cosim: <desc>: 30% (3/10 ep, 12 s)``. Both have the same interface: ``update(amount)``
-and ``set_postfix_str(text)``, used as a context manager.
+On a terminal (stderr is a TTY) a [`progress`][cosim.progress.progress] is a live tqdm bar.
+Elsewhere (stderr redirected to a log file, a CI job, a pipe) redrawing a bar would write every
+redraw into the log, so it writes instead at most one line per [`LOG_STEP`][cosim.progress.LOG_STEP]
+of the total (and one at the end): ``cosim: <desc>: 30% (3/10 ep, 12 s)``. Both have the same
+interface: ``update(amount)`` and ``set_postfix_str(text)``, used as a context manager.
 """
 
 from __future__ import annotations
@@ -18,7 +18,8 @@ LOG_STEP = 0.10
 
 
 class LogProgress:
-    """Progress as log lines: one per :data:`LOG_STEP` of ``total`` (none when disabled)."""
+    """Progress as log lines: one per [`LOG_STEP`][cosim.progress.LOG_STEP] of ``total`` (none when
+    disabled)."""
 
     def __init__(self, total: float, desc: str, unit: str, file: IO[str], disable: bool,
                  initial: float = 0.0) -> None:
@@ -62,8 +63,8 @@ class LogProgress:
 def progress(total: float, desc: str, unit: str, show: bool = True, initial: float = 0.0,
              file: IO[str] | None = None, **bar: Any) -> Any:
     """A progress display of ``total`` ``unit``: a tqdm bar on a terminal, else
-    :class:`LogProgress` (one line per 10 %); nothing at all when ``show`` is false.
-    ``bar`` holds extra tqdm options (ignored in a log)."""
+    [`LogProgress`][cosim.progress.LogProgress] (one line per 10 %); nothing at all when ``show`` is
+    false. ``bar`` holds extra tqdm options (ignored in a log)."""
     out = sys.stderr if file is None else file
     if getattr(out, "isatty", lambda: False)():
         from tqdm import tqdm

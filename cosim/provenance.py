@@ -4,9 +4,10 @@ and the BLAS kernel they picked on this machine.
 A run is bit for bit a function of (scenario, seed) only for one set of these: another
 OpenBLAS kernel changes the last bits of the LQR gain (the DARE solve), another numpy or numba
 build may change those of a transcendental function (docs/reproducibility.md). Saved results
-record :func:`made_with` (``summary.json``, the sweep stores), ``constraints/results.txt``
-reinstalls the versions the committed results were made with, and :func:`differences` names
-what differs between a record and this installation in one line.
+record [`made_with`][cosim.provenance.made_with] (``summary.json``, the sweep stores),
+``constraints/results.txt`` reinstalls the versions the committed results were made with, and
+[`differences`][cosim.provenance.differences] names what differs between a record and this
+installation in one line.
 """
 
 from __future__ import annotations
@@ -48,8 +49,8 @@ def blas_kernels() -> dict[str, str]:
 
 
 def made_with() -> dict[str, Any]:
-    """This installation: Python, the :data:`PACKAGES` versions, the BLAS kernels, the CPU
-    architecture."""
+    """This installation: Python, the [`PACKAGES`][cosim.provenance.PACKAGES] versions, the BLAS
+    kernels, the CPU architecture."""
     return {"python": platform.python_version(), "machine": platform.machine(),
             "packages": {name: _version(name) for name in PACKAGES},
             "blas": blas_kernels()}
@@ -57,8 +58,9 @@ def made_with() -> dict[str, Any]:
 
 def differences(recorded: Mapping[str, Any], current: Mapping[str, Any] | None = None,
                 groups: tuple[str, ...] = ("python", "packages", "blas")) -> list[str]:
-    """What differs between a ``recorded`` :func:`made_with` and ``current`` (default: this
-    installation) in ``groups``, as ``"numpy 2.4.6 -> 2.5.0"`` items; empty when they agree."""
+    """What differs between a ``recorded`` [`made_with`][cosim.provenance.made_with] and ``current``
+    (default: this installation) in ``groups``, as ``"numpy 2.4.6 -> 2.5.0"`` items; empty when they
+    agree."""
     current = made_with() if current is None else current
     out = []
     if "python" in groups and recorded.get("python") != current.get("python"):

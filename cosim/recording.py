@@ -13,9 +13,9 @@ One ``.rrd`` file holds, for every recorded scheme and episode, on the ``sim_tim
 * ``<scheme>/ep<e>/mean_lqr``: a static markdown table of the per-plant mean LQR cost;
 * ``about``: what the recording holds, and the power colour scale.
 
-Everything time-varying is sent with Rerun's columnar API (:func:`rerun.send_columns`), one
+Everything time-varying is sent with Rerun's columnar API (``rerun.send_columns``), one
 call per entity and episode, never a log call per step. The default blueprint
-(:func:`viz.blueprint.default_blueprint`) is embedded in the file.
+([`viz.blueprint.default_blueprint`][viz.blueprint.default_blueprint]) is embedded in the file.
 
 Rerun is imported lazily, so runs that do not record never pay for it.
 """
@@ -49,7 +49,7 @@ APPLICATION_ID = "cosim"
 
 DENSE: dict[str, str] = {"theta": "theta", "x": "x", "force": "force", "eta": "eta",
                          "backlog_bits": "backlog"}
-"""Entity leaf -> :class:`~cosim.results.Trace` field, logged at every step."""
+"""Entity leaf -> [`Trace`][cosim.results.Trace] field, logged at every step."""
 
 SPARSE: tuple[str, ...] = ("power_dbm", "sinr_db")
 """Entity leaves logged only in the TTIs where the subnetwork transmits."""
@@ -72,7 +72,7 @@ class RecordingError(ValueError):
 
 @dataclass
 class RecordingInfo:
-    """What :func:`record` wrote, and how long it took."""
+    """What [`record`][cosim.recording.record] wrote, and how long it took."""
 
     path: Path
     recorded: list[tuple[str, int]]
@@ -236,8 +236,8 @@ def _log_motion(rec: rr.RecordingStream, scenario: Scenario, res: SimulationResu
                 lay: str, sinr_db: np.ndarray) -> int:
     """The moving floor of episode ``i``: access points, sensors, their links and circles at
     the time of every position update (every ``mobility.update_ms``), and each link coloured
-    by its subnetwork's latest SINR (viridis over :data:`SINR_RANGE_DB`, grey before its first
-    transmission)."""
+    by its subnetwork's latest SINR (viridis over [`SINR_RANGE_DB`][cosim.recording.SINR_RANGE_DB],
+    grey before its first transmission)."""
     import rerun as rr
 
     track = res.ap_track[i]  # [U + 1, N, 2]
@@ -389,14 +389,15 @@ def _reader(path: str | Path) -> Any:
 
 
 def check_rrd(path: str | Path) -> list[str]:
-    """The recording ids in the .rrd ``path``; :class:`RecordingError` if it is not one."""
+    """The recording ids in the .rrd ``path``; [`RecordingError`][cosim.recording.RecordingError] if
+    it is not one."""
     return [s.recording_id for s in _reader(path).recordings()]
 
 
 def read_series(path: str | Path, prefix: str = "/") -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Every scalar series under entity ``prefix`` in the recording: path -> (ms, values).
 
-    Reads with the SDK's chunk API (:class:`rerun.chunk.RrdReader`), no viewer needed.
+    Reads with the SDK's chunk API (``rerun.chunk.RrdReader``), no viewer needed.
     """
     import pyarrow as pa
 

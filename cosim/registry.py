@@ -4,21 +4,23 @@ A ``kind`` (``schemes.x.kind``), an ``allocator`` or a ``power`` of a ``subband`
 resolved in one of three ways, the same for built-ins and plugins:
 
 1. a **built-in** name (``cica``, ``sisa``, ...), registered by cosim itself with
-   :func:`register`;
+   [`register`][cosim.registry.register];
 2. the name of an **entry point** of an installed distribution, in the group of its role
-   (:data:`GROUPS`: ``cosim.schemes``, ``cosim.allocators``, ``cosim.powers``), as pytest and
-   Gymnasium find their plugins (``importlib.metadata``)::
+   ([`GROUPS`][cosim.registry.GROUPS]: ``cosim.schemes``, ``cosim.allocators``, ``cosim.powers``),
+   as pytest and Gymnasium find their plugins (``importlib.metadata``)::
 
        [project.entry-points."cosim.schemes"]
        mine = "mylab.power:MyPolicy"
 
 3. an **import path** ``package.module:Class`` written in the scenario.
 
-The class found must subclass the role's base (:class:`cosim.schemes.base.Scheme`,
-:class:`cosim.schemes.base.Allocator`, :class:`cosim.schemes.base.PowerPolicy`). Anything
-wrong (no such name, a module that does not import, a missing attribute, a class of the
-wrong base, an entry point that fails to load) is one :class:`PluginError` naming the route
-and the cause; the scenario loader turns it into ``file: schemes.x.kind: ...`` (exit code 2).
+The class found must subclass the role's base
+([`cosim.schemes.base.Scheme`][cosim.schemes.base.Scheme],
+[`cosim.schemes.base.Allocator`][cosim.schemes.base.Allocator],
+[`cosim.schemes.base.PowerPolicy`][cosim.schemes.base.PowerPolicy]). Anything wrong (no such name, a
+module that does not import, a missing attribute, a class of the wrong base, an entry point that
+fails to load) is one [`PluginError`][cosim.registry.PluginError] naming the route and the cause;
+the scenario loader turns it into ``file: schemes.x.kind: ...`` (exit code 2).
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ GROUPS = {"scheme": "cosim.schemes", "allocator": "cosim.allocators", "power": "
 
 _WORD = {"scheme": "scheme kind", "allocator": "allocator", "power": "power policy"}
 BUILTINS: dict[str, dict[str, Any]] = {role: {} for role in GROUPS}
-"""Role -> name -> what a built-in name stands for (filled by :func:`register`)."""
+"""Role -> name -> what a built-in name stands for (filled by
+[`register`][cosim.registry.register])."""
 _FOUND: dict[tuple[str, str], Any] = {}  # resolved plugins (a process imports each once)
 
 
@@ -56,7 +59,8 @@ class Found:
 
 
 BASES: dict[str, type] = {}
-"""Role -> the class its plugins subclass (registered by :mod:`cosim.schemes.base`)."""
+"""Role -> the class its plugins subclass (registered by
+[`cosim.schemes.base`][cosim.schemes.base])."""
 
 
 def register_base(role: str, base: type) -> None:
@@ -71,7 +75,7 @@ def register(role: str, name: str, target: Any) -> None:
 
 def builtins(role: str) -> dict[str, Any]:
     """The built-in names of ``role`` and what they stand for (registered by
-    :mod:`cosim.schemes` when it is imported: every route to a scheme imports it)."""
+    [`cosim.schemes`][cosim.schemes] when it is imported: every route to a scheme imports it)."""
     return dict(BUILTINS[role])
 
 
@@ -90,8 +94,8 @@ def known(role: str) -> str:
 
 
 def resolve(role: str, name: str) -> Found:
-    """The built-in, entry point or import path ``name`` of ``role``; :class:`PluginError`
-    if there is none or it is not usable."""
+    """The built-in, entry point or import path ``name`` of ``role``;
+    [`PluginError`][cosim.registry.PluginError] if there is none or it is not usable."""
     if not isinstance(name, str) or not name:
         raise PluginError(f"must be a name or an import path package.module:Class, not {name!r}")
     table = builtins(role)

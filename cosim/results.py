@@ -124,7 +124,8 @@ class SimulationResult(BatchResult):
 
 def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenario,
           elapsed_s: float) -> SimulationResult:
-    """Join batch results (in episode order) into one :class:`SimulationResult`."""
+    """Join batch results (in episode order) into one
+    [`SimulationResult`][cosim.results.SimulationResult]."""
     parts = sorted(parts, key=lambda p: int(p.episodes[0]))
     joined = {k: np.concatenate([getattr(p, k) for p in parts]) for k in _PER_EPISODE}
     stats: dict[str, Any] = {}

@@ -1,6 +1,6 @@
 """Random streams that make an episode a function of (seed, episode index) alone.
 
-Every episode owns one independent :class:`numpy.random.Generator` per purpose
+Every episode owns one independent ``numpy.random.Generator`` per purpose
 (deployment, channel, traffic phase, initial state, measurement noise, process
 noise), derived from ``SeedSequence(seed, spawn_key=(episode, stream))``. Results
 therefore do not depend on how episodes are batched or spread over processes,
@@ -48,8 +48,9 @@ def _odd_gamma(word: int) -> int:
 def counter_keys(seed: int, episodes, stream: Stream) -> np.ndarray:
     """The counter-based generator's words of each episode for one purpose, [E, 4] uint64:
     (key, gamma) of the main SplitMix stream and (key2, gamma2) of its retry stream
-    (:mod:`cosim.kernels.counter_rng`), from ``SeedSequence(seed, spawn_key=(episode,
-    stream))`` like every other stream, so a draw is a function of (seed, episode, counter)."""
+    ([`cosim.kernels.counter_rng`][cosim.kernels.counter_rng]), from ``SeedSequence(seed,
+    spawn_key=(episode, stream))`` like every other stream, so a draw is a function of (seed,
+    episode, counter)."""
     out = np.empty((len(episodes), 4), dtype=np.uint64)
     for i, ep in enumerate(episodes):
         ss = np.random.SeedSequence(entropy=seed, spawn_key=(int(ep), int(stream)))

@@ -4,7 +4,7 @@ Everything goes into a temporary sibling directory that is renamed into place on
 when complete, so an interrupted or failed run never leaves a half-written folder.
 
 Run ids are unique: a default run folder is ``<scenario>-<YYYYmmdd-HHMMSS>-<8 hex>``
-(:func:`fresh_run_dir` draws again if that folder exists) and
+([`fresh_run_dir`][cosim.rundir.fresh_run_dir] draws again if that folder exists) and
 every target folder is claimed up front with an ``O_EXCL`` lock file ``.<name>.lock``
 beside it, so concurrent runs never race for one folder (the loser is refused before it
 simulates). Temporary folders and locks of processes that no longer exist (a ``kill -9``)
@@ -52,7 +52,7 @@ def run_id(name: str) -> str:
 
 def fresh_run_dir(parent: Path, name: str, tries: int = 100) -> Path:
     """``parent / run_id(name)`` for an id whose folder does not exist yet (drawn again on
-    a collision; :class:`OutputError` after ``tries`` collisions)."""
+    a collision; [`OutputError`][cosim.rundir.OutputError] after ``tries`` collisions)."""
     for _ in range(tries):
         path = Path(parent) / run_id(name)
         if not path.exists():
@@ -118,8 +118,8 @@ def _lock(final: Path) -> Path:
 
 
 def _fault(message: str, exc: OSError) -> OutputError:
-    """An :class:`OutputError` for an OS refusal, keeping its ``errno`` (a full disk is a
-    fault of the machine, not of the path: the command reports it as such)."""
+    """An [`OutputError`][cosim.rundir.OutputError] for an OS refusal, keeping its ``errno`` (a full
+    disk is a fault of the machine, not of the path: the command reports it as such)."""
     err = OutputError(f"{message}: {exc.strerror or exc}")
     err.errno = exc.errno
     return err
@@ -139,7 +139,8 @@ def atomic_dir(final: Path) -> Iterator[Path]:
     """Yield a temporary directory that becomes ``final`` only if the block succeeds.
 
     ``final`` is claimed on entry (lock file), so a second process asking for the same folder
-    fails at once with :class:`OutputError`, as does an uncreatable or unwritable parent.
+    fails at once with [`OutputError`][cosim.rundir.OutputError], as does an uncreatable or
+    unwritable parent.
     """
     final = Path(final)
     if final.exists():
@@ -169,7 +170,7 @@ def atomic_dir(final: Path) -> Iterator[Path]:
 def _move_into_place(tmp: Path, final: Path) -> None:
     """Rename the finished ``tmp`` to ``final``; if something else took ``final`` meanwhile
     (not a cosim run: those honour the lock), keep the results under a fresh sibling name
-    and raise :class:`OutputError` naming it (its ``saved_in``)."""
+    and raise [`OutputError`][cosim.rundir.OutputError] naming it (its ``saved_in``)."""
     if not final.exists():
         try:
             os.rename(tmp, final)
@@ -210,7 +211,7 @@ def write_run(directory: Path, scenario: Scenario, results: Sequence[SimulationR
     ``mean_lqr.csv`` has one row per (scheme, episode, plant): ``pandas.read_csv`` reads it.
     ``summary.json`` holds each scheme's Table II row and the fixed-bin histograms of
     |x| and |theta| behind the CCDFs (bin edges in log10, with under/overflow bins), and
-    what the run was made with (:func:`cosim.provenance.made_with`).
+    what the run was made with ([`cosim.provenance.made_with`][cosim.provenance.made_with]).
     """
     directory = Path(directory)
     (directory / "scenario.yaml").write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))

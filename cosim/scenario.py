@@ -1,11 +1,11 @@
 """The scenario: every number of a simulation, read from one YAML file.
 
 A scenario file mirrors the system model section by section (deployment, channel,
-radio, traffic, plant, schemes, metrics). :func:`load_scenario` reads it, applies
-``--set key=value`` overrides, checks every key against the dataclasses below and
-returns a frozen :class:`Scenario`. Anything wrong raises :class:`ScenarioError`,
-which names the file, the dotted key and what is wrong, so the CLI can print one
-line and exit with code 2.
+radio, traffic, plant, schemes, metrics). [`load_scenario`][cosim.scenario.load_scenario] reads it,
+applies ``--set key=value`` overrides, checks every key against the dataclasses below and
+returns a frozen [`Scenario`][cosim.scenario.Scenario]. Anything wrong raises
+[`ScenarioError`][cosim.scenario.ScenarioError], which names the file, the dotted key and what is
+wrong, so the CLI can print one line and exit with code 2.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from cosim.yamlfile import InputError
 
 class ScenarioError(InputError):
     """A scenario file (or an override) is malformed or inconsistent: ``source``, ``key``
-    and ``message`` (:class:`~cosim.yamlfile.InputError`)."""
+    and ``message`` ([`InputError`][cosim.yamlfile.InputError])."""
 
 
 
@@ -322,7 +322,7 @@ class Metrics:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A whole simulation setup. Build it with :func:`load_scenario`."""
+    """A whole simulation setup. Build it with [`load_scenario`][cosim.scenario.load_scenario]."""
 
     name: str
     episodes: int
@@ -338,7 +338,8 @@ class Scenario:
     source: str = "<scenario>"
 
     def scheme(self, name: str) -> SchemeSpec:
-        """The scheme called ``name``; :class:`ScenarioError` if the scenario has none."""
+        """The scheme called ``name``; [`ScenarioError`][cosim.scenario.ScenarioError] if the
+        scenario has none."""
         for s in self.schemes:
             if s.name == name:
                 return s
@@ -359,9 +360,10 @@ class Scenario:
         return out
 
     def model_dict(self) -> dict[str, Any]:
-        """:meth:`to_dict` less the keys of :data:`LATER_KEYS` that hold the value they had
-        before the key existed: what identifies a model across cosim versions (a study or
-        a sweep store made before a key existed is the same model at its old value)."""
+        """[`to_dict`][cosim.scenario.Scenario.to_dict] less the keys of
+        [`LATER_KEYS`][cosim.scenario.LATER_KEYS] that hold the value they had before the key
+        existed: what identifies a model across cosim versions (a study or a sweep store made before
+        a key existed is the same model at its old value)."""
         out = self.to_dict()
         unread = [k for k, rule in UNREAD_KEYS.items() if rule(out)]
         for sec, key in unread:
@@ -400,9 +402,10 @@ UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
         lambda d: d["channel"]["fading_model"] == "static" and not _moving(d),
     ("channel", "shadowing_grid_m"): lambda d: not _moving(d),
 }
-"""Keys the model does not read in some scenarios (predicate on :meth:`Scenario.to_dict`):
-:meth:`Scenario.model_dict` leaves them out there, so they change no identity (a static
-channel draws no fading over time, whatever its generator)."""
+"""Keys the model does not read in some scenarios (predicate on
+[`Scenario.to_dict`][cosim.scenario.Scenario.to_dict]):
+[`Scenario.model_dict`][cosim.scenario.Scenario.model_dict] leaves them out there, so they change no
+identity (a static channel draws no fading over time, whatever its generator)."""
 
 
 _SECTIONS: dict[str, type] = {
@@ -484,7 +487,7 @@ def _apply_override(data: dict[str, Any], key: str, value: Any) -> None:
 
 def scenario_from_dict(data: Any, source: str = "<scenario>",
                        overrides: Sequence[str] = ()) -> Scenario:
-    """Validate plain data (as read from YAML) into a :class:`Scenario`."""
+    """Validate plain data (as read from YAML) into a [`Scenario`][cosim.scenario.Scenario]."""
     try:
         check(isinstance(data, Mapping), "<top>", "the file must hold a mapping of sections")
         check(not isinstance(overrides, str | bytes), "overrides",
@@ -532,8 +535,8 @@ _REMOVED_STEP_KEYS = {("radio", "tti_ms"): "the TTI", ("plant", "sampling_ms"): 
 
 def _legacy_step_lengths(data: dict[str, Any]) -> None:
     """``radio.tti_ms`` and ``plant.sampling_ms`` are gone (both are the fixed 1 ms,
-    :data:`TTI_MS`). Files saved with them (``results/*/scenario.yaml``) still load when the
-    value is 1; any other value is refused with the reason."""
+    [`TTI_MS`][cosim.timing.TTI_MS]). Files saved with them (``results/*/scenario.yaml``) still load
+    when the value is 1; any other value is refused with the reason."""
     for (sec, key), what in _REMOVED_STEP_KEYS.items():
         node = data.get(sec)
         if isinstance(node, dict) and key in node:
@@ -554,16 +557,18 @@ def _deepcopy(v: Any) -> Any:
 
 LIMITS = limits.SCENARIO
 """Upper bounds of the sizes that set a simulation's time and memory (declared in
-:data:`cosim.limits.SCENARIO`)."""
+[`cosim.limits.SCENARIO`][cosim.limits.SCENARIO])."""
 
 MAX_WORK = limits.MAX_WORK
-"""Upper bound of episodes x horizon_steps x subnetworks^2 (:data:`cosim.limits.MAX_WORK`)."""
+"""Upper bound of episodes x horizon_steps x subnetworks^2
+([`cosim.limits.MAX_WORK`][cosim.limits.MAX_WORK])."""
 
 
 def read_yaml(path: str | Path) -> Any:
     """The YAML document of a scenario file, read by cosim's one YAML reader
-    (:func:`cosim.yamlfile.read_yaml`: size, UTF-8, duplicate keys, alias bombs); refusals are
-    :class:`ScenarioError` naming the file and line."""
+    ([`cosim.yamlfile.read_yaml`][cosim.yamlfile.read_yaml]: size, UTF-8, duplicate keys, alias
+    bombs); refusals are [`ScenarioError`][cosim.scenario.ScenarioError] naming the file and
+    line."""
     return yamlfile.read_yaml(path, "scenario", ScenarioError)
 
 
@@ -583,7 +588,8 @@ def missing_defaults(data: Any) -> list[str]:
 
 
 def check_limits(scenario: Scenario) -> None:
-    """Refuse sizes beyond :data:`LIMITS` and :data:`MAX_WORK` (:class:`ScenarioError`)."""
+    """Refuse sizes beyond [`LIMITS`][cosim.scenario.LIMITS] and
+    [`MAX_WORK`][cosim.scenario.MAX_WORK] ([`ScenarioError`][cosim.scenario.ScenarioError])."""
     for key, top in LIMITS.items():
         obj: Any = scenario
         for part in key.split("."):
@@ -607,7 +613,8 @@ def load_scenario(path: str | os.PathLike[str], overrides: Sequence[str] = (),
     overrides) leaves out take the dataclasses' defaults; ``on_defaults(source, keys)`` is
     then called with their dotted names (the CLI notes them on stderr; the resolved
     scenario, ``to_dict``, records their values). Files that are too big, not UTF-8, hold
-    duplicate keys or alias bombs, or ask for sizes beyond :data:`LIMITS`, are refused.
+    duplicate keys or alias bombs, or ask for sizes beyond [`LIMITS`][cosim.scenario.LIMITS], are
+    refused.
     """
     source = str(path)
     data = read_yaml(path)

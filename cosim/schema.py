@@ -1,10 +1,10 @@
 """The typed loader of plain (YAML) data: one set of type checks and messages for the
-scenario's sections (:mod:`cosim.scenario`) and the schemes' parameters
-(:meth:`cosim.schemes.base.Scheme.validate_params`).
+scenario's sections ([`cosim.scenario`][cosim.scenario]) and the schemes' parameters
+([`cosim.schemes.base.Scheme.validate_params`][cosim.schemes.base.Scheme.validate_params]).
 
-A failure raises :class:`FieldError` with the dotted key and what is wrong; the scenario
-loader turns it into a :class:`~cosim.scenario.ScenarioError` naming the file. This module
-imports nothing of cosim, so both sides can use it without an import circle.
+A failure raises [`FieldError`][cosim.schema.FieldError] with the dotted key and what is wrong; the
+scenario loader turns it into a [`ScenarioError`][cosim.scenario.ScenarioError] naming the file.
+This module imports nothing of cosim, so both sides can use it without an import circle.
 """
 
 from __future__ import annotations

@@ -7,16 +7,17 @@ draw on a 0.1 m grid by FFT (docs/mobility.md#shadowing). A link a -> b then get
 
     S_ab = sigma (1 - e^(-d/d_c)) / (sqrt(2) sqrt(1 + e^(-d/d_c))) (z(a) + z(b))
 
-(:func:`cosim.channel.link_shadowing_db`, the same formula as the static channel): symmetric
-in its ends (reciprocal) and with standard deviation sigma (1 - e^(-d/d_c)).
+([`cosim.channel.link_shadowing_db`][cosim.channel.link_shadowing_db], the same formula as the
+static channel): symmetric in its ends (reciprocal) and with standard deviation sigma (1 -
+e^(-d/d_c)).
 
 How the field is drawn: exactly on a grid of spacing ``grid_m`` by circulant embedding
 (Dietrich and Newsam 1997; Wood and Chan 1994): the covariance on a torus of at least
 nx + 4 d_c / grid_m nodes per side (so the wrap-around is 4 correlation lengths away) is
 diagonalised by the 2-D FFT, the few negative eigenvalues (< 0.1 % of the mass) are set to 0
-and the field rescaled to unit variance. Between grid nodes :func:`field_at` interpolates
-bilinearly and divides by the standard deviation of the interpolation (known in closed form
-from the grid correlations), so the marginal stays N(0, 1) everywhere.
+and the field rescaled to unit variance. Between grid nodes [`field_at`][cosim.shadow_map.field_at]
+interpolates bilinearly and divides by the standard deviation of the interpolation (known in closed
+form from the grid correlations), so the marginal stays N(0, 1) everywhere.
 """
 
 from __future__ import annotations
@@ -73,8 +74,8 @@ def _amplitudes(shape: tuple[int, int], grid_m: float, corr_m: float
 
 def field_at(field: np.ndarray, points: np.ndarray, grid_m: float, corr_m: float) -> np.ndarray:
     """z at ``points`` [..., 2] (numpy twin of the compiled lookup in
-    :mod:`cosim.kernels.mobility`): bilinear interpolation between the four nodes, divided by
-    the interpolation's standard deviation sqrt(w' C w), C the nodes' correlations
+    [`cosim.kernels.mobility`][cosim.kernels.mobility]): bilinear interpolation between the four
+    nodes, divided by the interpolation's standard deviation sqrt(w' C w), C the nodes' correlations
     (exp(-g / d_c) along a side, exp(-g sqrt 2 / d_c) across), so z stays N(0, 1)."""
     nx, ny = field.shape
     u = np.clip(points[..., 0] / grid_m, 0.0, nx - 1.0)

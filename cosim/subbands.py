@@ -3,22 +3,24 @@
 Every function takes the medium's convention ``gain[m, n, k]`` = power gain from the
 transmitter (sensor) of subnetwork m to the receiver (access point) of subnetwork n on
 sub-band k, and returns ``assignment[n]``, the sub-band of each subnetwork (an integer in
-[0, K)); :func:`masks` turns assignments into the engine's bit masks. Ties always go to the
-lowest sub-band index, so each function is deterministic given its inputs.
+[0, K)); [`masks`][cosim.subbands.masks] turns assignments into the engine's bit masks. Ties always
+go to the lowest sub-band index, so each function is deterministic given its inputs.
 
-- :func:`sisa`: the centralised sequential iterative sub-band allocation of the authors'
-  follow-up code (github abodedaniel/CADIC, ``Experiments_Scripts/
+- [`sisa`][cosim.subbands.sisa]: the centralised sequential iterative sub-band allocation of the
+  authors' follow-up code (github abodedaniel/CADIC, ``Experiments_Scripts/
   Control_aware_joint_power_and_channel.py``);
-- :func:`sequential_greedy`: the authors' sequential greedy allocation (same file);
-- :func:`colouring`: centralised graph colouring of the strongest-interferer graph (the
-  authors' ``System_Environments/static_infactory_env_wCartPole.py``, networkx);
-- :func:`least_interfered`: each access point takes the sub-band where it senses the least
-  interference plus noise (the distributed greedy baseline of Adeogun et al.);
-- :func:`random_assignment`: uniform sub-bands.
+- [`sequential_greedy`][cosim.subbands.sequential_greedy]: the authors' sequential greedy allocation
+  (same file);
+- [`colouring`][cosim.subbands.colouring]: centralised graph colouring of the strongest-interferer
+  graph (the authors' ``System_Environments/static_infactory_env_wCartPole.py``, networkx);
+- [`least_interfered`][cosim.subbands.least_interfered]: each access point takes the sub-band where
+  it senses the least interference plus noise (the distributed greedy baseline of Adeogun et al.);
+- [`random_assignment`][cosim.subbands.random_assignment]: uniform sub-bands.
 
-:func:`sisa_batch`, :func:`greedy_batch` and :func:`colouring_batch` are the compiled forms
-the engine runs over the [episode, subnetwork] batch (:func:`colouring` itself calls networkx
-and is the reference the compiled form is tested against).
+[`sisa_batch`][cosim.subbands.sisa_batch], [`greedy_batch`][cosim.subbands.greedy_batch] and
+[`colouring_batch`][cosim.subbands.colouring_batch] are the compiled forms the engine runs over the
+[episode, subnetwork] batch ([`colouring`][cosim.subbands.colouring] itself calls networkx and is
+the reference the compiled form is tested against).
 """
 
 from __future__ import annotations
@@ -72,17 +74,18 @@ def _sisa_sweeps(w, a, sweeps, total):
 def sisa(gain: np.ndarray, init: np.ndarray, sweeps: int = 10) -> np.ndarray:
     """Sequential iterative sub-band allocation (the authors' SISA): from the assignment
     ``init``, ``sweeps`` sweeps over n = 0..N-1, each moving n to
-    argmin_k sum_{m on k, m != n} (w[n, m, k] + w[m, n, k]) (:func:`interference_weights`;
-    ties: the lowest k). Each move lowers (or keeps) the total weight sum over co-channel
-    pairs, so the total never rises from sweep to sweep."""
+    argmin_k sum_{m on k, m != n} (w[n, m, k] + w[m, n, k])
+    ([`interference_weights`][cosim.subbands.interference_weights]; ties: the lowest k). Each move
+    lowers (or keeps) the total weight sum over co-channel pairs, so the total never rises from
+    sweep to sweep."""
     a, _ = sisa_trace(gain, init, sweeps)
     return a
 
 
 def sisa_trace(gain: np.ndarray, init: np.ndarray, sweeps: int = 10
                ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`sisa` and the total weight sum_n sum_{m != n on n's sub-band} w[n, m, k] after
-    each sweep."""
+    """[`sisa`][cosim.subbands.sisa] and the total weight sum_n sum_{m != n on n's sub-band} w[n, m,
+    k] after each sweep."""
     w = interference_weights(gain)
     a = np.array(init, dtype=np.int64)
     if a.shape != (w.shape[0],) or a.min(initial=0) < 0 or a.max(initial=0) >= w.shape[2]:
@@ -138,9 +141,10 @@ def interference_graph(gain: np.ndarray, subbands: int):
 
 def colouring(gain: np.ndarray, subbands: int, rng: np.random.Generator) -> np.ndarray:
     """Centralised graph colouring (the authors' code): networkx ``greedy_color`` with the
-    ``connected_sequential_bfs`` strategy and interchange on :func:`interference_graph`;
-    a colour c >= K (the graph needed more colours than there are sub-bands) is folded onto
-    a sub-band drawn uniformly from ``rng``, as the authors remap it at random."""
+    ``connected_sequential_bfs`` strategy and interchange on
+    [`interference_graph`][cosim.subbands.interference_graph]; a colour c >= K (the graph needed
+    more colours than there are sub-bands) is folded onto a sub-band drawn uniformly from ``rng``,
+    as the authors remap it at random."""
     import networkx as nx
 
     graph = interference_graph(gain, subbands)
@@ -170,8 +174,8 @@ def masks(assignment: np.ndarray) -> np.ndarray:
 
 @njit(cache=True)
 def sisa_batch(gain, a, sweeps):
-    """:func:`sisa` over a batch, in place: ``gain[e, m, n, k]``, ``a[e, n]`` the current
-    assignment (the start of this run's sweeps)."""
+    """[`sisa`][cosim.subbands.sisa] over a batch, in place: ``gain[e, m, n, k]``, ``a[e, n]`` the
+    current assignment (the start of this run's sweeps)."""
     e_n, n_n, k_n = gain.shape[0], gain.shape[1], gain.shape[3]
     w = np.empty((n_n, n_n, k_n))
     total = np.empty(sweeps)
@@ -185,7 +189,8 @@ def sisa_batch(gain, a, sweeps):
 
 @njit(cache=True)
 def greedy_batch(gain, k_n, a):
-    """:func:`sequential_greedy` over a batch: ``gain[e, m, n, k]`` -> ``a[e, n]``."""
+    """[`sequential_greedy`][cosim.subbands.sequential_greedy] over a batch: ``gain[e, m, n, k]`` ->
+    ``a[e, n]``."""
     for e in range(gain.shape[0]):
         _greedy(gain[e], k_n, a[e])
 
@@ -212,10 +217,10 @@ def _breadth_first(adj, deg, source, seen, out, filled):
 
 @njit(cache=True)
 def _interference_graphs(gain, k_n, adj, deg, seq, bounds, count):
-    """Per episode: the graph of :func:`interference_graph` (each subnetwork joined to its
-    K - 1 strongest interferers by mean gain over the sub-bands, ties to the lower index;
-    ``adj[e, u, :deg[e, u]]`` the neighbours in the order they were first joined, as
-    networkx keeps them) and its connected components as networkx's ``connected_components``
+    """Per episode: the graph of [`interference_graph`][cosim.subbands.interference_graph] (each
+    subnetwork joined to its K - 1 strongest interferers by mean gain over the sub-bands, ties to
+    the lower index; ``adj[e, u, :deg[e, u]]`` the neighbours in the order they were first joined,
+    as networkx keeps them) and its connected components as networkx's ``connected_components``
     finds them: for each node v not yet seen, in order, the breadth-first insertion sequence
     from v (``seq[e, bounds[e, c]:bounds[e, c + 1]]``, ``count[e]`` components)."""
     e_n, n_n, kk = gain.shape[0], gain.shape[1], gain.shape[3]
@@ -340,9 +345,9 @@ def _greedy_interchange(adj, deg, sources, count, colour):
 
 
 def colouring_batch(gain: np.ndarray, subbands: int) -> np.ndarray:
-    """:func:`colouring`'s colours over a batch, ``gain[e, m, n, k]`` -> ``colour[e, n]``
-    (colours >= K not yet folded), compiled: the same graph, node order and greedy colouring
-    with interchange as networkx, bit for bit (tested against it). networkx starts each
+    """[`colouring`][cosim.subbands.colouring]'s colours over a batch, ``gain[e, m, n, k]`` ->
+    ``colour[e, n]`` (colours >= K not yet folded), compiled: the same graph, node order and greedy
+    colouring with interchange as networkx, bit for bit (tested against it). networkx starts each
     component's search at ``arbitrary_element`` of the component's set, i.e. the first
     element in the set's iteration order; that choice is reproduced exactly by building the
     set from the same insertion sequence (it is the smallest node whenever the graph is

@@ -2,14 +2,17 @@
 
 Every process cosim starts for parallel work goes through this module:
 
-- :func:`run_parallel` maps a picklable function over tasks in a pool of ``spawn``-ed worker
-  processes (``cosim run --jobs``), reports results and fine-grained progress as they come,
-  and on any exception in the parent (Ctrl-C, SIGTERM, an error) cancels the queued tasks and
-  kills the workers before re-raising: nothing keeps computing after cosim has given up.
-- :func:`start_process` starts one long-lived worker process (``cosim tune --jobs``) with the
-  same lifetime guarantees; :func:`stop_processes` ends a group of them.
-- :func:`effective_jobs` caps a ``--jobs`` request at the CPUs this process may use.
-- :class:`Terminated` is what SIGTERM (and SIGHUP) raise in cosim (see :mod:`cosim.cli`).
+- [`run_parallel`][cosim.workers.run_parallel] maps a picklable function over tasks in a pool of
+  ``spawn``-ed worker processes (``cosim run --jobs``), reports results and fine-grained progress as
+  they come, and on any exception in the parent (Ctrl-C, SIGTERM, an error) cancels the queued tasks
+  and kills the workers before re-raising: nothing keeps computing after cosim has given up.
+- [`start_process`][cosim.workers.start_process] starts one long-lived worker process (``cosim tune
+  --jobs``) with the same lifetime guarantees; [`stop_processes`][cosim.workers.stop_processes] ends
+  a group of them.
+- [`effective_jobs`][cosim.workers.effective_jobs] caps a ``--jobs`` request at the CPUs this
+  process may use.
+- [`Terminated`][cosim.workers.Terminated] is what SIGTERM (and SIGHUP) raise in cosim (see
+  [`cosim.cli`][cosim.cli]).
 
 Lifetime: each worker asks the Linux kernel to send it SIGTERM when its parent dies
 (``prctl(PR_SET_PDEATHSIG)``, via ctypes) and also runs a watch thread that notices a
@@ -17,9 +20,9 @@ changed parent pid (the fallback on other systems, or if the signal is ignored);
 ``kill -9`` of cosim leaves no worker behind. Workers ignore SIGINT: a Ctrl-C at a terminal
 reaches the whole process group, and the parent alone decides how to stop them.
 
-Progress: inside a :func:`run_parallel` task, :func:`report_progress` sends an amount to the
-parent's ``on_progress`` callback (it does nothing outside a worker), so a long task shows
-progress before it ends.
+Progress: inside a [`run_parallel`][cosim.workers.run_parallel] task,
+[`report_progress`][cosim.workers.report_progress] sends an amount to the parent's ``on_progress``
+callback (it does nothing outside a worker), so a long task shows progress before it ends.
 """
 
 from __future__ import annotations
@@ -78,7 +81,8 @@ down while it starts (closed comms, heartbeats), are the stop working, not error
 
 
 def _quiet_optuna() -> None:
-    """Once cosim is cancelled, silence the loggers of :data:`QUIET_ON_STOP`."""
+    """Once cosim is cancelled, silence the loggers of
+    [`QUIET_ON_STOP`][cosim.workers.QUIET_ON_STOP]."""
     import logging
 
     for name, level in QUIET_ON_STOP.items():
@@ -90,11 +94,11 @@ _pending_stop: int | None = None
 
 RETRY_S = 0.05
 """How soon a stop that has not propagated is raised again: one dropped in a finalizer
-(:func:`_on_unraisable`), or one the tuning's StopGuard holds."""
+(``_on_unraisable``), or one the tuning's StopGuard holds."""
 
 _in_flight: int | None = None
 """The signal of the stop cosim's handlers raised, until it reaches the top
-(:func:`stop_reached`)."""
+([`stop_reached`][cosim.workers.stop_reached])."""
 
 
 def _raise_stop(signum: int) -> None:
@@ -124,8 +128,8 @@ def signals_deferred() -> Iterator[None]:
 
 
 def raise_terminated(signum: int, frame: object) -> None:
-    """Signal handler: raise :class:`Terminated` (install it for SIGTERM, SIGHUP); held
-    until the end of a :func:`signals_deferred` block."""
+    """Signal handler: raise [`Terminated`][cosim.workers.Terminated] (install it for SIGTERM,
+    SIGHUP); held until the end of a [`signals_deferred`][cosim.workers.signals_deferred] block."""
     global _pending_stop
     if _deferring:
         _pending_stop = int(signum)
@@ -135,7 +139,7 @@ def raise_terminated(signum: int, frame: object) -> None:
 
 def raise_interrupt(signum: int, frame: object) -> None:
     """Signal handler for SIGINT: Python's KeyboardInterrupt, without Optuna's tracebacks;
-    held until the end of a :func:`signals_deferred` block."""
+    held until the end of a [`signals_deferred`][cosim.workers.signals_deferred] block."""
     global _pending_stop
     if _deferring:
         _pending_stop = int(signum)
@@ -160,8 +164,8 @@ def _on_unraisable(unraisable: Any) -> None:
     module locks have one), Python prints "Exception ignored in ..." and drops it, and the
     stop is lost (seen in a loop of suite runs: a SIGTERM at start-up landed in importlib's
     callback and the run went on to its end). Such a stop is raised again from a timer in
-    :data:`RETRY_S`, in ordinary code; any other unraisable exception is printed as Python
-    would."""
+    [`RETRY_S`][cosim.workers.RETRY_S], in ordinary code; any other unraisable exception is printed
+    as Python would."""
     if isinstance(unraisable.exc_value, KeyboardInterrupt) and _in_flight is not None:
         signal.signal(signal.SIGALRM, _retry_stop)
         signal.setitimer(signal.ITIMER_REAL, RETRY_S)
@@ -170,9 +174,9 @@ def _on_unraisable(unraisable: Any) -> None:
 
 
 def install_stop_handlers() -> None:
-    """cosim's stops in this (main) process: SIGTERM and SIGHUP raise :class:`Terminated`,
-    SIGINT a KeyboardInterrupt (unless SIGINT is ignored), and a stop dropped by a finalizer
-    is raised again (:func:`_on_unraisable`)."""
+    """cosim's stops in this (main) process: SIGTERM and SIGHUP raise
+    [`Terminated`][cosim.workers.Terminated], SIGINT a KeyboardInterrupt (unless SIGINT is ignored),
+    and a stop dropped by a finalizer is raised again (``_on_unraisable``)."""
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, raise_terminated)
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
@@ -197,8 +201,8 @@ def available_cpus() -> int:
 
 
 def effective_jobs(jobs: int | None, flag: str = "--jobs", warn: bool = True) -> int:
-    """``jobs`` capped at :func:`available_cpus`; says so in one line on stderr if capped.
-    ``None`` (the commands' default) is every available CPU."""
+    """``jobs`` capped at [`available_cpus`][cosim.workers.available_cpus]; says so in one line on
+    stderr if capped. ``None`` (the commands' default) is every available CPU."""
     cpus = available_cpus()
     if jobs is None:
         return cpus
@@ -257,7 +261,7 @@ def bind_to_parent(parent: int) -> None:
 
 
 def bind_early() -> None:
-    """Called when :mod:`cosim` is imported: in a worker that ``spawn`` is still starting
+    """Called when ``cosim`` is imported: in a worker that ``spawn`` is still starting
     (it re-imports the parent's main module, which can take seconds), bind to the parent at
     once, so a parent killed meanwhile does not leave the half-started worker behind."""
     parent = os.environ.get(PARENT_ENV, "")
@@ -283,13 +287,14 @@ def _announce_parent() -> None:
 
 
 def pdeathsig_preexec() -> None:
-    """``preexec_fn`` for :class:`subprocess.Popen`: the child gets SIGTERM when we die.
-    Prefer :func:`bound_preexec`, which also covers a parent killed during the fork."""
+    """``preexec_fn`` for ``subprocess.Popen``: the child gets SIGTERM when we die.
+    Prefer [`bound_preexec`][cosim.workers.bound_preexec], which also covers a parent killed during
+    the fork."""
     _set_pdeathsig(signal.SIGTERM)
 
 
 def bound_preexec() -> Callable[[], None]:
-    """A ``preexec_fn`` for :class:`subprocess.Popen` binding the child to this process: it
+    """A ``preexec_fn`` for ``subprocess.Popen`` binding the child to this process: it
     gets SIGTERM when this process dies (PR_SET_PDEATHSIG), and exits at once if this
     process died already between the fork and the ``prctl`` (the one gap PDEATHSIG has),
     with code 143 (128 + SIGTERM, as if the signal had come)."""
@@ -311,7 +316,8 @@ def _init_pool_worker(parent: int, progress: Any) -> None:
 
 
 def report_progress(amount: float) -> None:
-    """From inside a :func:`run_parallel` task: add ``amount`` to the parent's progress."""
+    """From inside a [`run_parallel`][cosim.workers.run_parallel] task: add ``amount`` to the
+    parent's progress."""
     if _progress_queue is not None:
         with contextlib.suppress(Exception):
             _progress_queue.put_nowait(amount)
@@ -361,11 +367,12 @@ def run_parallel(fn: Callable[[T], R], tasks: Sequence[T], jobs: int,
 
     ``fn`` and the tasks must be picklable (``fn`` a module-level function). ``on_result(i,
     result)`` is called in the parent as each task ``i`` finishes (in completion order);
-    ``on_progress(amount)`` receives what tasks send with :func:`report_progress`. The
-    returned list is in task order. ``jobs`` is capped (silently) at the number of tasks;
-    cap it at the CPUs first with :func:`effective_jobs`. If the parent is interrupted
-    (KeyboardInterrupt, :class:`Terminated`) or a task raises, queued tasks are cancelled and
-    every worker is killed before the exception propagates, typically within a second.
+    ``on_progress(amount)`` receives what tasks send with
+    [`report_progress`][cosim.workers.report_progress]. The returned list is in task order. ``jobs``
+    is capped (silently) at the number of tasks; cap it at the CPUs first with
+    [`effective_jobs`][cosim.workers.effective_jobs]. If the parent is interrupted
+    (KeyboardInterrupt, [`Terminated`][cosim.workers.Terminated]) or a task raises, queued tasks are
+    cancelled and every worker is killed before the exception propagates, typically within a second.
     """
     if jobs < 1:
         raise ValueError("jobs must be >= 1")

@@ -1,19 +1,21 @@
 """The one YAML reader of cosim: scenarios, sweep specs, chosen.yaml, ``--set`` values.
 
-Every YAML document cosim reads from a file goes through :func:`read_yaml` (values given on
-the command line through :func:`parse_yaml`), read defensively, with the same limits and the
-same one-line errors everywhere:
+Every YAML document cosim reads from a file goes through [`read_yaml`][cosim.yamlfile.read_yaml]
+(values given on the command line through [`parse_yaml`][cosim.yamlfile.parse_yaml]), read
+defensively, with the same limits and the same one-line errors everywhere:
 
 - a regular file (a FIFO, a device or a folder is refused without blocking);
-- at most :data:`MAX_FILE_BYTES` bytes, read before parsing (a larger file is refused unread);
+- at most [`MAX_FILE_BYTES`][cosim.limits.MAX_FILE_BYTES] bytes, read before parsing (a larger file
+  is refused unread);
 - UTF-8 text (the line of the first bad byte is named);
 - no duplicate keys in a mapping (both lines are named: PyYAML alone keeps the last silently);
-- at most :data:`MAX_NODES` values, counted with aliases expanded ("billion laughs");
+- at most [`MAX_NODES`][cosim.limits.MAX_NODES] values, counted with aliases expanded ("billion
+  laughs");
 - YAML's safe schema only (no Python objects), nesting bounded by the recursion limit.
 
-A refusal is an :class:`InputError` (or the subclass the caller asks for, e.g.
-:class:`~cosim.scenario.ScenarioError`) naming the file, the place (a line or a key) and what
-is wrong, so a command prints one line and exits with code 2.
+A refusal is an [`InputError`][cosim.errors.InputError] (or the subclass the caller asks for, e.g.
+[`ScenarioError`][cosim.scenario.ScenarioError]) naming the file, the place (a line or a key) and
+what is wrong, so a command prints one line and exits with code 2.
 """
 
 from __future__ import annotations
@@ -67,7 +69,8 @@ class _Loader(yaml.SafeLoader):
 
 
 def _count_values(v: Any, budget: list[int]) -> None:
-    """Count the values of ``v`` as if aliases were copied; stop past :data:`MAX_NODES`."""
+    """Count the values of ``v`` as if aliases were copied; stop past
+    [`MAX_NODES`][cosim.limits.MAX_NODES]."""
     budget[0] -= 1
     if budget[0] < 0:
         raise _Refused("<file>", f"more than {MAX_NODES} values once its aliases are expanded")
@@ -81,8 +84,9 @@ def _count_values(v: Any, budget: list[int]) -> None:
 
 def parse_yaml(text: str, source: str, what: str = "document",
                error: type[InputError] = InputError) -> Any:
-    """The YAML document in ``text`` (already decoded), with the limits of :func:`read_yaml`
-    but the file size; ``what`` names the kind of document in messages ("not a scenario")."""
+    """The YAML document in ``text`` (already decoded), with the limits of
+    [`read_yaml`][cosim.yamlfile.read_yaml] but the file size; ``what`` names the kind of document
+    in messages ("not a scenario")."""
     loader = None
     try:
         loader = _Loader(text)  # its reader refuses NUL and other non-printable characters
@@ -107,7 +111,8 @@ def parse_yaml(text: str, source: str, what: str = "document",
 def read_yaml(path: str | Path, what: str = "document",
               error: type[InputError] = InputError) -> Any:
     """The YAML document of the file at ``path``, read defensively (the limits above).
-    Raises ``error`` (an :class:`InputError` subclass) naming the file and the line."""
+    Raises ``error`` (an [`InputError`][cosim.errors.InputError] subclass) naming the file and the
+    line."""
     source = str(path)
     try:  # non-blocking open: a FIFO or a device is refused instead of waiting forever
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))

@@ -1,2 +1,2 @@
-"""Visualisation of cosim results: the Rerun default blueprint (:mod:`viz.blueprint`) and the
-paper's figures drawn from saved runs with matplotlib (:mod:`viz.plots`)."""
+"""Visualisation of cosim results: the Rerun default blueprint ([`viz.blueprint`][viz.blueprint])
+and the paper's figures drawn from saved runs with matplotlib ([`viz.plots`][viz.plots])."""

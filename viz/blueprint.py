@@ -8,7 +8,8 @@ One tab per recorded (scheme, episode). Each tab shows, on the ``sim_time`` time
   colours follow the transmit power at the time cursor,
 * the table of per-plant mean LQR cost of that episode.
 
-The entity paths it refers to are built by :func:`cosim.entities.entity_path`.
+The entity paths it refers to are built by
+[`cosim.entities.entity_path`][cosim.entities.entity_path].
 """
 
 from __future__ import annotations

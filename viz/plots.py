@@ -1,12 +1,12 @@
 """The paper's figures drawn from saved runs (``summary.json`` + ``scenario.yaml``), no simulation.
 
-* :func:`plot_table2`: Table II, the 99th percentile of the per-plant mean LQR cost per scheme
-  and density on a log scale, the paper's values marked beside ours;
-* :func:`plot_fig3`: Fig. 3, the CCDFs of |cart position| and |pole angle| per scheme (from the
-  run's fixed-bin histograms) with the failure thresholds drawn, and a table of failure rates
-  per scheme and density;
-* :func:`plot_fig2`: Fig. 2, the CICA transmit power (dBm) against the LQR cost eta for the
-  scenario's k, eta0 and Pmax, beside the paper's trained policy.
+* [`plot_table2`][viz.plots.plot_table2]: Table II, the 99th percentile of the per-plant mean LQR
+  cost per scheme and density on a log scale, the paper's values marked beside ours;
+* [`plot_fig3`][viz.plots.plot_fig3]: Fig. 3, the CCDFs of |cart position| and |pole angle| per
+  scheme (from the run's fixed-bin histograms) with the failure thresholds drawn, and a table of
+  failure rates per scheme and density;
+* [`plot_fig2`][viz.plots.plot_fig2]: Fig. 2, the CICA transmit power (dBm) against the LQR cost eta
+  for the scenario's k, eta0 and Pmax, beside the paper's trained policy.
 
 Every function returns the arrays it drew, so tests (and readers) can check the curves.
 The matplotlib backend is Agg: no display is needed.
@@ -37,7 +37,7 @@ from cosim.schemes.cica import Cica, cica_power_dbm  # noqa: E402
 
 FIGURES = {"table2": "table2_p99_mean_lqr.png", "fig3": "fig3_ccdf_failure_rate.png",
            "fig2": "fig2_cica_power.png"}
-"""Figure key -> PNG file name written by :func:`plot_all`."""
+"""Figure key -> PNG file name written by [`plot_all`][viz.plots.plot_all]."""
 
 _SUMMARY_KEYS = ("subnetworks", "histogram_edges_log10", "schemes")
 _ROW_KEYS = ("scheme", "p99_mean_lqr", "failure_rate", "p_x_exceed", "p_theta_exceed",
@@ -106,8 +106,8 @@ def load_run(path: str | Path) -> Run:
 
 
 def _save(fig: Any, out: str | Path, dpi: int) -> None:
-    """Save ``fig`` as ``out`` atomically (:func:`cosim.atomic.atomic_path`): a full disk
-    leaves the earlier figure, or none, never half a PNG."""
+    """Save ``fig`` as ``out`` atomically ([`cosim.atomic.atomic_path`][cosim.atomic.atomic_path]):
+    a full disk leaves the earlier figure, or none, never half a PNG."""
     with atomic_path(out) as tmp:
         fig.savefig(tmp, dpi=dpi)
 
@@ -308,8 +308,8 @@ def _cica_curves(runs: Sequence[Run]) -> list[PolicyCurve]:
 
 
 def fig2_data(runs: Sequence[Run], points: int = 1001) -> dict[str, Any]:
-    """The CICA power curves p(eta) in dBm (:class:`PolicyCurve`), ours (per distinct
-    policy) and the paper's (its learned policy at the paper's Pmax), on one eta grid."""
+    """The CICA power curves p(eta) in dBm ([`PolicyCurve`][viz.plots.PolicyCurve]), ours (per
+    distinct policy) and the paper's (its learned policy at the paper's Pmax), on one eta grid."""
     curves = _cica_curves(runs)
     trained = PolicyCurve("paper", CicaPolicy.paper(),
                           float(paper_results()["table1"]["p_max_dbm"]))
@@ -349,8 +349,8 @@ def plot_fig2(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
 
 
 def plot_all(runs: Sequence[Run], out_dir: str | Path) -> dict[str, Path]:
-    """Write the three figures into ``out_dir`` as one set (:func:`cosim.atomic.atomic_paths`);
-    figure key -> PNG path."""
+    """Write the three figures into ``out_dir`` as one set
+    ([`cosim.atomic.atomic_paths`][cosim.atomic.atomic_paths]); figure key -> PNG path."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {k: out_dir / name for k, name in FIGURES.items()}
@@ -366,7 +366,8 @@ def plot_all(runs: Sequence[Run], out_dir: str | Path) -> dict[str, Path]:
 # ---- sweeps (``cosim sweep`` directories) ---------------------------------------------------
 SWEEP_METRICS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "diverged_share",
                  "failure_rate", "mean_sinr_db", "delivered_share", "mean_age_ms")
-"""What :func:`plot_sweep` draws against each axis (the Table II fields of the results)."""
+"""What [`plot_sweep`][viz.plots.plot_sweep] draws against each axis (the Table II fields of the
+results)."""
 
 _NOT_AXES = ("scheme", "kind", "episodes")
 
@@ -474,9 +475,10 @@ def _sweep_figure(df: Any, path: str | Path, axis: str, metrics: list[str],
 
 
 def plot_sweep(path: str | Path, out_dir: str | Path | None = None) -> dict[str, Path]:
-    """One PNG per axis of a sweep directory: every metric of :data:`SWEEP_METRICS` against
-    that axis, one line per scheme (and per value of the other axes); log axes where the
-    values span two decades or more. Axis -> PNG path (``sweep_<axis>.png``)."""
+    """One PNG per axis of a sweep directory: every metric of
+    [`SWEEP_METRICS`][viz.plots.SWEEP_METRICS] against that axis, one line per scheme (and per value
+    of the other axes); log axes where the values span two decades or more. Axis -> PNG path
+    (``sweep_<axis>.png``)."""
     df, axes = load_sweep(path)
     out_dir = Path(out_dir) if out_dir is not None else Path(path) / "figures"
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -516,8 +518,9 @@ def allocation_data(scenario: Scenario, scheme: str, episode: int, at_ms: int
 def plot_allocation(scenario: Scenario, scheme: str, episode: int, at_ms: int,
                     out: str | Path) -> dict[str, Any]:
     """The factory floor of one drop at TTI ``at_ms``: each subnetwork (its AP, its sensor,
-    the link) in the colour of its sub-band (:func:`cosim.palette.subband_colours`: white
-    for several, grey when silent)."""
+    the link) in the colour of its sub-band
+    ([`cosim.palette.subband_colours`][cosim.palette.subband_colours]: white for several, grey when
+    silent)."""
     from cosim.palette import subband_colours
 
     data = allocation_data(scenario, scheme, episode, at_ms)
@@ -550,8 +553,8 @@ def plot_allocation(scenario: Scenario, scheme: str, episode: int, at_ms: int,
 def trajectories_data(scenario: Scenario, episode: int, until_ms: int) -> dict[str, Any]:
     """The access points' positions of episode ``episode`` (the scenario's seed) at every
     mobility update up to ``until_ms``, [U + 1, N, 2] in m: the motion alone
-    (:class:`cosim.mobility.Motion`, the same positions a simulation of that episode moves
-    through; nothing else is simulated)."""
+    ([`cosim.mobility.Motion`][cosim.mobility.Motion], the same positions a simulation of that
+    episode moves through; nothing else is simulated)."""
     from cosim.episodes import draw_setup
     from cosim.mobility import Motion
 

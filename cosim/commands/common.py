@@ -35,8 +35,8 @@ def add_scenario_args(p: argparse.ArgumentParser) -> None:
 
 def add_batch_arg(p: argparse.ArgumentParser, what: str) -> None:
     """``--batch`` (episodes advanced together). Its default, the engine's ``DEFAULT_BATCH``,
-    is looked up only when a command runs (:func:`batch_of`): importing the engine to build
-    the parser would make ``cosim --help`` slow."""
+    is looked up only when a command runs ([`batch_of`][cosim.commands.common.batch_of]): importing
+    the engine to build the parser would make ``cosim --help`` slow."""
     p.add_argument("--batch", type=positive_int, default=None,
                    help=f"{what} (default: the engine's DEFAULT_BATCH, cosim.engine)")
 
@@ -113,13 +113,13 @@ def note_first_compile() -> None:
 
 def check_output_dir(flag: str, path: Path) -> None:
     """Refuse (one line) a folder that exists or cannot be created
-    (:func:`cosim.paths.check_output_dir`)."""
+    ([`cosim.paths.check_output_dir`][cosim.paths.check_output_dir])."""
     paths.check_output_dir(flag, path)
 
 
 def check_output_file(flag: str, path: Path) -> None:
     """Refuse (one line) a file that exists, is a folder, or cannot be created
-    (:func:`cosim.paths.check_output_file`)."""
+    ([`cosim.paths.check_output_file`][cosim.paths.check_output_file])."""
     paths.check_output_file(flag, path)
 
 
@@ -130,7 +130,7 @@ def check_study_dir(flag: str, path: Path) -> None:
 
 def positive_float(text: str) -> float:
     """argparse type: a finite number > 0 (no nan, no inf), at most
-    :data:`cosim.limits.MAX_TIMEOUT_S` (e.g. ``--timeout``)."""
+    [`cosim.limits.MAX_TIMEOUT_S`][cosim.limits.MAX_TIMEOUT_S] (e.g. ``--timeout``)."""
     try:
         v = float(text)
     except ValueError:

@@ -78,7 +78,7 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _plot_allocation(args: argparse.Namespace) -> int:
-    """One drop's allocation map (:func:`viz.plots.plot_allocation`)."""
+    """One drop's allocation map ([`viz.plots.plot_allocation`][viz.plots.plot_allocation])."""
     from cosim.commands.common import placement_errors_as_scenario_errors
     from cosim.scenario import ScenarioError, load_scenario
     from viz.plots import plot_allocation
@@ -103,7 +103,8 @@ def _plot_allocation(args: argparse.Namespace) -> int:
 
 
 def _plot_trajectories(args: argparse.Namespace) -> int:
-    """One episode's access-point paths (:func:`viz.plots.plot_trajectories`)."""
+    """One episode's access-point paths
+    ([`viz.plots.plot_trajectories`][viz.plots.plot_trajectories])."""
     from cosim.commands.common import placement_errors_as_scenario_errors
     from cosim.scenario import ScenarioError, load_scenario
     from viz.plots import plot_trajectories

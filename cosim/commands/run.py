@@ -71,7 +71,8 @@ def failure_log(out: Path, exc: SchemeFailure) -> Path | str:
 
 
 def read_compared(run: Path | None) -> dict[str, Any] | None:
-    """The ``summary.json`` of ``--compare RUN``; :class:`UsageError` if it cannot be read."""
+    """The ``summary.json`` of ``--compare RUN``; [`UsageError`][cosim.commands.UsageError] if it
+    cannot be read."""
     if run is None:
         return None
     path = run / "summary.json" if run.is_dir() else run
@@ -131,7 +132,8 @@ def check_record_args(args: argparse.Namespace, episodes: int) -> int:
 
 def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes: int, seed: int,
                     args: argparse.Namespace) -> RecordingInfo:
-    """Record episodes 0..episodes-1 of each scheme (:func:`cosim.recording.record_schemes`)."""
+    """Record episodes 0..episodes-1 of each scheme
+    ([`cosim.recording.record_schemes`][cosim.recording.record_schemes])."""
     from cosim.recording import record_schemes
 
     return record_schemes(path, scenario, schemes, episodes, seed, args.batch,

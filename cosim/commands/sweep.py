@@ -27,7 +27,7 @@ from cosim.limits import MAX_SWEEP_TASKS
 DEFAULT_MAX_TASKS = MAX_SWEEP_TASKS
 """The largest plan ``cosim sweep`` runs unless --max-tasks says more: about 2.5 million
 episodes at 25 per task, and a plan that takes about a minute and a few hundred MB to build
-(declared in :mod:`cosim.limits`)."""
+(declared in [`cosim.limits`][cosim.limits])."""
 
 _SHOW = ("p99_mean_lqr", "median_mean_lqr", "diverged_share", "failure_rate", "wall_s")
 

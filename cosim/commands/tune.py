@@ -291,7 +291,7 @@ def main(args: argparse.Namespace) -> int:
 def report(setup: TuneSetup, study: optuna.Study, folder: Path,
            args: argparse.Namespace) -> None:
     """Print the Pareto front, the validation table, k*, eta0* and the ``cosim run`` line;
-    write the files (:func:`cosim.tuning.report.report_study`)."""
+    write the files ([`cosim.tuning.report.report_study`][cosim.tuning.report.report_study])."""
     from cosim.tuning.objectives import objective_set
     from cosim.tuning.report import report_study
     from cosim.tuning.study import count_trials

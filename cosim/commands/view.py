@@ -78,7 +78,7 @@ def main(args: argparse.Namespace) -> int:
 
 
 def check_port_free(flag: str, port: int) -> None:
-    """Refuse (:class:`~cosim.errors.MachineError`, exit code 74) a TCP port something else
+    """Refuse ([`MachineError`][cosim.errors.MachineError], exit code 74) a TCP port something else
     already listens on, before the viewer starts and fails with its own multi-line log."""
     import errno
     import socket

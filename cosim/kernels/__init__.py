@@ -6,31 +6,40 @@ without log10) and ``layout`` (the packed state).
 Every function here is one event's work (numba ``@njit(cache=True)``, no fastmath: IEEE
 arithmetic in a fixed order, so an episode's numbers do not depend on its batch):
 
-* :func:`advance`   plant:      x(t) = A x(t-1) + B u(t-1) + w(t-1), clipped (and wrapped)
-* :func:`cost`      plant:      eta = x'Qx + u'Ru and the controller's view of it, with the
+* [`advance`][cosim.kernels.plant.advance]   plant:      x(t) = A x(t-1) + B u(t-1) + w(t-1),
+  clipped (and wrapped)
+* [`cost`][cosim.kernels.plant.cost]      plant:      eta = x'Qx + u'Ru and the controller's view of
+  it, with the
                     metrics of the sample (mean-cost sum, threshold exceedances, |x| and
                     |theta| histograms)
-* :func:`enqueue`   sensors:    the due plants' noisy states into their FIFO buffers
-* :func:`subslot`   radio:      SINR of the transmitting links (eq. (5)), Shannon rate,
+* [`enqueue`][cosim.kernels.buffers.enqueue]   sensors:    the due plants' noisy states into their
+  FIFO buffers
+* [`subslot`][cosim.kernels.medium.subslot]   radio:      SINR of the transmitting links (eq. (5)),
+  Shannon rate,
                     buffer drain, the newest delivered packet into the controller's inbox,
                     the SINR metric; with ``owner >= 0`` (round robin) only that column works
-* :func:`actuate`   controller: u = -K x~ from the queued decision (delay d >= 1)
-* :func:`decide`    controller: the TTI's inbox into the delay queue (d >= 1) or straight
+* [`actuate`][cosim.kernels.controller.actuate]   controller: u = -K x~ from the queued decision
+  (delay d >= 1)
+* [`decide`][cosim.kernels.controller.decide]    controller: the TTI's inbox into the delay queue (d
+  >= 1) or straight
                     into the force (d = 0); the inbox is emptied
 
-* :func:`ar1_gain`  channel:    the AR(1) fading step and the gains of a TTI (fading.py),
-                    with given draws; :func:`ar1_gain_counter` and :func:`block_gain_counter`
-                    make their draws from the counter-based generator (counter_rng.py)
+* [`ar1_gain`][cosim.kernels.fading.ar1_gain]  channel:    the AR(1) fading step and the gains of a
+  TTI (fading.py),
+                    with given draws; [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter]
+                    and [`block_gain_counter`][cosim.kernels.fading.block_gain_counter] make their
+                    draws from the counter-based generator (counter_rng.py)
 
 Interference is summed transmitter by transmitter in index order; a buffer that does not
 transmit is not touched; the histogram bin of |v| is a table lookup plus edge comparisons
-instead of a log10 (:func:`histogram_edges`: the same bins as the log10 formula). The
-numbers of whole runs are pinned by tests/test_golden.py (bit for bit on one machine; within
-1e-9 of each field's magnitude across BLAS kernels and builds: docs/reproducibility.md).
+instead of a log10 ([`histogram_edges`][cosim.kernels.histogram.histogram_edges]: the same bins as
+the log10 formula). The numbers of whole runs are pinned by tests/test_golden.py (bit for bit on one
+machine; within 1e-9 of each field's magnitude across BLAS kernels and builds:
+docs/reproducibility.md).
 
 State lives in a few packed arrays (fewer arguments: a numba call costs ~0.1 us per array
-argument), indexed by the row constants below; :class:`cosim.engine.BatchState` owns them
-and gives the rest of the code named views (``plant_f``, ``plant_i``: per-plant float and
+argument), indexed by the row constants below; [`cosim.engine.BatchState`][cosim.engine.BatchState]
+owns them and gives the rest of the code named views (``plant_f``, ``plant_i``: per-plant float and
 int rows; ``meter_f``, ``meter_i``: per-episode meters). Helpers that take arrays are written
 out inside the kernels: a compiled call with array arguments pays reference counting on every call,
 which per link or per plant cost more than the arithmetic.

@@ -6,17 +6,18 @@ The bits. ``bits(key, gamma, c) = mix64(key + c * gamma)`` (mod 2^64) is SplitMi
 (Steele, Lea and Flood, "Fast splittable pseudorandom number generators", OOPSLA 2014;
 Vigna's ``splitmix64.c``): the c-th output of the SplitMix stream with state ``key`` and odd
 increment ``gamma``. Every episode and purpose has its own (key, gamma) pair, derived from
-``SeedSequence(seed, spawn_key=(episode, stream))`` (:func:`cosim.rng.counter_keys`); two
-streams with different increments are different sequences, not shifted copies of one.
+``SeedSequence(seed, spawn_key=(episode, stream))``
+([`cosim.rng.counter_keys`][cosim.rng.counter_keys]); two streams with different increments are
+different sequences, not shifted copies of one.
 
 The counter of a draw names what it is for, e.g. ((t L + l) K + k) for the fading of link l,
 sub-band k at TTI t (the caller's docstring says which); retries of a rejection sampler use
 the second pair of the episode (key2, gamma2) with counter (2 c + part) 64 + attempt.
 
-The normals. :func:`normal_pair` turns one 64-bit word into two standard normals with the
-ziggurat method of Marsaglia and Tsang ("The Ziggurat Method for Generating Random
-Variables", J. Stat. Softw. 5(8), 2000), 128 layers: each 32-bit half gives its layer from
-its low 7 bits and a signed 25-bit abscissa from the rest (layer and value from disjoint
+The normals. [`normal_pair`][cosim.kernels.counter_rng.normal_pair] turns one 64-bit word into two
+standard normals with the ziggurat method of Marsaglia and Tsang ("The Ziggurat Method for
+Generating Random Variables", J. Stat. Softw. 5(8), 2000), 128 layers: each 32-bit half gives its
+layer from its low 7 bits and a signed 25-bit abscissa from the rest (layer and value from disjoint
 bits, the fix of Doornik 2005 for the original's overlap); about 98.8 % are accepted at once,
 the rest take the exact wedge/tail tests with further counter draws. The result is exactly
 N(0, 1) up to the 2^-24 resolution of the abscissa.
@@ -129,7 +130,7 @@ def _normal_slow(half, key2, gamma2, c, part):
 @njit(inline="always")
 def normal_of(half, key2, gamma2, c, part):
     """One N(0, 1) from a 32-bit ``half`` (in the low bits of a uint64): the ziggurat's fast
-    path |j| < k[layer] -> j w[layer], else :func:`_normal_slow`."""
+    path |j| < k[layer] -> j w[layer], else ``_normal_slow``."""
     idx = half & uint64(127)
     j = _abscissa(half)
     if abs(j) < _ZK[idx]:
@@ -143,10 +144,11 @@ def normal_pair_fast(word):
     that the compiler can vectorise a loop of them: (a, b, miss) with a, b the candidates
     j w[layer] of the low and the high half and miss = max(|j| - k[layer]) over the halves.
     Where miss < 0 both halves lie inside their layer's rectangle and (a, b) is exactly what
-    :func:`normal_pair` returns for the word (the same products; |j| - k < 0 iff |j| < k);
-    where miss >= 0 the caller redoes the pair with :func:`normal_pair` (about 5.4 % of
-    pairs: 2.76 % of halves miss, layer 1 always). The abscissae are the signed top 25 bits
-    of each half by arithmetic shifts of the word: (word << 32) >> 39 and word >> 39."""
+    [`normal_pair`][cosim.kernels.counter_rng.normal_pair] returns for the word (the same products;
+    |j| - k < 0 iff |j| < k); where miss >= 0 the caller redoes the pair with
+    [`normal_pair`][cosim.kernels.counter_rng.normal_pair] (about 5.4 % of pairs: 2.76 % of halves
+    miss, layer 1 always). The abscissae are the signed top 25 bits of each half by arithmetic
+    shifts of the word: (word << 32) >> 39 and word >> 39."""
     ia = word & uint64(127)
     ib = (word >> uint64(32)) & uint64(127)
     ja = float(np.int64(word << uint64(32)) >> np.int64(39))
@@ -180,8 +182,10 @@ def normals(keys, counters):
 
 @njit(cache=True)
 def normals_fast(keys, counters):
-    """The branch-free fast path of each counter's pair (:func:`normal_pair_fast`): [n, 3]
-    rows (a, b, miss), for the tests that it agrees with :func:`normals` where miss < 0."""
+    """The branch-free fast path of each counter's pair
+    ([`normal_pair_fast`][cosim.kernels.counter_rng.normal_pair_fast]): [n, 3] rows (a, b, miss),
+    for the tests that it agrees with [`normals`][cosim.kernels.counter_rng.normals] where miss <
+    0."""
     out = np.empty((counters.shape[0], 3))
     for i in range(counters.shape[0]):
         a, b, miss = normal_pair_fast(bits(keys[0], keys[1], uint64(counters[i])))

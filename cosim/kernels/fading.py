@@ -1,7 +1,9 @@
 """The fading of a TTI and the gains |h|^2 times the large-scale gain (cosim/fading.py): the
 AR(1) step h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t), and block redraws, with the draws either
-given (the numpy ``stream`` generator: :func:`ar1_gain`) or made here from a counter-based
-generator (``counter``, the default: :func:`ar1_gain_counter`, :func:`block_gain_counter`).
+given (the numpy ``stream`` generator: [`ar1_gain`][cosim.kernels.fading.ar1_gain]) or made here
+from a counter-based generator (``counter``, the default:
+[`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter],
+[`block_gain_counter`][cosim.kernels.fading.block_gain_counter]).
 """
 
 from __future__ import annotations
@@ -15,9 +17,9 @@ from cosim.kernels.counter_rng import bits, normal_pair, normal_pair_fast, unit
 
 @njit(cache=True)
 def ar1_gain(hr, hi, w, rho, innov, large, gain, first):
-    """AR(1) fading of one TTI (:class:`cosim.fading.ChannelState`): h <- w (first TTI) or
-    h <- rho h + sqrt(1 - rho^2) w, kept as real and imaginary parts ``hr``, ``hi``; then
-    gain = large |h|^2. The arithmetic of the numpy expression ``rho * h + innov * w`` with a
+    """AR(1) fading of one TTI ([`cosim.fading.ChannelState`][cosim.fading.ChannelState]): h <- w
+    (first TTI) or h <- rho h + sqrt(1 - rho^2) w, kept as real and imaginary parts ``hr``, ``hi``;
+    then gain = large |h|^2. The arithmetic of the numpy expression ``rho * h + innov * w`` with a
     real rho: each part is rho x + innov y (numpy's complex products add only signed zeros)."""
     e_n, m_n, n_n = large.shape
     for e in range(e_n):
@@ -36,8 +38,9 @@ def ar1_gain(hr, hi, w, rho, innov, large, gain, first):
 
 @njit(inline="always")
 def ar1_fast_pass(hr0, hi0, hr, hi, key, gamma, base, r, q, s, large, gain, miss):
-    """The branch-free loop of :func:`ar1_gain_counter` over one episode's links [L]: the
-    fast-path pair (a, b) of word base + l (:func:`normal_pair_fast`), h = r h0 + q s (a + i b),
+    """The branch-free loop of [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter] over one
+    episode's links [L]: the fast-path pair (a, b) of word base + l
+    ([`normal_pair_fast`][cosim.kernels.counter_rng.normal_pair_fast]), h = r h0 + q s (a + i b),
     gain = large |h|^2 and ``miss[l]`` (>= 0: the pair must be redone). Inlined, so that the
     compiler vectorises it in place (``tools/bench_fading.py`` times it alone)."""
     for lk in range(large.shape[0]):
@@ -53,18 +56,19 @@ def ar1_fast_pass(hr0, hi0, hr, hi, key, gamma, base, r, q, s, large, gain, miss
 @njit(cache=True)
 def ar1_gain_counter(hr0, hi0, hr, hi, keys, t, rho, innov, large, gain, miss, redo):
     """AR(1) fading of TTI ``t`` with counter-based innovations (the default generator,
-    :mod:`cosim.kernels.counter_rng`): for episode e and link l (flattened (m N + n) K + k),
-    w = (a + i b) / sqrt(2) with (a, b) = normal_pair of counter t L + l from the episode's
-    keys ``keys[e]``, so w ~ CN(0, 1) (paper Sec. IV-A1); h(0) = w at t = 0, else
+    [`cosim.kernels.counter_rng`][cosim.kernels.counter_rng]): for episode e and link l (flattened
+    (m N + n) K + k), w = (a + i b) / sqrt(2) with (a, b) = normal_pair of counter t L + l from the
+    episode's keys ``keys[e]``, so w ~ CN(0, 1) (paper Sec. IV-A1); h(0) = w at t = 0, else
     h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t) (Gauss-Markov, Jakes' rho; cosim/fading.py);
     gain = large |h|^2. h(t-1) is read from ``hr0``, ``hi0`` and h(t) written to ``hr``,
     ``hi`` (two buffers in turn), all arrays [E, L]; ``miss`` [L] and ``redo`` [L] are scratch.
 
     Per episode, in three loops: (1) every link with the ziggurat's branch-free fast path
-    (:func:`normal_pair_fast`; the compiler vectorises this loop); (2) the links where a half
-    missed its rectangle are listed (about 5.4 %); (3) those are redone with the exact
-    :func:`normal_pair`, from the unchanged h(t-1). The numbers are those of normal_pair for
-    every link, bit for bit. (At t = 0, r = 0 and q = 1: 0 h + 1 w = w exactly.)"""
+    ([`normal_pair_fast`][cosim.kernels.counter_rng.normal_pair_fast]; the compiler vectorises this
+    loop); (2) the links where a half missed its rectangle are listed (about 5.4 %); (3) those are
+    redone with the exact [`normal_pair`][cosim.kernels.counter_rng.normal_pair], from the unchanged
+    h(t-1). The numbers are those of normal_pair for every link, bit for bit. (At t = 0, r = 0 and q
+    = 1: 0 h + 1 w = w exactly.)"""
     e_n, l_n = large.shape
     s = 1.0 / math.sqrt(2.0)
     base = uint64(t) * uint64(l_n)

@@ -43,7 +43,7 @@ CELL_SHIFT = 46  # a cell: the sign-less bit pattern >> 46 (11 exponent + 6 mant
 
 def histogram_table(edges: np.ndarray) -> np.ndarray:
     """For each cell of doubles sharing their top 17 magnitude bits (1/64 of an octave),
-    the bin of its smallest value: with :func:`_bin` the bin of |v| is one table lookup and
+    the bin of its smallest value: with ``_bin`` the bin of |v| is one table lookup and
     a comparison or two against the edges, no log10 per element."""
     lows = (np.arange(1 << (63 - CELL_SHIFT), dtype=np.int64) << CELL_SHIFT).view(np.float64)
     return np.searchsorted(edges, lows, side="right").astype(np.int32)
@@ -61,7 +61,7 @@ def _bin(edges, table, a, bits):
 
 @njit(cache=True)
 def hist_bins(edges, table, v):
-    """Bins of the values ``v`` (1-D float64) by :func:`_bin` (for tests)."""
+    """Bins of the values ``v`` (1-D float64) by ``_bin`` (for tests)."""
     out = np.empty(v.size, dtype=np.int64)
     vb = v.view(np.int64)
     for i in range(v.size):

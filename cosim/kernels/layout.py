@@ -2,8 +2,8 @@
 and int arrays, the per-episode meters, and the packed model and radio vectors.
 
 State lives in a few packed arrays (fewer arguments: a numba call costs ~0.1 us per array
-argument); :class:`cosim.engine.BatchState` owns them and gives the rest of the code named
-views.
+argument); [`cosim.engine.BatchState`][cosim.engine.BatchState] owns them and gives the rest of the
+code named views.
 """
 
 from __future__ import annotations

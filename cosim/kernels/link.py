@@ -31,17 +31,18 @@ the same slot stay in the buffer untouched. A packet the drain leaves partly sen
 totals so far in ``plant_f[ACC_N / ACC_I / ACC_W]`` (read only while its bits left are below
 b: a fresh head, also one after a drop, has none).
 
-The draws. Counter-based (:mod:`cosim.kernels.counter_rng`), the episode's LINK_ERROR words
-(:func:`cosim.rng.counter_keys`): the k-th packet completed by plant n in tick
-tau = t I + j (TTI t, sub-slot j of I) has u = unit(bits(key, gamma, c)) with
+The draws. Counter-based ([`cosim.kernels.counter_rng`][cosim.kernels.counter_rng]), the episode's
+LINK_ERROR words ([`cosim.rng.counter_keys`][cosim.rng.counter_keys]): the k-th packet completed by
+plant n in tick tau = t I + j (TTI t, sub-slot j of I) has u = unit(bits(key, gamma, c)) with
 
     c = ((tau N + n) L + k),  k < L (the buffer length: at most L packets complete in a slot),
 
 so an episode's draws depend on neither its batch nor the other draws.
 
-The helpers are inlined into :func:`cosim.kernels.medium.subslot` and
-:func:`cosim.kernels.subbands.subslot_subbands`; numba keys its on-disk cache on the
-caller's file, so after an edit of this file alone clear the kernels' ``__pycache__``.
+The helpers are inlined into [`cosim.kernels.medium.subslot`][cosim.kernels.medium.subslot] and
+[`cosim.kernels.subbands.subslot_subbands`][cosim.kernels.subbands.subslot_subbands]; numba keys its
+on-disk cache on the caller's file, so after an edit of this file alone clear the kernels'
+``__pycache__``.
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ from cosim.kernels.counter_rng import unit
 LOG2E_SQ = (1.0 / math.log(2.0)) ** 2  # log2(e)^2 of the dispersion V (PPV 2010)
 SURE = 8.5
 """Beyond this argument of Q, epsilon = Q(x) < Q(8.5) = 9.5e-18 is below the smallest uniform
-:func:`~cosim.kernels.counter_rng.unit` can return (2^-54 = 5.6e-17): the packet is received
+[`unit`][cosim.kernels.counter_rng.unit] can return (2^-54 = 5.6e-17): the packet is received
 whatever the draw, so neither erfc nor the draw is computed (the same decision, cheaper)."""
 
 
@@ -78,8 +79,8 @@ def q_argument(uses, info, disp, b):
 
 @njit(inline="always")
 def error_probability(uses, info, disp, b):
-    """epsilon = Q(x) = erfc(x / sqrt 2) / 2 with x of :func:`q_argument` (PPV 2010,
-    AWGN, complex baseband)."""
+    """epsilon = Q(x) = erfc(x / sqrt 2) / 2 with x of [`q_argument`][cosim.kernels.link.q_argument]
+    (PPV 2010, AWGN, complex baseband)."""
     return 0.5 * math.erfc(q_argument(uses, info, disp, b) / math.sqrt(2.0))
 
 

@@ -44,9 +44,10 @@ def subslot(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, active, iso
     1e-9 of a packet left counts as sent, a margin for rounding), the newest completed
     packet's state into the controller's inbox, and the SINR (dB) metric. plant_i[TX] and
     plant_f[SINR] say who transmitted and at what SINR (observers). ``fbl``: the
-    finite-blocklength link instead of the drain (:func:`cosim.kernels.link.fbl_slot`), with
-    n = B x duration channel uses, the episode's LINK_ERROR words ``link_keys[e]`` and the
-    draws of tick ``tick`` = t I + j at counters ((tick N + n) L + k)."""
+    finite-blocklength link instead of the drain
+    ([`cosim.kernels.link.fbl_slot`][cosim.kernels.link.fbl_slot]), with n = B x duration channel
+    uses, the episode's LINK_ERROR words ``link_keys[e]`` and the draws of tick ``tick`` = t I + j
+    at counters ((tick N + n) L + k)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     noise_mw, bw, dur, pbits = radio[R_NOISE], radio[R_BW], radio[R_DUR], radio[R_BITS]
     cap = ring_x.shape[2]

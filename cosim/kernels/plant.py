@@ -47,7 +47,7 @@ def _mod(a, b):
 def advance(plant_f, model, w, row, has_w):
     """x <- A x + B u + w over the batch (w[row, e, :, n]: a step-major noise chunk),
     each component clipped to its bound (a fallen plant saturates instead of overflowing);
-    the pole angle wrapped into [-pi, pi) if asked (numpy's float remainder, :func:`_mod`).
+    the pole angle wrapped into [-pi, pi) if asked (numpy's float remainder, ``_mod``).
     The terms are added in a fixed order (A's nonzero entries by column, then B u, then w),
     so an episode's numbers do not depend on the batch. Loops run over the subnetworks of
     an episode innermost (independent sums: SIMD)."""
@@ -88,12 +88,12 @@ def advance(plant_f, model, w, row, has_w):
 def cost(plant_f, plant_bits, model, meter_i, hist, edges, table):
     """eta = x'Qx + u'Ru of every plant and of the controller's view, accumulated into the
     mean-cost sum; exceedance counts and the |x| / |theta| histograms of the sample
-    (``plant_bits``: plant_f viewed as int64, for the bins: :func:`_bin`, written out here).
+    (``plant_bits``: plant_f viewed as int64, for the bins: ``_bin``, written out here).
 
-    x'Qx summed as :func:`cosim.plant.lqr_cost` does: (Qx)_i over the nonzero Q entries, then
-    sum_i x_i (Qx)_i in order (the cost of eta(-1) and of every step agree to the bit). The
-    (Qx)_i loop is :func:`advance`'s (Ax)_i loop written out again on purpose: as a shared
-    ``inline="always"`` helper the whole run measured 3.5 % slower.
+    x'Qx summed as [`cosim.plant.lqr_cost`][cosim.plant.lqr_cost] does: (Qx)_i over the nonzero Q
+    entries, then sum_i x_i (Qx)_i in order (the cost of eta(-1) and of every step agree to the
+    bit). The (Qx)_i loop is [`advance`][cosim.kernels.plant.advance]'s (Ax)_i loop written out
+    again on purpose: as a shared ``inline="always"`` helper the whole run measured 3.5 % slower.
     Helpers taking arrays are written out by hand in the kernels (a numba call with array
     arguments costs reference counting per call)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]

@@ -16,8 +16,8 @@ and the bits drained in the slot are the sum over the used sub-bands (eq. (6) pe
 The plant's SINR (the metric and the trace) is the power-weighted mean over its used
 sub-bands, sum_k p_{n,k} SINR_{n,k} / sum_k p_{n,k}, which with the even split is the
 arithmetic mean of the linear SINRs. The drain itself is the single-band kernel's
-(:func:`cosim.kernels.medium.subslot`), written out again here on purpose: a compiled call
-per plant with array arguments would cost more than the arithmetic. With the
+([`cosim.kernels.medium.subslot`][cosim.kernels.medium.subslot]), written out again here on purpose:
+a compiled call per plant with array arguments would cost more than the arithmetic. With the
 finite-blocklength link a packet is one codeword over the used sub-bands: n = |S_n| (B / K)
 x duration channel uses, n C and n V summed over them (cosim/kernels/link.py).
 """
@@ -57,9 +57,10 @@ def subslot_subbands(plant_f, plant_i, nonempty, ring_x, ring_t, gain, power, ma
     the bandwidth of one sub-band (``isolated``: no interference at all); ``used[e, n]``
     receives the mask each transmitter used (0: silent). The drain and the inbox as in the
     single-band kernel; ``fbl``: the finite-blocklength link
-    (:func:`cosim.kernels.link.fbl_slot`) with one codeword over the used sub-bands:
-    n = |S_n| (B / K) x duration channel uses, n C and n V the sums over the sub-bands, one
-    draw per completed packet as in :func:`cosim.kernels.medium.subslot`."""
+    ([`cosim.kernels.link.fbl_slot`][cosim.kernels.link.fbl_slot]) with one codeword over the used
+    sub-bands: n = |S_n| (B / K) x duration channel uses, n C and n V the sums over the sub-bands,
+    one draw per completed packet as in
+    [`cosim.kernels.medium.subslot`][cosim.kernels.medium.subslot]."""
     e_n, n_n, k_n = gain.shape[0], gain.shape[1], gain.shape[3]
     noise_mw, bw, dur, pbits = radio[R_NOISE], radio[R_BW], radio[R_DUR], radio[R_BITS]
     cap = ring_x.shape[2]

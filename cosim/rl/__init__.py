@@ -1,10 +1,10 @@
 """Reinforcement-learning environments on cosim's own engine: a Gymnasium ``VectorEnv``
-for parameter sharing (:class:`SubnetworkVecEnv`), a PettingZoo ``ParallelEnv``
-(:class:`SubnetworkParallelEnv`) and a single Gymnasium ``Env`` with a joint action
-(:class:`SubnetworkEnv`). One step is one ms of every episode, run by the engine's event
-streams and kernels with the agents' powers as the scheme (:mod:`cosim.rl.stepper`);
-docs/rl.md. Needs ``gymnasium`` (and ``pettingzoo`` for the parallel one): ``pip install
--e ".[rl]"``."""
+for parameter sharing ([`SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]), a PettingZoo
+``ParallelEnv`` ([`SubnetworkParallelEnv`][cosim.rl.parallel.SubnetworkParallelEnv]) and a single
+Gymnasium ``Env`` with a joint action ([`SubnetworkEnv`][cosim.rl.single.SubnetworkEnv]). One step
+is one ms of every episode, run by the engine's event streams and kernels with the agents' powers as
+the scheme ([`cosim.rl.stepper`][cosim.rl.stepper]); docs/rl.md. Needs ``gymnasium`` (and
+``pettingzoo`` for the parallel one): ``pip install -e ".[rl]"``."""
 
 from __future__ import annotations
 

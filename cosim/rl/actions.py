@@ -9,10 +9,10 @@ An agent's action is its sensor's transmit power for the next TTI:
 
 With K > 1 sub-bands (``radio.subbands``) and ``subband_actions`` (the default when K > 1)
 the agent also picks the sub-bands it transmits on, as a bit mask m in 1 .. 2^K - 1 (bit k:
-sub-band k), its power split evenly over them (:mod:`cosim.kernels.subbands`): continuous
-actions are then a ``Dict`` of ``power`` and ``subbands`` (``Discrete(2^K - 1, start=1)``),
-discrete ones a single ``Discrete(L (2^K - 1))`` with index = level (2^K - 1) + (m - 1). With
-``subband_actions=False`` every transmission uses every sub-band (the engine's rule for
+sub-band k), its power split evenly over them ([`cosim.kernels.subbands`][cosim.kernels.subbands]):
+continuous actions are then a ``Dict`` of ``power`` and ``subbands`` (``Discrete(2^K - 1,
+start=1)``), discrete ones a single ``Discrete(L (2^K - 1))`` with index = level (2^K - 1) + (m -
+1). With ``subband_actions=False`` every transmission uses every sub-band (the engine's rule for
 schemes without a sub-band choice).
 
 Nothing is clipped unless ``clip=True`` (then powers are clipped into [0, Pmax]); NaN, a

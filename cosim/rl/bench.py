@@ -3,9 +3,9 @@
 of the same scenario and batch, measured in the same process one after the other.
 
 An agent-step is one agent's action and reward for one ms; a plant-step one plant's ms in
-:func:`cosim.engine.simulate`. The random actions (uniform powers in [0, Pmax], or uniform
-levels) are drawn from the action space before the clock starts, a pool of ``POOL`` batches
-used in turn: drawing them is the agent's cost, not the environment's. Wall clock and this
+[`cosim.engine.simulate`][cosim.engine.simulate]. The random actions (uniform powers in [0, Pmax],
+or uniform levels) are drawn from the action space before the clock starts, a pool of ``POOL``
+batches used in turn: drawing them is the agent's cost, not the environment's. Wall clock and this
 process's CPU time are both reported (on a shared machine the CPU figure is the steadier).
 """
 
@@ -45,7 +45,7 @@ class BenchRow:
 def bench_env(scenario: Scenario, episodes: int, steps: int, seed: int,
               **env_kwargs) -> BenchRow:
     """``steps`` calls of ``SubnetworkVecEnv(scenario, episodes).step`` with random actions
-    (after :data:`WARMUP_STEPS` untimed ones); episodes that end reset as in training."""
+    (after ``WARMUP_STEPS`` untimed ones); episodes that end reset as in training."""
     env = SubnetworkVecEnv(scenario, episodes=episodes, **env_kwargs)
     env.reset(seed=seed)
     env.action_space.seed(seed)

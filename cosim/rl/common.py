@@ -21,7 +21,7 @@ from cosim.scenario import Scenario, load_scenario
 
 class EnvParts:
     """The pieces of an environment, from its constructor's arguments (see
-    :class:`cosim.rl.SubnetworkVecEnv` for their meaning)."""
+    [`cosim.rl.SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv] for their meaning)."""
 
     def __init__(self, scenario: Scenario | str | PathLike, episodes: int, *,
                  terminate_on_fall: bool, power_levels: int | None, p_min_dbm: float,
@@ -64,8 +64,8 @@ class EnvParts:
         return make_scheme(spec.name, spec.kind, spec.params)
 
     def obs_space(self, shape: tuple[int, ...]) -> spaces.Box:
-        """Observations are real features in their units (:mod:`cosim.rl.observe`), bounded
-        below (:func:`~cosim.rl.observe.feature_lows`), not above (costs, SINRs and
+        """Observations are real features in their units ([`cosim.rl.observe`][cosim.rl.observe]),
+        bounded below ([`feature_lows`][cosim.rl.observe.feature_lows]), not above (costs, SINRs and
         interference have no finite bound in the model); ``shape`` ends with F or is a
         multiple of F."""
         lows = feature_lows(self.K, self.stepper.noise_mw)
@@ -76,8 +76,8 @@ class EnvParts:
               ) -> tuple[np.ndarray, np.random.Generator | None]:
         """Reset the stepper: with ``seed`` the episodes ``first_episode`` (option, default
         0; other options are ignored, as PettingZoo's API test expects), ... of that cosim
-        seed (:func:`cosim.engine.simulate`'s seed); without one the next episodes of the
-        last seed (a seed drawn from fresh entropy the first time).
+        seed ([`cosim.engine.simulate`][cosim.engine.simulate]'s seed); without one the next
+        episodes of the last seed (a seed drawn from fresh entropy the first time).
         Returns the observation [E, N, F] and the new ``np_random`` (or ``None``: unchanged)."""
         first = (options or {}).get("first_episode")  # other keys: not ours, ignored
         if isinstance(seed, np.integer):

@@ -1,8 +1,8 @@
-"""A policy's Table II row: run it through :class:`~cosim.rl.SubnetworkVecEnv` over the
-evaluation protocol (the scenario's episodes and seed, every episode to the horizon) and
-merge the engine's own batch results as :func:`cosim.engine.simulate` does, so that its
-summary (:meth:`~cosim.results.SimulationResult.summary`: percentiles of the per-plant mean
-LQR cost, failure rate, SINR, packets) is computed by the same code as every scheme's.
+"""A policy's Table II row: run it through [`SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]
+over the evaluation protocol (the scenario's episodes and seed, every episode to the horizon) and
+merge the engine's own batch results as [`cosim.engine.simulate`][cosim.engine.simulate] does, so
+that its summary ([`summary`][cosim.results.SimulationResult.summary]: percentiles of the per-plant
+mean LQR cost, failure rate, SINR, packets) is computed by the same code as every scheme's.
 """
 
 from __future__ import annotations

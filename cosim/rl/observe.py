@@ -1,20 +1,22 @@
 """What an agent observes: its local features, read from the engine's packed state by one
 compiled pass over the [episode, subnetwork] batch.
 
-Feature f of agent (e, n), in this order (:data:`FEATURES`, units in :data:`UNITS`):
+Feature f of agent (e, n), in this order (``FEATURES``, units in ``UNITS``):
 
 0. ``cost``: the LQR cost eta = x'Qx + u'Ru of its plant in the last ms (paper eq. (13);
    at reset eta(-1) = x(0)'Q x(0), as the engine starts it): what a CICA access point reads
-   (:mod:`cosim.schemes.cica`) before the TTI the action is for;
+   ([`cosim.schemes.cica`][cosim.schemes.cica]) before the TTI the action is for;
 1. ``age_ms``: ms from the sampling of the newest state its controller has received to the
    next decision (the episode's ms count at reset: no state received yet counts from 0);
 2. ``queue``: packets waiting in its sensor's buffer (0 .. L, ``traffic.buffer_packets``);
 3. ``sinr_db``: the SINR of its last transmission in dB (paper eq. (5); with K > 1 sub-bands
-   the mean of the linear SINRs of the sub-bands used, :mod:`cosim.kernels.subbands`),
-   floored at :data:`SINR_FLOOR_DB` (also its value before the first transmission);
+   the mean of the linear SINRs of the sub-bands used,
+   [`cosim.kernels.subbands`][cosim.kernels.subbands]), floored at
+   [`SINR_FLOOR_DB`][cosim.rl.observe.SINR_FLOOR_DB] (also its value before the first transmission);
 4. ``interference_dbm_k`` for each sub-band k < K: the interference plus noise its access
    point heard on sub-band k in the last TTI, sum_{m != n} p_{m,k} g_{m,n,k} + sigma_k^2 in
-   dBm (the sensing of :mod:`cosim.schemes.subband`; the noise alone before any transmission).
+   dBm (the sensing of [`cosim.schemes.subband`][cosim.schemes.subband]; the noise alone before any
+   transmission).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from cosim.kernels.layout import COUNT, ETA, GOT_TIME, SINR, TX
 
 SINR_FLOOR_DB = -100.0
 """The lowest ``sinr_db`` (and its value before an agent's first transmission). Written out
-as -100.0 in :func:`observe`."""
+as -100.0 in [`observe`][cosim.rl.observe.observe]."""
 
 BASE_FEATURES = ("cost", "age_ms", "queue", "sinr_db")
 BASE_UNITS = ("LQR cost (dimensionless)", "ms", "packets", "dB")
@@ -46,7 +48,7 @@ def feature_lows(subbands: int, noise_mw: float) -> np.ndarray:
 
 
 def feature_units(subbands: int) -> tuple[str, ...]:
-    """The unit of each column of :func:`feature_names`."""
+    """The unit of each column of [`feature_names`][cosim.rl.observe.feature_names]."""
     return (*BASE_UNITS, *("dBm",) * subbands)
 
 

@@ -1,10 +1,10 @@
 """``SubnetworkParallelEnv``: one episode as a PettingZoo ``ParallelEnv``, one agent per
 subnetwork (``subnetwork_0`` .. ``subnetwork_{N-1}``), the form multi-agent libraries
 (MAPPO, QMIX) train on. The same stepper, actions, observations and rewards as
-:class:`cosim.rl.SubnetworkVecEnv` with one episode; :meth:`state` is the global state for
-centralised critics. When the episode ends (horizon, or a plant falls with
+[`cosim.rl.SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv] with one episode; ``state`` is the
+global state for centralised critics. When the episode ends (horizon, or a plant falls with
 ``terminate_on_fall``) every agent leaves it at once: the fallen ones terminated, the others
-truncated; :meth:`reset` starts the next episode (or, with a seed, episode 0 of that seed).
+truncated; ``reset`` starts the next episode (or, with a seed, episode 0 of that seed).
 The dict API builds its dicts agent by agent: for speed use the vector environment.
 """
 
@@ -24,7 +24,7 @@ from cosim.scenario import Scenario
 
 class SubnetworkParallelEnv(ParallelEnv):
     """One episode of ``scenario``, one agent per subnetwork (module docstring; the
-    arguments as :class:`cosim.rl.SubnetworkVecEnv`'s)."""
+    arguments as [`cosim.rl.SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]'s)."""
 
     metadata = {"name": "cosim_subnetworks_v0", "render_modes": []}
 

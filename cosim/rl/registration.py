@@ -1,10 +1,10 @@
 """The environments in Gymnasium's registry: ``gymnasium.make("cosim/Subnetworks-v0",
-scenario=...)`` (one episode, a joint action: :class:`~cosim.rl.single.SubnetworkEnv`) and
+scenario=...)`` (one episode, a joint action: [`SubnetworkEnv`][cosim.rl.single.SubnetworkEnv]) and
 ``gymnasium.make_vec("cosim/Subnetworks-v0", num_envs=E * N, scenario=...)`` (every
-subnetwork of E episodes, parameter sharing: :class:`~cosim.rl.vector.SubnetworkVecEnv`),
-registered when :mod:`cosim.rl` is imported, so ``gymnasium.make("cosim.rl:cosim/
-Subnetworks-v0", ...)`` finds them without an import of its own (Gymnasium's convention for
-packages, as procgen's port does)."""
+subnetwork of E episodes, parameter sharing:
+[`SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]), registered when [`cosim.rl`][cosim.rl] is
+imported, so ``gymnasium.make("cosim.rl:cosim/ Subnetworks-v0", ...)`` finds them without an import
+of its own (Gymnasium's convention for packages, as procgen's port does)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ ENV_ID = "cosim/Subnetworks-v0"
 
 
 def register() -> None:
-    """Register :data:`ENV_ID` with its single and vector entry points (once)."""
+    """Register ``ENV_ID`` with its single and vector entry points (once)."""
     import gymnasium
 
     if ENV_ID not in gymnasium.registry:
@@ -26,7 +26,7 @@ def register() -> None:
 def make_vector(num_envs: int, scenario: Any, overrides: tuple[str, ...] | list[str] = (),
                 **kwargs: Any) -> Any:
     """The vector entry point: ``num_envs`` sub-environments are the N subnetworks of
-    ``num_envs / N`` episodes (:class:`ValueError` when N does not divide it)."""
+    ``num_envs / N`` episodes (``ValueError`` when N does not divide it)."""
     from cosim.rl.vector import SubnetworkVecEnv
     from cosim.scenario import Scenario, load_scenario
 

@@ -1,6 +1,6 @@
-"""Stable-Baselines3 on :class:`~cosim.rl.SubnetworkVecEnv`. SB3 does not take a Gymnasium
-``VectorEnv``: it steps its own ``VecEnv`` (``step_async`` / ``step_wait``, a done flag per
-sub-environment, a list of info dicts, same-step reset with the last observation in
+"""Stable-Baselines3 on [`SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]. SB3 does not take a
+Gymnasium ``VectorEnv``: it steps its own ``VecEnv`` (``step_async`` / ``step_wait``, a done flag
+per sub-environment, a list of info dicts, same-step reset with the last observation in
 ``info["terminal_observation"]`` and ``info["TimeLimit.truncated"]`` for truncations). The
 adapter below is that ``VecEnv`` over one ``SubnetworkVecEnv`` (same-step autoreset on both
 sides, so nothing is re-ordered); it also fills ``info["episode"]`` (return and length), as

@@ -1,9 +1,9 @@
 """``SubnetworkEnv``: one episode as a single Gymnasium ``Env`` whose action is the vector of
 all N powers (and masks) and whose reward is the team reward (the mean over the N agents of
-:mod:`cosim.rl.rewards`' per-agent reward): a centralised controller's view, and the form
-``gymnasium.utils.env_checker.check_env`` checks. The observation is every agent's features,
-[N, F] (:mod:`cosim.rl.observe`). The episode is truncated at ``horizon_steps`` (and, with
-``terminate_on_fall=True``, terminates when a plant falls).
+[`cosim.rl.rewards`][cosim.rl.rewards]' per-agent reward): a centralised controller's view, and the
+form ``gymnasium.utils.env_checker.check_env`` checks. The observation is every agent's features,
+[N, F] ([`cosim.rl.observe`][cosim.rl.observe]). The episode is truncated at ``horizon_steps`` (and,
+with ``terminate_on_fall=True``, terminates when a plant falls).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from cosim.scenario import Scenario
 
 class SubnetworkEnv(gym.Env):
     """One episode of ``scenario`` with a joint action (module docstring; the arguments as
-    :class:`cosim.rl.SubnetworkVecEnv`'s)."""
+    [`cosim.rl.SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]'s)."""
 
     metadata = {"render_modes": []}
 

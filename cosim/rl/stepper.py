@@ -1,27 +1,27 @@
-"""The engine stepped one ms at a time: the core under every :mod:`cosim.rl` environment.
+"""The engine stepped one ms at a time: the core under every [`cosim.rl`][cosim.rl] environment.
 
-The idea: the environments run cosim's own :class:`~cosim.engine.BatchSimulation` (its SimPy
-event streams and compiled kernels; no second model of the physics) and stop its SimPy
+The idea: the environments run cosim's own [`BatchSimulation`][cosim.engine.BatchSimulation] (its
+SimPy event streams and compiled kernels; no second model of the physics) and stop its SimPy
 environment between milliseconds. With one sub-slot per TTI every event of ms t happens at
 SimPy time t, and ``env.run(until=t + 1)`` stops before any event of ms t + 1 (SimPy's stop
-event is urgent), so one :meth:`EpisodeStepper.step` runs exactly one ms of every episode:
-ADVANCE, SENSE, TTI, DECIDE, COST (docs/model.md#timeline). The powers of the TTI are the
-agents' actions, handed to the engine by :class:`ActionScheme`, an ordinary
-:class:`~cosim.schemes.base.Scheme`.
+event is urgent), so one [`EpisodeStepper.step`][cosim.rl.stepper.EpisodeStepper.step] runs exactly
+one ms of every episode: ADVANCE, SENSE, TTI, DECIDE, COST (docs/model.md#timeline). The powers of
+the TTI are the agents' actions, handed to the engine by
+[`ActionScheme`][cosim.rl.stepper.ActionScheme], an ordinary [`Scheme`][cosim.schemes.base.Scheme].
 
 A batch holds E episode *slots*. Slot e plays episode ``first_episode + e`` first; every
 episode is a function of (seed, episode index) and the actions alone (its draws come from
-its own :mod:`cosim.rng` streams, as in :func:`cosim.engine.simulate`). When every slot ends
-at the same step (the horizon; always with one slot) the batch is drawn anew for the next E
-episode indices. When only some end (a plant fell, ``terminate_on_fall``), each of them is
-restarted in place with the next index: its rows of the packed state are replaced by those
+its own [`cosim.rng`][cosim.rng] streams, as in [`cosim.engine.simulate`][cosim.engine.simulate]).
+When every slot ends at the same step (the horizon; always with one slot) the batch is drawn anew
+for the next E episode indices. When only some end (a plant fell, ``terminate_on_fall``), each of
+them is restarted in place with the next index: its rows of the packed state are replaced by those
 of a fresh one-episode batch, its sensing phase shifted to the batch clock, its measurement
 noise generator swapped (the rest of the current noise chunk redrawn from the new one), and
 its plant state written back to x(0) right after the ADVANCE of its first ms (an observer on
 the ``sampled`` signal): the episode then runs as it would from t = 0 (tests/test_rl.py
-checks it against :func:`~cosim.engine.simulate`). That needs a channel that does not move
-and no process noise (their draws follow the batch clock); :class:`EpisodeStepper` refuses
-the other cases when it is made.
+checks it against [`simulate`][cosim.engine.simulate]). That needs a channel that does not move
+and no process noise (their draws follow the batch clock);
+[`EpisodeStepper`][cosim.rl.stepper.EpisodeStepper] refuses the other cases when it is made.
 """
 
 from __future__ import annotations
@@ -46,9 +46,9 @@ CLOCK_MS = 2**40
 
 
 class ActionScheme(Scheme):
-    """The agents' powers (mW) and sub-band masks as a scheme: :meth:`set` stores an action,
-    :meth:`allocate` hands it to the engine. A sensor transmits when its buffer holds data
-    and its power is > 0 (power 0: silent)."""
+    """The agents' powers (mW) and sub-band masks as a scheme:
+    [`set`][cosim.rl.stepper.ActionScheme.set] stores an action, ``allocate`` hands it to the
+    engine. A sensor transmits when its buffer holds data and its power is > 0 (power 0: silent)."""
 
     kind = "actions"
 
@@ -65,7 +65,8 @@ class ActionScheme(Scheme):
 
     def set(self, power: np.ndarray, mask: np.ndarray | None = None) -> None:
         """The powers [E, N] (mW) and masks [E, N] (bit k: sub-band k; ``None``: every
-        sub-band) of the next TTI; validated by the caller (:mod:`cosim.rl.actions`)."""
+        sub-band) of the next TTI; validated by the caller
+        ([`cosim.rl.actions`][cosim.rl.actions])."""
         np.copyto(self.power, power)
         np.greater(self.power, 0.0, out=self.on)
         if self.mask is not None:
@@ -88,8 +89,9 @@ class ActionScheme(Scheme):
 
 
 class SteppedBatch(BatchSimulation):
-    """A :class:`BatchSimulation` whose streams run for ``clock_ms`` ms and whose slots can be
-    restarted in place (:meth:`restart`, the module docstring)."""
+    """A [`BatchSimulation`][cosim.engine.BatchSimulation] whose streams run for ``clock_ms`` ms and
+    whose slots can be restarted in place ([`restart`][cosim.rl.stepper.SteppedBatch.restart], the
+    module docstring)."""
 
     def __init__(self, scenario: Scenario, scheme: Scheme, seed: int, episodes: Sequence[int],
                  clock_ms: int) -> None:
@@ -160,10 +162,11 @@ class EpisodeStepper:
     """E episode slots of ``scenario`` stepped one ms at a time (the module docstring).
     ``terminate_on_fall``: a slot ends when one of its plants falls (its cost exceeds
     ``metrics.diverged_cost``); else only at ``horizon_steps``. ``autoreset``: ended slots
-    start their next episode at once (else the batch stops: :meth:`reset` again). When all
-    slots reach the horizon together (always with ``terminate_on_fall=False``) the batch's
-    :class:`~cosim.results.BatchResult` is kept in ``last_batch``: the accumulators
-    :func:`cosim.engine.simulate` merges into its result (Table II's numbers)."""
+    start their next episode at once (else the batch stops:
+    [`reset`][cosim.rl.stepper.EpisodeStepper.reset] again). When all slots reach the horizon
+    together (always with ``terminate_on_fall=False``) the batch's
+    [`BatchResult`][cosim.results.BatchResult] is kept in ``last_batch``: the accumulators
+    [`cosim.engine.simulate`][cosim.engine.simulate] merges into its result (Table II's numbers)."""
 
     def __init__(self, scenario: Scenario, episodes: int, terminate_on_fall: bool,
                  autoreset: bool = True, allocator: Any = None) -> None:
@@ -220,7 +223,7 @@ class EpisodeStepper:
 
     def observe(self) -> np.ndarray:
         """The features of every agent for the next decision, [E, N, F]
-        (:mod:`cosim.rl.observe`)."""
+        ([`cosim.rl.observe`][cosim.rl.observe])."""
         sim = self.sim
         st, gain = sim.state, sim.medium.gain
         out = np.empty((self.E, self.N, len(self.features)))
@@ -237,7 +240,7 @@ class EpisodeStepper:
     def step(self, power: np.ndarray, mask: np.ndarray | None = None) -> StepOutcome:
         """Run one ms of every slot with the powers ``power[e, n]`` (mW) and sub-band masks
         ``mask[e, n]`` (K > 1; ``None``: every sub-band), then restart the slots that
-        ended. The arguments must be valid (:mod:`cosim.rl.actions` checks them)."""
+        ended. The arguments must be valid ([`cosim.rl.actions`][cosim.rl.actions] checks them)."""
         sim = self.sim
         if sim is None or self.over:
             raise RuntimeError("reset() must be called before step()" if sim is None else

@@ -2,9 +2,9 @@
 sub-environment is one subnetwork's agent.
 
 ``num_envs = episodes x N``, episode-major: sub-environment i is subnetwork i % N of the
-episode in slot i // N. All of them step together: one :meth:`step` is one ms of every
-episode (:mod:`cosim.rl.stepper`), the whole batch in compiled kernels and numpy (no Python
-loop over agents or episodes on a step that ends no episode).
+episode in slot i // N. All of them step together: one ``step`` is one ms of every
+episode ([`cosim.rl.stepper`][cosim.rl.stepper]), the whole batch in compiled kernels and numpy (no
+Python loop over agents or episodes on a step that ends no episode).
 
 Autoreset: the N agents of an episode share one world, so they end and reset together.
 The mode is same-step (``metadata["autoreset_mode"] = AutoresetMode.SAME_STEP``, the
@@ -12,8 +12,8 @@ convention of Stable-Baselines3): on the step an episode ends its N sub-environm
 the first observation of their next episode, and ``infos["final_obs"]`` (an object array,
 with the mask ``infos["_final_obs"]``) holds their last one; ``infos["final_info"]`` holds
 ``episode`` (its index), ``length`` (ms) and ``mean_lqr`` (each plant's mean LQR cost over
-the episode, :func:`cosim.engine.simulate`'s number at the horizon). An episode ends at
-``horizon_steps`` (truncated) or, with ``terminate_on_fall=True``, when one of its
+the episode, [`cosim.engine.simulate`][cosim.engine.simulate]'s number at the horizon). An episode
+ends at ``horizon_steps`` (truncated) or, with ``terminate_on_fall=True``, when one of its
 plants falls (its LQR cost exceeds ``metrics.diverged_cost``): the fallen plants are then
 terminated and the episode's other plants truncated.
 """
@@ -34,23 +34,25 @@ from cosim.scenario import Scenario
 
 class SubnetworkVecEnv(VectorEnv):
     """Every subnetwork of ``episodes`` parallel episodes of ``scenario`` (a loaded
-    :class:`~cosim.scenario.Scenario` or a path, with ``overrides`` like ``cosim run``'s
+    [`Scenario`][cosim.scenario.Scenario] or a path, with ``overrides`` like ``cosim run``'s
     ``--set``) as one sub-environment (module docstring).
 
     - ``terminate_on_fall``: end an episode when a plant falls (default False: a fallen plant
-      keeps running and costing, as in :func:`cosim.engine.simulate`, so falling never pays);
-    - actions (:mod:`cosim.rl.actions`): power in mW in [0, Pmax] (``Box``), or
+      keeps running and costing, as in [`cosim.engine.simulate`][cosim.engine.simulate], so falling
+      never pays);
+    - actions ([`cosim.rl.actions`][cosim.rl.actions]): power in mW in [0, Pmax] (``Box``), or
       ``power_levels`` levels in dBm from ``p_min_dbm`` to Pmax (``Discrete``); with K > 1
       sub-bands ``subband_actions`` adds the sub-band mask, or ``subbands_from`` names a
       ``kind: subband`` scheme of the scenario whose allocator (a built-in or a plugin:
       docs/extending.md) chooses the sub-bands while the agents choose the powers;
       ``clip_actions`` clips powers instead of refusing them;
-    - observations (:mod:`cosim.rl.observe`): the agent's LQR cost, age of its controller's
-      state, queue, last SINR and the interference heard per sub-band; :meth:`state` is the
-      global state of every episode (centralised critics);
-    - reward (:mod:`cosim.rl.rewards`): ``"cost"`` (minus the LQR cost) or ``"log_cost"``,
-      minus ``power_penalty`` per mW, mixed with the episode's mean by ``team_reward`` (a
-      weight in [0, 1]; True: every agent gets the mean).
+    - observations ([`cosim.rl.observe`][cosim.rl.observe]): the agent's LQR cost, age of its
+      controller's state, queue, last SINR and the interference heard per sub-band;
+      [`state`][cosim.rl.vector.SubnetworkVecEnv.state] is the global state of every episode
+      (centralised critics);
+    - reward ([`cosim.rl.rewards`][cosim.rl.rewards]): ``"cost"`` (minus the LQR cost) or
+      ``"log_cost"``, minus ``power_penalty`` per mW, mixed with the episode's mean by
+      ``team_reward`` (a weight in [0, 1]; True: every agent gets the mean).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}

@@ -1,9 +1,10 @@
-"""Power-control schemes, found by kind through :mod:`cosim.registry`, and their policies.
+"""Power-control schemes, found by kind through [`cosim.registry`][cosim.registry], and their
+policies.
 
 cosim's own schemes, sub-band allocators and power policies register here under their
 scenario names; a plugin's are found the same way (an entry point or an import path,
-:mod:`cosim.registry`). A scheme subclasses :class:`~cosim.schemes.base.Scheme`; one with
-tunable parameters names its :class:`~cosim.policy.Policy` in ``POLICY``."""
+[`cosim.registry`][cosim.registry]). A scheme subclasses [`Scheme`][cosim.schemes.base.Scheme]; one
+with tunable parameters names its [`Policy`][cosim.policy.Policy] in ``POLICY``."""
 
 from __future__ import annotations
 
@@ -36,7 +37,8 @@ for _name in POWERS:
     registry.register("power", _name, _name)
 
 def _plugin_class(role: str, name: str) -> Any:
-    """A plugin's class for :func:`cosim.policy.plugin_policy` (None: a built-in or none)."""
+    """A plugin's class for [`cosim.policy.plugin_policy`][cosim.policy.plugin_policy] (None: a
+    built-in or none)."""
     if name in registry.BUILTINS[role]:
         return None
     try:
@@ -49,12 +51,12 @@ set_plugin_lookup(_plugin_class)
 
 SCHEME_KINDS: dict[str, type[Scheme]] = registry.BUILTINS["scheme"]
 """The built-in scheme kinds, the registry's own table (a plugin is not listed here:
-:func:`scheme_class`)."""
+[`scheme_class`][cosim.schemes.scheme_class])."""
 
 
 def scheme_class(kind: str) -> type[Scheme]:
     """The scheme class of ``kind``: a built-in, an entry point or an import path
-    (:class:`~cosim.registry.PluginError` if none)."""
+    ([`PluginError`][cosim.registry.PluginError] if none)."""
     return registry.resolve("scheme", kind).target
 
 

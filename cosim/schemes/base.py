@@ -2,10 +2,10 @@
 public contract of schemes, allocators and power policies (``from cosim import Scheme,
 SlotView, Allocation, Allocator, PowerPolicy``).
 
-A scheme sees a :class:`SlotView` (time, which buffers hold data, the plants' costs,
-and, for schemes allowed to know it, the channel) and returns an :class:`Allocation`:
-the transmit power of every sensor and which ones transmit. The shared
-:class:`~cosim.medium.RadioMedium` then resolves the interference.
+A scheme sees a [`SlotView`][cosim.schemes.base.SlotView] (time, which buffers hold data, the
+plants' costs, and, for schemes allowed to know it, the channel) and returns an
+[`Allocation`][cosim.schemes.base.Allocation]: the transmit power of every sensor and which ones
+transmit. The shared [`RadioMedium`][cosim.medium.RadioMedium] then resolves the interference.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ class SlotView:
     - ``nonempty`` (bool): whose buffer holds data;
     - ``eta_plant`` (float): each plant's current instantaneous LQR cost x'Qx + u'Ru;
       ``eta_controller`` the cost the controller computes from the newest state it received;
-    - ``medium`` (:class:`~cosim.medium.RadioMedium`): the channel of this TTI, ``gain``
+    - ``medium`` ([`RadioMedium`][cosim.medium.RadioMedium]): the channel of this TTI, ``gain``
       [E, M, N] (linear power gain from transmitter m to receiver n; [E, M, N, K] with K > 1
       sub-bands), ``noise_mw`` per (sub-)band, ``bandwidth_hz``; a scheme that claims no
       channel knowledge does not read it;
@@ -46,18 +46,23 @@ class SlotView:
     **Measured feedback**: what an access point knows after the TTIs before this one, read
     from the engine's state when asked (nothing is computed for a scheme that does not look):
 
-    - :attr:`sinr_db` (float, dB): the SINR each link's last transmission got (NaN before
-      its first); with K > 1 the power-weighted mean over its sub-bands, and
-      :attr:`sinr_db_subbands` [E, N, K] per sub-band (NaN on sub-bands it did not use);
-    - :attr:`transmitted` (bool): whether the link transmitted in the last (sub-)slot;
-    - :attr:`delivered` (int): packets delivered to the controller in the previous TTI (with
-      ``radio.link_model: finite_blocklength``, decoded: a packet that was sent but not
-      decoded stays at the head of its buffer, and :attr:`lost` says so); the scheme's
-      class sets ``FEEDBACK = True`` for both;
-    - :attr:`age_ms` (float, ms): the age of information at the controller, t minus the
-      generation time of the newest sample delivered (counted from t = 0 before the first);
-    - :attr:`queue_packets` (int) and :attr:`queue_bits` (float): each buffer's packets and
-      the bits left of them.
+    - [`sinr_db`][cosim.schemes.base.SlotView.sinr_db] (float, dB): the SINR each link's last
+      transmission got (NaN before its first); with K > 1 the power-weighted mean over its
+      sub-bands, and [`sinr_db_subbands`][cosim.schemes.base.SlotView.sinr_db_subbands] [E, N, K]
+      per sub-band (NaN on sub-bands it did not use);
+    - [`transmitted`][cosim.schemes.base.SlotView.transmitted] (bool): whether the link transmitted
+      in the last (sub-)slot;
+    - [`delivered`][cosim.schemes.base.SlotView.delivered] (int): packets delivered to the
+      controller in the previous TTI (with ``radio.link_model: finite_blocklength``, decoded: a
+      packet that was sent but not decoded stays at the head of its buffer, and
+      [`lost`][cosim.schemes.base.SlotView.lost] says so); the scheme's class sets ``FEEDBACK =
+      True`` for both;
+    - [`age_ms`][cosim.schemes.base.SlotView.age_ms] (float, ms): the age of information at the
+      controller, t minus the generation time of the newest sample delivered (counted from t = 0
+      before the first);
+    - [`queue_packets`][cosim.schemes.base.SlotView.queue_packets] (int) and
+      [`queue_bits`][cosim.schemes.base.SlotView.queue_bits] (float): each buffer's packets and the
+      bits left of them.
     """
 
     t: int
@@ -171,7 +176,8 @@ class Allocation:
     - ``subbands`` (int64 [E, N], K > 1 only): each subnetwork's sub-band bit mask (bit k:
       sub-band k, each in 1 .. 2^K - 1); ``None``: every sub-band.
 
-    The engine checks the first decision of every batch (:func:`check_allocation`)."""
+    The engine checks the first decision of every batch
+    ([`check_allocation`][cosim.schemes.base.check_allocation])."""
 
     power_mw: np.ndarray
     active: np.ndarray
@@ -182,8 +188,9 @@ class Allocation:
 
 def check_allocation(alloc: Any, shape: tuple[int, int], p_max_mw: float, subbands: int
                      ) -> None:
-    """:class:`AllocationError` unless ``alloc`` is an :class:`Allocation` whose fields have
-    the shapes, dtypes and ranges its docstring states."""
+    """[`AllocationError`][cosim.errors.AllocationError] unless ``alloc`` is an
+    [`Allocation`][cosim.schemes.base.Allocation] whose fields have the shapes, dtypes and ranges
+    its docstring states."""
     if not isinstance(alloc, Allocation):
         raise AllocationError(f"allocate returned {type(alloc).__name__}, not an Allocation")
     for name, want in (("power_mw", "f"), ("active", "b")):
@@ -221,7 +228,7 @@ def check_allocation(alloc: Any, shape: tuple[int, int], p_max_mw: float, subban
 class Parameterised:
     """Declared, validated parameters: ``PARAMS`` maps each name to ``(type, default, check,
     explanation)`` (``check`` a predicate or ``None``); a class with tunable parameters names
-    their typed policy in ``POLICY`` (:mod:`cosim.policy`). Schemes, allocators and power
+    their typed policy in ``POLICY`` ([`cosim.policy`][cosim.policy]). Schemes, allocators and power
     policies share this, built-in or plugin alike."""
 
     PARAMS: ClassVar[Mapping[str, tuple[type, Any, Any, str]]] = {}
@@ -235,8 +242,8 @@ class Parameterised:
     @classmethod
     def validate_params(cls, params: Mapping[str, Any], prefix: str) -> dict[str, Any]:
         """Check ``params`` against ``PARAMS`` with the scenario's typed loader
-        (:func:`cosim.schema.coerce`: the same types and messages as every scenario key);
-        fill defaults; raise :class:`~cosim.schema.FieldError` on unknown keys."""
+        ([`cosim.schema.coerce`][cosim.schema.coerce]: the same types and messages as every scenario
+        key); fill defaults; raise [`FieldError`][cosim.schema.FieldError] on unknown keys."""
         for k in params:
             check(k in cls.PARAMS, f"{prefix}.{k}", f"unknown parameter for {cls.label()} "
                   f"(known: {', '.join(sorted(cls.PARAMS)) or 'none'})")
@@ -250,9 +257,12 @@ class Parameterised:
 
 class Scheme(Parameterised, ABC):
     """Base of all schemes: built-in (``kind`` is its scenario name) or plugin. A scheme
-    decides, every (sub-)slot, who transmits at what power: :meth:`allocate` gets a
-    :class:`SlotView` and returns an :class:`Allocation`. ``subslots`` > 1 splits the TTI
-    (round robin); ``FEEDBACK = True`` asks the engine to keep :attr:`SlotView.delivered`."""
+    decides, every (sub-)slot, who transmits at what power:
+    [`allocate`][cosim.schemes.base.Scheme.allocate] gets a
+    [`SlotView`][cosim.schemes.base.SlotView] and returns an
+    [`Allocation`][cosim.schemes.base.Allocation]. ``subslots`` > 1 splits the TTI (round robin);
+    ``FEEDBACK = True`` asks the engine to keep
+    [`SlotView.delivered`][cosim.schemes.base.SlotView.delivered]."""
 
     kind: ClassVar[str]
     subslots: int = 1

@@ -23,8 +23,8 @@ def cica_power(eta: np.ndarray, k: float, eta0: float, p_max_mw: float,
                out: np.ndarray | None = None) -> np.ndarray:
     """The CICA curve (eq. (8)): the transmit power (mW) for LQR costs ``eta``,
     Pmax expit(k (eta - eta0)), expit(z) = 1 / (1 + exp(-z)). The one definition of the curve
-    (:func:`cica_power_dbm` is the same curve in dBm), one compiled pass over ``eta``;
-    ``out`` (C-contiguous, shaped like ``eta``) receives it. The same bits as
+    ([`cica_power_dbm`][cosim.schemes.cica.cica_power_dbm] is the same curve in dBm), one compiled
+    pass over ``eta``; ``out`` (C-contiguous, shaped like ``eta``) receives it. The same bits as
     ``p_max_mw * scipy.special.expit(k * (eta - eta0))`` (tests/test_engine.py)."""
     e = np.ascontiguousarray(eta, dtype=float)
     res = np.empty(e.shape) if out is None else out
@@ -39,8 +39,9 @@ def _curve(eta, k, eta0, p_max_mw, out):
 
 
 def cica_power_dbm(eta: np.ndarray, k: float, eta0: float, p_max_dbm: float) -> np.ndarray:
-    """:func:`cica_power` in dBm, Pmax [dBm] + 10 log10(expit(k (eta - eta0))), computed with
-    log_expit so that powers far below Pmax keep their precision (plots, tuning report)."""
+    """[`cica_power`][cosim.schemes.cica.cica_power] in dBm, Pmax [dBm] + 10 log10(expit(k (eta -
+    eta0))), computed with log_expit so that powers far below Pmax keep their precision (plots,
+    tuning report)."""
     return p_max_dbm + 10.0 / np.log(10.0) * log_expit(k * (np.asarray(eta) - eta0))
 
 

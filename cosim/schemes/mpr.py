@@ -4,8 +4,8 @@ the product of their Shannon rates (paper Sec. IV-B, the "Max Prod Rate" benchma
     p* = argmax_{p_lo <= p_n <= Pmax}  sum_{n in A} log R_n(p)               (eq. (5))
 
 The scheme knows the full channel gain matrix (CICA does not). The optimiser is the batched
-projected-Newton method of :mod:`cosim.schemes.mpr_solver`, which works in the log-power
-domain where the problem is concave, so its optimum is the global one.
+projected-Newton method of [`cosim.schemes.mpr_solver`][cosim.schemes.mpr_solver], which works in
+the log-power domain where the problem is concave, so its optimum is the global one.
 
 Two things keep it cheap inside the TTI loop:
 

@@ -1,10 +1,11 @@
 """The MPR projected-Newton solver compiled per problem (numba), on the active set only.
 
-Same problem, method and stopping rules as :func:`cosim.schemes.mpr_solver.solve` (read its
-module docstring for the maths); the numpy version there stays the reference. Working per
-problem lets the solver shrink every matrix to the k sensors of the active set A (k^3 work
-instead of N^3) and lets each problem stop on its own, which is what makes re-solving every
-TTI affordable when the fading moves (``channel.fading_model: ar1``).
+Same problem, method and stopping rules as
+[`cosim.schemes.mpr_solver.solve`][cosim.schemes.mpr_solver.solve] (read its module docstring for
+the maths); the numpy version there stays the reference. Working per problem lets the solver shrink
+every matrix to the k sensors of the active set A (k^3 work instead of N^3) and lets each problem
+stop on its own, which is what makes re-solving every TTI affordable when the fading moves
+(``channel.fading_model: ar1``).
 
 The Hessian is assembled as (with V = diag(v), W = diag(w), D = I - pi)
 
@@ -180,7 +181,7 @@ def _solve_one(c, d, noise, q, lo, hi, grad_tol, max_iter, armijo, max_backtrack
 def solve_batch(cross_t, direct, active, noise, q0, lo, hi, grad_tol, max_iter, armijo,
                 max_backtracks, damping):
     """Solve every problem e of the batch on its active set; returns (q, F, iterations,
-    converged) shaped like :class:`~cosim.schemes.mpr_solver.SolveResult`'s fields."""
+    converged) shaped like [`SolveResult`][cosim.schemes.mpr_solver.SolveResult]'s fields."""
     n_prob, n = active.shape
     q_out = q0.copy()
     f_out = np.zeros(n_prob)

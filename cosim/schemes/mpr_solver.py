@@ -36,7 +36,8 @@ import numpy as np
 
 @dataclass(frozen=True)
 class SolverSettings:
-    """Bounds (mW) and stopping rules of :func:`solve`; see the scheme's ``PARAMS``."""
+    """Bounds (mW) and stopping rules of [`solve`][cosim.schemes.mpr_solver.solve]; see the scheme's
+    ``PARAMS``."""
 
     p_min_mw: float
     p_max_mw: float
@@ -49,8 +50,9 @@ class SolverSettings:
 
 @dataclass
 class SolveResult:
-    """Per problem: log-powers ``q[E, N]``, objective ``F[E]`` (see :func:`log_rate_sum`),
-    Newton iterations used and whether the stopping rule was met."""
+    """Per problem: log-powers ``q[E, N]``, objective ``F[E]`` (see
+    [`log_rate_sum`][cosim.schemes.mpr_solver.log_rate_sum]), Newton iterations used and whether the
+    stopping rule was met."""
 
     q: np.ndarray
     objective: np.ndarray
@@ -133,9 +135,9 @@ def solve(gain_cross_t: np.ndarray, direct: np.ndarray, active: np.ndarray, nois
           q0: np.ndarray, settings: SolverSettings) -> SolveResult:
     """Maximise F over the box for every problem of the batch, starting from ``q0``.
 
-    ``gain_cross_t`` comes from :func:`cross_gain_t`; ``direct[e, n] = g[e, n, n]``;
-    ``active[e, n]`` marks the sensors with data (the others neither transmit nor count).
-    Returns the log-powers in ``log(mW)``; entries of inactive sensors are ``q0``'s.
+    ``gain_cross_t`` comes from [`cross_gain_t`][cosim.schemes.mpr_solver.cross_gain_t]; ``direct[e,
+    n] = g[e, n, n]``; ``active[e, n]`` marks the sensors with data (the others neither transmit nor
+    count). Returns the log-powers in ``log(mW)``; entries of inactive sensors are ``q0``'s.
     """
     lo, hi = float(np.log(settings.p_min_mw)), float(np.log(settings.p_max_mw))
     n_prob, n = active.shape
@@ -215,8 +217,9 @@ def solve(gain_cross_t: np.ndarray, direct: np.ndarray, active: np.ndarray, nois
 
 def solve_compiled(gain_cross_t: np.ndarray, direct: np.ndarray, active: np.ndarray,
                    noise_mw: float, q0: np.ndarray, settings: SolverSettings) -> SolveResult:
-    """:func:`solve` by the compiled per-problem kernel of :mod:`cosim.schemes.mpr_kernel`
-    (same method and stopping rules, k x k systems on each problem's active set)."""
+    """[`solve`][cosim.schemes.mpr_solver.solve] by the compiled per-problem kernel of
+    [`cosim.schemes.mpr_kernel`][cosim.schemes.mpr_kernel] (same method and stopping rules, k x k
+    systems on each problem's active set)."""
     from cosim.schemes.mpr_kernel import solve_batch
 
     lo, hi = float(np.log(settings.p_min_mw)), float(np.log(settings.p_max_mw))

@@ -5,7 +5,8 @@ power policy (how much), the paper's future work and the authors' follow-up.
 ``schemes.sisa_cica: {kind: subband, allocator: sisa, power: cica, update_ms: 10}``. The
 radio has K = ``radio.subbands`` sub-bands; a subnetwork's total power is split evenly over
 the sub-bands it uses and each used sub-band sees co-channel interference only
-(:mod:`cosim.kernels.subbands`). Allocators (the algorithms: :mod:`cosim.subbands`):
+([`cosim.kernels.subbands`][cosim.kernels.subbands]). Allocators (the algorithms:
+[`cosim.subbands`][cosim.subbands]):
 
 - ``fixed_random``: one uniform sub-band per subnetwork, drawn once per episode;
 - ``random``: redrawn every ``update_ms``;
@@ -13,23 +14,24 @@ the sub-bands it uses and each used sub-band sees co-channel interference only
   ``update_ms`` on the current gains from the current assignment (a random one at t = 0);
 - ``sequential_greedy``: the authors' sequential greedy, re-run every ``update_ms``;
 - ``colouring``: centralised graph colouring (networkx's greedy colouring with interchange,
-  compiled over the batch: :func:`cosim.subbands.colouring_batch`), re-run every
-  ``update_ms``;
+  compiled over the batch: [`cosim.subbands.colouring_batch`][cosim.subbands.colouring_batch]),
+  re-run every ``update_ms``;
 - ``least_interfered``: each access point the sub-band of least interference plus noise it
   sensed, averaged over the last ``sensing_window_ms`` TTIs, re-chosen every ``update_ms``;
-- ``control_aware``: the authors' control-aware switching (:class:`cosim.policy.
-  ControlAwarePolicy`): from the sensed averages, a plant with LQR cost J < S2 uses its best
-  sub-band, S2 <= J < S3 its two best, J >= S3 all (for K != 3: 1, min(2, K) and K), each
-  TTI, at the logistic power on J (its ``power`` parameter is not used).
+- ``control_aware``: the authors' control-aware switching
+  ([`cosim.policy.ControlAwarePolicy`][cosim.policy.ControlAwarePolicy]): from the sensed averages,
+  a plant with LQR cost J < S2 uses its best sub-band, S2 <= J < S3 its two best, J >= S3 all (for K
+  != 3: 1, min(2, K) and K), each TTI, at the logistic power on J (its ``power`` parameter is not
+  used).
 
 Power policies: ``fixed`` (``power_mw``), ``cica`` (``k``, ``eta0`` on the plant's cost) and
 ``mpr``: max product rate within each sub-band's co-channel set (paper Sec. IV-B per
 sub-band): on sub-band k the subnetworks assigned to it with data get the powers that
-maximise the product of their rates on k, the solver and cache of :mod:`cosim.schemes.mpr`
-run once per sub-band on that sub-band's gains (``p_min_dbm`` as MPR's). It needs one
-sub-band per subnetwork, so every allocator but ``control_aware``.
-Sensing: what an access point n hears on sub-band k in a TTI is the interference plus noise
-sum_{m != n} p_{m,k} g_{m,n,k} + sigma_k^2 of that TTI's transmissions (before any). The
+maximise the product of their rates on k, the solver and cache of
+[`cosim.schemes.mpr`][cosim.schemes.mpr] run once per sub-band on that sub-band's gains
+(``p_min_dbm`` as MPR's). It needs one sub-band per subnetwork, so every allocator but
+``control_aware``. Sensing: what an access point n hears on sub-band k in a TTI is the interference
+plus noise sum_{m != n} p_{m,k} g_{m,n,k} + sigma_k^2 of that TTI's transmissions (before any). The
 centralised allocators use the channel of the TTI they run in (their channel knowledge).
 """
 
@@ -83,8 +85,8 @@ class SubbandScheme(Scheme):
     @staticmethod
     def plugins(params: Any, prefix: str) -> dict[str, type[Allocator] | type[PowerPolicy]]:
         """The plugin classes of ``params``' allocator and power (role -> class; a built-in
-        is not listed), resolved by :mod:`cosim.registry`; :class:`FieldError` naming the
-        key when one cannot be."""
+        is not listed), resolved by [`cosim.registry`][cosim.registry];
+        [`FieldError`][cosim.schema.FieldError] naming the key when one cannot be."""
         out = {}
         for role, default in (("allocator", "fixed_random"), ("power", "fixed")):
             try:
@@ -97,8 +99,9 @@ class SubbandScheme(Scheme):
 
     @classmethod
     def validate_params(cls, params: Any, prefix: str) -> dict[str, Any]:
-        """The parameters (:meth:`Scheme.validate_params`) and S2 <= S3; a plugin
-        allocator's or power's own parameters (its ``PARAMS``) sit beside them."""
+        """The parameters ([`Scheme.validate_params`][cosim.schemes.base.Scheme.validate_params])
+        and S2 <= S3; a plugin allocator's or power's own parameters (its ``PARAMS``) sit beside
+        them."""
         plugins = cls.plugins(params, prefix)
         theirs = {k for p in plugins.values() for k in p.PARAMS}
         out = super().validate_params({k: v for k, v in params.items() if k in cls.PARAMS

@@ -1,6 +1,6 @@
 """Running a sweep's missing trainings and tasks on Dask distributed.
 
-The cluster is either an embedded :class:`distributed.LocalCluster` (``workers`` single-threaded
+The cluster is either an embedded ``distributed.LocalCluster`` (``workers`` single-threaded
 worker processes, by default one per available core) or an existing one reached at a scheduler
 address (started with ``dask scheduler`` and ``dask worker``). Every missing task is submitted at
 once (trainings first, with a higher priority; the tasks of a learned policy take its training's
@@ -9,7 +9,7 @@ back to this process and goes into the store, so an interrupted sweep resumes wh
 Workers need cosim importable, nothing else: they never touch the output directory (a
 training's Optuna study is a SQLite file under it when the worker shares the file system, as a
 local cluster does, else in the worker's temporary folder). A learned policy travels as a typed
-policy (:mod:`cosim.policy`), never as loose values. A task that fails on its worker
+policy ([`cosim.policy`][cosim.policy]), never as loose values. A task that fails on its worker
 stops the sweep with one line naming the task and the error; what finished before it stays.
 """
 
@@ -87,8 +87,8 @@ def run_task(scenario: Scenario, scheme: str, policy: Policy | Mapping[str, Any]
              base: str | None, first: int, n: int) -> tuple[bytes, float, str] | _Failed:
     """Simulate episodes ``first .. first + n - 1`` of one row on a worker: the encoded batch
     result, its wall time and the worker's name. ``policy`` (a learned policy, or the result
-    of its training, :func:`run_training`) turns ``scheme`` into the scenario's scheme
-    ``base`` with that policy's values."""
+    of its training, [`run_training`][cosim.sweep.execute.run_training]) turns ``scheme`` into the
+    scenario's scheme ``base`` with that policy's values."""
     start = time.perf_counter()
     if isinstance(policy, Mapping):  # the result of a training future
         if "failed" in policy:  # its training could not place a deployment
@@ -107,7 +107,7 @@ def run_task(scenario: Scenario, scheme: str, policy: Policy | Mapping[str, Any]
 
 
 def _tune_setup(training: Training, storage_url: str) -> Any:
-    """The :class:`~cosim.tuning.study.TuneSetup` of a training: its search ``ranges`` by
+    """The [`TuneSetup`][cosim.tuning.study.TuneSetup] of a training: its search ``ranges`` by
     parameter name."""
     from cosim.tuning.study import TuneSetup
 
@@ -120,9 +120,9 @@ def _tune_setup(training: Training, storage_url: str) -> Any:
 
 
 def run_training(training: Training, study_file: str) -> dict[str, Any]:
-    """Learn one policy with :mod:`cosim.tuning` (the paper's MOTPE study and its selection
-    rule) on a worker; the study is a SQLite file, so a re-run resumes it. Returns the chosen
-    policy (typed, under ``policy``) and the facts of its choice, or ``{"failed": why}``."""
+    """Learn one policy with [`cosim.tuning`][cosim.tuning] (the paper's MOTPE study and its
+    selection rule) on a worker; the study is a SQLite file, so a re-run resumes it. Returns the
+    chosen policy (typed, under ``policy``) and the facts of its choice, or ``{"failed": why}``."""
     import optuna
 
     from cosim.tuning.report import pareto_front, select_lowest_p99
@@ -212,7 +212,8 @@ def _first_line(exc: BaseException | None) -> str:
 
 def open_store(plan: Plan, directory: Path) -> Store:
     """The store of ``plan`` under ``directory`` (created if new; one of the old identity is
-    upgraded); :class:`SweepError` for a store of another plan, naming what differs."""
+    upgraded); [`SweepError`][cosim.sweep.execute.SweepError] for a store of another plan, naming
+    what differs."""
     from cosim.sweep.identity import describe_change
 
     ident = plan.identity
@@ -230,10 +231,10 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
     """Compute what the store under ``directory`` lacks of ``plan``, persisting each training
     and task as it completes, then write ``results.parquet``, ``results.csv``, ``spec.yaml``
     and ``made_with.json`` (every installation, client and Dask workers, that computed part
-    of the store: :func:`cosim.provenance.made_with`). Raises :class:`SweepError` for a store
-    of another spec, an unreachable scheduler or a task that failed on its worker (one line;
-    the tasks finished before it stay stored, and a directory this call created with nothing
-    in it is removed again)."""
+    of the store: [`cosim.provenance.made_with`][cosim.provenance.made_with]). Raises
+    [`SweepError`][cosim.sweep.execute.SweepError] for a store of another spec, an unreachable
+    scheduler or a task that failed on its worker (one line; the tasks finished before it stay
+    stored, and a directory this call created with nothing in it is removed again)."""
     start = time.perf_counter()
     directory = Path(directory)
     created = not directory.exists()

@@ -12,11 +12,12 @@ point, in plan order (stored tasks are keyed by point index).
 So an inert edit of a file leaves it unchanged: a comment, a key removed that equals its
 default, reordered keys, a scheme of the scenario that the sweep does not run, a spec value
 equal to the scenario's, a renamed cell or a moved file. A real change (a value the engine
-sees) changes it, and :class:`Identity` keeps enough (each point's digest, the first point's
-and every training's model) for :mod:`cosim.sweep.store` to name what changed.
+sees) changes it, and [`Identity`][cosim.sweep.identity.Identity] keeps enough (each point's digest,
+the first point's and every training's model) for [`cosim.sweep.store`][cosim.sweep.store] to name
+what changed.
 
-Stores made before this identity remember :func:`legacy_sha` (the resolved spec's text plus
-every point's whole scenario); they are recognised and upgraded once.
+Stores made before this identity remember [`legacy_sha`][cosim.sweep.identity.legacy_sha] (the
+resolved spec's text plus every point's whole scenario); they are recognised and upgraded once.
 """
 
 from __future__ import annotations
@@ -29,9 +30,9 @@ from typing import Any
 from cosim.scenario import LATER_KEYS, Scenario
 
 IDENTITY_VERSION = 2
-"""Version of the identity recipe (1: :func:`legacy_sha`). The functions here take a plan
-(:class:`cosim.sweep.plan.Plan`) and its trainings as arguments; this module imports no plan,
-so the plan can ask it for its identity."""
+"""Version of the identity recipe (1: [`legacy_sha`][cosim.sweep.identity.legacy_sha]). The
+functions here take a plan ([`cosim.sweep.plan.Plan`][cosim.sweep.plan.Plan]) and its trainings as
+arguments; this module imports no plan, so the plan can ask it for its identity."""
 
 LEGACY_SCHEMA_VERSION = 1
 """The schema number the old SHA hashed (``SCHEMA_VERSION`` of the plan before the model
@@ -164,8 +165,9 @@ def _legacy_training(t: Any, resolved: dict[str, Any]) -> dict[str, Any]:
 
 def _as_before(resolved: Any) -> Any:
     """The resolved spec as the code of the legacy recipe saw it: ``set`` entries of keys
-    added later (:data:`cosim.scenario.LATER_KEYS`) at the value they had before are left
-    out (e.g. ``channel.fading_generator: stream``, which committed specs now state)."""
+    added later ([`cosim.scenario.LATER_KEYS`][cosim.scenario.LATER_KEYS]) at the value they had
+    before are left out (e.g. ``channel.fading_generator: stream``, which committed specs now
+    state)."""
     if isinstance(resolved, list):
         return [_as_before(v) for v in resolved]
     if not isinstance(resolved, dict):
@@ -185,9 +187,10 @@ _ABSENT = object()
 
 
 def legacy_sha(plan: Any) -> str:
-    """The SHA-256 that stores made before :data:`IDENTITY_VERSION` 2 remember: schema 1,
-    the resolved spec, each point's coordinates and whole resolved scenario (less its name),
-    each training's identity. Computed only to recognise such a store."""
+    """The SHA-256 that stores made before
+    [`IDENTITY_VERSION`][cosim.sweep.identity.IDENTITY_VERSION] 2 remember: schema 1, the resolved
+    spec, each point's coordinates and whole resolved scenario (less its name), each training's
+    identity. Computed only to recognise such a store."""
 
     points = []
     for p in plan.points:

@@ -7,14 +7,15 @@ results table is a (point, scheme); a *task* is one batch of consecutive episode
 (``task_episodes`` at a time), the unit that Dask places on a worker. Episode i of a row is a
 function of (scenario, seed, i) only, so the table does not depend on how tasks are placed.
 
-A learned policy is one *training* (a :mod:`cosim.tuning` study) per training configuration:
-once for ``train: {...}``, once per point that uses it for ``train: cell``; the tasks of rows
-that use it wait for it.
+A learned policy is one *training* (a [`cosim.tuning`][cosim.tuning] study) per training
+configuration: once for ``train: {...}``, once per point that uses it for ``train: cell``; the tasks
+of rows that use it wait for it.
 
-:func:`make_plan` resolves every point (about 1 ms each); :func:`cosim.sweep.size.count_plan`
-counts the same plan from the spec's axes alone, so a command can announce (and refuse) a huge
-plan before building it. The plan's identity (:mod:`cosim.sweep.identity`) is the model the
-engine sees at each point, not the text of the files it came from.
+[`make_plan`][cosim.sweep.plan.make_plan] resolves every point (about 1 ms each);
+[`cosim.sweep.size.count_plan`][cosim.sweep.size.count_plan] counts the same plan from the spec's
+axes alone, so a command can announce (and refuse) a huge plan before building it. The plan's
+identity ([`cosim.sweep.identity`][cosim.sweep.identity]) is the model the engine sees at each
+point, not the text of the files it came from.
 """
 
 from __future__ import annotations
@@ -44,8 +45,8 @@ class Point:
 
 @dataclass(frozen=True)
 class Training:
-    """One study learning a policy (:attr:`PolicyEntry.ranges`) on ``scenario`` (see
-    :mod:`cosim.tuning`)."""
+    """One study learning a policy (``PolicyEntry.ranges``) on ``scenario`` (see
+    [`cosim.tuning`][cosim.tuning])."""
 
     key: str
     policy: PolicyEntry
@@ -77,8 +78,9 @@ class Task:
 
 @dataclass(frozen=True)
 class Plan:
-    """Everything a sweep computes, in table order. Its :attr:`identity` (and :attr:`sha`)
-    is the resolved model of every point and training (:mod:`cosim.sweep.identity`)."""
+    """Everything a sweep computes, in table order. Its [`identity`][cosim.sweep.identity] (and
+    [`sha`][cosim.sweep.plan.Plan.sha]) is the resolved model of every point and training
+    ([`cosim.sweep.identity`][cosim.sweep.identity])."""
 
     spec: SweepSpec
     points: tuple[Point, ...]
@@ -95,7 +97,8 @@ class Plan:
 
     @property
     def sha(self) -> str:
-        """The SHA-256 of :attr:`identity`: what the store of this plan remembers."""
+        """The SHA-256 of [`identity`][cosim.sweep.identity]: what the store of this plan
+        remembers."""
         return self.identity.sha
 
     def legacy_sha(self) -> str:

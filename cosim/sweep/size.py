@@ -1,6 +1,6 @@
 """A sweep's size counted from its spec's axes, before any point is resolved.
 
-:func:`~cosim.sweep.plan.make_plan` resolves and validates every point (about a millisecond
+[`make_plan`][cosim.sweep.plan.make_plan] resolves and validates every point (about a millisecond
 each: a 10^6-point grid takes many minutes), so ``cosim sweep`` first counts the plan from the
 spec alone: points, rows and trainings from the axes' lengths and their scheme lists, tasks,
 episodes and plant-steps from the three values that set them (``episodes``,
@@ -159,7 +159,7 @@ def _length(axes: tuple[Axis, ...], active: tuple[int, ...]) -> int:
 def count_plan(spec: SweepSpec) -> PlanSize:
     """The size of ``make_plan(spec)`` without resolving a point (see the module docstring).
     Reads each scenario file once; a size-setting value that is not a whole number >= 1 is
-    reported as the plan would report it (:class:`~cosim.scenario.ScenarioError`)."""
+    reported as the plan would report it ([`ScenarioError`][cosim.scenario.ScenarioError])."""
     files = _Files(spec)
     points = rows = tasks = episodes = steps = trainings = 0
     schemes: set[str] = set()

@@ -1,4 +1,4 @@
-"""Reading and checking a sweep spec (YAML) into a :class:`SweepSpec`.
+"""Reading and checking a sweep spec (YAML) into a [`SweepSpec`][cosim.sweep.spec.SweepSpec].
 
 The format (every key but ``scenario`` and ``schemes`` is optional)::
 
@@ -25,11 +25,11 @@ The format (every key but ``scenario`` and ``schemes`` is optional)::
       relearned: {train: cell, trials: 30, episodes: 10}   # learned at each point it is used
 
 A policy's kind is that of its ``scheme`` (default ``cica``): given as ``kind`` or read from
-the parameter names (:data:`cosim.policy.POLICIES`), so a policy of any number of
+the parameter names ([`cosim.policy.POLICIES`][cosim.policy.POLICIES]), so a policy of any number of
 parameters fits the same format.
 
 Every override key and value goes through the scenario validator (as ``--set`` does). Errors
-raise :class:`~cosim.scenario.ScenarioError` naming the spec file and the spec key, so the
+raise [`ScenarioError`][cosim.scenario.ScenarioError] naming the spec file and the spec key, so the
 CLI prints ``cosim: error: SPEC: key: what is wrong`` and exits with code 2.
 """
 
@@ -126,10 +126,11 @@ class Block:
 class PolicyEntry:
     """A named policy of the sweep, used as a scheme name: the scheme ``scheme`` of the
     scenario (of kind ``kind``) with its tunable parameters either fixed (``policy``, a typed
-    policy such as :class:`~cosim.schemes.cica.CicaPolicy`) or learned with :mod:`cosim.tuning`
-    over the search ``ranges`` (name -> (low, high), every parameter of the kind's policy) on a
-    training configuration (``train_at`` ``"spec"``: the spec's first scenario with the
-    top-level ``set`` and ``train_overrides``; ``"cell"``: each point where it is used)."""
+    policy such as [`CicaPolicy`][cosim.schemes.cica.CicaPolicy]) or learned with
+    [`cosim.tuning`][cosim.tuning] over the search ``ranges`` (name -> (low, high), every parameter
+    of the kind's policy) on a training configuration (``train_at`` ``"spec"``: the spec's first
+    scenario with the top-level ``set`` and ``train_overrides``; ``"cell"``: each point where it is
+    used)."""
 
     name: str
     scheme: str = "cica"
@@ -152,8 +153,8 @@ class PolicyEntry:
 
     @property
     def policy_type(self) -> type[Policy]:
-        """The typed policy of :attr:`kind` (:func:`cosim.policy.policy_type`: a built-in's
-        or a plugin scheme's ``POLICY``)."""
+        """The typed policy of ``kind`` ([`cosim.policy.policy_type`][cosim.policy.policy_type]: a
+        built-in's or a plugin scheme's ``POLICY``)."""
         return _type_of(self.kind)
 
 
@@ -420,7 +421,7 @@ def spec_from_dict(data: Any, path: str = "<spec>", extra: Sequence[str] = (),
                    smoke: bool = False) -> SweepSpec:
     """Validate a sweep spec read from YAML. ``extra`` are ``key=value`` overrides appended to
     every point and training configuration (the command line's ``--set``); ``smoke`` appends
-    :data:`SMOKE_SET` and cuts learned policies to 2 trials of 1 episode."""
+    [`SMOKE_SET`][cosim.sweep.spec.SMOKE_SET] and cuts learned policies to 2 trials of 1 episode."""
     try:
         check(isinstance(data, Mapping), "<top>", "the file must hold a mapping")
         for k in data:

@@ -1,18 +1,19 @@
 """The sweep's store: one SQLite file, ``DIR/store.sqlite``, that makes a sweep resumable.
 
 Each finished task (the raw per-episode accumulators of one episode batch, as
-:class:`~cosim.results.BatchResult` arrays) and each finished training (its learned policy)
+[`BatchResult`][cosim.results.BatchResult] arrays) and each finished training (its learned policy)
 is inserted in its own transaction as soon as it completes, so a killed sweep loses only the
 tasks that were running. The store remembers the SHA-256 of the plan it was made for: the
-resolved model of every point and training (:mod:`cosim.sweep.identity`), so an inert edit
-of a file (a comment, a removed default) resumes, while a real change is refused once
+resolved model of every point and training ([`cosim.sweep.identity`][cosim.sweep.identity]), so an
+inert edit of a file (a comment, a removed default) resumes, while a real change is refused once
 anything is stored (an empty store simply takes the new plan), naming what differs. A store
 made before that identity (it remembers the old SHA) is recognised and upgraded.
 
-A training's policy is stored as its values (:meth:`cosim.policy.Policy.values`):
-CICA's ``k`` and ``eta0`` in their own columns (the schema of the first stores), any other
-policy's values in the JSON ``info`` (key ``policy``), the columns then 0.
-Only the process running ``cosim sweep`` writes to it; workers return results over Dask.
+A training's policy is stored as its values
+([`cosim.policy.Policy.values`][cosim.policy.Policy.values]): CICA's ``k`` and ``eta0`` in their own
+columns (the schema of the first stores), any other policy's values in the JSON ``info`` (key
+``policy``), the columns then 0. Only the process running ``cosim sweep`` writes to it; workers
+return results over Dask.
 """
 
 from __future__ import annotations
@@ -77,7 +78,8 @@ def encode_result(res: BatchResult) -> bytes:
 
 
 def decode_result(payload: bytes) -> BatchResult:
-    """The :class:`BatchResult` of :func:`encode_result` (without a trace)."""
+    """The [`BatchResult`][cosim.results.BatchResult] of
+    [`encode_result`][cosim.sweep.store.encode_result] (without a trace)."""
     with np.load(io.BytesIO(payload), allow_pickle=False) as z:
         meta = json.loads(str(z["__meta__"]))
         arrays = {k: z[k] for k in z.files if k != "__meta__"}
@@ -158,7 +160,8 @@ class Store:
 
     def made_with(self) -> list[dict[str, Any]]:
         """Every distinct installation that computed part of this store
-        (:func:`cosim.provenance.made_with` of the client and of each Dask worker)."""
+        ([`cosim.provenance.made_with`][cosim.provenance.made_with] of the client and of each Dask
+        worker)."""
         return json.loads(self.meta("made_with") or "[]")
 
     def add_made_with(self, records: list[dict[str, Any]]) -> None:
@@ -191,9 +194,9 @@ class Store:
 
     # ---- trainings -----------------------------------------------------------------------
     def trainings(self) -> dict[str, dict[str, Any]]:
-        """Training key -> what :meth:`put_training` stored: the policy's values under
-        ``policy`` (name -> value), the training's facts (trial, p99, ...) beside them, or
-        ``failed`` (why it could not run)."""
+        """Training key -> what [`put_training`][cosim.sweep.store.Store.put_training] stored: the
+        policy's values under ``policy`` (name -> value), the training's facts (trial, p99, ...)
+        beside them, or ``failed`` (why it could not run)."""
         out = {}
         for key, k, eta0, info in self.db.execute("SELECT key, k, eta0, info FROM trainings"):
             d = json.loads(info)

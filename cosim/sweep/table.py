@@ -1,14 +1,14 @@
 """The results table of a sweep: one row per (point, scheme), built from the store.
 
-A row's tasks are merged in episode order with :func:`cosim.results.merge` and summarised with
-:meth:`~cosim.results.SimulationResult.summary`, so its fields are exactly those of
-``cosim run`` (the Table II row: ``p99_mean_lqr``, ``median_mean_lqr``, ``mean_mean_lqr``,
+A row's tasks are merged in episode order with [`cosim.results.merge`][cosim.results.merge] and
+summarised with [`summary`][cosim.results.SimulationResult.summary], so its fields are exactly those
+of ``cosim run`` (the Table II row: ``p99_mean_lqr``, ``median_mean_lqr``, ``mean_mean_lqr``,
 ``diverged_share``, ``failure_rate``, ``mean_sinr_db``, ``delivered_share``, ``mean_age_ms``,
 ...). Columns: the axes (``scenario`` and ``cell`` when the spec has several, then one per
 grid/zip key, named by its dotted key), ``scheme``, the summary fields, the policy's values
-for rows of a scheme with a typed policy (:meth:`cosim.policy.Policy.values`: ``k`` and
-``eta0`` for CICA rows, learned or fixed; empty elsewhere), and ``wall_s`` (the summed wall time
-of the row's tasks).
+for rows of a scheme with a typed policy
+([`cosim.policy.Policy.values`][cosim.policy.Policy.values]: ``k`` and ``eta0`` for CICA rows,
+learned or fixed; empty elsewhere), and ``wall_s`` (the summed wall time of the row's tasks).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ def _cell_value(v: Any) -> Any:
 def row_policy(plan: Plan, scheme: str, point: int, trainings: dict[str, dict[str, Any]],
                training: str | None) -> Policy | None:
     """The typed policy a row runs: learned ones from the store's ``trainings``, else that of
-    its scheme when the scheme's kind has one (:data:`~cosim.policy.POLICIES`)."""
+    its scheme when the scheme's kind has one ([`POLICIES`][cosim.policy.POLICIES])."""
     if training is not None:
         return plan.trainings[training].policy.policy_type.of(trainings[training]["policy"])
     spec = plan.points[point].scenario.scheme(scheme)
@@ -99,8 +99,9 @@ def results_table(plan: Plan, store: Store) -> pd.DataFrame:
 
 def write_table(df: pd.DataFrame, directory: Path) -> tuple[Path, Path]:
     """Write ``results.parquet`` and ``results.csv`` into ``directory`` as one set: both to
-    temporary names first, then renamed into place together (:func:`atomic_paths`), so a
-    reader never sees a half-written file and an interrupted write leaves the earlier pair."""
+    temporary names first, then renamed into place together
+    ([`atomic_paths`][cosim.atomic.atomic_paths]), so a reader never sees a half-written file and an
+    interrupted write leaves the earlier pair."""
     parquet, csv = Path(directory) / RESULTS_PARQUET, Path(directory) / RESULTS_CSV
     with atomic_paths(parquet, csv) as (tmp_parquet, tmp_csv):
         df.to_parquet(tmp_parquet, index=False)

@@ -1,19 +1,19 @@
 """Learning the CICA policy (k, eta0) with Optuna's multi-objective TPE (paper Algorithm 1).
 
-- :mod:`cosim.tuning.study`: the training setup, the storage, the study (created or resumed),
-  the Optuna objective and the worker loop that stops at exactly the requested number of
+- [`cosim.tuning.study`][cosim.tuning.study]: the training setup, the storage, the study (created or
+  resumed), the Optuna objective and the worker loop that stops at exactly the requested number of
   complete trials.
-- :mod:`cosim.tuning.objectives`: the two minimised objectives of a trial (``paper``: f1 =
-  mean, f2 = max of the per-plant mean LQR costs, paper eq. (11); ``fallen-then-cost``;
-  ``log-cost``) and the saturation count behind the report's warning.
-- :mod:`cosim.tuning.validation`: the held-out validation seed, the candidates (Pareto front,
-  the paper's policy, fixed power as reference), their validation table and the rule that
-  chooses the policy from it.
-- :mod:`cosim.tuning.report`: the Pareto front, the paper's selection rule (lowest 99th
-  percentile on the front, Sec. III-B: training's choice), the validated choice, the
+- [`cosim.tuning.objectives`][cosim.tuning.objectives]: the two minimised objectives of a trial
+  (``paper``: f1 = mean, f2 = max of the per-plant mean LQR costs, paper eq. (11);
+  ``fallen-then-cost``; ``log-cost``) and the saturation count behind the report's warning.
+- [`cosim.tuning.validation`][cosim.tuning.validation]: the held-out validation seed, the candidates
+  (Pareto front, the paper's policy, fixed power as reference), their validation table and the rule
+  that chooses the policy from it.
+- [`cosim.tuning.report`][cosim.tuning.report]: the Pareto front, the paper's selection rule (lowest
+  99th percentile on the front, Sec. III-B: training's choice), the validated choice, the
   ``cosim run`` line, chosen.yaml (no absolute paths), validation.csv and the PNGs.
-- :mod:`cosim.tuning.compare`: ``cosim tune-report``, several studies' choices side by side,
-  optionally re-simulated on an unseen seed.
+- [`cosim.tuning.compare`][cosim.tuning.compare]: ``cosim tune-report``, several studies' choices
+  side by side, optionally re-simulated on an unseen seed.
 
 This package module itself stays light (no optuna, no matplotlib) so that building the CLI
 parser does not import them; the names below are loaded from the submodules on first use.

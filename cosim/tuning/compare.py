@@ -4,7 +4,8 @@ Reads the ``chosen.yaml`` of each study folder (no simulation) and lays out, per
 objectives, the chosen policy, its validation numbers (p99, median, fallen share, failure rate),
 training's choice (the paper's rule) and the saturation warning; the paper's policy and fixed
 power come from the validation tables too. Studies are only comparable on the same validation
-episodes: :func:`comparability` says where their scenario or validation differ.
+episodes: [`comparability`][cosim.tuning.compare.comparability] says where their scenario or
+validation differ.
 
 Optionally (``unseen_seed``) every chosen policy, the paper's and fixed power are simulated
 again on episodes of a seed that no study used (neither a training nor a validation seed): a
@@ -90,7 +91,8 @@ class StudyChoice:
 
 
 def load_choice(folder: str | Path) -> StudyChoice:
-    """``folder/chosen.yaml``; :class:`CompareError` if it is missing or not a mapping."""
+    """``folder/chosen.yaml``; [`CompareError`][cosim.tuning.compare.CompareError] if it is missing
+    or not a mapping."""
     path = Path(folder) / "chosen.yaml"
     if not os.path.lexists(path):
         raise CompareError(f"{folder}: no chosen.yaml (run cosim tune --out {folder})")
@@ -262,7 +264,7 @@ def unseen_rows(choices: Sequence[StudyChoice], seed: int, episodes: int,
                 simulate: Simulator | None = None, jobs: int = 1) -> list[dict[str, Any]]:
     """Each study's chosen policy, then the paper's policy and fixed power (once per distinct
     scenario), on episodes 0 .. episodes-1 of ``seed``, a seed no study used for training or
-    validation (:class:`CompareError` otherwise)."""
+    validation ([`CompareError`][cosim.tuning.compare.CompareError] otherwise)."""
     if seed in used_seeds(choices):
         raise CompareError(f"--unseen-seed: {seed} is a training or validation seed of one of "
                            "the studies; give a seed no study used")

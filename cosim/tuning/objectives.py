@@ -16,10 +16,11 @@ minimises two functions of them (``--objectives``):
 ``log-cost``: f1 = mean of log10(eta_bar), f2 = max of log10(eta_bar). A fallen plant weighs
     about log10(1e8) = 8 rather than 1e8, so f1 still ranks the standing plants.
 
-Saturation: once more than :data:`SATURATION_SHARE` (1 %) of a trial's plants have fallen, its
-99th percentile (the paper's selection criterion) is itself the cost of a fallen plant, and the
-paper's f1 and f2 are dominated by the saturation level. A study where most complete trials are
-like that has a flat, noisy landscape; :func:`saturation` counts them and the report warns.
+Saturation: once more than [`SATURATION_SHARE`][cosim.tuning.objectives.SATURATION_SHARE] (1 %) of a
+trial's plants have fallen, its 99th percentile (the paper's selection criterion) is itself the cost
+of a fallen plant, and the paper's f1 and f2 are dominated by the saturation level. A study where
+most complete trials are like that has a flat, noisy landscape;
+[`saturation`][cosim.tuning.objectives.saturation] counts them and the report warns.
 """
 
 from __future__ import annotations
@@ -71,7 +72,8 @@ DEFAULT_OBJECTIVES = "paper"
 
 
 def objective_set(name: str) -> ObjectiveSet:
-    """The :class:`ObjectiveSet` called ``name``; ``ValueError`` naming the known ones."""
+    """The [`ObjectiveSet`][cosim.tuning.objectives.ObjectiveSet] called ``name``; ``ValueError``
+    naming the known ones."""
     try:
         return OBJECTIVE_SETS[name]
     except KeyError:
@@ -81,7 +83,7 @@ def objective_set(name: str) -> ObjectiveSet:
 
 def fallen_share(mean_lqr: np.ndarray, diverged_cost: float) -> float:
     """Share of plants whose per-plant mean LQR cost exceeds ``diverged_cost`` (they fell);
-    the same count as ``diverged_share`` of :meth:`~cosim.results.SimulationResult.summary`."""
+    the same count as ``diverged_share`` of [`summary`][cosim.results.SimulationResult.summary]."""
     m = np.asarray(mean_lqr, dtype=float).ravel()
     return float(np.mean(m > diverged_cost))
 
@@ -105,9 +107,10 @@ def objective_values(name: str, mean_lqr: np.ndarray, diverged_cost: float) -> t
 
 
 def trial_saturated(user_attrs: dict[str, Any], diverged_cost: float) -> bool:
-    """Whether a trial has more than :data:`SATURATION_SHARE` of its plants fallen: from its
-    ``fallen`` user attribute, or, for trials recorded before it existed, from its ``p99``
-    (above ``diverged_cost`` exactly when more than about 1 % of the plants fell)."""
+    """Whether a trial has more than [`SATURATION_SHARE`][cosim.tuning.objectives.SATURATION_SHARE]
+    of its plants fallen: from its ``fallen`` user attribute, or, for trials recorded before it
+    existed, from its ``p99`` (above ``diverged_cost`` exactly when more than about 1 % of the
+    plants fell)."""
     if "fallen" in user_attrs:
         return float(user_attrs["fallen"]) > SATURATION_SHARE
     return float(user_attrs["p99"]) > diverged_cost

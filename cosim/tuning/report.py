@@ -3,15 +3,16 @@ files about it.
 
 Training's rule (paper Sec. III-B, last paragraph of "Proposed Solution"): of the
 non-dominated trials (the Pareto front of f1, f2), take the one with the lowest 99th percentile
-of the per-plant mean LQR cost; ties go to the earlier trial (:func:`select_lowest_p99`). It is
-reported as the study's *training choice*. The policy the study *chooses* comes from held-out
-validation (:mod:`cosim.tuning.validation`): the front and the paper's policy on episodes of a
-seed used neither for training nor for evaluation; with ``--validation-episodes 0`` the
+of the per-plant mean LQR cost; ties go to the earlier trial
+([`select_lowest_p99`][cosim.tuning.report.select_lowest_p99]). It is reported as the study's
+*training choice*. The policy the study *chooses* comes from held-out validation
+([`cosim.tuning.validation`][cosim.tuning.validation]): the front and the paper's policy on episodes
+of a seed used neither for training nor for evaluation; with ``--validation-episodes 0`` the
 training choice stands (and the report says so).
 
 Paths: ``chosen.yaml`` and the printed ``cosim run`` line hold no absolute path of the
 machine; every path in them is relative to the directory ``cosim tune`` ran in (the
-repository root in the docs' commands), see :func:`portable_path`.
+repository root in the docs' commands), see [`portable_path`][cosim.tuning.report.portable_path].
 
 A learned CICA policy is drawn as the paper's Fig. 2 draws it: the CICA power (paper eq. (8),
 nu = Pmax) in dBm against eta, beside the paper's learned curve k = 0.12, eta0 = 56 (the
@@ -66,7 +67,7 @@ def portable_path(path: str | os.PathLike[str], base: str | os.PathLike[str] | N
 
 def portable_url(url: str, base: str | os.PathLike[str] | None = None) -> str:
     """A storage URL without machine specifics: an SQLite file path relative to ``base``
-    (:func:`portable_path`), a password of any other URL hidden."""
+    ([`portable_path`][cosim.tuning.report.portable_path]), a password of any other URL hidden."""
     if url.startswith("sqlite:///"):
         path = url[len("sqlite:///"):]
         if path and not path.startswith(":memory:"):
@@ -118,7 +119,7 @@ def run_command(scenario_path: str, overrides: Sequence[str], scheme: str,
 
 def trial_policy(t: FrozenTrial, kind: type[Policy]) -> Policy:
     """The policy a trial evaluated (its drawn values, moved off open ends as the objective
-    did: :meth:`~cosim.policy.Policy.usable`)."""
+    did: [`usable`][cosim.policy.Policy.usable])."""
     return kind.usable(t.params)
 
 
@@ -230,7 +231,8 @@ def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
     """Choose the study's policy: the front, training's choice, validation of the front and
     the paper's policy on ``validation_episodes`` episodes of ``validation_seed`` (none with
     0: training's choice stands) and the saturation count. ``None`` without complete trials.
-    ``evaluate`` replaces the validation simulation (see :func:`validate`)."""
+    ``evaluate`` replaces the validation simulation (see
+    [`validate`][cosim.tuning.validation.validate])."""
     front = pareto_front(study)
     if not front:
         return None
@@ -305,8 +307,9 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
                  validation_episodes: int, validation_seed: int) -> list[Path]:
     """Write ``chosen.yaml``, ``validation.csv`` (when validated), ``pareto.png`` and
     ``policy.png`` into ``folder`` as one set (each written whole to a temporary, then all
-    renamed into place together: :func:`cosim.atomic.atomic_paths`); returns their paths.
-    No absolute path goes into the files (:func:`portable_url`)."""
+    renamed into place together: [`cosim.atomic.atomic_paths`][cosim.atomic.atomic_paths]); returns
+    their paths. No absolute path goes into the files
+    ([`portable_url`][cosim.tuning.report.portable_url])."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
@@ -382,7 +385,8 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
 def report_study(setup: TuneSetup, study: optuna.Study, folder: Path, scenario_path: str,
                  overrides: Sequence[str], validation_episodes: int, validation_seed: int,
                  jobs: int = 1, evaluate: Evaluator | None = None) -> StudyReport | None:
-    """Build, print and write the report of a study (see :func:`build_report`)."""
+    """Build, print and write the report of a study (see
+    [`build_report`][cosim.tuning.report.build_report])."""
     rep = build_report(setup, study, scenario_path, overrides, validation_episodes,
                        validation_seed, evaluate=evaluate, jobs=jobs)
     if rep is None:

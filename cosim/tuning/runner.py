@@ -1,9 +1,10 @@
 """Running a study: worker processes, progress and stopping without losing a trial.
 
-:func:`optimise` runs ``jobs`` workers (:func:`cosim.tuning.study.run_worker`) on one study
-until it holds the requested number of complete trials: in this process when ``jobs`` is 1,
-else in worker processes bound to this one (:func:`cosim.workers.start_process`: they die
-with it), with a progress display (:mod:`cosim.progress`).
+[`optimise`][cosim.tuning.runner.optimise] runs ``jobs`` workers
+([`cosim.tuning.study.run_worker`][cosim.tuning.study.run_worker]) on one study until it holds the
+requested number of complete trials: in this process when ``jobs`` is 1, else in worker processes
+bound to this one ([`cosim.workers.start_process`][cosim.workers.start_process]: they die with it),
+with a progress display ([`cosim.progress`][cosim.progress]).
 
 Stopping. A stop signal (Ctrl-C, SIGTERM, SIGHUP) must not leave a trial RUNNING in the
 storage (a resumed study would wait for it until its heartbeat goes stale). Optuna marks a
@@ -11,16 +12,17 @@ trial FAIL when the stop is raised inside the objective; the unsafe places are t
 reads and writes of the worker loop: Optuna's own bookkeeping inside ``Study.optimize``
 (asking for a trial before the objective starts, telling its result after it returns) and
 the loop's reads between trials (stale trials, counts), where a stop raised inside
-SQLAlchemy cuts a query short (and SQLAlchemy logs a traceback of it). :class:`StopGuard`
-knows where the worker is from two flags, set around the worker loop by
-:func:`~cosim.tuning.study.run_worker` and around the simulation by
-:class:`~cosim.tuning.study.Objective`: a stop that arrives in storage work is held and
+SQLAlchemy cuts a query short (and SQLAlchemy logs a traceback of it).
+[`StopGuard`][cosim.tuning.runner.StopGuard] knows where the worker is from two flags, set around
+the worker loop by [`run_worker`][cosim.tuning.study.run_worker] and around the simulation by
+[`Objective`][cosim.tuning.study.Objective]: a stop that arrives in storage work is held and
 raised at the next safe point (the simulation's start, or a checkpoint of the loop).
 
 A stop raised from a signal handler lands in whatever Python code runs at that instant; if
 that is a finalizer (a ``__del__``, a weakref callback: numba's and llvmlite's caches have
 them), Python prints "Exception ignored" and drops it. So until the stop has been seen to
-propagate (:meth:`StopGuard.delivered`), the guard raises it again every :data:`RETRY_S`.
+propagate ([`StopGuard.delivered`][cosim.tuning.runner.StopGuard.delivered]), the guard raises it
+again every [`RETRY_S`][cosim.workers.RETRY_S].
 """
 
 from __future__ import annotations
@@ -63,12 +65,13 @@ heartbeat goes stale."""
 class StopGuard:
     """Where a stop signal may end this tuning process, from two flags: ``working``
     (inside the worker loop, its storage work included, set by
-    :func:`~cosim.tuning.study.run_worker`) and ``running`` (inside a trial's simulation, set
+    [`run_worker`][cosim.tuning.study.run_worker]) and ``running`` (inside a trial's simulation, set
     by the objective). A stop is safe unless the process is working outside the simulation;
-    an unsafe one is held in :attr:`pending`
-    and raised by :meth:`checkpoint`, which the worker loop and the objective call where it
-    is safe. A stop raised from the handler is raised again every :data:`RETRY_S` (a timer,
-    SIGALRM) until :meth:`delivered` says it propagated."""
+    an unsafe one is held in ``pending``
+    and raised by [`checkpoint`][cosim.tuning.runner.StopGuard.checkpoint], which the worker loop
+    and the objective call where it is safe. A stop raised from the handler is raised again every
+    [`RETRY_S`][cosim.workers.RETRY_S] (a timer, SIGALRM) until
+    [`delivered`][cosim.tuning.runner.StopGuard.delivered] says it propagated."""
 
     def __init__(self) -> None:
         self.working = False
@@ -81,8 +84,9 @@ class StopGuard:
         return self.running or not self.working
 
     def install(self, signals: tuple[int, ...] = STOP_SIGNALS) -> dict[int, Any]:
-        """Handle ``signals`` in this process with :meth:`on_signal` (and SIGALRM, the retry
-        timer, with :meth:`on_retry`); returns the handlers they had."""
+        """Handle ``signals`` in this process with ``on_signal`` (and SIGALRM, the retry
+        timer, with [`on_retry`][cosim.tuning.runner.StopGuard.on_retry]); returns the handlers they
+        had."""
         before = {signal.SIGALRM: signal.signal(signal.SIGALRM, self.on_retry)}
         for sig in signals:
             before[sig] = signal.signal(sig, self.on_signal)
@@ -91,8 +95,9 @@ class StopGuard:
         return before
 
     def _on_unraisable(self, unraisable: Any) -> None:
-        """A stop that a finalizer dropped is raised again (:meth:`on_retry`), so Python's
-        "Exception ignored ... Traceback" about it is noise; anything else is printed."""
+        """A stop that a finalizer dropped is raised again
+        ([`on_retry`][cosim.tuning.runner.StopGuard.on_retry]), so Python's "Exception ignored ...
+        Traceback" about it is noise; anything else is printed."""
         if isinstance(unraisable.exc_value, KeyboardInterrupt) and self.pending is not None:
             return
         self._unraisable(unraisable)
@@ -116,7 +121,8 @@ class StopGuard:
         self.on_retry(signal.SIGALRM, frame)
 
     def on_retry(self, signum: int, frame: Any) -> None:
-        """Raise the pending stop if it is safe now (and look again in :data:`RETRY_S`)."""
+        """Raise the pending stop if it is safe now (and look again in
+        [`RETRY_S`][cosim.workers.RETRY_S])."""
         if self.pending is None:
             return
         signal.setitimer(signal.ITIMER_REAL, RETRY_S)
@@ -137,17 +143,17 @@ class StopGuard:
 
 
 def _raise(sig: int) -> None:
-    """KeyboardInterrupt for SIGINT, else :class:`~cosim.workers.Terminated`."""
+    """KeyboardInterrupt for SIGINT, else [`Terminated`][cosim.workers.Terminated]."""
     if sig == signal.SIGINT:
         raise_interrupt(sig, None)
     raise_terminated(sig, None)
 
 
 def _worker_entry(setup: TuneSetup, index: int) -> None:
-    """Body of one ``--jobs`` worker process (started by :func:`cosim.workers.start_process`:
-    it gets SIGTERM when the parent dies). SIGTERM stops it at the next safe point: Optuna
-    marks its running trial FAIL (so no stale trial is left for a resumption to wait on) and
-    it exits 143."""
+    """Body of one ``--jobs`` worker process (started by
+    [`cosim.workers.start_process`][cosim.workers.start_process]: it gets SIGTERM when the parent
+    dies). SIGTERM stops it at the next safe point: Optuna marks its running trial FAIL (so no stale
+    trial is left for a resumption to wait on) and it exits 143."""
     import optuna
 
     from cosim.tuning.study import run_worker

@@ -1,10 +1,10 @@
 """The tuning study: setup, storage, objective and the worker loop (paper Algorithm 1).
 
-The search (paper Sec. III-B, IV-A3): Optuna's :class:`~optuna.samplers.TPESampler` on a study
+The search (paper Sec. III-B, IV-A3): Optuna's ``TPESampler`` on a study
 with two minimised objectives is MOTPE (Ozaki et al. 2022, the paper's [Ozaki2022]); for
 multi-objective studies it samples every parameter independently, as Algorithm 1 does. Its
 ``n_startup_trials`` is the paper's S and ``n_ei_candidates`` its C. A trial draws the scheme's
-typed policy (:mod:`cosim.policy`; for CICA k from K = (0, 1) and eta0 from
+typed policy ([`cosim.policy`][cosim.policy]; for CICA k from K = (0, 1) and eta0 from
 Lambda = (0, 200), the paper's ranges, unless ``ranges`` narrows them), simulates the
 trial's training episodes with it and returns (paper Sec. III-B: problem (10) with the
 objectives of eq. (11))
@@ -13,9 +13,9 @@ objectives of eq. (11))
     f2 = max of them,
 
 pooled over all plants of all training episodes (the default ``objectives="paper"``; the
-other choices are in :mod:`cosim.tuning.objectives`); the 99th percentile of the same values
-is recorded as the trial's user attribute ``p99`` (the paper's selection criterion) and the
-share of plants that fell (mean LQR cost above ``metrics.diverged_cost``) as ``fallen``.
+other choices are in [`cosim.tuning.objectives`][cosim.tuning.objectives]); the 99th percentile of
+the same values is recorded as the trial's user attribute ``p99`` (the paper's selection criterion)
+and the share of plants that fell (mean LQR cost above ``metrics.diverged_cost``) as ``fallen``.
 
 Training deployments: every trial simulates episodes 0 .. E-1 of the *training seed*, the same
 episodes for every trial (common random numbers make trials comparable). The training seed
@@ -116,7 +116,7 @@ class TuneSetup:
 
     @property
     def policy_type(self) -> type[Policy]:
-        """The typed policy of the tuned scheme (:mod:`cosim.policy`)."""
+        """The typed policy of the tuned scheme ([`cosim.policy`][cosim.policy])."""
         spec = self.scenario.scheme(self.scheme)
         return policy_for(spec.kind, spec.params)
 
@@ -125,8 +125,8 @@ class TuneSetup:
         evaluation episode count and seed), the training episodes, seed and search ranges
         (``<name>_range`` per parameter: ``k_range``, ``eta0_range`` for CICA).
         The objectives are part of a study's identity too, but kept in their own user
-        attribute (:data:`~cosim.tuning.objectives.OBJECTIVES_ATTR`), so that the identity
-        and SHA-256 of studies made before ``--objectives`` existed stay what they were."""
+        attribute ([`OBJECTIVES_ATTR`][cosim.tuning.objectives.OBJECTIVES_ATTR]), so that the
+        identity and SHA-256 of studies made before ``--objectives`` existed stay what they were."""
         sc = self.scenario.model_dict()
         for key in ("episodes", "seed"):
             sc.pop(key)
@@ -160,7 +160,8 @@ class TrialOutcome:
 
 
 def check_storage_url(url: str) -> str:
-    """The dialect of an Optuna RDB storage URL; :class:`TuningError` if it is not one."""
+    """The dialect of an Optuna RDB storage URL; [`TuningError`][cosim.tuning.study.TuningError] if
+    it is not one."""
     if "://" not in url:
         raise TuningError(f"--storage: {url!r} is not a URL (e.g. sqlite:///study.db, "
                           "postgresql://user@host/db)")
@@ -300,7 +301,7 @@ def _is_schema_default(path: tuple[str, ...], value: Any) -> bool:
 
 def check_placeable(setup: TuneSetup) -> None:
     """Place every training deployment once (cheap) so a hopeless density fails up front
-    (:class:`~cosim.deployment.PlacementError`) rather than inside every trial."""
+    ([`PlacementError`][cosim.deployment.PlacementError]) rather than inside every trial."""
     for ep in range(setup.episodes):
         place(setup.scenario.deployment, generator(setup.train_seed, ep, Stream.DEPLOYMENT))
 
@@ -309,8 +310,8 @@ def evaluate_policy(scenario: Scenario, scheme: str, policy: Policy, episodes: i
                     seed: int, batch_size: int = DEFAULT_BATCH,
                     objectives: str = DEFAULT_OBJECTIVES) -> TrialOutcome:
     """Simulate the scheme with ``policy`` on episodes 0 .. episodes-1 of ``seed``: the
-    objectives f1, f2 of ``objectives`` (:mod:`cosim.tuning.objectives`), the p99 and the
-    fallen share."""
+    objectives f1, f2 of ``objectives`` ([`cosim.tuning.objectives`][cosim.tuning.objectives]), the
+    p99 and the fallen share."""
     spec = policy.apply(scenario.scheme(scheme))
     start = perf_counter()
     res = simulate(scenario, spec, episodes=episodes, seed=seed, batch_size=batch_size)
@@ -353,11 +354,11 @@ def _ahead(trials: list[FrozenTrial], number: int) -> int:
 class Objective:
     """Optuna objective of one worker: one policy -> (f1, f2) of the setup's objectives;
     p99 and fallen share as user attributes. With a ``guard``
-    (:class:`cosim.tuning.runner.StopGuard`) it marks the time its simulation runs, the one
-    place inside the trial where a stop signal may land (the trial ends and Optuna marks it
-    FAIL): a stop that comes while the trial reads or writes the storage (its user attributes,
-    its suggested parameters) is held until the simulation starts, so no storage write is cut
-    short (a cut write can leave the trial RUNNING)."""
+    ([`cosim.tuning.runner.StopGuard`][cosim.tuning.runner.StopGuard]) it marks the time its
+    simulation runs, the one place inside the trial where a stop signal may land (the trial ends and
+    Optuna marks it FAIL): a stop that comes while the trial reads or writes the storage (its user
+    attributes, its suggested parameters) is held until the simulation starts, so no storage write
+    is cut short (a cut write can leave the trial RUNNING)."""
 
     def __init__(self, setup: TuneSetup, guard: Any = None) -> None:
         self.setup = setup
@@ -425,10 +426,10 @@ def run_worker(setup: TuneSetup, worker: int = 0,
                guard: Any = None) -> int:
     """Run trials until the study holds ``setup.trials`` complete ones; returns how many
     trials this worker completed. Several workers may run this on one storage at once.
-    With a ``guard`` (:class:`cosim.tuning.runner.StopGuard`) a stop signal never lands in
-    the storage work (opening the study, the loop's reads, Optuna's bookkeeping): it is held
-    there and raised at the next safe point (a checkpoint of the loop, or a trial's
-    simulation)."""
+    With a ``guard`` ([`cosim.tuning.runner.StopGuard`][cosim.tuning.runner.StopGuard]) a stop
+    signal never lands in the storage work (opening the study, the loop's reads, Optuna's
+    bookkeeping): it is held there and raised at the next safe point (a checkpoint of the loop, or a
+    trial's simulation)."""
     if guard is None:
         return _work(setup, worker, on_trial, guard)
     guard.working = True  # storage work: a stop is held until a checkpoint or the simulation
@@ -442,8 +443,8 @@ def run_worker(setup: TuneSetup, worker: int = 0,
 
 def _work(setup: TuneSetup, worker: int, on_trial: Callable[[optuna.Study], None] | None,
           guard: Any) -> int:
-    """The worker loop of :func:`run_worker`: open the study, then trials until it is
-    complete."""
+    """The worker loop of [`run_worker`][cosim.tuning.study.run_worker]: open the study, then trials
+    until it is complete."""
     storage = open_storage(setup.storage_url, setup.heartbeat_s)
     probe = open_study(setup, storage)
     seed = worker_seed(setup.sampler_seed, len(probe.get_trials(deepcopy=False)), worker)

@@ -7,14 +7,15 @@ objectives saturate ranks them by noise there. So after the search, every study 
   policy (CICA: k = 0.12, eta0 = 56, a point of the search space), and
 - a reference that is never chosen: fixed power (the scenario's ``fixed`` scheme, or Pmax),
 
-on ``--validation-episodes`` episodes (default :data:`DEFAULT_EPISODES`) of the *validation
-seed*, which is neither the training seed nor the scenario's evaluation seed (default: the
-scenario's seed + 2, see :func:`default_validation_seed`). Each row reports the p99, median and
-mean of the per-plant mean LQR costs, the fallen share (plants whose mean LQR cost exceeds
-``metrics.diverged_cost``) and the failure rate (paper Sec. IV-C), all from
-:meth:`~cosim.results.SimulationResult.summary`.
+on ``--validation-episodes`` episodes (default
+[`DEFAULT_EPISODES`][cosim.tuning.validation.DEFAULT_EPISODES]) of the *validation seed*, which is
+neither the training seed nor the scenario's evaluation seed (default: the scenario's seed + 2, see
+[`default_validation_seed`][cosim.tuning.validation.default_validation_seed]). Each row reports the
+p99, median and mean of the per-plant mean LQR costs, the fallen share (plants whose mean LQR cost
+exceeds ``metrics.diverged_cost``) and the failure rate (paper Sec. IV-C), all from
+[`summary`][cosim.results.SimulationResult.summary].
 
-The rule (:data:`SELECTION_RULE`): of the candidates, the one with the lowest validation fallen
+The rule (``SELECTION_RULE``): of the candidates, the one with the lowest validation fallen
 share; ties go to the lowest validation p99, then the lowest validation median, then to the
 earlier candidate (the front in the order of its f1, then the paper's policy). The chosen
 policy and the report come from this table, not from training.
@@ -72,8 +73,8 @@ def check_validation_seed(seed: int, scenario: Scenario, train_seed: int) -> int
 
 @dataclass(frozen=True)
 class Candidate:
-    """One policy of the validation table. ``kind`` is :data:`FRONT` (a trial of the Pareto
-    front), :data:`PAPER` (the paper's policy) or :data:`FIXED` (reference, never chosen;
+    """One policy of the validation table. ``kind`` is ``FRONT`` (a trial of the Pareto
+    front), ``PAPER`` (the paper's policy) or ``FIXED`` (reference, never chosen;
     no ``policy``)."""
 
     label: str
@@ -138,7 +139,8 @@ class ValidationRow:
 
 
 Evaluator = Callable[[Scenario, Candidate, int, int], ValidationRow]
-"""(scenario, candidate, episodes, seed) -> its :class:`ValidationRow`."""
+"""(scenario, candidate, episodes, seed) -> its
+[`ValidationRow`][cosim.tuning.validation.ValidationRow]."""
 
 
 def simulate_candidate(scenario: Scenario, candidate: Candidate, episodes: int, seed: int,
@@ -170,7 +172,7 @@ def validate(scenario: Scenario, candidates: Sequence[Candidate], episodes: int,
 
 
 def select_on_validation(rows: Sequence[ValidationRow]) -> ValidationRow:
-    """The row chosen by :data:`SELECTION_RULE` (fixed power is never chosen)."""
+    """The row chosen by ``SELECTION_RULE`` (fixed power is never chosen)."""
     pool = [(r.fallen, r.p99, r.median, i, r) for i, r in enumerate(rows)
             if r.candidate.selectable]
     if not pool:

@@ -1,0 +1,48 @@
+"""MkDocs hooks of cosim's documentation (``hooks:`` in mkdocs.yml).
+
+A page whose rendered HTML still holds a raw Sphinx role (``:class:`X```, left in a docstring
+after ``python -m tools.docstring_refs`` ran, or written since) logs a warning naming the page
+and the role, so ``mkdocs build --strict`` (CI) fails on it.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from docstring_refs import raw_roles  # this folder is on sys.path while mkdocs loads a hook
+
+log = logging.getLogger("mkdocs.hooks.cosim")
+
+
+def raw_role_problems(html: str, page: str) -> list[str]:
+    """One message per raw role in the rendered ``html`` of ``page`` (empty: none).
+
+    Parameters
+    ----------
+    html : str
+        The HTML of one page, as MkDocs rendered it.
+    page : str
+        The page's source path, to name it in the messages.
+
+    Returns
+    -------
+    list of str
+        ``"<page>: raw Sphinx role ..."`` for each role found.
+
+    Examples
+    --------
+    >>> raw_role_problems("<p>see :class:<code>~cosim.scenario.Scenario</code></p>", "api/x.md")
+    ['api/x.md: raw Sphinx role :class:<code> (run python -m tools.docstring_refs)']
+    >>> raw_role_problems('<p>see <a href="#cosim.scenario.Scenario">Scenario</a></p>', "api/x.md")
+    []
+    """
+    return [f"{page}: raw Sphinx role {role} (run python -m tools.docstring_refs)"
+            for role in raw_roles(html)]
+
+
+def on_page_content(html: str, page: Any, **kwargs: Any) -> str:
+    """Warn about every raw role on the page (``--strict`` turns the warning into a failure)."""
+    for problem in raw_role_problems(html, page.file.src_uri):
+        log.warning(problem)
+    return html
