@@ -22,13 +22,15 @@ from cosim.errors import EXIT_CODES_HELP, call_guarded, debug_wanted
 from cosim.workers import Terminated, install_stop_handlers, stop_reached
 
 _ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
+_LINK = re.compile(r"\[`([^`\]]+)`\]\[[\w.]*\]")
 
 
 def plain_text(doc: str | None) -> str | None:
-    """A docstring as plain text for ``--help``: ````x```` -> x, ````x```` -> x."""
+    """A docstring as plain text for ``--help``: ``[`x`][cosim.x]`` -> x, ``:mod:`x``` -> x,
+    ````x```` -> x."""
     if doc is None:
         return None
-    return _ROLE.sub(r"\1", doc).replace("``", "")
+    return _ROLE.sub(r"\1", _LINK.sub(r"\1", doc)).replace("``", "")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -48,6 +48,21 @@ RENDERED_ROLE = re.compile(r":(?:py:)?(?:" + "|".join(ROLE_NAMES) + r"):<code>")
 """A raw role as it shows in rendered HTML (the role's backticks became ``<code>``)."""
 
 
+_LITERAL = re.compile(r"``(?!`).+?``", re.S)
+"""A literal (````x````): a role written inside one is an example, not a reference."""
+
+
+def _in_literal(text: str) -> list[tuple[int, int]]:
+    return [m.span() for m in _LITERAL.finditer(text)]
+
+
+def _roles(text: str, pattern: re.Pattern[str] = RAW_ROLE) -> list[re.Match[str]]:
+    """The matches of ``pattern`` (a role) in ``text`` that are not inside a literal."""
+    literals = _in_literal(text)
+    return [m for m in pattern.finditer(text)
+            if not any(b <= m.start() < e for b, e in literals)]
+
+
 def raw_roles(text: str) -> list[str]:
     """The raw Sphinx roles left in ``text``, a docstring or a rendered page.
 
@@ -70,7 +85,7 @@ def raw_roles(text: str) -> list[str]:
     >>> raw_roles("``plain`` code and [`Scenario`][cosim.scenario.Scenario]")
     []
     """
-    return [m.group(0) for m in RAW_ROLE.finditer(text)] + \
+    return [m.group(0) for m in _roles(text)] + \
         [m.group(0) for m in RENDERED_ROLE.finditer(text)]
 
 
@@ -316,12 +331,13 @@ def rewrite_source(source: str, module: str, resolver: Resolver,
     def line_of(offset: int) -> int:
         return source.count("\n", 0, offset) + 1
 
-    found = [(m.start(), m.end(), "role", m) for m in RAW_ROLE.finditer(source)]
-    found += [(m.start(), m.end(), "link", m) for m in LINK.finditer(source)]
-    for start, end, what, match in sorted(found, key=lambda f: f[0]):
-        kind = next((k for b, e, k in spans if b <= start < e), None)
-        if kind is None:
-            continue  # in code, not in a string or a comment: leave it
+    found = []  # in the strings and comments only, not in code
+    for begin, stop, kind in spans:
+        piece = source[begin:stop]
+        found += [(begin + m.start(), begin + m.end(), "role", m, kind) for m in _roles(piece)]
+        found += [(begin + m.start(), begin + m.end(), "link", m, kind)
+                  for m in _roles(piece, LINK)]
+    for start, end, what, match, kind in sorted(found, key=lambda f: f[0]):
         line = line_of(start)
         qualname = _qualname(scopes, line)
         if what == "role":
