@@ -55,6 +55,7 @@ validation:
 nav:
   - Home: index.md
   - Running cosim: usage.md
+  - Command-line reference: cli.md
   - The model:
       - The model and its timeline: model.md
       - The paper's equations: equations.md
