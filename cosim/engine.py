@@ -529,6 +529,71 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
     and, when ``trace`` is true, per-step arrays of shape [episode, step, plant].
     ``batch_class`` runs the batches (default [`BatchSimulation`][cosim.engine.BatchSimulation]; a
     subclass may add observers or replace a stream).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The loaded scenario ([`load_scenario`][cosim.scenario.load_scenario]).
+    scheme : str, SchemeSpec, Scheme subclass or Scheme
+        Which scheme runs: the name of one of the scenario's schemes, a spec, a class
+        (found again by its import path ``module:Class``, so it must be importable; made with
+        its default parameters) or an instance (with ``jobs`` > 1 rebuilt in each worker
+        from its class's import path and its parameters).
+    episodes : int, optional
+        Episodes to simulate (default: the scenario's).
+    seed : int, optional
+        The seed (default: the scenario's).
+    trace : bool, default False
+        Keep per-step arrays ([`Trace`][cosim.results.Trace]; memory grows with episodes x
+        steps x plants).
+    first_episode : int, default 0
+        The index of the first episode (episodes first_episode .. first_episode + episodes - 1).
+    batch_size : int, default DEFAULT_BATCH
+        Episodes advanced together in one process (speed only; results do not depend on it).
+    jobs : int, default 1
+        Worker processes (at most one per batch).
+    progress : callable, optional
+        Called with the finished fraction of an episode, summing to ``episodes``.
+    batch_class : type, optional
+        The class that runs a batch (default
+        [`BatchSimulation`][cosim.engine.BatchSimulation]).
+
+    Returns
+    -------
+    SimulationResult
+        ``mean_lqr[episode, plant]``, the accumulators of the Table II row
+        ([`SimulationResult.summary`][cosim.results.SimulationResult.summary]) and, with
+        ``trace``, ``trace``.
+
+    Raises
+    ------
+    ScenarioError
+        ``scheme`` is no scheme of the scenario, its parameters are invalid, or it cannot
+        run on the scenario's radio (a single-band scheme with K > 1 sub-bands, a sub-band
+        scheme with one band).
+    ValueError
+        ``episodes``, ``batch_size`` or ``jobs`` is below 1.
+    SchemeFailure
+        The scheme raised or returned an unusable
+        [`Allocation`][cosim.schemes.base.Allocation] while it ran.
+
+    Examples
+    --------
+    >>> from cosim import load_scenario, simulate
+    >>> sc = load_scenario("scenarios/n30.yaml", overrides=["horizon_steps=100"])
+    >>> res = simulate(sc, "cica", episodes=2, seed=1, trace=True)
+    >>> res.mean_lqr.shape, res.trace.theta.shape  # [episode, plant], [episode, step, plant]
+    ((2, 30), (2, 100, 30))
+    >>> row = res.summary()
+    >>> row["scheme"], row["episodes"], row["p99_mean_lqr"] > 0
+    ('cica', 2, True)
+
+    Episode i depends on (scenario, seed, i) only, not on how the episodes are batched:
+
+    >>> import numpy as np
+    >>> one = simulate(sc, "cica", episodes=1, seed=1, first_episode=1)
+    >>> bool(np.array_equal(one.mean_lqr[0], res.mean_lqr[1]))
+    True
     """
     batch_class = BatchSimulation if batch_class is None else batch_class
     spec, instance = scheme_spec(scenario, scheme)

@@ -82,14 +82,52 @@ class UsageError(ValueError):
 class AllocationError(ValueError):
     """A scheme returned an unusable [`Allocation`][cosim.schemes.base.Allocation] (which field,
     why); the engine turns it into a [`SchemeFailure`][cosim.errors.SchemeFailure] naming the
-    scheme."""
+    scheme.
+
+    Raised by [`check_allocation`][cosim.schemes.base.check_allocation], with the field and
+    the reason as its message.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from cosim import Allocation, AllocationError
+    >>> from cosim.schemes.base import check_allocation
+    >>> try:
+    ...     check_allocation(Allocation(np.zeros(3), np.ones(3, bool)), (1, 3), 1.0, 1)
+    ... except AllocationError as exc:
+    ...     print(exc)
+    Allocation.power_mw must be an array of shape (1, 3) [episodes, subnetworks], not (3,)
+    """
 
 
 class SchemeFailure(RuntimeError):
     """A scheme failed while it ran (exit code ``EXIT_PARTIAL``): an exception inside its
     code or an unusable [`Allocation`][cosim.schemes.base.Allocation]. ``message`` is one line
     naming the scheme, the time, the cause and the plugin's frame (file:line); ``details`` the
-    full traceback, for a log."""
+    full traceback, for a log.
+
+    Parameters
+    ----------
+    message : str
+        The one line printed.
+    details : str, optional
+        The traceback (``cosim run`` writes it to ``<out>.failed.log``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from cosim import Allocation, Scheme, SchemeFailure, load_scenario, simulate
+    >>> class Negative(Scheme):
+    ...     kind = "negative"
+    ...     def allocate(self, view):
+    ...         return Allocation(np.full(view.nonempty.shape, -1.0), view.nonempty)
+    >>> sc = load_scenario("scenarios/n30.yaml", overrides=["horizon_steps=10"])
+    >>> try:
+    ...     simulate(sc, Negative("negative", {}), episodes=1)
+    ... except SchemeFailure as exc:
+    ...     print(exc.message)
+    scheme 'negative' (negative) at t = 0 ms: Allocation.power_mw holds a negative power (-1 mW)
+    """
 
     def __init__(self, message: str, details: str = "") -> None:
         super().__init__(message, details)  # both in args: SimPy re-raises type(e)(*e.args)

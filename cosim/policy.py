@@ -41,7 +41,30 @@ class Param:
     """One tunable parameter: its ``name`` (the field and the scheme parameter), its search
     interval ``space`` = (low, high), open at ``low`` when ``open_low`` (a draw of exactly
     ``low`` is moved to the next double, e.g. k = 0 is no CICA curve), the rule ``valid`` a
-    value must meet (with ``why`` saying it), and what it means (``doc``)."""
+    value must meet (with ``why`` saying it), and what it means (``doc``).
+
+    Parameters
+    ----------
+    name : str
+        The policy's field and the scheme's parameter.
+    space : tuple of (float, float)
+        The search interval (low, high).
+    valid : callable
+        ``valid(value) -> bool``: whether a value is usable at all.
+    why : str
+        The rule ``valid`` checks, as an error says it (``must be > 0``).
+    doc : str
+        What the parameter means.
+    open_low : bool, default False
+        The interval is open at ``low``.
+
+    Examples
+    --------
+    >>> from cosim import Param
+    >>> k = Param("k", (0.0, 1.0), lambda v: v > 0, "must be > 0", "slope", open_low=True)
+    >>> k.usable(0.0) > 0, k.usable(0.5)
+    (True, 0.5)
+    """
 
     name: str
     space: tuple[float, float]
@@ -61,7 +84,35 @@ class Param:
 class Policy:
     """Base of the typed policies. A subclass is a frozen dataclass whose float fields are
     its ``PARAMS``, in order, and sets ``kind`` (the scheme kind it parameterises)
-    and ``PAPER`` (the paper's learned values, or ``None`` if the paper has none)."""
+    and ``PAPER`` (the paper's learned values, or ``None`` if the paper has none).
+
+    Attributes
+    ----------
+    kind : str
+        The scheme kind the policy parameterises.
+    PARAMS : tuple of Param
+        Its parameters, in the order of the dataclass's fields.
+    PAPER : Mapping[str, float] or None
+        The paper's learned values, if the paper has them.
+
+    Examples
+    --------
+    CICA's policy (``cosim.schemes.cica.CicaPolicy``):
+
+    >>> from cosim import load_scenario
+    >>> from cosim.schemes.cica import CicaPolicy
+    >>> CicaPolicy.names(), CicaPolicy.space()
+    (('k', 'eta0'), {'k': (0.0, 1.0), 'eta0': (0.0, 200.0)})
+    >>> CicaPolicy.paper()
+    CicaPolicy(k=0.12, eta0=56.0)
+    >>> policy = CicaPolicy.of({"k": 0.2, "eta0": 40})
+    >>> policy.apply(load_scenario("scenarios/n30.yaml").scheme("cica")).params
+    {'k': 0.2, 'eta0': 40.0, 'cost_source': 'plant'}
+    >>> CicaPolicy.of({"k": -1, "eta0": 40})
+    Traceback (most recent call last):
+    ...
+    ValueError: cica policy: k = -1 must be > 0
+    """
 
     kind: ClassVar[str]
     PARAMS: ClassVar[tuple[Param, ...]] = ()
@@ -93,7 +144,23 @@ class Policy:
     @classmethod
     def of(cls: type[P], values: Mapping[str, Any]) -> P:
         """The policy whose parameters are ``values[name]`` (extra keys, e.g. a scheme's
-        other parameters, are ignored); ``ValueError`` naming a missing or invalid one."""
+        other parameters, are ignored).
+
+        Parameters
+        ----------
+        values : Mapping[str, Any]
+            A value for each of ``PARAMS`` (read as floats).
+
+        Returns
+        -------
+        Policy
+            An instance of this class.
+
+        Raises
+        ------
+        ValueError
+            A parameter is missing or fails its rule (the message names it).
+        """
         out = {}
         for p in cls.PARAMS:
             if p.name not in values:

@@ -41,7 +41,27 @@ _FOUND: dict[tuple[str, str], Any] = {}  # resolved plugins (a process imports e
 
 
 class PluginError(ValueError):
-    """A kind, allocator or power that cannot be resolved: ``message`` says why in one line."""
+    """A kind, allocator or power that cannot be resolved: ``message`` says why in one line.
+
+    Parameters
+    ----------
+    message : str
+        The route tried and the cause (no such name, a module that does not import, a
+        class of the wrong base, ...).
+
+    Examples
+    --------
+    >>> import cosim.schemes  # registers the built-ins
+    >>> from cosim import PluginError
+    >>> from cosim.registry import resolve
+    >>> resolve("scheme", "cica").route
+    'built-in'
+    >>> try:
+    ...     resolve("scheme", "os.path:join")
+    ... except PluginError as exc:
+    ...     print(exc.message)
+    'os.path:join' is not a cosim.schemes.base.Scheme subclass (it is function)
+    """
 
     def __init__(self, message: str) -> None:
         super().__init__(message)

@@ -17,7 +17,37 @@ class Trace:
     (mW, while transmitting; 0 when silent), the SINR (dB, NaN when silent; with K > 1
     sub-bands the power-weighted mean of the linear SINRs of the used sub-bands, in dB), the
     buffer backlog (bits, after the TTI) and ``subbands``, the bit mask of the sub-bands a
-    plant transmitted on (bit k: sub-band k; 1 with a single band; 0 when silent)."""
+    plant transmitted on (bit k: sub-band k; 1 with a single band; 0 when silent).
+
+    Attributes
+    ----------
+    eta : numpy.ndarray
+        The LQR cost x'Qx + u'Ru of each step.
+    x : numpy.ndarray
+        The cart's position (m).
+    theta : numpy.ndarray
+        The pole's angle (rad).
+    force : numpy.ndarray
+        The force applied (N).
+    power_mw : numpy.ndarray
+        The sensor's transmit power (mW; 0 when silent).
+    sinr_db : numpy.ndarray
+        The SINR of its transmission (dB; NaN when silent).
+    backlog : numpy.ndarray
+        The bits left in its buffer after the TTI.
+    subbands : numpy.ndarray
+        int64: the bit mask of the sub-bands it transmitted on.
+
+    Examples
+    --------
+    >>> from cosim import load_scenario, simulate
+    >>> sc = load_scenario("scenarios/n30.yaml", overrides=["horizon_steps=50"])
+    >>> trace = simulate(sc, "fixed", episodes=1, trace=True).trace
+    >>> trace.x.shape, trace.subbands.dtype.name
+    ((1, 50, 30), 'int64')
+    >>> bool(((trace.power_mw == 0) == (trace.subbands == 0)).all())  # silent: no sub-band
+    True
+    """
 
     eta: np.ndarray
     x: np.ndarray
@@ -73,7 +103,35 @@ _PER_EPISODE = ("episodes", "mean_lqr", "exceed_x", "exceed_theta", "sinr_db_sum
 @dataclass
 class SimulationResult(BatchResult):
     """All episodes of one scheme. ``mean_lqr[episode, plant]`` is the paper's
-    per-plant mean LQR cost (1/J) sum_t eta(t)."""
+    per-plant mean LQR cost (1/J) sum_t eta(t).
+
+    What [`simulate`][cosim.engine.simulate] returns. Per-episode arrays have the episodes
+    first, in order; [`summary`][cosim.results.SimulationResult.summary] is the Table II row.
+
+    Attributes
+    ----------
+    scheme, kind : str
+        The scheme's name in the scenario and its kind.
+    episodes : numpy.ndarray
+        The episode indices, [episode].
+    mean_lqr : numpy.ndarray
+        [episode, plant]: each plant's mean LQR cost over the horizon.
+    generated, delivered, dropped : numpy.ndarray
+        [episode, plant]: packets generated, delivered to the controller, dropped from a
+        full buffer.
+    trace : Trace or None
+        Per-step arrays, when [`simulate`][cosim.engine.simulate] was asked for them.
+    elapsed_s : float
+        Wall time of the run.
+
+    Examples
+    --------
+    >>> from cosim import load_scenario, simulate
+    >>> sc = load_scenario("scenarios/n30.yaml", overrides=["horizon_steps=100"])
+    >>> res = simulate(sc, "fixed", episodes=1, seed=3)
+    >>> res.scheme, res.kind, res.mean_lqr.shape, res.trace is None
+    ('fixed', 'fixed', (1, 30), True)
+    """
 
     scheme: str = ""
     kind: str = ""
@@ -90,7 +148,29 @@ class SimulationResult(BatchResult):
     def summary(self) -> dict[str, Any]:
         """Table II row and more: percentiles of the per-plant mean LQR cost, the failure
         rate FR = max(P(|x| > x_thr), P(|theta| > theta_thr)) over all steps, plants and
-        episodes (paper Sec. IV-C), mean SINR over transmissions, packet accounting."""
+        episodes (paper Sec. IV-C), mean SINR over transmissions, packet accounting.
+
+        Returns
+        -------
+        dict
+            Plain numbers by name (what ``summary.json`` holds per scheme):
+            ``p99_mean_lqr``, ``median_mean_lqr``, ``mean_mean_lqr`` and ``max_mean_lqr``
+            over every plant of every episode, ``failure_rate``, ``mean_sinr_db``, the
+            packet counts and shares, ``mean_age_ms``, the speed, and the scheme's own
+            counters as ``stat_<name>``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from cosim import load_scenario, simulate
+        >>> sc = load_scenario("scenarios/n30.yaml", overrides=["horizon_steps=100"])
+        >>> res = simulate(sc, "fixed", episodes=1, seed=3)
+        >>> row = res.summary()
+        >>> row["episodes"], row["p99_mean_lqr"] == float(np.percentile(res.mean_lqr, 99))
+        (1, True)
+        >>> 0 <= row["failure_rate"] <= 1 and 0 <= row["delivered_share"] <= 1
+        True
+        """
         m = self.mean_lqr.ravel()
         samples = self.plant_steps
         gen = int(self.generated.sum())

@@ -27,7 +27,26 @@ from cosim.yamlfile import InputError
 
 class ScenarioError(InputError):
     """A scenario file (or an override) is malformed or inconsistent: ``source``, ``key``
-    and ``message`` ([`InputError`][cosim.yamlfile.InputError])."""
+    and ``message`` ([`InputError`][cosim.yamlfile.InputError]).
+
+    Parameters
+    ----------
+    source : str
+        The file (or ``--set``) the problem is in.
+    key : str
+        The dotted key (``traffic.period_ms``), a line (``line 3``) or ``<file>``.
+    message : str
+        What is wrong, in a few words.
+
+    Examples
+    --------
+    >>> from cosim import ScenarioError, load_scenario
+    >>> try:
+    ...     load_scenario("scenarios/n30.yaml", overrides=["traffic.period_ms=-1"])
+    ... except ScenarioError as exc:
+    ...     print(exc.key, "|", exc.message)
+    traffic.period_ms | must be a positive whole number of ms
+    """
 
 
 
@@ -294,7 +313,24 @@ class Plant:
 
 @dataclass(frozen=True)
 class SchemeSpec:
-    """One power-control scheme of the scenario: a kind plus its parameters."""
+    """One power-control scheme of the scenario: a kind plus its parameters.
+
+    Parameters
+    ----------
+    name : str
+        The scheme's name in the scenario (``schemes.<name>``), e.g. ``rr5``.
+    kind : str
+        What runs it: a built-in kind (``round_robin``), an entry point or an import path
+        ``package.module:Class`` ([`cosim.registry`][cosim.registry]).
+    params : Mapping[str, Any]
+        Its parameters, validated and with their defaults filled in.
+
+    Examples
+    --------
+    >>> from cosim import load_scenario
+    >>> load_scenario("scenarios/n30.yaml").scheme("rr5")
+    SchemeSpec(name='rr5', kind='round_robin', params={'subslots': 5})
+    """
 
     name: str
     kind: str
@@ -322,7 +358,46 @@ class Metrics:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A whole simulation setup. Build it with [`load_scenario`][cosim.scenario.load_scenario]."""
+    """A whole simulation setup. Build it with [`load_scenario`][cosim.scenario.load_scenario].
+
+    Frozen; [`with_changes`][cosim.scenario.with_changes] makes a changed copy.
+
+    Attributes
+    ----------
+    name : str
+        The scenario's name (part of its run directories' names).
+    episodes : int
+        Episodes of a run.
+    horizon_steps : int
+        Steps of 1 ms per episode.
+    seed : int
+        The seed of the evaluation: episode i is a function of (scenario, seed, i).
+    deployment : Deployment
+        Where the access points and sensors are, and how they move.
+    channel : Channel
+        Path loss, shadowing and fading.
+    radio : Radio
+        Bandwidth, powers, noise, sub-bands and the link model.
+    traffic : Traffic
+        Sampling period, packet size and buffer.
+    plant : Plant
+        The cart-pole model and its LQR weights.
+    metrics : Metrics
+        Failure thresholds and histograms.
+    schemes : tuple of SchemeSpec
+        The schemes a run compares, in the file's order.
+    source : str
+        The file it was read from (named by every error).
+
+    Examples
+    --------
+    >>> from cosim import load_scenario
+    >>> sc = load_scenario("scenarios/n30.yaml")
+    >>> sc.name, sc.episodes, sc.horizon_steps, sc.deployment.subnetworks
+    ('n30', 500, 4000, 30)
+    >>> [s.name for s in sc.schemes]
+    ['no_interference', 'fixed', 'rr5', 'rr10', 'cica', 'mpr']
+    """
 
     name: str
     episodes: int
@@ -338,8 +413,13 @@ class Scenario:
     source: str = "<scenario>"
 
     def scheme(self, name: str) -> SchemeSpec:
-        """The scheme called ``name``; [`ScenarioError`][cosim.scenario.ScenarioError] if the
-        scenario has none."""
+        """The scheme called ``name``.
+
+        Raises
+        ------
+        ScenarioError
+            The scenario has no scheme of that name (the message lists those it has).
+        """
         for s in self.schemes:
             if s.name == name:
                 return s
@@ -615,6 +695,42 @@ def load_scenario(path: str | os.PathLike[str], overrides: Sequence[str] = (),
     scenario, ``to_dict``, records their values). Files that are too big, not UTF-8, hold
     duplicate keys or alias bombs, or ask for sizes beyond [`LIMITS`][cosim.scenario.LIMITS], are
     refused.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The scenario file (e.g. ``scenarios/n30.yaml``).
+    overrides : Sequence[str], optional
+        ``section.key=value`` strings, each value read as YAML (``horizon_steps=200``,
+        ``schemes.mine.kind=numpy_cica``); applied in order.
+    on_defaults : callable, optional
+        Called as ``on_defaults(source, keys)`` when keys were left to their defaults.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario, frozen.
+
+    Raises
+    ------
+    ScenarioError
+        The file cannot be read (missing, a folder, too big, not UTF-8), is not valid YAML,
+        or a key is unknown, of the wrong type, out of range or inconsistent with another
+        (also for an override); the message names the file and the key.
+
+    See Also
+    --------
+    cosim.engine.simulate : run one of its schemes.
+
+    Examples
+    --------
+    >>> from cosim import load_scenario
+    >>> sc = load_scenario("scenarios/n30.yaml",
+    ...                    overrides=["episodes=2", "traffic.buffer_packets=2"])
+    >>> sc.episodes, sc.traffic.buffer_packets
+    (2, 2)
+    >>> sc.scheme("cica").params
+    {'k': 0.12, 'eta0': 56.0, 'cost_source': 'plant'}
     """
     source = str(path)
     data = read_yaml(path)

@@ -46,6 +46,7 @@ def _hook():
 
 @pytest.fixture(scope="module")
 def resolver() -> Resolver:
+    pytest.importorskip("griffe")  # the docs extra (mkdocstrings-python)
     shown = {"cosim.limits", "cosim.limits.MAX_WORK", "cosim.limits.check_batch",
              "cosim.errors.InputError", "cosim.schemes.base.Scheme", "cosim.engine.simulate",
              "cosim.rl.vector.SubnetworkVecEnv", "cosim.policy.Policy",

@@ -63,6 +63,27 @@ class SlotView:
     - [`queue_packets`][cosim.schemes.base.SlotView.queue_packets] (int) and
       [`queue_bits`][cosim.schemes.base.SlotView.queue_bits] (float): each buffer's packets and the
       bits left of them.
+
+    The feedback properties read the engine's state: on a view made outside a simulation
+    they raise ``AttributeError``, and ``delivered`` and ``lost`` do unless the scheme's class
+    sets ``FEEDBACK = True``.
+
+    Examples
+    --------
+    A scheme that looks at the view: full power for the plants whose cost is above the
+    median, silence for the others.
+
+    >>> import numpy as np
+    >>> from cosim import Allocation, Scheme, load_scenario, simulate
+    >>> class Loudest(Scheme):
+    ...     kind = "loudest"
+    ...     def allocate(self, view):
+    ...         high = view.eta_plant > np.median(view.eta_plant, axis=1, keepdims=True)
+    ...         power = np.where(high, view.p_max_mw, 0.0)
+    ...         return Allocation(power_mw=power, active=view.nonempty & high)
+    >>> sc = load_scenario("scenarios/n30.yaml", overrides=["horizon_steps=50"])
+    >>> simulate(sc, Loudest("loudest", {}), episodes=1).mean_lqr.shape
+    (1, 30)
     """
 
     t: int
@@ -177,7 +198,34 @@ class Allocation:
       sub-band k, each in 1 .. 2^K - 1); ``None``: every sub-band.
 
     The engine checks the first decision of every batch
-    ([`check_allocation`][cosim.schemes.base.check_allocation])."""
+    ([`check_allocation`][cosim.schemes.base.check_allocation]); an unusable one ends the run
+    with a [`SchemeFailure`][cosim.errors.SchemeFailure] naming the scheme.
+
+    Parameters
+    ----------
+    power_mw : numpy.ndarray
+        float [E, N] mW, finite, in [0, ``p_max_mw``].
+    active : numpy.ndarray
+        bool [E, N]: who may transmit.
+    isolated : bool, default False
+        Every link sees noise only.
+    only : int, optional
+        The one subnetwork that may transmit.
+    subbands : numpy.ndarray, optional
+        int64 [E, N] sub-band bit masks (K > 1 only).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from cosim import Allocation
+    >>> from cosim.schemes.base import check_allocation
+    >>> ok = Allocation(power_mw=np.full((2, 3), 1.0), active=np.ones((2, 3), bool))
+    >>> check_allocation(ok, (2, 3), p_max_mw=1.0, subbands=1)  # no error: usable
+    >>> check_allocation(Allocation(ok.power_mw * 2, ok.active), (2, 3), 1.0, 1)
+    Traceback (most recent call last):
+    ...
+    cosim.errors.AllocationError: Allocation.power_mw holds 2 mW, above the radio's Pmax of 1 mW
+    """
 
     power_mw: np.ndarray
     active: np.ndarray
@@ -262,7 +310,39 @@ class Scheme(Parameterised, ABC):
     [`SlotView`][cosim.schemes.base.SlotView] and returns an
     [`Allocation`][cosim.schemes.base.Allocation]. ``subslots`` > 1 splits the TTI (round robin);
     ``FEEDBACK = True`` asks the engine to keep
-    [`SlotView.delivered`][cosim.schemes.base.SlotView.delivered]."""
+    [`SlotView.delivered`][cosim.schemes.base.SlotView.delivered].
+
+    A subclass sets ``kind`` (a plugin may leave it out: its class name is used), declares
+    its parameters in ``PARAMS`` (name -> ``(type, default, check, explanation)``, validated
+    by [`validate_params`][cosim.schemes.base.Parameterised.validate_params] like every
+    scenario key) and implements [`allocate`][cosim.schemes.base.Scheme.allocate]. A scenario
+    names it by kind, entry point or import path ([`cosim.registry`][cosim.registry]);
+    [`simulate`][cosim.engine.simulate] also takes the class or an instance.
+
+    Parameters
+    ----------
+    name : str
+        The scheme's name in the scenario (``schemes.<name>``).
+    params : Mapping[str, Any]
+        Its parameters, validated against ``PARAMS`` (defaults filled in).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from cosim import Allocation, Scheme, load_scenario, simulate
+    >>> class Share(Scheme):  # every sensor with data at a share of Pmax
+    ...     kind = "share"
+    ...     PARAMS = {"share": (float, 0.5, lambda v: 0 < v <= 1, "must be in (0, 1]")}
+    ...     def allocate(self, view):
+    ...         power = np.full(view.nonempty.shape, self.params["share"] * view.p_max_mw)
+    ...         return Allocation(power_mw=power, active=view.nonempty.copy())
+    >>> Share.validate_params({}, "schemes.share")
+    {'share': 0.5}
+    >>> sc = load_scenario("scenarios/n30.yaml", overrides=["horizon_steps=50"])
+    >>> res = simulate(sc, Share("quarter", {"share": 0.25}), episodes=1)
+    >>> res.scheme, res.mean_lqr.shape
+    ('quarter', (1, 30))
+    """
 
     kind: ClassVar[str]
     subslots: int = 1
@@ -280,7 +360,19 @@ class Scheme(Parameterised, ABC):
 
     @abstractmethod
     def allocate(self, view: SlotView) -> Allocation:
-        """Powers and transmitting set of one (sub-)slot."""
+        """Powers and transmitting set of one (sub-)slot.
+
+        Parameters
+        ----------
+        view : SlotView
+            What the scheme may look at (its arrays are reused by the engine: copy what you
+            keep).
+
+        Returns
+        -------
+        Allocation
+            The decision, over the batch [E, N].
+        """
 
     def stats(self) -> dict[str, Any]:
         """Scheme-specific counters for the run summary (e.g. solver fallbacks)."""
@@ -290,7 +382,28 @@ class Scheme(Parameterised, ABC):
 class Allocator(Parameterised, ABC):
     """A sub-band allocator of a ``kind: subband`` scheme (``allocator: ...``): every TTI,
     the sub-bands each subnetwork uses, as bit masks (bit k: sub-band k). Its parameters sit
-    beside the scheme's (``schemes.x: {kind: subband, allocator: mylab:Mine, alpha: 2}``)."""
+    beside the scheme's (``schemes.x: {kind: subband, allocator: mylab:Mine, alpha: 2}``).
+
+    Parameters
+    ----------
+    name : str
+        The name of the scheme it serves.
+    params : Mapping[str, Any]
+        Its parameters, validated against ``PARAMS``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from types import SimpleNamespace
+    >>> from cosim import Allocator
+    >>> class FirstBand(Allocator):
+    ...     def assign(self, view):
+    ...         return np.ones(view.nonempty.shape, dtype=np.int64)  # bit 0: sub-band 0
+    >>> FirstBand.label()  # a plugin without a kind: its class name
+    'FirstBand'
+    >>> FirstBand("x", {}).assign(SimpleNamespace(nonempty=np.ones((1, 3), bool)))
+    array([[1, 1, 1]])
+    """
 
     def __init__(self, name: str, params: Mapping[str, Any]) -> None:
         self.name = name
@@ -307,7 +420,29 @@ class Allocator(Parameterised, ABC):
 
 class PowerPolicy(Parameterised, ABC):
     """A power policy of a ``kind: subband`` scheme (``power: ...``): each subnetwork's total
-    transmit power (mW, split evenly over its sub-bands), given the sub-bands it uses."""
+    transmit power (mW, split evenly over its sub-bands), given the sub-bands it uses.
+
+    Parameters
+    ----------
+    name : str
+        The name of the scheme it serves.
+    params : Mapping[str, Any]
+        Its parameters, validated against ``PARAMS``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from types import SimpleNamespace
+    >>> from cosim import PowerPolicy
+    >>> class PerBand(PowerPolicy):
+    ...     PARAMS = {"mw": (float, 0.5, lambda v: v > 0, "must be > 0 mW")}
+    ...     def power(self, view, masks):  # mw per sub-band used, at most Pmax
+    ...         used = np.array([[bin(int(m)).count("1") for m in row] for row in masks])
+    ...         return np.minimum(view.p_max_mw, self.params["mw"] * used)
+    >>> policy = PerBand("x", PerBand.validate_params({}, "schemes.x"))
+    >>> policy.power(SimpleNamespace(p_max_mw=1.0), np.array([[1, 3, 7]]))
+    array([[0.5, 1. , 1. ]])
+    """
 
     def __init__(self, name: str, params: Mapping[str, Any]) -> None:
         self.name = name
