@@ -24,7 +24,26 @@ from cosim.scenario import Scenario
 
 class SubnetworkParallelEnv(ParallelEnv):
     """One episode of ``scenario``, one agent per subnetwork (module docstring; the
-    arguments as [`cosim.rl.SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]'s)."""
+    arguments as [`cosim.rl.SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]'s).
+
+    Parameters
+    ----------
+    scenario : Scenario, str or os.PathLike
+        A loaded scenario or the path of one; the keyword arguments are
+        [`SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]'s.
+
+    Examples
+    --------
+    >>> from cosim.rl import SubnetworkParallelEnv
+    >>> env = SubnetworkParallelEnv("scenarios/n30.yaml", overrides=["horizon_steps=2"])
+    >>> obs, infos = env.reset(seed=0)
+    >>> len(env.agents), env.agents[0], obs["subnetwork_0"].shape
+    (30, 'subnetwork_0', (5,))
+    >>> actions = {agent: env.action_space(agent).sample() for agent in env.agents}
+    >>> obs, rewards, terminations, truncations, infos = env.step(actions)
+    >>> len(rewards), any(truncations.values())
+    (30, False)
+    """
 
     metadata = {"name": "cosim_subnetworks_v0", "render_modes": []}
 

@@ -15,7 +15,19 @@ ENV_ID = "cosim/Subnetworks-v0"
 
 
 def register() -> None:
-    """Register ``ENV_ID`` with its single and vector entry points (once)."""
+    """Register ``ENV_ID`` with its single and vector entry points (once).
+
+    Importing [`cosim.rl`][cosim.rl] calls it; calling it again changes nothing.
+
+    Examples
+    --------
+    >>> import gymnasium
+    >>> from cosim.rl.registration import ENV_ID, register
+    >>> register()
+    >>> spec = gymnasium.spec(ENV_ID)
+    >>> spec.entry_point, spec.vector_entry_point
+    ('cosim.rl.single:SubnetworkEnv', 'cosim.rl.registration:make_vector')
+    """
     import gymnasium
 
     if ENV_ID not in gymnasium.registry:
@@ -26,7 +38,38 @@ def register() -> None:
 def make_vector(num_envs: int, scenario: Any, overrides: tuple[str, ...] | list[str] = (),
                 **kwargs: Any) -> Any:
     """The vector entry point: ``num_envs`` sub-environments are the N subnetworks of
-    ``num_envs / N`` episodes (``ValueError`` when N does not divide it)."""
+    ``num_envs / N`` episodes (``ValueError`` when N does not divide it).
+
+    Parameters
+    ----------
+    num_envs : int
+        Sub-environments: a multiple of the scenario's N.
+    scenario : Scenario, str or os.PathLike
+        A loaded scenario or the path of one.
+    overrides : Sequence[str], optional
+        ``section.key=value`` overrides of a scenario path.
+    **kwargs
+        The other arguments of [`SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv].
+
+    Returns
+    -------
+    SubnetworkVecEnv
+        ``num_envs / N`` episodes of N agents.
+
+    Raises
+    ------
+    ValueError
+        ``num_envs`` is not a multiple of N.
+
+    Examples
+    --------
+    >>> import gymnasium
+    >>> import cosim.rl  # registers cosim/Subnetworks-v0
+    >>> envs = gymnasium.make_vec("cosim/Subnetworks-v0", num_envs=60,
+    ...                           scenario="scenarios/n30.yaml", overrides=["horizon_steps=2"])
+    >>> envs.num_envs, envs.episodes
+    (60, 2)
+    """
     from cosim.rl.vector import SubnetworkVecEnv
     from cosim.scenario import Scenario, load_scenario
 

@@ -21,7 +21,29 @@ from cosim.scenario import Scenario
 
 class SubnetworkEnv(gym.Env):
     """One episode of ``scenario`` with a joint action (module docstring; the arguments as
-    [`cosim.rl.SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]'s)."""
+    [`cosim.rl.SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]'s).
+
+    Parameters
+    ----------
+    scenario : Scenario, str or os.PathLike
+        A loaded scenario or the path of one; the keyword arguments are
+        [`SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]'s, and the reward is always the
+        team's (the mean over the N agents).
+
+    Examples
+    --------
+    >>> import gymnasium
+    >>> import cosim.rl  # registers cosim/Subnetworks-v0
+    >>> env = gymnasium.make("cosim/Subnetworks-v0", scenario="scenarios/n30.yaml",
+    ...                      overrides=["horizon_steps=2"])
+    >>> obs, _ = env.reset(seed=0)
+    >>> obs.shape, env.action_space.shape  # [N, F], N powers
+    ((30, 5), (30,))
+    >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    >>> truncated, info["length"], info["mean_lqr"].shape
+    (True, 2, (30,))
+    """
 
     metadata = {"render_modes": []}
 

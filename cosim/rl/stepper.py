@@ -166,7 +166,28 @@ class EpisodeStepper:
     [`reset`][cosim.rl.stepper.EpisodeStepper.reset] again). When all slots reach the horizon
     together (always with ``terminate_on_fall=False``) the batch's
     [`BatchResult`][cosim.results.BatchResult] is kept in ``last_batch``: the accumulators
-    [`cosim.engine.simulate`][cosim.engine.simulate] merges into its result (Table II's numbers)."""
+    [`cosim.engine.simulate`][cosim.engine.simulate] merges into its result (Table II's numbers).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The loaded scenario.
+    episodes : int
+        Episode slots E, stepped together.
+    terminate_on_fall : bool
+        A slot ends when one of its plants falls.
+    autoreset : bool, default True
+        Ended slots start their next episode at once.
+    allocator : optional
+        The allocator of a ``kind: subband`` scheme that picks the sub-bands (the RL
+        environments' ``subbands_from``); default: the agents' masks, or every sub-band.
+
+    Raises
+    ------
+    ValueError
+        ``episodes`` < 1, or ``terminate_on_fall`` with several episodes on a scenario whose
+        draws follow the batch clock (fading over time, process noise, motion, short packets).
+    """
 
     def __init__(self, scenario: Scenario, episodes: int, terminate_on_fall: bool,
                  autoreset: bool = True, allocator: Any = None) -> None:

@@ -53,6 +53,56 @@ class SubnetworkVecEnv(VectorEnv):
     - reward ([`cosim.rl.rewards`][cosim.rl.rewards]): ``"cost"`` (minus the LQR cost) or
       ``"log_cost"``, minus ``power_penalty`` per mW, mixed with the episode's mean by
       ``team_reward`` (a weight in [0, 1]; True: every agent gets the mean).
+
+    Parameters
+    ----------
+    scenario : Scenario, str or os.PathLike
+        A loaded scenario or the path of one.
+    episodes : int, default 1
+        Episodes stepped together; ``num_envs = episodes x N``.
+    terminate_on_fall : bool, default False
+        End an episode when one of its plants falls.
+    power_levels : int, optional
+        ``Discrete(power_levels)`` actions, evenly spaced in dBm from ``p_min_dbm`` to Pmax
+        (default: a ``Box`` power in mW).
+    p_min_dbm : float, default -40.0
+        The lowest of the discrete power levels.
+    subband_actions : bool, optional
+        With K > 1 sub-bands, the action also holds the sub-band mask (default: with K > 1,
+        unless ``subbands_from``).
+    clip_actions : bool, default False
+        Clip powers into [0, Pmax] instead of refusing them.
+    reward : {"cost", "log_cost"}, default "cost"
+        Minus the LQR cost of the ms, or minus ln(1 + cost).
+    power_penalty : float, default 0.0
+        Subtracted per mW of the agent's power.
+    team_reward : bool or float, default False
+        The weight of the episode's mean reward in each agent's.
+    overrides : Sequence[str], optional
+        ``section.key=value`` overrides of a scenario path (the CLI's ``--set``).
+    subbands_from : str, optional
+        A ``kind: subband`` scheme of the scenario whose allocator picks the sub-bands.
+
+    Raises
+    ------
+    ValueError
+        An argument is out of its range, ``overrides`` come with a loaded scenario, or
+        ``subbands_from`` names no sub-band scheme.
+    ScenarioError
+        The scenario file or an override is invalid.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from cosim.rl import SubnetworkVecEnv
+    >>> env = SubnetworkVecEnv("scenarios/n30.yaml", episodes=2, overrides=["horizon_steps=3"])
+    >>> obs, _ = env.reset(seed=1)
+    >>> env.num_envs, obs.shape, env.features[:2]
+    (60, (60, 5), ('cost', 'age_ms'))
+    >>> for _ in range(3):  # every sensor at 1 mW until the horizon
+    ...     obs, reward, terminated, truncated, infos = env.step(np.ones((60, 1)))
+    >>> bool(truncated.all()), infos["final_info"]["length"][:2]
+    (True, array([3, 3]))
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
@@ -84,7 +134,22 @@ class SubnetworkVecEnv(VectorEnv):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start ``episodes`` episodes: with ``seed`` episodes 0 .. episodes - 1 of that seed
-        (``options={"first_episode": k}``: from k on), without one the next ones."""
+        (``options={"first_episode": k}``: from k on), without one the next ones.
+
+        Parameters
+        ----------
+        seed : int, optional
+            The seed of the episodes (default: the scenario's on the first reset).
+        options : dict, optional
+            ``{"first_episode": k}``: start at episode k of the seed.
+
+        Returns
+        -------
+        observations : numpy.ndarray
+            (num_envs, F): each agent's features.
+        infos : dict
+            Empty.
+        """
         obs, rng = self.parts.reset(seed, options)
         if rng is not None:
             self._np_random, self._np_random_seed = rng, self.parts.seed
@@ -92,7 +157,34 @@ class SubnetworkVecEnv(VectorEnv):
 
     def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                      dict[str, Any]]:
-        """One ms of every episode with ``actions`` (one per sub-environment)."""
+        """One ms of every episode with ``actions`` (one per sub-environment).
+
+        Parameters
+        ----------
+        actions : array_like or dict
+            One power per sub-environment ((num_envs, 1) mW, or level indices with
+            ``power_levels``); with sub-band actions a dict of ``power`` and ``subbands``.
+
+        Returns
+        -------
+        observations : numpy.ndarray
+            (num_envs, F); of the next episode for the sub-environments whose episode ended.
+        rewards : numpy.ndarray
+            (num_envs,).
+        terminated : numpy.ndarray
+            (num_envs,) bool: the agent's plant fell (``terminate_on_fall``).
+        truncated : numpy.ndarray
+            (num_envs,) bool: the episode reached its horizon, or another of its plants fell.
+        infos : dict
+            On the step an episode ends: ``final_obs``, ``final_info`` (``episode``,
+            ``length``, ``mean_lqr``) and their masks.
+
+        Raises
+        ------
+        ValueError
+            An action of the wrong shape or dtype, or a power outside [0, Pmax] (unless
+            ``clip_actions``); the message names the first offending sub-environment.
+        """
         p = self.parts
         power, mask = p.codec.decode(actions, self.num_envs, self._name)
         shape = (self.episodes, self.N)
