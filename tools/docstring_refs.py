@@ -48,8 +48,9 @@ RENDERED_ROLE = re.compile(r":(?:py:)?(?:" + "|".join(ROLE_NAMES) + r"):<code>")
 """A raw role as it shows in rendered HTML (the role's backticks became ``<code>``)."""
 
 
-_LITERAL = re.compile(r"``(?!`).+?``", re.S)
-"""A literal (````x````): a role written inside one is an example, not a reference."""
+_LITERAL = re.compile(r"``(?!`).+?``|<code>.*?</code>|<pre>.*?</pre>", re.S)
+"""A literal (````x````, or in HTML ``<code>``): a role written inside one is an example,
+not a reference."""
 
 
 def _in_literal(text: str) -> list[tuple[int, int]]:
@@ -83,6 +84,8 @@ def raw_roles(text: str) -> list[str]:
     >>> raw_roles("<p>:func:<code>simulate</code></p>")
     [':func:<code>']
     >>> raw_roles("``plain`` code and [`Scenario`][cosim.scenario.Scenario]")
+    []
+    >>> raw_roles("a role as an example: ``:class:`Scenario``` or <code>:func:`simulate`</code>")
     []
     """
     return [m.group(0) for m in _roles(text)] + \
