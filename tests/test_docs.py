@@ -199,6 +199,9 @@ def test_every_public_module_is_on_a_page() -> None:
             modules.add(".".join(parts))
     assert modules - shown == set(), "modules on no API page (docs/api/*.md: ::: module)"
     assert {m.split(".")[0] for m in shown} <= set(PACKAGES)
+    gone = {m for m in shown if not (ROOT / m.replace(".", "/")).with_suffix(".py").is_file()
+            and not (ROOT / m.replace(".", "/") / "__init__.py").is_file()}
+    assert gone == set(), "pages name modules that no longer exist"
 
 
 # ---------------------------------------------------------------------------------------------

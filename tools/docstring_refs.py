@@ -118,7 +118,11 @@ def build_inventory() -> set[str]:
     logging.getLogger("mkdocs").setLevel(logging.ERROR)
     with tempfile.TemporaryDirectory() as site:
         config = load_config(str(ROOT / "mkdocs.yml"), site_dir=site, strict=False)
-        build(config)
+        try:
+            build(config)
+        except Exception as exc:  # e.g. a page's "::: module" names a module that is gone
+            raise SystemExit(f"the documentation does not build ({type(exc).__name__}: {exc});"
+                             " fix the pages (docs/api/*.md) first") from exc
         return read_inventory(Path(site) / "objects.inv")
 
 
