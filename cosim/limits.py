@@ -7,28 +7,10 @@ Each limit is far above any real study of the paper's model, so no honest use me
 The modules that enforce them import them from here (the scenario's
 [`SCENARIO`][cosim.limits.SCENARIO] and [`MAX_WORK`][cosim.limits.MAX_WORK], the YAML reader's
 [`MAX_FILE_BYTES`][cosim.limits.MAX_FILE_BYTES] and [`MAX_NODES`][cosim.limits.MAX_NODES], the path
-checks' [`MAX_NAME_CHARS`][cosim.limits.MAX_NAME_CHARS], ...); ``docs/robustness.md`` lists them.
+checks' [`MAX_NAME_CHARS`][cosim.limits.MAX_NAME_CHARS], ...).
 
-================================  ===============  ========================================
-limit                             value            refuses
-================================  ===============  ========================================
-``MAX_FILE_BYTES``                1 000 000        any YAML file cosim reads (scenario, sweep
-                                                   spec, chosen.yaml) larger than 1 MB
-``MAX_NODES``                     100 000          YAML values after alias expansion
-``SCENARIO[...]``                 see below        a scenario's sizes (episodes, N, ...)
-``MAX_WORK``                      1e13             episodes x steps x N^2 of one run
-``MAX_BATCH_LINKS``               20 000 000       episodes held in memory at once x N^2
-                                                   (``bench --episodes``, ``--batch``)
-``MAX_SNAPSHOTS``                 1 000 000        ``rates --episodes`` (deployments drawn)
-``MAX_SWEEP_TASKS``               100 000          tasks of one sweep unless ``--max-tasks``
-``MAX_TRIALS``                    1 000 000        ``tune --trials``
-``MAX_EI_CANDIDATES``             100 000          ``tune --ei-candidates``
-``MAX_NAME_CHARS``                100              a name that becomes part of a path
-                                                   (scenario ``name``, ``--study``)
-``MAX_PATH_CHARS``                4 000            a path given or derived (PATH_MAX 4096)
-``MAX_COMPONENT_BYTES``           255              one component of a path (NAME_MAX)
-``MAX_TIMEOUT_S``                 86 400 * 30      a ``--timeout`` in seconds (30 days)
-================================  ===============  ========================================
+Each limit below says what it refuses; ``docs/robustness.md`` tabulates them (the table is
+generated from this module: ``python -m tools.docs_tables``).
 """
 
 from __future__ import annotations
