@@ -9,20 +9,16 @@ handles this itself.
 
 Exit codes (also in ``cosim --help`` and ``docs/robustness.md``):
 
-=====  =====================================================================================
-code   meaning
-=====  =====================================================================================
-0      done
-1      the results are saved, but something after them failed (e.g. the recording); or a
-       scheme failed while running (an exception in its code, an unusable decision): nothing
-       of that run is saved, earlier results stay
-2      bad input: a flag, a file's content, a path of the wrong kind (missing, a folder where
-       a file is expected, already there, unwritable, a name that would leave its folder)
-70     an internal error of cosim (a bug: please report the line; ``--debug`` shows where)
-74     a fault of the machine while working: disk full, read-only or vanished place,
-       permission or I/O error, a port in use, out of memory, a full output stream
-128+n  stopped by signal n (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP)
-=====  =====================================================================================
+- ``0``: done;
+- ``1``: the results are saved, but something after them failed (e.g. the recording); or a
+  scheme failed while running (an exception in its code, an unusable decision): nothing
+  of that run is saved, earlier results stay;
+- ``2``: bad input: a flag, a file's content, a path of the wrong kind (missing, a folder
+  where a file is expected, already there, unwritable, a name that would leave its folder);
+- ``70``: an internal error of cosim (a bug: please report the line; ``--debug`` shows where);
+- ``74``: a fault of the machine while working: disk full, read-only or vanished place,
+  permission or I/O error, a port in use, out of memory, a full output stream;
+- ``128+n``: stopped by signal n (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
 
 Library code raises [`InputError`][cosim.yamlfile.InputError] (and its subclasses) for bad input
 and [`MachineError`][cosim.errors.MachineError] for a fault of the machine; ordinary ``OSError``,
