@@ -84,7 +84,9 @@ def test_the_hook_is_in_the_build() -> None:
     config = yaml.safe_load((ROOT / "mkdocs.yml").read_text(encoding="utf-8").replace("!!", ""))
     assert "tools/docs_hooks.py" in config["hooks"]
     assert config["strict"] is True
-    options = config["plugins"][1]["mkdocstrings"]["handlers"]["python"]["options"]
+    plugin = next(p["mkdocstrings"] for p in config["plugins"]
+                  if isinstance(p, dict) and "mkdocstrings" in p)
+    options = plugin["handlers"]["python"]["options"]
     assert options["docstring_style"] == "numpy"
 
 
