@@ -237,6 +237,21 @@ def test_a_stale_table_is_found(monkeypatch: pytest.MonkeyPatch) -> None:
     assert "| `MAX_TRIALS` | 7 |" in generated and "| `MAX_TRIALS` | 7 |" not in committed
 
 
+def test_the_strict_build_fails_on_a_stale_table(monkeypatch: pytest.MonkeyPatch,
+                                                 caplog: pytest.LogCaptureFixture) -> None:
+    from cosim import limits
+
+    hook = _hook()
+    with caplog.at_level(logging.WARNING, logger="mkdocs"):
+        hook.on_pre_build(config=None)
+    assert caplog.records == []
+    monkeypatch.setattr(limits, "MAX_TRIALS", 7)
+    with caplog.at_level(logging.WARNING, logger="mkdocs"):
+        hook.on_pre_build(config=None)
+    assert [r.getMessage() for r in caplog.records] == [
+        "docs/robustness.md: a generated table is stale; run python -m tools.docs_tables"]
+
+
 def test_a_page_that_lost_its_block_is_an_error(monkeypatch: pytest.MonkeyPatch,
                                                 tmp_path: Path) -> None:
     page = tmp_path / "docs" / "robustness.md"

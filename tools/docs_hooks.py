@@ -2,7 +2,8 @@
 
 A page whose rendered HTML still holds a raw Sphinx role (``:class:`X```, left in a docstring
 after ``python -m tools.docstring_refs`` ran, or written since) logs a warning naming the page
-and the role, so ``mkdocs build --strict`` (CI) fails on it.
+and the role, and so does a page whose generated table no longer matches the code
+(``python -m tools.docs_tables``), so ``mkdocs build --strict`` (CI) fails on either.
 """
 
 from __future__ import annotations
@@ -10,7 +11,8 @@ from __future__ import annotations
 import logging
 from typing import Any
 
-from docstring_refs import raw_roles  # this folder is on sys.path while mkdocs loads a hook
+import docs_tables  # this folder is on sys.path while mkdocs loads a hook
+from docstring_refs import raw_roles
 
 log = logging.getLogger("mkdocs.hooks.cosim")
 
@@ -39,6 +41,13 @@ def raw_role_problems(html: str, page: str) -> list[str]:
     """
     return [f"{page}: raw Sphinx role {role} (run python -m tools.docstring_refs)"
             for role in raw_roles(html)]
+
+
+def on_pre_build(config: Any, **kwargs: Any) -> None:
+    """Warn about every page whose generated tables differ from what the code says now."""
+    for path in docs_tables.stale_pages():
+        log.warning(f"{path.relative_to(docs_tables.ROOT)}: a generated table is stale; run "
+                    "python -m tools.docs_tables")
 
 
 def on_page_content(html: str, page: Any, **kwargs: Any) -> str:
