@@ -24,6 +24,10 @@ markdown_extensions:
   - pymdownx.superfences
   - pymdownx.details
 
+hooks:
+  # a raw Sphinx role left in a docstring fails the strict build
+  - tools/docs_hooks.py
+
 plugins:
   - search
   - mkdocstrings:
@@ -32,7 +36,7 @@ plugins:
         python:
           paths: [.]
           options:
-            docstring_style: null
+            docstring_style: numpy
             show_source: false
             show_root_heading: true
             show_root_full_path: true
@@ -51,6 +55,7 @@ validation:
 nav:
   - Home: index.md
   - Running cosim: usage.md
+  - Command-line reference: cli.md
   - The model:
       - The model and its timeline: model.md
       - The paper's equations: equations.md

@@ -1,8 +1,8 @@
 """Everything random about a batch of episodes, drawn per episode from its own streams.
 
-:func:`draw_setup` gives the static part (layout, channel gains, traffic phases,
-initial states); :class:`NoiseSource` hands out per-step measurement and process
-noise, drawn in fixed-size chunks from each episode's generator, so an episode's
+[`draw_setup`][cosim.episodes.draw_setup] gives the static part (layout, channel gains, traffic
+phases, initial states); [`NoiseSource`][cosim.episodes.NoiseSource] hands out per-step measurement
+and process noise, drawn in fixed-size chunks from each episode's generator, so an episode's
 numbers never depend on which other episodes share its batch.
 """
 
@@ -98,8 +98,8 @@ class ChunkedDraws:
 class NoiseSource:
     """Per-step noise of a batch, component-major: ``at(t)`` has shape [n_states, E, N].
     With ``step_major`` the chunks are stacked [step, E, n_states, N] instead (each step's
-    rows contiguous; :meth:`block` hands them to the compiled engine); the draws are the
-    same. ``scales``: one scale per state (or one for all)."""
+    rows contiguous; [`block`][cosim.episodes.NoiseSource.block] hands them to the compiled engine);
+    the draws are the same. ``scales``: one scale per state (or one for all)."""
 
     def __init__(self, seed: int, episodes: Sequence[int], n: int, stream: Stream,
                  kind: str, scales: float | Sequence[float], step_major: bool = False

@@ -3,30 +3,28 @@
 The idea: whatever goes wrong inside a sub-command, the user sees one line on stderr that
 names the cause (the file, the key or flag, the path and the system's reason) and an exit
 code that says whose fault it was; a traceback only with ``cosim --debug`` (or
-``COSIM_DEBUG=1``), and then the full one. :func:`call_guarded` is that boundary; the CLI
-(:mod:`cosim.cli`) runs every sub-command through it, so a command never handles this itself.
+``COSIM_DEBUG=1``), and then the full one. [`call_guarded`][cosim.errors.call_guarded] is that
+boundary; the CLI ([`cosim.cli`][cosim.cli]) runs every sub-command through it, so a command never
+handles this itself.
 
 Exit codes (also in ``cosim --help`` and ``docs/robustness.md``):
 
-=====  =====================================================================================
-code   meaning
-=====  =====================================================================================
-0      done
-1      the results are saved, but something after them failed (e.g. the recording); or a
-       scheme failed while running (an exception in its code, an unusable decision): nothing
-       of that run is saved, earlier results stay
-2      bad input: a flag, a file's content, a path of the wrong kind (missing, a folder where
-       a file is expected, already there, unwritable, a name that would leave its folder)
-70     an internal error of cosim (a bug: please report the line; ``--debug`` shows where)
-74     a fault of the machine while working: disk full, read-only or vanished place,
-       permission or I/O error, a port in use, out of memory, a full output stream
-128+n  stopped by signal n (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP)
-=====  =====================================================================================
+- ``0``: done;
+- ``1``: the results are saved, but something after them failed (e.g. the recording); or a
+  scheme failed while running (an exception in its code, an unusable decision): nothing
+  of that run is saved, earlier results stay;
+- ``2``: bad input: a flag, a file's content, a path of the wrong kind (missing, a folder
+  where a file is expected, already there, unwritable, a name that would leave its folder);
+- ``70``: an internal error of cosim (a bug: please report the line; ``--debug`` shows where);
+- ``74``: a fault of the machine while working: disk full, read-only or vanished place,
+  permission or I/O error, a port in use, out of memory, a full output stream;
+- ``128+n``: stopped by signal n (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
 
-Library code raises :class:`~cosim.yamlfile.InputError` (and its subclasses) for bad input
-and :class:`MachineError` for a fault of the machine; ordinary ``OSError``, ``MemoryError``
-and database errors (sqlite3, SQLAlchemy) that escape are classified here as faults of the
-machine too (:func:`machine_cause`), so a forgotten ``try`` still ends in one line.
+Library code raises [`InputError`][cosim.yamlfile.InputError] (and its subclasses) for bad input
+and [`MachineError`][cosim.errors.MachineError] for a fault of the machine; ordinary ``OSError``,
+``MemoryError`` and database errors (sqlite3, SQLAlchemy) that escape are classified here as faults
+of the machine too ([`machine_cause`][cosim.errors.machine_cause]), so a forgotten ``try`` still
+ends in one line.
 """
 
 from __future__ import annotations
@@ -74,19 +72,58 @@ _RERUN_WRITER = "File-writer thread shut down prematurely"
 
 
 class UsageError(ValueError):
-    """A flag or argument is wrong (printed as one line, exit code :data:`EXIT_INPUT`)."""
+    """A flag or argument is wrong (printed as one line, exit code ``EXIT_INPUT``)."""
 
 
 class AllocationError(ValueError):
-    """A scheme returned an unusable :class:`~cosim.schemes.base.Allocation` (which field,
-    why); the engine turns it into a :class:`SchemeFailure` naming the scheme."""
+    """A scheme returned an unusable [`Allocation`][cosim.schemes.base.Allocation] (which field,
+    why); the engine turns it into a [`SchemeFailure`][cosim.errors.SchemeFailure] naming the
+    scheme.
+
+    Raised by [`check_allocation`][cosim.schemes.base.check_allocation], with the field and
+    the reason as its message.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from cosim import Allocation, AllocationError
+    >>> from cosim.schemes.base import check_allocation
+    >>> try:
+    ...     check_allocation(Allocation(np.zeros(3), np.ones(3, bool)), (1, 3), 1.0, 1)
+    ... except AllocationError as exc:
+    ...     print(exc)
+    Allocation.power_mw must be an array of shape (1, 3) [episodes, subnetworks], not (3,)
+    """
 
 
 class SchemeFailure(RuntimeError):
-    """A scheme failed while it ran (exit code :data:`EXIT_PARTIAL`): an exception inside its
-    code or an unusable :class:`~cosim.schemes.base.Allocation`. ``message`` is one line
+    """A scheme failed while it ran (exit code ``EXIT_PARTIAL``): an exception inside its
+    code or an unusable [`Allocation`][cosim.schemes.base.Allocation]. ``message`` is one line
     naming the scheme, the time, the cause and the plugin's frame (file:line); ``details`` the
-    full traceback, for a log."""
+    full traceback, for a log.
+
+    Parameters
+    ----------
+    message : str
+        The one line printed.
+    details : str, optional
+        The traceback (``cosim run`` writes it to ``<out>.failed.log``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from cosim import Allocation, Scheme, SchemeFailure, load_scenario, simulate
+    >>> class Negative(Scheme):
+    ...     kind = "negative"
+    ...     def allocate(self, view):
+    ...         return Allocation(np.full(view.nonempty.shape, -1.0), view.nonempty)
+    >>> sc = load_scenario("scenarios/n30.yaml", overrides=["horizon_steps=10"])
+    >>> try:
+    ...     simulate(sc, Negative("negative", {}), episodes=1)
+    ... except SchemeFailure as exc:
+    ...     print(exc.message)
+    scheme 'negative' (negative) at t = 0 ms: Allocation.power_mw holds a negative power (-1 mW)
+    """
 
     def __init__(self, message: str, details: str = "") -> None:
         super().__init__(message, details)  # both in args: SimPy re-raises type(e)(*e.args)
@@ -100,7 +137,7 @@ class SchemeFailure(RuntimeError):
 
     @classmethod
     def of(cls, scheme: Any, t: int, exc: BaseException) -> SchemeFailure:
-        """The failure of ``scheme`` (a :class:`~cosim.schemes.base.Scheme`) at ms ``t``."""
+        """The failure of ``scheme`` (a [`Scheme`][cosim.schemes.base.Scheme]) at ms ``t``."""
         if isinstance(exc, SchemeFailure):
             return exc
         kind = getattr(scheme, "kind", None) or type(scheme).__name__
@@ -120,7 +157,7 @@ class SchemeFailure(RuntimeError):
 
 class MachineError(Exception):
     """A fault of the machine (disk, permissions, ports, memory), printed as one line with
-    exit code :data:`EXIT_MACHINE`; ``message`` names the place and the cause."""
+    exit code ``EXIT_MACHINE``; ``message`` names the place and the cause."""
 
     def __init__(self, message: str) -> None:
         self.message = message
@@ -187,8 +224,8 @@ def machine_cause(exc: BaseException, path: str | Path | None = None) -> str | N
 
 class _GuardedStream:
     """``sys.stdout`` as cosim uses it: a write that the OS refuses (a full disk or
-    ``/dev/full`` behind a redirect) raises :class:`StreamError` naming standard output, so
-    the boundary prints one line; a closed pipe stays a ``BrokenPipeError``."""
+    ``/dev/full`` behind a redirect) raises [`StreamError`][cosim.errors.StreamError] naming
+    standard output, so the boundary prints one line; a closed pipe stays a ``BrokenPipeError``."""
 
     def __init__(self, stream: Any, name: str) -> None:
         self._stream, self._name = stream, name
@@ -292,10 +329,11 @@ def debug_wanted(argv_flag: bool = False) -> bool:
 def call_guarded(fn: Callable[[], int | None], debug: bool = False,
                  on_interrupt: Callable[[KeyboardInterrupt], int] | None = None) -> int:
     """Run ``fn()`` (a sub-command) and return its exit code; any exception becomes one
-    line on stderr (``cosim: error: ...``) and the code of :func:`error_line`, with the full
-    traceback first if ``debug``. Standard output is guarded (:class:`StreamError`) and
-    flushed before returning, so a full output stream is reported here too. A Ctrl-C or
-    SIGTERM goes to ``on_interrupt`` (re-raised when it is ``None``)."""
+    line on stderr (``cosim: error: ...``) and the code of [`error_line`][cosim.errors.error_line],
+    with the full traceback first if ``debug``. Standard output is guarded
+    ([`StreamError`][cosim.errors.StreamError]) and flushed before returning, so a full output
+    stream is reported here too. A Ctrl-C or SIGTERM goes to ``on_interrupt`` (re-raised when it is
+    ``None``)."""
     stdout = sys.stdout
     sys.stdout = _GuardedStream(stdout if stdout is not None else _ClosedStream(),
                                 "standard output")

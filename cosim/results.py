@@ -101,7 +101,35 @@ _PER_EPISODE = ("episodes", "mean_lqr", "exceed", "sinr_db_sum", "tx_count",
 @dataclass
 class SimulationResult(BatchResult):
     """All episodes of one scheme. ``mean_lqr[episode, plant]`` is the paper's
-    per-plant mean LQR cost (1/J) sum_t eta(t)."""
+    per-plant mean LQR cost (1/J) sum_t eta(t).
+
+    What [`simulate`][cosim.engine.simulate] returns. Per-episode arrays have the episodes
+    first, in order; [`summary`][cosim.results.SimulationResult.summary] is the Table II row.
+
+    Attributes
+    ----------
+    scheme, kind : str
+        The scheme's name in the scenario and its kind.
+    episodes : numpy.ndarray
+        The episode indices, [episode].
+    mean_lqr : numpy.ndarray
+        [episode, plant]: each plant's mean LQR cost over the horizon.
+    generated, delivered, dropped : numpy.ndarray
+        [episode, plant]: packets generated, delivered to the controller, dropped from a
+        full buffer.
+    trace : Trace or None
+        Per-step arrays, when [`simulate`][cosim.engine.simulate] was asked for them.
+    elapsed_s : float
+        Wall time of the run.
+
+    Examples
+    --------
+    >>> from cosim import load_scenario, simulate
+    >>> sc = load_scenario("scenarios/n30.yaml", overrides=["horizon_steps=100"])
+    >>> res = simulate(sc, "fixed", episodes=1, seed=3)
+    >>> res.scheme, res.kind, res.mean_lqr.shape, res.trace is None
+    ('fixed', 'fixed', (1, 30), True)
+    """
 
     scheme: str = ""
     kind: str = ""
@@ -186,7 +214,8 @@ class SimulationResult(BatchResult):
 
 def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenario,
           elapsed_s: float) -> SimulationResult:
-    """Join batch results (in episode order) into one :class:`SimulationResult`."""
+    """Join batch results (in episode order) into one
+    [`SimulationResult`][cosim.results.SimulationResult]."""
     parts = sorted(parts, key=lambda p: int(p.episodes[0]))
     joined = {k: np.concatenate([getattr(p, k) for p in parts]) for k in _PER_EPISODE}
     stats: dict[str, Any] = {}

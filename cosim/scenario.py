@@ -1,11 +1,11 @@
 """The scenario: every number of a simulation, read from one YAML file.
 
 A scenario file mirrors the system model section by section (deployment, channel,
-radio, traffic, plant, schemes, metrics). :func:`load_scenario` reads it, applies
-``--set key=value`` overrides, checks every key against the dataclasses below and
-returns a frozen :class:`Scenario`. Anything wrong raises :class:`ScenarioError`,
-which names the file, the dotted key and what is wrong, so the CLI can print one
-line and exit with code 2.
+radio, traffic, plant, schemes, metrics). [`load_scenario`][cosim.scenario.load_scenario] reads it,
+applies ``--set key=value`` overrides, checks every key against the dataclasses below and
+returns a frozen [`Scenario`][cosim.scenario.Scenario]. Anything wrong raises
+[`ScenarioError`][cosim.scenario.ScenarioError], which names the file, the dotted key and what is
+wrong, so the CLI can print one line and exit with code 2.
 """
 
 from __future__ import annotations
@@ -27,7 +27,26 @@ from cosim.yamlfile import InputError
 
 class ScenarioError(InputError):
     """A scenario file (or an override) is malformed or inconsistent: ``source``, ``key``
-    and ``message`` (:class:`~cosim.yamlfile.InputError`)."""
+    and ``message`` ([`InputError`][cosim.yamlfile.InputError]).
+
+    Parameters
+    ----------
+    source : str
+        The file (or ``--set``) the problem is in.
+    key : str
+        The dotted key (``traffic.period_ms``), a line (``line 3``) or ``<file>``.
+    message : str
+        What is wrong, in a few words.
+
+    Examples
+    --------
+    >>> from cosim import ScenarioError, load_scenario
+    >>> try:
+    ...     load_scenario("scenarios/n30.yaml", overrides=["traffic.period_ms=-1"])
+    ... except ScenarioError as exc:
+    ...     print(exc.key, "|", exc.message)
+    traffic.period_ms | must be a positive whole number of ms
+    """
 
 
 
@@ -409,7 +428,24 @@ MAX_INPUTS = 8
 
 @dataclass(frozen=True)
 class SchemeSpec:
-    """One power-control scheme of the scenario: a kind plus its parameters."""
+    """One power-control scheme of the scenario: a kind plus its parameters.
+
+    Parameters
+    ----------
+    name : str
+        The scheme's name in the scenario (``schemes.<name>``), e.g. ``rr5``.
+    kind : str
+        What runs it: a built-in kind (``round_robin``), an entry point or an import path
+        ``package.module:Class`` ([`cosim.registry`][cosim.registry]).
+    params : Mapping[str, Any]
+        Its parameters, validated and with their defaults filled in.
+
+    Examples
+    --------
+    >>> from cosim import load_scenario
+    >>> load_scenario("scenarios/n30.yaml").scheme("rr5")
+    SchemeSpec(name='rr5', kind='round_robin', params={'subslots': 5})
+    """
 
     name: str
     kind: str
@@ -437,7 +473,46 @@ class Metrics:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A whole simulation setup. Build it with :func:`load_scenario`."""
+    """A whole simulation setup. Build it with [`load_scenario`][cosim.scenario.load_scenario].
+
+    Frozen; [`with_changes`][cosim.scenario.with_changes] makes a changed copy.
+
+    Attributes
+    ----------
+    name : str
+        The scenario's name (part of its run directories' names).
+    episodes : int
+        Episodes of a run.
+    horizon_steps : int
+        Steps of 1 ms per episode.
+    seed : int
+        The seed of the evaluation: episode i is a function of (scenario, seed, i).
+    deployment : Deployment
+        Where the access points and sensors are, and how they move.
+    channel : Channel
+        Path loss, shadowing and fading.
+    radio : Radio
+        Bandwidth, powers, noise, sub-bands and the link model.
+    traffic : Traffic
+        Sampling period, packet size and buffer.
+    plant : Plant
+        The cart-pole model and its LQR weights.
+    metrics : Metrics
+        Failure thresholds and histograms.
+    schemes : tuple of SchemeSpec
+        The schemes a run compares, in the file's order.
+    source : str
+        The file it was read from (named by every error).
+
+    Examples
+    --------
+    >>> from cosim import load_scenario
+    >>> sc = load_scenario("scenarios/n30.yaml")
+    >>> sc.name, sc.episodes, sc.horizon_steps, sc.deployment.subnetworks
+    ('n30', 500, 4000, 30)
+    >>> [s.name for s in sc.schemes]
+    ['no_interference', 'fixed', 'rr5', 'rr10', 'cica', 'mpr']
+    """
 
     name: str
     episodes: int
@@ -453,7 +528,13 @@ class Scenario:
     source: str = "<scenario>"
 
     def scheme(self, name: str) -> SchemeSpec:
-        """The scheme called ``name``; :class:`ScenarioError` if the scenario has none."""
+        """The scheme called ``name``.
+
+        Raises
+        ------
+        ScenarioError
+            The scenario has no scheme of that name (the message lists those it has).
+        """
         for s in self.schemes:
             if s.name == name:
                 return s
@@ -474,9 +555,10 @@ class Scenario:
         return out
 
     def model_dict(self) -> dict[str, Any]:
-        """:meth:`to_dict` less the keys of :data:`LATER_KEYS` that hold the value they had
-        before the key existed: what identifies a model across cosim versions (a study or
-        a sweep store made before a key existed is the same model at its old value)."""
+        """[`to_dict`][cosim.scenario.Scenario.to_dict] less the keys of
+        [`LATER_KEYS`][cosim.scenario.LATER_KEYS] that hold the value they had before the key
+        existed: what identifies a model across cosim versions (a study or a sweep store made before
+        a key existed is the same model at its old value)."""
         out = self.to_dict()
         unread = [k for k, rule in UNREAD_KEYS.items() if rule(out)]
         for sec, key in unread:
@@ -520,9 +602,10 @@ UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
         lambda d: d["channel"]["fading_model"] == "static" and not _moving(d),
     ("channel", "shadowing_grid_m"): lambda d: not _moving(d),
 }
-"""Keys the model does not read in some scenarios (predicate on :meth:`Scenario.to_dict`):
-:meth:`Scenario.model_dict` leaves them out there, so they change no identity (a static
-channel draws no fading over time, whatever its generator)."""
+"""Keys the model does not read in some scenarios (predicate on
+[`Scenario.to_dict`][cosim.scenario.Scenario.to_dict]):
+[`Scenario.model_dict`][cosim.scenario.Scenario.model_dict] leaves them out there, so they change no
+identity (a static channel draws no fading over time, whatever its generator)."""
 
 
 _SECTIONS: dict[str, type] = {
@@ -604,7 +687,7 @@ def _apply_override(data: dict[str, Any], key: str, value: Any) -> None:
 
 def scenario_from_dict(data: Any, source: str = "<scenario>",
                        overrides: Sequence[str] = ()) -> Scenario:
-    """Validate plain data (as read from YAML) into a :class:`Scenario`."""
+    """Validate plain data (as read from YAML) into a [`Scenario`][cosim.scenario.Scenario]."""
     try:
         check(isinstance(data, Mapping), "<top>", "the file must hold a mapping of sections")
         check(not isinstance(overrides, str | bytes), "overrides",
@@ -652,8 +735,8 @@ _REMOVED_STEP_KEYS = {("radio", "tti_ms"): "the TTI", ("plant", "sampling_ms"): 
 
 def _legacy_step_lengths(data: dict[str, Any]) -> None:
     """``radio.tti_ms`` and ``plant.sampling_ms`` are gone (both are the fixed 1 ms,
-    :data:`TTI_MS`). Files saved with them (``results/*/scenario.yaml``) still load when the
-    value is 1; any other value is refused with the reason."""
+    [`TTI_MS`][cosim.timing.TTI_MS]). Files saved with them (``results/*/scenario.yaml``) still load
+    when the value is 1; any other value is refused with the reason."""
     for (sec, key), what in _REMOVED_STEP_KEYS.items():
         node = data.get(sec)
         if isinstance(node, dict) and key in node:
@@ -674,16 +757,18 @@ def _deepcopy(v: Any) -> Any:
 
 LIMITS = limits.SCENARIO
 """Upper bounds of the sizes that set a simulation's time and memory (declared in
-:data:`cosim.limits.SCENARIO`)."""
+[`cosim.limits.SCENARIO`][cosim.limits.SCENARIO])."""
 
 MAX_WORK = limits.MAX_WORK
-"""Upper bound of episodes x horizon_steps x subnetworks^2 (:data:`cosim.limits.MAX_WORK`)."""
+"""Upper bound of episodes x horizon_steps x subnetworks^2
+([`cosim.limits.MAX_WORK`][cosim.limits.MAX_WORK])."""
 
 
 def read_yaml(path: str | Path) -> Any:
     """The YAML document of a scenario file, read by cosim's one YAML reader
-    (:func:`cosim.yamlfile.read_yaml`: size, UTF-8, duplicate keys, alias bombs); refusals are
-    :class:`ScenarioError` naming the file and line."""
+    ([`cosim.yamlfile.read_yaml`][cosim.yamlfile.read_yaml]: size, UTF-8, duplicate keys, alias
+    bombs); refusals are [`ScenarioError`][cosim.scenario.ScenarioError] naming the file and
+    line."""
     return yamlfile.read_yaml(path, "scenario", ScenarioError)
 
 
@@ -712,7 +797,8 @@ def missing_defaults(data: Any) -> list[str]:
 
 
 def check_limits(scenario: Scenario) -> None:
-    """Refuse sizes beyond :data:`LIMITS` and :data:`MAX_WORK` (:class:`ScenarioError`)."""
+    """Refuse sizes beyond [`LIMITS`][cosim.scenario.LIMITS] and
+    [`MAX_WORK`][cosim.scenario.MAX_WORK] ([`ScenarioError`][cosim.scenario.ScenarioError])."""
     for key, top in LIMITS.items():
         obj: Any = scenario
         for part in key.split("."):
@@ -736,7 +822,44 @@ def load_scenario(path: str | os.PathLike[str], overrides: Sequence[str] = (),
     overrides) leaves out take the dataclasses' defaults; ``on_defaults(source, keys)`` is
     then called with their dotted names (the CLI notes them on stderr; the resolved
     scenario, ``to_dict``, records their values). Files that are too big, not UTF-8, hold
-    duplicate keys or alias bombs, or ask for sizes beyond :data:`LIMITS`, are refused.
+    duplicate keys or alias bombs, or ask for sizes beyond [`LIMITS`][cosim.scenario.LIMITS], are
+    refused.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The scenario file (e.g. ``scenarios/n30.yaml``).
+    overrides : Sequence[str], optional
+        ``section.key=value`` strings, each value read as YAML (``horizon_steps=200``,
+        ``schemes.mine.kind=numpy_cica``); applied in order.
+    on_defaults : callable, optional
+        Called as ``on_defaults(source, keys)`` when keys were left to their defaults.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario, frozen.
+
+    Raises
+    ------
+    ScenarioError
+        The file cannot be read (missing, a folder, too big, not UTF-8), is not valid YAML,
+        or a key is unknown, of the wrong type, out of range or inconsistent with another
+        (also for an override); the message names the file and the key.
+
+    See Also
+    --------
+    cosim.engine.simulate : run one of its schemes.
+
+    Examples
+    --------
+    >>> from cosim import load_scenario
+    >>> sc = load_scenario("scenarios/n30.yaml",
+    ...                    overrides=["episodes=2", "traffic.buffer_packets=2"])
+    >>> sc.episodes, sc.traffic.buffer_packets
+    (2, 2)
+    >>> sc.scheme("cica").params
+    {'k': 0.12, 'eta0': 56.0, 'cost_source': 'plant'}
     """
     source = str(path)
     data = read_yaml(path)

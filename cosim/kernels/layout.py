@@ -2,8 +2,8 @@
 and int arrays, the per-episode meters, and the packed model and radio vectors.
 
 State lives in a few packed arrays (fewer arguments: a numba call costs ~0.1 us per array
-argument); :class:`cosim.engine.BatchState` owns them and gives the rest of the code named
-views.
+argument); [`cosim.engine.BatchState`][cosim.engine.BatchState] owns them and gives the rest of the
+code named views.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 # (finite-blocklength link only, cosim/kernels/link.py) what the partly sent head packet has
 # had in earlier (sub-)slots: channel uses ACC_N, information sum n C ACC_I, dispersion sum
 # n V ACC_W (read only while HEAD_BITS < the packet's bits); then, for a plant of n states
-# and m inputs (:func:`plant_rows`), the state x (X0..X0+n-1), the controller's newest state
+# and m inputs (``plant_rows``), the state x (X0..X0+n-1), the controller's newest state
 # (x_view, X0+n..), the inbox (the newest delivered state, X0+2n..) and the inputs u
 # (X0+3n..X0+3n+m-1)
 ETA, ETAV, COST, HEAD_BITS, SINR, ACC_N, ACC_I, ACC_W = range(8)
@@ -41,7 +41,7 @@ TX_COUNT, UPDATES, EXCEED0 = 0, 1, 2
 # the packed model vector: a header (states n, inputs m, the wrapped state or -1, the
 # number of failure tests F), then A [n, n], B [n, m], Q [n, n], R [m, m], K [m, n], the
 # state bounds [n], the input bounds [m] and F pairs (state index, threshold), row-major
-# (:func:`model_offsets`)
+# (``model_offsets``)
 M_NX, M_NU, M_WRAP, M_NFAIL, M_A = range(5)
 # the packed radio vector
 R_NOISE, R_BW, R_DUR, R_BITS = range(4)
@@ -49,7 +49,7 @@ R_NOISE, R_BW, R_DUR, R_BITS = range(4)
 
 def model_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int]:
     """Where B, Q, R, K, the state bounds, the input bounds and the failure tests start in
-    the packed model vector (A starts at :data:`M_A`)."""
+    the packed model vector (A starts at ``M_A``)."""
     b = M_A + n * n
     q = b + n * m
     r = q + n * n

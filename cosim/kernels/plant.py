@@ -3,8 +3,8 @@ clipped to the bounds (and the angle wrapped), and the cost eta = x'Qx + u'Ru wi
 metrics of each 1 ms sample (mean-cost sum, failure-threshold exceedances, histograms).
 
 A plant of n states and m inputs: the sizes and the matrices come from the packed model
-vector (:func:`cosim.kernels.layout.pack_model`), the rows from
-:func:`cosim.kernels.layout.plant_rows`.
+vector ([`cosim.kernels.layout.pack_model`][cosim.kernels.layout.pack_model]), the rows from
+[`cosim.kernels.layout.plant_rows`][cosim.kernels.layout.plant_rows].
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ def _mod(a, b):
 @njit(inline="always")
 def _sizes(model):
     """(n, m, offsets of B, Q, R, K, state bounds, input bounds, failure tests): the
-    numba twin of :func:`cosim.kernels.layout.model_offsets`."""
+    numba twin of [`cosim.kernels.layout.model_offsets`][cosim.kernels.layout.model_offsets]."""
     n, m = int(model[M_NX]), int(model[M_NU])
     b = M_A + n * n
     q = b + n * m
@@ -60,7 +60,7 @@ def advance(plant_f, model, w, row, has_w):
     """x <- A x + B u + w over the batch (w[row, e, :, n]: a step-major noise chunk),
     each component clipped to its bound (a fallen plant saturates instead of overflowing);
     the wrapped state (the pole angle) brought into [-pi, pi) if asked (numpy's float
-    remainder, :func:`_mod`). The terms are added in a fixed order (A's nonzero entries by
+    remainder, ``_mod``). The terms are added in a fixed order (A's nonzero entries by
     column, then B's by input, then w), so an episode's numbers do not depend on the batch.
     Loops run over the subnetworks of an episode innermost (independent sums: SIMD)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
@@ -103,15 +103,16 @@ def advance(plant_f, model, w, row, has_w):
 def cost(plant_f, plant_bits, model, meter_i, hist, edges, table):
     """eta = x'Qx + u'Ru of every plant and of the controller's view, accumulated into the
     mean-cost sum; the failure tests' exceedance counts and the |x_f| histograms of the
-    sample (``plant_bits``: plant_f viewed as int64, for the bins: :func:`_bin`, written out
+    sample (``plant_bits``: plant_f viewed as int64, for the bins: ``_bin``, written out
     here).
 
-    x'Qx summed as :func:`cosim.plant.lqr_cost` does: (Qx)_i over the nonzero Q entries, then
-    sum_i x_i (Qx)_i in order; u'Ru over R's nonzero entries (m = 1: r u u) added last (the
-    cost of eta(-1) and of every step agree to the bit). The (Qx)_i loop is :func:`advance`'s
-    (Ax)_i loop written out again on purpose: as a shared ``inline="always"`` helper the
-    whole run measured 3.5 % slower. Helpers taking arrays are written out by hand in the
-    kernels (a numba call with array arguments costs reference counting per call)."""
+    x'Qx summed as [`cosim.plant.lqr_cost`][cosim.plant.lqr_cost] does: (Qx)_i over the nonzero Q
+    entries, then sum_i x_i (Qx)_i in order; u'Ru over R's nonzero entries (m = 1: r u u) added last
+    (the cost of eta(-1) and of every step agree to the bit). The (Qx)_i loop is
+    [`advance`][cosim.kernels.plant.advance]'s (Ax)_i loop written out again on purpose: as a shared
+    ``inline="always"`` helper the whole run measured 3.5 % slower. Helpers taking arrays are
+    written out by hand in the kernels (a numba call with array arguments costs reference counting
+    per call)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     nx, nu, _, oq, orr, _, _, _, ofail = _sizes(model)
     u0 = X0 + 3 * nx

@@ -1,9 +1,9 @@
 """``SubnetworkEnv``: one episode as a single Gymnasium ``Env`` whose action is the vector of
 all N powers (and masks) and whose reward is the team reward (the mean over the N agents of
-:mod:`cosim.rl.rewards`' per-agent reward): a centralised controller's view, and the form
-``gymnasium.utils.env_checker.check_env`` checks. The observation is every agent's features,
-[N, F] (:mod:`cosim.rl.observe`). The episode is truncated at ``horizon_steps`` (and, with
-``terminate_on_fall=True``, terminates when a plant falls).
+[`cosim.rl.rewards`][cosim.rl.rewards]' per-agent reward): a centralised controller's view, and the
+form ``gymnasium.utils.env_checker.check_env`` checks. The observation is every agent's features,
+[N, F] ([`cosim.rl.observe`][cosim.rl.observe]). The episode is truncated at ``horizon_steps`` (and,
+with ``terminate_on_fall=True``, terminates when a plant falls).
 """
 
 from __future__ import annotations
@@ -21,7 +21,29 @@ from cosim.scenario import Scenario
 
 class SubnetworkEnv(gym.Env):
     """One episode of ``scenario`` with a joint action (module docstring; the arguments as
-    :class:`cosim.rl.SubnetworkVecEnv`'s)."""
+    [`cosim.rl.SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]'s).
+
+    Parameters
+    ----------
+    scenario : Scenario, str or os.PathLike
+        A loaded scenario or the path of one; the keyword arguments are
+        [`SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]'s, and the reward is always the
+        team's (the mean over the N agents).
+
+    Examples
+    --------
+    >>> import gymnasium
+    >>> import cosim.rl  # registers cosim/Subnetworks-v0
+    >>> env = gymnasium.make("cosim/Subnetworks-v0", scenario="scenarios/n30.yaml",
+    ...                      overrides=["horizon_steps=2"])
+    >>> obs, _ = env.reset(seed=0)
+    >>> obs.shape, env.action_space.shape  # [N, F], N powers
+    ((30, 5), (30,))
+    >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    >>> truncated, info["length"], info["mean_lqr"].shape
+    (True, 2, (30,))
+    """
 
     metadata = {"render_modes": []}
 

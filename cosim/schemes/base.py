@@ -2,10 +2,10 @@
 public contract of schemes, allocators and power policies (``from cosim import Scheme,
 SlotView, Allocation, Allocator, PowerPolicy``).
 
-A scheme sees a :class:`SlotView` (time, which buffers hold data, the plants' costs,
-and, for schemes allowed to know it, the channel) and returns an :class:`Allocation`:
-the transmit power of every sensor and which ones transmit. The shared
-:class:`~cosim.medium.RadioMedium` then resolves the interference.
+A scheme sees a [`SlotView`][cosim.schemes.base.SlotView] (time, which buffers hold data, the
+plants' costs, and, for schemes allowed to know it, the channel) and returns an
+[`Allocation`][cosim.schemes.base.Allocation]: the transmit power of every sensor and which ones
+transmit. The shared [`RadioMedium`][cosim.medium.RadioMedium] then resolves the interference.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ class SlotView:
     - ``nonempty`` (bool): whose buffer holds data;
     - ``eta_plant`` (float): each plant's current instantaneous LQR cost x'Qx + u'Ru;
       ``eta_controller`` the cost the controller computes from the newest state it received;
-    - ``medium`` (:class:`~cosim.medium.RadioMedium`): the channel of this TTI, ``gain``
+    - ``medium`` ([`RadioMedium`][cosim.medium.RadioMedium]): the channel of this TTI, ``gain``
       [E, M, N] (linear power gain from transmitter m to receiver n; [E, M, N, K] with K > 1
       sub-bands), ``noise_mw`` per (sub-)band, ``bandwidth_hz``; a scheme that claims no
       channel knowledge does not read it;
@@ -46,18 +46,44 @@ class SlotView:
     **Measured feedback**: what an access point knows after the TTIs before this one, read
     from the engine's state when asked (nothing is computed for a scheme that does not look):
 
-    - :attr:`sinr_db` (float, dB): the SINR each link's last transmission got (NaN before
-      its first); with K > 1 the power-weighted mean over its sub-bands, and
-      :attr:`sinr_db_subbands` [E, N, K] per sub-band (NaN on sub-bands it did not use);
-    - :attr:`transmitted` (bool): whether the link transmitted in the last (sub-)slot;
-    - :attr:`delivered` (int): packets delivered to the controller in the previous TTI (with
-      ``radio.link_model: finite_blocklength``, decoded: a packet that was sent but not
-      decoded stays at the head of its buffer, and :attr:`lost` says so); the scheme's
-      class sets ``FEEDBACK = True`` for both;
-    - :attr:`age_ms` (float, ms): the age of information at the controller, t minus the
-      generation time of the newest sample delivered (counted from t = 0 before the first);
-    - :attr:`queue_packets` (int) and :attr:`queue_bits` (float): each buffer's packets and
-      the bits left of them.
+    - [`sinr_db`][cosim.schemes.base.SlotView.sinr_db] (float, dB): the SINR each link's last
+      transmission got (NaN before its first); with K > 1 the power-weighted mean over its
+      sub-bands, and [`sinr_db_subbands`][cosim.schemes.base.SlotView.sinr_db_subbands] [E, N, K]
+      per sub-band (NaN on sub-bands it did not use);
+    - [`transmitted`][cosim.schemes.base.SlotView.transmitted] (bool): whether the link transmitted
+      in the last (sub-)slot;
+    - [`delivered`][cosim.schemes.base.SlotView.delivered] (int): packets delivered to the
+      controller in the previous TTI (with ``radio.link_model: finite_blocklength``, decoded: a
+      packet that was sent but not decoded stays at the head of its buffer, and
+      [`lost`][cosim.schemes.base.SlotView.lost] says so); the scheme's class sets ``FEEDBACK =
+      True`` for both;
+    - [`age_ms`][cosim.schemes.base.SlotView.age_ms] (float, ms): the age of information at the
+      controller, t minus the generation time of the newest sample delivered (counted from t = 0
+      before the first);
+    - [`queue_packets`][cosim.schemes.base.SlotView.queue_packets] (int) and
+      [`queue_bits`][cosim.schemes.base.SlotView.queue_bits] (float): each buffer's packets and the
+      bits left of them.
+
+    The feedback properties read the engine's state: on a view made outside a simulation
+    they raise ``AttributeError``, and ``delivered`` and ``lost`` do unless the scheme's class
+    sets ``FEEDBACK = True``.
+
+    Examples
+    --------
+    A scheme that looks at the view: full power for the plants whose cost is above the
+    median, silence for the others.
+
+    >>> import numpy as np
+    >>> from cosim import Allocation, Scheme, load_scenario, simulate
+    >>> class Loudest(Scheme):
+    ...     kind = "loudest"
+    ...     def allocate(self, view):
+    ...         high = view.eta_plant > np.median(view.eta_plant, axis=1, keepdims=True)
+    ...         power = np.where(high, view.p_max_mw, 0.0)
+    ...         return Allocation(power_mw=power, active=view.nonempty & high)
+    >>> sc = load_scenario("scenarios/n30.yaml", overrides=["horizon_steps=50"])
+    >>> simulate(sc, Loudest("loudest", {}), episodes=1).mean_lqr.shape
+    (1, 30)
     """
 
     t: int
@@ -171,7 +197,35 @@ class Allocation:
     - ``subbands`` (int64 [E, N], K > 1 only): each subnetwork's sub-band bit mask (bit k:
       sub-band k, each in 1 .. 2^K - 1); ``None``: every sub-band.
 
-    The engine checks the first decision of every batch (:func:`check_allocation`)."""
+    The engine checks the first decision of every batch
+    ([`check_allocation`][cosim.schemes.base.check_allocation]); an unusable one ends the run
+    with a [`SchemeFailure`][cosim.errors.SchemeFailure] naming the scheme.
+
+    Parameters
+    ----------
+    power_mw : numpy.ndarray
+        float [E, N] mW, finite, in [0, ``p_max_mw``].
+    active : numpy.ndarray
+        bool [E, N]: who may transmit.
+    isolated : bool, default False
+        Every link sees noise only.
+    only : int, optional
+        The one subnetwork that may transmit.
+    subbands : numpy.ndarray, optional
+        int64 [E, N] sub-band bit masks (K > 1 only).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from cosim import Allocation
+    >>> from cosim.schemes.base import check_allocation
+    >>> ok = Allocation(power_mw=np.full((2, 3), 1.0), active=np.ones((2, 3), bool))
+    >>> check_allocation(ok, (2, 3), p_max_mw=1.0, subbands=1)  # no error: usable
+    >>> check_allocation(Allocation(ok.power_mw * 2, ok.active), (2, 3), 1.0, 1)
+    Traceback (most recent call last):
+    ...
+    cosim.errors.AllocationError: Allocation.power_mw holds 2 mW, above the radio's Pmax of 1 mW
+    """
 
     power_mw: np.ndarray
     active: np.ndarray
@@ -182,8 +236,9 @@ class Allocation:
 
 def check_allocation(alloc: Any, shape: tuple[int, int], p_max_mw: float, subbands: int
                      ) -> None:
-    """:class:`AllocationError` unless ``alloc`` is an :class:`Allocation` whose fields have
-    the shapes, dtypes and ranges its docstring states."""
+    """[`AllocationError`][cosim.errors.AllocationError] unless ``alloc`` is an
+    [`Allocation`][cosim.schemes.base.Allocation] whose fields have the shapes, dtypes and ranges
+    its docstring states."""
     if not isinstance(alloc, Allocation):
         raise AllocationError(f"allocate returned {type(alloc).__name__}, not an Allocation")
     for name, want in (("power_mw", "f"), ("active", "b")):
@@ -221,7 +276,7 @@ def check_allocation(alloc: Any, shape: tuple[int, int], p_max_mw: float, subban
 class Parameterised:
     """Declared, validated parameters: ``PARAMS`` maps each name to ``(type, default, check,
     explanation)`` (``check`` a predicate or ``None``); a class with tunable parameters names
-    their typed policy in ``POLICY`` (:mod:`cosim.policy`). Schemes, allocators and power
+    their typed policy in ``POLICY`` ([`cosim.policy`][cosim.policy]). Schemes, allocators and power
     policies share this, built-in or plugin alike."""
 
     PARAMS: ClassVar[Mapping[str, tuple[type, Any, Any, str]]] = {}
@@ -235,8 +290,8 @@ class Parameterised:
     @classmethod
     def validate_params(cls, params: Mapping[str, Any], prefix: str) -> dict[str, Any]:
         """Check ``params`` against ``PARAMS`` with the scenario's typed loader
-        (:func:`cosim.schema.coerce`: the same types and messages as every scenario key);
-        fill defaults; raise :class:`~cosim.schema.FieldError` on unknown keys."""
+        ([`cosim.schema.coerce`][cosim.schema.coerce]: the same types and messages as every scenario
+        key); fill defaults; raise [`FieldError`][cosim.schema.FieldError] on unknown keys."""
         for k in params:
             check(k in cls.PARAMS, f"{prefix}.{k}", f"unknown parameter for {cls.label()} "
                   f"(known: {', '.join(sorted(cls.PARAMS)) or 'none'})")
@@ -250,9 +305,44 @@ class Parameterised:
 
 class Scheme(Parameterised, ABC):
     """Base of all schemes: built-in (``kind`` is its scenario name) or plugin. A scheme
-    decides, every (sub-)slot, who transmits at what power: :meth:`allocate` gets a
-    :class:`SlotView` and returns an :class:`Allocation`. ``subslots`` > 1 splits the TTI
-    (round robin); ``FEEDBACK = True`` asks the engine to keep :attr:`SlotView.delivered`."""
+    decides, every (sub-)slot, who transmits at what power:
+    [`allocate`][cosim.schemes.base.Scheme.allocate] gets a
+    [`SlotView`][cosim.schemes.base.SlotView] and returns an
+    [`Allocation`][cosim.schemes.base.Allocation]. ``subslots`` > 1 splits the TTI (round robin);
+    ``FEEDBACK = True`` asks the engine to keep
+    [`SlotView.delivered`][cosim.schemes.base.SlotView.delivered].
+
+    A subclass sets ``kind`` (a plugin may leave it out: its class name is used), declares
+    its parameters in ``PARAMS`` (name -> ``(type, default, check, explanation)``, validated
+    by [`validate_params`][cosim.schemes.base.Parameterised.validate_params] like every
+    scenario key) and implements [`allocate`][cosim.schemes.base.Scheme.allocate]. A scenario
+    names it by kind, entry point or import path ([`cosim.registry`][cosim.registry]);
+    [`simulate`][cosim.engine.simulate] also takes the class or an instance.
+
+    Parameters
+    ----------
+    name : str
+        The scheme's name in the scenario (``schemes.<name>``).
+    params : Mapping[str, Any]
+        Its parameters, validated against ``PARAMS`` (defaults filled in).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from cosim import Allocation, Scheme, load_scenario, simulate
+    >>> class Share(Scheme):  # every sensor with data at a share of Pmax
+    ...     kind = "share"
+    ...     PARAMS = {"share": (float, 0.5, lambda v: 0 < v <= 1, "must be in (0, 1]")}
+    ...     def allocate(self, view):
+    ...         power = np.full(view.nonempty.shape, self.params["share"] * view.p_max_mw)
+    ...         return Allocation(power_mw=power, active=view.nonempty.copy())
+    >>> Share.validate_params({}, "schemes.share")
+    {'share': 0.5}
+    >>> sc = load_scenario("scenarios/n30.yaml", overrides=["horizon_steps=50"])
+    >>> res = simulate(sc, Share("quarter", {"share": 0.25}), episodes=1)
+    >>> res.scheme, res.mean_lqr.shape
+    ('quarter', (1, 30))
+    """
 
     kind: ClassVar[str]
     subslots: int = 1
@@ -270,7 +360,19 @@ class Scheme(Parameterised, ABC):
 
     @abstractmethod
     def allocate(self, view: SlotView) -> Allocation:
-        """Powers and transmitting set of one (sub-)slot."""
+        """Powers and transmitting set of one (sub-)slot.
+
+        Parameters
+        ----------
+        view : SlotView
+            What the scheme may look at (its arrays are reused by the engine: copy what you
+            keep).
+
+        Returns
+        -------
+        Allocation
+            The decision, over the batch [E, N].
+        """
 
     def stats(self) -> dict[str, Any]:
         """Scheme-specific counters for the run summary (e.g. solver fallbacks)."""
@@ -280,7 +382,28 @@ class Scheme(Parameterised, ABC):
 class Allocator(Parameterised, ABC):
     """A sub-band allocator of a ``kind: subband`` scheme (``allocator: ...``): every TTI,
     the sub-bands each subnetwork uses, as bit masks (bit k: sub-band k). Its parameters sit
-    beside the scheme's (``schemes.x: {kind: subband, allocator: mylab:Mine, alpha: 2}``)."""
+    beside the scheme's (``schemes.x: {kind: subband, allocator: mylab:Mine, alpha: 2}``).
+
+    Parameters
+    ----------
+    name : str
+        The name of the scheme it serves.
+    params : Mapping[str, Any]
+        Its parameters, validated against ``PARAMS``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from types import SimpleNamespace
+    >>> from cosim import Allocator
+    >>> class FirstBand(Allocator):
+    ...     def assign(self, view):
+    ...         return np.ones(view.nonempty.shape, dtype=np.int64)  # bit 0: sub-band 0
+    >>> FirstBand.label()  # a plugin without a kind: its class name
+    'FirstBand'
+    >>> FirstBand("x", {}).assign(SimpleNamespace(nonempty=np.ones((1, 3), bool)))
+    array([[1, 1, 1]])
+    """
 
     def __init__(self, name: str, params: Mapping[str, Any]) -> None:
         self.name = name
@@ -297,7 +420,29 @@ class Allocator(Parameterised, ABC):
 
 class PowerPolicy(Parameterised, ABC):
     """A power policy of a ``kind: subband`` scheme (``power: ...``): each subnetwork's total
-    transmit power (mW, split evenly over its sub-bands), given the sub-bands it uses."""
+    transmit power (mW, split evenly over its sub-bands), given the sub-bands it uses.
+
+    Parameters
+    ----------
+    name : str
+        The name of the scheme it serves.
+    params : Mapping[str, Any]
+        Its parameters, validated against ``PARAMS``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from types import SimpleNamespace
+    >>> from cosim import PowerPolicy
+    >>> class PerBand(PowerPolicy):
+    ...     PARAMS = {"mw": (float, 0.5, lambda v: v > 0, "must be > 0 mW")}
+    ...     def power(self, view, masks):  # mw per sub-band used, at most Pmax
+    ...         used = np.array([[bin(int(m)).count("1") for m in row] for row in masks])
+    ...         return np.minimum(view.p_max_mw, self.params["mw"] * used)
+    >>> policy = PerBand("x", PerBand.validate_params({}, "schemes.x"))
+    >>> policy.power(SimpleNamespace(p_max_mw=1.0), np.array([[1, 3, 7]]))
+    array([[0.5, 1. , 1. ]])
+    """
 
     def __init__(self, name: str, params: Mapping[str, Any]) -> None:
         self.name = name
