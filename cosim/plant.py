@@ -48,6 +48,7 @@ class PlantModel:
     wrap: int = -1
     states: tuple[str, ...] = ()
     failure: tuple[tuple[int, float], ...] = ()
+    cartpole: tuple[float, ...] | None = None  # nonlinear: (m_c, m_p, l, g, tau)
 
     @property
     def n_states(self) -> int:
@@ -206,7 +207,11 @@ def build_plant(cfg: Plant, metrics: Any = None) -> PlantModel:
                       state_bound=np.array(cfg.per_state("state_bound")),
                       force_bound=np.array(cfg.per_input("force_bound")),
                       wrap=names.index("theta") if cfg.wrap_angle else -1, states=names,
-                      failure=() if metrics is None else failure_tests(cfg, metrics))
+                      failure=() if metrics is None else failure_tests(cfg, metrics),
+                      cartpole=None if cfg.dynamics == "linear" else (
+                          cfg.cartpole.masscart_kg, cfg.cartpole.masspole_kg,
+                          cfg.cartpole.half_length_m, cfg.cartpole.gravity_mps2,
+                          TTI_MS * 1e-3))
 
 
 def failure_tests(cfg: Plant, metrics: Any) -> tuple[tuple[int, float], ...]:

@@ -281,6 +281,38 @@ the names a 4-state plant gets when ``states`` is not given."""
 
 
 @dataclass(frozen=True)
+class CartPole:
+    """The nonlinear cart-pole's constants (``plant.dynamics: nonlinear_cartpole``): gym's
+    cart-pole as the authors' CADIC code sets it (System_Environments/control_env.py,
+    class CartPole: masscart 0.5 kg, masspole 0.1 kg, ``length`` the half pole length, 0.1
+    or 0.05 m, gravity 9.8 m/s^2)."""
+
+    masscart_kg: float = 0.5
+    masspole_kg: float = 0.1
+    half_length_m: float = 0.1
+    gravity_mps2: float = 9.8
+
+    def validate(self, p: str) -> None:
+        for key in ("masscart_kg", "masspole_kg", "half_length_m", "gravity_mps2"):
+            check(getattr(self, key) > 0, f"{p}.{key}", "must be > 0")
+
+    def linearised(self) -> tuple[Matrix, Matrix]:
+        """(A_c, B_c) of the equations of :func:`cosim.kernels.plant.cartpole_step` about the
+        upright rest (theta = 0, no velocities, no force): with M = m_c + m_p and
+        d = l (4/3 - m_p / M), theta'' = (g theta - F / M) / d and
+        x'' = F / M - m_p l theta'' / M."""
+        mc, mp, length, g = (self.masscart_kg, self.masspole_kg, self.half_length_m,
+                             self.gravity_mps2)
+        total = mc + mp
+        den = length * (4.0 / 3.0 - mp / total)
+        a_c = ((0.0, 1.0, 0.0, 0.0), (0.0, 0.0, -mp * length * g / (total * den), 0.0),
+               (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, g / den, 0.0))
+        b_c = ((0.0,), (1.0 / total + mp * length / (total * total * den),), (0.0,),
+               (-1.0 / (total * den),))
+        return a_c, b_c
+
+
+@dataclass(frozen=True)
 class Plant:
     """The controlled plant, its LQR controller, its noises and its failure thresholds.
 
@@ -293,7 +325,9 @@ class Plant:
     ...); ``failure`` maps state names to |state| thresholds (docs/model.md#failure);
     ``initial_state_spread``, ``measurement_noise``, ``process_noise_std`` and
     ``state_bound`` take one number for every state or a list of n, ``force_bound`` one for
-    every input or a list of m. ``wrap_angle`` wraps the state named ``theta``."""
+    every input or a list of m. ``wrap_angle`` wraps the state named ``theta``.
+    ``dynamics: nonlinear_cartpole`` steps gym's nonlinear cart-pole instead (constants in
+    ``cartpole``; A_c, B_c are then its linearisation, which the gain is computed on)."""
 
     A_c: Matrix = ()
     B_c: Matrix = ()
@@ -318,9 +352,15 @@ class Plant:
     force_bound: PerState = 1000.0
     wrap_angle: bool = False
     control_delay_ms: int = 0
+    dynamics: Literal["linear", "nonlinear_cartpole"] = "linear"
+    cartpole: CartPole = CartPole()
 
     def __post_init__(self) -> None:
-        if not self.A_c and not self.A:  # no model given: the paper's cart-pole
+        if self.dynamics == "nonlinear_cartpole" and not self.A_c and not self.A:
+            a_c, b_c = self.cartpole.linearised()  # the gain's model: the linearisation
+            object.__setattr__(self, "A_c", a_c)
+            object.__setattr__(self, "B_c", b_c)
+        elif not self.A_c and not self.A:  # no model given: the paper's cart-pole
             object.__setattr__(self, "A_c", CARTPOLE_A_C)
             if not self.B_c:
                 object.__setattr__(self, "B_c", CARTPOLE_B_C)
@@ -368,6 +408,13 @@ class Plant:
     def validate(self, p: str) -> None:
         check(not (self.A and self.A_c), f"{p}.A",
               "give the continuous A_c, B_c or the discrete A, B, not both")
+        if self.dynamics == "nonlinear_cartpole":
+            a_c, b_c = self.cartpole.linearised()
+            check(self.A_c == a_c and self.B_c == b_c, f"{p}.A_c",
+                  "the nonlinear cart-pole's A_c, B_c are its linearisation (from "
+                  "plant.cartpole); leave them out")
+            check(self.state_names == CARTPOLE_STATES, f"{p}.states",
+                  f"the nonlinear cart-pole's states are {', '.join(CARTPOLE_STATES)}")
         a_key, b_key = ("A_c", "B_c") if self.continuous else ("A", "B")
         a, b = getattr(self, a_key), getattr(self, b_key)
         n = len(a)
@@ -587,6 +634,8 @@ LATER_KEYS: dict[tuple[str, str], Any] = {
     # before any linear plant: the cart-pole given by A_c, B_c, its gain computed
     ("plant", "A"): [], ("plant", "B"): [], ("plant", "K"): [], ("plant", "states"): [],
     ("plant", "failure"): {},
+    ("plant", "dynamics"): "linear",  # before the nonlinear cart-pole
+    ("plant", "cartpole"): _plain(dataclasses.asdict(CartPole())),
 }
 """Scenario keys added after results were stored, and the model they had before (``radio.subbands``:
 1 is the single shared band; ``channel.fading_generator``: block and AR(1) fading were drawn
@@ -788,7 +837,12 @@ def missing_defaults(data: Any) -> list[str]:
             out += [f"{sec}.{f.name}" for f in dataclasses.fields(cls) if f.name not in given]
     plant = data.get("plant")
     plant = plant if isinstance(plant, Mapping) else {}
-    unused = {"plant.A", "plant.B", "plant.K", "plant.states", "plant.failure"}
+    unused = {"plant.A", "plant.B", "plant.K", "plant.states", "plant.failure",
+              "plant.dynamics"}
+    if plant.get("dynamics") == "nonlinear_cartpole":  # A_c, B_c: its linearisation
+        unused |= {"plant.A_c", "plant.B_c"}
+    else:
+        unused.add("plant.cartpole")
     if "A" in plant:  # a discrete model: no continuous one to default
         unused |= {"plant.A_c", "plant.B_c", "plant.discretisation"}
     if "failure" in plant:  # the failure tests are the plant's, not the cart-pole's

@@ -150,3 +150,72 @@ def test_bad_plants_are_refused_naming_the_key(case):
     with pytest.raises(ScenarioError) as info:
         load_scenario(ROOT / "scenarios" / "n30.yaml", overrides)
     assert info.value.key == key and words in info.value.message, str(info.value)
+
+
+# ---- the nonlinear cart-pole --------------------------------------------------------------
+NONLINEAR = ROOT / "scenarios" / "nonlinear-cartpole-n30.yaml"
+
+
+def test_the_authors_gain_table_is_the_lqr_of_the_linearisation():
+    """CADIC's length_to_optim_k (control_env.py, lines 150-152), "calculated using lqr() of
+    MATLAB", is python-control's lqr of the linearised equations, for both pole lengths."""
+    import control
+
+    table = {0.1: [-3.1623, -12.6073, -97.2166, -33.5452],
+             0.05: [-3.1623, -12.5765, -96.0126, -32.5741]}
+    for length, gain in table.items():
+        sc = load_scenario(NONLINEAR, [f"plant.cartpole.half_length_m={length}"])
+        a_c, b_c = np.array(sc.plant.A_c), np.array(sc.plant.B_c)
+        k = control.lqr(a_c, b_c, np.array(sc.plant.Q), np.array(sc.plant.R))[0]
+        np.testing.assert_allclose(k[0], gain, atol=6e-5)
+        np.testing.assert_allclose(build_plant(sc.plant).K[0], k[0], rtol=1e-12)
+
+
+def test_a_nonlinear_step_is_the_cadic_equations_by_hand():
+    """One step from (x, x', theta, theta') = (0.1, -0.2, 0.3, 0.5) with F = 2 N, worked out
+    by hand from gym's equations (m_c 0.5, m_p 0.1, l 0.1, g 9.8, tau 1 ms)."""
+    from cosim.kernels.plant import cartpole_step
+
+    total = 0.6
+    temp = (2.0 + 0.1 * 0.1 * 0.25 * np.sin(0.3)) / total
+    th_acc = (9.8 * np.sin(0.3) - np.cos(0.3) * temp) / (
+        0.1 * (4 / 3 - 0.1 * np.cos(0.3) ** 2 / total))
+    x_acc = temp - 0.1 * 0.1 * th_acc * np.cos(0.3) / total
+    want = (0.1 - 0.2e-3, -0.2 + 1e-3 * x_acc, 0.3 + 0.5e-3, 0.5 + 1e-3 * th_acc)
+    got = cartpole_step(0.1, -0.2, 0.3, 0.5, 2.0, 0.5, 0.1, 0.1, 9.8, 1e-3)
+    np.testing.assert_allclose(got, want, rtol=1e-14)
+    # by hand: temp = 3.33457, theta'' = (2.89610 - 3.18563) / 0.118122, x'' = temp + 0.03903
+    assert th_acc == pytest.approx(-2.4511, abs=1e-4) and x_acc == pytest.approx(3.3736, abs=1e-4)
+
+
+@pytest.mark.parametrize("kind", ["no_interference", "fixed"])
+def test_the_nonlinear_cartpole_agrees_with_the_reference_model(kind):
+    sc = load_scenario(NONLINEAR, [*SMALL, "plant.initial_state_spread=0.3"])
+    res = simulate(sc, kind, episodes=EPISODES, seed=SEED, trace=True)
+    ref = simulate_reference(sc, *KINDS[kind], SEED, EPISODES)
+    agree(sc, res, ref)
+
+
+def test_the_nonlinear_cartpole_departs_from_its_linearisation_at_large_angles():
+    """From the same x(0) the two models agree near upright (|x(0)| <= 0.001: the gap after
+    one step is second order) and part from 0.3 rad (sin theta != theta)."""
+    linear = [f"plant.{k}={np.array(v).tolist()}" for k, v in zip(
+        ("A_c", "B_c"), load_scenario(NONLINEAR).plant.cartpole.linearised(), strict=True)]
+    gaps = {}
+    for spread in (0.001, 0.3):
+        runs = []
+        for extra in ([], ["plant.dynamics=linear", *linear]):
+            sc = load_scenario(NONLINEAR, ["deployment.subnetworks=4", "horizon_steps=20",
+                                           "plant.measurement_noise=0", *extra,
+                                           f"plant.initial_state_spread={spread}"])
+            runs.append(simulate(sc, "no_interference", episodes=1, seed=2, trace=True).trace)
+        np.testing.assert_array_equal(runs[0].states[:, 0], runs[1].states[:, 0])
+        gaps[spread] = np.abs(runs[0].states[:, 1] - runs[1].states[:, 1]).max()
+    assert 0 < gaps[0.001] < 1e-8 and gaps[0.3] > 1e-3
+
+
+def test_the_nonlinear_cartpole_refuses_its_own_matrices():
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(NONLINEAR, ["plant.A_c=[[0, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1], "
+                                  "[0, 0, 84, 0]]", "plant.B_c=[[0], [1], [0], [-14]]"])
+    assert info.value.key == "plant.A_c" and "linearisation" in info.value.message

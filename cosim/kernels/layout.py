@@ -39,10 +39,12 @@ PLANT_I_ROWS = 10
 SINR_DB_SUM, AGE_SUM = 0, 1
 TX_COUNT, UPDATES, EXCEED0 = 0, 1, 2
 # the packed model vector: a header (states n, inputs m, the wrapped state or -1, the
-# number of failure tests F), then A [n, n], B [n, m], Q [n, n], R [m, m], K [m, n], the
+# number of failure tests F, the dynamics: 0 linear, 1 the nonlinear cart-pole with its cart
+# and pole masses, half pole length, gravity and step tau), then A [n, n], B [n, m], Q [n, n], R [m, m], K [m, n], the
 # state bounds [n], the input bounds [m] and F pairs (state index, threshold), row-major
 # (``model_offsets``)
-M_NX, M_NU, M_WRAP, M_NFAIL, M_A = range(5)
+M_NX, M_NU, M_WRAP, M_NFAIL, M_DYN, M_MC, M_MP, M_LEN, M_G, M_TAU, M_A = range(11)
+DYN_LINEAR, DYN_CARTPOLE = 0, 1
 # the packed radio vector
 R_NOISE, R_BW, R_DUR, R_BITS = range(4)
 
@@ -65,6 +67,9 @@ def pack_model(model) -> np.ndarray:
     b, q, r, k, bound, force, fail = model_offsets(n, m)
     v = np.zeros(fail + 2 * len(model.failure))
     v[M_NX], v[M_NU], v[M_WRAP], v[M_NFAIL] = n, m, model.wrap, len(model.failure)
+    if model.cartpole is not None:  # (masscart, masspole, half length, gravity, tau)
+        v[M_DYN] = DYN_CARTPOLE
+        v[M_MC:M_A] = model.cartpole
     v[M_A:b] = np.asarray(model.A, float).ravel()
     v[b:q] = np.asarray(model.B, float).ravel()
     v[q:r] = np.asarray(model.Q, float).ravel()

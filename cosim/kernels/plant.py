@@ -20,8 +20,15 @@ from cosim.kernels.layout import (
     ETA,
     ETAV,
     EXCEED0,
+    DYN_CARTPOLE,
     M_A,
+    M_DYN,
+    M_G,
+    M_LEN,
+    M_MC,
+    M_MP,
     M_NFAIL,
+    M_TAU,
     M_NU,
     M_NX,
     M_WRAP,
@@ -55,8 +62,63 @@ def _sizes(model):
     return n, m, b, q, r, k, bound, force, force + m
 
 
+@njit(inline="always")
+def cartpole_step(x, x_dot, theta, theta_dot, force, mc, mp, length, g, tau):
+    """One Euler step of gym's nonlinear cart-pole, as the authors' CADIC code takes it
+    (System_Environments/control_env.py, CartPole.state_update; Barto, Sutton and Anderson
+    1983): with M = m_c + m_p,
+
+        temp = (F + m_p l theta'^2 sin theta) / M,
+        theta'' = (g sin theta - cos theta temp) / (l (4/3 - m_p cos^2 theta / M)),
+        x'' = temp - m_p l theta'' cos theta / M,
+
+    then x += tau x', x' += tau x'', theta += tau theta', theta' += tau theta'' (the old
+    velocities in the position updates). Returns the new (x, x', theta, theta')."""
+    total = mc + mp
+    cos_t, sin_t = math.cos(theta), math.sin(theta)
+    temp = (force + mp * length * theta_dot * theta_dot * sin_t) / total
+    theta_acc = (g * sin_t - cos_t * temp) / (length * (4.0 / 3.0 - mp * cos_t * cos_t / total))
+    x_acc = temp - mp * length * theta_acc * cos_t / total
+    return (x + tau * x_dot, x_dot + tau * x_acc, theta + tau * theta_dot,
+            theta_dot + tau * theta_acc)
+
+
+@njit(cache=True)
+def _advance_cartpole(plant_f, model, w, row, has_w):
+    """x <- the nonlinear cart-pole's step (:func:`cartpole_step`) + w, clipped and wrapped
+    as :func:`advance` does."""
+    e_n, n_n = plant_f.shape[1], plant_f.shape[2]
+    _, _, _, _, _, _, obound, _, _ = _sizes(model)
+    mc, mp, length, g, tau = model[M_MC], model[M_MP], model[M_LEN], model[M_G], model[M_TAU]
+    u0 = X0 + 12  # 4 states: the state, the view, the inbox, then the force
+    wrap = int(model[M_WRAP])
+    nxt = np.empty(4)
+    for e in range(e_n):
+        for n in range(n_n):
+            nxt[0], nxt[1], nxt[2], nxt[3] = cartpole_step(
+                plant_f[X0, e, n], plant_f[X0 + 1, e, n], plant_f[X0 + 2, e, n],
+                plant_f[X0 + 3, e, n], plant_f[u0, e, n], mc, mp, length, g, tau)
+            for i in range(4):
+                v = nxt[i] + w[row, e, i, n] if has_w else nxt[i]
+                lo, hi = -model[obound + i], model[obound + i]
+                v = lo if v < lo else (hi if v > hi else v)
+                if i == wrap:
+                    v = _mod(v + np.pi, 2.0 * np.pi) - np.pi
+                plant_f[X0 + i, e, n] = v
+
+
 @njit(cache=True)
 def advance(plant_f, model, w, row, has_w):
+    """One plant step over the batch: the linear one (:func:`advance_linear`) or the
+    nonlinear cart-pole's (``M_DYN``)."""
+    if int(model[M_DYN]) == DYN_CARTPOLE:
+        _advance_cartpole(plant_f, model, w, row, has_w)
+    else:
+        advance_linear(plant_f, model, w, row, has_w)
+
+
+@njit(cache=True)
+def advance_linear(plant_f, model, w, row, has_w):
     """x <- A x + B u + w over the batch (w[row, e, :, n]: a step-major noise chunk),
     each component clipped to its bound (a fallen plant saturates instead of overflowing);
     the wrapped state (the pole angle) brought into [-pi, pi) if asked (numpy's float

@@ -94,6 +94,20 @@ def plant_matrices(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     return a, b, q, r, k
 
 
+def cartpole_euler(state: np.ndarray, force: float, c: Any) -> np.ndarray:
+    """One forward-Euler step (tau = 1 ms) of the cart-pole's equations of motion (Barto,
+    Sutton and Anderson 1983, as gym and the authors' CADIC code write them): the
+    accelerations at the current state, then positions from the old velocities."""
+    x, v, th, w = state
+    total = c.masscart_kg + c.masspole_kg
+    ml = c.masspole_kg * c.half_length_m
+    temp = (force + ml * w * w * np.sin(th)) / total
+    th_acc = (c.gravity_mps2 * np.sin(th) - np.cos(th) * temp) / (
+        c.half_length_m * (4.0 / 3.0 - c.masspole_kg * np.cos(th) ** 2 / total))
+    x_acc = temp - ml * th_acc * np.cos(th) / total
+    return np.array([x + TS * v, v + TS * x_acc, th + TS * w, w + TS * th_acc])
+
+
 def state_names(sc: Scenario) -> list[str]:
     """The states' names: the scenario's, else the cart-pole's for 4 states, s0.. else."""
     p = sc.plant
@@ -431,7 +445,10 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
             # ADVANCE (eq. (1))
             if t > 0:
                 for i in range(n):
-                    nxt = a @ x[i] + b @ u[i]
+                    if p.dynamics == "nonlinear_cartpole":
+                        nxt = cartpole_euler(x[i], u[i, 0], p.cartpole)
+                    else:
+                        nxt = a @ x[i] + b @ u[i]
                     if w is not None:
                         nxt = nxt + w[t - 1, :, i]
                     nxt = np.minimum(np.maximum(nxt, -bound), bound)
