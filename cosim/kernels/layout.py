@@ -40,8 +40,9 @@ SINR_DB_SUM, AGE_SUM = 0, 1
 TX_COUNT, UPDATES, EXCEED0 = 0, 1, 2
 # the packed model vector: a header (states n, inputs m, the wrapped state or -1, the
 # number of failure tests F, the dynamics: 0 linear, 1 the nonlinear cart-pole with its cart
-# and pole masses, half pole length, gravity and step tau), then A [n, n], B [n, m], Q [n, n], R [m, m], K [m, n], the
-# state bounds [n], the input bounds [m] and F pairs (state index, threshold), row-major
+# and pole masses, half pole length, gravity and step tau), then A [n, n], B [n, m],
+# Q [n, n], R [m, m], K [m, n], the state bounds [n], the input bounds [m] and F pairs
+# (state index, threshold), row-major
 # (``model_offsets``)
 M_NX, M_NU, M_WRAP, M_NFAIL, M_DYN, M_MC, M_MP, M_LEN, M_G, M_TAU, M_A = range(11)
 DYN_LINEAR, DYN_CARTPOLE = 0, 1

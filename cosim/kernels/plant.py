@@ -17,10 +17,10 @@ from numba import njit
 from cosim.kernels.histogram import CELL_SHIFT
 from cosim.kernels.layout import (
     COST,
+    DYN_CARTPOLE,
     ETA,
     ETAV,
     EXCEED0,
-    DYN_CARTPOLE,
     M_A,
     M_DYN,
     M_G,
@@ -28,9 +28,9 @@ from cosim.kernels.layout import (
     M_MC,
     M_MP,
     M_NFAIL,
-    M_TAU,
     M_NU,
     M_NX,
+    M_TAU,
     M_WRAP,
     X0,
 )
