@@ -15,9 +15,10 @@ import re
 import signal
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from cosim.commands import COMMANDS
-from cosim.errors import EXIT_CODES_HELP, call_guarded, debug_wanted
+from cosim.errors import EXIT_CODES_HELP, call_guarded, debug_wanted, kept_of
 from cosim.workers import Terminated, install_stop_handlers, stop_reached
 
 _ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
@@ -31,7 +32,7 @@ def plain_text(doc: str | None) -> str | None:
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2 (argparse's own convention)
+    def error(self, message: str) -> NoReturn:  # one line, exit 2 (argparse's own convention)
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
@@ -58,7 +59,7 @@ def _interrupted(exc: KeyboardInterrupt) -> int:
     stop_reached()
     signum = exc.signum if isinstance(exc, Terminated) else signal.SIGINT
     name = signal.Signals(signum).name
-    kept = getattr(exc, "kept", None) or "nothing half-written was left behind"
+    kept = kept_of(exc) or "nothing half-written was left behind"
     print(f"cosim: stopped by {name}; {kept}", file=sys.stderr)
     return 128 + signum
 

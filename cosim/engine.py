@@ -53,6 +53,7 @@ from __future__ import annotations
 from collections.abc import Callable, Generator, Sequence
 from functools import lru_cache
 from time import perf_counter
+from typing import TypeVar
 
 import numpy as np
 import simpy
@@ -152,7 +153,7 @@ class BatchState:
         self.lost = i[layout.LOST]
 
     @property
-    def buffers(self) -> tuple[np.ndarray, ...]:
+    def buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The arrays a buffer kernel takes: (plant_f, plant_i, nonempty, ring_x, ring_t)."""
         return self.plant_f, self.plant_i, self.nonempty, self.ring_x, self.ring_t
 
@@ -162,8 +163,20 @@ class BatchState:
                         self.plant_f[layout.HEAD_BITS] + (self.count - 1) * packet_bits, 0.0)
 
 
+_Batch = TypeVar("_Batch", bound="BatchSimulation")  # a subclass' observers take the subclass
+
+
 class BatchSimulation:
     """One batch of episodes of one scheme, wired as interacting SimPy processes."""
+
+    # the recurring events of SIGNALS, made by start()
+    sampled: RecurringEvent
+    actuated: RecurringEvent
+    sensed: RecurringEvent
+    costed: RecurringEvent
+    slot: RecurringEvent
+    tti_done: RecurringEvent
+    decided: RecurringEvent
 
     def __init__(self, scenario: Scenario, scheme: Scheme, seed: int, episodes: Sequence[int],
                  trace: bool = False, progress: Callable[[float], None] | None = None) -> None:
@@ -189,7 +202,9 @@ class BatchSimulation:
         static = setup.gain if self.motion is None else large
         self.channel = ChannelState(scenario.channel, large, static, seed, episodes,
                                     1e-3 * TTI_MS, self.subbands, self.motion, mob.speed_mps)
-        self.medium = RadioMedium(self.channel.gain_at(0), noise_power_mw(
+        gain = self.channel.gain_at(0)
+        assert gain is not None  # every fading model has gains at TTI 0
+        self.medium = RadioMedium(gain, noise_power_mw(
             radio.subband_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)
         self.radio_vec = np.array([self.medium.noise_mw, radio.subband_hz,
@@ -330,21 +345,24 @@ class BatchSimulation:
 
     def signal(self, stream: str) -> RecurringEvent:
         """The signal ``stream`` waits on at this loop delay (:data:`TIMELINE`)."""
-        return getattr(self, self.waits_on[stream])
+        name = self.waits_on[stream]
+        if name is None:
+            raise ValueError(f"the {stream} stream does not run at a loop delay of {self.delay}")
+        return getattr(self, name)
 
     # ---- observers -----------------------------------------------------------------------
-    def trace_plant(self):
-        """Records every ms's state, force and cost (on ``costed``)."""
-        st, tr = self.state, self.trace
+    def trace_plant(self, tr: Trace):
+        """Records every ms's state, force and cost in ``tr`` (on ``costed``)."""
+        st = self.state
         for t in range(self.steps):
             yield self.costed.event
             tr.eta[:, t], tr.x[:, t], tr.theta[:, t] = st.eta, st.x[0], st.x[2]
             tr.force[:, t] = st.u
 
-    def trace_radio(self):
-        """Records each TTI's largest transmit power, the SINR of its last transmission
-        and the backlog after it (on every ``slot``; the last one ends the TTI)."""
-        st, tr = self.state, self.trace
+    def trace_radio(self, tr: Trace):
+        """Records in ``tr`` each TTI's largest transmit power, the SINR of its last
+        transmission and the backlog after it (on every ``slot``; the last one ends the TTI)."""
+        st = self.state
         for t in range(self.steps):
             power = np.zeros(self.shape)
             sinr_db = np.full(self.shape, np.nan)
@@ -360,15 +378,16 @@ class BatchSimulation:
             tr.subbands[:, t] = bands
             tr.backlog[:, t] = st.backlog_bits(self.packet_bits)
 
-    def progress_process(self):
-        """Reports finished fractions of the horizon about 50 times per batch."""
+    def progress_process(self, progress: Callable[[float], None]):
+        """Reports finished fractions of the horizon to ``progress`` about 50 times per
+        batch."""
         tick = max(1, self.steps // 50)
         for t in range(tick, self.steps + 1, tick):
             yield self.env.timeout(t * self.subslots - self.env.now)
-            self.progress(tick / self.steps)
+            progress(tick / self.steps)
 
     # ---- running ------------------------------------------------------------------------
-    def start(self, observers: Sequence[Callable[[BatchSimulation], Generator]] = ()
+    def start(self: _Batch, observers: Sequence[Callable[[_Batch], Generator]] = ()
               ) -> simpy.Environment:
         """Make the SimPy environment and start the streams without running it: the caller
         advances it (:meth:`run` to the end; :mod:`cosim.rl` one ms at a time with
@@ -383,10 +402,10 @@ class BatchSimulation:
         self.scheme.start_batch(self.medium)
         # observers and consumers first: every stream waits before the plant's first event
         if self.trace is not None:
-            env.process(self.trace_plant())
-            env.process(self.trace_radio())
+            env.process(self.trace_plant(self.trace))
+            env.process(self.trace_radio(self.trace))
         if self.progress is not None:
-            env.process(self.progress_process())
+            env.process(self.progress_process(self.progress))
         for observer in observers:
             env.process(observer(self))
         env.process(self.decision_process())

@@ -75,16 +75,16 @@ class ChunkedDraws:
         self.chunk: np.ndarray | None = None
 
     def row(self, i: int) -> np.ndarray:
-        while i >= self.start + self.size:
-            self.start += self.size
-            self.chunk = np.stack([self.draw(g) for g in self.gens], axis=self.axis)
-        return self.chunk[i - self.start] if self.axis else self.chunk[:, i - self.start]
+        chunk, j = self.block(i)
+        return chunk[j] if self.axis else chunk[:, j]
 
     def block(self, i: int) -> tuple[np.ndarray, int]:
         """The chunk holding row ``i`` and the row's index in it (no view is made)."""
-        if i >= self.start + self.size:
-            self.row(i)
-        return self.chunk, i - self.start
+        chunk = self.chunk
+        while chunk is None or i >= self.start + self.size:
+            self.start += self.size
+            chunk = self.chunk = np.stack([self.draw(g) for g in self.gens], axis=self.axis)
+        return chunk, i - self.start
 
 
 class NoiseSource:

@@ -40,6 +40,17 @@ from pathlib import Path
 from typing import Any
 
 
+def note_kept(stop: BaseException, kept: str) -> None:
+    """Say on a stop (a Ctrl-C's KeyboardInterrupt, a SIGTERM's ``Terminated``) what was kept;
+    the CLI prints it in its one line (``kept_of``)."""
+    stop.kept = kept  # type: ignore[attr-defined]  # a note on the built-in exception
+
+
+def kept_of(stop: BaseException) -> str | None:
+    """What :func:`note_kept` noted on ``stop`` (``None``: nothing was noted)."""
+    return getattr(stop, "kept", None)
+
+
 class InputError(ValueError):
     """Input that cosim refuses: ``source`` (a file, or ``--set``), ``key`` (a dotted key, a
     line or ``<file>``) and ``message`` (what is wrong), printed as one line."""

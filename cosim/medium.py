@@ -30,18 +30,19 @@ class RadioMedium:
     def set_gain(self, gain: np.ndarray) -> None:
         """Replace the channel (fading or motion moved it; with AR(1) every TTI)."""
         self.gain = gain
-        self._direct = None  # made again when next asked for
+        self._direct: np.ndarray | None = None  # made again when next asked for
 
     @property
     def direct(self) -> np.ndarray:
         """g_nn, each subnetwork's own link: [E, N], or [E, N, K] with sub-bands. Made from
         the gains when first asked for after a change (the compiled radio kernels read the
         gain matrix itself, so a TTI whose scheme does not ask costs no copy)."""
-        if self._direct is None:
+        direct = self._direct
+        if direct is None:
             d = np.diagonal(self.gain, axis1=1, axis2=2)  # [E, N], or [E, K, N] with sub-bands
-            self._direct = np.ascontiguousarray(d if self.gain.ndim == 3 else
-                                                np.moveaxis(d, 1, 2))  # [E, N, K]
-        return self._direct
+            direct = self._direct = np.ascontiguousarray(d if self.gain.ndim == 3 else
+                                                         np.moveaxis(d, 1, 2))  # [E, N, K]
+        return direct
 
     def sinr(self, power_mw: np.ndarray, active: np.ndarray, isolated: bool = False) -> np.ndarray:
         """SINR (linear) of every link; 0 where the sensor does not transmit.

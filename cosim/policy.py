@@ -23,16 +23,22 @@ from typing import Any, ClassVar, Protocol, TypeVar
 from cosim.data import paper_results
 
 P = TypeVar("P", bound="Policy")
+S = TypeVar("S", bound="_Spec")
 
 
 class _Trial(Protocol):  # the part of optuna.Trial a policy uses
     def suggest_float(self, name: str, low: float, high: float) -> float: ...
 
 
-class _Spec(Protocol):  # the part of cosim.scenario.SchemeSpec a policy uses
-    name: str
-    kind: str
-    params: Mapping[str, Any]
+class _Spec(Protocol):  # the part of cosim.scenario.SchemeSpec (frozen dataclass) a policy uses
+    __dataclass_fields__: ClassVar[dict[str, Any]]
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def params(self) -> Mapping[str, Any]: ...
 
 
 @dataclass(frozen=True)
@@ -132,7 +138,7 @@ class Policy:
         """name -> value, in the order of :attr:`PARAMS` (for tables, YAML and storage)."""
         return {name: float(getattr(self, name)) for name in self.names()}
 
-    def apply(self, spec: _Spec) -> Any:
+    def apply(self, spec: S) -> S:
         """A copy of the scheme ``spec`` with this policy's parameters (the others kept)."""
         self._check_fits(spec)
         return dataclasses.replace(spec, params={**spec.params, **self.values()})

@@ -193,7 +193,7 @@ def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationRes
     w, h = scenario.deployment.area_m
     r = scenario.deployment.radius_m
     labels = [f"{n:02d}" for n in range(n_sub)]
-    rec.log(f"{lay}/area", rr.LineStrips2D([[[0, 0], [w, 0], [w, h], [0, h], [0, 0]]],
+    rec.log(f"{lay}/area", rr.LineStrips2D([[[0.0, 0.0], [w, 0.0], [w, h], [0.0, h], [0.0, 0.0]]],
                                            colors=[200, 200, 200]), static=True)
     # positions: static, or (moving subnetworks) over time in _log_motion
     moving = res.ap_track is not None
@@ -240,6 +240,7 @@ def _log_motion(rec: rr.RecordingStream, scenario: Scenario, res: SimulationResu
     transmission)."""
     import rerun as rr
 
+    assert res.ap_track is not None  # logged for moving subnetworks only
     track = res.ap_track[i]  # [U + 1, N, 2]
     offset = res.sensor[i] - res.ap[i]
     upd, n_sub = track.shape[0], track.shape[1]
@@ -300,14 +301,16 @@ def record(path: str | Path, scenario: Scenario, results: Sequence[SimulationRes
 
     start = perf_counter()
     path = Path(path)
+    traces = []
     for res in results:
         if res.trace is None:
             raise ValueError(f"{res.scheme}: simulate with trace=True to record it")
+        traces.append(res.trace)
     recorded = [(res.scheme, int(e)) for res in results for e in res.episodes]
     if not recorded:
         raise ValueError("nothing to record")
     hi = float(scenario.radio.p_max_dbm)
-    tx_dbm = [power_dbm(r.trace.power_mw[r.trace.power_mw > 0]) for r in results]
+    tx_dbm = [power_dbm(tr.power_mw[tr.power_mw > 0]) for tr in traces]
     lows = [float(np.min(d)) for d in tx_dbm if d.size]
     lo = min(lows) if lows else hi - 1.0
     lo = min(lo, hi - 1.0)
@@ -326,7 +329,7 @@ def record(path: str | Path, scenario: Scenario, results: Sequence[SimulationRes
     # (rec.save) logs multi-line errors and hangs in flush(). The stream is read once, at
     # the end: each read is a complete .rrd of its own, so pieces cannot be concatenated.
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:  # a complete .rrd, or none
-        stream = rec.binary_stream()
+        stream = rr.binary_stream(rec)  # the same as rec.binary_stream(), typed
         try:
             if bp is not None:
                 rec.send_blueprint(bp, make_active=False, make_default=True)

@@ -131,14 +131,14 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
     for p in parts:
         for k, v in p.stats.items():
             stats[k] = stats.get(k, 0) + v
-    traces = [p.trace for p in parts]
-    tracks = [p.ap_track for p in parts]
+    traces = [p.trace for p in parts if p.trace is not None]
+    tracks = [p.ap_track for p in parts if p.ap_track is not None]
     return SimulationResult(
         **joined,
-        ap_track=np.concatenate(tracks) if all(t is not None for t in tracks) else None,
+        ap_track=np.concatenate(tracks) if len(tracks) == len(parts) else None,
         hist_x=np.sum([p.hist_x for p in parts], axis=0),
         hist_theta=np.sum([p.hist_theta for p in parts], axis=0),
-        trace=Trace.concat(traces) if all(t is not None for t in traces) else None,
+        trace=Trace.concat(traces) if len(traces) == len(parts) else None,
         stats=stats,
         elapsed_s=elapsed_s,
         scheme=scheme,

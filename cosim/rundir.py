@@ -36,7 +36,10 @@ from cosim.scenario import Scenario
 
 
 class OutputError(OSError):
-    """An output folder that cannot be created or is taken (its message is one line)."""
+    """An output folder that cannot be created or is taken (its message is one line);
+    ``saved_in``: where the run was saved instead, when it was."""
+
+    saved_in: Path | None = None
 
 
 _STALE = re.compile(r"^\.(?P<name>.+)\.(?:tmp-(?P<pid>\d+)|lock)$")
@@ -73,7 +76,7 @@ def _pid_alive(pid: int) -> bool:
 def clean_stale(parent: Path) -> list[Path]:
     """Remove ``.<name>.tmp-<pid>`` folders and ``.<name>.lock`` files in ``parent`` whose
     process is gone (killed cosim runs); returns what was removed."""
-    removed = []
+    removed: list[Path] = []
     try:
         entries = list(Path(parent).iterdir())
     except OSError:

@@ -16,7 +16,6 @@ import os
 import typing
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal
 
 from cosim import limits, yamlfile
@@ -267,7 +266,8 @@ class Plant:
     initial_state_spread: float = 0.2
     measurement_noise: float = 0.05
     process_noise_std: float = 0.0
-    state_bound: tuple[Bound, Bound, Bound, Bound] = (100.0, 1000.0, 1000.0, 1000.0)
+    state_bound: tuple[Bound, Bound, Bound, Bound] = (Bound(100.0), Bound(1000.0),
+                                                       Bound(1000.0), Bound(1000.0))
     force_bound: float = 1000.0
     wrap_angle: bool = False
     control_delay_ms: int = 0
@@ -560,7 +560,7 @@ MAX_WORK = limits.MAX_WORK
 """Upper bound of episodes x horizon_steps x subnetworks^2 (:data:`cosim.limits.MAX_WORK`)."""
 
 
-def read_yaml(path: str | Path) -> Any:
+def read_yaml(path: str | os.PathLike[str]) -> Any:
     """The YAML document of a scenario file, read by cosim's one YAML reader
     (:func:`cosim.yamlfile.read_yaml`: size, UTF-8, duplicate keys, alias bombs); refusals are
     :class:`ScenarioError` naming the file and line."""

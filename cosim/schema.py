@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import types
 import typing
-from typing import Any, Literal
+from typing import Any, Literal, NewType
 
 
 class FieldError(Exception):
@@ -28,8 +28,9 @@ def check(cond: bool, key: str, message: str) -> None:
         raise FieldError(key, message)
 
 
-class Bound(float):
-    """A saturation bound: a number > 0, or ``.inf`` for none."""
+Bound = NewType("Bound", float)
+"""A saturation bound: a number > 0, or ``.inf`` for none (a float; its own name so that
+:func:`coerce` accepts ``.inf`` where a plain float must be finite)."""
 
 
 def type_name(tp: Any) -> str:

@@ -29,7 +29,8 @@ from scipy import fft
 
 def grid_shape(area_m: tuple[float, float], grid_m: float) -> tuple[int, int]:
     """Nodes per side of the grid that covers [0, W] x [0, H] with spacing ``grid_m``."""
-    return tuple(int(np.ceil(side / grid_m - 1e-9)) + 1 for side in area_m)
+    width, height = (int(np.ceil(side / grid_m - 1e-9)) + 1 for side in area_m)
+    return width, height
 
 
 def _torus_eigenvalues(shape: tuple[int, int], grid_m: float, corr_m: float) -> np.ndarray:

@@ -127,7 +127,7 @@ def interference_graph(gain: np.ndarray, subbands: int):
 
     g = _check_gain(gain).mean(axis=2)
     n = g.shape[0]
-    graph = nx.Graph()
+    graph: nx.Graph[int] = nx.Graph()
     graph.add_nodes_from(range(n))
     for i in range(n):
         others = np.array([m for m in range(n) if m != i])

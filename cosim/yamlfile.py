@@ -22,7 +22,6 @@ import os
 import stat
 import typing
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
 import yaml
@@ -104,7 +103,7 @@ def parse_yaml(text: str, source: str, what: str = "document",
     return data
 
 
-def read_yaml(path: str | Path, what: str = "document",
+def read_yaml(path: str | os.PathLike[str], what: str = "document",
               error: type[InputError] = InputError) -> Any:
     """The YAML document of the file at ``path``, read defensively (the limits above).
     Raises ``error`` (an :class:`InputError` subclass) naming the file and the line."""

@@ -508,6 +508,7 @@ def allocation_data(scenario: Scenario, scheme: str, episode: int, at_ms: int
 
     sc = with_changes(scenario, [f"horizon_steps={at_ms + 1}"])
     res = simulate(sc, scheme, episodes=1, seed=sc.seed, first_episode=episode, trace=True)
+    assert res.trace is not None  # simulated with trace=True
     masks = held_mask(res.trace.subbands[0])[at_ms]
     return {"ap": res.ap[0], "sensor": res.sensor[0], "masks": masks,
             "subbands": sc.radio.subbands, "area_m": sc.deployment.area_m}
@@ -559,6 +560,7 @@ def trajectories_data(scenario: Scenario, episode: int, until_ms: int) -> dict[s
     motion = Motion(scenario, scenario.seed, [episode], setup.layouts, keep_track=True)
     for _ in range(until_ms // scenario.deployment.mobility.update_ms):
         motion.advance()
+    assert motion.track is not None  # kept (keep_track=True)
     return {"track": np.stack(motion.track, axis=1)[0], "area_m": scenario.deployment.area_m,
             "update_ms": scenario.deployment.mobility.update_ms,
             "waypoints": np.array(scenario.deployment.mobility.waypoints, dtype=float),
@@ -580,9 +582,9 @@ def plot_trajectories(scenario: Scenario, episode: int, until_ms: int,
     colours = plt.get_cmap("tab20")(np.arange(track.shape[1]) % 20)
     for n in range(track.shape[1]):
         ax.plot(track[:, n, 0], track[:, n, 1], color=colours[n], lw=1)
-        ax.scatter(*track[0, n], s=18, color=colours[n], marker="o")
-        ax.scatter(*track[-1, n], s=30, color=colours[n], marker="s", edgecolor="black",
-                   linewidths=0.5, zorder=3)
+        ax.scatter(track[0, n, 0], track[0, n, 1], s=18, color=colours[n], marker="o")
+        ax.scatter(track[-1, n, 0], track[-1, n, 1], s=30, color=colours[n], marker="s",
+                   edgecolor="black", linewidths=0.5, zorder=3)
     mob = scenario.deployment.mobility
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")

@@ -23,7 +23,13 @@ from cosim.commands.common import (
     scenario_from_args,
     selected_schemes,
 )
-from cosim.errors import MACHINE_ERRNOS, SchemeFailure, WriteError, machine_cause
+from cosim.errors import (
+    MACHINE_ERRNOS,
+    SchemeFailure,
+    WriteError,
+    machine_cause,
+    note_kept,
+)
 from cosim.limits import check_batch
 from cosim.paper import comparable_paper_p99
 from cosim.paths import writing
@@ -182,13 +188,13 @@ def main(args: argparse.Namespace) -> int:
         if exc.errno in MACHINE_ERRNOS:  # the disk, not the path, refused
             raise WriteError("--out", out, os.strerror(exc.errno),
                              "nothing saved; earlier runs are untouched") from None
-        if getattr(exc, "saved_in", None) is None:
+        if exc.saved_in is None:
             raise UsageError(f"--out: {exc}") from None
         print(f"cosim: error: --out: {exc}", file=sys.stderr)  # simulated and kept
         out, rc = exc.saved_in, 1
     except KeyboardInterrupt as exc:
-        exc.kept = (f"run cancelled after {len(results)} of {len(schemes)} schemes; nothing "
-                    f"saved ({out} is written only when complete)")
+        note_kept(exc, f"run cancelled after {len(results)} of {len(schemes)} schemes; "
+                  f"nothing saved ({out} is written only when complete)")
         raise
     rows = [r.summary() for r in results]
     title = (f"{scenario.name}: N = {scenario.deployment.subnetworks}, {episodes} episodes x "
@@ -206,7 +212,7 @@ def main(args: argparse.Namespace) -> int:
         with placement_errors_as_scenario_errors(scenario):
             info = write_recording(args.record, scenario, schemes, record_episodes, seed, args)
     except KeyboardInterrupt as exc:
-        exc.kept = f"the run is saved in {out}; no recording written"
+        note_kept(exc, f"the run is saved in {out}; no recording written")
         raise
     except Exception as exc:  # noqa: BLE001 - any failure of the recording keeps the run
         reason = machine_cause(exc, args.record)

@@ -32,7 +32,7 @@ from cosim.commands.common import (
     positive_int,
     scenario_from_args,
 )
-from cosim.errors import MachineError, WriteError
+from cosim.errors import MachineError, WriteError, note_kept
 from cosim.limits import (
     MAX_EI_CANDIDATES,
     MAX_TIMEOUT_S,
@@ -152,7 +152,8 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
         raise UsageError(f"--episodes: {exc.message}") from None
     check_batch("--batch", batch_of(args), args.episodes, scenario.deployment.subnetworks)
     space = kind.space()
-    ranges = {name: _check_range(f"--{name.replace('_', '-')}-range", *given, space[name])
+    ranges = {name: _check_range(f"--{name.replace('_', '-')}-range", given[0], given[1],
+                                 space[name])
               for name in kind.names()
               if (given := getattr(args, f"range_{name}")) is not None}  # else: the declared
     check_at_most("--trials", args.trials, MAX_TRIALS)
@@ -266,7 +267,7 @@ def main(args: argparse.Namespace) -> int:
                         storage = open_storage(setup.storage_url, setup.heartbeat_s)
                     except MachineError as exc:  # the default db: name --out, not --storage
                         cause = exc.message.rsplit(": ", 1)[-1]
-                        raise WriteError("--out", db, cause, "earlier studies are "
+                        raise WriteError("--out", folder / "study.db", cause, "earlier studies are "
                                          "untouched") from None
                 study = open_study(setup, storage)
             note_running(setup, study)
@@ -276,8 +277,8 @@ def main(args: argparse.Namespace) -> int:
                 from cosim.tuning.study import count_trials
 
                 done, _ = count_trials(study)
-                exc.kept = (f"{done} complete trial(s) kept in study {setup.study_name!r} "
-                            f"({setup.storage_url}); run the same command to resume")
+                note_kept(exc, f"{done} complete trial(s) kept in study {setup.study_name!r} "
+                               f"({setup.storage_url}); run the same command to resume")
                 raise
         storage = open_storage(setup.storage_url, setup.heartbeat_s)
         study = open_study(setup, storage, create=False)

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from cosim.commands import UsageError
+from cosim.errors import note_kept
 
 
 def add_parser(sub, name: str) -> None:
@@ -123,7 +124,7 @@ def run_viewer(cmd: list[str], grace_s: float = 3.0) -> int:
     except KeyboardInterrupt as exc:
         _stop(proc, grace_s)
         if isinstance(exc, Terminated):
-            exc.kept = "the viewer was stopped"
+            note_kept(exc, "the viewer was stopped")
             raise
         return 0
     finally:

@@ -75,6 +75,7 @@ class ActionCodec:
         """The action space of ``n`` agents acting together (one vector per field)."""
         if self.levels_mw is not None:
             single = self.space()
+            assert isinstance(single, spaces.Discrete)  # power levels: one choice per agent
             return spaces.MultiDiscrete(np.full(n, single.n))
         power = spaces.Box(0.0, self.p_max_mw, (n,), dtype=np.float64)
         if self.subband_actions:

@@ -35,5 +35,7 @@ def evaluate(scenario: Scenario, policy: Policy, name: str, episodes: int | None
         obs, _ = env.reset(seed=seed, options={"first_episode": first})
         for _ in range(scenario.horizon_steps):
             obs, *_ = env.step(policy(obs))
-        parts.append(env.parts.stepper.last_batch)
+        ran = env.parts.stepper.last_batch
+        assert ran is not None  # the whole batch ran to the horizon together
+        parts.append(ran)
     return merge(name, "rl", parts, scenario, perf_counter() - start)

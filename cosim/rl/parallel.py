@@ -93,7 +93,7 @@ class SubnetworkParallelEnv(ParallelEnv):
         term = {a: bool(out.fallen[0, n]) for n, a in enumerate(names)}
         trunc = {a: bool(out.truncated[0, n]) for n, a in enumerate(names)}
         infos: dict[str, dict] = {a: {} for a in names}
-        if out.ended[0]:
+        if out.ended[0] and out.mean_lqr is not None:  # the mean is made when a slot ends
             for n, a in enumerate(names):
                 infos[a] = {"episode": int(out.episode[0]), "length": int(out.length[0]),
                             "mean_lqr": float(out.mean_lqr[0, n])}

@@ -29,7 +29,9 @@ class SB3VecEnv(VecEnv):
     def __init__(self, env: SubnetworkVecEnv, obs_transform: Transform | None = None) -> None:
         self.env = env
         self.transform: Transform = obs_transform or (lambda o: o)
-        sample = self.transform(np.zeros((1, env.single_observation_space.shape[0])))
+        shape = env.single_observation_space.shape
+        assert shape is not None  # a Box: its features
+        sample = self.transform(np.zeros((1, shape[0])))
         obs_space = (env.single_observation_space if obs_transform is None else
                      spaces.Box(-np.inf, np.inf, sample.shape[1:], dtype=np.float32))
         super().__init__(env.num_envs, obs_space, env.single_action_space)

@@ -56,7 +56,7 @@ class SubnetworkEnv(gym.Env):
         terminated = bool(out.fallen.any())
         truncated = bool(out.ended[0]) and not terminated
         info: dict[str, Any] = {}
-        if out.ended[0]:
+        if out.ended[0] and out.mean_lqr is not None:  # the mean is made when a slot ends
             info = {"episode": int(out.episode[0]), "length": int(out.length[0]),
                     "mean_lqr": out.mean_lqr[0].copy()}
         return out.obs[0], reward, terminated, truncated, info

@@ -222,6 +222,7 @@ class EpisodeStepper:
         """The features of every agent for the next decision, [E, N, F]
         (:mod:`cosim.rl.observe`)."""
         sim = self.sim
+        assert sim is not None  # reset() draws it
         st, gain = sim.state, sim.medium.gain
         out = np.empty((self.E, self.N, len(self.features)))
         observe(st.plant_f, st.plant_i, gain if gain.ndim == 4 else gain[..., None],

@@ -97,7 +97,7 @@ class SubnetworkVecEnv(VectorEnv):
         out = p.stepper.step(power.reshape(shape), None if mask is None else mask.reshape(shape))
         rewards = p.reward(out.cost, power.reshape(shape)).reshape(-1)
         infos: dict[str, Any] = {}
-        if out.final_obs is not None:
+        if out.final_obs is not None and out.mean_lqr is not None:  # some slot ended
             ended = np.repeat(out.ended, self.N)
             final = out.final_obs.reshape(self.num_envs, -1)
             final_obs = np.full(self.num_envs, None, dtype=object)

@@ -114,7 +114,7 @@ class MaxProdRate(Scheme):
         self.cross_t = cross_gain_t(medium.gain)
         self.direct = medium.direct
         self.noise_mw = medium.noise_mw
-        self.q = None  # log-powers of the previous TTI, set at the first allocation
+        self.q: np.ndarray | None = None  # the previous TTI's log-powers (first allocation)
         self.settings: SolverSettings | None = None
         ep_bits = max(1, int(e - 1).bit_length())
         use = self.params["cache"] and self.params["cache_per_episode"] > 0 and n + ep_bits <= 62
@@ -141,17 +141,18 @@ class MaxProdRate(Scheme):
 
     def optimise(self, active: np.ndarray, p_max_mw: float) -> np.ndarray:
         """Optimal log-powers ``q[E, N]`` (log mW) for the active sets, from cache or solver."""
-        if self.settings is None or self.settings.p_max_mw != p_max_mw:
+        if self.settings is None or self.settings.p_max_mw != p_max_mw or self.q is None:
             self.settings = self._settings(p_max_mw)
             self.q = np.full(active.shape, np.log(p_max_mw))  # cold start: everyone at Pmax
         q = self.q.copy()
         busy = np.flatnonzero(active.any(axis=1))
         todo = busy
         codes = None
-        if self.cache is not None and busy.size:
+        cache, weights = self.cache, self.weights  # both set, or both None
+        if cache is not None and weights is not None and busy.size:
             # code = (bit pattern of A) * E + episode: unique per (episode, set)
-            codes = (active[busy].astype(np.int64) @ self.weights) * self.episodes + busy
-            hit, cached = self.cache.lookup(codes)
+            codes = (active[busy].astype(np.int64) @ weights) * self.episodes + busy
+            hit, cached = cache.lookup(codes)
             q[busy[hit]] = np.where(active[busy[hit]], cached[hit], q[busy[hit]])
             self._stats["cache_hits"] += int(hit.sum())
             todo, codes = busy[~hit], codes[~hit]
@@ -163,10 +164,10 @@ class MaxProdRate(Scheme):
             self._stats["solves"] += int(todo.size)
             self._stats["newton_iterations"] += int(res.iterations.sum())
             self._stats["fallbacks"] += int((~res.converged).sum())
-            if codes is not None:
+            if cache is not None and codes is not None:
                 # only converged optima are worth reusing; a fallback is solved afresh next time
                 ok = res.converged
-                self.cache.insert(codes[ok], todo[ok], res.q[ok])
+                cache.insert(codes[ok], todo[ok], res.q[ok])
         self.q = q
         return q
 

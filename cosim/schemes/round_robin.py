@@ -25,6 +25,7 @@ class RoundRobin(Scheme):
         super().__init__(name, params)
         self.subslots = self.params["subslots"]
         self._shape: tuple[int, ...] | None = None
+        self._p_max: float | None = None
 
     def allocate(self, view: SlotView) -> Allocation:
         shape = view.nonempty.shape

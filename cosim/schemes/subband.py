@@ -65,6 +65,8 @@ class SubbandScheme(Scheme):
     """An allocator plus a power policy on K sub-bands (the module docstring)."""
 
     kind = "subband"
+    _gens: list[np.random.Generator]  # the allocation streams of the batch's episodes
+    _gens_for: np.ndarray | None
     PARAMS = {
         "allocator": (str, "fixed_random", None, ""),  # resolved by cosim.registry
         "power": (str, "fixed", None, ""),
@@ -205,12 +207,14 @@ class SubbandScheme(Scheme):
             self.assign = self._assignment(view, sensed)
             self.mask = alloc.masks(self.assign)
         mask = self.mask
+        assert mask is not None  # made with the first assignment above
         eta = view.eta_plant
         if self.own_power is not None:
-            power = np.asarray(self.own_power.power(view, mask), dtype=float)
+            power = np.asarray(self.own_power.power(view, mask), dtype=np.float64)
         elif a == "control_aware":
-            mask = self._switching(eta, sensed)
             pol = self.policy
+            assert isinstance(pol, ControlAwarePolicy) and sensed is not None  # __init__, above
+            mask = self._switching(eta, sensed, pol)
             power = cica_power(eta, pol.k, pol.eta0, view.p_max_mw)
         elif self.params["power"] == "mpr":
             power = np.zeros(eta.shape)
@@ -244,15 +248,16 @@ class SubbandScheme(Scheme):
                 colour[e, over[e]] = gens[e].integers(0, self.k_n, int(over[e].sum()))
             return colour
         # least_interfered and control_aware: the least sensed sub-band
+        assert sensed is not None  # allocate senses for these two allocators
         return alloc.least_interfered(sensed)
 
-    def _switching(self, eta: np.ndarray, sensed: np.ndarray) -> np.ndarray:
+    def _switching(self, eta: np.ndarray, sensed: np.ndarray,
+                   policy: ControlAwarePolicy) -> np.ndarray:
         """The control-aware masks: J < S2: the best sensed sub-band; S2 <= J < S3: the
         min(2, K) best; J >= S3: all K."""
         k_n = self.k_n
         order = np.argsort(sensed, axis=-1, kind="stable")  # best (least heard) first
-        count = np.where(eta < self.policy.s2, 1, np.where(eta < self.policy.s3,
-                                                            min(2, k_n), k_n))
+        count = np.where(eta < policy.s2, 1, np.where(eta < policy.s3, min(2, k_n), k_n))
         rank = np.empty_like(order)
         np.put_along_axis(rank, order, np.arange(k_n), axis=-1)  # rank of each sub-band
         use = rank < count[..., None]

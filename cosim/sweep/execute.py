@@ -192,10 +192,9 @@ def _write_spec(directory: Path, plan: Plan) -> None:
         tmp.write_text(yaml.safe_dump(plan.spec.resolved, sort_keys=False))
 
 
-def _placement_error(plan: Plan, task: Task | None, training: Training | None,
-                     message: str) -> ScenarioError:
-    where = (f"training of policy {training.key}" if training is not None else
-             ", ".join(f"{k}={v}" for k, v in plan.points[task.point].coords.items()))
+def _placement_error(plan: Plan, job: Task | Training, message: str) -> ScenarioError:
+    where = (f"training of policy {job.key}" if isinstance(job, Training) else
+             ", ".join(f"{k}={v}" for k, v in plan.points[job.point].coords.items()))
     return ScenarioError(plan.spec.path, "deployment.subnetworks", f"{message} ({where})")
 
 
@@ -286,7 +285,7 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
 
     studies = directory / "studies"
     studies.mkdir(exist_ok=True)
-    owner: dict[str, tuple[Task | None, Training | None]] = {}
+    owner: dict[str, Task | Training] = {}  # future key -> what it computes
     futures = []
     pending: dict[str, Any] = {}  # training key -> its policy (stored) or its future
     for key, t in plan.trainings.items():
@@ -297,7 +296,7 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
                                                .resolve()),
                           key=f"train-{plan.sha[:8]}-{t.key}", priority=10, pure=False)
         pending[t.key] = f
-        owner[f.key] = (None, t)
+        owner[f.key] = t
         futures.append(f)
     for task in todo:
         point = plan.points[task.point]
@@ -307,7 +306,7 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
             base = plan.trainings[task.training].policy.scheme
         f = client.submit(run_task, point.scenario, task.scheme, pol, base, task.first, task.n,
                           key=f"task-{plan.sha[:8]}-{task.key}", pure=False)
-        owner[f.key] = (task, None)
+        owner[f.key] = task
         futures.append(f)
     total = len(plan.tasks) + len(plan.trainings)
     n_tr = n_tasks = 0
@@ -315,13 +314,13 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
                           initial=total - len(futures)) as bar:
         try:
             for fut in as_completed(futures):
-                task, training = owner[fut.key]
+                job = owner[fut.key]
                 if fut.status != "finished":  # read the error before cancelling anything
                     exc = fut.exception() if fut.status == "error" else None
                     for other in futures:
                         other.cancel()
-                    what = (f"training of policy {training.key}" if training is not None else
-                            f"task {task.key} ({_labels(plan)[task.point]})")
+                    what = (f"training of policy {job.key}" if isinstance(job, Training) else
+                            f"task {job.key} ({_labels(plan)[job.point]})")
                     if isinstance(exc, SchemeFailure):  # the scheme's code, not the spec
                         raise SchemeFailure(f"{plan.spec.path}: {what}: {exc.message}; the "
                                             "tasks finished before it stay stored",
@@ -333,13 +332,13 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
                 if failed is not None:
                     for other in futures:
                         other.cancel()
-                    raise _placement_error(plan, task, training, failed)
-                if training is not None:
-                    store.put_training(training.key, result)
+                    raise _placement_error(plan, job, failed)
+                if isinstance(job, Training):
+                    store.put_training(job.key, result)
                     n_tr += 1
                 else:
                     payload, wall, worker = result
-                    store.put_task(task.key, task.point, task.scheme, task.first, task.n, wall,
+                    store.put_task(job.key, job.point, job.scheme, job.first, job.n, wall,
                                    worker, payload)
                     n_tasks += 1
                 fut.release()  # stored: the cluster may forget it

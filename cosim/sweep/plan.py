@@ -120,7 +120,8 @@ class _Files:
     """Scenario files read once each."""
 
     def __init__(self, spec: SweepSpec) -> None:
-        self.spec, self.data = spec, {}
+        self.spec = spec
+        self.data: dict[str, Any] = {}
 
     def raw(self, given: str) -> Any:
         """The YAML data of the scenario file ``given`` (read once)."""

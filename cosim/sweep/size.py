@@ -24,7 +24,8 @@ from cosim.scenario import Deployment, ScenarioError, parse_override
 from cosim.sweep.plan import _Files
 from cosim.sweep.spec import Axis, Block, Override, SweepSpec
 
-_PATHS = (("episodes",), ("horizon_steps",), ("deployment", "subnetworks"))
+_PATHS: tuple[tuple[str, ...], ...] = (
+    ("episodes",), ("horizon_steps",), ("deployment", "subnetworks"))
 _DEFAULTS: dict[tuple[str, ...], Any] = {("deployment", "subnetworks"): Deployment.subnetworks}
 
 
@@ -105,7 +106,7 @@ class _Counter:
         values = tuple(_value(self.data, pairs, p) for p in _PATHS)
         if not all(_whole(v) for v in values):
             raise _Unsized(over)
-        return values  # type: ignore[return-value]
+        return values
 
     def sums(self, active: tuple[int, ...]) -> tuple[int, int, int]:
         """(tasks, episodes, plant-steps) summed over the rows of one scheme whose active

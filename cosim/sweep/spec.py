@@ -379,6 +379,7 @@ def _policy(name: str, v: Any, key: str) -> PolicyEntry:
         check(k in known, f"{key}.{k}", f"unknown key (known: {', '.join(known)})")
     paper = paper_training()
     train = v["train"]
+    over: tuple[Override, ...]
     if train == "cell":
         at, scen, over = "cell", None, ()
     else:
@@ -457,7 +458,7 @@ def spec_from_dict(data: Any, path: str = "<spec>", extra: Sequence[str] = (),
                     else schemes
                 check(c_schemes is not None, f"{ck}.schemes",
                        "is required (no top-level schemes to inherit)")
-                blocks.append(Block(cname, c_scen, c_schemes, tuple(top_over + c_over),
+                blocks.append(Block(cname, c_scen, c_schemes or (), tuple(top_over + c_over),
                                     tuple(top_axes + c_axes)))
         for b in blocks:
             seen: dict[str, str] = {}

@@ -64,7 +64,8 @@ def _plain(v: Any) -> Any:
 def encode_result(res: BatchResult) -> bytes:
     """The per-episode arrays, histograms, scheme stats and time of a batch as bytes (npz; no
     pickle), independent of the class that produced them."""
-    arrays, meta = {}, {}
+    arrays: dict[str, Any] = {}  # Any: np.savez_compressed's keywords are arrays or a flag
+    meta: dict[str, Any] = {}
     for f in dataclasses.fields(BatchResult):
         v = getattr(res, f.name)
         if isinstance(v, np.ndarray):

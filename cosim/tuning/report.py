@@ -360,8 +360,8 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
         }
         paths.append(folder / "validation.csv")
     paths.append(folder / "pareto.png")
-    curve = isinstance(rep.chosen, CicaPolicy)  # the curve of Fig. 2
-    if curve:
+    curve = rep.chosen if isinstance(rep.chosen, CicaPolicy) else None  # Fig. 2's curve
+    if curve is not None:
         paths.append(folder / "policy.png")
     # one set: a stop or a failure while writing leaves the earlier report files, all of them
     with atomic_paths(*paths) as tmps:
@@ -373,8 +373,8 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
         plot_front(study, rep.front, t, out["pareto.png"], setup.objectives,
                    chosen_trial if chosen_trial is not None and chosen_trial.number != t.number
                    else None)
-        if curve:
-            plot_policy(rep.chosen, CicaPolicy.paper(), sc.radio.p_max_dbm,
+        if curve is not None:
+            plot_policy(curve, CicaPolicy.paper(), sc.radio.p_max_dbm,
                         max(100.0, setup.ranges["eta0"][1]), out["policy.png"])
     return paths
 

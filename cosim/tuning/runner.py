@@ -83,7 +83,7 @@ class StopGuard:
     def install(self, signals: tuple[int, ...] = STOP_SIGNALS) -> dict[int, Any]:
         """Handle ``signals`` in this process with :meth:`on_signal` (and SIGALRM, the retry
         timer, with :meth:`on_retry`); returns the handlers they had."""
-        before = {signal.SIGALRM: signal.signal(signal.SIGALRM, self.on_retry)}
+        before: dict[int, Any] = {signal.SIGALRM: signal.signal(signal.SIGALRM, self.on_retry)}
         for sig in signals:
             before[sig] = signal.signal(sig, self.on_signal)
         self._unraisable = sys.unraisablehook
@@ -204,7 +204,8 @@ def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> in
                     refresh(study)
         finally:  # normally all have ended; on Ctrl-C / SIGTERM / an error: stop them now
             stop_processes(procs, grace_s=STOP_GRACE_S)
-            killed = {worker_name(pr.pid) for pr in procs if pr.exitcode == -signal.SIGKILL}
+            killed = {worker_name(pr.pid) for pr in procs
+                      if pr.pid is not None and pr.exitcode == -signal.SIGKILL}
             if killed:  # too slow to end their trials (a loaded machine): end them here
                 fail_running_trials_of(setup, killed)
         refresh(study)
