@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -81,7 +81,7 @@ class SimulationResult(BatchResult):
     x_threshold_m: float = 0.0
     theta_threshold_rad: float = 0.0
     histogram_range_log10: tuple[float, float] = (0.0, 0.0)
-    diverged_cost: float = float("inf")
+    fallen_cost: float = float("inf")
 
     @property
     def plant_steps(self) -> int:
@@ -104,7 +104,7 @@ class SimulationResult(BatchResult):
             "median_mean_lqr": float(np.median(m)),
             "mean_mean_lqr": float(np.mean(m)),
             "max_mean_lqr": float(np.max(m)),
-            "diverged_share": float(np.mean(m > self.diverged_cost)),
+            "fallen_share": float(np.mean(m > self.fallen_cost)),
             "failure_rate": float(max(self.exceed_x.sum(), self.exceed_theta.sum()) / samples),
             "p_x_exceed": float(self.exceed_x.sum() / samples),
             "p_theta_exceed": float(self.exceed_theta.sum() / samples),
@@ -120,6 +120,18 @@ class SimulationResult(BatchResult):
         }
         out.update({f"stat_{k}": v for k, v in self.stats.items()})
         return out
+
+
+RENAMED_SUMMARY_KEYS: dict[str, str] = {"diverged_share": "fallen_share"}
+"""Summary fields that runs and sweeps saved before had under another name: old -> new.
+Deprecated, read until cosim 0.3 by :func:`upgraded_summary` (``cosim run --compare``, the
+sweep plots); cosim writes the new names only."""
+
+
+def upgraded_summary(row: Mapping[str, Any]) -> dict[str, Any]:
+    """A saved summary row (``summary.json``'s schemes, a sweep table's row) with the fields
+    of :data:`RENAMED_SUMMARY_KEYS` under their current names (values unchanged)."""
+    return {RENAMED_SUMMARY_KEYS.get(k, k): v for k, v in row.items()}
 
 
 def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenario,
@@ -147,5 +159,5 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
         x_threshold_m=scenario.metrics.x_threshold_m,
         theta_threshold_rad=scenario.metrics.theta_threshold_rad,
         histogram_range_log10=scenario.metrics.histogram_range_log10,
-        diverged_cost=scenario.metrics.diverged_cost,
+        fallen_cost=scenario.metrics.fallen_cost,
     )

@@ -14,6 +14,7 @@ import dataclasses
 import math
 import os
 import typing
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -309,13 +310,13 @@ class Metrics:
     theta_threshold_rad: float = 0.17278759594743862
     histogram_bins: int = 120
     histogram_range_log10: tuple[float, float] = (-4.0, 3.0)
-    diverged_cost: float = 1000.0
+    fallen_cost: float = 1000.0
 
     def validate(self, p: str) -> None:
         check(self.x_threshold_m > 0, f"{p}.x_threshold_m", "must be > 0")
         check(self.theta_threshold_rad > 0, f"{p}.theta_threshold_rad", "must be > 0")
         check(self.histogram_bins >= 1, f"{p}.histogram_bins", "must be >= 1")
-        check(self.diverged_cost > 0, f"{p}.diverged_cost", "must be > 0")
+        check(self.fallen_cost > 0, f"{p}.fallen_cost", "must be > 0")
         lo, hi = self.histogram_range_log10
         check(lo < hi, f"{p}.histogram_range_log10", "must be [low, high] with low < high")
 
@@ -360,8 +361,9 @@ class Scenario:
 
     def model_dict(self) -> dict[str, Any]:
         """:meth:`to_dict` less the keys of :data:`LATER_KEYS` that hold the value they had
-        before the key existed: what identifies a model across cosim versions (a study or
-        a sweep store made before a key existed is the same model at its old value)."""
+        before the key existed, and the keys of :data:`RENAMED_KEYS` under their old names:
+        what identifies a model across cosim versions (a study or a sweep store made before a
+        key existed is the same model at its old value)."""
         out = self.to_dict()
         unread = [k for k, rule in UNREAD_KEYS.items() if rule(out)]
         for sec, key in unread:
@@ -369,6 +371,8 @@ class Scenario:
         for (sec, key), before in LATER_KEYS.items():
             if out.get(sec, {}).get(key) == before:
                 del out[sec][key]
+        for (sec, key), old in RENAMED_KEYS.items():
+            out[sec][old] = out[sec].pop(key)
         return out
 
 
@@ -507,6 +511,7 @@ def scenario_from_dict(data: Any, source: str = "<scenario>",
         check(problem is None, "name", str(problem))
         _legacy_fading_model(data)
         _legacy_step_lengths(data)
+        _legacy_key_names(data, source)
         sections = {k: _build(cls, data.get(k, {}) or {}, k) for k, cls in _SECTIONS.items()}
         check("schemes" in data, "schemes", "is required")
         schemes = _parse_schemes(data["schemes"])
@@ -544,6 +549,28 @@ def _legacy_step_lengths(data: dict[str, Any]) -> None:
                    f"sub-slots, e.g. round_robin subslots")
 
 
+RENAMED_KEYS: dict[tuple[str, str], str] = {("metrics", "fallen_cost"): "diverged_cost"}
+"""Scenario keys that had another name before, and that name: (section, key) -> old key.
+Files with the old name are read until cosim 0.3 (:func:`_legacy_key_names`), and
+:meth:`Scenario.model_dict` spells the identity of a model with it, so studies and sweep
+stores made before the rename are the same model."""
+
+
+def _legacy_key_names(data: dict[str, Any], source: str) -> None:
+    """Deprecated, read until cosim 0.3: a key under its old name (:data:`RENAMED_KEYS`,
+    ``metrics.diverged_cost``, now ``metrics.fallen_cost``) is read as the new one, with a
+    :class:`DeprecationWarning`; a file (or ``--set``) giving both names is refused."""
+    for (sec, key), old in RENAMED_KEYS.items():
+        node = data.get(sec)
+        if not (isinstance(node, dict) and old in node):
+            continue
+        check(key not in node, f"{sec}.{old}",
+              f"is the old name of {sec}.{key}; give {sec}.{key} only")
+        warnings.warn(f"{source}: {sec}.{old} is deprecated (read until cosim 0.3); "
+                      f"it is now {sec}.{key}", DeprecationWarning, stacklevel=4)
+        node[key] = node.pop(old)
+
+
 def _deepcopy(v: Any) -> Any:
     if isinstance(v, Mapping):
         return {k: _deepcopy(x) for k, x in v.items()}
@@ -578,7 +605,8 @@ def missing_defaults(data: Any) -> list[str]:
         if not given:
             out.append(sec)
         elif isinstance(given, Mapping):
-            out += [f"{sec}.{f.name}" for f in dataclasses.fields(cls) if f.name not in given]
+            out += [f"{sec}.{f.name}" for f in dataclasses.fields(cls) if f.name not in given
+                    and RENAMED_KEYS.get((sec, f.name)) not in given]  # an old name gives it
     return out
 
 

@@ -10,7 +10,7 @@ COLUMNS = [
     ("p99_mean_lqr", "p99 LQR", "{:.3g}"),
     ("median_mean_lqr", "median", "{:.3g}"),
     ("mean_mean_lqr", "mean", "{:.3g}"),
-    ("diverged_share", "fallen", "{:.2%}"),
+    ("fallen_share", "fallen", "{:.2%}"),
     ("failure_rate", "FR", "{:.2e}"),
     ("mean_sinr_db", "SINR dB", "{:.1f}"),
     ("delivered_share", "delivered", "{:.3f}"),

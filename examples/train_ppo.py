@@ -51,7 +51,7 @@ def features(obs: np.ndarray, noise_dbm: float, buffer: int) -> np.ndarray:
     return out
 
 
-ROW = ("scheme", "p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "diverged_share",
+ROW = ("scheme", "p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "fallen_share",
        "failure_rate", "mean_sinr_db", "delivered_share", "mean_age_ms")
 
 
@@ -245,7 +245,7 @@ def write_readme(out: Path, meta: dict) -> None:
              "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in meta["rows"]:
         lines.append(f"| {r['scheme']} | {r['p99_mean_lqr']:.3g} | {r['median_mean_lqr']:.3g} "
-                     f"| {r['mean_mean_lqr']:.3g} | {100 * r['diverged_share']:.2f} % "
+                     f"| {r['mean_mean_lqr']:.3g} | {100 * r['fallen_share']:.2f} % "
                      f"| {r['failure_rate']:.3g} | {r['mean_sinr_db']:.1f} "
                      f"| {r['delivered_share']:.3f} |")
     lines += ["", "![learned power vs LQR cost](ppo_power_vs_cost.png)", ""]

@@ -65,7 +65,7 @@ metrics:
   theta_threshold_rad: 0.17278759594743862  # 0.055 pi
   histogram_bins: 140                       # CCDF histograms of |x| and |theta|
   histogram_range_log10: [-4, 3]
-  diverged_cost: 1000                       # a plant whose mean LQR cost exceeds this has fallen
+  fallen_cost: 1000                         # a plant whose mean LQR cost exceeds this has fallen
 
 schemes:                         # Sec. IV-B: the benchmarks, and CICA
   no_interference: {}

@@ -6,7 +6,7 @@ and under CICA (whose powers follow the plants' costs) that of its neighbours to
 costs of such runs are not comparable across machines; their statistics are, within the error
 that the finite number of episodes leaves:
 
-- the count of fallen plants (mean cost above the scenario's ``metrics.diverged_cost``) within
+- the count of fallen plants (mean cost above the scenario's ``metrics.fallen_cost``) within
   3 binomial standard deviations of the committed count, and at least 2 plants;
 - the median and the p99 of the per-plant mean cost inside the 99 % bootstrap interval of the
   committed run's (episodes resampled with replacement, 1000 resamples, a fixed seed).
@@ -34,11 +34,11 @@ def bootstrap_interval(costs: np.ndarray, q: float) -> tuple[float, float]:
     return float(low), float(high)
 
 
-def disagreements(got: np.ndarray, want: np.ndarray, diverged_cost: float) -> list[str]:
+def disagreements(got: np.ndarray, want: np.ndarray, fallen_cost: float) -> list[str]:
     """What in ``got`` [episodes, plants] falls outside the Monte Carlo error of ``want``
     (empty when they agree)."""
     out = []
-    fallen_want, fallen_got = int((want > diverged_cost).sum()), int((got > diverged_cost).sum())
+    fallen_want, fallen_got = int((want > fallen_cost).sum()), int((got > fallen_cost).sum())
     share = fallen_want / want.size
     allowed = max(2.0, 3 * math.sqrt(want.size * share * (1 - share)))
     if abs(fallen_got - fallen_want) > allowed:

@@ -152,7 +152,7 @@ def test_run_prints_the_numbers_of_a_direct_simulation(tmp_path, capsys):
     for name in ("fixed", "cica"):
         s = simulate(sc, name, episodes=2, seed=5).summary()
         want = [name, f"{s['p99_mean_lqr']:.3g}", f"{s['median_mean_lqr']:.3g}",
-                f"{s['mean_mean_lqr']:.3g}", f"{s['diverged_share']:.2%}",
+                f"{s['mean_mean_lqr']:.3g}", f"{s['fallen_share']:.2%}",
                 f"{s['failure_rate']:.2e}", f"{s['mean_sinr_db']:.1f}",
                 f"{s['delivered_share']:.3f}", f"{s['dropped_share']:.3f}"]
         assert s["dropped_share"] == s["packets_dropped"] / s["packets_generated"]

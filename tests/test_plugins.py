@@ -73,7 +73,7 @@ def test_a_plugin_gives_the_builtin_row_in_run(mylab, tmp_path):
                  "--out", str(out), "--no-progress", *MINE]) == 0
     rows = _rows(out)
     for name in ("mine", "path", "compiled"):
-        assert rows[name]["diverged_share"] == rows["cica"]["diverged_share"]
+        assert rows[name]["fallen_share"] == rows["cica"]["fallen_share"]
         assert rows[name]["p99_mean_lqr"] == pytest.approx(rows["cica"]["p99_mean_lqr"],
                                                            rel=0.01)
     import pandas as pd

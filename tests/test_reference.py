@@ -90,10 +90,10 @@ def test_engine_equals_the_reference_model(name, delay, fading):
 
 
 def test_the_stress_case_has_drops_and_fallen_plants():
-    """The comparison covers the clipped, diverged regime too (fixed power at this density)."""
+    """The comparison covers the clipped regime where plants fall (fixed power, this density)."""
     sc, res, ref = run_both([], "fixed", "fixed", {"power_mw": 1.0})
     s = res.summary()
-    assert s["packets_dropped"] > 0 and s["diverged_share"] > 0
+    assert s["packets_dropped"] > 0 and s["fallen_share"] > 0
     assert_agree(sc, res, ref)
 
 

@@ -122,7 +122,7 @@ def test_an_episode_does_not_depend_on_the_batch_beside_it():
 
 def test_restart_in_place_replays_the_episode_from_its_start():
     """terminate_on_fall with 3 slots: slot 0 silent until a plant falls. Every episode that
-    ended afterwards at 1 mW ended when simulate's trace at 1 mW first exceeds diverged_cost
+    ended afterwards at 1 mW ended when simulate's trace at 1 mW first exceeds fallen_cost
     (or at the horizon), with the trace's mean cost: restarted in place mid-batch they run
     as from t = 0."""
     sc = small("horizon_steps=300", "deployment.subnetworks=30")
@@ -147,11 +147,11 @@ def test_restart_in_place_replays_the_episode_from_its_start():
     for ep, (length, mean, term) in ended.items():
         if ep == 0:
             continue
-        fell = np.flatnonzero((tr[ep] > sc.metrics.diverged_cost).any(axis=1))
+        fell = np.flatnonzero((tr[ep] > sc.metrics.fallen_cost).any(axis=1))
         want = fell[0] + 1 if len(fell) else 300
         assert length == want, ep
         np.testing.assert_allclose(mean, tr[ep, :length].mean(axis=0), rtol=1e-9)
-        np.testing.assert_array_equal(term, tr[ep, length - 1] > sc.metrics.diverged_cost)
+        np.testing.assert_array_equal(term, tr[ep, length - 1] > sc.metrics.fallen_cost)
 
 
 def test_observations_are_the_engines_state():
@@ -409,6 +409,6 @@ def test_the_default_episode_runs_to_the_horizon_and_a_fall_keeps_costing():
         total += last
         ends.append(term.any() or trunc.any())
     assert not any(ends[:-1]) and ends[-1]  # truncated at the horizon only
-    assert (last < -sc.metrics.diverged_cost).sum() >= 3  # fallen, still costing
+    assert (last < -sc.metrics.fallen_cost).sum() >= 3  # fallen, still costing
     fixed = simulate(sc, "fixed", episodes=1, seed=7).mean_lqr.ravel()
     assert np.median(-total / 200) > 10 * np.median(fixed)  # silence never pays

@@ -489,7 +489,7 @@ def test_paper_p99_only_for_the_papers_setup(tmp_path, capsys):
 
 def test_a_scheme_without_a_paper_row_shows_a_dash():
     rows = [{"scheme": "mine", "p99_mean_lqr": 1.0, "median_mean_lqr": 1.0,
-             "mean_mean_lqr": 1.0, "diverged_share": 0.0, "failure_rate": 0.0,
+             "mean_mean_lqr": 1.0, "fallen_share": 0.0, "failure_rate": 0.0,
              "mean_sinr_db": 1.0, "delivered_share": 1.0, "dropped_share": 0.0}]
     text = format_table(rows, paper={"fixed": 2.0})
     assert "nan" not in text and " - " in text

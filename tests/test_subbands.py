@@ -65,9 +65,9 @@ def test_one_subband_gives_the_committed_table2_within_its_monte_carlo_error(n30
     no-interference one, and fixed power's as MPR's."""
     sc, runs = n30_one_subband
     for scheme, (got, want) in runs.items():
-        assert disagreements(got, want, sc.metrics.diverged_cost) == [], scheme
-    assert disagreements(runs["rr10"][0], runs["no_interference"][1], sc.metrics.diverged_cost)
-    assert disagreements(runs["fixed"][0], runs["mpr"][1], sc.metrics.diverged_cost)
+        assert disagreements(got, want, sc.metrics.fallen_cost) == [], scheme
+    assert disagreements(runs["rr10"][0], runs["no_interference"][1], sc.metrics.fallen_cost)
+    assert disagreements(runs["fixed"][0], runs["mpr"][1], sc.metrics.fallen_cost)
 
 
 @pytest.mark.parametrize("what", INPUTS)
@@ -82,7 +82,7 @@ def test_committed_table2_holds_with_inputs_nudged_by_a_kernel_difference(what):
         want = want.sort_values(["episode", "plant"]).mean_lqr.to_numpy().reshape(20, -1)
         with nudged(what, 2e-11):
             got = simulate(sc, scheme, episodes=20, seed=sc.seed).mean_lqr
-        assert disagreements(got, want, sc.metrics.diverged_cost) == [], scheme
+        assert disagreements(got, want, sc.metrics.fallen_cost) == [], scheme
 
 
 def _four_node_scenario():

@@ -51,8 +51,8 @@ def test_cost_percentiles_and_fallen_share_from_the_trace(stressed):
     assert s["median_mean_lqr"] == pytest.approx(hand_percentile(mean_cost, 50), rel=1e-12)
     assert s["mean_mean_lqr"] == pytest.approx(sum(mean_cost) / len(mean_cost), rel=1e-12)
     assert s["max_mean_lqr"] == pytest.approx(max(mean_cost), rel=1e-12)
-    fallen = sum(1 for c in mean_cost if c > sc.metrics.diverged_cost) / len(mean_cost)
-    assert s["diverged_share"] == fallen
+    fallen = sum(1 for c in mean_cost if c > sc.metrics.fallen_cost) / len(mean_cost)
+    assert s["fallen_share"] == fallen
     assert 0 < fallen < 1  # the case has both fallen and standing plants
 
 

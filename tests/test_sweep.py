@@ -30,7 +30,7 @@ from cosim.sweep.store import STORE_NAME, Store, StoreMismatch
 from tests.conftest import N30, ROOT
 
 # the Table II fields compared with single runs (wall times excluded)
-FIELDS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "max_mean_lqr", "diverged_share",
+FIELDS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "max_mean_lqr", "fallen_share",
           "failure_rate", "mean_sinr_db", "delivered_share", "mean_age_ms", "packets_generated",
           "packets_delivered", "packets_dropped", "episodes")
 TIMES = ["wall_s", "plant_steps_per_s"]

@@ -75,7 +75,7 @@ def test_fallen_then_cost_is_fallen_share_and_mean_of_the_standing():
     assert f2 == pytest.approx((1 + 10 + 4 + 3) / 4)
     # every plant fell: f2 is the largest cost a standing plant can have
     assert objective_values("fallen-then-cost", [2e3, 3e8], 1000.0) == (1.0, 1000.0)
-    # exactly at the threshold is standing (fallen means > diverged_cost)
+    # exactly at the threshold is standing (fallen means > fallen_cost)
     assert objective_values("fallen-then-cost", [1000.0, 1.0], 1000.0) == (0.0, 500.5)
 
 
@@ -178,7 +178,7 @@ def test_chosen_policy_comes_from_validation_not_training(tmp_path):
     assert seen == [(x, 5, 2026) for x in ("trial 0", "trial 1", "paper (0.12, 56)",
                                            "fixed 1 mW")]
     assert any("objectives saturate: 3 of 3" in w for w in rep.warnings)
-    assert any("validation p99" in w for w in rep.warnings)  # 9e7 > diverged_cost
+    assert any("validation p99" in w for w in rep.warnings)  # 9e7 > fallen_cost
     # chosen.yaml and validation.csv say so
     write_report(tmp_path, study, setup, rep, 5, 2026)
     data = yaml.safe_load((tmp_path / "chosen.yaml").read_text())
@@ -385,7 +385,7 @@ def test_tune_report_unseen_seed_simulates_the_real_studies(tmp_path):
         s = simulate(sc, spec, episodes=2, seed=777).summary()
         assert float(row["p99"]) == s["p99_mean_lqr"]
         assert float(row["median"]) == s["median_mean_lqr"]
-        assert float(row["fallen_share"]) == s["diverged_share"]
+        assert float(row["fallen_share"]) == s["fallen_share"]
         assert float(row["failure_rate"]) == s["failure_rate"]
     assert float(rows[0]["k"]) == chosen["k"] and float(rows[0]["eta0"]) == chosen["eta0"]
 

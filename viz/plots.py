@@ -364,8 +364,9 @@ def plot_all(runs: Sequence[Run], out_dir: str | Path) -> dict[str, Path]:
 
 
 # ---- sweeps (``cosim sweep`` directories) ---------------------------------------------------
-SWEEP_METRICS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "diverged_share",
-                 "failure_rate", "mean_sinr_db", "delivered_share", "mean_age_ms")
+SWEEP_METRICS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "fallen_share",
+                 "failure_rate", "mean_sinr_db", "delivered_share", "dropped_share",
+                 "mean_age_ms")
 """What :func:`plot_sweep` draws against each axis (the Table II fields of the results)."""
 
 _NOT_AXES = ("scheme", "kind", "episodes")
@@ -388,6 +389,9 @@ def load_sweep(path: str | Path) -> tuple[Any, list[str]]:
         raise RunDirError(f"{path / 'results.parquet'}: cannot read ({exc})") from None
     if "scheme" not in df.columns or df.empty:
         raise RunDirError(f"{path / 'results.parquet'}: not a sweep results table")
+    from cosim.results import RENAMED_SUMMARY_KEYS  # a sweep saved with older field names
+
+    df = df.rename(columns=RENAMED_SUMMARY_KEYS)
     axes = list(df.columns[: list(df.columns).index("scheme")])
     return df, [a for a in axes if a not in _NOT_AXES]
 
@@ -454,7 +458,7 @@ def _sweep_figure(df: Any, path: str | Path, axis: str, metrics: list[str],
         if (finite >= 0).all() and _spans_decades(finite):  # dB values stay linear
             if (finite > 0).all():
                 ax.set_yscale("log")
-            else:  # zeros (e.g. no plant diverged) next to values decades apart
+            else:  # zeros (e.g. no plant fell) next to values decades apart
                 ax.set_yscale("symlog", linthresh=float(finite[finite > 0].min()))
         ax.set_title(metric, fontsize=9)
         ax.set_xlabel(axis, fontsize=8)

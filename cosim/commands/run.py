@@ -88,6 +88,10 @@ def read_compared(run: Path | None) -> dict[str, Any] | None:
         raise UsageError(f"--compare: cannot read {path}: {reason}") from None
     if not isinstance(data, dict) or not isinstance(data.get("schemes"), list):
         raise UsageError(f"--compare: {path} is not a cosim summary.json (no schemes)")
+    from cosim.results import upgraded_summary  # a run saved with older field names
+
+    data["schemes"] = [upgraded_summary(r) if isinstance(r, dict) else r
+                       for r in data["schemes"]]
     return data
 
 
@@ -105,7 +109,7 @@ def comparison_lines(rows: list[dict[str, Any]], compared: dict[str, Any], run: 
             continue
         out.append(f"  {row['scheme']:>16}: p99 {row['p99_mean_lqr']:.4g} (there "
                    f"{other.get('p99_mean_lqr', float('nan')):.4g}), fallen "
-                   f"{row['diverged_share']:.2%} ({other.get('diverged_share', float('nan')):.2%})")
+                   f"{row['fallen_share']:.2%} ({other.get('fallen_share', float('nan')):.2%})")
     recorded = compared.get("made_with")
     if recorded is None:
         out.append(f"note: {run} does not record the libraries it was made with; expect its "

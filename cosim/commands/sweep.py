@@ -29,7 +29,7 @@ DEFAULT_MAX_TASKS = MAX_SWEEP_TASKS
 episodes at 25 per task, and a plan that takes about a minute and a few hundred MB to build
 (declared in :mod:`cosim.limits`)."""
 
-_SHOW = ("p99_mean_lqr", "median_mean_lqr", "diverged_share", "failure_rate", "wall_s")
+_SHOW = ("p99_mean_lqr", "median_mean_lqr", "fallen_share", "failure_rate", "wall_s")
 
 
 def add_parser(sub, name: str) -> None:

@@ -139,7 +139,7 @@ class SteppedBatch(BatchSimulation):
 @dataclass
 class StepOutcome:
     """One ms of every slot: ``obs[e, n, f]`` for the next decision (after any restart),
-    ``cost[e, n]`` the LQR cost of the ms, ``fallen[e, n]`` (cost > ``metrics.diverged_cost``
+    ``cost[e, n]`` the LQR cost of the ms, ``fallen[e, n]`` (cost > ``metrics.fallen_cost``
     with ``terminate_on_fall``: terminated), ``truncated[e, n]`` (the other plants of an
     ended slot), ``ended[e]``; for the ended slots ``final_obs`` (their last observation),
     ``episode`` and ``length`` (ms) and ``mean_lqr[e, n]`` (the engine's mean-cost sum over
@@ -159,7 +159,7 @@ class StepOutcome:
 class EpisodeStepper:
     """E episode slots of ``scenario`` stepped one ms at a time (the module docstring).
     ``terminate_on_fall``: a slot ends when one of its plants falls (its cost exceeds
-    ``metrics.diverged_cost``); else only at ``horizon_steps``. ``autoreset``: ended slots
+    ``metrics.fallen_cost``); else only at ``horizon_steps``. ``autoreset``: ended slots
     start their next episode at once (else the batch stops: :meth:`reset` again). When all
     slots reach the horizon together (always with ``terminate_on_fall=False``) the batch's
     :class:`~cosim.results.BatchResult` is kept in ``last_batch``: the accumulators
@@ -174,7 +174,7 @@ class EpisodeStepper:
         self.J, self.K = scenario.horizon_steps, scenario.radio.subbands
         self.features = feature_names(self.K)
         self.terminate_on_fall = terminate_on_fall
-        self.diverged = scenario.metrics.diverged_cost
+        self.fallen_cost = scenario.metrics.fallen_cost
         self.in_place = terminate_on_fall and episodes > 1
         if self.in_place:
             ch, pl = scenario.channel, scenario.plant
@@ -252,7 +252,7 @@ class EpisodeStepper:
         length = self.now - self.t0
         ended = length >= self.J
         if self.terminate_on_fall:
-            fallen = cost > self.diverged
+            fallen = cost > self.fallen_cost
             ended |= fallen.any(axis=1)
         else:
             fallen = np.zeros(cost.shape, dtype=bool)

@@ -14,7 +14,7 @@ with the mask ``infos["_final_obs"]``) holds their last one; ``infos["final_info
 ``episode`` (its index), ``length`` (ms) and ``mean_lqr`` (each plant's mean LQR cost over
 the episode, :func:`cosim.engine.simulate`'s number at the horizon). An episode ends at
 ``horizon_steps`` (truncated) or, with ``terminate_on_fall=True``, when one of its
-plants falls (its LQR cost exceeds ``metrics.diverged_cost``): the fallen plants are then
+plants falls (its LQR cost exceeds ``metrics.fallen_cost``): the fallen plants are then
 terminated and the episode's other plants truncated.
 """
 

@@ -3,12 +3,12 @@
 A row's tasks are merged in episode order with :func:`cosim.results.merge` and summarised with
 :meth:`~cosim.results.SimulationResult.summary`, so its fields are exactly those of
 ``cosim run`` (the Table II row: ``p99_mean_lqr``, ``median_mean_lqr``, ``mean_mean_lqr``,
-``diverged_share``, ``failure_rate``, ``mean_sinr_db``, ``delivered_share``, ``mean_age_ms``,
-...). Columns: the axes (``scenario`` and ``cell`` when the spec has several, then one per
-grid/zip key, named by its dotted key), ``scheme``, the summary fields, the policy's values
-for rows of a scheme with a typed policy (:meth:`cosim.policy.Policy.values`: ``k`` and
-``eta0`` for CICA rows, learned or fixed; empty elsewhere), and ``wall_s`` (the summed wall time
-of the row's tasks).
+``fallen_share``, ``failure_rate``, ``mean_sinr_db``, ``delivered_share``, ``dropped_share``,
+``mean_age_ms``, ...). Columns: the axes (``scenario`` and ``cell`` when the spec has
+several, then one per grid/zip key, named by its dotted key), ``scheme``, the summary fields,
+the policy's values for rows of a scheme with a typed policy
+(:meth:`cosim.policy.Policy.values`: ``k`` and ``eta0`` for CICA rows, learned or fixed; empty
+elsewhere), and ``wall_s`` (the summed wall time of the row's tasks).
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ from cosim.sweep.store import Store, decode_result
 RESULTS_PARQUET = "results.parquet"
 RESULTS_CSV = "results.csv"
 
-METRICS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "diverged_share",
-           "failure_rate", "mean_sinr_db", "delivered_share", "mean_age_ms")
+METRICS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "fallen_share",
+           "failure_rate", "mean_sinr_db", "delivered_share", "dropped_share", "mean_age_ms")
 """The Table II fields that ``cosim plot`` draws against each axis."""
 
 

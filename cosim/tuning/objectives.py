@@ -8,8 +8,8 @@ minimises two functions of them (``--objectives``):
     under problem (10), eq. (11) in the order of conference.tex's numbered displays):
     f1 = mean of eta_bar, f2 = max of eta_bar.
 ``fallen-then-cost``: f1 = the fallen share, the fraction of plants whose eta_bar exceeds the
-    scenario's ``metrics.diverged_cost`` (the plants that fell); f2 = the mean eta_bar of the
-    plants that did not fall (``metrics.diverged_cost`` itself if every plant fell, the
+    scenario's ``metrics.fallen_cost`` (the plants that fell); f2 = the mean eta_bar of the
+    plants that did not fall (``metrics.fallen_cost`` itself if every plant fell, the
     largest value a standing plant can have). Neither value is dominated by the saturation
     level a fallen plant runs into, so both stay informative when every trial loses a few
     plants.
@@ -58,9 +58,9 @@ OBJECTIVE_SETS: dict[str, ObjectiveSet] = {
                      "f2: max of per-plant mean LQR cost",
                      "paper Sec. III-A eq. (11): f1 = mean, f2 = max of the per-plant mean "
                      "LQR costs", True),
-        ObjectiveSet("fallen-then-cost", "f1: fallen share (mean LQR cost > diverged_cost)",
+        ObjectiveSet("fallen-then-cost", "f1: fallen share (mean LQR cost > fallen_cost)",
                      "f2: mean of per-plant mean LQR cost of the standing plants",
-                     "f1 = share of plants whose mean LQR cost exceeds metrics.diverged_cost, "
+                     "f1 = share of plants whose mean LQR cost exceeds metrics.fallen_cost, "
                      "f2 = mean of the per-plant mean LQR costs of the other plants", False),
         ObjectiveSet("log-cost", "f1: mean of log10 per-plant mean LQR cost",
                      "f2: max of log10 per-plant mean LQR cost",
@@ -79,14 +79,14 @@ def objective_set(name: str) -> ObjectiveSet:
                          f"{', '.join(OBJECTIVE_SETS)})") from None
 
 
-def fallen_share(mean_lqr: np.ndarray, diverged_cost: float) -> float:
-    """Share of plants whose per-plant mean LQR cost exceeds ``diverged_cost`` (they fell);
-    the same count as ``diverged_share`` of :meth:`~cosim.results.SimulationResult.summary`."""
+def fallen_share(mean_lqr: np.ndarray, fallen_cost: float) -> float:
+    """Share of plants whose per-plant mean LQR cost exceeds ``fallen_cost`` (they fell);
+    the same count as ``fallen_share`` of :meth:`~cosim.results.SimulationResult.summary`."""
     m = np.asarray(mean_lqr, dtype=float).ravel()
-    return float(np.mean(m > diverged_cost))
+    return float(np.mean(m > fallen_cost))
 
 
-def objective_values(name: str, mean_lqr: np.ndarray, diverged_cost: float) -> tuple[float, float]:
+def objective_values(name: str, mean_lqr: np.ndarray, fallen_cost: float) -> tuple[float, float]:
     """(f1, f2) of the objectives ``name`` over all per-plant mean LQR costs ``mean_lqr``
     (any shape, e.g. [episode, plant]; pooled over all plants of all episodes)."""
     objective_set(name)
@@ -96,21 +96,21 @@ def objective_values(name: str, mean_lqr: np.ndarray, diverged_cost: float) -> t
     if name == "paper":
         return float(np.mean(m)), float(np.max(m))
     if name == "fallen-then-cost":
-        fell = m > diverged_cost
+        fell = m > fallen_cost
         standing = m[~fell]
-        f2 = float(np.mean(standing)) if standing.size else float(diverged_cost)
+        f2 = float(np.mean(standing)) if standing.size else float(fallen_cost)
         return float(np.mean(fell)), f2
     logs = np.log10(np.maximum(m, LOG_FLOOR))  # log-cost
     return float(np.mean(logs)), float(np.max(logs))
 
 
-def trial_saturated(user_attrs: dict[str, Any], diverged_cost: float) -> bool:
+def trial_saturated(user_attrs: dict[str, Any], fallen_cost: float) -> bool:
     """Whether a trial has more than :data:`SATURATION_SHARE` of its plants fallen: from its
     ``fallen`` user attribute, or, for trials recorded before it existed, from its ``p99``
-    (above ``diverged_cost`` exactly when more than about 1 % of the plants fell)."""
+    (above ``fallen_cost`` exactly when more than about 1 % of the plants fell)."""
     if "fallen" in user_attrs:
         return float(user_attrs["fallen"]) > SATURATION_SHARE
-    return float(user_attrs["p99"]) > diverged_cost
+    return float(user_attrs["p99"]) > fallen_cost
 
 
 @dataclass(frozen=True)
@@ -120,7 +120,7 @@ class Saturation:
     saturated_trials: int
     complete_trials: int
     share_threshold: float
-    diverged_cost: float
+    fallen_cost: float
     objectives: str = DEFAULT_OBJECTIVES
 
     @property
@@ -134,7 +134,7 @@ class Saturation:
             return None
         head = (f"{self.saturated_trials} of {self.complete_trials} complete trials lost more "
                 f"than {self.share_threshold:.0%} of their plants (mean LQR cost > "
-                f"diverged_cost = {self.diverged_cost:g}), so their p99 is a fallen plant's "
+                f"fallen_cost = {self.fallen_cost:g}), so their p99 is a fallen plant's "
                 "cost")
         if self.objectives == "fallen-then-cost":
             return (f"training p99 saturates: {head}; the fallen-then-cost objectives do not, "
@@ -148,13 +148,13 @@ class Saturation:
                 "saturated_trials": self.saturated_trials,
                 "complete_trials": self.complete_trials,
                 "share_threshold": self.share_threshold,
-                "diverged_cost": self.diverged_cost,
+                "fallen_cost": self.fallen_cost,
                 "warning": self.message()}
 
 
-def saturation(trials_attrs: list[dict[str, Any]], diverged_cost: float,
+def saturation(trials_attrs: list[dict[str, Any]], fallen_cost: float,
                objectives: str = DEFAULT_OBJECTIVES) -> Saturation:
     """Count the saturated trials among the user attributes of the complete trials of a study
     made with ``objectives`` (which only words the warning)."""
-    n = sum(trial_saturated(a, diverged_cost) for a in trials_attrs)
-    return Saturation(n, len(trials_attrs), SATURATION_SHARE, float(diverged_cost), objectives)
+    n = sum(trial_saturated(a, fallen_cost) for a in trials_attrs)
+    return Saturation(n, len(trials_attrs), SATURATION_SHARE, float(fallen_cost), objectives)

@@ -238,7 +238,7 @@ def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
     kind = setup.policy_type
     trained = select_lowest_p99(front)
     done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    sat = saturation([t.user_attrs for t in done], sc.metrics.diverged_cost, setup.objectives)
+    sat = saturation([t.user_attrs for t in done], sc.metrics.fallen_cost, setup.objectives)
     warnings = [m for m in [sat.message()] if m]
     rows: list[ValidationRow] = []
     picked: ValidationRow | None = None
@@ -252,9 +252,9 @@ def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
         c: Candidate = picked.candidate
         assert c.policy is not None  # every selectable candidate has a policy
         chosen, trial, label = c.policy, c.trial, c.label
-        if picked.p99 > sc.metrics.diverged_cost:
+        if picked.p99 > sc.metrics.fallen_cost:
             warnings.append(f"the chosen policy's validation p99 ({picked.p99:.4g}) is above "
-                            f"diverged_cost = {sc.metrics.diverged_cost:g}: more than 1 % of "
+                            f"fallen_cost = {sc.metrics.fallen_cost:g}: more than 1 % of "
                             "its plants fall on the validation episodes")
     else:
         chosen = trial_policy(trained, kind)

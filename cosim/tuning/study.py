@@ -15,7 +15,7 @@ objectives of eq. (11))
 pooled over all plants of all training episodes (the default ``objectives="paper"``; the
 other choices are in :mod:`cosim.tuning.objectives`); the 99th percentile of the same values
 is recorded as the trial's user attribute ``p99`` (the paper's selection criterion) and the
-share of plants that fell (mean LQR cost above ``metrics.diverged_cost``) as ``fallen``.
+share of plants that fell (mean LQR cost above ``metrics.fallen_cost``) as ``fallen``.
 
 Training deployments: every trial simulates episodes 0 .. E-1 of the *training seed*, the same
 episodes for every trial (common random numbers make trials comparable). The training seed
@@ -315,10 +315,10 @@ def evaluate_policy(scenario: Scenario, scheme: str, policy: Policy, episodes: i
     start = perf_counter()
     res = simulate(scenario, spec, episodes=episodes, seed=seed, batch_size=batch_size)
     m = res.mean_lqr.ravel()
-    diverged = scenario.metrics.diverged_cost
-    f1, f2 = objective_values(objectives, m, diverged)
+    fallen_cost = scenario.metrics.fallen_cost
+    f1, f2 = objective_values(objectives, m, fallen_cost)
     return TrialOutcome(f1=f1, f2=f2, p99=float(np.percentile(m, 99)),
-                        seconds=perf_counter() - start, fallen=fallen_share(m, diverged))
+                        seconds=perf_counter() - start, fallen=fallen_share(m, fallen_cost))
 
 
 def worker_name(pid: int) -> str:

@@ -11,7 +11,7 @@ on ``--validation-episodes`` episodes (default :data:`DEFAULT_EPISODES`) of the 
 seed*, which is neither the training seed nor the scenario's evaluation seed (default: the
 scenario's seed + 2, see :func:`default_validation_seed`). Each row reports the p99, median and
 mean of the per-plant mean LQR costs, the fallen share (plants whose mean LQR cost exceeds
-``metrics.diverged_cost``) and the failure rate (paper Sec. IV-C), all from
+``metrics.fallen_cost``) and the failure rate (paper Sec. IV-C), all from
 :meth:`~cosim.results.SimulationResult.summary`.
 
 The rule (:data:`SELECTION_RULE`): of the candidates, the one with the lowest validation fallen
@@ -153,7 +153,7 @@ def simulate_candidate(scenario: Scenario, candidate: Candidate, episodes: int, 
     s = res.summary()
     return ValidationRow(candidate, episodes, seed, p99=s["p99_mean_lqr"],
                          median=s["median_mean_lqr"], mean=s["mean_mean_lqr"],
-                         fallen=s["diverged_share"], failure_rate=s["failure_rate"])
+                         fallen=s["fallen_share"], failure_rate=s["failure_rate"])
 
 
 def validate(scenario: Scenario, candidates: Sequence[Candidate], episodes: int, seed: int,

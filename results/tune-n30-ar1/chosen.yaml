@@ -81,7 +81,7 @@ saturation:
   saturated_trials: 10
   complete_trials: 200
   share_threshold: 0.01
-  diverged_cost: 1000.0
+  fallen_cost: 1000.0
   warning: null
 warnings: []
 training:

@@ -117,7 +117,7 @@ saturation:
   saturated_trials: 200
   complete_trials: 200
   share_threshold: 0.01
-  diverged_cost: 1000.0
+  fallen_cost: 1000.0
   warning: 'objectives saturate: 200 of 200 complete trials lost more than 1% of their
     plants (mean LQR cost > diverged_cost = 1000), so their p99 is a fallen plant''s
     cost and f1, f2 (paper) are dominated by the fallen plants; the training landscape

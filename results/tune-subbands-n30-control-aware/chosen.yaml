@@ -178,7 +178,7 @@ saturation:
   saturated_trials: 0
   complete_trials: 500
   share_threshold: 0.01
-  diverged_cost: 1000.0
+  fallen_cost: 1000.0
   warning: null
 warnings: []
 training:

@@ -262,7 +262,7 @@ class Reference:
             "median_mean_lqr": float(np.median(m)),
             "mean_mean_lqr": float(m.mean()),
             "max_mean_lqr": float(m.max()),
-            "diverged_share": float(np.mean(m > sc.metrics.diverged_cost)),
+            "fallen_share": float(np.mean(m > sc.metrics.fallen_cost)),
             "failure_rate": max(s["exceed_x"], s["exceed_theta"]) / samples,
             "p_x_exceed": s["exceed_x"] / samples,
             "p_theta_exceed": s["exceed_theta"] / samples,
