@@ -167,6 +167,22 @@ def test_cosim_run_compare_with_an_old_run(tmp_path, capsys):
     assert line.endswith(f"fallen {fallen:.2%} ({fallen:.2%})") and "nan" not in line
 
 
+def test_a_run_saved_with_the_old_field_name_loads_for_the_plots(tmp_path):
+    from viz.plots import load_run
+
+    run = tmp_path / "n30"
+    run.mkdir()
+    summary = json.loads((ROOT / "results" / "n30" / "summary.json").read_text())
+    for row in summary["schemes"]:
+        row["diverged_share"] = row.pop("fallen_share")
+    (run / "summary.json").write_text(json.dumps(summary))
+    (run / "scenario.yaml").write_text((ROOT / "results" / "n30" / "scenario.yaml").read_text())
+    with pytest.warns(DeprecationWarning):
+        loaded = load_run(run)
+    assert loaded.rows["fixed"]["fallen_share"] == 0.06966666666666667
+    assert all("diverged_share" not in r for r in loaded.rows.values())
+
+
 def test_a_sweep_table_with_the_old_column_plots(tmp_path):
     from viz.plots import load_sweep, sweep_data
 

@@ -89,6 +89,10 @@ def load_run(path: str | Path) -> Run:
                           f"{', '.join(_SUMMARY_KEYS)})")
     if not isinstance(summary["schemes"], list) or not summary["schemes"]:
         raise RunDirError(f"{summary_file}: holds no scheme results")
+    from cosim.results import upgraded_summary  # a run saved with older field names
+
+    summary["schemes"] = [upgraded_summary(r) if isinstance(r, dict) else r
+                          for r in summary["schemes"]]
     nbins = len(summary["histogram_edges_log10"]) + 1  # bins + underflow + overflow
     for row in summary["schemes"]:
         missing = [k for k in _ROW_KEYS if not isinstance(row, dict) or k not in row]
