@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -136,7 +136,7 @@ class SimulationResult(BatchResult):
     horizon_steps: int = 0
     failure: tuple[tuple[str, float], ...] = ()  # (state, threshold) of each failure test
     histogram_range_log10: tuple[float, float] = (0.0, 0.0)
-    diverged_cost: float = float("inf")
+    fallen_cost: float = float("inf")
 
     @property
     def plant_steps(self) -> int:
@@ -193,7 +193,7 @@ class SimulationResult(BatchResult):
             "median_mean_lqr": float(np.median(m)),
             "mean_mean_lqr": float(np.mean(m)),
             "max_mean_lqr": float(np.max(m)),
-            "diverged_share": float(np.mean(m > self.diverged_cost)),
+            "fallen_share": float(np.mean(m > self.fallen_cost)),
             "failure_rate": float(self.exceed.sum(axis=0).max() / samples) if self.failure
             else float("nan"),
             **{f"p_{name}_exceed": float(self.exceed[:, f].sum() / samples)
@@ -212,6 +212,19 @@ class SimulationResult(BatchResult):
         return out
 
 
+RENAMED_SUMMARY_KEYS: dict[str, str] = {"diverged_share": "fallen_share"}
+"""Summary fields that runs and sweeps saved before had under another name: old -> new.
+Deprecated, read until cosim 0.3 by [`upgraded_summary`][cosim.results.upgraded_summary] (``cosim
+run --compare``, the sweep plots); cosim writes the new names only."""
+
+
+def upgraded_summary(row: Mapping[str, Any]) -> dict[str, Any]:
+    """A saved summary row (``summary.json``'s schemes, a sweep table's row) with the fields
+    of [`RENAMED_SUMMARY_KEYS`][cosim.results.RENAMED_SUMMARY_KEYS] under their current names
+    (values unchanged)."""
+    return {RENAMED_SUMMARY_KEYS.get(k, k): v for k, v in row.items()}
+
+
 def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenario,
           elapsed_s: float) -> SimulationResult:
     """Join batch results (in episode order) into one
@@ -222,13 +235,13 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
     for p in parts:
         for k, v in p.stats.items():
             stats[k] = stats.get(k, 0) + v
-    traces = [p.trace for p in parts]
-    tracks = [p.ap_track for p in parts]
+    traces = [p.trace for p in parts if p.trace is not None]
+    tracks = [p.ap_track for p in parts if p.ap_track is not None]
     return SimulationResult(
         **joined,
-        ap_track=np.concatenate(tracks) if all(t is not None for t in tracks) else None,
+        ap_track=np.concatenate(tracks) if len(tracks) == len(parts) else None,
         hist=np.sum([p.hist for p in parts], axis=0),
-        trace=Trace.concat(traces) if all(t is not None for t in traces) else None,
+        trace=Trace.concat(traces) if len(traces) == len(parts) else None,
         stats=stats,
         elapsed_s=elapsed_s,
         scheme=scheme,
@@ -236,5 +249,5 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
         horizon_steps=scenario.horizon_steps,
         failure=scenario.plant.failure_thresholds(scenario.metrics),
         histogram_range_log10=scenario.metrics.histogram_range_log10,
-        diverged_cost=scenario.metrics.diverged_cost,
+        fallen_cost=scenario.metrics.fallen_cost,
     )

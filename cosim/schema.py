@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import types
 import typing
-from typing import Any, Literal
+from typing import Any, Literal, NewType
 
 
 class FieldError(Exception):
@@ -28,8 +28,9 @@ def check(cond: bool, key: str, message: str) -> None:
         raise FieldError(key, message)
 
 
-class Bound(float):
-    """A saturation bound: a number > 0, or ``.inf`` for none."""
+Bound = NewType("Bound", float)
+"""A saturation bound: a number > 0, or ``.inf`` for none (a float; its own name so that
+[`coerce`][cosim.schema.coerce] accepts ``.inf`` where a plain float must be finite)."""
 
 
 class Thresholds(tuple):
@@ -86,7 +87,7 @@ def coerce(value: Any, tp: Any, key: str) -> Any:
             check(isinstance(pair, tuple | list) and len(pair) == 2, f"{key}[{i}]",
                   "must be a name and a number")
             name, number = pair
-            check(isinstance(name, str) and name, f"{key}", f"{name!r} is not a name")
+            check(isinstance(name, str) and bool(name), f"{key}", f"{name!r} is not a name")
             out.append((name, coerce(number, float, f"{key}.{name}")))
         return Thresholds(out)
     if isinstance(tp, types.UnionType):  # a number or a list: the alternative of its shape

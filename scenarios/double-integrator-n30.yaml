@@ -66,7 +66,7 @@ plant:                           # docs/model.md#any-linear-plant
 metrics:
   histogram_bins: 140                       # CCDF histograms of |state| of each failure test
   histogram_range_log10: [-4, 3]
-  diverged_cost: 1000                       # a plant whose mean LQR cost exceeds this has fallen
+  fallen_cost: 1000                         # a plant whose mean LQR cost exceeds this has fallen
 
 schemes:                         # the benchmarks (the cart-pole's CICA parameters, not re-tuned
   no_interference: {}            # for this plant: `cosim tune` learns its own)

@@ -68,7 +68,7 @@ plant:                           # docs/model.md#nonlinear-cartpole
 metrics:
   histogram_bins: 140                       # CCDF histograms of |x| and |theta|
   histogram_range_log10: [-4, 3]
-  diverged_cost: 1000                       # a plant whose mean LQR cost exceeds this has fallen
+  fallen_cost: 1000                         # a plant whose mean LQR cost exceeds this has fallen
 
 schemes:                         # Sec. IV-B: the benchmarks, and CICA
   no_interference: {}

@@ -89,6 +89,10 @@ def load_run(path: str | Path) -> Run:
                           f"{', '.join(_SUMMARY_KEYS)})")
     if not isinstance(summary["schemes"], list) or not summary["schemes"]:
         raise RunDirError(f"{summary_file}: holds no scheme results")
+    from cosim.results import upgraded_summary  # a run saved with older field names
+
+    summary["schemes"] = [upgraded_summary(r) if isinstance(r, dict) else r
+                          for r in summary["schemes"]]
     nbins = len(summary["histogram_edges_log10"]) + 1  # bins + underflow + overflow
     for row in summary["schemes"]:
         missing = [k for k in _ROW_KEYS if not isinstance(row, dict) or k not in row]
@@ -364,8 +368,9 @@ def plot_all(runs: Sequence[Run], out_dir: str | Path) -> dict[str, Path]:
 
 
 # ---- sweeps (``cosim sweep`` directories) ---------------------------------------------------
-SWEEP_METRICS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "diverged_share",
-                 "failure_rate", "mean_sinr_db", "delivered_share", "mean_age_ms")
+SWEEP_METRICS = ("p99_mean_lqr", "median_mean_lqr", "mean_mean_lqr", "fallen_share",
+                 "failure_rate", "mean_sinr_db", "delivered_share", "dropped_share",
+                 "mean_age_ms")
 """What [`plot_sweep`][viz.plots.plot_sweep] draws against each axis (the Table II fields of the
 results)."""
 
@@ -389,6 +394,9 @@ def load_sweep(path: str | Path) -> tuple[Any, list[str]]:
         raise RunDirError(f"{path / 'results.parquet'}: cannot read ({exc})") from None
     if "scheme" not in df.columns or df.empty:
         raise RunDirError(f"{path / 'results.parquet'}: not a sweep results table")
+    from cosim.results import RENAMED_SUMMARY_KEYS  # a sweep saved with older field names
+
+    df = df.rename(columns=RENAMED_SUMMARY_KEYS)
     axes = list(df.columns[: list(df.columns).index("scheme")])
     return df, [a for a in axes if a not in _NOT_AXES]
 
@@ -455,7 +463,7 @@ def _sweep_figure(df: Any, path: str | Path, axis: str, metrics: list[str],
         if (finite >= 0).all() and _spans_decades(finite):  # dB values stay linear
             if (finite > 0).all():
                 ax.set_yscale("log")
-            else:  # zeros (e.g. no plant diverged) next to values decades apart
+            else:  # zeros (e.g. no plant fell) next to values decades apart
                 ax.set_yscale("symlog", linthresh=float(finite[finite > 0].min()))
         ax.set_title(metric, fontsize=9)
         ax.set_xlabel(axis, fontsize=8)
@@ -510,6 +518,7 @@ def allocation_data(scenario: Scenario, scheme: str, episode: int, at_ms: int
 
     sc = with_changes(scenario, [f"horizon_steps={at_ms + 1}"])
     res = simulate(sc, scheme, episodes=1, seed=sc.seed, first_episode=episode, trace=True)
+    assert res.trace is not None  # simulated with trace=True
     masks = held_mask(res.trace.subbands[0])[at_ms]
     return {"ap": res.ap[0], "sensor": res.sensor[0], "masks": masks,
             "subbands": sc.radio.subbands, "area_m": sc.deployment.area_m}
@@ -562,6 +571,7 @@ def trajectories_data(scenario: Scenario, episode: int, until_ms: int) -> dict[s
     motion = Motion(scenario, scenario.seed, [episode], setup.layouts, keep_track=True)
     for _ in range(until_ms // scenario.deployment.mobility.update_ms):
         motion.advance()
+    assert motion.track is not None  # kept (keep_track=True)
     return {"track": np.stack(motion.track, axis=1)[0], "area_m": scenario.deployment.area_m,
             "update_ms": scenario.deployment.mobility.update_ms,
             "waypoints": np.array(scenario.deployment.mobility.waypoints, dtype=float),
@@ -583,9 +593,9 @@ def plot_trajectories(scenario: Scenario, episode: int, until_ms: int,
     colours = plt.get_cmap("tab20")(np.arange(track.shape[1]) % 20)
     for n in range(track.shape[1]):
         ax.plot(track[:, n, 0], track[:, n, 1], color=colours[n], lw=1)
-        ax.scatter(*track[0, n], s=18, color=colours[n], marker="o")
-        ax.scatter(*track[-1, n], s=30, color=colours[n], marker="s", edgecolor="black",
-                   linewidths=0.5, zorder=3)
+        ax.scatter(track[0, n, 0], track[0, n, 1], s=18, color=colours[n], marker="o")
+        ax.scatter(track[-1, n, 0], track[-1, n, 1], s=30, color=colours[n], marker="s",
+                   edgecolor="black", linewidths=0.5, zorder=3)
     mob = scenario.deployment.mobility
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")

@@ -85,8 +85,8 @@ def cartpole_step(x, x_dot, theta, theta_dot, force, mc, mp, length, g, tau):
 
 @njit(cache=True)
 def _advance_cartpole(plant_f, model, w, row, has_w):
-    """x <- the nonlinear cart-pole's step (:func:`cartpole_step`) + w, clipped and wrapped
-    as :func:`advance` does."""
+    """x <- the nonlinear cart-pole's step ([`cartpole_step`][cosim.kernels.plant.cartpole_step]) +
+    w, clipped and wrapped as [`advance`][cosim.kernels.plant.advance] does."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     _, _, _, _, _, _, obound, _, _ = _sizes(model)
     mc, mp, length, g, tau = model[M_MC], model[M_MP], model[M_LEN], model[M_G], model[M_TAU]
@@ -109,8 +109,9 @@ def _advance_cartpole(plant_f, model, w, row, has_w):
 
 @njit(cache=True)
 def advance(plant_f, model, w, row, has_w):
-    """One plant step over the batch: the linear one (:func:`advance_linear`) or the
-    nonlinear cart-pole's (``M_DYN``)."""
+    """One plant step over the batch: the linear one
+    ([`advance_linear`][cosim.kernels.plant.advance_linear]) or the nonlinear cart-pole's
+    (``M_DYN``)."""
     if int(model[M_DYN]) == DYN_CARTPOLE:
         _advance_cartpole(plant_f, model, w, row, has_w)
     else:

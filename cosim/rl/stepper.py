@@ -141,7 +141,7 @@ class SteppedBatch(BatchSimulation):
 @dataclass
 class StepOutcome:
     """One ms of every slot: ``obs[e, n, f]`` for the next decision (after any restart),
-    ``cost[e, n]`` the LQR cost of the ms, ``fallen[e, n]`` (cost > ``metrics.diverged_cost``
+    ``cost[e, n]`` the LQR cost of the ms, ``fallen[e, n]`` (cost > ``metrics.fallen_cost``
     with ``terminate_on_fall``: terminated), ``truncated[e, n]`` (the other plants of an
     ended slot), ``ended[e]``; for the ended slots ``final_obs`` (their last observation),
     ``episode`` and ``length`` (ms) and ``mean_lqr[e, n]`` (the engine's mean-cost sum over
@@ -161,7 +161,7 @@ class StepOutcome:
 class EpisodeStepper:
     """E episode slots of ``scenario`` stepped one ms at a time (the module docstring).
     ``terminate_on_fall``: a slot ends when one of its plants falls (its cost exceeds
-    ``metrics.diverged_cost``); else only at ``horizon_steps``. ``autoreset``: ended slots
+    ``metrics.fallen_cost``); else only at ``horizon_steps``. ``autoreset``: ended slots
     start their next episode at once (else the batch stops:
     [`reset`][cosim.rl.stepper.EpisodeStepper.reset] again). When all slots reach the horizon
     together (always with ``terminate_on_fall=False``) the batch's
@@ -198,12 +198,12 @@ class EpisodeStepper:
         self.J, self.K = scenario.horizon_steps, scenario.radio.subbands
         self.features = feature_names(self.K)
         self.terminate_on_fall = terminate_on_fall
-        self.diverged = scenario.metrics.diverged_cost
+        self.fallen_cost = scenario.metrics.fallen_cost
         self.in_place = terminate_on_fall and episodes > 1
         if self.in_place:
             ch, pl = scenario.channel, scenario.plant
             if not (ch.fading_model == "static" or ch.fading != "rayleigh") or \
-                    pl.process_noise_std > 0 or scenario.deployment.mobility.moving or \
+                    max(pl.per_state("process_noise_std")) > 0 or scenario.deployment.mobility.moving or \
                     scenario.radio.link_model != "shannon":
                 raise ValueError(
                     "terminate_on_fall=True with episodes > 1 restarts a fallen episode in "
@@ -246,6 +246,7 @@ class EpisodeStepper:
         """The features of every agent for the next decision, [E, N, F]
         ([`cosim.rl.observe`][cosim.rl.observe])."""
         sim = self.sim
+        assert sim is not None  # reset() draws it
         st, gain = sim.state, sim.medium.gain
         out = np.empty((self.E, self.N, len(self.features)))
         observe(st.plant_f, st.plant_i, gain if gain.ndim == 4 else gain[..., None],
@@ -275,7 +276,7 @@ class EpisodeStepper:
         length = self.now - self.t0
         ended = length >= self.J
         if self.terminate_on_fall:
-            fallen = cost > self.diverged
+            fallen = cost > self.fallen_cost
             ended |= fallen.any(axis=1)
         else:
             fallen = np.zeros(cost.shape, dtype=bool)

@@ -14,7 +14,7 @@ with the mask ``infos["_final_obs"]``) holds their last one; ``infos["final_info
 ``episode`` (its index), ``length`` (ms) and ``mean_lqr`` (each plant's mean LQR cost over
 the episode, [`cosim.engine.simulate`][cosim.engine.simulate]'s number at the horizon). An episode
 ends at ``horizon_steps`` (truncated) or, with ``terminate_on_fall=True``, when one of its
-plants falls (its LQR cost exceeds ``metrics.diverged_cost``): the fallen plants are then
+plants falls (its LQR cost exceeds ``metrics.fallen_cost``): the fallen plants are then
 terminated and the episode's other plants truncated.
 """
 
@@ -191,7 +191,7 @@ class SubnetworkVecEnv(VectorEnv):
         out = p.stepper.step(power.reshape(shape), None if mask is None else mask.reshape(shape))
         rewards = p.reward(out.cost, power.reshape(shape)).reshape(-1)
         infos: dict[str, Any] = {}
-        if out.final_obs is not None:
+        if out.final_obs is not None and out.mean_lqr is not None:  # some slot ended
             ended = np.repeat(out.ended, self.N)
             final = out.final_obs.reshape(self.num_envs, -1)
             final_obs = np.full(self.num_envs, None, dtype=object)

@@ -240,7 +240,7 @@ def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
     kind = setup.policy_type
     trained = select_lowest_p99(front)
     done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    sat = saturation([t.user_attrs for t in done], sc.metrics.diverged_cost, setup.objectives)
+    sat = saturation([t.user_attrs for t in done], sc.metrics.fallen_cost, setup.objectives)
     warnings = [m for m in [sat.message()] if m]
     rows: list[ValidationRow] = []
     picked: ValidationRow | None = None
@@ -254,9 +254,9 @@ def build_report(setup: TuneSetup, study: optuna.Study, scenario_path: str,
         c: Candidate = picked.candidate
         assert c.policy is not None  # every selectable candidate has a policy
         chosen, trial, label = c.policy, c.trial, c.label
-        if picked.p99 > sc.metrics.diverged_cost:
+        if picked.p99 > sc.metrics.fallen_cost:
             warnings.append(f"the chosen policy's validation p99 ({picked.p99:.4g}) is above "
-                            f"diverged_cost = {sc.metrics.diverged_cost:g}: more than 1 % of "
+                            f"fallen_cost = {sc.metrics.fallen_cost:g}: more than 1 % of "
                             "its plants fall on the validation episodes")
     else:
         chosen = trial_policy(trained, kind)
@@ -363,8 +363,8 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
         }
         paths.append(folder / "validation.csv")
     paths.append(folder / "pareto.png")
-    curve = isinstance(rep.chosen, CicaPolicy)  # the curve of Fig. 2
-    if curve:
+    curve = rep.chosen if isinstance(rep.chosen, CicaPolicy) else None  # Fig. 2's curve
+    if curve is not None:
         paths.append(folder / "policy.png")
     # one set: a stop or a failure while writing leaves the earlier report files, all of them
     with atomic_paths(*paths) as tmps:
@@ -376,8 +376,8 @@ def write_report(folder: Path, study: optuna.Study, setup: TuneSetup, rep: Study
         plot_front(study, rep.front, t, out["pareto.png"], setup.objectives,
                    chosen_trial if chosen_trial is not None and chosen_trial.number != t.number
                    else None)
-        if curve:
-            plot_policy(rep.chosen, CicaPolicy.paper(), sc.radio.p_max_dbm,
+        if curve is not None:
+            plot_policy(curve, CicaPolicy.paper(), sc.radio.p_max_dbm,
                         max(100.0, setup.ranges["eta0"][1]), out["policy.png"])
     return paths
 

@@ -12,7 +12,7 @@ on ``--validation-episodes`` episodes (default
 neither the training seed nor the scenario's evaluation seed (default: the scenario's seed + 2, see
 [`default_validation_seed`][cosim.tuning.validation.default_validation_seed]). Each row reports the
 p99, median and mean of the per-plant mean LQR costs, the fallen share (plants whose mean LQR cost
-exceeds ``metrics.diverged_cost``) and the failure rate (paper Sec. IV-C), all from
+exceeds ``metrics.fallen_cost``) and the failure rate (paper Sec. IV-C), all from
 [`summary`][cosim.results.SimulationResult.summary].
 
 The rule (``SELECTION_RULE``): of the candidates, the one with the lowest validation fallen
@@ -155,7 +155,7 @@ def simulate_candidate(scenario: Scenario, candidate: Candidate, episodes: int, 
     s = res.summary()
     return ValidationRow(candidate, episodes, seed, p99=s["p99_mean_lqr"],
                          median=s["median_mean_lqr"], mean=s["mean_mean_lqr"],
-                         fallen=s["diverged_share"], failure_rate=s["failure_rate"])
+                         fallen=s["fallen_share"], failure_rate=s["failure_rate"])
 
 
 def validate(scenario: Scenario, candidates: Sequence[Candidate], episodes: int, seed: int,

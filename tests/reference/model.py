@@ -326,7 +326,7 @@ class Reference:
             "median_mean_lqr": float(np.median(m)),
             "mean_mean_lqr": float(m.mean()),
             "max_mean_lqr": float(m.max()),
-            "diverged_share": float(np.mean(m > sc.metrics.diverged_cost)),
+            "fallen_share": float(np.mean(m > sc.metrics.fallen_cost)),
             "failure_rate": max(exceed.values()) if exceed else float("nan"),
             **exceed,
             "mean_sinr_db": s["sinr_db_sum"] / s["tx"] if s["tx"] else float("nan"),
