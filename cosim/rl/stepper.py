@@ -203,7 +203,8 @@ class EpisodeStepper:
         if self.in_place:
             ch, pl = scenario.channel, scenario.plant
             if not (ch.fading_model == "static" or ch.fading != "rayleigh") or \
-                    max(pl.per_state("process_noise_std")) > 0 or scenario.deployment.mobility.moving or \
+                    max(pl.per_state("process_noise_std")) > 0 or \
+                    scenario.deployment.mobility.moving or \
                     scenario.radio.link_model != "shannon":
                 raise ValueError(
                     "terminate_on_fall=True with episodes > 1 restarts a fallen episode in "
