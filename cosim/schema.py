@@ -90,7 +90,7 @@ def coerce(value: Any, tp: Any, key: str) -> Any:
             check(isinstance(name, str) and bool(name), f"{key}", f"{name!r} is not a name")
             out.append((name, coerce(number, float, f"{key}.{name}")))
         return Thresholds(out)
-    if isinstance(tp, types.UnionType):  # a number or a list: the alternative of its shape
+    if isinstance(tp, types.UnionType) or origin is typing.Union:  # the alternative of its shape
         alternatives = typing.get_args(tp)
         listed = isinstance(value, list | tuple)
         for alternative in alternatives:
