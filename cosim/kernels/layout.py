@@ -9,6 +9,7 @@ code named views.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 # rows of the per-plant float array plant_f[row, e, n]: the cost ETA and the controller's
 # view of it ETAV, the mean-cost sum COST, the head packet's bits left, the last SINR, and
@@ -50,9 +51,11 @@ DYN_LINEAR, DYN_CARTPOLE = 0, 1
 R_NOISE, R_BW, R_DUR, R_BITS = range(4)
 
 
+@njit(cache=True)
 def model_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int]:
     """Where B, Q, R, K, the state bounds, the input bounds and the failure tests start in
-    the packed model vector (A starts at ``M_A``)."""
+    the packed model vector (A starts at ``M_A``); compiled, so that the kernels read the
+    vector with these offsets too."""
     b = M_A + n * n
     q = b + n * m
     r = q + n * n

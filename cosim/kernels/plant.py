@@ -33,6 +33,7 @@ from cosim.kernels.layout import (
     M_TAU,
     M_WRAP,
     X0,
+    model_offsets,
 )
 
 
@@ -48,18 +49,13 @@ def _mod(a, b):
     return m
 
 
-@njit(inline="always")
+@njit(cache=True)
 def _sizes(model):
-    """(n, m, offsets of B, Q, R, K, state bounds, input bounds, failure tests): the
-    numba twin of [`cosim.kernels.layout.model_offsets`][cosim.kernels.layout.model_offsets]."""
+    """(n, m, offsets of B, Q, R, K, state bounds, input bounds, failure tests) of the packed
+    model vector ([`model_offsets`][cosim.kernels.layout.model_offsets])."""
     n, m = int(model[M_NX]), int(model[M_NU])
-    b = M_A + n * n
-    q = b + n * m
-    r = q + n * n
-    k = r + m * m
-    bound = k + m * n
-    force = bound + n
-    return n, m, b, q, r, k, bound, force, force + m
+    b, q, r, k, bound, force, fail = model_offsets(n, m)
+    return n, m, b, q, r, k, bound, force, fail
 
 
 @njit(inline="always")
