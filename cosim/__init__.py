@@ -12,10 +12,6 @@ In-Factory Subnetwork Control Systems").
 import importlib
 from typing import Any
 
-from cosim import workers as _workers
-
-_workers.bind_early()  # a worker being spawned: die with the parent even while importing
-
 _LAZY = {"simulate": "engine", "SimulationResult": "results", "Trace": "results",
          "Scenario": "scenario", "ScenarioError": "scenario", "load_scenario": "scenario",
          "SchemeSpec": "scenario",

@@ -39,17 +39,17 @@ def atomic_paths(*paths: str | Path) -> Iterator[list[Path]]:
     """Several files replaced as one set: a temporary beside each target, in the order
     given; only when the block succeeds are they renamed into place, all of them, with a stop
     (SIGINT, SIGTERM through cosim's handlers) held until the last rename
-    (:func:`cosim.workers.signals_deferred`).
+    (:func:`cosim.stopping.held`).
     A failure or a stop inside the block removes every temporary and leaves every earlier
     file as it was, so a set is not left part old and part new by an interrupted writer (a
     sweep's parquet and csv tables, a study's report files)."""
-    from cosim.workers import signals_deferred
+    from cosim import stopping
 
     targets = [Path(p) for p in paths]
     tmps = [_temporary(t) for t in targets]
     try:
         yield tmps
-        with signals_deferred():
+        with stopping.held():
             for tmp, target in zip(tmps, targets, strict=True):
                 os.replace(tmp, target)
     finally:

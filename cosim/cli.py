@@ -16,9 +16,9 @@ import signal
 import sys
 from collections.abc import Sequence
 
+from cosim import stopping
 from cosim.commands import COMMANDS
 from cosim.errors import EXIT_CODES_HELP, call_guarded, debug_wanted
-from cosim.workers import Terminated, install_stop_handlers, stop_reached
 
 _ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
 
@@ -54,12 +54,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _interrupted(exc: KeyboardInterrupt) -> int:
-    """One line for a Ctrl-C or SIGTERM: what stopped cosim and what was kept."""
-    stop_reached()
-    signum = exc.signum if isinstance(exc, Terminated) else signal.SIGINT
-    name = signal.Signals(signum).name
+    """One line for a stop (Ctrl-C, SIGTERM, SIGHUP): what stopped cosim and what was kept."""
+    stopping.delivered()
+    signum = getattr(exc, "signum", signal.SIGINT)  # a KeyboardInterrupt before ours
     kept = getattr(exc, "kept", None) or "nothing half-written was left behind"
-    print(f"cosim: stopped by {name}; {kept}", file=sys.stderr)
+    print(f"cosim: stopped by {signal.Signals(signum).name}; {kept}", file=sys.stderr)
     return 128 + signum
 
 
@@ -74,7 +73,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2, already printed)
         return int(exc.code or 0)
-    install_stop_handlers()
+    stopping.install()
     return call_guarded(lambda: args.func(args), debug=debug_wanted(args.debug),
                         on_interrupt=_interrupted)
 

@@ -23,31 +23,37 @@ code   meaning
 128+n  stopped by signal n (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP)
 =====  =====================================================================================
 
-Library code raises :class:`~cosim.yamlfile.InputError` (and its subclasses) for bad input
-and :class:`MachineError` for a fault of the machine; ordinary ``OSError``, ``MemoryError``
-and database errors (sqlite3, SQLAlchemy) that escape are classified here as faults of the
-machine too (:func:`machine_cause`), so a forgotten ``try`` still ends in one line.
+The exit code belongs to the error: every error cosim raises on purpose is one of the family
+rooted at :class:`CosimError`, whose ``exit_code`` the boundary uses (no list of classes)::
+
+    CosimError                 (not raised itself)
+    +-- InputError        2    bad input, naming its source (file, flag) and key
+    |   +-- UsageError         a flag or argument (TuningError, SweepError, ... of the commands)
+    |   +-- LimitError         a run that would not fit cosim's limits (cosim.limits)
+    |   +-- ScenarioError, PathError, PluginError (in their modules)
+    +-- RunError          1    a run that failed while it ran, naming the scheme and the stage
+    |   +-- SchemeFailure, AllocationError
+    +-- MachineError      74   a fault of the machine: WriteError, StreamError
+    +-- Stopped        128+n   a stop signal (a KeyboardInterrupt, see cosim.stopping)
+
+The root derives from ``BaseException`` only so that :class:`Stopped` can be a
+``KeyboardInterrupt`` (which ``except Exception`` must not catch); every other branch is an
+``Exception`` too (``ValueError``, ``RuntimeError``). Ordinary ``OSError``, ``MemoryError`` and
+database errors (sqlite3, SQLAlchemy) that escape are classified as faults of the machine
+(:func:`machine_cause`), so a forgotten ``try`` still ends in one line; anything else is an
+internal error (70).
 """
 
 from __future__ import annotations
 
 import errno
 import os
+import signal
 import sys
 import traceback
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
-
-
-class InputError(ValueError):
-    """Input that cosim refuses: ``source`` (a file, or ``--set``), ``key`` (a dotted key, a
-    line or ``<file>``) and ``message`` (what is wrong), printed as one line."""
-
-    def __init__(self, source: str, key: str, message: str) -> None:
-        self.source, self.key, self.message = source, key, message
-        super().__init__(f"{source}: {key}: {message}")
-
 
 EXIT_OK = 0
 EXIT_PARTIAL = 1
@@ -73,20 +79,52 @@ MACHINE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, 
 _RERUN_WRITER = "File-writer thread shut down prematurely"
 
 
-class UsageError(ValueError):
-    """A flag or argument is wrong (printed as one line, exit code :data:`EXIT_INPUT`)."""
+class CosimError(BaseException):
+    """The root of cosim's errors: ``exit_code`` is what the ``cosim`` command exits with when
+    one reaches it (the boundary, :func:`call_guarded`, prints it as one line)."""
+
+    exit_code = EXIT_INTERNAL
 
 
-class AllocationError(ValueError):
+class InputError(CosimError, ValueError):
+    """Input that cosim refuses: ``source`` (a file, a flag, or ``--set``), ``key`` (a dotted
+    key, a line or ``<file>``) and ``message`` (what is wrong), printed as one line."""
+
+    exit_code = EXIT_INPUT
+
+    def __init__(self, source: str, key: str, message: str) -> None:
+        self.source, self.key, self.message = source, key, message
+        super().__init__(": ".join(part for part in (source, key, message) if part))
+
+
+class UsageError(InputError):
+    """A flag or argument is wrong; ``message`` names the flag."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__("", "", message)
+
+
+class LimitError(InputError):
+    """A run that would not fit: ``key`` (a size) is beyond a limit of :mod:`cosim.limits`."""
+
+
+class RunError(CosimError, RuntimeError):
+    """A run that failed while it ran (exit code :data:`EXIT_PARTIAL`): the message names the
+    scheme and the stage (the time in the run, the task of a sweep)."""
+
+    exit_code = EXIT_PARTIAL
+
+
+class AllocationError(RunError, ValueError):
     """A scheme returned an unusable :class:`~cosim.schemes.base.Allocation` (which field,
     why); the engine turns it into a :class:`SchemeFailure` naming the scheme."""
 
 
-class SchemeFailure(RuntimeError):
-    """A scheme failed while it ran (exit code :data:`EXIT_PARTIAL`): an exception inside its
-    code or an unusable :class:`~cosim.schemes.base.Allocation`. ``message`` is one line
-    naming the scheme, the time, the cause and the plugin's frame (file:line); ``details`` the
-    full traceback, for a log."""
+class SchemeFailure(RunError):
+    """A scheme failed while it ran: an exception inside its code or an unusable
+    :class:`~cosim.schemes.base.Allocation`. ``message`` is one line naming the scheme, the
+    time, the cause and the plugin's frame (file:line); ``details`` the full traceback, for a
+    log."""
 
     def __init__(self, message: str, details: str = "") -> None:
         super().__init__(message, details)  # both in args: SimPy re-raises type(e)(*e.args)
@@ -118,9 +156,26 @@ class SchemeFailure(RuntimeError):
                    f"{': ' + text if text else ''}{where}", details)
 
 
-class MachineError(Exception):
+class Stopped(CosimError, KeyboardInterrupt):
+    """cosim was stopped by signal ``signum`` (SIGINT, SIGTERM, SIGHUP; raised in the main
+    thread by :mod:`cosim.stopping`): exit code 128 + ``signum``. A ``KeyboardInterrupt``, so
+    everything that cleans up on Ctrl-C (temporary folders, Optuna marking a running trial
+    FAIL) does so for every stop."""
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        super().__init__(int(signum))  # args stay (signum,): SimPy re-creates exceptions
+        self.signum = int(signum)
+        self.exit_code = 128 + self.signum
+
+    def __str__(self) -> str:
+        return signal.Signals(self.signum).name
+
+
+class MachineError(CosimError, Exception):
     """A fault of the machine (disk, permissions, ports, memory), printed as one line with
     exit code :data:`EXIT_MACHINE`; ``message`` names the place and the cause."""
+
+    exit_code = EXIT_MACHINE
 
     def __init__(self, message: str) -> None:
         self.message = message
@@ -264,12 +319,8 @@ def mute_exit_noise() -> None:
 def error_line(exc: BaseException) -> tuple[int, str]:
     """The exit code and the one line (without the ``cosim: error:`` prefix) for ``exc``."""
 
-    if isinstance(exc, MachineError):
-        return EXIT_MACHINE, exc.message
-    if isinstance(exc, SchemeFailure):
-        return EXIT_PARTIAL, exc.message
-    if isinstance(exc, InputError | UsageError):
-        return EXIT_INPUT, _first_line(exc)
+    if isinstance(exc, CosimError):
+        return exc.exit_code, _first_line(exc)
     cause = machine_cause(exc)
     if cause is not None:
         name = getattr(exc, "filename", None)

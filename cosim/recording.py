@@ -35,6 +35,7 @@ import numpy as np
 
 from cosim.atomic import atomic_path
 from cosim.entities import TIMELINE, entity_path
+from cosim.errors import UsageError
 from cosim.palette import SILENT_RGBA as _SILENT_RGBA
 from cosim.palette import held_mask, subband_colours
 from cosim.progress import progress
@@ -66,7 +67,7 @@ _CMAP = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [25
                  dtype=float)
 
 
-class RecordingError(ValueError):
+class RecordingError(UsageError):
     """A recording cannot be written or read (missing, corrupt, not a Rerun file)."""
 
 

@@ -443,18 +443,20 @@ def test_limits_are_declared_once():
 
 
 def test_a_stop_while_a_worker_starts_is_held_until_it_has_started():
-    """signals_deferred: SIGTERM inside the block runs cosim's handler but raises only at
-    the block's end (so spawn never leaves a half-started child)."""
+    """stopping.held: SIGTERM inside the block runs cosim's handler but raises only at the
+    block's end (so spawn never leaves a half-started child)."""
     import os
     import signal
 
-    from cosim.workers import Terminated, raise_terminated, signals_deferred
+    from cosim import stopping
+    from cosim.errors import Stopped
 
-    old = signal.signal(signal.SIGTERM, raise_terminated)
+    old = signal.getsignal(signal.SIGTERM)
+    stopping.install((signal.SIGTERM,))
     reached = []
     try:
-        with pytest.raises(Terminated):
-            with signals_deferred():
+        with pytest.raises(Stopped):
+            with stopping.held():
                 os.kill(os.getpid(), signal.SIGTERM)
                 for _ in range(1000):  # the handler has run by now (bytecode boundaries)
                     pass
@@ -488,8 +490,8 @@ def test_a_stop_between_the_renames_is_held_until_the_set_is_in_place(tmp_path, 
     import os
     import signal
 
-    from cosim import atomic
-    from cosim.workers import Terminated, raise_terminated
+    from cosim import atomic, stopping
+    from cosim.errors import Stopped
 
     real, renamed = os.replace, []
 
@@ -502,9 +504,10 @@ def test_a_stop_between_the_renames_is_held_until_the_set_is_in_place(tmp_path, 
                 pass
 
     monkeypatch.setattr(atomic.os, "replace", replace)
-    old = signal.signal(signal.SIGTERM, raise_terminated)
+    old = signal.getsignal(signal.SIGTERM)
+    stopping.install((signal.SIGTERM,))
     try:
-        with pytest.raises(Terminated):
+        with pytest.raises(Stopped):
             with atomic.atomic_paths(tmp_path / "a", tmp_path / "b") as (ta, tb):
                 ta.write_text("a")
                 tb.write_text("b")

@@ -341,13 +341,8 @@ def test_a_plugin_failing_in_a_sweep_is_one_line_and_exit_1(tmp_path, capsys):
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(spec))
     out = tmp_path / "out"
-    from cosim.workers import PARENT_ENV
-
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get(
-        "PYTHONPATH")])),
-           # the mark a cosim process leaves for its workers, as after simulate(jobs=2) here:
-           # the sweep's Dask workers must not take this process for their parent
-           PARENT_ENV: str(os.getpid())}
+        "PYTHONPATH")]))}
     proc = subprocess.run([sys.executable, "-m", "cosim.cli", "sweep", str(path), "--out",
                            str(out), "--workers", "1", "--no-progress"], env=env,
                           capture_output=True, text=True, timeout=300)

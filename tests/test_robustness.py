@@ -201,8 +201,8 @@ def test_kill_9_of_a_jobs_2_tune_leaves_no_process(tmp_path):
 VIEWER_DRIVER = textwrap.dedent("""
     import signal, sys
     from cosim.commands.view import run_viewer
-    from cosim.workers import raise_terminated
-    signal.signal(signal.SIGTERM, raise_terminated)
+    from cosim import stopping
+    stopping.install((signal.SIGTERM,))
     try:
         run_viewer([sys.executable, "-c", "import time; time.sleep(120)"])
     except KeyboardInterrupt:

@@ -30,7 +30,7 @@ from cosim.commands.common import (
 )
 from cosim.limits import SCENARIO as LIMITS
 from cosim.limits import check_at_most, check_batch
-from cosim.workers import bound_preexec
+from cosim.stopping import bound_preexec
 
 
 def add_parser(sub, name: str) -> None:

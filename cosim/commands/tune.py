@@ -130,7 +130,7 @@ def _check_range(flag: str, lo: float, hi: float,
 
 def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
     """The validated tuning setup and the study's folder."""
-    from cosim.tuning.study import TuneSetup, TuningError, check_storage_url
+    from cosim.tuning.study import TuneSetup, check_storage_url
 
     scenario = scenario_from_args(args)
     spec = scenario.scheme(args.scheme)
@@ -165,10 +165,7 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
     name = args.study or scenario.name  # completed below with the setup's hash
     folder = args.out
     if args.storage:
-        try:
-            check_storage_url(args.storage)
-        except TuningError as exc:
-            raise UsageError(str(exc)) from None
+        check_storage_url(args.storage)
         url = args.storage
     else:
         url = ""  # set below, once the folder is known
@@ -221,19 +218,12 @@ def check_folder_is_this_study(folder: Path, study: str) -> None:
 
 def validation_seed_from_args(args: argparse.Namespace, setup: TuneSetup) -> int:
     """The validated ``--validation-seed`` (default: the scenario's seed + 2)."""
-    from cosim.tuning.validation import (
-        ValidationError,
-        check_validation_seed,
-        default_validation_seed,
-    )
+    from cosim.tuning.validation import check_validation_seed, default_validation_seed
 
     sc = setup.scenario
     if args.validation_seed is None:
         return default_validation_seed(sc, setup.train_seed)
-    try:
-        return check_validation_seed(args.validation_seed, sc, setup.train_seed)
-    except ValidationError as exc:
-        raise UsageError(str(exc)) from None
+    return check_validation_seed(args.validation_seed, sc, setup.train_seed)
 
 
 def main(args: argparse.Namespace) -> int:

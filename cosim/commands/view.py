@@ -47,12 +47,9 @@ def viewer_command(file: Path, web: bool, port: int, grpc_port: int) -> list[str
 
 
 def main(args: argparse.Namespace) -> int:
-    from cosim.recording import RecordingError, check_rrd
+    from cosim.recording import check_rrd
 
-    try:
-        check_rrd(args.file)
-    except RecordingError as exc:
-        raise UsageError(str(exc)) from None
+    check_rrd(args.file)
     for flag, port in (("--port", args.port), ("--grpc-port", args.grpc_port)):
         if not 0 < port < 65536:
             raise UsageError(f"{flag}: {port} is not a TCP port")
@@ -115,14 +112,14 @@ def run_viewer(cmd: list[str], grace_s: float = 3.0) -> int:
     viewer and anything it started (SIGTERM to its process group, then SIGKILL after
     ``grace_s``); it gets SIGTERM should cosim be killed outright (Linux). Returns the
     viewer's exit code (0 after a Ctrl-C)."""
-    from cosim.workers import Terminated, pdeathsig_preexec
+    from cosim.stopping import bound_preexec
 
-    proc = subprocess.Popen(cmd, preexec_fn=pdeathsig_preexec, start_new_session=True)
+    proc = subprocess.Popen(cmd, preexec_fn=bound_preexec(), start_new_session=True)
     try:
         return proc.wait()
     except KeyboardInterrupt as exc:
         _stop(proc, grace_s)
-        if isinstance(exc, Terminated):
+        if getattr(exc, "signum", signal.SIGINT) != signal.SIGINT:  # not a Ctrl-C
             exc.kept = "the viewer was stopped"
             raise
         return 0

@@ -21,10 +21,9 @@ import logging
 import os
 import shutil
 import socket
-import sys
 import tempfile
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,10 +31,11 @@ from typing import Any
 import pandas as pd
 import yaml
 
+from cosim import stopping
 from cosim.atomic import atomic_path
 from cosim.deployment import PlacementError
 from cosim.engine import DEFAULT_BATCH, simulate
-from cosim.errors import SchemeFailure
+from cosim.errors import SchemeFailure, UsageError
 from cosim.policy import Policy
 from cosim.progress import progress as progress_display
 from cosim.provenance import made_with
@@ -44,10 +44,10 @@ from cosim.scenario import Scenario, ScenarioError
 from cosim.sweep.plan import Plan, Task, Training
 from cosim.sweep.store import MADE_WITH, Store, StoreMismatch, encode_result
 from cosim.sweep.table import results_table, write_table
-from cosim.workers import available_cpus, signals_deferred
+from cosim.workers import available_cpus
 
 
-class SweepError(ValueError):
+class SweepError(UsageError):
     """The sweep cannot run as asked (cluster unreachable, store of another spec, ...)."""
 
 
@@ -149,32 +149,44 @@ def run_training(training: Training, study_file: str) -> dict[str, Any]:
 
 
 # ---- the client side ------------------------------------------------------------------------
-def _client(workers: int | None, scheduler: str | None, timeout_s: float):
-    """A Dask client on the requested cluster (and the cluster, if embedded)."""
+@contextlib.contextmanager
+def _client(workers: int | None, scheduler: str | None, timeout_s: float) -> Iterator[Any]:
+    """A Dask client on the requested cluster: an embedded one (closed at the end) or the one
+    at ``scheduler``. A stop is held while the cluster starts and while it closes: a stop
+    raised inside Dask's start-up or close leaves workers half-started or half-closed, which
+    print tracebacks of their own; their logs are silenced from their first import on."""
+    import dask
     from distributed import Client, LocalCluster
 
-    if scheduler is not None:
-        if "://" not in scheduler and ":" not in scheduler:
-            raise SweepError(f"--scheduler: {scheduler!r} is not an address (e.g. "
-                             "tcp://10.0.0.5:8786)")
-        try:
-            return Client(scheduler, timeout=f"{timeout_s}s"), None
-        except (OSError, TimeoutError, ValueError) as exc:
-            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-            raise SweepError(f"--scheduler: cannot reach {scheduler}: {first}") from None
-    n = workers or available_cpus()
-    cluster = None
-    try:  # a stop during the seconds of start-up waits for it, then closes the cluster
-        with signals_deferred():
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=":0", silence_logs=logging.CRITICAL)
-            client = Client(cluster)
-    except BaseException:
-        if cluster is not None:
-            with contextlib.suppress(Exception):
-                cluster.close(timeout=5)
-        raise
-    return client, cluster
+    if scheduler is not None and "://" not in scheduler and ":" not in scheduler:
+        raise SweepError(f"--scheduler: {scheduler!r} is not an address (e.g. "
+                         "tcp://10.0.0.5:8786)")
+    client = cluster = None
+    quiet = {"distributed.nanny.pre-spawn-environ.DASK_LOGGING__DISTRIBUTED": "critical"}
+    try:
+        with stopping.held(), dask.config.set(quiet):
+            if scheduler is None:
+                cluster = LocalCluster(n_workers=workers or available_cpus(),
+                                       threads_per_worker=1, processes=True,
+                                       dashboard_address=":0", silence_logs=logging.CRITICAL)
+                client = Client(cluster)
+            else:
+                client = _reach(Client, scheduler, timeout_s)
+        yield client
+    finally:
+        with stopping.held():
+            for part in (client, cluster):
+                if part is not None:
+                    with contextlib.suppress(Exception):
+                        part.close(timeout=10)
+
+
+def _reach(client_type: Any, scheduler: str, timeout_s: float) -> Any:
+    try:
+        return client_type(scheduler, timeout=f"{timeout_s}s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise SweepError(f"--scheduler: cannot reach {scheduler}: {first}") from None
 
 
 def dashboard_of(client: Any) -> str | None:
@@ -248,8 +260,7 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
         dashboard = None
         if todo or todo_tr:
             try:
-                client, cluster = _client(workers, scheduler, timeout_s)
-                try:
+                with _client(workers, scheduler, timeout_s) as client:
                     dashboard = dashboard_of(client)
                     nw = len(client.scheduler_info().get("workers", {}))
                     log(f"sweep {plan.spec.name}: {len(plan.rows)} rows, {len(plan.tasks)} "
@@ -261,10 +272,6 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
                     store.add_made_with([made_with(), *client.run(made_with).values()])
                     n_tr, n_tasks = _compute(plan, store, client, todo_tr, todo, trained,
                                              directory, progress)
-                finally:
-                    client.close()
-                    if cluster is not None:
-                        cluster.close()
             except (SweepError, ScenarioError, SchemeFailure):
                 if created and store.empty():  # nothing computed: leave nothing behind
                     store.close()
@@ -344,9 +351,8 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
                     n_tasks += 1
                 fut.release()  # stored: the cluster may forget it
                 bar.update(1)
-        except (KeyboardInterrupt, SystemExit):  # Ctrl-C, or SIGTERM (cosim.cli)
-            stored = len(store.done_tasks())
-            print(f"\ncosim: sweep interrupted: {stored} of {len(plan.tasks)} tasks stored; "
-                  "run the same command again to resume", file=sys.stderr)
+        except KeyboardInterrupt as exc:  # a stop: the boundary's one line says what is kept
+            exc.kept = (f"{len(store.done_tasks())} of {len(plan.tasks)} tasks stored; run the "
+                        "same command again to resume")
             raise
     return n_tr, n_tasks

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from cosim.errors import UsageError
 from cosim.paths import check_input_file
 from cosim.policy import SUBBAND_POLICIES, Policy, policy_type
 from cosim.scenario import Scenario, load_scenario
@@ -36,7 +37,7 @@ from cosim.tuning.validation import (
 from cosim.yamlfile import InputError, read_yaml
 
 
-class CompareError(ValueError):
+class CompareError(UsageError):
     """A study folder that cannot be compared (no chosen.yaml, no validation, ...)."""
 
 

@@ -53,8 +53,10 @@ from optuna.exceptions import ExperimentalWarning
 from optuna.storages import RDBStorage
 from optuna.trial import FrozenTrial, TrialState
 
+from cosim import stopping
 from cosim.deployment import place
 from cosim.engine import DEFAULT_BATCH, simulate
+from cosim.errors import UsageError
 from cosim.policy import Policy, policy_for
 from cosim.rng import Stream, generator
 from cosim.scenario import Scenario
@@ -79,7 +81,7 @@ SETUP_ATTR = "cosim_setup"
 SETUP_SHA_ATTR = "cosim_setup_sha256"
 
 
-class TuningError(ValueError):
+class TuningError(UsageError):
     """A tuning request that cannot be served (bad storage, mismatching study, ...)."""
 
 
@@ -352,42 +354,25 @@ def _ahead(trials: list[FrozenTrial], number: int) -> int:
 
 class Objective:
     """Optuna objective of one worker: one policy -> (f1, f2) of the setup's objectives;
-    p99 and fallen share as user attributes. With a ``guard``
-    (:class:`cosim.tuning.runner.StopGuard`) it marks the time its simulation runs, the one
-    place inside the trial where a stop signal may land (the trial ends and Optuna marks it
-    FAIL): a stop that comes while the trial reads or writes the storage (its user attributes,
-    its suggested parameters) is held until the simulation starts, so no storage write is cut
-    short (a cut write can leave the trial RUNNING)."""
+    p99 and fallen share as user attributes. Called inside :func:`run_worker`, which holds a
+    stop: its simulation is the one place inside the trial where a stop may land (the trial
+    ends and Optuna marks it FAIL), so no storage write of the trial (its user attributes,
+    its suggested parameters) is cut short, which could leave it RUNNING."""
 
-    def __init__(self, setup: TuneSetup, guard: Any = None) -> None:
+    def __init__(self, setup: TuneSetup) -> None:
         self.setup = setup
         self.worker = worker_name(os.getpid())
-        self.guard = guard
 
     def __call__(self, trial: optuna.Trial) -> tuple[float, float]:
-        g = self.guard
-        if g is None:
-            return self._evaluate(trial)
-        try:
-            g.checkpoint()  # a stop held during Optuna's asking: now inside the trial
-            return self._evaluate(trial)
-        except KeyboardInterrupt:
-            g.delivered()  # the stop reached the trial; Optuna marks it FAIL
-            raise
+        stopping.checkpoint()  # a stop kept during Optuna's asking: now inside the trial
+        return self._evaluate(trial)
 
     def _simulate(self, policy: Policy) -> TrialOutcome:
-        """The trial's simulation, where a stop may land (``guard.running``)."""
-        s, g = self.setup, self.guard
-        if g is not None:
-            g.running = True
-        try:
-            if g is not None:
-                g.checkpoint()  # a stop held during the storage writes before it
+        """The trial's simulation, where a stop may land."""
+        s = self.setup
+        with stopping.allowed():
             return evaluate_policy(s.scenario, s.scheme, policy, s.episodes, s.train_seed,
                                    s.batch_size, s.objectives)
-        finally:
-            if g is not None:
-                g.running = False
 
     def _evaluate(self, trial: optuna.Trial) -> tuple[float, float]:
         s = self.setup
@@ -421,37 +406,27 @@ def worker_seed(sampler_seed: int | None, trials_before: int, worker: int) -> in
 
 
 def run_worker(setup: TuneSetup, worker: int = 0,
-               on_trial: Callable[[optuna.Study], None] | None = None,
-               guard: Any = None) -> int:
+               on_trial: Callable[[optuna.Study], None] | None = None) -> int:
     """Run trials until the study holds ``setup.trials`` complete ones; returns how many
-    trials this worker completed. Several workers may run this on one storage at once.
-    With a ``guard`` (:class:`cosim.tuning.runner.StopGuard`) a stop signal never lands in
-    the storage work (opening the study, the loop's reads, Optuna's bookkeeping): it is held
-    there and raised at the next safe point (a checkpoint of the loop, or a trial's
-    simulation)."""
-    if guard is None:
-        return _work(setup, worker, on_trial, guard)
-    guard.working = True  # storage work: a stop is held until a checkpoint or the simulation
-    try:
-        completed = _work(setup, worker, on_trial, guard)
-    finally:
-        guard.working = False
-    guard.checkpoint()  # a stop held in the last storage work
-    return completed
+    trials this worker completed. Several workers may run this on one storage at once. A stop
+    signal never lands in the storage work (opening the study, the loop's reads, Optuna's
+    bookkeeping): it is held there (:func:`cosim.stopping.held`) and raised at the next safe
+    point (a checkpoint of the loop, or a trial's simulation)."""
+    with stopping.held():
+        return _work(setup, worker, on_trial)
 
 
-def _work(setup: TuneSetup, worker: int, on_trial: Callable[[optuna.Study], None] | None,
-          guard: Any) -> int:
+def _work(setup: TuneSetup, worker: int,
+          on_trial: Callable[[optuna.Study], None] | None) -> int:
     """The worker loop of :func:`run_worker`: open the study, then trials until it is
     complete."""
     storage = open_storage(setup.storage_url, setup.heartbeat_s)
     probe = open_study(setup, storage)
     seed = worker_seed(setup.sampler_seed, len(probe.get_trials(deepcopy=False)), worker)
     study = open_study(setup, storage, sampler_seed=seed)
-    objective = Objective(setup, guard)
+    objective = Objective(setup)
     while True:
-        if guard is not None:
-            guard.checkpoint()  # a stop held in the storage work of the last round
+        stopping.checkpoint()  # a stop kept in the storage work of the last round
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ExperimentalWarning)
             optuna.storages.fail_stale_trials(study)

@@ -28,6 +28,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from cosim.errors import UsageError
 from cosim.policy import Policy
 from cosim.scenario import Scenario, SchemeSpec
 
@@ -45,7 +46,7 @@ SELECTION_RULE = ("lowest validation fallen share among the Pareto front and the
 FRONT, PAPER, FIXED = "front", "paper", "fixed"
 
 
-class ValidationError(ValueError):
+class ValidationError(UsageError):
     """A validation request that cannot be served (a seed that is not held out, ...)."""
 
 
