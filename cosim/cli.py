@@ -73,9 +73,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2, already printed)
         return int(exc.code or 0)
-    stopping.install()
-    return call_guarded(lambda: args.func(args), debug=debug_wanted(args.debug),
-                        on_interrupt=_interrupted)
+
+    def command() -> int | None:
+        stopping.install()  # inside the boundary: a stop from the first handler on is one line
+        return args.func(args)
+
+    return call_guarded(command, debug=debug_wanted(args.debug), on_interrupt=_interrupted)
 
 
 if __name__ == "__main__":  # pragma: no cover

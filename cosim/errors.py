@@ -46,6 +46,7 @@ internal error (70).
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import signal
@@ -157,10 +158,8 @@ class SchemeFailure(RunError):
 
 
 class Stopped(CosimError, KeyboardInterrupt):
-    """cosim was stopped by signal ``signum`` (SIGINT, SIGTERM, SIGHUP; raised in the main
-    thread by :mod:`cosim.stopping`): exit code 128 + ``signum``. A ``KeyboardInterrupt``, so
-    everything that cleans up on Ctrl-C (temporary folders, Optuna marking a running trial
-    FAIL) does so for every stop."""
+    """cosim was stopped by signal ``signum`` (:mod:`cosim.stopping`): exit code 128 + n. A
+    ``KeyboardInterrupt``, so what cleans up on Ctrl-C does so for every stop."""
 
     def __init__(self, signum: int = signal.SIGINT) -> None:
         super().__init__(int(signum))  # args stay (signum,): SimPy re-creates exceptions
@@ -289,31 +288,22 @@ def _silence_stdout() -> None:
         pass
 
 
-_muted = False
-
-
 def _mute() -> None:
     import logging
 
     logging.disable(logging.CRITICAL)
     sys.unraisablehook = lambda unraisable: None
-    try:
-        sys.stderr = open(os.devnull, "w")  # noqa: SIM115 - for the interpreter's last words
-    except OSError:
-        pass
+    with contextlib.suppress(OSError):  # for the interpreter's last words
+        sys.stderr = open(os.devnull, "w")  # noqa: SIM115
 
 
 def mute_exit_noise() -> None:
-    """After cosim has said its one line (an error, a Ctrl-C), silence what libraries print
-    while the interpreter exits: e.g. Dask's ``close_clusters`` atexit callback tracing back
-    over a cluster stopped while it started ("Exception ignored in atexit callback ...").
-    Registered last, so it runs before the libraries' own exit callbacks (LIFO)."""
-    global _muted
-    if not _muted:
-        import atexit
+    """After cosim's one line (an error, a stop), silence what libraries print while the
+    interpreter exits (e.g. Dask's atexit callback tracing back over a closed cluster)."""
+    import atexit
 
-        _muted = True
-        atexit.register(_mute)
+    atexit.unregister(_mute)  # once, and last: it runs before the libraries' own (LIFO)
+    atexit.register(_mute)
 
 
 def error_line(exc: BaseException) -> tuple[int, str]:

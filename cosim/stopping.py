@@ -34,7 +34,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from cosim.errors import Stopped
@@ -46,10 +46,8 @@ RETRY_S = 0.05
 EXIT_GRACE_S = 2.0
 """How long a child whose parent is gone may take to stop cleanly before it exits."""
 
-QUIET_ON_STOP = {"optuna": logging.ERROR, "distributed": logging.CRITICAL,
-                 "tornado": logging.CRITICAL, "asyncio": logging.CRITICAL}
-"""Loggers silenced once a stop is raised: Optuna's 'Trial failed' and Dask's tracebacks of a
-cluster closed while it works are the stop working, not errors."""
+QUIET_ON_STOP = ("optuna", "distributed", "tornado", "asyncio")
+"""Loggers silenced once a stop is raised (their reports of it are the stop working)."""
 
 _signum: int | None = None  # the stop on its way, until delivered()
 _raised = False  # whether it has been raised (else it is kept, or was dropped)
@@ -78,14 +76,13 @@ def checkpoint() -> None:
     global _raised
     if _signum is not None and not _raised:
         _raised = True
-        for name, level in QUIET_ON_STOP.items():
-            logging.getLogger(name).setLevel(level)
+        for name in QUIET_ON_STOP:
+            logging.getLogger(name).setLevel(logging.CRITICAL)
         raise Stopped(_signum)
 
 
 def _on_unraisable(unraisable: Any) -> None:
-    """``sys.unraisablehook``: a stop dropped in a finalizer is raised again from the timer
-    (without Python's report of it); anything else is printed as Python would."""
+    """``sys.unraisablehook``: a stop dropped in a finalizer is raised again from the timer."""
     global _raised
     if isinstance(unraisable.exc_value, Stopped) and _signum is not None:
         _raised = False
@@ -143,16 +140,28 @@ def _end_with(parent: Any) -> None:
 
 
 def bound_preexec() -> Callable[[], None]:
-    """A ``preexec_fn`` for :class:`subprocess.Popen`: the child gets SIGTERM when this
-    process dies (``prctl(PR_SET_PDEATHSIG)``, Linux), and exits 143 at once if this process
-    died already, between the fork and the ``prctl``."""
-    parent = os.getpid()
-    libc = ctypes.CDLL(None) if sys.platform.startswith("linux") else None
+    """A ``preexec_fn`` for :class:`subprocess.Popen`: SIGTERM to the child when this process
+    dies (Linux's ``PR_SET_PDEATHSIG``); exit 143 if it died already, during the fork."""
+    parent, prctl = os.getpid(), getattr(ctypes.CDLL(None), "prctl", None)
 
     def preexec() -> None:
-        if libc is not None:
-            libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # 1: PR_SET_PDEATHSIG
+        if prctl is not None:
+            prctl(1, signal.SIGTERM, 0, 0, 0)  # 1: PR_SET_PDEATHSIG
         if os.getppid() != parent:
             os._exit(128 + signal.SIGTERM)
 
     return preexec
+
+
+def end_processes(procs: Sequence[Any], grace_s: float = 3.0) -> None:
+    """SIGTERM ``procs``, wait up to ``grace_s`` in all, SIGKILL the rest (no grace: at once)."""
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.terminate() if grace_s else p.kill()
+    deadline = time.monotonic() + grace_s
+    for p in procs:
+        p.join(timeout=max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            with contextlib.suppress(Exception):
+                p.kill()
+        p.join(timeout=2)

@@ -5,7 +5,7 @@
   and on any exception in the parent (a stop, an error) cancels the queued tasks and kills
   the workers before re-raising: nothing keeps computing after cosim has given up.
 - :func:`start_process` starts one long-lived worker process (``cosim tune --jobs``), which
-  SIGTERM stops (exit 143); :func:`stop_processes` ends a group of them.
+  SIGTERM stops (exit 143); :func:`cosim.stopping.end_processes` ends a group of them.
 - :func:`effective_jobs` caps a ``--jobs`` request at the CPUs this process may use.
 
 Every worker binds itself to cosim in its entry function (:func:`cosim.stopping.bind_child`):
@@ -23,7 +23,6 @@ import queue
 import signal
 import sys
 import threading
-import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, TypeVar
@@ -102,14 +101,8 @@ def _kill_pool(pool: ProcessPoolExecutor, futures: Iterable[Future]) -> None:
     threading.excepthook = _quiet_pool_threads
     for f in futures:
         f.cancel()
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    for p in procs:
-        with contextlib.suppress(Exception):
-            p.kill()
+    stopping.end_processes(list((getattr(pool, "_processes", None) or {}).values()), 0)
     pool.shutdown(wait=False, cancel_futures=True)
-    for p in procs:
-        with contextlib.suppress(Exception):
-            p.join(timeout=2)
 
 
 def run_parallel(fn: Callable[[T], R], tasks: Sequence[T], jobs: int,
@@ -180,20 +173,3 @@ def start_process(target: Callable[..., Any], args: tuple[Any, ...] = (),
     with stopping.held():
         proc.start()
     return proc
-
-
-def stop_processes(procs: Sequence[multiprocessing.process.BaseProcess],
-                   grace_s: float = 3.0) -> None:
-    """SIGTERM the processes still running, wait up to ``grace_s`` in all, then SIGKILL."""
-    for p in procs:
-        if p.is_alive():
-            with contextlib.suppress(Exception):
-                p.terminate()
-    deadline = time.monotonic() + grace_s
-    for p in procs:
-        p.join(timeout=max(0.0, deadline - time.monotonic()))
-    for p in procs:
-        if p.is_alive():
-            with contextlib.suppress(Exception):
-                p.kill()
-            p.join(timeout=2)

@@ -15,6 +15,7 @@ import signal
 import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import pytest
@@ -221,3 +222,57 @@ def test_signal_while_the_sweeps_cluster_starts_is_one_line(sig, tmp_path):
     while any(alive(k) for k in kids) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(alive(k) for k in kids)
+
+
+def marked(mark: str) -> set[int]:
+    """Living processes whose environment holds ``COSIM_TEST_MARK=<mark>`` (every process a
+    command started inherits it, orphans too, whoever their parent is now)."""
+    found = set()
+    needle = f"COSIM_TEST_MARK={mark}".encode()
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                if needle in Path(f"/proc/{entry}/environ").read_bytes().split(b"\0"):
+                    found.add(int(entry))
+            except OSError:
+                pass
+    return {p for p in found if alive(p)}
+
+
+def dask_child(pid: int) -> bool:
+    for k in descendants(pid):
+        try:
+            if b"multiprocessing" in Path(f"/proc/{k}/cmdline").read_bytes():
+                return True
+        except OSError:
+            pass
+    return False
+
+
+def test_sigterm_anywhere_in_the_sweeps_start_up_is_one_line(tmp_path):
+    """SIGTERM at instants spread over ``cosim sweep``'s start-up (importing Dask, spawning
+    the LocalCluster's worker, the worker connecting), repeated within a time budget to hit
+    the windows: every time exit 143, one line, no traceback, no process of it left."""
+    spec = tmp_path / "s.yaml"
+    spec.write_text(f"scenario: {N30}\nschemes: [fixed]\nepisodes: 2\n"
+                    "set: {deployment.subnetworks: 3, horizon_steps: 20}\n")
+    moments = [(handlers_installed, 0.0), (dask_child, 0.0), (handlers_installed, 0.4),
+               (dask_child, 0.3), (handlers_installed, 0.8), (dask_child, 0.6)]
+    end = time.monotonic() + 12.0
+    tried = 0
+    while tried < 3 or (tried < len(moments) and time.monotonic() < end):
+        landmark, after = moments[tried]
+        mark = f"{os.getpid()}-{tried}"
+        proc = start("sweep", spec, "--workers", "1", "--out", tmp_path / f"out{tried}",
+                     "--no-progress", cwd=tmp_path,
+                     env={**os.environ, "COSIM_TEST_MARK": mark})
+        wait_for(landmark.__name__, partial(lambda seen, p: seen(p.pid) or p.poll() is not None,
+                                            landmark, proc), every=0.005)
+        time.sleep(after)
+        proc.send_signal(signal.SIGTERM)
+        code, err = finish(proc)
+        assert code == 143, (tried, err)
+        assert err.splitlines() == [err] and err.startswith("cosim: stopped by SIGTERM"), \
+            (tried, err)
+        wait_for("no process of the sweep", partial(lambda m: not marked(m), mark), timeout=30)
+        tried += 1

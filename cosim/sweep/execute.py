@@ -151,39 +151,36 @@ def run_training(training: Training, study_file: str) -> dict[str, Any]:
 # ---- the client side ------------------------------------------------------------------------
 @contextlib.contextmanager
 def _client(workers: int | None, scheduler: str | None, timeout_s: float) -> Iterator[Any]:
-    """A Dask client on the requested cluster: an embedded one (closed at the end) or the one
-    at ``scheduler``. A stop is held while the cluster starts and while it closes: a stop
-    raised inside Dask's start-up or close leaves workers half-started or half-closed, which
-    print tracebacks of their own; their logs are silenced from their first import on."""
+    """A Dask client on an embedded cluster (closed at the end) or the one at ``scheduler``,
+    started and closed with a stop held (a half-started worker prints its own tracebacks)."""
     import dask
     from distributed import Client, LocalCluster
 
-    if scheduler is not None and "://" not in scheduler and ":" not in scheduler:
-        raise SweepError(f"--scheduler: {scheduler!r} is not an address (e.g. "
-                         "tcp://10.0.0.5:8786)")
-    client = cluster = None
+    opened: list[Any] = []  # closed in this order: the client, then the cluster
     quiet = {"distributed.nanny.pre-spawn-environ.DASK_LOGGING__DISTRIBUTED": "critical"}
     try:
-        with stopping.held(), dask.config.set(quiet):
+        with stopping.held(), dask.config.set(quiet):  # worker logs: silent from their import
             if scheduler is None:
-                cluster = LocalCluster(n_workers=workers or available_cpus(),
-                                       threads_per_worker=1, processes=True,
-                                       dashboard_address=":0", silence_logs=logging.CRITICAL)
-                client = Client(cluster)
-            else:
-                client = _reach(Client, scheduler, timeout_s)
-        yield client
+                opened.append(LocalCluster(n_workers=workers or available_cpus(),
+                                           threads_per_worker=1, dashboard_address=":0",
+                                           silence_logs=logging.CRITICAL))
+            opened.insert(0, Client(opened[0]) if opened else _reach(scheduler, timeout_s))
+        yield opened[0]
     finally:
         with stopping.held():
-            for part in (client, cluster):
-                if part is not None:
-                    with contextlib.suppress(Exception):
-                        part.close(timeout=10)
+            for part in opened:
+                with contextlib.suppress(Exception):
+                    part.close(timeout=10)
 
 
-def _reach(client_type: Any, scheduler: str, timeout_s: float) -> Any:
+def _reach(scheduler: str, timeout_s: float) -> Any:
+    from distributed import Client
+
+    if "://" not in scheduler and ":" not in scheduler:
+        raise SweepError(f"--scheduler: {scheduler!r} is not an address (e.g. "
+                         "tcp://10.0.0.5:8786)")
     try:
-        return client_type(scheduler, timeout=f"{timeout_s}s")
+        return Client(scheduler, timeout=f"{timeout_s}s")
     except (OSError, TimeoutError, ValueError) as exc:
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
         raise SweepError(f"--scheduler: cannot reach {scheduler}: {first}") from None

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 from cosim import stopping
 from cosim.progress import progress
-from cosim.workers import start_process, stop_processes
+from cosim.workers import start_process
 
 if TYPE_CHECKING:  # optuna loads only when a study runs
     import optuna
@@ -38,17 +38,6 @@ STOP_GRACE_S = 10.0
 """How long stopped workers may take to mark their trials FAIL (a storage write that may wait
 for another worker's) before they are killed; a killed worker's trial stays RUNNING until its
 heartbeat goes stale."""
-
-
-def _worker_entry(setup: TuneSetup, index: int) -> None:
-    """Body of one ``--jobs`` worker process (:func:`cosim.workers.start_process`: SIGTERM
-    stops it at the next safe point, Optuna marks its running trial FAIL, it exits 143)."""
-    import optuna
-
-    from cosim.tuning.study import run_worker
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    run_worker(setup, index)
 
 
 def postfix(study: optuna.Study) -> str:
@@ -83,7 +72,7 @@ def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> in
         if jobs == 1:  # in this process: a stop ends the running trial as FAIL
             run_worker(setup, 0, on_trial=refresh)
             return 0
-        procs = [start_process(_worker_entry, (setup, i), name=f"tune-worker-{i}")
+        procs = [start_process(run_worker, (setup, i), name=f"tune-worker-{i}")
                  for i in range(jobs)]
         try:
             while any(pr.is_alive() for pr in procs):
@@ -91,7 +80,7 @@ def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> in
                 with stopping.held():  # a stop is raised after the read, not inside it
                     refresh(study)
         finally:  # normally all have ended; on Ctrl-C / SIGTERM / an error: stop them now
-            stop_processes(procs, grace_s=STOP_GRACE_S)
+            stopping.end_processes(procs, grace_s=STOP_GRACE_S)
             killed = {worker_name(pr.pid) for pr in procs if pr.exitcode == -signal.SIGKILL}
             if killed:  # too slow to end their trials (a loaded machine): end them here
                 fail_running_trials_of(setup, killed)

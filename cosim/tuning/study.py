@@ -407,11 +407,9 @@ def worker_seed(sampler_seed: int | None, trials_before: int, worker: int) -> in
 
 def run_worker(setup: TuneSetup, worker: int = 0,
                on_trial: Callable[[optuna.Study], None] | None = None) -> int:
-    """Run trials until the study holds ``setup.trials`` complete ones; returns how many
-    trials this worker completed. Several workers may run this on one storage at once. A stop
-    signal never lands in the storage work (opening the study, the loop's reads, Optuna's
-    bookkeeping): it is held there (:func:`cosim.stopping.held`) and raised at the next safe
-    point (a checkpoint of the loop, or a trial's simulation)."""
+    """Run trials until the study holds ``setup.trials`` complete ones (several workers may share
+    a storage); how many this one completed. A stop is held except in a trial's simulation."""
+    optuna.logging.set_verbosity(optuna.logging.WARNING)  # (a worker process starts at INFO)
     with stopping.held():
         return _work(setup, worker, on_trial)
 
