@@ -91,24 +91,24 @@ MAX_TIMEOUT_S = 30 * 86_400.0
 
 def check_at_most(flag: str, value: float, limit: float, what: str = "") -> None:
     """Refuse ``value`` > ``limit`` for ``flag`` with one line (a
-    :class:`~cosim.errors.InputError`, exit code 2)."""
-    from cosim.errors import InputError
+    :class:`~cosim.errors.LimitError`, exit code 2)."""
+    from cosim.errors import LimitError
 
     if value > limit:
         extra = f" ({what})" if what else ""
         shown = str(value) if isinstance(value, int) else f"{value:g}"
         top = str(limit) if isinstance(limit, int) else f"{limit:g}"
-        raise InputError(flag, shown, f"is beyond cosim's limit of {top}{extra}")
+        raise LimitError(flag, shown, f"is beyond cosim's limit of {top}{extra}")
 
 
 def check_batch(flag: str, batch: int, episodes: int, subnetworks: int) -> None:
     """Refuse a batch (episodes simulated together: ``min(batch, episodes)``) whose
     per-batch arrays would exceed :data:`MAX_BATCH_LINKS` numbers (one line, exit code 2)."""
-    from cosim.errors import InputError
+    from cosim.errors import LimitError
 
     held = min(batch, episodes) * subnetworks * subnetworks
     if held > MAX_BATCH_LINKS:
         most = max(1, MAX_BATCH_LINKS // (subnetworks * subnetworks))
-        raise InputError(flag, str(min(batch, episodes)),
+        raise LimitError(flag, str(min(batch, episodes)),
                          f"episodes at once x subnetworks^2 = {held:g} is beyond cosim's limit "
                          f"of {MAX_BATCH_LINKS:g} (at N = {subnetworks}: at most {most})")

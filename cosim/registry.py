@@ -28,6 +28,8 @@ from dataclasses import dataclass
 from importlib import metadata
 from typing import Any
 
+from cosim.errors import UsageError
+
 GROUPS = {"scheme": "cosim.schemes", "allocator": "cosim.allocators", "power": "cosim.powers"}
 """Role -> the entry-point group its plugins are listed in."""
 
@@ -37,12 +39,8 @@ BUILTINS: dict[str, dict[str, Any]] = {role: {} for role in GROUPS}
 _FOUND: dict[tuple[str, str], Any] = {}  # resolved plugins (a process imports each once)
 
 
-class PluginError(ValueError):
+class PluginError(UsageError):
     """A kind, allocator or power that cannot be resolved: ``message`` says why in one line."""
-
-    def __init__(self, message: str) -> None:
-        super().__init__(message)
-        self.message = message
 
 
 @dataclass(frozen=True)
