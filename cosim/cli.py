@@ -18,9 +18,9 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
+from cosim import stopping
 from cosim.commands import COMMANDS
 from cosim.errors import EXIT_CODES_HELP, call_guarded, debug_wanted, kept_of
-from cosim.workers import Terminated, install_stop_handlers, stop_reached
 
 _ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
 _LINK = re.compile(r"\[`([^`\]]+)`\]\[[\w.]*\]")
@@ -58,12 +58,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _interrupted(exc: KeyboardInterrupt) -> int:
-    """One line for a Ctrl-C or SIGTERM: what stopped cosim and what was kept."""
-    stop_reached()
-    signum = exc.signum if isinstance(exc, Terminated) else signal.SIGINT
-    name = signal.Signals(signum).name
+    """One line for a stop (Ctrl-C, SIGTERM, SIGHUP): what stopped cosim and what was kept."""
+    stopping.delivered()
+    signum = getattr(exc, "signum", signal.SIGINT)  # a KeyboardInterrupt before ours
     kept = kept_of(exc) or "nothing half-written was left behind"
-    print(f"cosim: stopped by {name}; {kept}", file=sys.stderr)
+    print(f"cosim: stopped by {signal.Signals(signum).name}; {kept}", file=sys.stderr)
     return 128 + signum
 
 
@@ -78,9 +77,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2, already printed)
         return int(exc.code or 0)
-    install_stop_handlers()
-    return call_guarded(lambda: args.func(args), debug=debug_wanted(args.debug),
-                        on_interrupt=_interrupted)
+
+    def command() -> int | None:
+        stopping.install()  # inside the boundary: a stop from the first handler on is one line
+        return args.func(args)
+
+    return call_guarded(command, debug=debug_wanted(args.debug), on_interrupt=_interrupted)
 
 
 if __name__ == "__main__":  # pragma: no cover

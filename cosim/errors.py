@@ -20,44 +20,39 @@ Exit codes (also in ``cosim --help`` and ``docs/robustness.md``):
   permission or I/O error, a port in use, out of memory, a full output stream;
 - ``128+n``: stopped by signal n (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
 
-Library code raises [`InputError`][cosim.yamlfile.InputError] (and its subclasses) for bad input
-and [`MachineError`][cosim.errors.MachineError] for a fault of the machine; ordinary ``OSError``,
-``MemoryError`` and database errors (sqlite3, SQLAlchemy) that escape are classified here as faults
-of the machine too ([`machine_cause`][cosim.errors.machine_cause]), so a forgotten ``try`` still
-ends in one line.
+The exit code belongs to the error: every error cosim raises on purpose is one of the family
+rooted at [`CosimError`][cosim.errors.CosimError], whose ``exit_code`` the boundary uses (no list of
+classes)::
+
+    CosimError                 (not raised itself)
+    +-- InputError        2    bad input, naming its source (file, flag) and key
+    |   +-- UsageError         a flag or argument (TuningError, SweepError, ... of the commands)
+    |   +-- LimitError         a run that would not fit cosim's limits (cosim.limits)
+    |   +-- ScenarioError, PathError, PluginError (in their modules)
+    +-- RunError          1    a run that failed while it ran, naming the scheme and the stage
+    |   +-- SchemeFailure, AllocationError
+    +-- MachineError      74   a fault of the machine: WriteError, StreamError
+    +-- Stopped        128+n   a stop signal (a KeyboardInterrupt, see cosim.stopping)
+
+The root derives from ``BaseException`` only so that [`Stopped`][cosim.errors.Stopped] can be a
+``KeyboardInterrupt`` (which ``except Exception`` must not catch); every other branch is an
+``Exception`` too (``ValueError``, ``RuntimeError``). Ordinary ``OSError``, ``MemoryError`` and
+database errors (sqlite3, SQLAlchemy) that escape are classified as faults of the machine
+([`machine_cause`][cosim.errors.machine_cause]), so a forgotten ``try`` still ends in one line;
+anything else is an internal error (70).
 """
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
+import signal
 import sys
 import traceback
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
-
-
-def note_kept(stop: BaseException, kept: str) -> None:
-    """Say on a stop (a Ctrl-C's KeyboardInterrupt, a SIGTERM's ``Terminated``) what was kept;
-    the CLI prints it in its one line (``kept_of``)."""
-    stop.kept = kept  # type: ignore[attr-defined]  # a note on the built-in exception
-
-
-def kept_of(stop: BaseException) -> str | None:
-    """What [`note_kept`][cosim.errors.note_kept] noted on ``stop`` (``None``: nothing was
-    noted)."""
-    return getattr(stop, "kept", None)
-
-
-class InputError(ValueError):
-    """Input that cosim refuses: ``source`` (a file, or ``--set``), ``key`` (a dotted key, a
-    line or ``<file>``) and ``message`` (what is wrong), printed as one line."""
-
-    def __init__(self, source: str, key: str, message: str) -> None:
-        self.source, self.key, self.message = source, key, message
-        super().__init__(f"{source}: {key}: {message}")
-
 
 EXIT_OK = 0
 EXIT_PARTIAL = 1
@@ -83,11 +78,56 @@ MACHINE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, 
 _RERUN_WRITER = "File-writer thread shut down prematurely"
 
 
-class UsageError(ValueError):
-    """A flag or argument is wrong (printed as one line, exit code ``EXIT_INPUT``)."""
+def note_kept(stop: BaseException, kept: str) -> None:
+    """Say on a stop (a [`Stopped`][cosim.errors.Stopped] or a plain KeyboardInterrupt) what
+    was kept; the CLI prints it in its one line ([`kept_of`][cosim.errors.kept_of])."""
+    stop.kept = kept  # type: ignore[attr-defined]  # a note on a built-in exception too
 
 
-class AllocationError(ValueError):
+def kept_of(stop: BaseException) -> str | None:
+    """What [`note_kept`][cosim.errors.note_kept] noted on ``stop`` (``None``: nothing)."""
+    return getattr(stop, "kept", None)
+
+
+class CosimError(BaseException):
+    """The root of cosim's errors: ``exit_code`` is what the ``cosim`` command exits with when
+    one reaches it (the boundary, [`call_guarded`][cosim.errors.call_guarded], prints it as one
+    line)."""
+
+    exit_code = EXIT_INTERNAL
+
+
+class InputError(CosimError, ValueError):
+    """Input that cosim refuses: ``source`` (a file, a flag, or ``--set``), ``key`` (a dotted
+    key, a line or ``<file>``) and ``message`` (what is wrong), printed as one line."""
+
+    exit_code = EXIT_INPUT
+
+    def __init__(self, source: str, key: str, message: str) -> None:
+        self.source, self.key, self.message = source, key, message
+        super().__init__(": ".join(part for part in (source, key, message) if part))
+
+
+class UsageError(InputError):
+    """A flag or argument is wrong; ``message`` names the flag."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__("", "", message)
+
+
+class LimitError(InputError):
+    """A run that would not fit: ``key`` (a size) is beyond a limit of
+    [`cosim.limits`][cosim.limits]."""
+
+
+class RunError(CosimError, RuntimeError):
+    """A run that failed while it ran (exit code ``EXIT_PARTIAL``): the message names the
+    scheme and the stage (the time in the run, the task of a sweep)."""
+
+    exit_code = EXIT_PARTIAL
+
+
+class AllocationError(RunError, ValueError):
     """A scheme returned an unusable [`Allocation`][cosim.schemes.base.Allocation] (which field,
     why); the engine turns it into a [`SchemeFailure`][cosim.errors.SchemeFailure] naming the
     scheme.
@@ -108,11 +148,11 @@ class AllocationError(ValueError):
     """
 
 
-class SchemeFailure(RuntimeError):
-    """A scheme failed while it ran (exit code ``EXIT_PARTIAL``): an exception inside its
-    code or an unusable [`Allocation`][cosim.schemes.base.Allocation]. ``message`` is one line
-    naming the scheme, the time, the cause and the plugin's frame (file:line); ``details`` the
-    full traceback, for a log.
+class SchemeFailure(RunError):
+    """A scheme failed while it ran (a [`RunError`][cosim.errors.RunError], exit code 1): an
+    exception inside its code or an unusable [`Allocation`][cosim.schemes.base.Allocation].
+    ``message`` is one line naming the scheme, the time, the cause and the plugin's frame
+    (file:line); ``details`` the full traceback, for a log.
 
     Parameters
     ----------
@@ -167,9 +207,24 @@ class SchemeFailure(RuntimeError):
                    f"{': ' + text if text else ''}{where}", details)
 
 
-class MachineError(Exception):
+class Stopped(CosimError, KeyboardInterrupt):
+    """cosim was stopped by signal ``signum`` ([`cosim.stopping`][cosim.stopping]): exit code 128 +
+    n. A ``KeyboardInterrupt``, so what cleans up on Ctrl-C does so for every stop."""
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        super().__init__(int(signum))  # args stay (signum,): SimPy re-creates exceptions
+        self.signum = int(signum)
+        self.exit_code = 128 + self.signum
+
+    def __str__(self) -> str:
+        return signal.Signals(self.signum).name
+
+
+class MachineError(CosimError, Exception):
     """A fault of the machine (disk, permissions, ports, memory), printed as one line with
     exit code ``EXIT_MACHINE``; ``message`` names the place and the cause."""
+
+    exit_code = EXIT_MACHINE
 
     def __init__(self, message: str) -> None:
         self.message = message
@@ -283,42 +338,29 @@ def _silence_stdout() -> None:
         pass
 
 
-_muted = False
-
-
 def _mute() -> None:
     import logging
 
     logging.disable(logging.CRITICAL)
     sys.unraisablehook = lambda unraisable: None
-    try:
-        sys.stderr = open(os.devnull, "w")  # noqa: SIM115 - for the interpreter's last words
-    except OSError:
-        pass
+    with contextlib.suppress(OSError):  # for the interpreter's last words
+        sys.stderr = open(os.devnull, "w")  # noqa: SIM115
 
 
 def mute_exit_noise() -> None:
-    """After cosim has said its one line (an error, a Ctrl-C), silence what libraries print
-    while the interpreter exits: e.g. Dask's ``close_clusters`` atexit callback tracing back
-    over a cluster stopped while it started ("Exception ignored in atexit callback ...").
-    Registered last, so it runs before the libraries' own exit callbacks (LIFO)."""
-    global _muted
-    if not _muted:
-        import atexit
+    """After cosim's one line (an error, a stop), silence what libraries print while the
+    interpreter exits (e.g. Dask's atexit callback tracing back over a closed cluster)."""
+    import atexit
 
-        _muted = True
-        atexit.register(_mute)
+    atexit.unregister(_mute)  # once, and last: it runs before the libraries' own (LIFO)
+    atexit.register(_mute)
 
 
 def error_line(exc: BaseException) -> tuple[int, str]:
     """The exit code and the one line (without the ``cosim: error:`` prefix) for ``exc``."""
 
-    if isinstance(exc, MachineError):
-        return EXIT_MACHINE, exc.message
-    if isinstance(exc, SchemeFailure):
-        return EXIT_PARTIAL, exc.message
-    if isinstance(exc, InputError | UsageError):
-        return EXIT_INPUT, _first_line(exc)
+    if isinstance(exc, CosimError):
+        return exc.exit_code, _first_line(exc)
     cause = machine_cause(exc)
     if cause is not None:
         name = getattr(exc, "filename", None)

@@ -30,6 +30,8 @@ from dataclasses import dataclass
 from importlib import metadata
 from typing import Any
 
+from cosim.errors import UsageError
+
 GROUPS = {"scheme": "cosim.schemes", "allocator": "cosim.allocators", "power": "cosim.powers"}
 """Role -> the entry-point group its plugins are listed in."""
 
@@ -40,7 +42,7 @@ BUILTINS: dict[str, dict[str, Any]] = {role: {} for role in GROUPS}
 _FOUND: dict[tuple[str, str], Any] = {}  # resolved plugins (a process imports each once)
 
 
-class PluginError(ValueError):
+class PluginError(UsageError):
     """A kind, allocator or power that cannot be resolved: ``message`` says why in one line.
 
     Parameters
@@ -62,10 +64,6 @@ class PluginError(ValueError):
     ...     print(exc.message)
     'os.path:join' is not a cosim.schemes.base.Scheme subclass (it is function)
     """
-
-    def __init__(self, message: str) -> None:
-        super().__init__(message)
-        self.message = message
 
 
 @dataclass(frozen=True)
