@@ -277,7 +277,7 @@ class BatchSimulation:
         buffers = st.buffers
         radio, meter_f, meter_i = self.radio_vec, st.meter_f, st.meter_i
         slot, tti_done = self.slot, self.tti_done
-        multi = self.subbands > 1  # K co-channel sets (cosim/kernels/subbands.py)
+        multi = self.subbands > 1  # K co-channel sets (cosim/kernels/subband_medium.py)
         subband_slot, used, all_bands = kernels.subslot_subbands, self.used, self.all_bands
         fbl, link_keys = self.fbl, self.link_keys
         for t in range(self.steps):

@@ -1,6 +1,6 @@
 # Joint sub-band and power allocation at N = 30 (issue 16; the paper's future work): the
 # paper's n30.yaml with its 3 MHz split into K = 3 sub-bands of 1 MHz (radio.subbands), and
-# the field's allocators (cosim/schemes/subband.py, cosim/subbands.py; docs/subbands.md).
+# the field's allocators (cosim/schemes/subband.py, cosim/allocators.py; docs/subbands.md).
 # Every number of the model lives here; cosim has no hidden constants.
 name: subbands-n30
 episodes: 500            # Sec. IV-C: 500 evaluation episodes

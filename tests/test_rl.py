@@ -17,6 +17,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 from gymnasium.vector import AutoresetMode  # noqa: E402
 from pettingzoo.test import parallel_api_test  # noqa: E402
 
+from cosim.allocators import masks, random_assignment  # noqa: E402
 from cosim.engine import simulate  # noqa: E402
 from cosim.episodes import draw_setup  # noqa: E402
 from cosim.radio import noise_power_mw  # noqa: E402
@@ -24,7 +25,6 @@ from cosim.rl import SubnetworkEnv, SubnetworkParallelEnv, SubnetworkVecEnv  # n
 from cosim.rng import Stream, generator  # noqa: E402
 from cosim.scenario import load_scenario  # noqa: E402
 from cosim.schemes.cica import cica_power  # noqa: E402
-from cosim.subbands import masks, random_assignment  # noqa: E402
 from tests.conftest import N30, ROOT, small  # noqa: E402
 
 SUB30 = ROOT / "scenarios" / "subbands-n30.yaml"
@@ -384,7 +384,7 @@ def test_gymnasium_make_and_make_vec_find_the_environments():
 
     kw = {"scenario": N30, "overrides": ["deployment.subnetworks=3", "horizon_steps=20"]}
     env = gymnasium.make("cosim.rl:cosim/Subnetworks-v0", terminate_on_fall=False, **kw)
-    assert isinstance(env.unwrapped, SubnetworkEnv) and env.unwrapped.N == 3
+    assert isinstance(env.unwrapped, SubnetworkEnv) and env.unwrapped.subnetworks == 3
     obs, _ = env.reset(seed=1)
     assert obs.shape == env.observation_space.shape
     env.step(np.ones((3, 1)))

@@ -10,11 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cosim.cli import main
-from cosim.engine import simulate
-from cosim.radio import noise_power_mw
-from cosim.scenario import ScenarioError, load_scenario
-from cosim.subbands import (
+from cosim.allocators import (
     colouring,
     interference_graph,
     interference_weights,
@@ -23,6 +19,10 @@ from cosim.subbands import (
     sisa,
     sisa_trace,
 )
+from cosim.cli import main
+from cosim.engine import simulate
+from cosim.radio import noise_power_mw
+from cosim.scenario import ScenarioError, load_scenario
 from tests.conftest import N30, ROOT
 from tests.montecarlo import disagreements
 from tests.perturb import INPUTS, nudged
@@ -310,7 +310,7 @@ def test_compiled_colouring_is_networkx_bit_for_bit():
     proper colouring whenever it fits in K colours."""
     import networkx as nx
 
-    from cosim.subbands import colouring_batch, interference_graph
+    from cosim.allocators import colouring_batch, interference_graph
 
     rng = np.random.default_rng(3)
     disconnected = 0
@@ -331,8 +331,8 @@ def test_compiled_colouring_is_networkx_bit_for_bit():
 def test_colouring_scheme_folds_like_the_networkx_reference():
     """The scheme's compiled colouring gives the assignments of colouring() (networkx, with
     the same ALLOCATION draws folding colours >= K) for every episode of a batch."""
+    from cosim.allocators import colouring
     from cosim.rng import Stream, generator
-    from cosim.subbands import colouring
 
     sc = load_scenario(N30, ["deployment.subnetworks=12", "horizon_steps=1", "radio.subbands=2",
                              "schemes.c.kind=subband", "schemes.c.allocator=colouring",

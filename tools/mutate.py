@@ -165,9 +165,9 @@ MUTANTS = [
            "return Allocation(np.where(active, 0.9 * np.exp(q), 0.0), active)",
            "MPR transmits 10 % below its optimum"),
     # sub-bands
-    Mutant("subband_no_split", "cosim/kernels/subbands.py", "share[n] = power[e, n] / c",
+    Mutant("subband_no_split", "cosim/kernels/subband_medium.py", "share[n] = power[e, n] / c",
            "share[n] = power[e, n]", "the power not split over the used sub-bands"),
-    Mutant("subband_cross_channel", "cosim/kernels/subbands.py",
+    Mutant("subband_cross_channel", "cosim/kernels/subband_medium.py",
            "                    if (used[e, m] >> k) & 1:\n                        for n in",
            "                    if True:\n                        for n in",
            "interference from every sub-band, not the co-channel set only"),
@@ -175,7 +175,7 @@ MUTANTS = [
            "radio.subband_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)",
            "radio.bandwidth_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)",
            "the noise of the whole band on each sub-band"),
-    Mutant("sisa_ties_highest", "cosim/subbands.py", "if cost[k] < cost[best]:",
+    Mutant("sisa_ties_highest", "cosim/allocators.py", "if cost[k] < cost[best]:",
            "if cost[k] <= cost[best]:", "SISA's ties to the highest sub-band"),
     # the counter-based fading and the moving factory
     Mutant("counter_innovation_unscaled", "cosim/kernels/fading.py", "    s = 1.0 / math.sqrt(2.0)",

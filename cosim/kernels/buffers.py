@@ -1,6 +1,6 @@
 """The sensors' FIFO buffers of L packets (paper Sec. II): the due plants' noisy states go in
 (:func:`enqueue`, dropping the oldest packet of a full buffer), received packets come out
-(:func:`deliver`, called by the drains of cosim/kernels/medium.py and subbands.py).
+(:func:`deliver`, called by the drains of cosim/kernels/medium.py and subband_medium.py).
 """
 
 from __future__ import annotations

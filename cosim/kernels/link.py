@@ -40,7 +40,7 @@ tau = t I + j (TTI t, sub-slot j of I) has u = unit(bits(key, gamma, c)) with
 so an episode's draws depend on neither its batch nor the other draws.
 
 The helpers are inlined into :func:`cosim.kernels.medium.subslot` and
-:func:`cosim.kernels.subbands.subslot_subbands`; numba keys its on-disk cache on the
+:func:`cosim.kernels.subband_medium.subslot_subbands`; numba keys its on-disk cache on the
 caller's file, so after an edit of this file alone clear the kernels' ``__pycache__``.
 """
 

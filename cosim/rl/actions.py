@@ -9,7 +9,7 @@ An agent's action is its sensor's transmit power for the next TTI:
 
 With K > 1 sub-bands (``radio.subbands``) and ``subband_actions`` (the default when K > 1)
 the agent also picks the sub-bands it transmits on, as a bit mask m in 1 .. 2^K - 1 (bit k:
-sub-band k), its power split evenly over them (:mod:`cosim.kernels.subbands`): continuous
+sub-band k), its power split evenly over them (:mod:`cosim.kernels.subband_medium`): continuous
 actions are then a ``Dict`` of ``power`` and ``subbands`` (``Discrete(2^K - 1, start=1)``),
 discrete ones a single ``Discrete(L (2^K - 1))`` with index = level (2^K - 1) + (m - 1). With
 ``subband_actions=False`` every transmission uses every sub-band (the engine's rule for
@@ -40,12 +40,13 @@ class ActionCodec:
     def __init__(self, p_max_mw: float, subbands: int, power_levels: int | None = None,
                  p_min_dbm: float = -40.0, subband_actions: bool | None = None,
                  clip: bool = False) -> None:
-        self.p_max_mw, self.K, self.clip = float(p_max_mw), int(subbands), bool(clip)
-        self.subband_actions = self.K > 1 if subband_actions is None else bool(subband_actions)
-        if self.subband_actions and self.K < 2:
+        self.p_max_mw, self.subbands, self.clip = float(p_max_mw), int(subbands), bool(clip)
+        self.subband_actions = (self.subbands > 1 if subband_actions is None
+                                else bool(subband_actions))
+        if self.subband_actions and self.subbands < 2:
             raise ValueError("subband_actions=True needs radio.subbands >= 2 (K = "
-                             f"{self.K}: one band, nothing to choose)")
-        self.masks = (1 << self.K) - 1  # masks 1 .. 2^K - 1
+                             f"{self.subbands}: one band, nothing to choose)")
+        self.masks = (1 << self.subbands) - 1  # masks 1 .. 2^K - 1
         self.levels_mw: np.ndarray | None = None
         if power_levels is not None:
             if int(power_levels) != power_levels or power_levels < 1:

@@ -39,8 +39,10 @@ class EnvParts:
             subband_actions = False  # the allocator's sub-bands; the agents' powers
         self.stepper = EpisodeStepper(self.sc, episodes, terminate_on_fall, autoreset,
                                       allocator)
-        self.N, self.K, self.J = self.stepper.N, self.stepper.K, self.stepper.J
-        self.codec = ActionCodec(float(dbm_to_mw(self.sc.radio.p_max_dbm)), self.K,
+        stepper = self.stepper
+        self.subnetworks, self.subbands = stepper.subnetworks, stepper.subbands
+        self.horizon_steps = stepper.horizon_steps
+        self.codec = ActionCodec(float(dbm_to_mw(self.sc.radio.p_max_dbm)), self.subbands,
                                  power_levels, p_min_dbm, subband_actions, clip_actions)
         self.reward = Reward(reward, power_penalty, team_reward)
         self.features = self.stepper.features
@@ -68,7 +70,7 @@ class EnvParts:
         below (:func:`~cosim.rl.observe.feature_lows`), not above (costs, SINRs and
         interference have no finite bound in the model); ``shape`` ends with F or is a
         multiple of F."""
-        lows = feature_lows(self.K, self.stepper.noise_mw)
+        lows = feature_lows(self.subbands, self.stepper.noise_mw)
         low = np.resize(lows, int(np.prod(shape))).reshape(shape)
         return spaces.Box(low, np.full(shape, np.inf), shape, dtype=np.float64)
 

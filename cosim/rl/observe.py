@@ -10,7 +10,7 @@ Feature f of agent (e, n), in this order (:data:`FEATURES`, units in :data:`UNIT
    next decision (the episode's ms count at reset: no state received yet counts from 0);
 2. ``queue``: packets waiting in its sensor's buffer (0 .. L, ``traffic.buffer_packets``);
 3. ``sinr_db``: the SINR of its last transmission in dB (paper eq. (5); with K > 1 sub-bands
-   the mean of the linear SINRs of the sub-bands used, :mod:`cosim.kernels.subbands`),
+   the mean of the linear SINRs of the sub-bands used, :mod:`cosim.kernels.subband_medium`),
    floored at :data:`SINR_FLOOR_DB` (also its value before the first transmission);
 4. ``interference_dbm_k`` for each sub-band k < K: the interference plus noise its access
    point heard on sub-band k in the last TTI, sum_{m != n} p_{m,k} g_{m,n,k} + sigma_k^2 in

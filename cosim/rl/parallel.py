@@ -41,13 +41,13 @@ class SubnetworkParallelEnv(ParallelEnv):
                               team_reward=team_reward, autoreset=False, overrides=overrides,
                               subbands_from=subbands_from)
         self.scenario = self.parts.sc
-        self.N = self.parts.N
-        self.possible_agents = [f"subnetwork_{n}" for n in range(self.N)]
+        self.subnetworks = self.parts.subnetworks
+        self.possible_agents = [f"subnetwork_{n}" for n in range(self.subnetworks)]
         self.agents: list[str] = []
         self._index = {a: n for n, a in enumerate(self.possible_agents)}
         self._obs_space = self.parts.obs_space((len(self.parts.features),))
         self._act_space = self.parts.codec.space()
-        self.state_space = self.parts.obs_space((self.N * len(self.parts.features),))
+        self.state_space = self.parts.obs_space((self.subnetworks * len(self.parts.features),))
 
     def observation_space(self, agent: str) -> spaces.Space:
         """The observation space of ``agent`` (the same object for every agent)."""
@@ -62,7 +62,7 @@ class SubnetworkParallelEnv(ParallelEnv):
     def _known(self, agent: str) -> None:
         if agent not in self._index:
             raise ValueError(f"no agent {agent!r} (agents: subnetwork_0 .. "
-                             f"subnetwork_{self.N - 1})")
+                             f"subnetwork_{self.subnetworks - 1})")
 
     def _dicts(self, obs: np.ndarray) -> dict[str, np.ndarray]:
         return {a: obs[0, n] for n, a in enumerate(self.possible_agents)}
@@ -84,7 +84,7 @@ class SubnetworkParallelEnv(ParallelEnv):
                              f"{extra[:3]}")
         joint = self._joint([actions[a] for a in self.possible_agents])
         p = self.parts
-        power, mask = p.codec.decode(joint, self.N, self._name)
+        power, mask = p.codec.decode(joint, self.subnetworks, self._name)
         out = p.stepper.step(power.reshape(1, -1), None if mask is None else mask.reshape(1, -1))
         r = p.reward(out.cost, power.reshape(1, -1))[0]
         names = self.possible_agents

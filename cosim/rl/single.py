@@ -38,9 +38,9 @@ class SubnetworkEnv(gym.Env):
                               autoreset=False, overrides=overrides,
                               subbands_from=subbands_from)
         self.scenario = self.parts.sc
-        self.N = self.parts.N
-        self.observation_space = self.parts.obs_space((self.N, len(self.parts.features)))
-        self.action_space = self.parts.codec.joint_space(self.N)
+        self.subnetworks = self.parts.subnetworks
+        self.observation_space = self.parts.obs_space((self.subnetworks, len(self.parts.features)))
+        self.action_space = self.parts.codec.joint_space(self.subnetworks)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -50,7 +50,7 @@ class SubnetworkEnv(gym.Env):
 
     def step(self, action) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         p = self.parts
-        power, mask = p.codec.decode(action, self.N, lambda i: f"subnetwork {i}")
+        power, mask = p.codec.decode(action, self.subnetworks, lambda i: f"subnetwork {i}")
         out = p.stepper.step(power.reshape(1, -1), None if mask is None else mask.reshape(1, -1))
         reward = float(p.reward(out.cost, power.reshape(1, -1))[0, 0])
         terminated = bool(out.fallen.any())

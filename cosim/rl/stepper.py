@@ -170,9 +170,9 @@ class EpisodeStepper:
         if episodes < 1:
             raise ValueError(f"episodes must be >= 1, got {episodes}")
         self.sc = scenario
-        self.E, self.N = episodes, scenario.deployment.subnetworks
-        self.J, self.K = scenario.horizon_steps, scenario.radio.subbands
-        self.features = feature_names(self.K)
+        self.episodes, self.subnetworks = episodes, scenario.deployment.subnetworks
+        self.horizon_steps, self.subbands = scenario.horizon_steps, scenario.radio.subbands
+        self.features = feature_names(self.subbands)
         self.terminate_on_fall = terminate_on_fall
         self.diverged = scenario.metrics.diverged_cost
         self.in_place = terminate_on_fall and episodes > 1
@@ -189,7 +189,7 @@ class EpisodeStepper:
                     "clock); give terminate_on_fall=False (every episode then runs to "
                     "horizon_steps)")
         self.autoreset = autoreset
-        self.scheme = ActionScheme((self.E, self.N), self.K, allocator)
+        self.scheme = ActionScheme((self.episodes, self.subnetworks), self.subbands, allocator)
         self.sim: SteppedBatch | None = None
         self.last_batch: BatchResult | None = None  # of the last batch that ran to J together
         self.over = False
@@ -207,31 +207,31 @@ class EpisodeStepper:
         return self.observe()
 
     def _draw(self) -> None:
-        eps = list(range(self.next_episode, self.next_episode + self.E))
-        self.next_episode += self.E
-        clock = CLOCK_MS if self.in_place else self.J
+        eps = list(range(self.next_episode, self.next_episode + self.episodes))
+        self.next_episode += self.episodes
+        clock = CLOCK_MS if self.in_place else self.horizon_steps
         self.sim = SteppedBatch(self.sc, self.scheme, self.seed, eps, clock)
         self.sim.start([SteppedBatch.x0_writer] if self.in_place else [])
         self.drawn_at = perf_counter()
         self.now = 0
-        self.t0 = np.zeros(self.E, dtype=np.int64)
+        self.t0 = np.zeros(self.episodes, dtype=np.int64)
         self.episode = np.asarray(eps, dtype=np.int64)
-        self.scheme.set(np.zeros((self.E, self.N)))
+        self.scheme.set(np.zeros((self.episodes, self.subnetworks)))
 
     def observe(self) -> np.ndarray:
         """The features of every agent for the next decision, [E, N, F]
         (:mod:`cosim.rl.observe`)."""
         sim = self.sim
         st, gain = sim.state, sim.medium.gain
-        out = np.empty((self.E, self.N, len(self.features)))
+        out = np.empty((self.episodes, self.subnetworks, len(self.features)))
         observe(st.plant_f, st.plant_i, gain if gain.ndim == 4 else gain[..., None],
-                self.scheme.power, sim.used, self.K > 1, sim.medium.noise_mw, self.now,
+                self.scheme.power, sim.used, self.subbands > 1, sim.medium.noise_mw, self.now,
                 self.t0, out)
         return out
 
     def global_state(self) -> np.ndarray:
         """The centralised critic's state of each slot: every agent's features, [E, N F]."""
-        return self.observe().reshape(self.E, -1)
+        return self.observe().reshape(self.episodes, -1)
 
     # ---- one ms --------------------------------------------------------------------------
     def step(self, power: np.ndarray, mask: np.ndarray | None = None) -> StepOutcome:
@@ -249,7 +249,7 @@ class EpisodeStepper:
             raise RuntimeError(f"the event streams stalled at ms {sim.ms_done}")
         cost = sim.state.eta.copy()
         length = self.now - self.t0
-        ended = length >= self.J
+        ended = length >= self.horizon_steps
         if self.terminate_on_fall:
             fallen = cost > self.diverged
             ended |= fallen.any(axis=1)
@@ -263,7 +263,7 @@ class EpisodeStepper:
                                length, None)
         mean = sim.state.plant_f[COST] / length[:, None]  # the engine's mean-cost sum
         episode = self.episode.copy()
-        if sim.steps == self.J == self.now:  # the whole batch at its horizon: simulate's result
+        if sim.steps == self.horizon_steps == self.now:  # all at the horizon: simulate's result
             self.last_batch = sim.result(perf_counter() - self.drawn_at)
         if not self.autoreset:
             self.over = True

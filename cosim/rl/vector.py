@@ -68,8 +68,8 @@ class SubnetworkVecEnv(VectorEnv):
                               team_reward=team_reward, autoreset=True, overrides=overrides,
                               subbands_from=subbands_from)
         self.scenario = self.parts.sc
-        self.episodes, self.N = episodes, self.parts.N
-        self.num_envs = episodes * self.N
+        self.episodes, self.subnetworks = episodes, self.parts.subnetworks
+        self.num_envs = episodes * self.subnetworks
         self.features = self.parts.features
         self.single_observation_space = self.parts.obs_space((len(self.features),))
         self.single_action_space = self.parts.codec.space()
@@ -77,7 +77,8 @@ class SubnetworkVecEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
 
     def _name(self, i: int) -> str:
-        return f"sub-environment {i} (episode slot {i // self.N}, subnetwork {i % self.N})"
+        slot, subnetwork = divmod(i, self.subnetworks)
+        return f"sub-environment {i} (episode slot {slot}, subnetwork {subnetwork})"
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -93,20 +94,20 @@ class SubnetworkVecEnv(VectorEnv):
         """One ms of every episode with ``actions`` (one per sub-environment)."""
         p = self.parts
         power, mask = p.codec.decode(actions, self.num_envs, self._name)
-        shape = (self.episodes, self.N)
+        shape = (self.episodes, self.subnetworks)
         out = p.stepper.step(power.reshape(shape), None if mask is None else mask.reshape(shape))
         rewards = p.reward(out.cost, power.reshape(shape)).reshape(-1)
         infos: dict[str, Any] = {}
         if out.final_obs is not None:
-            ended = np.repeat(out.ended, self.N)
+            ended = np.repeat(out.ended, self.subnetworks)
             final = out.final_obs.reshape(self.num_envs, -1)
             final_obs = np.full(self.num_envs, None, dtype=object)
             for i in np.flatnonzero(ended):  # an episode's end only
                 final_obs[i] = final[i]
             infos = {"final_obs": final_obs, "_final_obs": ended,
-                     "final_info": {"episode": np.repeat(out.episode, self.N),
+                     "final_info": {"episode": np.repeat(out.episode, self.subnetworks),
                                     "_episode": ended,
-                                    "length": np.repeat(out.length, self.N),
+                                    "length": np.repeat(out.length, self.subnetworks),
                                     "_length": ended,
                                     "mean_lqr": out.mean_lqr.reshape(-1), "_mean_lqr": ended},
                      "_final_info": ended}
@@ -120,4 +121,4 @@ class SubnetworkVecEnv(VectorEnv):
     @property
     def episode_index(self) -> np.ndarray:
         """The episode each sub-environment is in now, (num_envs,)."""
-        return np.repeat(self.parts.stepper.episode, self.N)
+        return np.repeat(self.parts.stepper.episode, self.subnetworks)

@@ -93,11 +93,11 @@ class SlotView:
         """[E, N, K] dB: with K sub-bands, the SINR each link's last transmission got on each
         sub-band it used (NaN elsewhere), from the gains and powers of that slot:
         p_{n,k} g_{n,n,k} / (sum_{m != n} p_{m,k} g_{m,n,k} + sigma_k^2), p_{n,k} = P_n / |S_n|
-        (cosim/kernels/subbands.py)."""
+        (cosim/kernels/subband_medium.py)."""
         self._state("sinr_db_subbands")
         if self.last is None:
-            k_n = self.medium.gain.shape[3] if self.medium.gain.ndim == 4 else 1
-            return np.full(self.nonempty.shape + (k_n,), np.nan)
+            subbands = self.medium.gain.shape[3] if self.medium.gain.ndim == 4 else 1
+            return np.full(self.nonempty.shape + (subbands,), np.nan)
         gain, power, mask, tx = self.last
         return subband_sinr_db(gain, power, mask, tx, self.medium.noise_mw)
 
@@ -147,8 +147,8 @@ def subband_sinr_db(gain: np.ndarray, power: np.ndarray, mask: np.ndarray, tx: n
     """[E, N, K] dB: the SINR of each transmitter on each sub-band it uses (NaN elsewhere)
     with the even split p_{n,k} = P_n / |S_n| over the sub-bands of its bit mask S_n."""
     gain = gain if gain.ndim == 4 else gain[..., None]
-    k_n = gain.shape[3]
-    on = ((mask[..., None] >> np.arange(k_n)) & 1).astype(bool) & tx[..., None]
+    subbands = gain.shape[3]
+    on = ((mask[..., None] >> np.arange(subbands)) & 1).astype(bool) & tx[..., None]
     count = np.maximum(on.sum(axis=-1, keepdims=True), 1)
     p_k = np.where(on, power[..., None] / count, 0.0)  # [E, M, K]
     received = np.einsum("emk,emnk->enk", p_k, gain)

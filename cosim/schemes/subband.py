@@ -5,7 +5,7 @@ power policy (how much), the paper's future work and the authors' follow-up.
 ``schemes.sisa_cica: {kind: subband, allocator: sisa, power: cica, update_ms: 10}``. The
 radio has K = ``radio.subbands`` sub-bands; a subnetwork's total power is split evenly over
 the sub-bands it uses and each used sub-band sees co-channel interference only
-(:mod:`cosim.kernels.subbands`). Allocators (the algorithms: :mod:`cosim.subbands`):
+(:mod:`cosim.kernels.subband_medium`). Allocators (the algorithms: :mod:`cosim.allocators`):
 
 - ``fixed_random``: one uniform sub-band per subnetwork, drawn once per episode;
 - ``random``: redrawn every ``update_ms``;
@@ -13,7 +13,7 @@ the sub-bands it uses and each used sub-band sees co-channel interference only
   ``update_ms`` on the current gains from the current assignment (a random one at t = 0);
 - ``sequential_greedy``: the authors' sequential greedy, re-run every ``update_ms``;
 - ``colouring``: centralised graph colouring (networkx's greedy colouring with interchange,
-  compiled over the batch: :func:`cosim.subbands.colouring_batch`), re-run every
+  compiled over the batch: :func:`cosim.allocators.colouring_batch`), re-run every
   ``update_ms``;
 - ``least_interfered``: each access point the sub-band of least interference plus noise it
   sensed, averaged over the last ``sensing_window_ms`` TTIs, re-chosen every ``update_ms``;
@@ -39,8 +39,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from cosim import registry
-from cosim import subbands as alloc
+from cosim import allocators, registry
 from cosim.errors import AllocationError
 from cosim.medium import RadioMedium
 from cosim.policy import CicaPolicy, ControlAwarePolicy
@@ -130,7 +129,7 @@ class SubbandScheme(Scheme):
         for plugin in (self.own_allocator, self.own_power):
             if plugin is not None:
                 plugin.start_batch(medium)
-        self.k_n = medium.gain.shape[3] if medium.gain.ndim == 4 else 1
+        self.subbands = medium.gain.shape[3] if medium.gain.ndim == 4 else 1
         self.assign: np.ndarray | None = None  # [E, N] sub-band of each subnetwork
         self.mask: np.ndarray | None = None
         self.sensed: np.ndarray | None = None  # ring of the last W sensed [E, N, K]
@@ -138,7 +137,7 @@ class SubbandScheme(Scheme):
         if self.params["power"] == "mpr":  # one MPR (solver, cache, warm start) per sub-band
             mpr_params = MaxProdRate.validate_params({"p_min_dbm": self.params["p_min_dbm"]},
                                                      f"schemes.{self.name}")
-            self.mpr = [MaxProdRate(f"{self.name}/{k}", mpr_params) for k in range(self.k_n)]
+            self.mpr = [MaxProdRate(f"{self.name}/{k}", mpr_params) for k in range(self.subbands)]
             for k, m in enumerate(self.mpr):
                 m.start_batch(self._band(medium, k))
 
@@ -163,7 +162,8 @@ class SubbandScheme(Scheme):
 
     def _random(self, view: SlotView) -> np.ndarray:
         n = view.nonempty.shape[1]
-        return np.stack([alloc.random_assignment(g, n, self.k_n) for g in self._rngs(view)])
+        return np.stack([allocators.random_assignment(g, n, self.subbands)
+                         for g in self._rngs(view)])
 
     # ---- sensing -----------------------------------------------------------------------
     def _sense(self, view: SlotView) -> np.ndarray:
@@ -173,12 +173,12 @@ class SubbandScheme(Scheme):
         noise = self.medium.noise_mw
         if self.sensed is None:
             w = self.params["sensing_window_ms"]
-            self.sensed = np.full((w, e, n, self.k_n), noise)
+            self.sensed = np.full((w, e, n, self.subbands), noise)
             self.filled = 0
         if self.last is not None:  # last TTI: who sent what on which sub-band
             power, mask, tx = self.last
             share = np.where(tx, power / _popcount(mask), 0.0)
-            on = ((mask[..., None] >> np.arange(self.k_n)) & 1).astype(bool) & tx[..., None]
+            on = ((mask[..., None] >> np.arange(self.subbands)) & 1).astype(bool) & tx[..., None]
             p_k = np.where(on, share[..., None], 0.0)  # [E, M, K]
             g = self.medium.gain  # [E, M, N, K]
             heard = np.einsum("emk,emnk->enk", p_k, g)
@@ -190,7 +190,7 @@ class SubbandScheme(Scheme):
 
     # ---- the decision of a TTI ---------------------------------------------------------
     def allocate(self, view: SlotView) -> Allocation:
-        if self.k_n == 1:
+        if self.subbands == 1:
             raise ValueError(f"scheme {self.name!r} (kind subband) needs radio.subbands >= 2")
         t = view.t
         due = t % self.update == 0
@@ -203,7 +203,7 @@ class SubbandScheme(Scheme):
                 self.assign = _single_band(self.mask, self.name)
         elif self.assign is None or (due and a not in ("fixed_random",)):
             self.assign = self._assignment(view, sensed)
-            self.mask = alloc.masks(self.assign)
+            self.mask = allocators.masks(self.assign)
         mask = self.mask
         eta = view.eta_plant
         if self.own_power is not None:
@@ -230,33 +230,33 @@ class SubbandScheme(Scheme):
             return self._random(view)
         if a == "sisa":
             start = self._random(view) if self.assign is None else self.assign.copy()
-            alloc.sisa_batch(np.ascontiguousarray(g), start, self.params["sweeps"])
+            allocators.sisa_batch(np.ascontiguousarray(g), start, self.params["sweeps"])
             return start
         if a == "sequential_greedy":
             out = np.zeros(view.nonempty.shape, dtype=np.int64)
-            alloc.greedy_batch(np.ascontiguousarray(g), self.k_n, out)
+            allocators.greedy_batch(np.ascontiguousarray(g), self.subbands, out)
             return out
         if a == "colouring":  # compiled over the batch (networkx's algorithm, bit for bit)
-            colour = alloc.colouring_batch(g, self.k_n)
-            over = colour >= self.k_n
+            colour = allocators.colouring_batch(g, self.subbands)
+            over = colour >= self.subbands
             gens = self._rngs(view)
             for e in np.flatnonzero(over.any(axis=1)):  # fold them as colouring() does
-                colour[e, over[e]] = gens[e].integers(0, self.k_n, int(over[e].sum()))
+                colour[e, over[e]] = gens[e].integers(0, self.subbands, int(over[e].sum()))
             return colour
         # least_interfered and control_aware: the least sensed sub-band
-        return alloc.least_interfered(sensed)
+        return allocators.least_interfered(sensed)
 
     def _switching(self, eta: np.ndarray, sensed: np.ndarray) -> np.ndarray:
         """The control-aware masks: J < S2: the best sensed sub-band; S2 <= J < S3: the
         min(2, K) best; J >= S3: all K."""
-        k_n = self.k_n
+        subbands = self.subbands
         order = np.argsort(sensed, axis=-1, kind="stable")  # best (least heard) first
         count = np.where(eta < self.policy.s2, 1, np.where(eta < self.policy.s3,
-                                                            min(2, k_n), k_n))
+                                                            min(2, subbands), subbands))
         rank = np.empty_like(order)
-        np.put_along_axis(rank, order, np.arange(k_n), axis=-1)  # rank of each sub-band
+        np.put_along_axis(rank, order, np.arange(subbands), axis=-1)  # rank of each sub-band
         use = rank < count[..., None]
-        return np.sum(use * (np.int64(1) << np.arange(k_n)), axis=-1).astype(np.int64)
+        return np.sum(use * (np.int64(1) << np.arange(subbands)), axis=-1).astype(np.int64)
 
     def stats(self) -> dict[str, Any]:
         if self.params["power"] != "mpr":
