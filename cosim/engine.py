@@ -153,8 +153,14 @@ class BatchState:
 
     @property
     def buffers(self) -> tuple[np.ndarray, ...]:
-        """The arrays a buffer kernel takes: (plant_f, plant_i, nonempty, ring_x, ring_t)."""
+        """The group of arrays the buffer and radio kernels take (cosim/kernels/buffers.py):
+        (plant_f, plant_i, nonempty, ring_x, ring_t)."""
         return self.plant_f, self.plant_i, self.nonempty, self.ring_x, self.ring_t
+
+    @property
+    def meters(self) -> tuple[np.ndarray, np.ndarray]:
+        """The per-episode meters as the radio kernels take them: (meter_f, meter_i)."""
+        return self.meter_f, self.meter_i
 
     def backlog_bits(self, packet_bits: float) -> np.ndarray:
         """Bits waiting in each buffer."""
@@ -198,6 +204,7 @@ class BatchSimulation:
         self.fbl = radio.link_model == "finite_blocklength"
         self.link_keys = (counter_keys(seed, episodes, Stream.LINK_ERROR) if self.fbl
                           else np.zeros((e, 4), dtype=np.uint64))
+        self.link = (self.radio_vec, self.fbl, self.link_keys)  # the radio kernels' group
         self.measurement = UniformBlocks(seed, episodes, n, Stream.MEASUREMENT,
                                          scenario.plant.measurement_noise)
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
@@ -260,7 +267,7 @@ class BatchSimulation:
             yield after.event
             if t % period in offsets:
                 noise, row = meas.block(t) if noisy else no_noise
-                enqueue(*st.buffers, t, period, noise, row, noisy, lower, width, bits)
+                enqueue(st.buffers, t, period, noise, row, noisy, lower, width, bits)
             self.sensed.fire(t)
 
     def radio_process(self):
@@ -274,12 +281,10 @@ class BatchSimulation:
                         self.setup.episodes, self.seed, st, self.packet_bits)
         feedback = scheme.FEEDBACK  # the per-TTI copy of the delivered counts, when read
         delivered_before = st.delivered.copy()
-        buffers = st.buffers
-        radio, meter_f, meter_i = self.radio_vec, st.meter_f, st.meter_i
+        buffers, link, meters = st.buffers, self.link, st.meters
         slot, tti_done = self.slot, self.tti_done
         multi = self.subbands > 1  # K co-channel sets (cosim/kernels/subband_medium.py)
         subband_slot, used, all_bands = kernels.subslot_subbands, self.used, self.all_bands
-        fbl, link_keys = self.fbl, self.link_keys
         for t in range(self.steps):
             yield after.event
             if t:  # t = 0: the gains are the medium's from __init__
@@ -307,13 +312,12 @@ class BatchSimulation:
                         view.last = (medium.gain, alloc.power_mw, alloc.subbands,
                                      st.nonempty & alloc.active)
                     mask = all_bands if alloc.subbands is None else alloc.subbands
-                    subband_slot(*buffers, medium.gain, alloc.power_mw, mask, alloc.active,
-                                 alloc.isolated, radio, meter_f, meter_i, used, fbl, link_keys,
-                                 t * subslots + j)
+                    subband_slot(buffers, link, meters, medium.gain, alloc.power_mw, mask,
+                                 alloc.active, alloc.isolated, used, t * subslots + j)
                 else:
-                    subslot(*buffers, medium.gain, alloc.power_mw, alloc.active, alloc.isolated,
-                            -1 if alloc.only is None else alloc.only, radio, meter_f, meter_i,
-                            fbl, link_keys, t * subslots + j)
+                    subslot(buffers, link, meters, medium.gain, alloc.power_mw, alloc.active,
+                            alloc.isolated, -1 if alloc.only is None else alloc.only,
+                            t * subslots + j)
                 slot.fire(alloc)
             tti_done.fire(t)
 

@@ -78,10 +78,10 @@ def _state(count: int):
 
 def _slot(state, keys, tick):
     """One slot of the single-band kernel, noise 1, gain 1, power = SINR."""
-    meter_f, meter_i = np.zeros((1, 2)), np.zeros((1, 4), dtype=np.int64)
-    kernels.subslot(*state, np.ones((1, 1, 1)), np.full((1, 1), SINR),
-                    np.ones((1, 1), dtype=bool), True, -1, np.array([1.0, BW, DUR, PBITS]),
-                    meter_f, meter_i, True, keys, tick)
+    meters = np.zeros((1, 2)), np.zeros((1, 4), dtype=np.int64)
+    link = (np.array([1.0, BW, DUR, PBITS]), True, keys)
+    kernels.subslot(state, link, meters, np.ones((1, 1, 1)), np.full((1, 1), SINR),
+                    np.ones((1, 1), dtype=bool), True, -1, tick)
 
 
 def _u(keys, tick, k):

@@ -1,13 +1,28 @@
 """The sensors' FIFO buffers of L packets (paper Sec. II): the due plants' noisy states go in
-(:func:`enqueue`, dropping the oldest packet of a full buffer), received packets come out
-(:func:`deliver`, called by the drains of cosim/kernels/medium.py and subband_medium.py).
+(:func:`enqueue`, dropping the oldest packet of a full buffer), a transmitter's bits of a
+(sub-)slot take packets out (:func:`drain`, the one drain of the single-band and the sub-band
+kernels, cosim/kernels/medium.py and subband_medium.py), and the received packets reach the
+access point's inbox (:func:`deliver`).
+
+The kernels take the buffers as one group, the tuple ``buffers`` = (plant_f, plant_i,
+nonempty, ring_x, ring_t) (:attr:`cosim.engine.BatchState.buffers`), and the radio link's
+constants as another, ``link`` = (radio, fbl, link_keys): the packed radio vector (noise,
+bandwidth, slot duration, packet bits: the ``R_*`` rows of cosim/kernels/layout.py), whether
+the finite-blocklength link decodes the packets, and its per-episode draw words. Plain tuples,
+not named tuples or structrefs: numba types a tuple of arrays as fast as the arrays
+themselves, a named tuple or a structref costs microseconds more per call.
 """
 
 from __future__ import annotations
 
-from numba import njit
+import math
+
+from numba import njit, uint64
 
 from cosim.kernels.layout import (
+    ACC_I,
+    ACC_N,
+    ACC_W,
     COUNT,
     DELIVERED,
     DROPPED,
@@ -17,19 +32,22 @@ from cosim.kernels.layout import (
     GOT_X0,
     HEAD,
     HEAD_BITS,
+    LOST,
     PHASE,
+    R_BITS,
     X0,
 )
+from cosim.kernels.link import fbl_slot
 
 
 @njit(cache=True)
-def enqueue(plant_f, plant_i, nonempty, ring_x, ring_t, t, period, noise, row, has_noise,
-            lower, width, packet_bits):
+def enqueue(buffers, t, period, noise, row, has_noise, lower, width, packet_bits):
     """Sensors whose phase is t mod period add x(t) (+ measurement noise lower + width u,
     u = noise[row, e, i, n] the generator's raw U[0, 1) draw) to their buffer, a FIFO ring of
     L packets (head index, count); a full buffer first drops its oldest packet (the head
     moves on, ``DROPPED`` counts it). A packet that arrives in an empty buffer, or becomes
     the head after a drop, has all its bits left to send."""
+    plant_f, plant_i, nonempty, ring_x, ring_t = buffers
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     cap = ring_x.shape[2]
     off = t % period
@@ -78,3 +96,44 @@ def deliver(plant_f, plant_i, ring_x, ring_t, e, n, done):
     head += done
     plant_i[HEAD, e, n] = head - cap if head >= cap else head
     plant_i[DELIVERED, e, n] += done
+
+
+@njit(inline="always")
+def drain(buffers, link, e, n, bits, uses, disp, tick):
+    """Buffer (e, n) sends ``bits`` bits in this (sub-)slot, oldest packet first: whole
+    packets leave, the head keeps the bits it has left, and the newest packet that left goes
+    to the inbox (:func:`deliver`).
+
+    The Shannon link (``fbl`` false): every packet whose bits are all sent is received; less
+    than 1e-9 of a packet left counts as sent, a margin for rounding. The finite-blocklength
+    link (:func:`cosim.kernels.link.fbl_slot`): the slot is ``uses`` channel uses of n C =
+    ``bits`` and n V = ``disp``, a packet completed in it is decoded with the draw of counter
+    ((``tick`` N + n) L + k) of the episode's ``link_keys``, a lost one stays at the head
+    (``LOST`` is set: the scheme's feedback) and the head's partial totals carry over."""
+    plant_f, plant_i, nonempty, ring_x, ring_t = buffers
+    radio, fbl, link_keys = link
+    pbits = radio[R_BITS]
+    count = plant_i[COUNT, e, n]
+    if fbl:
+        c0 = (uint64(tick) * uint64(plant_f.shape[2]) + uint64(n)) * uint64(ring_x.shape[2])
+        done, left, a_n, a_i, a_w, lost = fbl_slot(
+            count, plant_f[HEAD_BITS, e, n], plant_f[ACC_N, e, n], plant_f[ACC_I, e, n],
+            plant_f[ACC_W, e, n], bits, uses, disp, pbits, link_keys[e, 0], link_keys[e, 1], c0)
+        if lost:  # a packet not decoded (cleared per TTI)
+            plant_i[LOST, e, n] = 1
+        plant_f[ACC_N, e, n] = a_n
+        plant_f[ACC_I, e, n] = a_i
+        plant_f[ACC_W, e, n] = a_w
+    else:
+        backlog = plant_f[HEAD_BITS, e, n] + (count - 1) * pbits
+        left = backlog - min(bits, backlog)
+        remaining = 0
+        if left > 1e-9 * pbits:  # packets still (partly) queued, with a rounding margin
+            remaining = int(math.ceil(left / pbits - 1e-9))
+        done = count - remaining
+        left = left - (remaining - 1) * pbits if remaining > 0 else pbits
+    if done != 0:
+        deliver(plant_f, plant_i, ring_x, ring_t, e, n, done)
+    plant_i[COUNT, e, n] = count - done
+    plant_f[HEAD_BITS, e, n] = left
+    nonempty[e, n] = count > done
