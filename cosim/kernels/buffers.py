@@ -99,41 +99,62 @@ def deliver(plant_f, plant_i, ring_x, ring_t, e, n, done):
 
 
 @njit(inline="always")
-def drain(buffers, link, e, n, bits, uses, disp, tick):
-    """Buffer (e, n) sends ``bits`` bits in this (sub-)slot, oldest packet first: whole
+def drain(buffers, link, senders, counts, bits, uses, disp, tick):
+    """The transmitters of a (sub-)slot send their bits, oldest packet first: in episode e
+    the ``counts[e]`` buffers ``senders[e, :counts[e]]``, ``bits[e, j]`` bits each. Whole
     packets leave, the head keeps the bits it has left, and the newest packet that left goes
     to the inbox (:func:`deliver`).
 
     The Shannon link (``fbl`` false): every packet whose bits are all sent is received; less
     than 1e-9 of a packet left counts as sent, a margin for rounding. The finite-blocklength
-    link (:func:`cosim.kernels.link.fbl_slot`): the slot is ``uses`` channel uses of n C =
-    ``bits`` and n V = ``disp``, a packet completed in it is decoded with the draw of counter
-    ((``tick`` N + n) L + k) of the episode's ``link_keys``, a lost one stays at the head
-    (``LOST`` is set: the scheme's feedback) and the head's partial totals carry over."""
+    link (:func:`cosim.kernels.link.fbl_slot`): the slot is ``uses[e, j]`` channel uses of
+    n C = ``bits[e, j]`` and n V = ``disp[e, j]``, a packet completed in it is decoded with
+    the draw of counter ((``tick`` N + n) L + k) of the episode's ``link_keys``, a lost one
+    stays at the head (``LOST`` is set: the scheme's feedback) and the head's partial totals
+    carry over.
+
+    One pass over the batch after the SINRs, one loop per link model: the groups are
+    unpacked once per slot, not per episode or transmitter (each unpacking costs reference
+    counts), and the Shannon loop carries no finite-blocklength code."""
     plant_f, plant_i, nonempty, ring_x, ring_t = buffers
     radio, fbl, link_keys = link
     pbits = radio[R_BITS]
-    count = plant_i[COUNT, e, n]
-    if fbl:
-        c0 = (uint64(tick) * uint64(plant_f.shape[2]) + uint64(n)) * uint64(ring_x.shape[2])
-        done, left, a_n, a_i, a_w, lost = fbl_slot(
-            count, plant_f[HEAD_BITS, e, n], plant_f[ACC_N, e, n], plant_f[ACC_I, e, n],
-            plant_f[ACC_W, e, n], bits, uses, disp, pbits, link_keys[e, 0], link_keys[e, 1], c0)
-        if lost:  # a packet not decoded (cleared per TTI)
-            plant_i[LOST, e, n] = 1
-        plant_f[ACC_N, e, n] = a_n
-        plant_f[ACC_I, e, n] = a_i
-        plant_f[ACC_W, e, n] = a_w
-    else:
-        backlog = plant_f[HEAD_BITS, e, n] + (count - 1) * pbits
-        left = backlog - min(bits, backlog)
-        remaining = 0
-        if left > 1e-9 * pbits:  # packets still (partly) queued, with a rounding margin
-            remaining = int(math.ceil(left / pbits - 1e-9))
-        done = count - remaining
-        left = left - (remaining - 1) * pbits if remaining > 0 else pbits
-    if done != 0:
-        deliver(plant_f, plant_i, ring_x, ring_t, e, n, done)
-    plant_i[COUNT, e, n] = count - done
-    plant_f[HEAD_BITS, e, n] = left
-    nonempty[e, n] = count > done
+    n_n, cap = plant_f.shape[2], ring_x.shape[2]
+    if not fbl:  # the Shannon link
+        for e in range(counts.shape[0]):
+            for j in range(counts[e]):
+                n = senders[e, j]
+                queued = plant_i[COUNT, e, n]
+                backlog = plant_f[HEAD_BITS, e, n] + (queued - 1) * pbits
+                left = backlog - min(bits[e, j], backlog)
+                remaining = 0
+                if left > 1e-9 * pbits:  # packets still (partly) queued, a rounding margin
+                    remaining = int(math.ceil(left / pbits - 1e-9))
+                done = queued - remaining
+                if done != 0:
+                    deliver(plant_f, plant_i, ring_x, ring_t, e, n, done)
+                plant_i[COUNT, e, n] = remaining
+                plant_f[HEAD_BITS, e, n] = (left - (remaining - 1) * pbits if remaining > 0
+                                            else pbits)
+                nonempty[e, n] = remaining > 0
+        return
+    for e in range(counts.shape[0]):  # the finite-blocklength link
+        key, gamma = link_keys[e, 0], link_keys[e, 1]
+        for j in range(counts[e]):
+            n = senders[e, j]
+            queued = plant_i[COUNT, e, n]
+            c0 = (uint64(tick) * uint64(n_n) + uint64(n)) * uint64(cap)
+            done, left, a_n, a_i, a_w, lost = fbl_slot(
+                queued, plant_f[HEAD_BITS, e, n], plant_f[ACC_N, e, n],
+                plant_f[ACC_I, e, n], plant_f[ACC_W, e, n], bits[e, j], uses[e, j],
+                disp[e, j], pbits, key, gamma, c0)
+            if lost:  # a packet not decoded (cleared per TTI)
+                plant_i[LOST, e, n] = 1
+            plant_f[ACC_N, e, n] = a_n
+            plant_f[ACC_I, e, n] = a_i
+            plant_f[ACC_W, e, n] = a_w
+            if done != 0:
+                deliver(plant_f, plant_i, ring_x, ring_t, e, n, done)
+            plant_i[COUNT, e, n] = queued - done
+            plant_f[HEAD_BITS, e, n] = left
+            nonempty[e, n] = queued > done

@@ -39,10 +39,12 @@ def subslot(buffers, link, meters, gain, power, active, isolated, owner, tick):
     n_lo, n_hi = (owner, owner + 1) if owner >= 0 else (0, n_n)
     interfere = not isolated and owner < 0
     rec = np.empty(n_n)
-    idx = np.empty(n_n, dtype=np.int64)
-    bits_a = np.empty(n_n)
-    disp_a = np.zeros(n_n)
-    uses = bw * dur  # n = B T channel uses of the slot (finite blocklength)
+    senders = np.empty((e_n, n_n), dtype=np.int64)  # who transmits, per episode
+    counts = np.empty(e_n, dtype=np.int64)
+    bits = np.empty((e_n, n_n))
+    per_link = (e_n, n_n) if fbl else (1, 1)  # the finite-blocklength link's n and n V
+    uses = np.full(per_link, bw * dur)  # n = B T channel uses of the slot
+    disp = np.empty(per_link)
     plant_i[TX, :, :] = 0
     for e in range(e_n):
         for n in range(n_lo, n_hi):
@@ -56,6 +58,7 @@ def subslot(buffers, link, meters, gain, power, active, isolated, owner, tick):
                     for n in range(n_n):
                         rec[n] += p * gain[e, m, n]
         sdb, cnt = 0.0, 0
+        idx = senders[e]
         for n in range(n_lo, n_hi):
             if not plant_i[TX, e, n]:
                 continue
@@ -70,11 +73,11 @@ def subslot(buffers, link, meters, gain, power, active, isolated, owner, tick):
         for k in range(cnt):  # the transcendental calls in one tight loop
             sinr = plant_f[SINR, e, idx[k]]
             sdb += 10.0 * math.log10(sinr)
-            bits_a[k] = bw * math.log2(1.0 + sinr) * dur
+            bits[e, k] = bw * math.log2(1.0 + sinr) * dur
         if fbl:  # the finite-blocklength link: n V of the slot
             for k in range(cnt):
-                disp_a[k] = uses * dispersion(plant_f[SINR, e, idx[k]])
-        for k in range(cnt):  # drain rate x duration bits, oldest packet first
-            drain(buffers, link, e, idx[k], bits_a[k], uses, disp_a[k], tick)
+                disp[e, k] = uses[e, k] * dispersion(plant_f[SINR, e, idx[k]])
+        counts[e] = cnt
         meter_f[e, SINR_DB_SUM] += sdb
         meter_i[e, TX_COUNT] += cnt
+    drain(buffers, link, senders, counts, bits, uses, disp, tick)  # rate x duration bits

@@ -50,10 +50,11 @@ def subslot_subbands(buffers, link, meters, gain, power, mask, active, isolated,
     noise_mw, bw, dur = radio[R_NOISE], radio[R_BW], radio[R_DUR]
     rec = np.empty((n_n, k_n))
     share = np.empty(n_n)
-    idx = np.empty(n_n, dtype=np.int64)
-    bits_a = np.empty(n_n)
-    disp_a = np.empty(n_n)
-    uses_a = np.empty(n_n)
+    senders = np.empty((e_n, n_n), dtype=np.int64)  # who transmits, per episode
+    counts = np.empty(e_n, dtype=np.int64)
+    bits = np.empty((e_n, n_n))  # bits, channel uses and n V of each sender, summed
+    uses = np.empty((e_n, n_n))
+    disp = np.empty((e_n, n_n))
     plant_i[TX, :, :] = 0
     for e in range(e_n):
         for n in range(n_n):
@@ -78,26 +79,26 @@ def subslot_subbands(buffers, link, meters, gain, power, mask, active, isolated,
         for n in range(n_n):
             if not plant_i[TX, e, n]:
                 continue
-            bits, total, c, disp = 0.0, 0.0, 0, 0.0
+            b, total, c, v = 0.0, 0.0, 0, 0.0
             for k in range(k_n):
                 if (used[e, n] >> k) & 1:
                     signal = share[n] * gain[e, n, n, k]
                     interference = 0.0 if isolated else max(rec[n, k] - signal, 0.0)
                     sinr = signal / (interference + noise_mw)
-                    bits += bw * math.log2(1.0 + sinr) * dur
+                    b += bw * math.log2(1.0 + sinr) * dur
                     total += sinr
                     c += 1
                     if fbl:  # n_k V_k of this sub-band (PPV 2010), summed
-                        disp += bw * dur * dispersion(sinr)
+                        v += bw * dur * dispersion(sinr)
             sinr_mean = total / c
             plant_f[SINR, e, n] = sinr_mean
             sdb += 10.0 * math.log10(sinr_mean)
-            idx[cnt] = n
-            bits_a[cnt] = bits
-            disp_a[cnt] = disp
-            uses_a[cnt] = c * (bw * dur)
+            senders[e, cnt] = n
+            bits[e, cnt] = b
+            disp[e, cnt] = v
+            uses[e, cnt] = c * (bw * dur)
             cnt += 1
-        for j in range(cnt):  # drain the summed bits, oldest packet first
-            drain(buffers, link, e, idx[j], bits_a[j], uses_a[j], disp_a[j], tick)
+        counts[e] = cnt
         meter_f[e, SINR_DB_SUM] += sdb
         meter_i[e, TX_COUNT] += cnt
+    drain(buffers, link, senders, counts, bits, uses, disp, tick)  # the summed bits
