@@ -307,17 +307,11 @@ def _greedy_interchange(adj, deg, sources, count, colour):
                         col2 += 1
                         seen[:] = False
                         size = 0
-                        for j in range(deg[e, v]):
-                            w = adj[e, v, j]
-                            if col[w] == col1 and not seen[w]:
-                                seen[w] = True
-                                comp[size] = w
-                                size += 1
-                        head = 0
-                        while head < size:
-                            u = comp[head]
+                        head = -1  # the chain: v's col1-neighbours, then breadth first
+                        while head < size:  # through edges alternating col1 and col2
+                            u = v if head < 0 else comp[head]
+                            opp = col1 if head < 0 or col[u] == col2 else col2
                             head += 1
-                            opp = col2 if col[u] == col1 else col1
                             for j in range(deg[e, u]):
                                 w = adj[e, u, j]
                                 if col[w] == opp and not seen[w]:

@@ -10,15 +10,7 @@ import argparse
 import os
 import platform
 
-from cosim.commands.common import (
-    UsageError,
-    add_scenario_args,
-    batch_sizes,
-    check_seed,
-    placement_errors_as_scenario_errors,
-    positive_int,
-    scenario_from_args,
-)
+from cosim.commands import common
 from cosim.limits import SCENARIO as LIMITS
 from cosim.limits import check_at_most, check_batch
 
@@ -26,10 +18,10 @@ from cosim.limits import check_at_most, check_batch
 def add_parser(sub, name: str) -> None:
     p = sub.add_parser(name, help="measure the RL environment's agent-steps per second",
                        description=__doc__)
-    add_scenario_args(p)
-    p.add_argument("--episodes", type=batch_sizes, default=[20, 100],
+    common.add_scenario_args(p)
+    p.add_argument("--episodes", type=common.batch_sizes, default=[20, 100],
                    help="batch sizes E, comma-separated (default 20,100)")
-    p.add_argument("--steps", type=positive_int, default=2000,
+    p.add_argument("--steps", type=common.positive_int, default=2000,
                    help="timed env steps (ms) per batch (default 2000)")
     p.add_argument("--reference", default="fixed",
                    help="the scheme simulate runs beside it (default fixed)")
@@ -40,10 +32,10 @@ def add_parser(sub, name: str) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    scenario = scenario_from_args(args)
-    check_seed(args.seed)
+    scenario = common.scenario_from_args(args)
+    common.check_seed(args.seed)
     if args.schemes:
-        raise UsageError("cosim bench-rl: --schemes is not used; give --reference SCHEME")
+        raise common.UsageError("cosim bench-rl: --schemes is not used; give --reference SCHEME")
     scenario.scheme(args.reference)  # a ScenarioError naming the scheme if unknown
     for n_ep in args.episodes:
         check_at_most("--episodes", n_ep, LIMITS["episodes"], "episodes of one batch")
@@ -51,13 +43,14 @@ def main(args: argparse.Namespace) -> int:
     try:
         from cosim.rl.bench import bench_env, bench_simulate
     except ModuleNotFoundError as exc:
-        raise UsageError(f"cosim bench-rl needs {exc.name}: pip install -e \".[rl]\"") from None
+        raise common.UsageError(f"cosim bench-rl needs {exc.name}: "
+                                'pip install -e ".[rl]"') from None
     seed = scenario.seed if args.seed is None else args.seed
     n = scenario.deployment.subnetworks
     print(f"cosim bench-rl: {scenario.name}, N = {n}, {args.steps} env steps per batch, "
           f"simulate over {scenario.horizon_steps} steps, 1 process on "
           f"{platform.processor() or platform.machine()} ({os.cpu_count()} cores)")
-    with placement_errors_as_scenario_errors(scenario):
+    with common.placement_errors_as_scenario_errors(scenario):
         bench_simulate(scenario, args.reference, 1, seed)  # warm: JIT / cache load
         print(f"{'what':>22} {'E':>4} {'num_envs':>8} {'wall s':>7} {'steps/s':>12} "
               f"{'cpu s':>7} {'per cpu-s':>12}")
