@@ -1,7 +1,8 @@
 """The compiled work of each engine event, over the whole [episode, subnetwork] batch,
-one module per stage: ``plant`` (advance, cost), ``buffers`` (enqueue), ``medium`` (subslot:
-the SINR), ``controller`` (actuate, decide), ``fading`` (ar1_gain), ``histogram`` (bins
-without log10) and ``layout`` (the packed state).
+one module per stage: ``plant`` (advance, cost), ``buffers`` (enqueue, the drain),
+``medium`` (subslot: the SINR), ``subband_medium`` (subslot_subbands: K co-channel sets),
+``controller`` (actuate, decide), ``fading`` (ar1_gain), ``histogram`` (bins without log10)
+and ``layout`` (the packed state).
 
 Every function here is one event's work (numba ``@njit(cache=True)``, no fastmath: IEEE
 arithmetic in a fixed order, so an episode's numbers do not depend on its batch):
@@ -31,9 +32,11 @@ numbers of whole runs are pinned by tests/test_golden.py (bit for bit on one mac
 State lives in a few packed arrays (fewer arguments: a numba call costs ~0.1 us per array
 argument), indexed by the row constants below; :class:`cosim.engine.BatchState` owns them
 and gives the rest of the code named views (``plant_f``, ``plant_i``: per-plant float and
-int rows; ``meter_f``, ``meter_i``: per-episode meters). Helpers that take arrays are written
-out inside the kernels: a compiled call with array arguments pays reference counting on every call,
-which per link or per plant cost more than the arithmetic.
+int rows; ``meter_f``, ``meter_i``: per-episode meters). The radio kernels take them in
+groups, plain tuples that numba types as fast as separate arrays: ``buffers``, ``link`` and
+``meters`` (cosim/kernels/buffers.py). Helpers that take arrays are inlined
+(``inline="always"``) and called once per slot, not per link or plant: every call with array
+arguments, and every unpacking of a group, pays reference counting.
 """
 
 from __future__ import annotations
