@@ -95,7 +95,7 @@ class Motion:
         self.params = np.array([ch.carrier_ghz, ch.shadowing_std_db_los,
                                 ch.shadowing_std_db_nlos, dc, ch.min_distance_m, gm,
                                 np.exp(-gm / dc), np.exp(-gm * np.sqrt(2.0) / dc)])
-        self._z, self._scratch = np.empty((2, n)), np.empty((3, n))
+        self._scratch = np.empty((5, n))  # large_scale_moving's
         self.min_d, self._close = dep.min_ap_distance_m, np.zeros(n, dtype=np.bool_)
         if self.model == "random_direction":  # first towards the centre of the hall
             centre = np.array(dep.area_m) / 2.0
@@ -112,8 +112,8 @@ class Motion:
     def large(self) -> np.ndarray:
         """Large-scale gains of every link at the current positions, [E, M, N] (compiled)."""
         out = np.empty(self.ap.shape[:2] + (self.ap.shape[1],))
-        large_scale_moving(self.ap, self.offset, self.field, self.los_until, self.params,
-                           self._z[0], self._z[1], out, self._scratch)
+        large_scale_moving(self.ap, self.offset, (self.field, self.los_until, self.params),
+                           out, self._scratch)
         return out
 
     def advance(self) -> None:
@@ -121,7 +121,7 @@ class Motion:
         self.updates += 1
         if self.model == "random_direction":
             move_random_direction(self.ap, self.heading, self.keys, self.updates, self.step_m,
-                                  self.min_d, *self.bounds, self._close)
+                                  self.min_d, self.bounds, self._close)
         else:
             move_waypoints(self.ap, self.target, self.keys, self.updates, self.step_m,
                            self.points, self.ptr, self.nbr)

@@ -237,12 +237,12 @@ def main(argv: list[str] | None = None) -> int:
     los_until = rng.uniform(0, 15, (e, n, n))
     prm = np.array([6.0, 4.0, 7.2, 10.0, 0.5, 0.1, math.exp(-0.01),
                     math.exp(-0.1 * math.sqrt(2.0) / 10.0)])
-    z, scratch, out = np.empty((2, n)), np.empty((3, n)), np.empty((e, n, n))
-    large_scale_moving(ap_xy, offset, field, los_until, prm, z[0], z[1], out, scratch)
+    channel, scratch, out = (field, los_until, prm), np.empty((5, n)), np.empty((e, n, n))
+    large_scale_moving(ap_xy, offset, channel, out, scratch)
     updates = max(steps // 10, 1)
     t0 = time.process_time()
     for _ in range(updates):
-        large_scale_moving(ap_xy, offset, field, los_until, prm, z[0], z[1], out, scratch)
+        large_scale_moving(ap_xy, offset, channel, out, scratch)
     moving = (time.process_time() - t0) / updates * 1e3
     print(f"  large_scale_moving     {moving:6.3f} ms per update "
           f"({moving * 1e6 / (e * links):.1f} ns per link)")

@@ -16,19 +16,19 @@ INV_LN10 = 1.0 / math.log(10.0)
 
 
 @njit(cache=True)
-def move_random_direction(ap, heading, keys, update, step_m, min_d, lo_x, lo_y, hi_x, hi_y,
-                          close):
+def move_random_direction(ap, heading, keys, update, step_m, min_d, hall, close):
     """Random direction, the authors' rule (CADIC, System_Environments/
     static_infactory_env_wCartPole.py, ``generate_mobility``), in their order:
 
     1. every access point moves ``step_m`` = v dt along its heading;
     2. one that is now within ``min_d`` of another reverses its heading (+ pi) and moves
        ``step_m`` again (the minimum AP distance is kept this way);
-    3. positions are clamped into [lo, hi] (the inner hall), and one that was clamped takes a
-       new heading, uniform in [0, 2 pi): the uniform of counter update N + n of the
-       episode's MOBILITY keys.
+    3. positions are clamped into the inner hall ``hall`` = (lo_x, lo_y, hi_x, hi_y), and one
+       that was clamped takes a new heading, uniform in [0, 2 pi): the uniform of counter
+       update N + n of the episode's MOBILITY keys.
 
     ``ap`` [E, N, 2] and ``heading`` [E, N] are updated in place; ``close`` [N] is scratch."""
+    lo_x, lo_y, hi_x, hi_y = hall
     e_n, n_n = heading.shape
     d2 = min_d * min_d
     for e in range(e_n):
@@ -110,7 +110,7 @@ def _field(field, e, x, y, grid, r1, r2):
 
 
 @njit(cache=True)
-def large_scale_moving(ap, offset, field, los_until, prm, z_tx, z_rx, large, scratch):
+def large_scale_moving(ap, offset, channel, large, scratch):
     """Large-scale gain 10^(-(PL + S) / 10) of every link m -> n (sensor m = ap m + offset m
     to access point n) at the current positions, [E, M, N]:
 
@@ -122,16 +122,19 @@ def large_scale_moving(ap, offset, field, los_until, prm, z_tx, z_rx, large, scr
     * S = sigma (1 - e^(-d/dc)) / (sqrt 2 sqrt(1 + e^(-d/dc))) (z(sensor_m) + z(ap_n))
       (Adeogun et al.; cosim/shadow_map.py), sigma the LOS or NLOS std of Table I.
 
-    ``prm`` = (fc GHz, sigma LOS, sigma NLOS, d_c, d_min, grid, exp(-g/d_c),
-    exp(-g sqrt 2 / d_c)); ``z_tx``, ``z_rx`` [N] are scratch for the map values and
-    ``scratch`` [3, N] for one sensor's links. Per sensor, the loops with a logarithm or an
+    ``channel`` = (field, los_until, prm) groups the episodes' maps [E, X, Y], the LOS
+    distances [E, M, N] and ``prm`` = (fc GHz, sigma LOS, sigma NLOS, d_c, d_min, grid,
+    exp(-g/d_c), exp(-g sqrt 2 / d_c)); ``scratch`` [5, N] holds the map values at the
+    sensors and the access points and one sensor's links (distance, its logarithm, the
+    shadowing correlation). Per sensor, the loops with a logarithm or an
     exponential (library calls) are kept apart from the arithmetic ones, which the compiler
     vectorises; every link gets the same operations in the same order either way."""
+    field, los_until, prm = channel
     e_n, n_n = ap.shape[0], ap.shape[1]
     lfc = math.log10(prm[0])
     s_los, s_nlos, dc, dmin = prm[1], prm[2], prm[3], prm[4]
     grid, r1, r2 = prm[5], prm[6], prm[7]
-    dist, logd, corr = scratch[0], scratch[1], scratch[2]
+    z_tx, z_rx, dist, logd, corr = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4]
     for e in range(e_n):
         for n in range(n_n):
             z_rx[n] = _field(field, e, ap[e, n, 0], ap[e, n, 1], grid, r1, r2)
