@@ -40,9 +40,9 @@ plant n in tick tau = t I + j (TTI t, sub-slot j of I) has u = unit(bits(key, ga
 so an episode's draws depend on neither its batch nor the other draws.
 
 The helpers are inlined into [`cosim.kernels.medium.subslot`][cosim.kernels.medium.subslot] and
-[`cosim.kernels.subbands.subslot_subbands`][cosim.kernels.subbands.subslot_subbands]; numba keys its
-on-disk cache on the caller's file, so after an edit of this file alone clear the kernels'
-``__pycache__``.
+[`cosim.kernels.subband_medium.subslot_subbands`][cosim.kernels.subband_medium.subslot_subbands];
+numba keys its on-disk cache on the caller's file, so after an edit of this file alone clear the
+kernels' ``__pycache__``.
 """
 
 from __future__ import annotations

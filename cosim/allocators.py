@@ -3,24 +3,25 @@
 Every function takes the medium's convention ``gain[m, n, k]`` = power gain from the
 transmitter (sensor) of subnetwork m to the receiver (access point) of subnetwork n on
 sub-band k, and returns ``assignment[n]``, the sub-band of each subnetwork (an integer in
-[0, K)); [`masks`][cosim.subbands.masks] turns assignments into the engine's bit masks. Ties always
-go to the lowest sub-band index, so each function is deterministic given its inputs.
+[0, K)); [`masks`][cosim.allocators.masks] turns assignments into the engine's bit masks. Ties
+always go to the lowest sub-band index, so each function is deterministic given its inputs.
 
-- [`sisa`][cosim.subbands.sisa]: the centralised sequential iterative sub-band allocation of the
+- [`sisa`][cosim.allocators.sisa]: the centralised sequential iterative sub-band allocation of the
   authors' follow-up code (github abodedaniel/CADIC, ``Experiments_Scripts/
   Control_aware_joint_power_and_channel.py``);
-- [`sequential_greedy`][cosim.subbands.sequential_greedy]: the authors' sequential greedy allocation
-  (same file);
-- [`colouring`][cosim.subbands.colouring]: centralised graph colouring of the strongest-interferer
+- [`sequential_greedy`][cosim.allocators.sequential_greedy]: the authors' sequential greedy
+  allocation (same file);
+- [`colouring`][cosim.allocators.colouring]: centralised graph colouring of the strongest-interferer
   graph (the authors' ``System_Environments/static_infactory_env_wCartPole.py``, networkx);
-- [`least_interfered`][cosim.subbands.least_interfered]: each access point takes the sub-band where
-  it senses the least interference plus noise (the distributed greedy baseline of Adeogun et al.);
-- [`random_assignment`][cosim.subbands.random_assignment]: uniform sub-bands.
+- [`least_interfered`][cosim.allocators.least_interfered]: each access point takes the sub-band
+  where it senses the least interference plus noise (the distributed greedy baseline of Adeogun et
+  al.);
+- [`random_assignment`][cosim.allocators.random_assignment]: uniform sub-bands.
 
-[`sisa_batch`][cosim.subbands.sisa_batch], [`greedy_batch`][cosim.subbands.greedy_batch] and
-[`colouring_batch`][cosim.subbands.colouring_batch] are the compiled forms the engine runs over the
-[episode, subnetwork] batch ([`colouring`][cosim.subbands.colouring] itself calls networkx and is
-the reference the compiled form is tested against).
+[`sisa_batch`][cosim.allocators.sisa_batch], [`greedy_batch`][cosim.allocators.greedy_batch] and
+[`colouring_batch`][cosim.allocators.colouring_batch] are the compiled forms the engine runs over
+the [episode, subnetwork] batch ([`colouring`][cosim.allocators.colouring] itself calls networkx and
+is the reference the compiled form is tested against).
 """
 
 from __future__ import annotations
@@ -75,7 +76,7 @@ def sisa(gain: np.ndarray, init: np.ndarray, sweeps: int = 10) -> np.ndarray:
     """Sequential iterative sub-band allocation (the authors' SISA): from the assignment
     ``init``, ``sweeps`` sweeps over n = 0..N-1, each moving n to
     argmin_k sum_{m on k, m != n} (w[n, m, k] + w[m, n, k])
-    ([`interference_weights`][cosim.subbands.interference_weights]; ties: the lowest k). Each move
+    ([`interference_weights`][cosim.allocators.interference_weights]; ties: the lowest k). Each move
     lowers (or keeps) the total weight sum over co-channel pairs, so the total never rises from
     sweep to sweep."""
     a, _ = sisa_trace(gain, init, sweeps)
@@ -84,8 +85,8 @@ def sisa(gain: np.ndarray, init: np.ndarray, sweeps: int = 10) -> np.ndarray:
 
 def sisa_trace(gain: np.ndarray, init: np.ndarray, sweeps: int = 10
                ) -> tuple[np.ndarray, np.ndarray]:
-    """[`sisa`][cosim.subbands.sisa] and the total weight sum_n sum_{m != n on n's sub-band} w[n, m,
-    k] after each sweep."""
+    """[`sisa`][cosim.allocators.sisa] and the total weight sum_n sum_{m != n on n's sub-band} w[n,
+    m, k] after each sweep."""
     w = interference_weights(gain)
     a = np.array(init, dtype=np.int64)
     if a.shape != (w.shape[0],) or a.min(initial=0) < 0 or a.max(initial=0) >= w.shape[2]:
@@ -142,7 +143,7 @@ def interference_graph(gain: np.ndarray, subbands: int):
 def colouring(gain: np.ndarray, subbands: int, rng: np.random.Generator) -> np.ndarray:
     """Centralised graph colouring (the authors' code): networkx ``greedy_color`` with the
     ``connected_sequential_bfs`` strategy and interchange on
-    [`interference_graph`][cosim.subbands.interference_graph]; a colour c >= K (the graph needed
+    [`interference_graph`][cosim.allocators.interference_graph]; a colour c >= K (the graph needed
     more colours than there are sub-bands) is folded onto a sub-band drawn uniformly from ``rng``,
     as the authors remap it at random."""
     import networkx as nx
@@ -174,7 +175,7 @@ def masks(assignment: np.ndarray) -> np.ndarray:
 
 @njit(cache=True)
 def sisa_batch(gain, a, sweeps):
-    """[`sisa`][cosim.subbands.sisa] over a batch, in place: ``gain[e, m, n, k]``, ``a[e, n]`` the
+    """[`sisa`][cosim.allocators.sisa] over a batch, in place: ``gain[e, m, n, k]``, ``a[e, n]`` the
     current assignment (the start of this run's sweeps)."""
     e_n, n_n, k_n = gain.shape[0], gain.shape[1], gain.shape[3]
     w = np.empty((n_n, n_n, k_n))
@@ -189,8 +190,8 @@ def sisa_batch(gain, a, sweeps):
 
 @njit(cache=True)
 def greedy_batch(gain, k_n, a):
-    """[`sequential_greedy`][cosim.subbands.sequential_greedy] over a batch: ``gain[e, m, n, k]`` ->
-    ``a[e, n]``."""
+    """[`sequential_greedy`][cosim.allocators.sequential_greedy] over a batch: ``gain[e, m, n, k]``
+    -> ``a[e, n]``."""
     for e in range(gain.shape[0]):
         _greedy(gain[e], k_n, a[e])
 
@@ -217,7 +218,7 @@ def _breadth_first(adj, deg, source, seen, out, filled):
 
 @njit(cache=True)
 def _interference_graphs(gain, k_n, adj, deg, seq, bounds, count):
-    """Per episode: the graph of [`interference_graph`][cosim.subbands.interference_graph] (each
+    """Per episode: the graph of [`interference_graph`][cosim.allocators.interference_graph] (each
     subnetwork joined to its K - 1 strongest interferers by mean gain over the sub-bands, ties to
     the lower index; ``adj[e, u, :deg[e, u]]`` the neighbours in the order they were first joined,
     as networkx keeps them) and its connected components as networkx's ``connected_components``
@@ -312,17 +313,11 @@ def _greedy_interchange(adj, deg, sources, count, colour):
                         col2 += 1
                         seen[:] = False
                         size = 0
-                        for j in range(deg[e, v]):
-                            w = adj[e, v, j]
-                            if col[w] == col1 and not seen[w]:
-                                seen[w] = True
-                                comp[size] = w
-                                size += 1
-                        head = 0
-                        while head < size:
-                            u = comp[head]
+                        head = -1  # the chain: v's col1-neighbours, then breadth first
+                        while head < size:  # through edges alternating col1 and col2
+                            u = v if head < 0 else comp[head]
+                            opp = col1 if head < 0 or col[u] == col2 else col2
                             head += 1
-                            opp = col2 if col[u] == col1 else col1
                             for j in range(deg[e, u]):
                                 w = adj[e, u, j]
                                 if col[w] == opp and not seen[w]:
@@ -345,7 +340,7 @@ def _greedy_interchange(adj, deg, sources, count, colour):
 
 
 def colouring_batch(gain: np.ndarray, subbands: int) -> np.ndarray:
-    """[`colouring`][cosim.subbands.colouring]'s colours over a batch, ``gain[e, m, n, k]`` ->
+    """[`colouring`][cosim.allocators.colouring]'s colours over a batch, ``gain[e, m, n, k]`` ->
     ``colour[e, n]`` (colours >= K not yet folded), compiled: the same graph, node order and greedy
     colouring with interchange as networkx, bit for bit (tested against it). networkx starts each
     component's search at ``arbitrary_element`` of the component's set, i.e. the first
