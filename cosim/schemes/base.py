@@ -282,6 +282,11 @@ class Parameterised:
     PARAMS: ClassVar[Mapping[str, tuple[type, Any, Any, str]]] = {}
     POLICY: ClassVar[type[Policy] | None] = None
 
+    def __init__(self, name: str, params: Mapping[str, Any]) -> None:
+        self.name = name
+        self.params = dict(params)
+
+
     @classmethod
     def label(cls) -> str:
         """The class's ``kind`` or, for a plugin that sets none, its name."""
@@ -348,10 +353,6 @@ class Scheme(Parameterised, ABC):
     subslots: int = 1
     FEEDBACK: ClassVar[bool] = False
 
-    def __init__(self, name: str, params: Mapping[str, Any]) -> None:
-        self.name = name
-        self.params = dict(params)
-
     def start_batch(self, medium: RadioMedium) -> None:  # noqa: B027 - optional hook
         """Called once per episode batch before the first TTI."""
 
@@ -405,10 +406,6 @@ class Allocator(Parameterised, ABC):
     array([[1, 1, 1]])
     """
 
-    def __init__(self, name: str, params: Mapping[str, Any]) -> None:
-        self.name = name
-        self.params = dict(params)
-
     def start_batch(self, medium: RadioMedium) -> None:  # noqa: B027 - optional hook
         """Called once per episode batch before the first TTI."""
 
@@ -443,10 +440,6 @@ class PowerPolicy(Parameterised, ABC):
     >>> policy.power(SimpleNamespace(p_max_mw=1.0), np.array([[1, 3, 7]]))
     array([[0.5, 1. , 1. ]])
     """
-
-    def __init__(self, name: str, params: Mapping[str, Any]) -> None:
-        self.name = name
-        self.params = dict(params)
 
     def start_batch(self, medium: RadioMedium) -> None:  # noqa: B027 - optional hook
         """Called once per episode batch before the first TTI."""
