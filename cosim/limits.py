@@ -5,7 +5,8 @@ million points, a 300-character name) is refused at once, in one line, before an
 taken or any file is written, instead of exhausting the machine or ending in a traceback.
 Each limit is far above any real study of the paper's model, so no honest use meets it.
 The modules that enforce them import them from here (the scenario's
-[`SCENARIO`][cosim.limits.SCENARIO] and [`MAX_WORK`][cosim.limits.MAX_WORK], the YAML reader's
+[`SCENARIO`][cosim.limits.SCENARIO] and [`MAX_WORK`][cosim.limits.MAX_WORK], checked here by
+[`check_scenario`][cosim.limits.check_scenario], the YAML reader's
 [`MAX_FILE_BYTES`][cosim.limits.MAX_FILE_BYTES] and [`MAX_NODES`][cosim.limits.MAX_NODES], the path
 checks' [`MAX_NAME_CHARS`][cosim.limits.MAX_NAME_CHARS], ...).
 
@@ -14,6 +15,8 @@ generated from this module: ``python -m tools.docs_tables``).
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 MAX_FILE_BYTES = 1_000_000
 """A cosim YAML file is a page or two; anything bigger than this is refused unread."""
@@ -96,3 +99,24 @@ def check_batch(flag: str, batch: int, episodes: int, subnetworks: int) -> None:
         raise LimitError(flag, str(min(batch, episodes)),
                          f"episodes at once x subnetworks^2 = {held:g} is beyond cosim's limit "
                          f"of {MAX_BATCH_LINKS:g} (at N = {subnetworks}: at most {most})")
+
+
+def check_scenario(scenario: Any) -> None:
+    """Refuse a scenario (a [`Scenario`][cosim.scenario.whole.Scenario]) whose sizes are beyond
+    [`SCENARIO`][cosim.limits.SCENARIO] or whose work is beyond
+    [`MAX_WORK`][cosim.limits.MAX_WORK]: a [`LimitError`][cosim.errors.LimitError] naming its file
+    and the key (one line, exit code 2)."""
+    from cosim.errors import LimitError
+
+    for key, top in SCENARIO.items():
+        obj: Any = scenario
+        for part in key.split("."):
+            obj = getattr(obj, part)
+        if obj > top:
+            raise LimitError(scenario.source, key, f"{obj} is beyond cosim's limit of {top}")
+    n = scenario.deployment.subnetworks
+    work = float(scenario.episodes) * scenario.horizon_steps * n * n
+    if work > MAX_WORK:
+        raise LimitError(scenario.source, "episodes", f"episodes x horizon_steps x "
+                         f"subnetworks^2 = {work:.3g} is beyond cosim's limit of "
+                         f"{MAX_WORK:.0e} (years of computing)")

@@ -31,7 +31,7 @@ import yaml
 from cosim.errors import InputError  # noqa: F401 - the error of every refused input
 from cosim.limits import MAX_FILE_BYTES, MAX_NODES  # declared once, in cosim/limits.py
 
-__all__ = ["MAX_FILE_BYTES", "MAX_NODES", "InputError", "parse_yaml", "read_yaml"]
+__all__ = ["MAX_FILE_BYTES", "MAX_NODES", "InputError", "parse_yaml", "read_text", "read_yaml"]
 
 
 class _Refused(Exception):
@@ -112,6 +112,13 @@ def read_yaml(path: str | os.PathLike[str], what: str = "document",
     """The YAML document of the file at ``path``, read defensively (the limits above).
     Raises ``error`` (an [`InputError`][cosim.errors.InputError] subclass) naming the file and the
     line."""
+    return parse_yaml(read_text(path, what, error), str(path), what, error)
+
+
+def read_text(path: str | os.PathLike[str], what: str = "document",
+              error: type[InputError] = InputError) -> str:
+    """The text of the YAML file at ``path``, unparsed: a regular file of at most
+    [`MAX_FILE_BYTES`][cosim.limits.MAX_FILE_BYTES] bytes of UTF-8 (``error`` otherwise)."""
     source = str(path)
     try:  # non-blocking open: a FIFO or a device is refused instead of waiting forever
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
@@ -129,4 +136,4 @@ def read_yaml(path: str | os.PathLike[str], what: str = "document",
         line = raw[:exc.start].count(b"\n") + 1
         raise error(source, f"line {line}", f"not UTF-8 text (byte "
                     f"0x{raw[exc.start]:02x})") from None
-    return parse_yaml(text, source, what, error)
+    return text

@@ -25,6 +25,7 @@ from cosim.commands.common import (
 )
 from cosim.errors import (
     MACHINE_ERRNOS,
+    LimitError,
     SchemeFailure,
     WriteError,
     machine_cause,
@@ -34,7 +35,7 @@ from cosim.limits import check_batch
 from cosim.paper import comparable_paper_p99
 from cosim.paths import writing
 from cosim.progress import progress
-from cosim.scenario import Scenario, ScenarioError, check_limits
+from cosim.scenario import Scenario, check_limits
 from cosim.workers import effective_jobs
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -166,8 +167,8 @@ def main(args: argparse.Namespace) -> int:
     scenario = dataclasses.replace(scenario, seed=seed, episodes=episodes)
     try:
         check_limits(scenario)
-    except ScenarioError as exc:  # --episodes beyond the limits
-        raise UsageError(f"--episodes: {exc.message}") from None
+    except LimitError as exc:  # --episodes beyond the limits: name the flag
+        raise LimitError("--episodes", "", exc.message) from None
     check_batch("--batch", args.batch, episodes, scenario.deployment.subnetworks)
     out = args.out or fresh_run_dir(Path("runs"), scenario.name)
     check_output_dir("--out", out)

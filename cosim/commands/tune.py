@@ -32,7 +32,7 @@ from cosim.commands.common import (
     positive_int,
     scenario_from_args,
 )
-from cosim.errors import MachineError, WriteError, note_kept
+from cosim.errors import LimitError, MachineError, WriteError, note_kept
 from cosim.limits import (
     MAX_EI_CANDIDATES,
     MAX_TIMEOUT_S,
@@ -43,7 +43,7 @@ from cosim.limits import (
 )
 from cosim.paths import check_name, removed_on_failure, writing
 from cosim.policy import range_flags
-from cosim.scenario import ScenarioError, check_limits
+from cosim.scenario import check_limits
 from cosim.tuning import paper_training, training_seed
 from cosim.tuning.objectives import DEFAULT_OBJECTIVES, OBJECTIVE_SETS
 from cosim.tuning.validation import DEFAULT_EPISODES as VALIDATION_EPISODES
@@ -148,8 +148,8 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
                          "must use other deployments")
     try:  # a trial's simulation within cosim's size limits
         check_limits(dataclasses.replace(scenario, episodes=args.episodes))
-    except ScenarioError as exc:
-        raise UsageError(f"--episodes: {exc.message}") from None
+    except LimitError as exc:  # name the flag
+        raise LimitError("--episodes", "", exc.message) from None
     check_batch("--batch", batch_of(args), args.episodes, scenario.deployment.subnetworks)
     space = kind.space()
     ranges = {name: _check_range(f"--{name.replace('_', '-')}-range", given[0], given[1],
@@ -231,7 +231,7 @@ def main(args: argparse.Namespace) -> int:
     import optuna
 
     from cosim.tuning.runner import note_running, optimise
-    from cosim.tuning.study import TuningError, check_placeable, open_storage, open_study
+    from cosim.tuning.study import check_placeable, open_storage, open_study
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     setup, folder = setup_from_args(args)
@@ -239,41 +239,38 @@ def main(args: argparse.Namespace) -> int:
     if not args.storage and args.trials == 0 and not (folder / "study.db").exists():
         raise UsageError(f"no study {setup.study_name!r} in {folder}; run with --trials N first")
     rc = 0
-    try:
-        if args.trials > 0:
-            with placement_errors_as_scenario_errors(setup.scenario):
-                check_placeable(setup)
-            db = None if args.storage else folder / "study.db"
-            # a failed creation (a refused --storage, a full disk) leaves no folder, no db
-            with removed_on_failure(folder, *([db] if db else [])), \
-                    writing("--storage" if args.storage else "--out", db or setup.storage_url,
-                            kept="earlier studies are untouched"):
-                if args.storage:
+    if args.trials > 0:
+        with placement_errors_as_scenario_errors(setup.scenario):
+            check_placeable(setup)
+        db = None if args.storage else folder / "study.db"
+        # a failed creation (a refused --storage, a full disk) leaves no folder, no db
+        with removed_on_failure(folder, *([db] if db else [])), \
+                writing("--storage" if args.storage else "--out", db or setup.storage_url,
+                        kept="earlier studies are untouched"):
+            if args.storage:
+                storage = open_storage(setup.storage_url, setup.heartbeat_s)
+                folder.mkdir(parents=True, exist_ok=True)
+            else:
+                folder.mkdir(parents=True, exist_ok=True)
+                try:
                     storage = open_storage(setup.storage_url, setup.heartbeat_s)
-                    folder.mkdir(parents=True, exist_ok=True)
-                else:
-                    folder.mkdir(parents=True, exist_ok=True)
-                    try:
-                        storage = open_storage(setup.storage_url, setup.heartbeat_s)
-                    except MachineError as exc:  # the default db: name --out, not --storage
-                        cause = exc.message.rsplit(": ", 1)[-1]
-                        raise WriteError("--out", folder / "study.db", cause, "earlier studies are "
-                                         "untouched") from None
-                study = open_study(setup, storage)
-            note_running(setup, study)
-            try:
-                rc = optimise(setup, study, effective_jobs(args.jobs), not args.no_progress)
-            except KeyboardInterrupt as exc:
-                from cosim.tuning.study import count_trials
+                except MachineError as exc:  # the default db: name --out, not --storage
+                    cause = exc.message.rsplit(": ", 1)[-1]
+                    raise WriteError("--out", folder / "study.db", cause, "earlier studies are "
+                                     "untouched") from None
+            study = open_study(setup, storage)
+        note_running(setup, study)
+        try:
+            rc = optimise(setup, study, effective_jobs(args.jobs), not args.no_progress)
+        except KeyboardInterrupt as exc:
+            from cosim.tuning.study import count_trials
 
-                done, _ = count_trials(study)
-                note_kept(exc, f"{done} complete trial(s) kept in study {setup.study_name!r} "
-                               f"({setup.storage_url}); run the same command to resume")
-                raise
-        storage = open_storage(setup.storage_url, setup.heartbeat_s)
-        study = open_study(setup, storage, create=False)
-    except TuningError as exc:
-        raise UsageError(str(exc)) from None
+            done, _ = count_trials(study)
+            note_kept(exc, f"{done} complete trial(s) kept in study {setup.study_name!r} "
+                           f"({setup.storage_url}); run the same command to resume")
+            raise
+    storage = open_storage(setup.storage_url, setup.heartbeat_s)
+    study = open_study(setup, storage, create=False)
     with writing("--out", folder, kept="the study's trials are kept in its storage"):
         report(setup, study, folder, args)
     return rc
