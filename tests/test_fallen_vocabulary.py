@@ -215,7 +215,7 @@ def test_the_committed_results_use_the_current_names():
 def test_the_docs_and_code_say_fallen():
     """"diverged" named the fallen share and its threshold before; only the compatibility
     places (and the docs' notes on them) still spell the old names."""
-    allowed = {ROOT / "cosim" / "scenario.py", ROOT / "cosim" / "results.py",
+    allowed = {ROOT / "cosim" / "scenario" / "compat.py", ROOT / "cosim" / "results.py",
                ROOT / "docs" / "scenario.md", ROOT / "docs" / "usage.md"}
     files = [ROOT / "README.md", *(ROOT / "docs").rglob("*.md"), *(ROOT / "cosim").rglob("*.py"),
              *(ROOT / "viz").rglob("*.py"), *(ROOT / "examples").rglob("*.py"),

@@ -22,6 +22,7 @@ import yaml
 
 from cosim.cli import main
 from cosim.engine import simulate
+from cosim.errors import LimitError
 from cosim.paper import comparable_paper_p99
 from cosim.rundir import OutputError, atomic_dir, fresh_run_dir, run_id
 from cosim.scenario import ScenarioError, load_scenario
@@ -464,7 +465,7 @@ def test_hostile_files_are_refused_quickly(tmp_path):
                       (["deployment.subnetworks=100000", "deployment.area_m=[1.0e+6, 1.0e+6]"],
                        "deployment.subnetworks"),
                       (["traffic.buffer_packets=1000000000"], "traffic.buffer_packets")]:
-        with pytest.raises(ScenarioError, match=key):
+        with pytest.raises(LimitError, match=key):  # a size, not a malformed file
             load_scenario(N30, overrides=sets)
     assert main(["run", str(N30), "--episodes", "10000000000", "--out",
                  str(tmp_path / "r")]) == 2  # refused before any simulation

@@ -1,6 +1,6 @@
 """``cosim migrate``: rewrite a scenario file of cosim 0.1 in the current form.
 
-Keys the compatibility shims still translate while loading (``metrics.diverged_cost``,
+Keys the compatibility shims still translate while loading (a key under its old name,
 ``radio.tti_ms: 1``, ``plant.sampling_ms: 1``, a block-fading coherence time without
 ``channel.fading_model``) are written as today's keys; no value changes, and the file's comments
 and layout are kept line by line (where that cannot be done, e.g. a section in flow style, the

@@ -48,11 +48,12 @@ def migrate_text(text: str, source: str) -> Migration:
     Examples
     --------
     >>> from cosim.scenario import migrate_text
-    >>> old = open("scenarios/n30.yaml").read().replace("fallen_cost", "diverged_cost")
+    >>> current = open("scenarios/n30.yaml").read()
+    >>> old = current.replace("radio:\n", "radio:\n  tti_ms: 1  # the TTI\n")
     >>> m = migrate_text(old, "old.yaml")
     >>> [e.describe() for e in m.edits], m.comments_kept
-    (['metrics.diverged_cost -> metrics.fallen_cost'], True)
-    >>> m.text == open("scenarios/n30.yaml").read()
+    (['radio.tti_ms removed (the TTI is the fixed 1 ms)'], True)
+    >>> m.text == current
     True
     """
     data = yamlfile.parse_yaml(text, source, "scenario", ScenarioError)
@@ -67,7 +68,7 @@ def migrate_text(text: str, source: str) -> Migration:
     if not edits:
         return Migration(text, (), True)
     new = _edited(text, edits)
-    if new is not None and _read_back(new) == upgraded:
+    if new is not None and _sections(_read_back(new)) == _sections(upgraded):
         return Migration(new, tuple(edits), True)
     dumped = yaml.safe_dump(upgraded, sort_keys=False, allow_unicode=True)
     if _read_back(dumped) != upgraded:  # pragma: no cover - PyYAML writes what it reads
@@ -80,6 +81,14 @@ def migrate_file(path: str | os.PathLike[str]) -> Migration:
     """[`migrate_text`][cosim.scenario.migrate.migrate_text] of the file at ``path``, read with the
     limits of every cosim YAML file ([`cosim.yamlfile`][cosim.yamlfile])."""
     return migrate_text(yamlfile.read_text(path, "scenario", ScenarioError), str(path))
+
+
+def _sections(data: Any) -> Any:
+    """``data`` with its empty sections as ``{}`` (a section whose only key was removed reads
+    back as null; the loader takes both as "all defaults")."""
+    if not isinstance(data, dict):
+        return data
+    return {k: {} if v is None else v for k, v in data.items()}
 
 
 def _read_back(text: str) -> Any:
