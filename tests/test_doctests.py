@@ -19,6 +19,10 @@ ROOT = Path(__file__).resolve().parent.parent
 
 MODULES = (
     "cosim.scenario",
+    "cosim.scenario.sections",
+    "cosim.scenario.whole",
+    "cosim.scenario.loading",
+    "cosim.scenario.migrate",
     "cosim.engine",
     "cosim.results",
     "cosim.schemes.base",

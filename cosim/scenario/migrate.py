@@ -37,7 +37,7 @@ class Migration:
 
 
 def migrate_text(text: str, source: str) -> Migration:
-    """The scenario file ``text`` (read from ``source``, named in errors) in the current form.
+    r"""The scenario file ``text`` (read from ``source``, named in errors) in the current form.
 
     Raises
     ------

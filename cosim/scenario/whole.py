@@ -116,7 +116,7 @@ class Scenario:
         return out
 
     def model_dict(self) -> dict[str, Any]:
-        """[`to_dict`][cosim.scenario.Scenario.to_dict] less the keys of
+        """[`to_dict`][cosim.scenario.whole.Scenario.to_dict] less the keys of
         [`LATER_KEYS`][cosim.scenario.LATER_KEYS] that hold the value they had before the key
         existed, and the keys of [`RENAMED_KEYS`][cosim.scenario.RENAMED_KEYS] under their old
         names: what identifies a model across cosim versions (a study or a sweep store made
@@ -169,9 +169,9 @@ UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
     ("channel", "shadowing_grid_m"): lambda d: not _moving(d),
 }
 """Keys the model does not read in some scenarios (predicate on
-[`Scenario.to_dict`][cosim.scenario.Scenario.to_dict]):
-[`Scenario.model_dict`][cosim.scenario.Scenario.model_dict] leaves them out there, so they change no
-identity (a static channel draws no fading over time, whatever its generator)."""
+[`Scenario.to_dict`][cosim.scenario.whole.Scenario.to_dict]):
+[`Scenario.model_dict`][cosim.scenario.whole.Scenario.model_dict] leaves them out there, so they
+change no identity (a static channel draws no fading over time, whatever its generator)."""
 
 
 _SECTIONS: dict[str, type] = {
