@@ -156,3 +156,18 @@ def test_migrate_refuses_a_bad_file_in_one_line(tmp_path, capsys, text, words):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("cosim: error: ") and words in err, err
     assert not out.exists() and bad.read_text() == text
+
+
+def test_a_command_on_an_old_file_says_once_how_to_migrate_it(tmp_path, capsys):
+    text = N30.read_text()
+    line = next(x for x in text.splitlines(keepends=True) if x.startswith("  fading_model:"))
+    old = tmp_path / "old.yaml"
+    old.write_text(text.replace(line, "").replace("fading_coherence_ms: 0 ",
+                                                  "fading_coherence_ms: 5 ")
+                   .replace("fallen_cost:", "diverged_cost:"))
+    assert main(["rates", str(old), "--episodes", "1", "--schemes", "fixed",
+                 "--set", "deployment.subnetworks=3"]) == 0
+    err = capsys.readouterr().err
+    assert err == (f"cosim: note: {old} is written the old way (channel.fading_coherence_ms "
+                   "without channel.fading_model; metrics.diverged_cost), read only until "
+                   f"cosim {REMOVED_IN}; `cosim migrate {old} --in-place` rewrites it\n")

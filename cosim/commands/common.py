@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -14,6 +15,7 @@ from cosim.commands import UsageError
 from cosim.deployment import PlacementError
 from cosim.limits import MAX_TIMEOUT_S
 from cosim.scenario import Scenario, ScenarioError, load_scenario
+from cosim.scenario.compat import REMOVED_IN, OldKeyWarning
 
 
 @contextmanager
@@ -94,9 +96,26 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         paths.check_input_file(str(args.scenario), args.scenario)
     except paths.PathError as exc:
         raise ScenarioError(str(args.scenario), "<file>", f"cannot read: {exc.message}") from None
-    scenario = load_scenario(args.scenario, overrides=args.overrides, on_defaults=note_defaults)
+    with warnings.catch_warnings(record=True) as old_keys:  # the shims of cosim 0.1 files
+        warnings.simplefilter("always", DeprecationWarning)
+        scenario = load_scenario(args.scenario, overrides=args.overrides,
+                                 on_defaults=note_defaults)
+    note_old_keys(str(args.scenario), [w.message.subject for w in old_keys
+                                       if isinstance(w.message, OldKeyWarning)])
+    for w in old_keys:  # any other warning goes on as it came
+        if not isinstance(w.message, OldKeyWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     note_first_compile()
     return scenario
+
+
+def note_old_keys(source: str, keys: list[str]) -> None:
+    """One line on stderr when the scenario was read through the shims for old files
+    ([`cosim.scenario.compat`][cosim.scenario.compat]): they end, ``cosim migrate`` rewrites it."""
+    if keys:
+        print(f"cosim: note: {source} is written the old way ({'; '.join(keys)}), read only "
+              f"until cosim {REMOVED_IN}; `cosim migrate {source} --in-place` rewrites it",
+              file=sys.stderr)
 
 
 def note_first_compile() -> None:

@@ -55,6 +55,15 @@ REMOVED_IN = "0.3"
 (``cosim migrate FILE``)."""
 
 
+class OldKeyWarning(DeprecationWarning):
+    """A file read through a shim: ``subject`` names the old key (the message says what it is
+    now, that it is read until cosim 0.3 and that ``cosim migrate`` rewrites the file)."""
+
+    def __init__(self, message: str, subject: str) -> None:
+        super().__init__(message)
+        self.subject = subject
+
+
 @dataclass(frozen=True)
 class Edit:
     """One change of an old file into the current form: in ``section``, ``rename`` ``key`` to
@@ -173,15 +182,18 @@ SHIMS: tuple[Shim, ...] = (
 
 def upgrade(data: dict[str, Any], source: str, warn: bool = True) -> list[Edit]:
     """Translate the old keys of ``data`` (a file's plain data, overrides applied) in place;
-    returns the edits made. With ``warn``, each edit is a ``DeprecationWarning`` naming
-    ``source`` and the key (read until cosim 0.3; ``cosim migrate`` rewrites the file)."""
+    returns the edits made. With ``warn``, each edit is an
+    [`OldKeyWarning`][cosim.scenario.compat.OldKeyWarning] (a ``DeprecationWarning``) naming
+    ``source`` and the key (read until cosim 0.3; ``cosim migrate FILE`` rewrites an old
+    file)."""
     done: list[Edit] = []
     for shim in SHIMS:
         for edit in shim.find(data):
             if warn:
-                warnings.warn(f"{source}: {edit.subject} is deprecated (read until "
-                              f"cosim {REMOVED_IN}): {_now(edit)}; `cosim migrate {source}` "
-                              "rewrites the file", DeprecationWarning, stacklevel=4)
+                warnings.warn(OldKeyWarning(
+                    f"{source}: {edit.subject} is deprecated (read until cosim {REMOVED_IN}): "
+                    f"{_now(edit)}; `cosim migrate FILE` rewrites an old file", edit.subject),
+                    stacklevel=4)
             edit.apply(data)
             done.append(edit)
     return done

@@ -202,6 +202,7 @@ def load_scenario(path: str | os.PathLike[str], overrides: Sequence[str] = (),
         applied = _deepcopy(data)
         try:
             apply_overrides(applied, overrides)
+            compat.upgrade(applied, source, warn=False)  # an old key gives the current one
         except FieldError:  # pragma: no cover - scenario_from_dict has refused it already
             applied = data
         missing = missing_defaults(applied)
