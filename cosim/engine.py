@@ -54,7 +54,7 @@ from __future__ import annotations
 from collections.abc import Callable, Generator, Sequence
 from functools import lru_cache
 from time import perf_counter
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 import simpy
@@ -544,15 +544,16 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
              seed: int | None = None, trace: bool = False, first_episode: int = 0,
              batch_size: int = DEFAULT_BATCH, jobs: int = 1,
              progress: Callable[[float], None] | None = None,
-             batch_class: type | None = None) -> SimulationResult:
+             batch_class: type | None = None, client: Any = None) -> SimulationResult:
     """Simulate ``episodes`` episodes of one scheme of ``scenario``: ``scheme`` is the name
     of one of its schemes, a spec, a [`Scheme`][cosim.schemes.base.Scheme] subclass or an
     instance ([`scheme_spec`][cosim.engine.scheme_spec]; with ``jobs`` > 1 each worker makes its own
     from the class's import path, so the class must be importable there).
 
     Episode i (for i = first_episode, ...) is a function of (scenario, seed, i) only:
-    the result is the same for any ``batch_size`` and any number of worker processes
-    ``jobs``. ``progress`` receives finished fractions of an episode as they complete.
+    the result is the same for any ``batch_size``, any number of worker processes
+    ``jobs`` and on any Dask cluster (``client``). ``progress`` receives finished
+    fractions of an episode as they complete.
     Returns a [`SimulationResult`][cosim.results.SimulationResult] with ``mean_lqr[episode, plant]``
     and, when ``trace`` is true, per-step arrays of shape [episode, step, plant].
     ``batch_class`` runs the batches (default [`BatchSimulation`][cosim.engine.BatchSimulation]; a
@@ -585,6 +586,11 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
     batch_class : type, optional
         The class that runs a batch (default
         [`BatchSimulation`][cosim.engine.BatchSimulation]).
+    client : distributed.Client, optional
+        Run the batches on the workers of this Dask cluster instead (``jobs`` is then
+        unused; [`cosim.cluster.run_tasks`][cosim.cluster.run_tasks]: a batch whose worker
+        dies is run again elsewhere, with the same bits). ``progress`` then moves a batch at
+        a time.
 
     Returns
     -------
@@ -635,7 +641,13 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
     start = perf_counter()
     parts: list[BatchResult] = []
     jobs = min(jobs, len(batches))  # a worker process per batch at most
-    if jobs == 1:
+    if client is not None:  # on a Dask cluster: the batches as independent tasks
+        from cosim.cluster import run_tasks
+
+        tasks = [(batch_class, scenario, spec, seed, b, trace) for b in batches]
+        done = None if progress is None else (lambda i, _: progress(len(batches[i])))
+        parts = run_tasks(client, _run_batch, tasks, name="batch", on_result=done)
+    elif jobs == 1:
         scheme_obj = instance or make_scheme(spec.name, spec.kind, spec.params)
         for batch in batches:
             per_ep = None if progress is None else _scaled(progress, len(batch))

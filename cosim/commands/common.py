@@ -41,6 +41,18 @@ def add_batch_arg(p: argparse.ArgumentParser, what: str) -> None:
                    help=f"{what} (default: the engine's DEFAULT_BATCH, cosim.engine)")
 
 
+def add_cluster_args(p: argparse.ArgumentParser, where: argparse._ActionsContainer,
+                     work: str) -> None:
+    """``--scheduler ADDRESS`` (in ``where``: the parser, or a group exclusive with the local
+    workers' flag) and ``--timeout SECONDS``, the same for every command that runs on a Dask
+    cluster ([`cosim.cluster`][cosim.cluster]); ``work`` says what the workers get."""
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help=f"run {work} on the Dask cluster of this scheduler, e.g. "
+                       "tcp://10.0.0.5:8786 (docs/cluster.md)")
+    p.add_argument("--timeout", type=positive_float, default=10.0, metavar="SECONDS",
+                   help="how long to try to reach --scheduler and see a worker (default 10)")
+
+
 def batch_of(args: argparse.Namespace) -> int:
     """``--batch`` as given, else the engine's default."""
     if args.batch is not None:

@@ -1,8 +1,14 @@
-"""``cosim run``: simulate the scenario's schemes and print a Table II for its density."""
+"""``cosim run``: simulate the scenario's schemes and print a Table II for its density.
+
+The episode batches run in ``--jobs`` local worker processes, or on the workers of a Dask
+cluster (``--scheduler tcp://host:port``, [`cosim.cluster`][cosim.cluster]) with the same numbers
+bit for bit: an episode is a function of (scenario, seed, episode) only.
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import os
@@ -10,9 +16,11 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from cosim.cluster import check_address
 from cosim.commands import UsageError
 from cosim.commands.common import (
     add_batch_arg,
+    add_cluster_args,
     add_scenario_args,
     batch_of,
     check_output_dir,
@@ -49,8 +57,10 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--episodes", type=positive_int, help="episodes (default: the scenario's)")
     p.add_argument("--out", type=Path,
                    help="run directory (default: runs/<scenario>-<date>-<time>-<8 hex>)")
-    p.add_argument("--jobs", type=positive_int, default=None,
-                   help="worker processes (default: one per available CPU)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=positive_int, default=None,
+                       help="worker processes (default: one per available CPU)")
+    add_cluster_args(p, where, "the episode batches")
     add_batch_arg(p, "episodes advanced together per process")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--record", type=Path, metavar="FILE.rrd",
@@ -150,6 +160,16 @@ def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes
                           show=not args.no_progress)
 
 
+def cluster_of(args: argparse.Namespace) -> contextlib.AbstractContextManager[Any]:
+    """The Dask client of ``--scheduler`` for the whole run
+    ([`cosim.cluster.connected`][cosim.cluster.connected]), or ``None`` (local processes)."""
+    if not args.scheduler:
+        return contextlib.nullcontext()
+    from cosim.cluster import connected
+
+    return connected(args.scheduler, args.timeout)
+
+
 def main(args: argparse.Namespace) -> int:
     from cosim.engine import check_runnable, simulate
     from cosim.rundir import OutputError, atomic_dir, fresh_run_dir, write_json, write_run
@@ -173,17 +193,20 @@ def main(args: argparse.Namespace) -> int:
     check_output_dir("--out", out)
     record_episodes = check_record_args(args, episodes)
     compared = read_compared(args.compare)
-    jobs = effective_jobs(args.jobs)
+    jobs = 1 if args.scheduler else effective_jobs(args.jobs)
+    if args.scheduler:
+        check_address(args.scheduler)  # before anything runs
     results = []
     rc = 0
     try:
-        with placement_errors_as_scenario_errors(scenario), atomic_dir(out) as tmp:
+        with placement_errors_as_scenario_errors(scenario), atomic_dir(out) as tmp, \
+                cluster_of(args) as client:
             for name in schemes:
                 with progress(episodes, f"{name:>16}", "ep", show=not args.no_progress,
                               bar_format="{l_bar}{bar}| {n:.1f}/{total} "
                               "[{elapsed}<{remaining}]") as bar:
                     res = simulate(scenario, name, episodes=episodes, seed=seed, jobs=jobs,
-                                   batch_size=args.batch, progress=bar.update)
+                                   batch_size=args.batch, progress=bar.update, client=client)
                 results.append(res)
             with writing("--out", out, kept="nothing saved; earlier runs are untouched"):
                 write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})

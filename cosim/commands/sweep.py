@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 
 from cosim.commands import UsageError
-from cosim.commands.common import positive_float, positive_int
+from cosim.commands.common import add_cluster_args, positive_int
 from cosim.limits import MAX_SWEEP_TASKS
 
 DEFAULT_MAX_TASKS = MAX_SWEEP_TASKS
@@ -43,10 +43,7 @@ def add_parser(sub, name: str) -> None:
     where.add_argument("--workers", type=positive_int, metavar="K",
                        help="worker processes of the embedded LocalCluster (default: one per "
                        "core)")
-    where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="use the Dask cluster of this scheduler, e.g. tcp://10.0.0.5:8786")
-    p.add_argument("--timeout", type=positive_float, default=10.0, metavar="SECONDS",
-                   help="how long to try to reach --scheduler (default 10)")
+    add_cluster_args(p, where, "the tasks")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value at every point (and training), "
                    "e.g. --set horizon_steps=200 (repeatable; part of the spec's identity)")

@@ -15,15 +15,13 @@ stops the sweep with one line naming the task and the error; what finished befor
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import logging
 import os
 import shutil
 import socket
 import tempfile
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,8 +29,8 @@ from typing import Any
 import pandas as pd
 import yaml
 
-from cosim import stopping
 from cosim.atomic import atomic_path
+from cosim.cluster import ClusterError, LostWork, connected
 from cosim.deployment import PlacementError
 from cosim.engine import DEFAULT_BATCH, simulate
 from cosim.errors import SchemeFailure, UsageError, note_kept
@@ -44,7 +42,6 @@ from cosim.scenario import Scenario, ScenarioError
 from cosim.sweep.plan import Plan, Task, Training
 from cosim.sweep.store import MADE_WITH, Store, StoreMismatch, encode_result
 from cosim.sweep.table import results_table, write_table
-from cosim.workers import available_cpus
 
 
 class SweepError(UsageError):
@@ -149,44 +146,6 @@ def run_training(training: Training, study_file: str) -> dict[str, Any]:
 
 
 # ---- the client side ------------------------------------------------------------------------
-@contextlib.contextmanager
-def _client(workers: int | None, scheduler: str | None, timeout_s: float) -> Iterator[Any]:
-    """A Dask client on an embedded cluster (closed at the end) or the one at ``scheduler``,
-    started and closed with a stop held (a half-started worker prints its own tracebacks)."""
-    import dask
-    from distributed import Client, LocalCluster
-
-    opened: list[Any] = []  # closed in this order: the client, then the cluster
-    quiet = {"distributed.nanny.pre-spawn-environ.DASK_LOGGING__DISTRIBUTED": "critical"}
-    try:
-        with stopping.held(), dask.config.set(quiet):  # worker logs: silent from their import
-            if scheduler is None:
-                opened.append(LocalCluster(n_workers=workers or available_cpus(),
-                                           threads_per_worker=1, dashboard_address=":0",
-                                           silence_logs=logging.CRITICAL))
-            opened.insert(0, Client(opened[0]) if opened or scheduler is None
-                          else _reach(scheduler, timeout_s))
-        yield opened[0]
-    finally:
-        with stopping.held():
-            for part in opened:
-                with contextlib.suppress(Exception):
-                    part.close(timeout=10)
-
-
-def _reach(scheduler: str, timeout_s: float) -> Any:
-    from distributed import Client
-
-    if "://" not in scheduler and ":" not in scheduler:
-        raise SweepError(f"--scheduler: {scheduler!r} is not an address (e.g. "
-                         "tcp://10.0.0.5:8786)")
-    try:
-        return Client(scheduler, timeout=f"{timeout_s}s")
-    except (OSError, TimeoutError, ValueError) as exc:
-        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-        raise SweepError(f"--scheduler: cannot reach {scheduler}: {first}") from None
-
-
 def dashboard_of(client: Any) -> str | None:
     """The dashboard address of the client's scheduler, when it serves one."""
     try:
@@ -258,7 +217,7 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
         dashboard = None
         if todo or todo_tr:
             try:
-                with _client(workers, scheduler, timeout_s) as client:
+                with connected(scheduler, timeout_s, workers) as client:
                     dashboard = dashboard_of(client)
                     nw = len(client.scheduler_info().get("workers", {}))
                     log(f"sweep {plan.spec.name}: {len(plan.rows)} rows, {len(plan.tasks)} "
@@ -270,7 +229,7 @@ def run_sweep(plan: Plan, directory: Path, workers: int | None = None,
                     store.add_made_with([made_with(), *client.run(made_with).values()])
                     n_tr, n_tasks = _compute(plan, store, client, todo_tr, todo, trained,
                                              directory, progress)
-            except (SweepError, ScenarioError, SchemeFailure):
+            except (SweepError, ClusterError, ScenarioError, SchemeFailure, LostWork):
                 if created and store.empty():  # nothing computed: leave nothing behind
                     store.close()
                     shutil.rmtree(directory, ignore_errors=True)
