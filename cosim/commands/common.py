@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from cosim import paths
 from cosim.commands import UsageError
@@ -51,6 +53,16 @@ def add_cluster_args(p: argparse.ArgumentParser, where: argparse._ActionsContain
                        "tcp://10.0.0.5:8786 (docs/cluster.md)")
     p.add_argument("--timeout", type=positive_float, default=10.0, metavar="SECONDS",
                    help="how long to try to reach --scheduler and see a worker (default 10)")
+
+
+def cluster_of(args: argparse.Namespace | None) -> contextlib.AbstractContextManager[Any]:
+    """The Dask client of ``--scheduler`` for the whole run
+    ([`cosim.cluster.connected`][cosim.cluster.connected]), or ``None`` (local processes)."""
+    if args is None or not args.scheduler:
+        return contextlib.nullcontext()
+    from cosim.cluster import connected
+
+    return connected(args.scheduler, args.timeout)
 
 
 def batch_of(args: argparse.Namespace) -> int:

@@ -8,7 +8,6 @@ bit for bit: an episode is a function of (scenario, seed, episode) only.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import json
 import os
@@ -26,6 +25,7 @@ from cosim.commands.common import (
     check_output_dir,
     check_output_file,
     check_seed,
+    cluster_of,
     placement_errors_as_scenario_errors,
     positive_int,
     scenario_from_args,
@@ -158,16 +158,6 @@ def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes
 
     return record_schemes(path, scenario, schemes, episodes, seed, args.batch,
                           show=not args.no_progress)
-
-
-def cluster_of(args: argparse.Namespace) -> contextlib.AbstractContextManager[Any]:
-    """The Dask client of ``--scheduler`` for the whole run
-    ([`cosim.cluster.connected`][cosim.cluster.connected]), or ``None`` (local processes)."""
-    if not args.scheduler:
-        return contextlib.nullcontext()
-    from cosim.cluster import connected
-
-    return connected(args.scheduler, args.timeout)
 
 
 def main(args: argparse.Namespace) -> int:

@@ -64,6 +64,10 @@ def main(args: argparse.Namespace) -> int:
     from cosim.sweep.size import count_plan  # (light: no engine, no dask)
     from cosim.sweep.spec import load_spec
 
+    if args.scheduler:
+        from cosim.cluster import check_address
+
+        check_address(args.scheduler)  # before the spec is read
     spec = load_spec(args.spec, extra=args.overrides, smoke=args.smoke)
     size = count_plan(spec)  # from the axes alone: at once, even for 10^6 points
     print(size.line(spec.name), flush=True)

@@ -20,13 +20,15 @@ import argparse
 import dataclasses
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from cosim.commands import UsageError
 from cosim.commands.common import (
     add_batch_arg,
+    add_cluster_args,
     batch_of,
     check_study_dir,
+    cluster_of,
     nonnegative_int,
     placement_errors_as_scenario_errors,
     positive_int,
@@ -43,7 +45,7 @@ from cosim.limits import (
 )
 from cosim.paths import check_name, removed_on_failure, writing
 from cosim.policy import range_flags
-from cosim.scenario import ScenarioError, check_limits
+from cosim.scenario import Scenario, ScenarioError, check_limits
 from cosim.tuning import paper_training, training_seed
 from cosim.tuning.objectives import DEFAULT_OBJECTIVES, OBJECTIVE_SETS
 from cosim.tuning.validation import DEFAULT_EPISODES as VALIDATION_EPISODES
@@ -94,7 +96,11 @@ def add_parser(sub, name: str) -> None:
                    help="the scenario's scheme to tune: any scheme with a typed policy (CICA, "
                    "a control_aware or cica subband scheme, a plugin with a POLICY; default cica)")
     p.add_argument("--jobs", type=positive_int, default=None,
-                   help="worker processes on the study (default: one per available CPU)")
+                   help="worker processes on the study (default: one per available CPU); with "
+                   "--scheduler, trials at once on the cluster (default: its worker threads; "
+                   "give it for a study that does not depend on the cluster's size)")
+    add_cluster_args(p, p, "the trials' simulations (this process keeps the study and its "
+                     "storage; docs/cluster.md)")
     add_batch_arg(p, "episodes advanced together in a trial")
     p.add_argument("--heartbeat", type=positive_int, default=10, metavar="SECONDS",
                    help="trial heartbeat; a silent trial is stale after 3 of them (default 10)")
@@ -227,60 +233,75 @@ def validation_seed_from_args(args: argparse.Namespace, setup: TuneSetup) -> int
     return check_validation_seed(args.validation_seed, sc, setup.train_seed)
 
 
+def _create(setup: TuneSetup, folder: Path, args: argparse.Namespace) -> optuna.Study:
+    """Create (or resume) the study in its storage; a failed creation (a refused --storage, a
+    full disk) leaves no folder and no database behind."""
+    from cosim.tuning.study import open_storage, open_study
+
+    db = None if args.storage else folder / "study.db"
+    with removed_on_failure(folder, *([db] if db else [])), \
+            writing("--storage" if args.storage else "--out", db or setup.storage_url,
+                    kept="earlier studies are untouched"):
+        if args.storage:
+            storage = open_storage(setup.storage_url, setup.heartbeat_s)
+            folder.mkdir(parents=True, exist_ok=True)
+        else:
+            folder.mkdir(parents=True, exist_ok=True)
+            try:
+                storage = open_storage(setup.storage_url, setup.heartbeat_s)
+            except MachineError as exc:  # the default db: name --out, not --storage
+                cause = exc.message.rsplit(": ", 1)[-1]
+                raise WriteError("--out", folder / "study.db", cause, "earlier studies are "
+                                 "untouched") from None
+        return open_study(setup, storage)
+
+
 def main(args: argparse.Namespace) -> int:
     import optuna
 
+    from cosim.cluster import check_address, workers_of
     from cosim.tuning.runner import note_running, optimise
     from cosim.tuning.study import TuningError, check_placeable, open_storage, open_study
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if args.scheduler:
+        check_address(args.scheduler)  # before anything is opened
     setup, folder = setup_from_args(args)
     args.validation_seed = validation_seed_from_args(args, setup)
     if not args.storage and args.trials == 0 and not (folder / "study.db").exists():
         raise UsageError(f"no study {setup.study_name!r} in {folder}; run with --trials N first")
     rc = 0
-    try:
-        if args.trials > 0:
-            with placement_errors_as_scenario_errors(setup.scenario):
-                check_placeable(setup)
-            db = None if args.storage else folder / "study.db"
-            # a failed creation (a refused --storage, a full disk) leaves no folder, no db
-            with removed_on_failure(folder, *([db] if db else [])), \
-                    writing("--storage" if args.storage else "--out", db or setup.storage_url,
-                            kept="earlier studies are untouched"):
-                if args.storage:
-                    storage = open_storage(setup.storage_url, setup.heartbeat_s)
-                    folder.mkdir(parents=True, exist_ok=True)
-                else:
-                    folder.mkdir(parents=True, exist_ok=True)
-                    try:
-                        storage = open_storage(setup.storage_url, setup.heartbeat_s)
-                    except MachineError as exc:  # the default db: name --out, not --storage
-                        cause = exc.message.rsplit(": ", 1)[-1]
-                        raise WriteError("--out", folder / "study.db", cause, "earlier studies are "
-                                         "untouched") from None
-                study = open_study(setup, storage)
-            note_running(setup, study)
-            try:
-                rc = optimise(setup, study, effective_jobs(args.jobs), not args.no_progress)
-            except KeyboardInterrupt as exc:
-                from cosim.tuning.study import count_trials
+    # connected first: an unreachable scheduler leaves no study behind
+    with cluster_of(args if args.trials > 0 else None) as client:
+        try:
+            if args.trials > 0:
+                with placement_errors_as_scenario_errors(setup.scenario):
+                    check_placeable(setup)
+                study = _create(setup, folder, args)
+                note_running(setup, study)
+                try:
+                    jobs = (args.jobs or workers_of(client) if client is not None
+                            else effective_jobs(args.jobs))
+                    rc = optimise(setup, study, jobs, not args.no_progress, client=client)
+                except KeyboardInterrupt as exc:
+                    from cosim.tuning.study import count_trials
 
-                done, _ = count_trials(study)
-                note_kept(exc, f"{done} complete trial(s) kept in study {setup.study_name!r} "
-                               f"({setup.storage_url}); run the same command to resume")
-                raise
-        storage = open_storage(setup.storage_url, setup.heartbeat_s)
-        study = open_study(setup, storage, create=False)
-    except TuningError as exc:
-        raise UsageError(str(exc)) from None
-    with writing("--out", folder, kept="the study's trials are kept in its storage"):
-        report(setup, study, folder, args)
+                    done, _ = count_trials(study)
+                    note_kept(exc, f"{done} complete trial(s) kept in study "
+                              f"{setup.study_name!r} ({setup.storage_url}); run the same "
+                              "command to resume")
+                    raise
+            storage = open_storage(setup.storage_url, setup.heartbeat_s)
+            study = open_study(setup, storage, create=False)
+        except TuningError as exc:
+            raise UsageError(str(exc)) from None
+        with writing("--out", folder, kept="the study's trials are kept in its storage"):
+            report(setup, study, folder, args, client)
     return rc
 
 
 def report(setup: TuneSetup, study: optuna.Study, folder: Path,
-           args: argparse.Namespace) -> None:
+           args: argparse.Namespace, client: Any = None) -> None:
     """Print the Pareto front, the validation table, k*, eta0* and the ``cosim run`` line;
     write the files ([`cosim.tuning.report.report_study`][cosim.tuning.report.report_study])."""
     from cosim.tuning.objectives import objective_set
@@ -294,6 +315,13 @@ def report(setup: TuneSetup, study: optuna.Study, folder: Path,
     print(f"objectives {setup.objectives}: {objective_set(setup.objectives).description}; "
           f"over {setup.episodes} training episodes x {sc.horizon_steps} steps, "
           f"N = {sc.deployment.subnetworks}, training seed {setup.train_seed}")
+    evaluate = None
+    if client is not None:  # the validation's batches on the cluster too
+        from cosim.tuning.validation import Candidate, ValidationRow, simulate_candidate
+
+        def evaluate(sc: Scenario, c: Candidate, e: int, seed: int) -> ValidationRow:
+            return simulate_candidate(sc, c, e, seed, setup.batch_size, client=client)
+
     report_study(setup, study, folder, args.scenario, args.overrides,
                  args.validation_episodes, args.validation_seed,
-                 jobs=effective_jobs(args.jobs, warn=False))
+                 jobs=effective_jobs(args.jobs, warn=False), evaluate=evaluate)

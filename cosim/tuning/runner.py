@@ -4,7 +4,8 @@
 ([`cosim.tuning.study.run_worker`][cosim.tuning.study.run_worker]) on one study until it holds the
 requested number of complete trials: in this process when ``jobs`` is 1, else in worker processes
 bound to this one ([`cosim.workers.start_process`][cosim.workers.start_process]: they die with it),
-with a progress display ([`cosim.progress`][cosim.progress]).
+with a progress display ([`cosim.progress`][cosim.progress]); or, given a Dask client, with the
+trials' simulations on its cluster ([`cosim.tuning.cluster`][cosim.tuning.cluster]).
 
 Stopping. A stop signal (Ctrl-C, SIGTERM, SIGHUP) must not leave a trial RUNNING in the
 storage (a resumed study would wait for it until its heartbeat goes stale). Optuna marks a
@@ -22,7 +23,7 @@ from __future__ import annotations
 import signal
 import sys
 import time
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from cosim import stopping
 from cosim.progress import progress
@@ -55,9 +56,12 @@ def postfix(study: optuna.Study) -> str:
     return f"best f1={f1:.4g} f2={f2:.4g}, {sum(recent) / len(recent):.1f} s/trial"
 
 
-def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> int:
+def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool,
+             client: Any = None) -> int:
     """Run ``jobs`` workers until the study holds ``setup.trials`` complete trials; 0, or 1
-    if a worker process failed (said in one line on stderr)."""
+    if a worker process failed (said in one line on stderr). With a Dask ``client``, the
+    trials run on its cluster instead, ``jobs`` at once
+    ([`cosim.tuning.cluster`][cosim.tuning.cluster])."""
     from cosim.tuning.study import count_trials, fail_running_trials_of, run_worker, worker_name
 
     done0, _ = count_trials(study)
@@ -71,6 +75,11 @@ def optimise(setup: TuneSetup, study: optuna.Study, jobs: int, show: bool) -> in
 
         refresh(study)
         jobs = min(jobs, max(1, setup.trials - done0))  # no idle worker racing for the last
+        if client is not None:  # this process keeps the study; trials on the cluster
+            from cosim.tuning.cluster import optimise_on_cluster
+
+            optimise_on_cluster(setup, client, jobs, on_trial=refresh)
+            return 0
         if jobs == 1:  # in this process: a stop ends the running trial as FAIL
             run_worker(setup, 0, on_trial=refresh)
             return 0

@@ -145,14 +145,16 @@ Evaluator = Callable[[Scenario, Candidate, int, int], ValidationRow]
 
 
 def simulate_candidate(scenario: Scenario, candidate: Candidate, episodes: int, seed: int,
-                       batch_size: int | None = None, jobs: int = 1) -> ValidationRow:
+                       batch_size: int | None = None, jobs: int = 1,
+                       client: Any = None) -> ValidationRow:
     """Simulate ``candidate`` on episodes 0 .. episodes-1 of ``seed`` and summarise it
-    (``batch_size`` None: the engine's default)."""
+    (``batch_size`` None: the engine's default; ``client``: its batches on that Dask cluster,
+    [`cosim.engine.simulate`][cosim.engine.simulate])."""
     from cosim.engine import DEFAULT_BATCH, simulate  # late: the CLI starts without the engine
 
     batch_size = DEFAULT_BATCH if batch_size is None else batch_size
     res = simulate(scenario, candidate.spec, episodes=episodes, seed=seed,
-                   batch_size=batch_size, jobs=jobs)
+                   batch_size=batch_size, jobs=jobs, client=client)
     s = res.summary()
     return ValidationRow(candidate, episodes, seed, p99=s["p99_mean_lqr"],
                          median=s["median_mean_lqr"], mean=s["mean_mean_lqr"],
