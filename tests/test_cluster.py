@@ -21,10 +21,12 @@ from cosim.cli import main
 from cosim.cluster import ClusterError, check_address, connected, run_tasks
 from cosim.engine import simulate
 from cosim.scenario import load_scenario
+from cosim.tuning import TuneSetup, run_worker
+from cosim.tuning.cluster import optimise_on_cluster
 from tests.conftest import N30, ROOT
 
 SMALL = ["--set", "deployment.subnetworks=6", "--set", "horizon_steps=60"]
-TUNE = [*SMALL, "--episodes", "2", "--startup-trials", "2", "--trials", "5", "--sampler-seed",
+TUNE = [*SMALL, "--episodes", "2", "--startup-trials", "2", "--trials", "4", "--sampler-seed",
         "3", "--validation-episodes", "0", "--no-progress"]
 
 
@@ -113,31 +115,42 @@ def test_run_with_scheduler_survives_a_killed_worker(cluster, client, tmp_path):
     assert set(client.scheduler_info()["workers"]) != before
 
 
-def _trials(out: Path) -> list[tuple]:
-    study = optuna.load_study(study_name=None, storage=f"sqlite:///{out / 'study.db'}")
+def _trials(url: str) -> list[tuple]:
+    study = optuna.load_study(study_name=None, storage=url)
     return [(t.number, t.state.name, t.params, t.values, t.user_attrs.get("p99"))
             for t in study.trials]
 
 
-def test_tune_on_the_cluster_is_the_local_study_and_reproducible(cluster, tmp_path):
-    """For a fixed sampler seed: one trial at a time on the cluster is the study of a local
-    `--jobs 1`, trial for trial; two at a time is the same study twice (not the same as one at
-    a time: the sampler knows less when it draws)."""
+def _setup(url: str) -> TuneSetup:
+    sc = load_scenario(N30, ["deployment.subnetworks=6", "horizon_steps=60"])
+    return TuneSetup(scenario=sc, scheme="cica", trials=4, episodes=2, train_seed=7,
+                     startup_trials=2, ei_candidates=24, storage_url=url, study_name="s",
+                     sampler_seed=3)
+
+
+def test_tune_on_the_cluster_is_the_local_study_and_reproducible(cluster, client, tmp_path):
+    """For a fixed sampler seed: one trial at a time on the cluster (`cosim tune --scheduler
+    --jobs 1`) is the study of a local worker, trial for trial; two at a time is the same study
+    twice, and not the one of one at a time (the sampler knows less when it draws)."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    address = cluster.scheduler_address
-    runs = {"local": ["--jobs", "1"], "one": ["--jobs", "1", "--scheduler", address],
-            "two": ["--jobs", "2", "--scheduler", address],
-            "again": ["--jobs", "2", "--scheduler", address]}
-    got = {}
-    for name, extra in runs.items():
-        assert main(["tune", str(N30), *TUNE, "--out", str(tmp_path / name), *extra]) == 0
-        got[name] = _trials(tmp_path / name)
-    assert len(got["local"]) == 5 and {t[1] for t in got["local"]} == {"COMPLETE"}
+    urls = {name: f"sqlite:///{tmp_path / name}.db" for name in ("local", "two", "again")}
+    run_worker(_setup(urls["local"]))
+    for name in ("two", "again"):
+        assert optimise_on_cluster(_setup(urls[name]), client, in_flight=2) == 4
+    got = {name: _trials(url) for name, url in urls.items()}
+    out = tmp_path / "cli"
+    assert main(["tune", str(N30), *SMALL, "--episodes", "2", "--startup-trials", "2",
+                 "--trials", "4", "--sampler-seed", "3", "--train-seed", "7",
+                 "--validation-episodes", "2", "--no-progress", "--out", str(out),
+                 "--scheduler", cluster.scheduler_address, "--jobs", "1"]) == 0
+    got["cli"] = _trials(f"sqlite:///{out / 'study.db'}")
+    assert len(got["local"]) == 4 and {t[1] for t in got["local"]} == {"COMPLETE"}
     assert len({t[3][0] for t in got["local"]}) > 1  # the objectives follow the policy
-    assert got["one"] == got["local"]
+    assert got["cli"] == got["local"]
     assert got["two"] == got["again"]
     assert got["two"][:2] == got["local"][:2]  # the start-up draws
     assert got["two"] != got["local"]
+    assert (out / "validation.csv").is_file()
 
 
 def test_scheduler_address_is_checked_before_anything_runs(tmp_path, capsys):
