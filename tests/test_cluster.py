@@ -5,12 +5,16 @@ one line. One real LocalCluster of two worker processes serves the module."""
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +27,7 @@ from cosim.engine import simulate
 from cosim.scenario import load_scenario
 from cosim.tuning import TuneSetup, run_worker
 from cosim.tuning.cluster import optimise_on_cluster
+from cosim.tuning.study import driver_url
 from tests.conftest import N30, ROOT
 
 SMALL = ["--set", "deployment.subnetworks=6", "--set", "horizon_steps=60"]
@@ -128,21 +133,33 @@ def _setup(url: str) -> TuneSetup:
                      sampler_seed=3)
 
 
-def test_tune_on_the_cluster_is_the_local_study_and_reproducible(cluster, client, tmp_path):
+@pytest.fixture(scope="module")
+def local_study(tmp_path_factory) -> list[tuple]:
+    """The trials of the study of one local worker (the reference of the cluster's)."""
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    url = f"sqlite:///{tmp_path_factory.mktemp('local') / 'study.db'}"
+    run_worker(_setup(url))
+    return _trials(url)
+
+
+TUNE_CLI = [*SMALL, "--episodes", "2", "--startup-trials", "2", "--trials", "4",
+            "--sampler-seed", "3", "--train-seed", "7", "--no-progress", "--jobs", "1"]
+
+
+def test_tune_on_the_cluster_is_the_local_study_and_reproducible(cluster, client, tmp_path,
+                                                                 local_study):
     """For a fixed sampler seed: one trial at a time on the cluster (`cosim tune --scheduler
     --jobs 1`) is the study of a local worker, trial for trial; two at a time is the same study
     twice, and not the one of one at a time (the sampler knows less when it draws)."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    urls = {name: f"sqlite:///{tmp_path / name}.db" for name in ("local", "two", "again")}
-    run_worker(_setup(urls["local"]))
+    urls = {name: f"sqlite:///{tmp_path / name}.db" for name in ("two", "again")}
     for name in ("two", "again"):
         assert optimise_on_cluster(_setup(urls[name]), client, in_flight=2) == 4
     got = {name: _trials(url) for name, url in urls.items()}
+    got["local"] = local_study
     out = tmp_path / "cli"
-    assert main(["tune", str(N30), *SMALL, "--episodes", "2", "--startup-trials", "2",
-                 "--trials", "4", "--sampler-seed", "3", "--train-seed", "7",
-                 "--validation-episodes", "2", "--no-progress", "--out", str(out),
-                 "--scheduler", cluster.scheduler_address, "--jobs", "1"]) == 0
+    assert main(["tune", str(N30), *TUNE_CLI, "--validation-episodes", "2", "--out", str(out),
+                 "--scheduler", cluster.scheduler_address]) == 0
     got["cli"] = _trials(f"sqlite:///{out / 'study.db'}")
     assert len(got["local"]) == 4 and {t[1] for t in got["local"]} == {"COMPLETE"}
     assert len({t[3][0] for t in got["local"]}) > 1  # the objectives follow the policy
@@ -151,6 +168,47 @@ def test_tune_on_the_cluster_is_the_local_study_and_reproducible(cluster, client
     assert got["two"][:2] == got["local"][:2]  # the start-up draws
     assert got["two"] != got["local"]
     assert (out / "validation.csv").is_file()
+
+
+@pytest.fixture(scope="module")
+def postgres() -> Iterator[str]:
+    """A PostgreSQL server of its own (initdb in a temporary folder, trust on 127.0.0.1), where
+    one is installed with psycopg; else the test is skipped."""
+    initdb, pg_ctl = shutil.which("initdb"), shutil.which("pg_ctl")
+    if not (initdb and pg_ctl) or importlib.util.find_spec("psycopg") is None:
+        pytest.skip("no PostgreSQL server (initdb, pg_ctl) or no psycopg here")
+    as_user: list[str] = []
+    data = Path(tempfile.mkdtemp(prefix="cosim-pg-"))
+    if os.geteuid() == 0:  # the server refuses to run as root
+        as_user = ["runuser", "-u", "postgres", "--"]
+        shutil.chown(data, "postgres")
+    with socket.socket() as free:
+        free.bind(("127.0.0.1", 0))
+        port = free.getsockname()[1]
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    try:
+        if subprocess.run([*as_user, initdb, "-D", str(data / "db"), "-A", "trust", "-U",
+                           "postgres"], **quiet).returncode != 0:
+            pytest.skip("initdb failed here")
+        started = subprocess.run([*as_user, pg_ctl, "-D", str(data / "db"), "-w", "-l",
+                                  str(data / "log"), "-o", f"-p {port} -k {data} -c "
+                                  "listen_addresses=127.0.0.1", "start"], **quiet)
+        if started.returncode != 0:
+            pytest.skip("the PostgreSQL server did not start here")
+        yield f"postgresql://postgres@127.0.0.1:{port}/postgres"
+    finally:
+        subprocess.run([*as_user, pg_ctl, "-D", str(data / "db"), "-m", "immediate", "-w",
+                        "stop"], **quiet)
+        shutil.rmtree(data, ignore_errors=True)
+
+
+def test_tune_on_the_cluster_with_a_postgres_storage(cluster, postgres, local_study, tmp_path):
+    """`--storage postgresql://...` (psycopg, the postgres extra) and `--scheduler`: the study
+    of a local worker on SQLite, trial for trial."""
+    assert main(["tune", str(N30), *TUNE_CLI, "--validation-episodes", "0", "--storage",
+                 postgres, "--out", str(tmp_path / "pg"), "--scheduler",
+                 cluster.scheduler_address]) == 0
+    assert _trials(driver_url(postgres)) == local_study
 
 
 def test_scheduler_address_is_checked_before_anything_runs(tmp_path, capsys):

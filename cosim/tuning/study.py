@@ -196,6 +196,18 @@ def studies_in_sqlite(path: Path) -> list[str]:
         return []
 
 
+def driver_url(url: str) -> str:
+    """``url`` as SQLAlchemy opens it: a ``postgresql://`` URL without a driver gets psycopg 3
+    (``postgresql+psycopg://``, installed by the ``postgres`` extra) unless psycopg2 is there
+    (SQLAlchemy's default driver for it); any other URL as it is."""
+    import importlib.util
+
+    scheme, rest = url.split("://", 1)
+    if scheme.lower() != "postgresql" or importlib.util.find_spec("psycopg2") is not None:
+        return url
+    return f"postgresql+psycopg://{rest}" if importlib.util.find_spec("psycopg") else url
+
+
 def open_storage(url: str, heartbeat_s: int) -> RDBStorage:
     """Optuna's RDB storage at ``url`` with a heartbeat every ``heartbeat_s`` seconds and a
     grace period of three heartbeats (after which a silent RUNNING trial is stale)."""
@@ -207,14 +219,19 @@ def open_storage(url: str, heartbeat_s: int) -> RDBStorage:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ExperimentalWarning)  # the heartbeat's warning
             try:
-                return RDBStorage(url, engine_kwargs=engine_kwargs,
+                return RDBStorage(driver_url(url), engine_kwargs=engine_kwargs,
                                   heartbeat_interval=heartbeat_s, grace_period=3 * heartbeat_s)
             except SQLAlchemyError as exc:
                 # Two processes creating the tables of a new database at once: one of them
                 # fails ("table ... already exists"); its next attempt finds them made.
                 error: Exception = exc
                 time.sleep(0.2 * (attempt + 1))
-            except Exception as exc:  # a missing driver, a bad path, ...
+            except ModuleNotFoundError as exc:  # the database's driver
+                hint = " (install it with: pip install 'cosim[postgres]')" \
+                    if dialect == "postgresql" else ""
+                raise TuningError(f"--storage: cannot open {url}: no driver: {exc}{hint}") \
+                    from None
+            except Exception as exc:  # a bad path, ...
                 error = exc
                 break
     first = (str(error).strip().splitlines() or [type(error).__name__])[0]
