@@ -71,6 +71,7 @@ nav:
       - "Extending cosim: your own scheme, allocator, power": extending.md
       - Learning the CICA policy: tuning.md
       - Parameter sweeps: sweeps.md
+      - "On a cluster: several machines": cluster.md
       - "Reinforcement learning": rl.md
       - Speed: speed.md
       - Recordings and figures: recordings.md

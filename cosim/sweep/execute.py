@@ -171,6 +171,12 @@ def _labels(plan: Plan) -> list[str]:
     return [", ".join(f"{k}={v}" for k, v in p.coords.items()) for p in plan.points]
 
 
+def _lost(exc: BaseException | None) -> bool:
+    from distributed.scheduler import KilledWorker
+
+    return isinstance(exc, KilledWorker)
+
+
 def _first_line(exc: BaseException | None) -> str:
     if exc is None:
         return "it was cancelled (a worker died or the cluster closed)"
@@ -286,6 +292,10 @@ def _compute(plan: Plan, store: Store, client: Any, todo_tr: list[Training], tod
                         other.cancel()
                     what = (f"training of policy {job.key}" if isinstance(job, Training) else
                             f"task {job.key} ({_labels(plan)[job.point]})")
+                    if _lost(exc):  # its workers kept dying: the cluster, not the spec
+                        raise LostWork(f"{plan.spec.path}: {what}: the workers that ran it "
+                                       "died again and again (the scheduler gave it up); the "
+                                       "tasks finished before it stay stored")
                     if isinstance(exc, SchemeFailure):  # the scheme's code, not the spec
                         raise SchemeFailure(f"{plan.spec.path}: {what}: {exc.message}; the "
                                             "tasks finished before it stay stored",
