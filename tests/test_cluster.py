@@ -120,6 +120,33 @@ def test_run_with_scheduler_survives_a_killed_worker(cluster, client, tmp_path):
     assert set(client.scheduler_info()["workers"]) != before
 
 
+def test_a_stopped_run_cancels_its_batches_on_the_cluster(cluster, client, tmp_path):
+    """Ctrl-C during `cosim run --scheduler`: one line, exit 130, nothing saved, and the
+    scheduler holds none of its batches afterwards (cancelled, not left computing)."""
+    out = tmp_path / "stopped"
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", str(N30), *SMALL, "--set",
+                             "horizon_steps=400", "--schemes", "cica", "--episodes", "12",
+                             "--batch", "1", "--no-progress", "--scheduler",
+                             cluster.scheduler_address, "--out", str(out)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _worker_pid(client, "cosim-batch-")
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130
+    assert stderr.count("\n") == 1 and "stopped by SIGINT" in stderr and "nothing saved" in stderr
+    assert not out.exists()
+    deadline = time.monotonic() + 30
+    while any(str(k).startswith("cosim-batch-") for k in
+              client.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler.tasks))):
+        assert time.monotonic() < deadline, "batches left on the scheduler"
+        time.sleep(0.1)
+
+
 def _trials(url: str) -> list[tuple]:
     study = optuna.load_study(study_name=None, storage=url)
     return [(t.number, t.state.name, t.params, t.values, t.user_attrs.get("p99"))
