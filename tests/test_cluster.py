@@ -6,6 +6,7 @@ one line. One real LocalCluster of two worker processes serves the module."""
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 import shutil
 import signal
@@ -116,6 +117,9 @@ def test_run_with_scheduler_survives_a_killed_worker(cluster, client, tmp_path):
             proc.wait()
     assert proc.returncode == 0, stderr
     assert _csv(out) == _csv(local)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["workers_made_with"] == [summary["made_with"]]  # one installation
+    assert "workers_made_with" not in json.loads((local / "summary.json").read_text())
     client.wait_for_workers(2, timeout=60)  # the nanny restarted the killed one
     assert set(client.scheduler_info()["workers"]) != before
 

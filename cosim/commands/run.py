@@ -160,6 +160,18 @@ def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes
                           show=not args.no_progress)
 
 
+def workers_made_with(client: Any) -> list[dict[str, Any]]:
+    """What each worker of the cluster was made with
+    ([`cosim.provenance.made_with`][cosim.provenance.made_with]), each distinct one once."""
+    from cosim.provenance import made_with
+
+    distinct: list[dict[str, Any]] = []
+    for record in client.run(made_with).values():
+        if record not in distinct:
+            distinct.append(record)
+    return distinct
+
+
 def main(args: argparse.Namespace) -> int:
     from cosim.engine import check_runnable, simulate
     from cosim.rundir import OutputError, atomic_dir, fresh_run_dir, write_json, write_run
@@ -198,8 +210,11 @@ def main(args: argparse.Namespace) -> int:
                     res = simulate(scenario, name, episodes=episodes, seed=seed, jobs=jobs,
                                    batch_size=args.batch, progress=bar.update, client=client)
                 results.append(res)
+            extra: dict[str, Any] = {"seed": seed, "episodes": episodes}
+            if client is not None:  # the installations that computed the batches
+                extra["workers_made_with"] = workers_made_with(client)
             with writing("--out", out, kept="nothing saved; earlier runs are untouched"):
-                write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
+                write_run(tmp, scenario, results, extra=extra)
     except SchemeFailure as exc:  # nothing of the run saved; the traceback beside it
         raise SchemeFailure(f"{exc.message}; nothing saved (traceback: "
                             f"{failure_log(out, exc)})", exc.details) from None
