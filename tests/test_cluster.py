@@ -84,6 +84,21 @@ def _csv(out: Path) -> str:
     return (out / "mean_lqr.csv").read_text()
 
 
+def test_run_without_batch_spreads_over_every_worker(cluster, tmp_path, capsys):
+    """Without --batch on a cluster, every worker thread gets a batch of each scheme (4
+    episodes, 2 workers: batches of 2); the numbers are those of one local batch of 4."""
+    args = ["run", str(N30), *SMALL, "--schemes", "fixed,cica", "--episodes", "4",
+            "--no-progress"]
+    assert main([*args, "--jobs", "1", "--out", str(tmp_path / "local")]) == 0
+    capsys.readouterr()
+    assert main([*args, "--scheduler", cluster.scheduler_address, "--out",
+                 str(tmp_path / "cluster")]) == 0
+    err = capsys.readouterr().err
+    assert f"batches of 2 episodes on 2 Dask worker thread(s) at {cluster.scheduler_address}" \
+        in err
+    assert _csv(tmp_path / "cluster") == _csv(tmp_path / "local")
+
+
 def _worker_pid(client, prefix: str, timeout: float = 120) -> int:
     """The pid of a worker while it is running a task whose key starts with ``prefix``."""
     deadline = time.monotonic() + timeout

@@ -160,6 +160,20 @@ def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes
                           show=not args.no_progress)
 
 
+def cluster_batch(client: Any, batch: int, episodes: int, given: bool) -> int:
+    """The batch size on a cluster: ``--batch`` when given, else the default made small enough
+    that every worker thread gets a batch of each scheme (the numbers do not depend on it);
+    says on stderr where the batches go."""
+    from cosim.cluster import workers_of
+
+    workers = workers_of(client)
+    if not given:
+        batch = max(1, min(batch, -(-episodes // workers)))
+    print(f"cosim: note: batches of {batch} episodes on {workers} Dask worker thread(s) at "
+          f"{client.scheduler.address}", file=sys.stderr)
+    return batch
+
+
 def workers_made_with(client: Any) -> list[dict[str, Any]]:
     """What each worker of the cluster was made with
     ([`cosim.provenance.made_with`][cosim.provenance.made_with]), each distinct one once."""
@@ -176,6 +190,7 @@ def main(args: argparse.Namespace) -> int:
     from cosim.engine import check_runnable, simulate
     from cosim.rundir import OutputError, atomic_dir, fresh_run_dir, write_json, write_run
 
+    batch_given = args.batch is not None
     args.batch = batch_of(args)
     scenario = scenario_from_args(args)
     check_seed(args.seed)
@@ -203,6 +218,8 @@ def main(args: argparse.Namespace) -> int:
     try:
         with placement_errors_as_scenario_errors(scenario), atomic_dir(out) as tmp, \
                 cluster_of(args) as client:
+            if client is not None:
+                args.batch = cluster_batch(client, args.batch, episodes, batch_given)
             for name in schemes:
                 with progress(episodes, f"{name:>16}", "ep", show=not args.no_progress,
                               bar_format="{l_bar}{bar}| {n:.1f}/{total} "
