@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -282,6 +283,10 @@ def main(args: argparse.Namespace) -> int:
                 try:
                     jobs = (args.jobs or workers_of(client) if client is not None
                             else effective_jobs(args.jobs))
+                    if client is not None:
+                        print(f"cosim: note: trials on {workers_of(client)} Dask worker "
+                              f"thread(s) at {client.scheduler.address}, {jobs} at once",
+                              file=sys.stderr)
                     rc = optimise(setup, study, jobs, not args.no_progress, client=client)
                 except KeyboardInterrupt as exc:
                     from cosim.tuning.study import count_trials
