@@ -157,7 +157,9 @@ def test_a_stopped_run_cancels_its_batches_on_the_cluster(cluster, client, tmp_p
             proc.kill()
             proc.wait()
     assert proc.returncode == 130
-    assert stderr.count("\n") == 1 and "stopped by SIGINT" in stderr and "nothing saved" in stderr
+    note, stop = stderr.splitlines()  # where the batches went, then the stop's one line
+    assert note.startswith("cosim: note: batches of 1 episodes on 2 Dask worker")
+    assert "stopped by SIGINT" in stop and "nothing saved" in stop
     assert not out.exists()
     deadline = time.monotonic() + 30
     while any(str(k).startswith("cosim-batch-") for k in
