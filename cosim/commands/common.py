@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from cosim import paths
 from cosim.commands import UsageError
@@ -41,6 +43,28 @@ def add_batch_arg(p: argparse.ArgumentParser, what: str) -> None:
     the engine to build the parser would make ``cosim --help`` slow."""
     p.add_argument("--batch", type=positive_int, default=None,
                    help=f"{what} (default: the engine's DEFAULT_BATCH, cosim.engine)")
+
+
+def add_cluster_args(p: argparse.ArgumentParser, where: argparse._ActionsContainer,
+                     work: str) -> None:
+    """``--scheduler ADDRESS`` (in ``where``: the parser, or a group exclusive with the local
+    workers' flag) and ``--timeout SECONDS``, the same for every command that runs on a Dask
+    cluster ([`cosim.cluster`][cosim.cluster]); ``work`` says what the workers get."""
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help=f"run {work} on the Dask cluster of this scheduler, e.g. "
+                       "tcp://10.0.0.5:8786 (docs/cluster.md)")
+    p.add_argument("--timeout", type=positive_float, default=10.0, metavar="SECONDS",
+                   help="how long to try to reach --scheduler and see a worker (default 10)")
+
+
+def cluster_of(args: argparse.Namespace | None) -> contextlib.AbstractContextManager[Any]:
+    """The Dask client of ``--scheduler`` for the whole run
+    ([`cosim.cluster.connected`][cosim.cluster.connected]), or ``None`` (local processes)."""
+    if args is None or not args.scheduler:
+        return contextlib.nullcontext()
+    from cosim.cluster import connected
+
+    return connected(args.scheduler, args.timeout)
 
 
 def batch_of(args: argparse.Namespace) -> int:

@@ -1,4 +1,9 @@
-"""``cosim run``: simulate the scenario's schemes and print a Table II for its density."""
+"""``cosim run``: simulate the scenario's schemes and print a Table II for its density.
+
+The episode batches run in ``--jobs`` local worker processes, or on the workers of a Dask
+cluster (``--scheduler tcp://host:port``, [`cosim.cluster`][cosim.cluster]) with the same numbers
+bit for bit: an episode is a function of (scenario, seed, episode) only.
+"""
 
 from __future__ import annotations
 
@@ -10,14 +15,17 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from cosim.cluster import check_address
 from cosim.commands import UsageError
 from cosim.commands.common import (
     add_batch_arg,
+    add_cluster_args,
     add_scenario_args,
     batch_of,
     check_output_dir,
     check_output_file,
     check_seed,
+    cluster_of,
     placement_errors_as_scenario_errors,
     positive_int,
     scenario_from_args,
@@ -50,8 +58,10 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--episodes", type=positive_int, help="episodes (default: the scenario's)")
     p.add_argument("--out", type=Path,
                    help="run directory (default: runs/<scenario>-<date>-<time>-<8 hex>)")
-    p.add_argument("--jobs", type=positive_int, default=None,
-                   help="worker processes (default: one per available CPU)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=positive_int, default=None,
+                       help="worker processes (default: one per available CPU)")
+    add_cluster_args(p, where, "the episode batches")
     add_batch_arg(p, "episodes advanced together per process")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--record", type=Path, metavar="FILE.rrd",
@@ -151,10 +161,37 @@ def write_recording(path: Path, scenario: Scenario, schemes: list[str], episodes
                           show=not args.no_progress)
 
 
+def cluster_batch(client: Any, batch: int, episodes: int, given: bool) -> int:
+    """The batch size on a cluster: ``--batch`` when given, else the default made small enough
+    that every worker thread gets a batch of each scheme (the numbers do not depend on it);
+    says on stderr where the batches go."""
+    from cosim.cluster import workers_of
+
+    workers = workers_of(client)
+    if not given:
+        batch = max(1, min(batch, -(-episodes // workers)))
+    print(f"cosim: note: batches of {batch} episodes on {workers} Dask worker thread(s) at "
+          f"{client.scheduler.address}", file=sys.stderr)
+    return batch
+
+
+def workers_made_with(client: Any) -> list[dict[str, Any]]:
+    """What each worker of the cluster was made with
+    ([`cosim.provenance.made_with`][cosim.provenance.made_with]), each distinct one once."""
+    from cosim.provenance import made_with
+
+    distinct: list[dict[str, Any]] = []
+    for record in client.run(made_with).values():
+        if record not in distinct:
+            distinct.append(record)
+    return distinct
+
+
 def main(args: argparse.Namespace) -> int:
     from cosim.engine import check_runnable, simulate
     from cosim.rundir import OutputError, atomic_dir, fresh_run_dir, write_json, write_run
 
+    batch_given = args.batch is not None
     args.batch = batch_of(args)
     scenario = scenario_from_args(args)
     check_seed(args.seed)
@@ -174,20 +211,28 @@ def main(args: argparse.Namespace) -> int:
     check_output_dir("--out", out)
     record_episodes = check_record_args(args, episodes)
     compared = read_compared(args.compare)
-    jobs = effective_jobs(args.jobs)
+    jobs = 1 if args.scheduler else effective_jobs(args.jobs)
+    if args.scheduler:
+        check_address(args.scheduler)  # before anything runs
     results = []
     rc = 0
     try:
-        with placement_errors_as_scenario_errors(scenario), atomic_dir(out) as tmp:
+        with placement_errors_as_scenario_errors(scenario), atomic_dir(out) as tmp, \
+                cluster_of(args) as client:
+            if client is not None:
+                args.batch = cluster_batch(client, args.batch, episodes, batch_given)
             for name in schemes:
                 with progress(episodes, f"{name:>16}", "ep", show=not args.no_progress,
                               bar_format="{l_bar}{bar}| {n:.1f}/{total} "
                               "[{elapsed}<{remaining}]") as bar:
                     res = simulate(scenario, name, episodes=episodes, seed=seed, jobs=jobs,
-                                   batch_size=args.batch, progress=bar.update)
+                                   batch_size=args.batch, progress=bar.update, client=client)
                 results.append(res)
+            extra: dict[str, Any] = {"seed": seed, "episodes": episodes}
+            if client is not None:  # the installations that computed the batches
+                extra["workers_made_with"] = workers_made_with(client)
             with writing("--out", out, kept="nothing saved; earlier runs are untouched"):
-                write_run(tmp, scenario, results, extra={"seed": seed, "episodes": episodes})
+                write_run(tmp, scenario, results, extra=extra)
     except SchemeFailure as exc:  # nothing of the run saved; the traceback beside it
         raise SchemeFailure(f"{exc.message}; nothing saved (traceback: "
                             f"{failure_log(out, exc)})", exc.details) from None
