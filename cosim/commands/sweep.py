@@ -82,18 +82,16 @@ def main(args: argparse.Namespace) -> int:
         print(f"{spec.name}: every point and training validates; nothing written (--check)")
         return 0
     from cosim.paths import check_output_dir, writing
-    from cosim.sweep.execute import SweepError, run_sweep
+    from cosim.sweep.execute import run_sweep
 
     out = args.out or Path("runs") / f"sweep-{spec.name}{'-smoke' if args.smoke else ''}"
     out = check_output_dir("--out", out, exist_ok=True)  # an existing one is resumed
-    try:
-        # a fault of the machine names the path; stored tasks stay (the store is resumable)
-        with writing("--out", out, kept="tasks already stored are kept; run the same command "
-                     "to resume"):
-            res = run_sweep(plan, out, workers=args.workers, scheduler=args.scheduler,
-                            timeout_s=args.timeout, progress=not args.no_progress)
-    except SweepError as exc:
-        raise UsageError(str(exc)) from None
+    # a fault of the machine names the path; stored tasks stay (the store is resumable);
+    # a SweepError is an input error of its own (exit 2), one line at the CLI's boundary
+    with writing("--out", out, kept="tasks already stored are kept; run the same command "
+                 "to resume"):
+        res = run_sweep(plan, out, workers=args.workers, scheduler=args.scheduler,
+                        timeout_s=args.timeout, progress=not args.no_progress)
     cols = [c for c in (*plan.axis_columns, "scheme", *_SHOW) if c in res.table.columns]
     import pandas as pd
 

@@ -58,31 +58,28 @@ def main(args: argparse.Namespace) -> int:
             check_input_dir("DIR", folder)
     if args.csv is not None:  # a table derived from the studies: it may replace an old one
         check_output_file("--csv", args.csv, exist_ok=True, parents=False)
-    try:
-        choices = [load_choice(f) for f in args.folders]
-        if args.unseen_seed is not None and args.unseen_seed in used_seeds(choices):
-            raise CompareError(f"--unseen-seed: {args.unseen_seed} is a training or "
-                               "validation seed of one of the studies; give a seed no study "
-                               "used")
-        rows = compare_rows(choices)
-        table_columns = columns(choices)
-        print("validation (each study's own validation episodes; chosen policy per study, "
-              "then the references):")
-        print(format_rows(rows, table_columns, args.markdown))
-        for note in comparability(choices):
-            print(f"NOTE: {note}")
-        for c in choices:
-            for w in c.data.get("warnings", []) or []:
-                print(f"WARNING: {c.name}: {w}")
-        unseen = []
-        if args.unseen_seed is not None:
-            unseen = unseen_rows(choices, args.unseen_seed, args.unseen_episodes,
-                                 jobs=effective_jobs(args.jobs))
-            print(f"\nunseen: {args.unseen_episodes} episodes of seed {args.unseen_seed} "
-                  "(no study trained or validated on it):")
-            print(format_rows(unseen, columns(choices, unseen=True), args.markdown))
-    except CompareError as exc:
-        raise UsageError(str(exc)) from None
+    choices = [load_choice(f) for f in args.folders]
+    if args.unseen_seed is not None and args.unseen_seed in used_seeds(choices):
+        raise CompareError(f"--unseen-seed: {args.unseen_seed} is a training or "
+                           "validation seed of one of the studies; give a seed no study "
+                           "used")
+    rows = compare_rows(choices)
+    table_columns = columns(choices)
+    print("validation (each study's own validation episodes; chosen policy per study, "
+          "then the references):")
+    print(format_rows(rows, table_columns, args.markdown))
+    for note in comparability(choices):
+        print(f"NOTE: {note}")
+    for c in choices:
+        for w in c.data.get("warnings", []) or []:
+            print(f"WARNING: {c.name}: {w}")
+    unseen = []
+    if args.unseen_seed is not None:
+        unseen = unseen_rows(choices, args.unseen_seed, args.unseen_episodes,
+                             jobs=effective_jobs(args.jobs))
+        print(f"\nunseen: {args.unseen_episodes} episodes of seed {args.unseen_seed} "
+              "(no study trained or validated on it):")
+        print(format_rows(unseen, columns(choices, unseen=True), args.markdown))
     if args.csv:
         text = rows_csv([{**r, "table": "validation"} for r in rows], ["table", *table_columns])
         if unseen:
