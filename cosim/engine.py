@@ -20,9 +20,14 @@ work once:
              ``tti_done`` after the last (``radio.link_model: finite_blocklength``: each
              completed packet is then received with probability 1 - epsilon,
              cosim/kernels/link.py)
-* decision   DECIDE   the newest packet delivered in TTI t (any sub-slot): with d = 0 it sets
-             u(t) = -K x~ at once (the paper's loop), with d >= 1 it waits d ms in the delay
-             queue; fires ``decided``
+* downlink   DOWNLINK (``radio.downlink: over_the_air`` only) after the uplink's sub-slots,
+             the access points with a new command send it to their actuators in the last
+             ``radio.downlink_share`` of the TTI (cosim/kernels/downlink.py); a lost command
+             leaves the force held; fires ``downlinked``
+* decision   DECIDE   the newest packet delivered in TTI t (any sub-slot) whose command
+             reached the actuator: with d = 0 it sets u(t) = -K x~ at once (the paper's
+             loop), with d >= 1 it waits d ms in the delay queue; then the age of information
+             of TTI t (cosim/kernels/ages.py); fires ``decided``
 
 What each stream waits on is the only thing the loop delay d = ``plant.control_delay_ms``
 changes, and it is all in one table, [`TIMELINE`][cosim.engine.TIMELINE]:
@@ -32,7 +37,8 @@ changes, and it is all in one table, [`TIMELINE`][cosim.engine.TIMELINE]:
     actuator   (not started)      sampled
     sensors    sampled            actuated
     radio      sensed             costed
-    decision   tti_done           tti_done
+    downlink   tti_done           tti_done     (over the air only)
+    decision   tti_done           tti_done     (over the air: downlinked)
 
 so a millisecond runs ADVANCE, SENSE, TTI, DECIDE, COST with d = 0 (the force decided in
 TTI t acts over [t, t + 1) and eta(t) counts it), and ADVANCE, ACTUATE, SENSE, COST, TTI,
@@ -70,7 +76,14 @@ from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
 from cosim.rng import Stream, counter_keys
 from cosim.scenario import TTI_MS, Scenario, ScenarioError, SchemeSpec
-from cosim.schemes import Scheme, SchemeFailure, SlotView, check_allocation, make_scheme
+from cosim.schemes import (
+    Allocation,
+    Scheme,
+    SchemeFailure,
+    SlotView,
+    check_allocation,
+    make_scheme,
+)
 
 TIMELINE: dict[str, tuple[str | None, str]] = {
     # stream:   (waits on with d = 0, waits on with d >= 1); None: not started
@@ -78,18 +91,30 @@ TIMELINE: dict[str, tuple[str | None, str]] = {
     "actuator": (None, "sampled"),
     "sensors": ("sampled", "actuated"),
     "radio": ("sensed", "costed"),
+    "downlink": ("tti_done", "tti_done"),  # radio.downlink: over_the_air only
     "decision": ("tti_done", "tti_done"),
 }
 """The loop delay's wiring of the streams: what each waits on within a millisecond."""
 
-SIGNALS = ("sampled", "actuated", "sensed", "costed", "slot", "tti_done", "decided")
+OVER_THE_AIR = {"decision": "downlinked"}
+"""With ``radio.downlink: over_the_air`` the decision waits on the downlink instead (with the
+ideal downlink the downlink stream is not started)."""
+
+SIGNALS = ("sampled", "actuated", "sensed", "costed", "slot", "tti_done", "downlinked",
+           "decided")
 """The recurring events the streams fire (and observers may wait on)."""
 
 
-def wiring(delay: int) -> dict[str, str | None]:
+def wiring(delay: int, over_the_air: bool = False) -> dict[str, str | None]:
     """The [`TIMELINE`][cosim.engine.TIMELINE] column of a loop delay of ``delay`` ms: stream ->
-    signal."""
-    return {stream: waits[0 if delay == 0 else 1] for stream, waits in TIMELINE.items()}
+    signal; ``over_the_air``: with the downlink's stream
+    ([`OVER_THE_AIR`][cosim.engine.OVER_THE_AIR]), else without it."""
+    out = {stream: waits[0 if delay == 0 else 1] for stream, waits in TIMELINE.items()}
+    if over_the_air:
+        out.update(OVER_THE_AIR)
+    else:
+        out["downlink"] = None
+    return out
 
 
 @lru_cache(maxsize=8)
@@ -131,13 +156,17 @@ class BatchState:
     - ``ring_x[e, n, L, n_states]``, ``ring_t[e, n, L]``: each buffer's L packets (state,
       time);
     - ``delay_x``, ``delay_i``: the decisions waiting d ms (loop delay d >= 1);
-    - ``meter_f[e, col]``, ``meter_i[e, col]``: per-episode meters (SINR dB sum, age sum;
-      transmissions, updates, the failure tests' exceedances); ``hist[F, bins + 2]``: the
-      |x_f| counts of the F failure tests.
+    - ``meter_f[e, col]``, ``meter_i[e, col]``: per-episode meters (SINR dB sum, age sum,
+      downlink SINR dB sum; transmissions, updates, the failure tests' exceedances);
+      ``hist[F, bins + 2]``: the |x_f| counts of the F failure tests;
+    - ``dl_sinr[e, n]``: the downlink SINR of this TTI's commands (0: none sent), ``dl_last``
+      each access point's last one;
+      ``aoi[e, col]``: the age-of-information sums and maxima, ``aoi_hist[2, steps]`` the
+      ages' counts at the controller and at the actuator (cosim/kernels/ages.py).
     """
 
     def __init__(self, e: int, n: int, capacity: int, delay: int, bins: int,
-                 states: int = 4, inputs: int = 1, failures: int = 2) -> None:
+                 states: int = 4, inputs: int = 1, failures: int = 2, steps: int = 1) -> None:
         xv0, got0, u0, rows = layout.plant_rows(states, inputs)
         self.plant_f = np.zeros((rows, e, n))
         self.plant_i = np.zeros((layout.PLANT_I_ROWS, e, n), dtype=np.int64)
@@ -147,7 +176,11 @@ class BatchState:
         slots = max(delay, 1)
         self.delay_x = np.zeros((slots, states, e, n))
         self.delay_i = np.zeros((slots, 2, e, n), dtype=np.int64)
-        self.meter_f = np.zeros((e, 2))
+        self.meter_f = np.zeros((e, layout.METER_F_COLS))
+        self.dl_both = np.zeros((2, e, n))
+        self.dl_sinr, self.dl_last = self.dl_both[0], self.dl_both[1]
+        self.aoi = np.zeros((e, 4), dtype=np.int64)
+        self.aoi_hist = np.zeros((2, steps), dtype=np.int64)
         self.meter_i = np.zeros((e, layout.EXCEED0 + failures), dtype=np.int64)
         self.hist = np.zeros((failures, bins + 2), dtype=np.int64)
         f, i = self.plant_f, self.plant_i
@@ -157,6 +190,7 @@ class BatchState:
         self.count, self.tx = i[layout.COUNT], i[layout.TX]
         self.got_time, self.delivered = i[layout.GOT_TIME], i[layout.DELIVERED]
         self.lost = i[layout.LOST]
+        self.act_time = i[layout.ACT_TIME]
 
     @property
     def buffers(self) -> tuple[np.ndarray, ...]:
@@ -188,6 +222,7 @@ class BatchSimulation:
     costed: RecurringEvent
     slot: RecurringEvent
     tti_done: RecurringEvent
+    downlinked: RecurringEvent
     decided: RecurringEvent
 
     def __init__(self, scenario: Scenario, scheme: Scheme, seed: int, episodes: Sequence[int],
@@ -219,8 +254,12 @@ class BatchSimulation:
         self.medium = RadioMedium(gain, noise_power_mw(
             radio.subband_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)
+        # the TTI's split (docs/model.md#tti-split): over the air, the downlink has its last
+        # downlink_share, the uplink's sub-slots the rest
+        self.over_the_air = radio.downlink == "over_the_air"
+        uplink_ms = TTI_MS * (1.0 - radio.downlink_share) if self.over_the_air else TTI_MS
         self.radio_vec = np.array([self.medium.noise_mw, radio.subband_hz,
-                                   1e-3 * TTI_MS / self.subslots, self.packet_bits])
+                                   1e-3 * uplink_ms / self.subslots, self.packet_bits])
         # the finite-blocklength link (cosim/kernels/link.py): its per-episode draw words
         self.fbl = radio.link_model == "finite_blocklength"
         self.link_keys = (counter_keys(seed, episodes, Stream.LINK_ERROR) if self.fbl
@@ -231,10 +270,21 @@ class BatchSimulation:
                                          plant.per_state("measurement_noise"))
         self.process = NoiseSource(seed, episodes, n, Stream.PROCESS, "normal",
                                    plant.per_state("process_noise_std"), step_major=True)
+        # the downlink's group (cosim/kernels/downlink.py): radio vector, link model, draws
+        self.dl_max_mw = float(dbm_to_mw(radio.downlink_power_dbm))
+        self.dl_power = np.full((e, n), self.dl_max_mw)  # the fixed power, unless the scheme's
+        self.dl_mask = np.ones((e, n), dtype=np.int64)  # K = 1: the one band
+        self.downlink_link = (
+            np.array([self.medium.noise_mw, radio.subband_hz,
+                      1e-3 * TTI_MS * radio.downlink_share, 8.0 * radio.downlink_packet_bytes]),
+            self.fbl, counter_keys(seed, episodes, Stream.DOWNLINK_ERROR) if self.over_the_air
+            and self.fbl else np.zeros((e, 4), dtype=np.uint64))
+        self.last_alloc: Allocation | None = None  # the uplink's last decision of the TTI
         self.delay = scenario.plant.control_delay_ms
-        self.waits_on = wiring(self.delay)
+        self.waits_on = wiring(self.delay, self.over_the_air)
         st = BatchState(e, n, scenario.traffic.buffer_packets, self.delay, met.histogram_bins,
-                        self.model.n_states, self.model.n_inputs, len(self.model.failure))
+                        self.model.n_states, self.model.n_inputs, len(self.model.failure),
+                        self.steps)
         self.state = st
         st.x[:] = setup.x0
         st.plant_i[layout.PHASE] = setup.phase
@@ -277,7 +327,8 @@ class BatchSimulation:
         for t in range(self.steps):
             yield after.event
             if t >= d:
-                actuate(st.plant_f, st.delay_x, st.delay_i, t, d, model, st.meter_f, st.meter_i)
+                actuate(st.plant_f, st.delay_x, st.delay_i, t, d, model, st.meter_f, st.meter_i,
+                        st.act_time)
             self.actuated.fire(t)
 
     def sensor_process(self):
@@ -329,7 +380,8 @@ class BatchSimulation:
                 try:
                     alloc = scheme.allocate(view)
                     if t == 0:  # the first decisions of a batch: shapes, dtypes, ranges
-                        check_allocation(alloc, self.shape, self.p_max_mw, self.subbands)
+                        check_allocation(alloc, self.shape, self.p_max_mw, self.subbands,
+                                     self.dl_max_mw)
                 except Exception as exc:  # noqa: BLE001 - the scheme's fault, named
                     raise SchemeFailure.of(scheme, t, exc) from exc
                 if multi:
@@ -344,17 +396,44 @@ class BatchSimulation:
                             alloc.isolated, -1 if alloc.only is None else alloc.only,
                             t * subslots + j)
                 slot.fire(alloc)
+            self.last_alloc = alloc
             tti_done.fire(t)
+
+    def downlink_process(self):
+        """(``radio.downlink: over_the_air``) DOWNLINK after each TTI's uplink: the access
+        points with a new command send it on the sub-bands of their uplink's last sub-slot at
+        the scenario's power (or the scheme's ``Allocation.downlink_power_mw``); a lost
+        command clears the inbox flag, so the decision keeps the force."""
+        st, medium, after = self.state, self.medium, self.signal("downlink")
+        downlink, link = kernels.downlink, self.downlink_link
+        e, n = self.shape
+        multi = self.subbands > 1
+        for t in range(self.steps):
+            yield after.event
+            alloc = self.last_alloc
+            assert alloc is not None  # the radio stream decided this TTI
+            power = self.dl_power if alloc.downlink_power_mw is None else alloc.downlink_power_mw
+            if multi:
+                mask = self.all_bands if alloc.subbands is None else alloc.subbands
+                gain = medium.gain
+            else:
+                mask, gain = self.dl_mask, medium.gain.reshape(e, n, n, 1)
+            # the no-interference benchmark isolates the downlink too; a round-robin sub-slot's
+            # isolation (its one transmitter) is the uplink's only: the commands share the band
+            isolated = alloc.isolated and alloc.only is None
+            downlink(st.plant_i, st.dl_both, st.meter_f, gain, power, mask, isolated, link, t)
+            self.downlinked.fire(t)
 
     def decision_process(self):
         """DECIDE after each TTI: its newest delivered state sets the force (d = 0) or waits
         in the delay queue (d >= 1)."""
         st, d, model = self.state, self.delay, self.model_vec
-        after, decide = self.signal("decision"), kernels.decide
+        after, decide, ages = self.signal("decision"), kernels.decide, kernels.ages
         for t in range(self.steps):
             yield after.event
             decide(st.plant_f, st.plant_i, st.delay_x, st.delay_i, t, d, model, st.meter_f,
                    st.meter_i)
+            ages(st.plant_i, st.aoi, st.aoi_hist, t)
             self.decided.fire(t)
 
     def signal(self, stream: str) -> RecurringEvent:
@@ -373,6 +452,20 @@ class BatchSimulation:
             yield self.costed.event
             tr.eta[:, t], tr.states[:, t] = st.eta, st.x.transpose(1, 0, 2)
             tr.inputs[:, t] = st.u.transpose(1, 0, 2)
+
+    def trace_ages(self, tr: Trace):
+        """Records every TTI's ages of information (and, over the air, the downlink SINR of
+        its commands) in ``tr`` (on ``decided``)."""
+        st = self.state
+        for t in range(self.steps):
+            yield self.decided.event
+            tr.aoi_controller_ms[:, t] = t - st.got_time
+            tr.aoi_actuator_ms[:, t] = t - st.act_time
+            if self.over_the_air:
+                with np.errstate(divide="ignore"):
+                    tr.downlink_sinr_db[:, t] = np.where(
+                        st.dl_sinr > 0, 10.0 * np.log10(np.where(st.dl_sinr > 0, st.dl_sinr, 1.0)),
+                        np.nan)
 
     def trace_radio(self, tr: Trace):
         """Records in ``tr`` each TTI's largest transmit power, the SINR of its last
@@ -419,6 +512,7 @@ class BatchSimulation:
         if self.trace is not None:
             env.process(self.trace_plant(self.trace))
             env.process(self.trace_radio(self.trace))
+            env.process(self.trace_ages(self.trace))
         if self.progress is not None:
             env.process(self.progress_process(self.progress))
         for observer in observers:
@@ -426,6 +520,8 @@ class BatchSimulation:
         env.process(self.decision_process())
         if self.waits_on["actuator"] is not None:
             env.process(self.actuator_process())
+        if self.waits_on["downlink"] is not None:
+            env.process(self.downlink_process())
         env.process(self.radio_process())
         env.process(self.sensor_process())
         env.process(self.plant_process())
@@ -453,6 +549,13 @@ class BatchSimulation:
             tx_count=st.meter_i[:, layout.TX_COUNT].copy(),
             age_sum=st.meter_f[:, layout.AGE_SUM].copy(),
             updates=st.meter_i[:, layout.UPDATES].copy(),
+            aoi=st.aoi.copy(),
+            aoi_hist=st.aoi_hist.copy(),
+            uplink_errors=st.plant_i[layout.UL_ERRORS].copy(),
+            downlink_sent=st.plant_i[layout.DL_SENT].copy() if self.over_the_air else None,
+            downlink_errors=st.plant_i[layout.DL_ERRORS].copy() if self.over_the_air else None,
+            downlink_sinr_db_sum=st.meter_f[:, layout.DL_SINR_DB_SUM].copy()
+            if self.over_the_air else None,
             hist=st.hist.copy(),
             generated=st.plant_i[layout.GENERATED].copy(),
             delivered=st.plant_i[layout.DELIVERED].copy(),

@@ -20,7 +20,9 @@ class Trace:
     transmitted on (bit k: sub-band k; 1 with a single band; 0 when silent); ``states``
     [episode, step, state, plant] and ``inputs`` [episode, step, input, plant], the states
     named by ``state_names`` (the cart-pole's ``x`` and ``theta`` and its ``force`` also as
-    attributes)."""
+    attributes); the ages of information (int, ms) at the controller and at the actuator
+    after each TTI's decision (docs/model.md#aoi), and ``downlink_sinr_db`` the SINR of each
+    command sent over the air (dB; NaN when none was sent, always with the ideal downlink)."""
 
     eta: np.ndarray
     states: np.ndarray
@@ -29,6 +31,9 @@ class Trace:
     sinr_db: np.ndarray
     backlog: np.ndarray
     subbands: np.ndarray
+    aoi_controller_ms: np.ndarray
+    aoi_actuator_ms: np.ndarray
+    downlink_sinr_db: np.ndarray
     state_names: tuple[str, ...] = ()
 
     @classmethod
@@ -36,7 +41,9 @@ class Trace:
               state_names: tuple[str, ...] = ("x", "x_dot", "theta", "theta_dot")) -> Trace:
         arrays = {f.name: np.zeros((e, j, n)) for f in _ARRAYS}
         arrays["sinr_db"][:] = np.nan
-        arrays["subbands"] = np.zeros((e, j, n), dtype=np.int64)
+        arrays["downlink_sinr_db"][:] = np.nan
+        for name in ("subbands", "aoi_controller_ms", "aoi_actuator_ms"):
+            arrays[name] = np.zeros((e, j, n), dtype=np.int64)
         arrays["states"] = np.zeros((e, j, n_states, n))
         arrays["inputs"] = np.zeros((e, j, n_inputs, n))
         return cls(**arrays, state_names=tuple(state_names))
@@ -92,10 +99,36 @@ class BatchResult:
     ap: np.ndarray
     sensor: np.ndarray
     ap_track: np.ndarray | None = None  # moving, traced: AP positions [E, U + 1, N, 2]
+    # age of information (cosim/kernels/ages.py): [episode, (sum, sum, max, max) at the
+    # controller and the actuator], and the ages' counts [controller | actuator, age]
+    aoi: np.ndarray | None = None
+    aoi_hist: np.ndarray | None = None
+    uplink_errors: np.ndarray | None = None  # [episode, plant]: uplink packets not decoded
+    # over the air only (None with the ideal downlink): [episode, plant] commands sent and
+    # lost, [episode] the sum of the commands' SINRs in dB
+    downlink_sent: np.ndarray | None = None
+    downlink_errors: np.ndarray | None = None
+    downlink_sinr_db_sum: np.ndarray | None = None
 
 
 _PER_EPISODE = ("episodes", "mean_lqr", "exceed", "sinr_db_sum", "tx_count",
                 "age_sum", "updates", "generated", "delivered", "dropped", "ap", "sensor")
+_PER_EPISODE_OPTIONAL = ("aoi", "uplink_errors", "downlink_sent", "downlink_errors",
+                         "downlink_sinr_db_sum")
+
+
+def hist_percentile(counts: np.ndarray, q: float) -> float:
+    """The ``q``-th percentile of the integers whose counts are ``counts[v]`` (v = 0, 1, ...),
+    with numpy's default linear interpolation (``np.percentile`` of the expanded values)."""
+    total = int(counts.sum())
+    if total == 0:
+        return float("nan")
+    pos = q / 100.0 * (total - 1)
+    lo = int(np.floor(pos))
+    cum = np.cumsum(counts)
+    v_lo = int(np.searchsorted(cum, lo, side="right"))  # the value at sorted index lo
+    v_hi = int(np.searchsorted(cum, min(lo + 1, total - 1), side="right"))
+    return float(v_lo + (pos - lo) * (v_hi - v_lo))
 
 
 @dataclass
@@ -137,6 +170,7 @@ class SimulationResult(BatchResult):
     failure: tuple[tuple[str, float], ...] = ()  # (state, threshold) of each failure test
     histogram_range_log10: tuple[float, float] = (0.0, 0.0)
     fallen_cost: float = float("inf")
+    over_the_air: bool = False
 
     @property
     def plant_steps(self) -> int:
@@ -205,11 +239,41 @@ class SimulationResult(BatchResult):
             "packets_dropped": int(self.dropped.sum()),
             "dropped_share": float(self.dropped.sum() / gen) if gen else float("nan"),
             "mean_age_ms": float(self.age_sum.sum() / upd) if upd else float("nan"),
+            **self._aoi_summary(),
+            **(self._downlink_summary() if self.over_the_air else {}),
             "elapsed_s": float(self.elapsed_s),
             "plant_steps_per_s": float(samples / self.elapsed_s) if self.elapsed_s else 0.0,
         }
         out.update({f"stat_{k}": v for k, v in self.stats.items()})
         return out
+
+    def _aoi_summary(self) -> dict[str, float]:
+        """The ages of information over every plant and TTI (docs/model.md#aoi): mean, p99
+        (from their exact counts) and max, at the controller and at the actuator."""
+        if self.aoi is None or self.aoi_hist is None:
+            return {}
+        samples = self.plant_steps
+        out = {}
+        for side, (s_col, m_col, row) in {"controller": (0, 2, 0), "actuator": (1, 3, 1)}.items():
+            out[f"mean_aoi_{side}_ms"] = float(self.aoi[:, s_col].sum() / samples)
+            out[f"p99_aoi_{side}_ms"] = hist_percentile(self.aoi_hist[row], 99)
+            out[f"max_aoi_{side}_ms"] = float(self.aoi[:, m_col].max())
+        return out
+
+    def _downlink_summary(self) -> dict[str, float | int]:
+        """The downlink over the air: commands sent, lost (and their share), the mean SINR
+        of the commands in dB, and the uplink packets not decoded."""
+        assert self.downlink_sent is not None and self.downlink_errors is not None
+        assert self.downlink_sinr_db_sum is not None and self.uplink_errors is not None
+        sent, lost = int(self.downlink_sent.sum()), int(self.downlink_errors.sum())
+        return {
+            "uplink_errors": int(self.uplink_errors.sum()),
+            "downlink_commands": sent,
+            "downlink_errors": lost,
+            "downlink_error_share": lost / sent if sent else float("nan"),
+            "mean_downlink_sinr_db": float(self.downlink_sinr_db_sum.sum() / sent) if sent
+            else float("nan"),
+        }
 
 
 RENAMED_SUMMARY_KEYS: dict[str, str] = {"diverged_share": "fallen_share"}
@@ -231,6 +295,10 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
     [`SimulationResult`][cosim.results.SimulationResult]."""
     parts = sorted(parts, key=lambda p: int(p.episodes[0]))
     joined = {k: np.concatenate([getattr(p, k) for p in parts]) for k in _PER_EPISODE}
+    for k in _PER_EPISODE_OPTIONAL:  # None in results stored before they existed
+        got = [getattr(p, k) for p in parts]
+        joined[k] = np.concatenate(got) if all(g is not None for g in got) else None
+    aoi_hists = [p.aoi_hist for p in parts]
     stats: dict[str, Any] = {}
     for p in parts:
         for k, v in p.stats.items():
@@ -241,6 +309,7 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
         **joined,
         ap_track=np.concatenate(tracks) if len(tracks) == len(parts) else None,
         hist=np.sum([p.hist for p in parts], axis=0),
+        aoi_hist=np.sum(aoi_hists, axis=0) if all(h is not None for h in aoi_hists) else None,
         trace=Trace.concat(traces) if len(traces) == len(parts) else None,
         stats=stats,
         elapsed_s=elapsed_s,
@@ -250,4 +319,5 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
         failure=scenario.plant.failure_thresholds(scenario.metrics),
         histogram_range_log10=scenario.metrics.histogram_range_log10,
         fallen_cost=scenario.metrics.fallen_cost,
+        over_the_air=scenario.radio.downlink == "over_the_air",
     )

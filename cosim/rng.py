@@ -27,6 +27,7 @@ class Stream(IntEnum):
     LINK_ERROR = 9  # the finite-blocklength packet-error draws
     MOBILITY = 10  # headings and waypoint choices of moving subnetworks
     SHADOW_MAP = 11  # the shadowing map and the LOS uniforms of moving subnetworks
+    DOWNLINK_ERROR = 12  # the finite-blocklength draws of the commands over the air
 
 
 def generator(seed: int, episode: int, stream: Stream) -> np.random.Generator:

@@ -208,6 +208,9 @@ class Channel:
 
 
 MAX_SUBBANDS = 64
+MAX_BITS_PER_USE = 10
+"""A downlink packet needing more than this per channel use (1024-QAM at code rate 1) cannot
+fit the downlink part of the TTI."""
 """More sub-bands than this is not a sane split of one band (the bit mask is an int64)."""
 
 
@@ -225,6 +228,13 @@ class Radio:
     p_max_dbm: float = 0.0
     subbands: int = 1
     link_model: Literal["shannon", "finite_blocklength"] = "shannon"
+    # the command's way back (docs/model.md#downlink): ``ideal`` (the paper) or
+    # ``over_the_air``, a packet from the access point to its actuator in the last
+    # ``downlink_share`` of the TTI (CADIC control_env.py: 32 x 8 bits, 0.1 ms of the 1 ms step)
+    downlink: Literal["ideal", "over_the_air"] = "ideal"
+    downlink_packet_bytes: int = 32
+    downlink_share: float = 0.1
+    downlink_power_dbm: float = 0.0
 
     @property
     def subband_hz(self) -> float:
@@ -242,6 +252,18 @@ class Radio:
             f"{p}.p_max_dbm",
             f"{self.p_max_dbm} dBm is not a sane sensor power (allowed -60..30 dBm)",
         )
+        check(self.downlink_packet_bytes >= 1, f"{p}.downlink_packet_bytes", "must be >= 1")
+        check(0 < self.downlink_share < 1, f"{p}.downlink_share",
+              "must be in (0, 1): the downlink's share of the TTI, the uplink has the rest")
+        check(-60 <= self.downlink_power_dbm <= 30, f"{p}.downlink_power_dbm",
+              f"{self.downlink_power_dbm} dBm is not a sane access-point power (allowed "
+              "-60..30 dBm)")
+        if self.downlink == "over_the_air":  # at most MAX_BITS_PER_USE over every sub-band
+            uses = self.bandwidth_hz * self.downlink_share * 1e-3 * TTI_MS
+            check(8 * self.downlink_packet_bytes <= MAX_BITS_PER_USE * uses,
+                  f"{p}.downlink_packet_bytes",
+                  f"{8 * self.downlink_packet_bytes} bits cannot fit the downlink part of the "
+                  f"TTI ({uses:g} channel uses, at most {MAX_BITS_PER_USE} bit each)")
 
 
 @dataclass(frozen=True)
@@ -633,6 +655,7 @@ def _plain(v: Any) -> Any:
 LATER_KEYS: dict[tuple[str, str], Any] = {
     ("radio", "link_model"): "shannon",  # before short packets: every drained packet was received
     ("radio", "subbands"): 1,
+    ("radio", "downlink"): "ideal",  # before the downlink over the air
     ("channel", "fading_generator"): "stream",
     ("deployment", "mobility"): _plain(dataclasses.asdict(Mobility())),
     # before any linear plant: the cart-pole given by A_c, B_c, its gain computed
@@ -654,6 +677,8 @@ UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
     ("channel", "fading_generator"):
         lambda d: d["channel"]["fading_model"] == "static" and not _moving(d),
     ("channel", "shadowing_grid_m"): lambda d: not _moving(d),
+    **{("radio", k): (lambda d: d["radio"]["downlink"] == "ideal")
+       for k in ("downlink_packet_bytes", "downlink_share", "downlink_power_dbm")},
 }
 """Keys the model does not read in some scenarios (predicate on
 [`Scenario.to_dict`][cosim.scenario.Scenario.to_dict]):

@@ -24,6 +24,10 @@ arithmetic in a fixed order, so an episode's numbers do not depend on its batch)
 * [`decide`][cosim.kernels.controller.decide]    controller: the TTI's inbox into the delay queue (d
   >= 1) or straight
                     into the force (d = 0); the inbox is emptied
+* [`downlink`][cosim.kernels.downlink.downlink]  downlink:   (over the air) the commands' SINR at
+  the actuators and their reception; a lost one leaves the force held
+* [`ages`][cosim.kernels.ages.ages]      controller: the age of information at the controller and
+  at the actuator, per plant and TTI
 
 * [`ar1_gain`][cosim.kernels.fading.ar1_gain]  channel:    the AR(1) fading step and the gains of a
   TTI (fading.py),
@@ -104,8 +108,10 @@ drop_stale_caches(_HERE, _numba_caches(_HERE))
 COLD = cache_is_cold(_numba_caches(_HERE))
 """No kernel was cached when this process started: its first simulation compiles them."""
 
+from cosim.kernels.ages import ages
 from cosim.kernels.buffers import enqueue
 from cosim.kernels.controller import actuate, decide
+from cosim.kernels.downlink import downlink
 from cosim.kernels.fading import ar1_gain, ar1_gain_counter, block_gain_counter
 from cosim.kernels.histogram import hist_bins, histogram_edges, histogram_table
 from cosim.kernels.layout import *  # noqa: F403 - the row constants, by name
@@ -114,6 +120,6 @@ from cosim.kernels.medium import subslot
 from cosim.kernels.plant import advance, cost
 from cosim.kernels.subband_medium import subslot_subbands
 
-__all__ = ["actuate", "advance", "ar1_gain", "ar1_gain_counter", "block_gain_counter", "cost",
-           "decide", "enqueue", "hist_bins",
+__all__ = ["actuate", "advance", "ages", "ar1_gain", "ar1_gain_counter", "block_gain_counter",
+           "cost", "decide", "downlink", "enqueue", "hist_bins",
            "histogram_edges", "histogram_table", "pack_model", "subslot", "subslot_subbands"]

@@ -35,6 +35,7 @@ from cosim.kernels.layout import (
     LOST,
     PHASE,
     R_BITS,
+    UL_ERRORS,
     X0,
 )
 from cosim.kernels.link import fbl_slot
@@ -149,8 +150,9 @@ def drain(buffers, link, senders, counts, bits, uses, disp, tick):
                 queued, plant_f[HEAD_BITS, e, n], plant_f[ACC_N, e, n],
                 plant_f[ACC_I, e, n], plant_f[ACC_W, e, n], bits[e, j], uses[e, j],
                 disp[e, j], pbits, key, gamma, c0)
-            if lost:  # a packet not decoded (cleared per TTI)
+            if lost:  # a packet not decoded (cleared per TTI), and the plant's count of them
                 plant_i[LOST, e, n] = 1
+                plant_i[UL_ERRORS, e, n] += 1
             plant_f[ACC_N, e, n] = a_n
             plant_f[ACC_I, e, n] = a_i
             plant_f[ACC_W, e, n] = a_w

@@ -1,21 +1,23 @@
 """The controller's events: u = -K x~ (paper eq. (2)) from the newest delivered state x~, at
 once (delay 0) or from the delay queue (delay d >= 1), clipped to the actuator bound
-|u| <= u_max; the age metric of each new force (t minus the sampling time of x~). A plant
-whose TTI delivered nothing keeps its force (zero-order hold of the last u).
+|u| <= u_max; the age metric of each new force (t minus the sampling time of x~), and that
+sampling time as the actuator's (``ACT_TIME``: its age of information). A plant whose TTI
+delivered nothing, or whose command the downlink lost, keeps its force (zero-order hold of
+the last u).
 """
 
 from __future__ import annotations
 
 from numba import njit
 
-from cosim.kernels.layout import AGE_SUM, GOT, GOT_TIME, M_NX, UPDATES, X0
+from cosim.kernels.layout import ACT_TIME, AGE_SUM, GOT, GOT_TIME, M_NX, UPDATES, X0
 from cosim.kernels.plant import _sizes
 
 
 @njit(cache=True)
-def _act(plant_f, model, meter_f, meter_i, got, got_x, got_t, t):
+def _act(plant_f, model, meter_f, meter_i, got, got_x, got_t, t, act_t):
     """Forces from the decisions in ``got``/``got_x``/``got_t`` (x~ into the controller's
-    view), ages."""
+    view), ages; ``act_t[e, n]`` receives the sampling time behind each new force."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     nx, nu, _, _, _, ok, _, oforce, _ = _sizes(model)
     xv0, u0 = X0 + nx, X0 + 3 * nx
@@ -33,16 +35,17 @@ def _act(plant_f, model, meter_f, meter_i, got, got_x, got_t, t):
                     u = -bound if u < -bound else (bound if u > bound else u)
                     plant_f[u0 + i, e, n] = u
                 age += t - got_t[e, n]
+                act_t[e, n] = got_t[e, n]
                 upd += 1
         meter_f[e, AGE_SUM] += age
         meter_i[e, UPDATES] += upd
 
 
 @njit(cache=True)
-def actuate(plant_f, delay_x, delay_i, t, delay, model, meter_f, meter_i):
+def actuate(plant_f, delay_x, delay_i, t, delay, model, meter_f, meter_i, act_t):
     """(d >= 1) At t the decision of TTI t - d (queue slot t mod d) sets the force."""
     k = t % delay
-    _act(plant_f, model, meter_f, meter_i, delay_i[k, 0], delay_x[k], delay_i[k, 1], t)
+    _act(plant_f, model, meter_f, meter_i, delay_i[k, 0], delay_x[k], delay_i[k, 1], t, act_t)
 
 
 @njit(cache=True)
@@ -53,7 +56,7 @@ def decide(plant_f, plant_i, delay_x, delay_i, t, delay, model, meter_f, meter_i
     got0 = X0 + 2 * nx
     if delay == 0:
         _act(plant_f, model, meter_f, meter_i, plant_i[GOT], plant_f[got0:got0 + nx],
-             plant_i[GOT_TIME], t)
+             plant_i[GOT_TIME], t, plant_i[ACT_TIME])
     else:
         k = t % delay
         delay_x[k, :, :, :] = plant_f[got0:got0 + nx]

@@ -32,12 +32,20 @@ def plant_rows(n: int, m: int) -> tuple[int, int, int, int]:
 # rows of the per-plant int array plant_i[row, e, n]: buffer head index and packet count,
 # packets dropped / generated / delivered, inbox flag GOT and its sampling time, sensing
 # phase, TX (transmitted in the last sub-slot), LOST (finite blocklength: a packet was not
-# decoded since the engine last cleared it, once per TTI for a scheme that reads feedback)
+# decoded since the engine last cleared it, once per TTI for a scheme that reads feedback);
+# ACT_TIME the sampling time of the state behind the actuator's force, UL_ERRORS the uplink
+# packets not decoded, DL_SENT and DL_ERRORS the commands sent over the air and those lost
+# (the downlink, cosim/kernels/downlink.py)
 HEAD, COUNT, DROPPED, GENERATED, DELIVERED, GOT, GOT_TIME, PHASE, TX, LOST = range(10)
-PLANT_I_ROWS = 10
+ACT_TIME, UL_ERRORS, DL_SENT, DL_ERRORS = range(10, 14)
+PLANT_I_ROWS = 14
 # columns of the per-episode meters meter_f[e, col] (float) and meter_i[e, col] (int): the
 # failure tests' exceedance counts follow TX_COUNT and UPDATES (EXCEED0 + f: test f)
-SINR_DB_SUM, AGE_SUM = 0, 1
+SINR_DB_SUM, AGE_SUM, DL_SINR_DB_SUM = 0, 1, 2
+METER_F_COLS = 3
+# columns of the per-episode age-of-information meter aoi[e, col]: the sums and the largest
+# ages at the controller and at the actuator
+AOI_SUM_C, AOI_SUM_A, AOI_MAX_C, AOI_MAX_A = range(4)
 TX_COUNT, UPDATES, EXCEED0 = 0, 1, 2
 # the packed model vector: a header (states n, inputs m, the wrapped state or -1, the
 # number of failure tests F, the dynamics: 0 linear, 1 the nonlinear cart-pole with its cart
@@ -47,7 +55,7 @@ TX_COUNT, UPDATES, EXCEED0 = 0, 1, 2
 # (``model_offsets``)
 M_NX, M_NU, M_WRAP, M_NFAIL, M_DYN, M_MC, M_MP, M_LEN, M_G, M_TAU, M_A = range(11)
 DYN_LINEAR, DYN_CARTPOLE = 0, 1
-# the packed radio vector
+# the packed radio vector (the downlink's: noise, sub-band width, duration, command bits)
 R_NOISE, R_BW, R_DUR, R_BITS = range(4)
 
 

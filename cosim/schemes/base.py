@@ -60,6 +60,13 @@ class SlotView:
     - [`age_ms`][cosim.schemes.base.SlotView.age_ms] (float, ms): the age of information at the
       controller, t minus the generation time of the newest sample delivered (counted from t = 0
       before the first);
+    - [`age_actuator_ms`][cosim.schemes.base.SlotView.age_actuator_ms] (float, ms): the age of
+      information at the actuator, t minus the generation time of the sample behind the force
+      it applies (docs/model.md#aoi);
+    - [`downlink_sinr_db`][cosim.schemes.base.SlotView.downlink_sinr_db] (float, dB; over the
+      air): the SINR of each access point's last command (NaN before its first), and
+      [`downlink_lost`][cosim.schemes.base.SlotView.downlink_lost] (int): the commands each
+      plant's downlink has lost so far;
     - [`queue_packets`][cosim.schemes.base.SlotView.queue_packets] (int) and
       [`queue_bits`][cosim.schemes.base.SlotView.queue_bits] (float): each buffer's packets and the
       bits left of them.
@@ -158,6 +165,27 @@ class SlotView:
         return (self.t - self._state("age_ms").got_time).astype(float)
 
     @property
+    def age_actuator_ms(self) -> np.ndarray:
+        """[E, N] ms: the age of information at the actuator (of the sample behind its force)."""
+        return (self.t - self._state("age_actuator_ms").act_time).astype(float)
+
+    @property
+    def downlink_sinr_db(self) -> np.ndarray:
+        """[E, N] dB: the SINR of each access point's last command over the air (NaN before
+        its first, and always with the ideal downlink)."""
+        last = self._state("downlink_sinr_db").dl_last
+        with np.errstate(divide="ignore"):
+            return np.where(last > 0, 10.0 * np.log10(np.where(last > 0, last, 1.0)), np.nan)
+
+    @property
+    def downlink_lost(self) -> np.ndarray:
+        """[E, N] int: the commands each plant's downlink has lost so far (0 with the ideal
+        downlink)."""
+        from cosim.kernels.layout import DL_ERRORS
+
+        return self._state("downlink_lost").plant_i[DL_ERRORS]
+
+    @property
     def queue_packets(self) -> np.ndarray:
         """[E, N] int: packets in each buffer."""
         return self._state("queue_packets").count
@@ -195,7 +223,11 @@ class Allocation:
     - ``only``: the one subnetwork that may transmit (round robin): the engine then works on
       that subnetwork alone, which must agree with ``active``;
     - ``subbands`` (int64 [E, N], K > 1 only): each subnetwork's sub-band bit mask (bit k:
-      sub-band k, each in 1 .. 2^K - 1); ``None``: every sub-band.
+      sub-band k, each in 1 .. 2^K - 1); ``None``: every sub-band;
+    - ``downlink_power_mw`` (float [E, N], mW, in [0, the scenario's
+      ``radio.downlink_power_dbm``], ``radio.downlink: over_the_air`` only): each access
+      point's power for its command in the downlink part of the TTI (0: no command sent);
+      ``None``: the scenario's fixed power. Read from the TTI's last sub-slot.
 
     The engine checks the first decision of every batch
     ([`check_allocation`][cosim.schemes.base.check_allocation]); an unusable one ends the run
@@ -213,6 +245,8 @@ class Allocation:
         The one subnetwork that may transmit.
     subbands : numpy.ndarray, optional
         int64 [E, N] sub-band bit masks (K > 1 only).
+    downlink_power_mw : numpy.ndarray, optional
+        float [E, N] mW: the access points' downlink powers (over the air only).
 
     Examples
     --------
@@ -232,13 +266,14 @@ class Allocation:
     isolated: bool = False
     only: int | None = None
     subbands: np.ndarray | None = None
+    downlink_power_mw: np.ndarray | None = None
 
 
-def check_allocation(alloc: Any, shape: tuple[int, int], p_max_mw: float, subbands: int
-                     ) -> None:
+def check_allocation(alloc: Any, shape: tuple[int, int], p_max_mw: float, subbands: int,
+                     downlink_max_mw: float | None = None) -> None:
     """[`AllocationError`][cosim.errors.AllocationError] unless ``alloc`` is an
     [`Allocation`][cosim.schemes.base.Allocation] whose fields have the shapes, dtypes and ranges
-    its docstring states."""
+    its docstring states (``downlink_max_mw``: the access points' largest downlink power)."""
     if not isinstance(alloc, Allocation):
         raise AllocationError(f"allocate returned {type(alloc).__name__}, not an Allocation")
     for name, want in (("power_mw", "f"), ("active", "b")):
@@ -269,6 +304,15 @@ def check_allocation(alloc: Any, shape: tuple[int, int], p_max_mw: float, subban
             raise AllocationError(f"Allocation.subbands holds a mask outside 1 .. "
                                   f"{(1 << subbands) - 1} (an unknown or no sub-band of "
                                   f"K = {subbands})")
+    d = alloc.downlink_power_mw
+    if d is not None:
+        if not isinstance(d, np.ndarray) or d.shape != shape or d.dtype.kind not in "fiu":
+            raise AllocationError(f"Allocation.downlink_power_mw must be a float array of shape "
+                                  f"{shape} [episodes, subnetworks]")
+        top = p_max_mw if downlink_max_mw is None else downlink_max_mw
+        if not np.isfinite(d).all() or (d < 0).any() or (d > top * (1 + 1e-12)).any():
+            raise AllocationError(f"Allocation.downlink_power_mw must be finite and in "
+                                  f"[0, {top:g}] mW (radio.downlink_power_dbm)")
     if alloc.only is not None and not 0 <= int(alloc.only) < shape[1]:
         raise AllocationError(f"Allocation.only = {alloc.only} is no subnetwork")
 

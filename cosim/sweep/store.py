@@ -85,8 +85,10 @@ def decode_result(payload: bytes) -> BatchResult:
         meta = json.loads(str(z["__meta__"]))
         arrays = {k: z[k] for k in z.files if k != "__meta__"}
     names = {f.name for f in dataclasses.fields(BatchResult)}
+    required = {f.name for f in dataclasses.fields(BatchResult)  # later fields may be absent
+                if f.default is dataclasses.MISSING}
     fields = {**arrays, **meta, "trace": None}
-    missing = names - set(fields)
+    missing = required - set(fields)
     if missing:
         raise StoreMismatch(f"a stored task lacks {', '.join(sorted(missing))} (made by another "
                             "cosim version)")

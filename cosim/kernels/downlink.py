@@ -1,0 +1,120 @@
+"""The downlink's event (``radio.downlink: over_the_air``, docs/model.md#downlink): after the
+uplink of TTI t, every access point that holds a new command (its plant's inbox received a
+sample in TTI t) sends it to its actuator in the downlink part of the TTI; a command that is
+not received leaves the actuator holding its last force.
+
+The SINR. The actuator sits with its sensor, so the power gain from access point m to
+actuator n is the one between sensor n and access point m: ``gain[e, n, m, k]`` of the
+uplink's matrix (reciprocity: path loss, shadowing and, within the TTI, the fading are the
+same both ways; docs/model.md#downlink). Access point n sends on the sub-bands S_n of its
+uplink (its mask of the TTI's last sub-slot), its downlink power P_n split evenly over them
+(as the uplink: github abodedaniel/CADIC, ``static_infactory_env_wCartPole.py``,
+``dl_traffic_aware_joint_power_channel_sinr_calc``), and on each k in S_n
+
+    SINR_{n,k} = p_{n,k} g_{n,n,k} / (sum_{m != n sending, k in S_m} p_{m,k} g_{n,m,k} + sigma_k^2).
+
+The reception. n = |S_n| (B / K) T_dl channel uses (T_dl = ``radio.downlink_share`` of the
+TTI), n C = sum_k (B / K) T_dl log2(1 + SINR_{n,k}) and n V the sum of the dispersions.
+Shannon: received if n C >= b (a margin of 1e-9 b for rounding); finite blocklength: lost
+with probability epsilon = Q((n C - b + log2(n) / 2) / sqrt(n V)) (Polyanskiy, Poor and Verdu
+2010; cosim/kernels/link.py), decided by the uniform of counter t N + n of the episode's
+DOWNLINK_ERROR words ([`cosim.rng.counter_keys`][cosim.rng.counter_keys]).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, uint64
+
+from cosim.kernels.counter_rng import bits as counter_bits
+from cosim.kernels.counter_rng import unit
+from cosim.kernels.layout import (
+    DL_ERRORS,
+    DL_SENT,
+    DL_SINR_DB_SUM,
+    GOT,
+    R_BITS,
+    R_BW,
+    R_DUR,
+    R_NOISE,
+)
+from cosim.kernels.link import SURE, dispersion, q_argument
+
+
+@njit(cache=True)
+def downlink(plant_i, dl_sinr, meter_f, gain, power, mask, isolated, link, t):
+    """The downlink part of TTI ``t`` over the batch (the module docstring's equations):
+    the senders are the plants whose inbox flag ``plant_i[GOT]`` is set; a lost command clears
+    it (the decision then keeps the force: the actuator holds) and counts in ``DL_ERRORS``.
+    ``gain[e, m, n, k]`` is the uplink's matrix (K = 1: [E, N, N, 1]), ``power[e, n]`` the
+    access points' downlink powers (0: nothing sent), ``mask[e, n]`` their sub-bands,
+    ``isolated`` drops interference; ``link`` = (radio vector of the downlink: noise per
+    sub-band, sub-band width, the downlink part's duration, command bits; finite
+    blocklength or not; the episodes' DOWNLINK_ERROR words). ``dl_sinr[0, e, n]`` receives the
+    mean linear SINR over S_n of this TTI's senders (0 elsewhere), ``dl_sinr[1, e, n]`` keeps
+    each sender's last one; ``meter_f[e,
+    DL_SINR_DB_SUM]`` sums it in dB."""
+    radio, fbl, keys = link
+    noise_mw, bw, dur, b = radio[R_NOISE], radio[R_BW], radio[R_DUR], radio[R_BITS]
+    e_n, n_n, k_n = gain.shape[0], gain.shape[1], gain.shape[3]
+    per_band = bw * dur  # channel uses of one sub-band in the downlink part
+    share = np.empty(n_n)
+    send = np.empty(n_n, dtype=np.bool_)
+    rec = np.empty((n_n, k_n))
+    for e in range(e_n):
+        for n in range(n_n):
+            dl_sinr[0, e, n] = 0.0
+            send[n] = plant_i[GOT, e, n] != 0 and power[e, n] > 0.0 and mask[e, n] != 0
+            if plant_i[GOT, e, n] != 0 and not send[n]:
+                plant_i[GOT, e, n] = 0  # no power or no band: no command goes out
+            if send[n]:
+                c = 0
+                for k in range(k_n):
+                    if (mask[e, n] >> k) & 1:
+                        c += 1
+                share[n] = power[e, n] / c
+        rec[:, :] = 0.0
+        if not isolated:
+            for m in range(n_n):  # rec[n, k] = sum_m p_{m,k} g_{n,m,k}: AP m heard at actuator n
+                if send[m]:
+                    p = share[m]
+                    for k in range(k_n):
+                        if (mask[e, m] >> k) & 1:
+                            for n in range(n_n):
+                                rec[n, k] += p * gain[e, n, m, k]
+        sdb = 0.0
+        for n in range(n_n):
+            if not send[n]:
+                continue
+            info, uses, disp, total, c = 0.0, 0.0, 0.0, 0.0, 0
+            for k in range(k_n):
+                if (mask[e, n] >> k) & 1:
+                    signal = share[n] * gain[e, n, n, k]
+                    interference = 0.0 if isolated else max(rec[n, k] - signal, 0.0)
+                    sinr = signal / (interference + noise_mw)
+                    info += per_band * math.log2(1.0 + sinr)
+                    uses += per_band
+                    if fbl:
+                        disp += per_band * dispersion(sinr)
+                    total += sinr
+                    c += 1
+            mean = total / c
+            dl_sinr[0, e, n] = mean
+            dl_sinr[1, e, n] = mean
+            sdb += 10.0 * math.log10(mean)
+            plant_i[DL_SENT, e, n] += 1
+            if fbl:
+                x = q_argument(uses, info, disp, b)
+                ok = True
+                if x < SURE:  # else received whatever the draw (cosim/kernels/link.py)
+                    eps = 0.5 * math.erfc(x / math.sqrt(2.0))
+                    c0 = uint64(t) * uint64(n_n) + uint64(n)
+                    ok = not unit(counter_bits(keys[e, 0], keys[e, 1], c0)) < eps
+            else:
+                ok = info >= b - 1e-9 * b  # every bit in the downlink part (a rounding margin)
+            if not ok:  # lost: the actuator holds its force
+                plant_i[GOT, e, n] = 0
+                plant_i[DL_ERRORS, e, n] += 1
+        meter_f[e, DL_SINR_DB_SUM] += sdb
