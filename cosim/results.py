@@ -294,7 +294,8 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
     """Join batch results (in episode order) into one
     [`SimulationResult`][cosim.results.SimulationResult]."""
     parts = sorted(parts, key=lambda p: int(p.episodes[0]))
-    joined = {k: np.concatenate([getattr(p, k) for p in parts]) for k in _PER_EPISODE}
+    joined: dict[str, Any] = {
+        k: np.concatenate([getattr(p, k) for p in parts]) for k in _PER_EPISODE}
     for k in _PER_EPISODE_OPTIONAL:  # None in results stored before they existed
         got = [getattr(p, k) for p in parts]
         joined[k] = np.concatenate(got) if all(g is not None for g in got) else None
@@ -309,7 +310,8 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
         **joined,
         ap_track=np.concatenate(tracks) if len(tracks) == len(parts) else None,
         hist=np.sum([p.hist for p in parts], axis=0),
-        aoi_hist=np.sum(aoi_hists, axis=0) if all(h is not None for h in aoi_hists) else None,
+        aoi_hist=None if any(h is None for h in aoi_hists)
+        else np.sum([h for h in aoi_hists if h is not None], axis=0),
         trace=Trace.concat(traces) if len(traces) == len(parts) else None,
         stats=stats,
         elapsed_s=elapsed_s,
