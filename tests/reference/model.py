@@ -40,6 +40,20 @@ n = B T and of its sums n C and n V (over the sub-bands with K > 1); when its la
 epsilon = Q((n C - b + log2(n) / 2) / sqrt(n V)) (Polyanskiy, Poor and Verdu 2010) and one
 uniform u of the LINK_ERROR counter words at counter ((t I + j) N + i) L + k (k-th completion
 in the slot) decides: u < epsilon loses it (back to b bits at the head, the slot ends).
+
+The downlink over the air (``radio.downlink: over_the_air``, docs/model.md#downlink): the uplink
+has the first 1 - s of the TTI (s = ``radio.downlink_share``); then every plant whose uplink
+delivered a sample in TTI t gets its command of b_dl bits from its access point in the last s
+of the TTI, on the uplink's sub-bands, at the fixed access-point power split evenly over them.
+The actuator stands where the sensor is, so access point m reaches actuator i through the
+channel of the pair (sensor i, access point m): g[i, m], the uplink's gain of that pair
+(reciprocity). SINR_i,k = p_i,k g[i, i, k] / (sum over the other sending access points m on k
+of p_m,k g[i, m, k] + noise); n = sum over its sub-bands of B_k s Ts, n C and n V the sums;
+received when n C >= b_dl (Shannon) or when the uniform of counter t N + i of the episode's
+DOWNLINK_ERROR words is >= epsilon (finite blocklength). A lost command: the actuator keeps its
+force. Ages of information after each TTI's decision: t - (sampling time of the newest sample
+the controller holds) and t - (sampling time of the sample behind the actuator's force), both
+from 0 before the first.
 """
 
 from __future__ import annotations
@@ -298,6 +312,13 @@ class Reference:
     delivered_before: np.ndarray | None = None
     lost_before: np.ndarray | None = None  # finite blocklength: a packet lost in TTI t - 1
     age_ms: np.ndarray | None = None
+    # the ages of information after each TTI's decision, and the downlink SINR (dB, NaN: none)
+    aoi_controller: np.ndarray | None = None
+    aoi_actuator: np.ndarray | None = None
+    downlink_sinr_db: np.ndarray | None = None
+    downlink_sent: np.ndarray | None = None  # [episode, plant]
+    downlink_errors: np.ndarray | None = None
+    uplink_errors: np.ndarray | None = None
 
     names: list[str] = field(default_factory=list)
 
@@ -321,7 +342,19 @@ class Reference:
         tests = failure_tests(sc)
         exceed = {f"p_{self.names[i]}_exceed": s["exceed"][f] / samples
                   for f, (i, _) in enumerate(tests)}
+        ages = {}
+        for side, a in (("controller", self.aoi_controller), ("actuator", self.aoi_actuator)):
+            ages[f"mean_aoi_{side}_ms"] = float(a.mean())
+            ages[f"p99_aoi_{side}_ms"] = float(np.percentile(a, 99))
+            ages[f"max_aoi_{side}_ms"] = float(a.max())
+        if sc.radio.downlink == "over_the_air":
+            sent, lost = int(self.downlink_sent.sum()), int(self.downlink_errors.sum())
+            dl_db = self.downlink_sinr_db[~np.isnan(self.downlink_sinr_db)]
+            ages.update(uplink_errors=int(self.uplink_errors.sum()), downlink_commands=sent,
+                        downlink_errors=lost, downlink_error_share=lost / sent,
+                        mean_downlink_sinr_db=float(dl_db.mean()))
         return {
+            **ages,
             "p99_mean_lqr": float(np.percentile(m, 99)),
             "median_mean_lqr": float(np.median(m)),
             "mean_mean_lqr": float(m.mean()),
@@ -375,7 +408,10 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     pbits, cap = 8.0 * sc.traffic.packet_bytes, sc.traffic.buffer_packets
     period, d = sc.traffic.period_ms, p.control_delay_ms
     subslots = params.get("subslots", 1) if scheme == "round_robin" else 1
-    dur = TS / subslots
+    over_the_air = radio.downlink == "over_the_air"
+    share = radio.downlink_share if over_the_air else 0.0
+    dur = TS * (1.0 - share) / subslots  # the uplink's part of the TTI, per sub-slot
+    dl_bits, dl_p = 8.0 * radio.downlink_packet_bytes, 10 ** (radio.downlink_power_dbm / 10)
     met = sc.metrics
     lo, hi = met.histogram_range_log10
     setup = draw_setup(sc, seed, list(range(episodes)))
@@ -388,6 +424,10 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     out.queue_packets, out.delivered_before = np.zeros(shape, int), np.zeros(shape, int)
     out.lost_before = np.zeros(shape, bool)
     out.queue_bits, out.age_ms = np.zeros(shape), np.zeros(shape)
+    out.aoi_controller, out.aoi_actuator = np.zeros(shape, int), np.zeros(shape, int)
+    out.downlink_sinr_db = np.full(shape, np.nan)
+    out.downlink_sent, out.downlink_errors, out.uplink_errors = (
+        np.zeros((episodes, n), int) for _ in range(3))
     fbl = radio.link_model == "finite_blocklength"
     sums = dict(exceed=np.zeros(len(tests), int), sinr_db_sum=0.0, tx=0, generated=0,
                 delivered=0, dropped=0, age=0, updates=0,
@@ -422,11 +462,15 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
         newest_t = np.zeros(n, int)  # generation time of the newest delivered sample
         got = np.zeros(n, int)  # packets delivered in the TTI before
         lost = np.zeros(n, bool)  # a packet lost in the TTI before (finite blocklength)
+        behind_force = np.zeros(n, int)  # sampling time of the sample behind the force
+        dk = counter_keys(seed, [e], Stream.DOWNLINK_ERROR)[0]
+        dkey, dgamma = int(dk[0]), int(dk[1])
 
         def set_force(pkts: list[Packet | None], t: int) -> None:
             for i in range(n):
                 if pkts[i] is not None:
                     u[i] = np.minimum(np.maximum(-(k @ pkts[i].state), -fbound), fbound)
+                    behind_force[i] = pkts[i].t
                     sums["age"] += t - pkts[i].t
                     sums["updates"] += 1
 
@@ -556,6 +600,7 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                                 if counter.uniform(counter.word(lkey, lgamma, c)) < eps:
                                     pk.bits_left, pk.uses, pk.info, pk.disp = pbits, 0, 0, 0
                                     lost[i] = True
+                                    out.uplink_errors[e, i] += 1
                                     break
                                 newest[i] = buf.pop(0)
                                 sums["delivered"] += 1
@@ -580,12 +625,48 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                 out.backlog[e, t, i] = sum(pk.bits_left for pk in buffers[i])
                 if newest[i] is not None:
                     newest_t[i] = newest[i].t
+            # DOWNLINK: each new command from access point i to actuator i
+            if over_the_air:
+                bands_dl = ([[k_ for k_ in range(kk) if (int(bands[i]) >> k_) & 1]
+                             for i in range(n)] if kk > 1 else [[0]] * n)
+                gk = g if kk > 1 else g[:, :, None]
+                senders = [i for i in range(n) if newest[i] is not None]
+                dl_isolated = scheme == "no_interference"
+                for i in senders:
+                    uses = info = disp = 0.0
+                    sinrs = []
+                    for k_ in bands_dl[i]:
+                        heard = 0.0  # other access points m on k_, through the pair (i, m)
+                        if not dl_isolated:
+                            for m in senders:
+                                if m != i and k_ in bands_dl[m]:
+                                    heard += dl_p / len(bands_dl[m]) * gk[i, m, k_]
+                        s_ = dl_p / len(bands_dl[i]) * gk[i, i, k_] / (heard + noise_mw)
+                        sinrs.append(s_)
+                        n_k = bw * share * TS
+                        uses += n_k
+                        info += n_k * np.log2(1 + s_)
+                        disp += n_k * (1 - (1 + s_) ** -2) * LOG2E ** 2
+                    mean_s = sum(sinrs) / len(sinrs)
+                    out.downlink_sinr_db[e, t, i] = 10 * np.log10(mean_s)
+                    out.downlink_sent[e, i] += 1
+                    if fbl:
+                        eps = block_error(uses, info, disp, dl_bits)
+                        ok = counter.uniform(counter.word(dkey, dgamma, t * n + i)) >= eps
+                    else:
+                        ok = info >= dl_bits * (1 - 1e-9)
+                    if not ok:
+                        out.downlink_errors[e, i] += 1
+                        newest[i] = None  # the actuator holds its force
             # DECIDE
             if d == 0:
                 set_force(newest, t)
                 cost(t)
             else:
                 decided[t] = newest
+            for i in range(n):  # the ages of information after the decision of TTI t
+                out.aoi_controller[e, t, i] = t - newest_t[i]
+                out.aoi_actuator[e, t, i] = t - behind_force[i]
         out.mean_lqr[e] = total / J
     for e in range(episodes):
         episode(e)

@@ -1,0 +1,171 @@
+"""The downlink over the air and the age of information (docs/model.md#downlink, #aoi).
+
+The engine against the independent reference model (tests/reference/model.py) to 1e-9, with
+every command's fate equal (counts exactly); the ages worked by hand on a one-plant loop; a
+lost command leaves the force held; a scheme's own downlink powers; the scenario's checks.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim import Allocation, Scheme, load_scenario, simulate
+from cosim.errors import AllocationError
+from cosim.scenario import ScenarioError
+from cosim.schemes.base import check_allocation
+from tests.reference.model import simulate_reference
+from tests.test_reference import BASE, SCHEMES, SEED, assert_agree
+
+N30 = Path(__file__).resolve().parents[1] / "scenarios" / "n30.yaml"
+OTA = ["radio.downlink=over_the_air", "radio.downlink_share=0.1",
+       "radio.downlink_packet_bytes=32", "radio.downlink_power_dbm=0"]
+FBL = "radio.link_model=finite_blocklength"
+
+
+def run_both(overrides: list[str], name: str, episodes: int = 2):
+    extra, kind, params = SCHEMES[name]
+    sc = load_scenario(N30, [*BASE, *extra, *OTA, *overrides])
+    res = simulate(sc, name, episodes=episodes, seed=SEED, trace=True)
+    ref = simulate_reference(sc, kind, params, SEED, episodes)
+    return sc, res, ref
+
+
+def assert_downlink_agrees(sc, res, ref) -> None:
+    """Everything of assert_agree, the ages per TTI, the commands' SINR and their counts."""
+    assert_agree(sc, res, ref)
+    tr = res.trace
+    np.testing.assert_array_equal(tr.aoi_controller_ms, ref.aoi_controller)
+    np.testing.assert_array_equal(tr.aoi_actuator_ms, ref.aoi_actuator)
+    np.testing.assert_array_equal(np.isnan(tr.downlink_sinr_db), np.isnan(ref.downlink_sinr_db))
+    np.testing.assert_allclose(tr.downlink_sinr_db, ref.downlink_sinr_db, rtol=1e-9, atol=1e-9)
+    np.testing.assert_array_equal(res.downlink_sent, ref.downlink_sent)
+    np.testing.assert_array_equal(res.downlink_errors, ref.downlink_errors)
+    np.testing.assert_array_equal(res.uplink_errors, ref.uplink_errors)
+
+
+@pytest.mark.parametrize(("name", "delay", "link"), [
+    ("fixed", 0, "shannon"), ("fixed", 1, "finite_blocklength"), ("cica", 0, "finite_blocklength"),
+    ("rr5", 0, "shannon"), ("no_interference", 2, "shannon")])
+def test_engine_equals_the_reference_with_the_downlink_over_the_air(name, delay, link):
+    sc, res, ref = run_both([f"plant.control_delay_ms={delay}", f"radio.link_model={link}"], name)
+    assert_downlink_agrees(sc, res, ref)
+    s = res.summary()
+    assert s["downlink_commands"] > 0
+    if name in ("fixed", "cica"):  # interference on the downlink loses commands
+        assert s["downlink_errors"] > 0
+    if name == "no_interference":
+        assert s["downlink_errors"] == 0
+
+
+def test_engine_equals_the_reference_on_three_subbands_with_the_downlink():
+    sc, res, ref = run_both(["radio.subbands=3", "traffic.packet_bytes=128", FBL], "fixed")
+    assert_downlink_agrees(sc, res, ref)
+    assert res.summary()["downlink_errors"] > 0
+
+
+def test_the_ideal_downlink_is_the_default_and_adds_no_downlink_columns():
+    sc = load_scenario(N30, [*BASE, "horizon_steps=60"])
+    ideal = load_scenario(N30, [*BASE, "horizon_steps=60", "radio.downlink=ideal",
+                                "radio.downlink_share=0.5"])  # unread with the ideal downlink
+    a, b = (simulate(s, "cica", episodes=2, seed=SEED, trace=True) for s in (sc, ideal))
+    np.testing.assert_array_equal(a.mean_lqr, b.mean_lqr)
+    np.testing.assert_array_equal(a.trace.eta, b.trace.eta)
+    assert a.downlink_sent is None and "downlink_errors" not in a.summary()
+    assert np.isnan(a.trace.downlink_sinr_db).all()
+    assert sc.model_dict() == ideal.model_dict()  # the unread keys change no identity
+
+
+def tiny(*extra: str):
+    """One plant, sampled every 3 ms from t = 0, no noise, no interference."""
+    return load_scenario(N30, ["deployment.subnetworks=1", "horizon_steps=12",
+                               "traffic.period_ms=3", "traffic.phase=zero",
+                               "plant.measurement_noise=0", *extra])
+
+
+@pytest.mark.parametrize("delay", [0, 1])
+def test_ages_by_hand_on_one_plant(delay):
+    """Samples at 0, 3, 6, 9, each delivered in its own TTI: the controller's age is t mod 3;
+    the actuator's is t mod 3 with d = 0 and, with d = 1 (the sample of TTI t - 1 acts at t),
+    0 at t = 0 (counted from 0), then t - 3 floor((t - 1) / 3) = 1, 2, 3, 1, 2, 3, ..."""
+    res = simulate(tiny(f"plant.control_delay_ms={delay}"), "no_interference", episodes=1,
+                   trace=True)
+    t = np.arange(12)
+    controller = t % 3
+    actuator = controller if delay == 0 else np.where(t == 0, 0, t - 3 * ((t - 1) // 3))
+    np.testing.assert_array_equal(res.trace.aoi_controller_ms[0, :, 0], controller)
+    np.testing.assert_array_equal(res.trace.aoi_actuator_ms[0, :, 0], actuator)
+    s = res.summary()
+    assert s["mean_aoi_controller_ms"] == pytest.approx(1.0)  # (0 + 1 + 2) / 3
+    assert s["max_aoi_controller_ms"] == 2.0
+    assert s["p99_aoi_controller_ms"] == pytest.approx(np.percentile(controller, 99))
+    assert s["mean_aoi_actuator_ms"] == pytest.approx(actuator.mean())
+    assert s["max_aoi_actuator_ms"] == float(actuator.max())
+    assert s["p99_aoi_actuator_ms"] == pytest.approx(np.percentile(actuator, 99))
+
+
+def test_a_downlink_that_loses_every_command_holds_the_force_at_zero():
+    """At -60 dBm a 256-bit command in 0.1 ms of 3 MHz never gets through: the actuator
+    never receives a force (it holds its initial 0) and its age grows from 0 by 1 each TTI,
+    while the controller still receives every sample."""
+    res = simulate(tiny(*OTA, "radio.downlink_power_dbm=-60"), "no_interference",
+                   episodes=1, trace=True)
+    assert (res.trace.force == 0).all()
+    np.testing.assert_array_equal(res.trace.aoi_actuator_ms[0, :, 0], np.arange(12))
+    np.testing.assert_array_equal(res.trace.aoi_controller_ms[0, :, 0], np.arange(12) % 3)
+    s = res.summary()
+    assert s["downlink_commands"] == 4 and s["downlink_errors"] == 4
+    good = simulate(tiny(*OTA), "no_interference", episodes=1, trace=True)
+    assert good.summary()["downlink_errors"] == 0 and (good.trace.force != 0).any()
+
+
+def test_a_lost_command_holds_the_last_force():
+    """Under interference: in every TTI whose command was sent (a downlink SINR) but did not
+    reach the actuator (its age did not drop to the controller's), the force is the one of
+    the ms before; such TTIs occur."""
+    sc = load_scenario(N30, [*BASE, *OTA, "schemes.fixed.power_mw=0.5"])
+    res = simulate(sc, "fixed", episodes=2, seed=SEED, trace=True)
+    tr = res.trace
+    sent = ~np.isnan(tr.downlink_sinr_db[:, 1:])
+    applied = tr.aoi_actuator_ms[:, 1:] == tr.aoi_controller_ms[:, 1:]
+    held = sent & ~applied  # each is a lost command
+    assert 0 < held.sum() <= res.summary()["downlink_errors"]
+    force = tr.force
+    np.testing.assert_array_equal(force[:, 1:][held], force[:, :-1][held])
+
+
+class HalfDownlink(Scheme):
+    """Pmax on the uplink; the downlink only for the even plants (odd: power 0)."""
+
+    kind = "half_downlink"
+
+    def allocate(self, view):
+        power = np.full(view.nonempty.shape, view.p_max_mw)
+        dl = np.zeros(view.nonempty.shape)
+        dl[:, ::2] = 1.0
+        return Allocation(power_mw=power, active=view.nonempty.copy(), downlink_power_mw=dl)
+
+
+def test_a_scheme_may_decide_the_downlink_powers():
+    sc = load_scenario(N30, [*BASE, *OTA, "horizon_steps=100"])
+    res = simulate(sc, HalfDownlink("half", {}), episodes=1, seed=SEED, trace=True)
+    assert (res.trace.force[:, :, 1::2] == 0).all()  # never sent: held at 0
+    assert np.isnan(res.trace.downlink_sinr_db[:, :, 1::2]).all()
+    assert (res.downlink_sent[:, 1::2] == 0).all() and (res.downlink_sent[:, ::2] > 0).all()
+    ok = Allocation(np.ones((1, 2)), np.ones((1, 2), bool), downlink_power_mw=np.ones((1, 2)))
+    check_allocation(ok, (1, 2), 1.0, 1, downlink_max_mw=1.0)
+    with pytest.raises(AllocationError, match="downlink_power_mw"):
+        check_allocation(ok, (1, 2), 1.0, 1, downlink_max_mw=0.5)
+
+
+@pytest.mark.parametrize(("override", "key"), [
+    ("radio.downlink_share=1", "radio.downlink_share"),
+    ("radio.downlink_share=0", "radio.downlink_share"),
+    ("radio.downlink_packet_bytes=40000", "radio.downlink_packet_bytes"),
+    ("radio.downlink=both", "radio.downlink")])
+def test_bad_downlink_keys_are_refused_with_their_key(override, key):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(N30, ["radio.downlink=over_the_air", override])
+    assert err.value.key == key
