@@ -169,3 +169,16 @@ def test_bad_downlink_keys_are_refused_with_their_key(override, key):
     with pytest.raises(ScenarioError) as err:
         load_scenario(N30, ["radio.downlink=over_the_air", override])
     assert err.value.key == key
+
+
+def test_the_p99_of_the_ages_counts_is_numpys_percentile():
+    """The summary's p99 comes from the ages' exact counts: numpy's interpolated percentile of
+    the expanded values, for samples where the interpolation matters."""
+    from cosim.results import hist_percentile
+
+    rng = np.random.default_rng(3)
+    for size in (1, 2, 7, 101, 1000):
+        v = rng.integers(0, 40, size)
+        for q in (50, 99, 100):
+            assert hist_percentile(np.bincount(v), q) == pytest.approx(np.percentile(v, q))
+    assert hist_percentile(np.bincount([0, 10]), 99) == pytest.approx(9.9)
