@@ -6,6 +6,8 @@ One ``.rrd`` file holds, for every recorded scheme and episode, on the ``sim_tim
 * ``<scheme>/ep<e>/subnet/<nn>/{theta, x, force, eta, backlog_bits}``: one row per step;
 * ``<scheme>/ep<e>/subnet/<nn>/{power_dbm, sinr_db}``: one row per TTI in which subnetwork
   ``nn`` transmits (a silent TTI has no power and no SINR, so it has no row);
+* ``<scheme>/ep<e>/subnet/<nn>/{aoi_controller_ms, aoi_actuator_ms}``: the ages of information
+  at every step; ``downlink_sinr_db`` (the downlink over the air) one row per command sent;
 * ``<scheme>/ep<e>/layout/...``: the factory area, the access points, the sensors and the
   subnetwork circles as static 2D geometry; the colours of the circles (the power of the
   subnetwork's latest transmission) and of the sensors (the power in this TTI, grey when
@@ -70,6 +72,10 @@ def styled_state(tr: Any) -> str:
     return "theta" if "theta" in tr.state_names else tr.state_names[0]
 
 
+AOI: dict[str, str] = {"aoi_controller_ms": "aoi_controller_ms",
+                       "aoi_actuator_ms": "aoi_actuator_ms"}
+"""Entity leaf -> [`Trace`][cosim.results.Trace] field of the ages of information, every step."""
+
 SPARSE: tuple[str, ...] = ("power_dbm", "sinr_db")
 """Entity leaves logged only in the TTIs where the subnetwork transmits."""
 
@@ -78,7 +84,8 @@ STYLED: tuple[str, ...] = ("theta", "power_dbm")
 
 UNITS: dict[str, str] = {"theta": "rad", "x": "m", "force": "N", "eta": "LQR cost",
                          "backlog_bits": "bits", "power_dbm": "dBm", "sinr_db": "dB",
-                         "subband_mask": "bit k: sub-band k"}
+                         "subband_mask": "bit k: sub-band k", "aoi_controller_ms": "ms",
+                         "aoi_actuator_ms": "ms", "downlink_sinr_db": "dB"}
 
 # Anchors of the viridis colour map (a display choice, not a model number).
 _CMAP = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]],
@@ -202,6 +209,17 @@ def _log_episode(rec: rr.RecordingStream, scenario: Scenario, res: SimulationRes
                              columns=rr.Scalars.columns(scalars=tr.sinr_db[i, tx[:, n], n]),
                              strict=True)
             rows += 2 * when.size
+        for leaf, field in AOI.items():
+            rec.send_columns(f"{base}/{leaf}", indexes=[every], strict=True,
+                             columns=rr.Scalars.columns(
+                                 scalars=getattr(tr, field)[i, :, n].astype(float)))
+            rows += steps
+        sent = ~np.isnan(tr.downlink_sinr_db[i, :, n])
+        if sent.any():  # the downlink over the air: the TTIs with a command
+            rec.send_columns(f"{base}/downlink_sinr_db", indexes=[_time(ms[sent])],
+                             columns=rr.Scalars.columns(scalars=tr.downlink_sinr_db[i, sent, n]),
+                             strict=True)
+            rows += int(sent.sum())
         if scenario.radio.subbands > 1:  # the sub-band mask of every step (0: silent)
             rec.send_columns(f"{base}/subband_mask", indexes=[every], strict=True,
                              columns=rr.Scalars.columns(scalars=tr.subbands[i, :, n]))

@@ -207,13 +207,24 @@ def write_json(path: Path, data: Any) -> None:
         tmp.write_text(json.dumps(strict_json(data), indent=1, allow_nan=False))
 
 
+def aoi_histograms(result: SimulationResult) -> dict[str, list[int]]:
+    """The counts of the ages of information (entry a: plant-TTIs of age a ms) at the
+    controller and at the actuator, without their trailing zeros (``hist_aoi_controller``,
+    ``hist_aoi_actuator``: the CCDFs of ``cosim plot``); none for a result without them."""
+    if result.aoi_hist is None:
+        return {}
+    return {f"hist_aoi_{side}": np.trim_zeros(result.aoi_hist[row], "b").tolist()
+            for row, side in enumerate(("controller", "actuator"))}
+
+
 def write_run(directory: Path, scenario: Scenario, results: Sequence[SimulationResult],
               extra: dict[str, Any] | None = None) -> None:
     """Write ``scenario.yaml``, ``summary.json`` and ``mean_lqr.csv`` into ``directory``.
 
     ``mean_lqr.csv`` has one row per (scheme, episode, plant): ``pandas.read_csv`` reads it.
     ``summary.json`` holds each scheme's Table II row and the fixed-bin histograms of
-    |x| and |theta| behind the CCDFs (bin edges in log10, with under/overflow bins), and
+    |x| and |theta| behind the CCDFs (bin edges in log10, with under/overflow bins), the
+    counts of the ages of information ([`aoi_histograms`][cosim.rundir.aoi_histograms]), and
     what the run was made with ([`cosim.provenance.made_with`][cosim.provenance.made_with]).
     """
     directory = Path(directory)
@@ -229,7 +240,7 @@ def write_run(directory: Path, scenario: Scenario, results: Sequence[SimulationR
         "histogram_edges_log10": np.linspace(lo, hi, scenario.metrics.histogram_bins + 1).tolist(),
         "schemes": [
             {**r.summary(), **{f"hist_abs_{name}": r.hist[f].tolist()
-                               for f, (name, _) in enumerate(r.failure)}}
+                               for f, (name, _) in enumerate(r.failure)}, **aoi_histograms(r)}
             for r in results
         ],
     }

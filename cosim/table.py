@@ -17,6 +17,16 @@ COLUMNS = [
     ("dropped_share", "dropped", "{:.3f}"),
 ]
 
+DOWNLINK_COLUMNS = [
+    ("uplink_errors", "UL errors", "{}"),
+    ("downlink_errors", "DL errors", "{}"),
+    ("downlink_error_share", "DL lost", "{:.3f}"),
+    ("mean_downlink_sinr_db", "DL SINR dB", "{:.1f}"),
+    ("p99_aoi_actuator_ms", "p99 AoI act ms", "{:.3g}"),
+]
+"""Columns added when the rows come from the downlink over the air (they hold
+``downlink_errors``)."""
+
 
 def _cell(fmt: str, v: Any) -> str:
     """A formatted value; ``-`` where there is none (no paper row for a scheme)."""
@@ -26,8 +36,11 @@ def _cell(fmt: str, v: Any) -> str:
 def format_table(rows: Sequence[dict[str, Any]], title: str = "",
                  paper: dict[str, float] | None = None) -> str:
     """Render summary rows; ``paper`` maps scheme name to the paper's p99, shown beside
-    (``-`` for a scheme it does not name)."""
+    (``-`` for a scheme it does not name); rows of the downlink over the air add its columns
+    ([`DOWNLINK_COLUMNS`][cosim.table.DOWNLINK_COLUMNS])."""
     cols = list(COLUMNS)
+    if rows and all("downlink_errors" in r for r in rows):
+        cols += DOWNLINK_COLUMNS
     if paper:
         cols.insert(2, ("paper_p99", "paper p99", "{:.3g}"))
     cells = []

@@ -15,6 +15,8 @@ from cosim.cli import main
 from tests.conftest import N30, ROOT
 from viz.plots import (
     FIGURES,
+    aoi_data,
+    ccdf_from_counts,
     ccdf_from_histogram,
     fig2_data,
     fig3_data,
@@ -115,6 +117,24 @@ def test_ccdf_from_histogram_edges_and_flows():
     assert ccdf_from_histogram([0, 0, 0, 0], edges)[1].tolist() == [0, 0, 0]
     with pytest.raises(ValueError):
         ccdf_from_histogram([1, 2], edges)
+
+
+def test_aoi_ccdfs_are_the_runs_age_counts(runs):
+    """The AoI figure's curves: P(A > a) of the saved counts, which hold every plant-TTI of
+    the run; the counts' mean is the summary's mean age."""
+    run = load_run(runs / "n30")
+    data = aoi_data([run])
+    for scheme, row in run.rows.items():
+        for side in ("controller", "actuator"):
+            counts = np.array(row[f"hist_aoi_{side}"])
+            assert counts.sum() == 2 * 150 * 30  # episodes x steps x plants
+            ages = np.arange(counts.size)
+            assert (counts * ages).sum() / counts.sum() == pytest.approx(
+                row[f"mean_aoi_{side}_ms"])
+            a, p = data["curves"][0][scheme][side]
+            np.testing.assert_allclose(p, [(counts[ages > v]).sum() / counts.sum() for v in a])
+    a, p = ccdf_from_counts([2, 0, 1, 1])
+    np.testing.assert_allclose(p, [0.5, 0.5, 0.25, 0.0])
 
 
 def test_fig2_curve_is_the_scenarios_cica_and_the_papers(runs):

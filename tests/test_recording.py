@@ -11,6 +11,7 @@ from cosim import simulate
 from cosim.cli import main
 from cosim.commands.view import viewer_command
 from cosim.recording import (
+    AOI,
     DENSE,
     RecordingError,
     check_rrd,
@@ -57,8 +58,12 @@ def test_recording_round_trip_equals_trace(recorded):
                 t, v = series[f"{base}/sinr_db"]
                 np.testing.assert_array_equal(t, np.flatnonzero(tx))
                 np.testing.assert_array_equal(v, tr.sinr_db[i, tx, n])
-    # every subnet of every recorded episode, 7 quantities each, and nothing else scalar
-    assert len(series) == len(info.recorded) * n_sub * (len(DENSE) + 2)
+                for leaf, field in AOI.items():  # the ages of information, every step
+                    t, v = series[f"{base}/{leaf}"]
+                    np.testing.assert_array_equal(t, np.arange(steps))
+                    np.testing.assert_array_equal(v, getattr(tr, field)[i, :, n])
+    # every subnet of every recorded episode, 9 quantities each, and nothing else scalar
+    assert len(series) == len(info.recorded) * n_sub * (len(DENSE) + 2 + len(AOI))
     assert [k for k in series if "/subnet/" not in k] == []
 
 

@@ -6,7 +6,9 @@
   scheme (from the run's fixed-bin histograms) with the failure thresholds drawn, and a table of
   failure rates per scheme and density;
 * [`plot_fig2`][viz.plots.plot_fig2]: Fig. 2, the CICA transmit power (dBm) against the LQR cost eta
-  for the scenario's k, eta0 and Pmax, beside the paper's trained policy.
+  for the scenario's k, eta0 and Pmax, beside the paper's trained policy;
+* [`plot_aoi`][viz.plots.plot_aoi]: the CCDFs of the age of information at the controller and at
+  the actuator per scheme (from the ages' exact counts; docs/model.md#aoi).
 
 Every function returns the arrays it drew, so tests (and readers) can check the curves.
 The matplotlib backend is Agg: no display is needed.
@@ -36,7 +38,7 @@ from cosim.scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
 from cosim.schemes.cica import Cica, cica_power_dbm  # noqa: E402
 
 FIGURES = {"table2": "table2_p99_mean_lqr.png", "fig3": "fig3_ccdf_failure_rate.png",
-           "fig2": "fig2_cica_power.png"}
+           "fig2": "fig2_cica_power.png", "aoi": "aoi_ccdf.png"}
 """Figure key -> PNG file name written by [`plot_all`][viz.plots.plot_all]."""
 
 _SUMMARY_KEYS = ("subnetworks", "histogram_edges_log10", "schemes")
@@ -352,9 +354,73 @@ def plot_fig2(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
     return data
 
 
+# ---- the age of information --------------------------------------------------------------
+def ccdf_from_counts(counts: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    """P(A > a) for a = 0, 1, ... from the counts of the integer values a (entry a: how many
+    samples have the value a)."""
+    c = np.asarray(counts, dtype=float)
+    total = c.sum()
+    a = np.arange(c.size)
+    if total <= 0:
+        return a, np.zeros(c.size)
+    return a, 1.0 - np.cumsum(c) / total
+
+
+def aoi_data(runs: Sequence[Run]) -> dict[str, Any]:
+    """Per run and scheme the CCDF curves of the age at the controller and at the actuator,
+    with their mean, p99 and max from the summary (none for a scheme of a run saved before
+    the ages were counted)."""
+    curves = [{s: {side: ccdf_from_counts(row[f"hist_aoi_{side}"])
+                   for side in ("controller", "actuator")} for s, row in run.rows.items()
+               if "hist_aoi_controller" in row and "hist_aoi_actuator" in row}
+              for run in runs]
+    stats = [{s: {k: row.get(k) for k in row if "_aoi_" in k and not k.startswith("hist")}
+              for s, row in run.rows.items()} for run in runs]
+    return {"densities": [r.subnetworks for r in runs], "schemes": _schemes(runs),
+            "curves": curves, "stats": stats}
+
+
+def plot_aoi(runs: Sequence[Run], out: str | Path) -> dict[str, Any]:
+    """CCDFs P(AoI > a) at the controller and at the actuator, one row of panels per density
+    (log probability; dots: each scheme's p99)."""
+    data = aoi_data(runs)
+    schemes = data["schemes"]
+    colour = dict(zip(schemes, plt.get_cmap("tab10")(np.arange(len(schemes)) % 10),
+                      strict=True))
+    fig, axes = plt.subplots(len(runs), 2, figsize=(10, 3.2 * len(runs) + 0.6), squeeze=False)
+    for i, run in enumerate(runs):
+        for j, side in enumerate(("controller", "actuator")):
+            ax = axes[i, j]
+            for s, c in data["curves"][i].items():
+                a, p = c[side]
+                ok = p > 0
+                ax.step(a[ok], p[ok], where="post", color=colour[s], label=s, lw=1.4)
+                p99 = data["stats"][i][s].get(f"p99_aoi_{side}_ms")  # null: none
+                if p99 is not None and np.isfinite(p99):
+                    ax.plot([p99], [0.01], "o", color=colour[s], ms=4)
+            if not data["curves"][i]:
+                ax.text(0.5, 0.5, "no ages of information in this run\n(saved before they "
+                        "were counted)", ha="center", va="center", transform=ax.transAxes)
+            ax.set_yscale("log")
+            ax.set_xscale("symlog", linthresh=10)  # linear to 10 ms, then decades
+            ax.set_xlabel("age of information a (ms)")
+            ax.set_ylabel("P(AoI > a)")
+            ax.set_title(f"{run.label}: at the {side}", fontsize=10)
+            ax.grid(which="major", alpha=0.3)
+            if i == 0 and j == 0:
+                ax.legend(fontsize=7, loc="upper right")
+    fig.suptitle(f"Age of information per plant and TTI ({_runs_note(runs)}; dots: p99)",
+                 fontsize=10)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.97))
+    _save(fig, out, 130)
+    plt.close(fig)
+    return data
+
+
 def plot_all(runs: Sequence[Run], out_dir: str | Path) -> dict[str, Path]:
-    """Write the three figures into ``out_dir`` as one set
-    ([`cosim.atomic.atomic_paths`][cosim.atomic.atomic_paths]); figure key -> PNG path."""
+    """Write the figures into ``out_dir`` as one set
+    ([`cosim.atomic.atomic_paths`][cosim.atomic.atomic_paths]): Table II, Fig. 3, Fig. 2 and the
+    AoI CCDFs; figure key -> PNG path."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {k: out_dir / name for k, name in FIGURES.items()}
@@ -364,6 +430,7 @@ def plot_all(runs: Sequence[Run], out_dir: str | Path) -> dict[str, Path]:
         plot_table2(runs, tmp["table2"])
         plot_fig3(runs, tmp["fig3"])
         plot_fig2(runs, tmp["fig2"])
+        plot_aoi(runs, tmp["aoi"])
     return paths
 
 
