@@ -24,9 +24,9 @@ arithmetic in a fixed order, so an episode's numbers do not depend on its batch)
 * [`decide`][cosim.kernels.controller.decide]    controller: the TTI's inbox into the delay queue (d
   >= 1) or straight
                     into the force (d = 0); the inbox is emptied
-* ``downlink``  downlink:   (over the air) the commands' SINR at
+* [`downlink`][cosim.kernels.downlink.downlink]  downlink:   (over the air) the commands' SINR at
   the actuators and their reception; a lost one leaves the force held
-* ``ages``      controller: the age of information at the controller and
+* [`ages`][cosim.kernels.ages.ages]      controller: the age of information at the controller and
   at the actuator, per plant and TTI
 
 * [`ar1_gain`][cosim.kernels.fading.ar1_gain]  channel:    the AR(1) fading step and the gains of a
