@@ -38,6 +38,10 @@ radio:
   p_max_dbm: 0                   # Table I: Pmax
   subbands: 1                    # K = 1: the paper's one shared band (docs/subbands.md)
   link_model: shannon            # or finite_blocklength: short-packet errors (docs/short-packets.md)
+  downlink: ideal                # the command reaches the actuator at once (or over_the_air: docs/model.md#downlink)
+  downlink_packet_bytes: 32      # over_the_air only: the command (CADIC control_env.py: 32 x 8 bits)
+  downlink_share: 0.1            # over_the_air only: the downlink's share of the TTI (CADIC: 0.1 ms)
+  downlink_power_dbm: 0          # over_the_air only: the access point's power
 
 traffic:
   period_ms: 2                   # Table I: T_n
