@@ -182,3 +182,39 @@ def test_the_p99_of_the_ages_counts_is_numpys_percentile():
         for q in (50, 99, 100):
             assert hist_percentile(np.bincount(v), q) == pytest.approx(np.percentile(v, q))
     assert hist_percentile(np.bincount([0, 10]), 99) == pytest.approx(9.9)
+
+
+class Watcher(Scheme):
+    """Pmax for everyone; keeps what its view says of the ages and the downlink each TTI."""
+
+    kind = "watcher"
+
+    def __init__(self, name, params):
+        super().__init__(name, params)
+        self.seen: dict[str, list[np.ndarray]] = {"controller": [], "actuator": [], "dl": []}
+
+    def allocate(self, view):
+        self.seen["controller"].append(view.age_ms.copy())
+        self.seen["actuator"].append(view.age_actuator_ms.copy())
+        self.seen["dl"].append(view.downlink_sinr_db.copy())
+        power = np.full(view.nonempty.shape, view.p_max_mw)
+        return Allocation(power_mw=power, active=view.nonempty.copy())
+
+
+def test_a_schemes_view_holds_the_ages_and_the_last_commands_sinr():
+    """As TTI t starts the view's ages are those after the decision of TTI t - 1, one ms
+    older (0 at t = 0), and its downlink SINR is each access point's last command's before t."""
+    sc = load_scenario(N30, [*BASE, *OTA, "horizon_steps=80"])
+    w = Watcher("w", {})
+    tr = simulate(sc, w, episodes=1, seed=SEED, trace=True).trace
+    for side, traced in (("controller", tr.aoi_controller_ms), ("actuator", tr.aoi_actuator_ms)):
+        seen = np.stack(w.seen[side], axis=1)  # [episode, TTI, plant]
+        assert (seen[:, 0] == 0).all()
+        np.testing.assert_array_equal(seen[:, 1:], traced[:, :-1] + 1)
+    seen = np.stack(w.seen["dl"], axis=1)
+    last = np.full(tr.downlink_sinr_db.shape[::2], np.nan)  # [episode, plant]
+    for t in range(tr.downlink_sinr_db.shape[1]):
+        np.testing.assert_array_equal(seen[:, t], last)
+        now = tr.downlink_sinr_db[:, t]
+        last = np.where(np.isnan(now), last, now)
+    assert not np.isnan(last).all()
