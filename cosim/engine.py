@@ -161,7 +161,7 @@ class BatchState:
       ``hist[F, bins + 2]``: the |x_f| counts of the F failure tests;
     - ``dl_sinr[e, n]``: the downlink SINR of this TTI's commands (0: none sent), ``dl_last``
       each access point's last one;
-      ``aoi[e, col]``: the age-of-information sums and maxima, ``aoi_hist[2, steps]`` the
+      ``aoi[e, col]``: the age-of-information sums and maxima, ``aoi_hist[2, steps + 1]`` the
       ages' counts at the controller and at the actuator (cosim/kernels/ages.py).
     """
 
@@ -180,7 +180,7 @@ class BatchState:
         self.dl_both = np.zeros((2, e, n))
         self.dl_sinr, self.dl_last = self.dl_both[0], self.dl_both[1]
         self.aoi = np.zeros((e, 4), dtype=np.int64)
-        self.aoi_hist = np.zeros((2, steps), dtype=np.int64)
+        self.aoi_hist = np.zeros((2, steps + 1), dtype=np.int64)  # + the older ones
         self.meter_i = np.zeros((e, layout.EXCEED0 + failures), dtype=np.int64)
         self.hist = np.zeros((failures, bins + 2), dtype=np.int64)
         f, i = self.plant_f, self.plant_i

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from cosim.engine import BatchSimulation
-from cosim.kernels.layout import COST, GOT_TIME, PHASE
+from cosim.kernels.layout import ACT_TIME, COST, GOT_TIME, PHASE
 from cosim.radio import noise_power_mw
 from cosim.results import BatchResult
 from cosim.rl.observe import feature_names, observe
@@ -120,6 +120,8 @@ class SteppedBatch(BatchSimulation):
         # due when (t - t0) mod T = phase, i.e. t mod T = (phase + t0) mod T
         st.plant_i[PHASE, e] = (fs.plant_i[PHASE, 0] + t0) % self.sc.traffic.period_ms
         st.plant_i[GOT_TIME, e] = t0
+        st.plant_i[ACT_TIME, e] = t0  # the ages of information count from the restart
+        st.aoi[e], st.dl_both[:, e] = 0, 0.0
         st.nonempty[e] = False
         st.ring_x[e], st.ring_t[e] = 0.0, 0
         st.delay_x[:, :, e], st.delay_i[:, :, e] = 0.0, 0
