@@ -220,7 +220,11 @@ class Radio:
     sub-bands of ``bandwidth_hz`` / K each (K = 1: the paper's single shared band).
     ``link_model``: ``shannon`` (a slot drains B log2(1 + SINR) T bits, eq. (6)) or
     ``finite_blocklength`` (the same schedule, each packet then received with probability
-    1 - epsilon of the normal approximation: cosim/kernels/link.py, docs/short-packets.md)."""
+    1 - epsilon of the normal approximation: cosim/kernels/link.py, docs/short-packets.md).
+    ``downlink``: ``ideal`` (the command reaches the actuator at once) or ``over_the_air``
+    (a ``downlink_packet_bytes`` packet from each access point at ``downlink_power_dbm`` in
+    the last ``downlink_share`` of the TTI, decoded by ``link_model``; the uplink has the
+    rest: cosim/kernels/downlink.py, docs/model.md#downlink)."""
 
     bandwidth_hz: float = 3e6
     noise_figure_db: float = 10.0

@@ -218,3 +218,18 @@ def test_a_schemes_view_holds_the_ages_and_the_last_commands_sinr():
         now = tr.downlink_sinr_db[:, t]
         last = np.where(np.isnan(now), last, now)
     assert not np.isnan(last).all()
+
+
+def test_without_interference_the_downlink_over_the_air_changes_nothing_but_its_counts():
+    """The no-interference benchmark: every command arrives (at ~45 dB), the uplink's 0.9 ms
+    still carries every packet, so costs, forces and ages equal the ideal downlink's."""
+    over = [*BASE, "horizon_steps=120"]
+    ideal = simulate(load_scenario(N30, over), "no_interference", episodes=2, seed=SEED,
+                     trace=True)
+    air = simulate(load_scenario(N30, [*over, *OTA]), "no_interference", episodes=2, seed=SEED,
+                   trace=True)
+    np.testing.assert_array_equal(air.mean_lqr, ideal.mean_lqr)
+    np.testing.assert_array_equal(air.trace.force, ideal.trace.force)
+    np.testing.assert_array_equal(air.trace.aoi_actuator_ms, ideal.trace.aoi_actuator_ms)
+    s = air.summary()
+    assert s["downlink_errors"] == 0 and s["downlink_commands"] == s["packets_delivered"]
