@@ -20,6 +20,7 @@ from typing import Any, Literal
 
 from cosim.errors import InputError
 from cosim.schema import check
+from cosim.timing import TTI_MS
 
 
 class ScenarioError(InputError):
@@ -205,6 +206,9 @@ class Channel:
 
 MAX_SUBBANDS = 64
 """More sub-bands than this is not a sane split of one band (the bit mask is an int64)."""
+MAX_BITS_PER_USE = 10
+"""A downlink packet needing more than this per channel use (1024-QAM at code rate 1) cannot
+fit the downlink part of the TTI."""
 
 
 @dataclass(frozen=True)
@@ -213,7 +217,11 @@ class Radio:
     sub-bands of ``bandwidth_hz`` / K each (K = 1: the paper's single shared band).
     ``link_model``: ``shannon`` (a slot drains B log2(1 + SINR) T bits, eq. (6)) or
     ``finite_blocklength`` (the same schedule, each packet then received with probability
-    1 - epsilon of the normal approximation: cosim/kernels/link.py, docs/short-packets.md)."""
+    1 - epsilon of the normal approximation: cosim/kernels/link.py, docs/short-packets.md).
+    ``downlink``: ``ideal`` (the command reaches the actuator at once) or ``over_the_air``
+    (a ``downlink_packet_bytes`` packet from each access point at ``downlink_power_dbm`` in
+    the last ``downlink_share`` of the TTI, decoded by ``link_model``; the uplink has the
+    rest: cosim/kernels/downlink.py, docs/model.md#downlink)."""
 
     bandwidth_hz: float = 3e6
     noise_figure_db: float = 10.0
@@ -221,6 +229,13 @@ class Radio:
     p_max_dbm: float = 0.0
     subbands: int = 1
     link_model: Literal["shannon", "finite_blocklength"] = "shannon"
+    # the command's way back (docs/model.md#downlink): ``ideal`` (the paper) or
+    # ``over_the_air``, a packet from the access point to its actuator in the last
+    # ``downlink_share`` of the TTI (CADIC control_env.py: 32 x 8 bits, 0.1 ms of the 1 ms step)
+    downlink: Literal["ideal", "over_the_air"] = "ideal"
+    downlink_packet_bytes: int = 32
+    downlink_share: float = 0.1
+    downlink_power_dbm: float = 0.0
 
     @property
     def subband_hz(self) -> float:
@@ -238,6 +253,18 @@ class Radio:
             f"{p}.p_max_dbm",
             f"{self.p_max_dbm} dBm is not a sane sensor power (allowed -60..30 dBm)",
         )
+        check(self.downlink_packet_bytes >= 1, f"{p}.downlink_packet_bytes", "must be >= 1")
+        check(0 < self.downlink_share < 1, f"{p}.downlink_share",
+              "must be in (0, 1): the downlink's share of the TTI, the uplink has the rest")
+        check(-60 <= self.downlink_power_dbm <= 30, f"{p}.downlink_power_dbm",
+              f"{self.downlink_power_dbm} dBm is not a sane access-point power (allowed "
+              "-60..30 dBm)")
+        if self.downlink == "over_the_air":  # at most MAX_BITS_PER_USE over every sub-band
+            uses = self.bandwidth_hz * self.downlink_share * 1e-3 * TTI_MS
+            check(8 * self.downlink_packet_bytes <= MAX_BITS_PER_USE * uses,
+                  f"{p}.downlink_packet_bytes",
+                  f"{8 * self.downlink_packet_bytes} bits cannot fit the downlink part of the "
+                  f"TTI ({uses:g} channel uses, at most {MAX_BITS_PER_USE} bit each)")
 
 
 @dataclass(frozen=True)

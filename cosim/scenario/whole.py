@@ -146,6 +146,7 @@ def _plain(v: Any) -> Any:
 LATER_KEYS: dict[tuple[str, str], Any] = {
     ("radio", "link_model"): "shannon",  # before short packets: every drained packet was received
     ("radio", "subbands"): 1,
+    ("radio", "downlink"): "ideal",  # before the downlink over the air
     ("channel", "fading_generator"): "stream",
     ("deployment", "mobility"): _plain(dataclasses.asdict(Mobility())),
     # before any linear plant: the cart-pole given by A_c, B_c, its gain computed
@@ -167,6 +168,8 @@ UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
     ("channel", "fading_generator"):
         lambda d: d["channel"]["fading_model"] == "static" and not _moving(d),
     ("channel", "shadowing_grid_m"): lambda d: not _moving(d),
+    **{("radio", k): (lambda d: d["radio"]["downlink"] == "ideal")
+       for k in ("downlink_packet_bytes", "downlink_share", "downlink_power_dbm")},
 }
 """Keys the model does not read in some scenarios (predicate on
 [`Scenario.to_dict`][cosim.scenario.whole.Scenario.to_dict]):
