@@ -51,11 +51,12 @@ DYN_LINEAR, DYN_CARTPOLE = 0, 1
 R_NOISE, R_BW, R_DUR, R_BITS = range(4)
 
 
-@njit(cache=True)
+@njit(inline="always")
 def model_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int]:
     """Where B, Q, R, K, the state bounds, the input bounds and the failure tests start in
     the packed model vector (A starts at ``M_A``); compiled, so that the kernels read the
-    vector with these offsets too."""
+    vector with these offsets too, and inlined into them (as a call it is not folded into
+    constants where the sizes are fixed: the cart-pole's step measured 8 % slower)."""
     b = M_A + n * n
     q = b + n * m
     r = q + n * n

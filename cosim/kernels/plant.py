@@ -49,10 +49,11 @@ def _mod(a, b):
     return m
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _sizes(model):
     """(n, m, offsets of B, Q, R, K, state bounds, input bounds, failure tests) of the packed
-    model vector ([`model_offsets`][cosim.kernels.layout.model_offsets])."""
+    model vector ([`model_offsets`][cosim.kernels.layout.model_offsets]); inlined, so that a
+    kernel pays no call with an array argument for it."""
     n, m = int(model[M_NX]), int(model[M_NU])
     b, q, r, k, bound, force, fail = model_offsets(n, m)
     return n, m, b, q, r, k, bound, force, fail
@@ -79,7 +80,7 @@ def cartpole_step(x, x_dot, theta, theta_dot, force, mc, mp, length, g, tau):
             theta_dot + tau * theta_acc)
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _advance_cartpole(plant_f, model, w, row, has_w):
     """x <- the nonlinear cart-pole's step ([`cartpole_step`][cosim.kernels.plant.cartpole_step]) +
     w, clipped and wrapped as [`advance`][cosim.kernels.plant.advance] does."""
@@ -107,15 +108,27 @@ def _advance_cartpole(plant_f, model, w, row, has_w):
 def advance(plant_f, model, w, row, has_w):
     """One plant step over the batch: the linear one
     ([`advance_linear`][cosim.kernels.plant.advance_linear]) or the nonlinear cart-pole's
-    (``M_DYN``)."""
+    (``M_DYN``). The bodies are inlined here (one kernel call per step); the linear step of 4
+    states and 1 input (the cart-pole) is compiled with its sizes fixed, so that its loops are
+    unrolled as they were when the plant had those sizes only."""
+    nx, nu = int(model[M_NX]), int(model[M_NU])
     if int(model[M_DYN]) == DYN_CARTPOLE:
         _advance_cartpole(plant_f, model, w, row, has_w)
+    elif nx == 4 and nu == 1:
+        _advance_linear(plant_f, model, w, row, has_w, 4, 1)
     else:
-        advance_linear(plant_f, model, w, row, has_w)
+        _advance_linear(plant_f, model, w, row, has_w, nx, nu)
 
 
 @njit(cache=True)
 def advance_linear(plant_f, model, w, row, has_w):
+    """The linear step ([`advance`][cosim.kernels.plant.advance]'s) as a kernel of its own, at
+    the sizes of the model vector."""
+    _advance_linear(plant_f, model, w, row, has_w, int(model[M_NX]), int(model[M_NU]))
+
+
+@njit(inline="always")
+def _advance_linear(plant_f, model, w, row, has_w, nx, nu):
     """x <- A x + B u + w over the batch (w[row, e, :, n]: a step-major noise chunk),
     each component clipped to its bound (a fallen plant saturates instead of overflowing);
     the wrapped state (the pole angle) brought into [-pi, pi) if asked (numpy's float
@@ -123,7 +136,7 @@ def advance_linear(plant_f, model, w, row, has_w):
     column, then B's by input, then w), so an episode's numbers do not depend on the batch.
     Loops run over the subnetworks of an episode innermost (independent sums: SIMD)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
-    nx, nu, ob, _, _, _, obound, _, _ = _sizes(model)
+    ob, _, _, _, obound, _, _ = model_offsets(nx, nu)
     u0 = X0 + 3 * nx
     wrap = int(model[M_WRAP])
     nxt = np.empty((nx, n_n))
@@ -160,6 +173,18 @@ def advance_linear(plant_f, model, w, row, has_w):
 
 @njit(cache=True)
 def cost(plant_f, plant_bits, model, meter_i, hist, edges, table):
+    """eta = x'Qx + u'Ru and the sample's metrics (``_cost``), compiled with the sizes fixed
+    for 4 states and 1 input (the cart-pole: unrolled loops) and at the model's sizes for any
+    other plant."""
+    nx, nu = int(model[M_NX]), int(model[M_NU])
+    if nx == 4 and nu == 1:
+        _cost(plant_f, plant_bits, model, meter_i, hist, edges, table, 4, 1)
+    else:
+        _cost(plant_f, plant_bits, model, meter_i, hist, edges, table, nx, nu)
+
+
+@njit(inline="always")
+def _cost(plant_f, plant_bits, model, meter_i, hist, edges, table, nx, nu):
     """eta = x'Qx + u'Ru of every plant and of the controller's view, accumulated into the
     mean-cost sum; the failure tests' exceedance counts and the |x_f| histograms of the
     sample (``plant_bits``: plant_f viewed as int64, for the bins: ``_bin``, written out
@@ -173,7 +198,7 @@ def cost(plant_f, plant_bits, model, meter_i, hist, edges, table):
     written out by hand in the kernels (a numba call with array arguments costs reference counting
     per call)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
-    nx, nu, _, oq, orr, _, _, _, ofail = _sizes(model)
+    _, oq, orr, _, _, _, ofail = model_offsets(nx, nu)
     u0 = X0 + 3 * nx
     n_fail = int(model[M_NFAIL])
     nb = edges.size
