@@ -14,8 +14,9 @@ linear step on arrays of its own, the same code whatever cosim is imported), and
 of the per-pair ratios is printed too: on a shared machine whose speed drifts between
 processes, that ratio is the figure to compare across two checkouts.
 
-Whole mode: the run of each scheme (E episodes x ``--steps`` ms, one process), nothing
-printed; time it from outside as a whole process.
+Whole mode: the run of each scheme (E episodes x ``--steps`` ms, one process); prints each
+run's CPU seconds and plant-steps per CPU second (the simulation alone, without the imports
+and the deployment draw). Time it from outside as a whole process too.
 
 The scenario path is read relative to the checkout of the ``cosim`` that is imported, so
 ``PYTHONPATH=/other/checkout python tools/bench_plant.py`` times another version of cosim
@@ -129,7 +130,13 @@ def kernels_mode(args: argparse.Namespace) -> None:
 def whole_mode(args: argparse.Namespace) -> None:
     sc = _scenario(args, args.steps)
     for scheme in args.schemes.split(","):
-        _batch(sc, scheme, args.episodes).run()
+        sim = _batch(sc, scheme, args.episodes)
+        t0 = time.process_time()
+        sim.run()
+        cpu = time.process_time() - t0
+        steps = args.episodes * sc.deployment.subnetworks * args.steps
+        print(f"{scheme:8s} E={args.episodes} {args.steps} steps: {cpu:.3f} s cpu, "
+              f"{steps / cpu / 1e6:.2f} M plant-steps per cpu second")
 
 
 def main() -> None:

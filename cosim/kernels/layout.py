@@ -51,12 +51,10 @@ DYN_LINEAR, DYN_CARTPOLE = 0, 1
 R_NOISE, R_BW, R_DUR, R_BITS = range(4)
 
 
-@njit(inline="always")
-def model_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int]:
+def offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int]:
     """Where B, Q, R, K, the state bounds, the input bounds and the failure tests start in
-    the packed model vector (A starts at ``M_A``); compiled, so that the kernels read the
-    vector with these offsets too, and inlined into them (as a call it is not folded into
-    constants where the sizes are fixed: the cart-pole's step measured 8 % slower)."""
+    the packed model vector (A starts at ``M_A``). The kernels read the vector with the same
+    formula compiled, [`model_offsets`][cosim.kernels.layout.model_offsets]."""
     b = M_A + n * n
     q = b + n * m
     r = q + n * n
@@ -66,10 +64,16 @@ def model_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int]:
     return b, q, r, k, bound, force, force + m
 
 
+model_offsets = njit(inline="always")(offsets)
+"""[`offsets`][cosim.kernels.layout.offsets] compiled for the kernels and inlined into them (as
+a call it is not folded into constants where the sizes are fixed: the cart-pole's step measured
+8 % slower); the packer calls the Python one (no compilation per process)."""
+
+
 def pack_model(model) -> np.ndarray:
     """The plant model and its failure tests as one float vector (kernel argument)."""
     n, m = model.n_states, model.n_inputs
-    b, q, r, k, bound, force, fail = model_offsets(n, m)
+    b, q, r, k, bound, force, fail = offsets(n, m)
     v = np.zeros(fail + 2 * len(model.failure))
     v[M_NX], v[M_NU], v[M_WRAP], v[M_NFAIL] = n, m, model.wrap, len(model.failure)
     if model.cartpole is not None:  # (masscart, masspole, half length, gravity, tau)

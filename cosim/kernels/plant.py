@@ -39,7 +39,10 @@ from cosim.kernels.layout import (
 
 @njit(cache=True)
 def _mod(a, b):
-    """numpy's float remainder (npy_divmod): the sign of the divisor."""
+    """numpy's float remainder (npy_divmod): the sign of the divisor. For 0 < a < b (a
+    wrapped angle that stays in range) fmod returns a itself, so that case skips it."""
+    if 0.0 < a < b:
+        return a
     m = np.fmod(a, b)
     if m != 0.0:
         if (b < 0.0) != (m < 0.0):
@@ -81,27 +84,37 @@ def cartpole_step(x, x_dot, theta, theta_dot, force, mc, mp, length, g, tau):
 
 
 @njit(inline="always")
+def _clip_wrap(v, bound, wrap):
+    """v clipped to [-bound, bound] and, if ``wrap``, brought into [-pi, pi)."""
+    v = -bound if v < -bound else (bound if v > bound else v)
+    return _mod(v + np.pi, 2.0 * np.pi) - np.pi if wrap else v
+
+
+@njit(inline="always")
 def _advance_cartpole(plant_f, model, w, row, has_w):
     """x <- the nonlinear cart-pole's step ([`cartpole_step`][cosim.kernels.plant.cartpole_step]) +
-    w, clipped and wrapped as [`advance`][cosim.kernels.plant.advance] does."""
+    w, clipped and wrapped as [`advance`][cosim.kernels.plant.advance] does; written per plant
+    with the states in registers (the four bounds and wrap flags read once per call)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
-    _, _, _, _, _, _, obound, _, _ = _sizes(model)
+    _, _, _, _, obound, _, _ = model_offsets(4, 1)
     mc, mp, length, g, tau = model[M_MC], model[M_MP], model[M_LEN], model[M_G], model[M_TAU]
     u0 = X0 + 12  # 4 states: the state, the view, the inbox, then the force
     wrap = int(model[M_WRAP])
-    nxt = np.empty(4)
+    b0, b1, b2, b3 = model[obound], model[obound + 1], model[obound + 2], model[obound + 3]
+    w0, w1, w2, w3 = wrap == 0, wrap == 1, wrap == 2, wrap == 3
     for e in range(e_n):
+        x0, x1, x2, x3 = plant_f[X0, e], plant_f[X0 + 1, e], plant_f[X0 + 2, e], plant_f[X0 + 3, e]
+        force = plant_f[u0, e]
         for n in range(n_n):
-            nxt[0], nxt[1], nxt[2], nxt[3] = cartpole_step(
-                plant_f[X0, e, n], plant_f[X0 + 1, e, n], plant_f[X0 + 2, e, n],
-                plant_f[X0 + 3, e, n], plant_f[u0, e, n], mc, mp, length, g, tau)
-            for i in range(4):
-                v = nxt[i] + w[row, e, i, n] if has_w else nxt[i]
-                lo, hi = -model[obound + i], model[obound + i]
-                v = lo if v < lo else (hi if v > hi else v)
-                if i == wrap:
-                    v = _mod(v + np.pi, 2.0 * np.pi) - np.pi
-                plant_f[X0 + i, e, n] = v
+            v0, v1, v2, v3 = cartpole_step(x0[n], x1[n], x2[n], x3[n], force[n], mc, mp,
+                                           length, g, tau)
+            if has_w:
+                v0, v1 = v0 + w[row, e, 0, n], v1 + w[row, e, 1, n]
+                v2, v3 = v2 + w[row, e, 2, n], v3 + w[row, e, 3, n]
+            x0[n] = _clip_wrap(v0, b0, w0)
+            x1[n] = _clip_wrap(v1, b1, w1)
+            x2[n] = _clip_wrap(v2, b2, w2)
+            x3[n] = _clip_wrap(v3, b3, w3)
 
 
 @njit(cache=True)
