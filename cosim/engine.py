@@ -59,7 +59,7 @@ from typing import TypeVar
 import numpy as np
 import simpy
 
-from cosim import kernels
+from cosim import kernels, plant_plugin
 from cosim.episodes import NoiseSource, UniformBlocks, draw_setup
 from cosim.fading import ChannelState
 from cosim.kernels import layout
@@ -247,6 +247,10 @@ class BatchSimulation:
         self.trace = Trace.empty(e, self.steps, n, self.model.n_states, self.model.n_inputs,
                                  self.model.states) if trace else None
         self._no_noise = (np.zeros((1, 1, self.model.n_states, 1)), 0)  # a noise that is off
+        self.plugin = None  # a plant from a plugin: (dynamics, step, parameters)
+        if plant_plugin.is_plugin(plant.dynamics):
+            cls, params, _ = plant_plugin.load(plant.dynamics, plant.parameters)
+            self.plugin = (plant.dynamics, cls.step, params)
 
     # ---- the event streams (each waits on what TIMELINE says for this loop delay) -------
     def plant_process(self):
@@ -258,7 +262,8 @@ class BatchSimulation:
         process, has_w = self.process, self.process.active
         no_w = self._no_noise
         plant_bits, edges, table = plant_f.view(np.int64), self.edges, self.table
-        advance, cost = kernels.advance, kernels.cost
+        advance = kernels.advance if self.plugin is None else self._plugin_advance
+        cost = kernels.cost
         for t in range(self.steps):
             if t:
                 yield self.env.timeout(t * ticks - self.env.now)
@@ -269,6 +274,20 @@ class BatchSimulation:
             cost(plant_f, plant_bits, model, st.meter_i, st.hist, edges, table)
             self.ms_done = t + 1
             self.costed.fire(t)
+
+    def _plugin_advance(self, plant_f: np.ndarray, model: np.ndarray, w: np.ndarray, row: int,
+                        has_w: bool) -> None:
+        """ADVANCE of a plant from a plugin: its step over the batch, x_next = f(x, u, params)
+        on [episodes, subnetworks, states] views (checked: x's shape), then the noise, bounds
+        and wrap of [`settle`][cosim.kernels.plant.settle]."""
+        assert self.plugin is not None
+        name, step, params = self.plugin
+        n, m = self.model.n_states, self.model.n_inputs
+        u0 = layout.X0 + 3 * n
+        x = plant_f[layout.X0:layout.X0 + n].transpose(1, 2, 0)
+        u = plant_f[u0:u0 + m].transpose(1, 2, 0)
+        nxt = plant_plugin.check_step(name, step, x, u, params)
+        kernels.settle(plant_f, nxt, model, w, row, has_w)
 
     def actuator_process(self):
         """(d >= 1) ACTUATE: the decision of TTI t - d sets the force of ms t."""

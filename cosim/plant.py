@@ -208,7 +208,7 @@ def build_plant(cfg: Plant, metrics: Any = None) -> PlantModel:
                       force_bound=np.array(cfg.per_input("force_bound")),
                       wrap=names.index("theta") if cfg.wrap_angle else -1, states=names,
                       failure=() if metrics is None else failure_tests(cfg, metrics),
-                      cartpole=None if cfg.dynamics == "linear" else (
+                      cartpole=None if cfg.dynamics != "nonlinear_cartpole" else (
                           cfg.cartpole.masscart_kg, cfg.cartpole.masspole_kg,
                           cfg.cartpole.half_length_m, cfg.cartpole.gravity_mps2,
                           TTI_MS * 1e-3))

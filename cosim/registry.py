@@ -1,4 +1,5 @@
-"""Where cosim finds the code a scenario names: schemes, sub-band allocators, power policies.
+"""Where cosim finds the code a scenario names: schemes, sub-band allocators, power policies,
+plants ([`cosim.plant_plugin`][cosim.plant_plugin]).
 
 A ``kind`` (``schemes.x.kind``), an ``allocator`` or a ``power`` of a ``subband`` scheme is
 resolved in one of three ways, the same for built-ins and plugins:
@@ -6,7 +7,8 @@ resolved in one of three ways, the same for built-ins and plugins:
 1. a **built-in** name (``cica``, ``sisa``, ...), registered by cosim itself with
    [`register`][cosim.registry.register];
 2. the name of an **entry point** of an installed distribution, in the group of its role
-   ([`GROUPS`][cosim.registry.GROUPS]: ``cosim.schemes``, ``cosim.allocators``, ``cosim.powers``),
+   ([`GROUPS`][cosim.registry.GROUPS]: ``cosim.schemes``, ``cosim.allocators``, ``cosim.powers``,
+   ``cosim.plants``),
    as pytest and Gymnasium find their plugins (``importlib.metadata``)::
 
        [project.entry-points."cosim.schemes"]
@@ -32,10 +34,12 @@ from typing import Any
 
 from cosim.errors import UsageError
 
-GROUPS = {"scheme": "cosim.schemes", "allocator": "cosim.allocators", "power": "cosim.powers"}
+GROUPS = {"scheme": "cosim.schemes", "allocator": "cosim.allocators", "power": "cosim.powers",
+          "plant": "cosim.plants"}
 """Role -> the entry-point group its plugins are listed in."""
 
-_WORD = {"scheme": "scheme kind", "allocator": "allocator", "power": "power policy"}
+_WORD = {"scheme": "scheme kind", "allocator": "allocator", "power": "power policy",
+         "plant": "plant dynamics"}
 BUILTINS: dict[str, dict[str, Any]] = {role: {} for role in GROUPS}
 """Role -> name -> what a built-in name stands for (filled by
 [`register`][cosim.registry.register])."""

@@ -327,7 +327,9 @@ class Plant:
     ``state_bound`` take one number for every state or a list of n, ``force_bound`` one for
     every input or a list of m. ``wrap_angle`` wraps the state named ``theta``.
     ``dynamics: nonlinear_cartpole`` steps gym's nonlinear cart-pole instead (constants in
-    ``cartpole``; A_c, B_c are then its linearisation, which the gain is computed on)."""
+    ``cartpole``; A_c, B_c are then its linearisation, which the gain is computed on); any
+    other name is a plant from a plugin ([`cosim.plant_plugin`][cosim.plant_plugin]) with
+    its ``parameters``, its A_c, B_c and states its own unless given."""
 
     A_c: Matrix = ()
     B_c: Matrix = ()
@@ -353,11 +355,24 @@ class Plant:
     force_bound: PerState = 1000.0
     wrap_angle: bool = False
     control_delay_ms: int = 0
-    dynamics: Literal["linear", "nonlinear_cartpole"] = "linear"
+    dynamics: str = "linear"
     cartpole: CartPole = CartPole()
+    parameters: Thresholds = Thresholds()
 
     def __post_init__(self) -> None:
-        if self.dynamics == "nonlinear_cartpole" and not self.A_c and not self.A:
+        from cosim import plant_plugin  # late: the registry is filled by the schemes
+
+        if plant_plugin.is_plugin(self.dynamics):
+            try:  # the plugin's linearisation and states (refused in validate if it fails)
+                cls, _, (a_c, b_c) = plant_plugin.load(self.dynamics, self.parameters)
+            except plant_plugin.PluginError:
+                return
+            if not self.A_c and not self.A:
+                object.__setattr__(self, "A_c", a_c)
+                object.__setattr__(self, "B_c", b_c)
+            if not self.states:
+                object.__setattr__(self, "states", tuple(cls.states))
+        elif self.dynamics == "nonlinear_cartpole" and not self.A_c and not self.A:
             a_c, b_c = self.cartpole.linearised()  # the gain's model: the linearisation
             object.__setattr__(self, "A_c", a_c)
             object.__setattr__(self, "B_c", b_c)
@@ -407,8 +422,20 @@ class Plant:
         return ()
 
     def validate(self, p: str) -> None:
+        from cosim import plant_plugin
+
         check(not (self.A and self.A_c), f"{p}.A",
               "give the continuous A_c, B_c or the discrete A, B, not both")
+        if plant_plugin.is_plugin(self.dynamics):
+            try:
+                cls, _, _ = plant_plugin.load(self.dynamics, self.parameters)
+            except plant_plugin.PluginError as exc:
+                raise FieldError(f"{p}.dynamics", exc.message) from None
+            check(len(self.state_names) == len(cls.states), f"{p}.states",
+                  f"the plant {self.dynamics!r} has {len(cls.states)} states")
+        else:
+            check(not self.parameters, f"{p}.parameters", "are read only for a plant from a "
+                  f"plugin (dynamics: {self.dynamics})")
         if self.dynamics == "nonlinear_cartpole":
             a_c, b_c = self.cartpole.linearised()
             check(self.A_c == a_c and self.B_c == b_c, f"{p}.A_c",
@@ -868,10 +895,13 @@ def missing_defaults(data: Any) -> list[str]:
     plant = plant if isinstance(plant, Mapping) else {}
     unused = {"plant.A", "plant.B", "plant.K", "plant.states", "plant.failure",
               "plant.dynamics"}
-    if plant.get("dynamics") == "nonlinear_cartpole":  # A_c, B_c: its linearisation
+    dynamics = plant.get("dynamics", "linear")
+    if dynamics != "linear":  # A_c, B_c: its linearisation
         unused |= {"plant.A_c", "plant.B_c"}
-    else:
+    if dynamics != "nonlinear_cartpole":
         unused.add("plant.cartpole")
+    if dynamics in ("linear", "nonlinear_cartpole"):
+        unused.add("plant.parameters")
     if "A" in plant:  # a discrete model: no continuous one to default
         unused |= {"plant.A_c", "plant.B_c", "plant.discretisation"}
     if "failure" in plant:  # the failure tests are the plant's, not the cart-pole's

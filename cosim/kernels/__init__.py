@@ -111,9 +111,9 @@ from cosim.kernels.histogram import hist_bins, histogram_edges, histogram_table
 from cosim.kernels.layout import *  # noqa: F403 - the row constants, by name
 from cosim.kernels.layout import pack_model
 from cosim.kernels.medium import subslot
-from cosim.kernels.plant import advance, cost
+from cosim.kernels.plant import advance, cost, settle
 from cosim.kernels.subband_medium import subslot_subbands
 
 __all__ = ["actuate", "advance", "ar1_gain", "ar1_gain_counter", "block_gain_counter", "cost",
            "decide", "enqueue", "hist_bins",
-           "histogram_edges", "histogram_table", "pack_model", "subslot", "subslot_subbands"]
+           "histogram_edges", "histogram_table", "pack_model", "settle", "subslot", "subslot_subbands"]

@@ -118,6 +118,22 @@ def _advance_cartpole(plant_f, model, w, row, has_w):
 
 
 @njit(cache=True)
+def settle(plant_f, nxt, model, w, row, has_w):
+    """x <- nxt + w, clipped and wrapped as [`advance`][cosim.kernels.plant.advance] does, for a
+    step computed outside (a plant from a plugin, [`cosim.plant_plugin`][cosim.plant_plugin]):
+    ``nxt[e, n, i]`` the next states of the batch."""
+    e_n, n_n = plant_f.shape[1], plant_f.shape[2]
+    nx, nu, _, _, _, _, obound, _, _ = _sizes(model)
+    wrap = int(model[M_WRAP])
+    for i in range(nx):
+        bound = model[obound + i]
+        for e in range(e_n):
+            for n in range(n_n):
+                v = nxt[e, n, i] + w[row, e, i, n] if has_w else nxt[e, n, i]
+                plant_f[X0 + i, e, n] = _clip_wrap(v, bound, i == wrap)
+
+
+@njit(cache=True)
 def advance(plant_f, model, w, row, has_w):
     """One plant step over the batch: the linear one
     ([`advance_linear`][cosim.kernels.plant.advance_linear]) or the nonlinear cart-pole's

@@ -75,6 +75,8 @@ def plant_matrices(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
         ac = bc = None
     else:
         ac, bc = np.array(p.A_c, float), np.array(p.B_c, float)
+        if p.dynamics in PLUGIN_PLANTS:  # the plugin's linearisation, written again here
+            ac, bc = dc_motor_linearised(p.parameters)
         nx, nu = bc.shape
         if p.discretisation == "euler":
             a, b = np.eye(nx) + ac * TS, bc * TS
@@ -106,6 +108,33 @@ def cartpole_euler(state: np.ndarray, force: float, c: Any) -> np.ndarray:
         c.half_length_m * (4.0 / 3.0 - c.masspole_kg * np.cos(th) ** 2 / total))
     x_acc = temp - ml * th_acc * np.cos(th) / total
     return np.array([x + TS * v, v + TS * x_acc, th + TS * w, w + TS * th_acc])
+
+
+# The DC motor of the example plugin (examples/cosim-mylab, mylab/motor.py), written again from
+# its source: the University of Michigan Control Tutorials' "DC Motor Speed: System Modeling"
+# (J = 0.01, b = 0.1, K = 0.01, R = 1, L = 0.5) with a Coulomb friction c sign(omega) (0.01).
+DC_MOTOR = {"inertia": 0.01, "viscous": 0.1, "coulomb": 0.01, "motor_constant": 0.01,
+            "resistance": 1.0, "inductance": 0.5, "step_s": 1e-3}
+PLUGIN_PLANTS = ("dc_motor", "dc_motor_numba")
+
+
+def dc_motor_euler(state: np.ndarray, volts: float, given: Any) -> np.ndarray:
+    """One forward-Euler step of J omega' = K i - b omega - c sign(omega),
+    L i' = V - R i - K omega."""
+    c = {**DC_MOTOR, **dict(given)}
+    omega, i = state
+    torque = c["motor_constant"] * i - c["viscous"] * omega - c["coulomb"] * np.sign(omega)
+    return np.array([omega + c["step_s"] * torque / c["inertia"],
+                     i + c["step_s"] * (volts - c["resistance"] * i
+                                        - c["motor_constant"] * omega) / c["inductance"]])
+
+
+def dc_motor_linearised(given: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(A_c, B_c) of the motor without the Coulomb term."""
+    c = {**DC_MOTOR, **dict(given)}
+    j, b, k, r, ell = (c[key] for key in ("inertia", "viscous", "motor_constant", "resistance",
+                                           "inductance"))
+    return np.array([[-b / j, k / j], [-k / ell, -r / ell]]), np.array([[0.0], [1.0 / ell]])
 
 
 def state_names(sc: Scenario) -> list[str]:
@@ -447,6 +476,8 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                 for i in range(n):
                     if p.dynamics == "nonlinear_cartpole":
                         nxt = cartpole_euler(x[i], u[i, 0], p.cartpole)
+                    elif p.dynamics in PLUGIN_PLANTS:
+                        nxt = dc_motor_euler(x[i], u[i, 0], p.parameters)
                     else:
                         nxt = a @ x[i] + b @ u[i]
                     if w is not None:
