@@ -115,5 +115,5 @@ from cosim.kernels.plant import advance, cost, settle
 from cosim.kernels.subband_medium import subslot_subbands
 
 __all__ = ["actuate", "advance", "ar1_gain", "ar1_gain_counter", "block_gain_counter", "cost",
-           "decide", "enqueue", "hist_bins",
-           "histogram_edges", "histogram_table", "pack_model", "settle", "subslot", "subslot_subbands"]
+           "decide", "enqueue", "hist_bins", "histogram_edges", "histogram_table", "pack_model",
+           "settle", "subslot", "subslot_subbands"]
