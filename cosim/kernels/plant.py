@@ -39,7 +39,10 @@ from cosim.kernels.layout import (
 
 @njit(cache=True)
 def _mod(a, b):
-    """numpy's float remainder (npy_divmod): the sign of the divisor."""
+    """numpy's float remainder (npy_divmod): the sign of the divisor. For 0 < a < b (a
+    wrapped angle that stays in range) fmod returns a itself, so that case skips it."""
+    if 0.0 < a < b:
+        return a
     m = np.fmod(a, b)
     if m != 0.0:
         if (b < 0.0) != (m < 0.0):
@@ -49,10 +52,11 @@ def _mod(a, b):
     return m
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _sizes(model):
     """(n, m, offsets of B, Q, R, K, state bounds, input bounds, failure tests) of the packed
-    model vector ([`model_offsets`][cosim.kernels.layout.model_offsets])."""
+    model vector ([`model_offsets`][cosim.kernels.layout.model_offsets]); inlined, so that a
+    kernel pays no call with an array argument for it."""
     n, m = int(model[M_NX]), int(model[M_NU])
     b, q, r, k, bound, force, fail = model_offsets(n, m)
     return n, m, b, q, r, k, bound, force, fail
@@ -79,43 +83,81 @@ def cartpole_step(x, x_dot, theta, theta_dot, force, mc, mp, length, g, tau):
             theta_dot + tau * theta_acc)
 
 
-@njit(cache=True)
+@njit(inline="always")
+def _clip_wrap(v, bound, wrap):
+    """v clipped to [-bound, bound] and, if ``wrap``, brought into [-pi, pi)."""
+    v = -bound if v < -bound else (bound if v > bound else v)
+    return _mod(v + np.pi, 2.0 * np.pi) - np.pi if wrap else v
+
+
+@njit(inline="always")
 def _advance_cartpole(plant_f, model, w, row, has_w):
     """x <- the nonlinear cart-pole's step ([`cartpole_step`][cosim.kernels.plant.cartpole_step]) +
-    w, clipped and wrapped as [`advance`][cosim.kernels.plant.advance] does."""
+    w, clipped and wrapped as [`advance`][cosim.kernels.plant.advance] does; written per plant
+    with the states in registers (the four bounds and wrap flags read once per call)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
-    _, _, _, _, _, _, obound, _, _ = _sizes(model)
+    _, _, _, _, obound, _, _ = model_offsets(4, 1)
     mc, mp, length, g, tau = model[M_MC], model[M_MP], model[M_LEN], model[M_G], model[M_TAU]
     u0 = X0 + 12  # 4 states: the state, the view, the inbox, then the force
     wrap = int(model[M_WRAP])
-    nxt = np.empty(4)
+    b0, b1, b2, b3 = model[obound], model[obound + 1], model[obound + 2], model[obound + 3]
+    w0, w1, w2, w3 = wrap == 0, wrap == 1, wrap == 2, wrap == 3
     for e in range(e_n):
+        x0, x1, x2, x3 = plant_f[X0, e], plant_f[X0 + 1, e], plant_f[X0 + 2, e], plant_f[X0 + 3, e]
+        force = plant_f[u0, e]
         for n in range(n_n):
-            nxt[0], nxt[1], nxt[2], nxt[3] = cartpole_step(
-                plant_f[X0, e, n], plant_f[X0 + 1, e, n], plant_f[X0 + 2, e, n],
-                plant_f[X0 + 3, e, n], plant_f[u0, e, n], mc, mp, length, g, tau)
-            for i in range(4):
-                v = nxt[i] + w[row, e, i, n] if has_w else nxt[i]
-                lo, hi = -model[obound + i], model[obound + i]
-                v = lo if v < lo else (hi if v > hi else v)
-                if i == wrap:
-                    v = _mod(v + np.pi, 2.0 * np.pi) - np.pi
-                plant_f[X0 + i, e, n] = v
+            v0, v1, v2, v3 = cartpole_step(x0[n], x1[n], x2[n], x3[n], force[n], mc, mp,
+                                           length, g, tau)
+            if has_w:
+                v0, v1 = v0 + w[row, e, 0, n], v1 + w[row, e, 1, n]
+                v2, v3 = v2 + w[row, e, 2, n], v3 + w[row, e, 3, n]
+            x0[n] = _clip_wrap(v0, b0, w0)
+            x1[n] = _clip_wrap(v1, b1, w1)
+            x2[n] = _clip_wrap(v2, b2, w2)
+            x3[n] = _clip_wrap(v3, b3, w3)
+
+
+@njit(cache=True)
+def settle(plant_f, nxt, model, w, row, has_w):
+    """x <- nxt + w, clipped and wrapped as [`advance`][cosim.kernels.plant.advance] does, for a
+    step computed outside (a plant from a plugin, [`cosim.plant_plugin`][cosim.plant_plugin]):
+    ``nxt[e, n, i]`` the next states of the batch."""
+    e_n, n_n = plant_f.shape[1], plant_f.shape[2]
+    nx, nu, _, _, _, _, obound, _, _ = _sizes(model)
+    wrap = int(model[M_WRAP])
+    for i in range(nx):
+        bound = model[obound + i]
+        for e in range(e_n):
+            for n in range(n_n):
+                v = nxt[e, n, i] + w[row, e, i, n] if has_w else nxt[e, n, i]
+                plant_f[X0 + i, e, n] = _clip_wrap(v, bound, i == wrap)
 
 
 @njit(cache=True)
 def advance(plant_f, model, w, row, has_w):
     """One plant step over the batch: the linear one
     ([`advance_linear`][cosim.kernels.plant.advance_linear]) or the nonlinear cart-pole's
-    (``M_DYN``)."""
+    (``M_DYN``). The bodies are inlined here (one kernel call per step); the linear step of 4
+    states and 1 input (the cart-pole) is compiled with its sizes fixed, so that its loops are
+    unrolled as they were when the plant had those sizes only."""
+    nx, nu = int(model[M_NX]), int(model[M_NU])
     if int(model[M_DYN]) == DYN_CARTPOLE:
         _advance_cartpole(plant_f, model, w, row, has_w)
+    elif nx == 4 and nu == 1:
+        _advance_linear(plant_f, model, w, row, has_w, 4, 1)
     else:
-        advance_linear(plant_f, model, w, row, has_w)
+        _advance_linear(plant_f, model, w, row, has_w, nx, nu)
 
 
 @njit(cache=True)
 def advance_linear(plant_f, model, w, row, has_w):
+    """The linear step ([`advance`][cosim.kernels.plant.advance]'s) as a kernel of its own, at
+    the sizes of the model vector."""
+    _advance_linear(plant_f, model, w, row, has_w, int(model[M_NX]), int(model[M_NU]))
+
+
+@njit(inline="always")
+def _advance_linear(plant_f, model, w, row, has_w, nx, nu):
     """x <- A x + B u + w over the batch (w[row, e, :, n]: a step-major noise chunk),
     each component clipped to its bound (a fallen plant saturates instead of overflowing);
     the wrapped state (the pole angle) brought into [-pi, pi) if asked (numpy's float
@@ -123,7 +165,7 @@ def advance_linear(plant_f, model, w, row, has_w):
     column, then B's by input, then w), so an episode's numbers do not depend on the batch.
     Loops run over the subnetworks of an episode innermost (independent sums: SIMD)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
-    nx, nu, ob, _, _, _, obound, _, _ = _sizes(model)
+    ob, _, _, _, obound, _, _ = model_offsets(nx, nu)
     u0 = X0 + 3 * nx
     wrap = int(model[M_WRAP])
     nxt = np.empty((nx, n_n))
@@ -160,6 +202,18 @@ def advance_linear(plant_f, model, w, row, has_w):
 
 @njit(cache=True)
 def cost(plant_f, plant_bits, model, meter_i, hist, edges, table):
+    """eta = x'Qx + u'Ru and the sample's metrics (``_cost``), compiled with the sizes fixed
+    for 4 states and 1 input (the cart-pole: unrolled loops) and at the model's sizes for any
+    other plant."""
+    nx, nu = int(model[M_NX]), int(model[M_NU])
+    if nx == 4 and nu == 1:
+        _cost(plant_f, plant_bits, model, meter_i, hist, edges, table, 4, 1)
+    else:
+        _cost(plant_f, plant_bits, model, meter_i, hist, edges, table, nx, nu)
+
+
+@njit(inline="always")
+def _cost(plant_f, plant_bits, model, meter_i, hist, edges, table, nx, nu):
     """eta = x'Qx + u'Ru of every plant and of the controller's view, accumulated into the
     mean-cost sum; the failure tests' exceedance counts and the |x_f| histograms of the
     sample (``plant_bits``: plant_f viewed as int64, for the bins: ``_bin``, written out
@@ -173,7 +227,7 @@ def cost(plant_f, plant_bits, model, meter_i, hist, edges, table):
     written out by hand in the kernels (a numba call with array arguments costs reference counting
     per call)."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
-    nx, nu, _, oq, orr, _, _, _, ofail = _sizes(model)
+    _, oq, orr, _, _, _, ofail = model_offsets(nx, nu)
     u0 = X0 + 3 * nx
     n_fail = int(model[M_NFAIL])
     nb = edges.size

@@ -132,10 +132,13 @@ def missing_defaults(data: Any) -> list[str]:
     plant = plant if isinstance(plant, Mapping) else {}
     unused = {"plant.A", "plant.B", "plant.K", "plant.states", "plant.failure",
               "plant.dynamics"}
-    if plant.get("dynamics") == "nonlinear_cartpole":  # A_c, B_c: its linearisation
+    dynamics = plant.get("dynamics", "linear")
+    if dynamics != "linear":  # A_c, B_c: its linearisation
         unused |= {"plant.A_c", "plant.B_c"}
-    else:
+    if dynamics != "nonlinear_cartpole":
         unused.add("plant.cartpole")
+    if dynamics in ("linear", "nonlinear_cartpole"):
+        unused.add("plant.parameters")
     if "A" in plant:  # a discrete model: no continuous one to default
         unused |= {"plant.A_c", "plant.B_c", "plant.discretisation"}
     if "failure" in plant:  # the failure tests are the plant's, not the cart-pole's
