@@ -6,10 +6,12 @@ left in /proc (Linux only); each keeps its simulation tiny.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
 import signal
+import sqlite3
 import subprocess
 import sys
 import textwrap
@@ -32,7 +34,7 @@ from tests.conftest import N30, ROOT
 TINY = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=50", "--no-progress"]
 # a --jobs 2 run that lasts far longer than any test waits (minutes even on a fast machine:
 # 4 episodes x 2e7 steps x 6 plants): it is always stopped mid-run (TUNE_LONG likewise: 40
-# trials of 5e5 steps, a second or more each)
+# trials of 3e4 steps, seconds each, far more than any test waits for)
 LONG = ["--episodes", "4", "--batch", "1", "--jobs", "2", "--schemes", "fixed",
         "--set", "deployment.subnetworks=6", "--set", "horizon_steps=20000000", "--no-progress"]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -145,12 +147,24 @@ def test_signal_ends_a_jobs_2_run_mid_run(tmp_path, sig):
     assert not (tmp_path / "runs").exists() or not list((tmp_path / "runs").iterdir())
 
 
-TUNE_LONG = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=150000",
+TUNE_LONG = ["--set", "deployment.subnetworks=4", "--set", "horizon_steps=30000",
              "--episodes", "1", "--trials", "40", "--jobs", "2", "--no-progress"]
 
 
 def _tune_trials(out: Path) -> list:
     return optuna.load_study(study_name=None, storage=f"sqlite:///{out / 'study.db'}").trials
+
+
+def _trial_states(out: Path) -> list[str]:
+    """The trials' states read straight from the study's SQLite file, read-only (optuna's
+    own load_study sets up an engine and checks the schema: a second per poll on a busy
+    machine); none while the study is not created yet."""
+    try:
+        with contextlib.closing(sqlite3.connect(f"file:{out / 'study.db'}?mode=ro", uri=True,
+                                                timeout=5)) as db:
+            return [state for (state,) in db.execute("SELECT state FROM trials")]
+    except sqlite3.Error:  # no file or no table yet
+        return []
 
 
 def wait_for_trials(out: Path, complete: int, running: int, timeout: float = 120) -> None:
@@ -159,12 +173,8 @@ def wait_for_trials(out: Path, complete: int, running: int, timeout: float = 120
     numba's compilation and cache writes included, which a signal must not interrupt)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        try:
-            states = [t.state for t in _tune_trials(out)]
-        except Exception:  # the study is not created yet
-            states = []
-        if (states.count(optuna.trial.TrialState.COMPLETE) >= complete
-                and states.count(optuna.trial.TrialState.RUNNING) >= running):
+        states = _trial_states(out)
+        if states.count("COMPLETE") >= complete and states.count("RUNNING") >= running:
             return
         time.sleep(0.1)
     raise AssertionError("no trial started")
