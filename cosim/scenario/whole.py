@@ -154,6 +154,7 @@ LATER_KEYS: dict[tuple[str, str], Any] = {
     ("plant", "failure"): {},
     ("plant", "dynamics"): "linear",  # before the nonlinear cart-pole
     ("plant", "cartpole"): _plain(dataclasses.asdict(CartPole())),
+    ("plant", "parameters"): {},  # before plants from plugins
 }
 """Scenario keys added after results were stored, and the model they had before (``radio.subbands``:
 1 is the single shared band; ``channel.fading_generator``: block and AR(1) fading were drawn
