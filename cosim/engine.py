@@ -65,12 +65,14 @@ from cosim.fading import ChannelState
 from cosim.kernels import layout
 from cosim.medium import RadioMedium
 from cosim.mobility import Motion
+from cosim.neighbours import medium_choice
 from cosim.plant import PlantModel, build_plant, lqr_cost
 from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
 from cosim.rng import Stream, counter_keys
 from cosim.scenario import TTI_MS, Scenario, ScenarioError, SchemeSpec
 from cosim.schemes import Scheme, SchemeFailure, SlotView, check_allocation, make_scheme
+from cosim.sparse_medium import SparseMedium
 
 TIMELINE: dict[str, tuple[str | None, str]] = {
     # stream:   (waits on with d = 0, waits on with d >= 1); None: not started
@@ -216,8 +218,11 @@ class BatchSimulation:
                                     1e-3 * TTI_MS, self.subbands, self.motion, mob.speed_mps)
         gain = self.channel.gain_at(0)
         assert gain is not None  # every fading model has gains at TTI 0
-        self.medium = RadioMedium(gain, noise_power_mw(
-            radio.subband_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)
+        noise = noise_power_mw(radio.subband_hz, radio.noise_figure_db, radio.temperature_k)
+        self.medium: RadioMedium = (
+            RadioMedium(gain, noise, radio.subband_hz)
+            if setup.index is None or setup.dropped is None else
+            SparseMedium(gain, setup.index, setup.dropped, noise, radio.subband_hz))
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)
         self.radio_vec = np.array([self.medium.noise_mw, radio.subband_hz,
                                    1e-3 * TTI_MS / self.subslots, self.packet_bits])
@@ -301,7 +306,8 @@ class BatchSimulation:
         the TTI."""
         st, subslots, scheme = self.state, self.subslots, self.scheme
         medium, channel = self.medium, self.channel
-        after, subslot = self.signal("radio"), kernels.subslot
+        after = self.signal("radio")
+        subslot: Callable = kernels.subslot
         view = SlotView(0, 0, st.nonempty, st.eta, st.eta_view, medium, self.p_max_mw,
                         self.setup.episodes, self.seed, st, self.packet_bits)
         feedback = scheme.FEEDBACK  # the per-TTI copy of the delivered counts, when read
@@ -309,7 +315,10 @@ class BatchSimulation:
         buffers, link, meters = st.buffers, self.link, st.meters
         slot, tti_done = self.slot, self.tti_done
         multi = self.subbands > 1  # K co-channel sets (cosim/kernels/subband_medium.py)
-        subband_slot, used, all_bands = kernels.subslot_subbands, self.used, self.all_bands
+        subband_slot: Callable = kernels.subslot_subbands
+        used, all_bands = self.used, self.all_bands
+        if isinstance(medium, SparseMedium):  # the neighbour lists' kernels
+            subslot, subband_slot = _sparse_kernels(medium)  # (cosim/kernels/sparse_medium.py)
         for t in range(self.steps):
             yield after.event
             if t:  # t = 0: the gains are the medium's from __init__
@@ -467,6 +476,29 @@ class BatchSimulation:
         )
 
 
+def _sparse_kernels(medium: SparseMedium) -> tuple[Callable, Callable]:
+    """The sparse medium's radio kernels with its neighbour lists bound, called as the dense
+    kernels are."""
+    from cosim.kernels.sparse_medium import subslot_sparse, subslot_sparse_subbands
+
+    index, dropped = medium.index, medium.dropped
+
+    def single(buffers, link, meters, gain, power, active, isolated, owner, tick):
+        subslot_sparse(buffers, link, meters, gain, index, dropped, power, active, isolated,
+                       owner, tick)
+
+    def multi(buffers, link, meters, gain, power, mask, active, isolated, used, tick):
+        subslot_sparse_subbands(buffers, link, meters, gain, index, dropped, power, mask,
+                                active, isolated, used, tick)
+
+    return single, multi
+
+
+DENSE_ONLY = ("mpr", "subband")
+"""Scheme kinds that read the whole gain matrix (MPR's problem, the sub-band allocators): they
+run on the dense medium only."""
+
+
 def _run_batch(args: tuple[type, Scenario, SchemeSpec, int, list[int], bool]) -> BatchResult:
     """One batch in a worker process; its progress goes to the parent (episodes done)."""
     from cosim.workers import report_progress
@@ -491,7 +523,8 @@ def _scaled(progress: Callable[[float], None], k: int) -> Callable[[float], None
 
 def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
     """[`ScenarioError`][cosim.scenario.ScenarioError] if the scheme cannot run on the scenario's
-    radio: a single-band-only scheme with K > 1 sub-bands, a sub-band scheme with K = 1."""
+    radio: a single-band-only scheme with K > 1 sub-bands, a sub-band scheme with K = 1, a
+    scheme that reads the whole gain matrix or moving subnetworks on the sparse medium."""
     if scenario.radio.subbands > 1 and spec.kind in SINGLE_BAND_ONLY:
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
                             f"a {spec.kind} scheme works on one band: with sub-bands use "
@@ -500,6 +533,15 @@ def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
     if scenario.radio.subbands == 1 and spec.kind == "subband":
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
                             "a subband scheme needs radio.subbands >= 2")
+    medium, why = medium_choice(scenario)
+    if medium == "sparse" and spec.kind in DENSE_ONLY:
+        raise ScenarioError(scenario.source, f"schemes.{spec.name}",
+                            f"a {spec.kind} scheme reads the whole gain matrix, which the sparse "
+                            f"medium does not hold ({why}); set radio.interference.medium: dense")
+    if medium == "sparse" and scenario.deployment.mobility.moving:
+        raise ScenarioError(scenario.source, "radio.interference.medium",
+                            "the sparse medium keeps static neighbour lists: moving subnetworks "
+                            "need medium: dense (or auto)")
 
 
 def scheme_spec(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Scheme

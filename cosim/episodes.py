@@ -15,6 +15,8 @@ import numpy as np
 
 from cosim.channel import large_scale_gain, with_static_fading
 from cosim.deployment import Layout, place
+from cosim.neighbours import Neighbours, medium_choice, neighbour_channel, static_fading
+from cosim.radio import noise_power_mw
 from cosim.rng import Stream, generator
 from cosim.scenario import Scenario
 
@@ -25,7 +27,10 @@ NOISE_CHUNK_STEPS = 250  # fixed: the draw order must not depend on batch or hor
 class BatchSetup:
     """Static data of a batch: ``gain[e, m, n]`` (with the episode-static fading; with K > 1
     sub-bands ``gain[e, m, n, k]``), ``large_scale[e, m, n]`` (path loss and shadowing only,
-    common to the sub-bands), ``phase[e, n]``, ``x0[:, e, n]``."""
+    common to the sub-bands), ``phase[e, n]``, ``x0[:, e, n]``. On the sparse medium
+    (cosim/neighbours.py) ``gain`` and ``large_scale`` hold the kept links only, [e, n, j]
+    (slot j of receiver n, its transmitter ``index[e, n, j]``), and ``dropped[e, n]`` the
+    dropped large-scale gains summed; both are ``None`` on the dense medium."""
 
     episodes: np.ndarray
     layouts: list[Layout]
@@ -33,19 +38,31 @@ class BatchSetup:
     large_scale: np.ndarray
     phase: np.ndarray
     x0: np.ndarray
+    index: np.ndarray | None = None
+    dropped: np.ndarray | None = None
 
 
 def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchSetup:
     """Deployment, channel, phases and initial states of ``episodes`` (setup, not hot path)."""
     n, n_states = scenario.deployment.subnetworks, scenario.plant.n_states
     layouts, gains, larges, phases, x0 = [], [], [], [], []
+    sparse = medium_choice(scenario)[0] == "sparse"
+    radio = scenario.radio
+    noise = noise_power_mw(radio.subband_hz, radio.noise_figure_db, radio.temperature_k)
+    lists: list[Neighbours] = []
     for ep in episodes:
         layout = place(scenario.deployment, generator(seed, ep, Stream.DEPLOYMENT))
         layouts.append(layout)
         rng = generator(seed, ep, Stream.CHANNEL)
-        large = large_scale_gain(layout, scenario.channel, rng)
-        larges.append(large)
-        gains.append(with_static_fading(large, scenario.channel, rng, scenario.radio.subbands))
+        if sparse:  # the kept links only: O(N k) (cosim/neighbours.py)
+            nb = neighbour_channel(layout, scenario, rng, noise)
+            lists.append(nb)
+            larges.append(nb.large)
+            gains.append(static_fading(nb, scenario, rng))
+        else:
+            large = large_scale_gain(layout, scenario.channel, rng)
+            larges.append(large)
+            gains.append(with_static_fading(large, scenario.channel, rng, radio.subbands))
         if scenario.traffic.phase == "random":
             rng = generator(seed, ep, Stream.PHASE)
             phases.append(rng.integers(0, scenario.traffic.period_ms, n))
@@ -60,6 +77,8 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchS
         large_scale=np.stack(larges),
         phase=np.stack(phases),
         x0=np.stack(x0, axis=1),
+        index=np.stack([nb.index for nb in lists]) if sparse else None,
+        dropped=np.stack([nb.dropped for nb in lists]) if sparse else None,
     )
 
 

@@ -16,6 +16,7 @@ from cosim.medium import RadioMedium
 from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.scenario import Scenario
 from cosim.schemes import SlotView, make_scheme
+from cosim.sparse_medium import SparseMedium
 
 
 def full_load_rates(scenario: Scenario, scheme: str, episodes: int, seed: int,
@@ -32,7 +33,9 @@ def full_load_rates(scenario: Scenario, scheme: str, episodes: int, seed: int,
     out = []
     for start in range(0, episodes, batch):
         setup = draw_setup(scenario, seed, range(start, min(start + batch, episodes)))
-        medium = RadioMedium(setup.gain, noise, radio.bandwidth_hz)
+        medium = (RadioMedium(setup.gain, noise, radio.bandwidth_hz)
+                  if setup.index is None or setup.dropped is None else  # the sparse medium
+                  SparseMedium(setup.gain, setup.index, setup.dropped, noise, radio.bandwidth_hz))
         sch.start_batch(medium)
         busy = np.ones(setup.phase.shape, dtype=bool)
         cost = np.full(busy.shape, eta)

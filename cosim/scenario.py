@@ -212,6 +212,25 @@ MAX_SUBBANDS = 64
 
 
 @dataclass(frozen=True)
+class Interference:
+    """How the medium sums the interference (docs/model.md#sparse-interference): ``dense``
+    (every transmitter at every receiver, today's medium), ``sparse`` (each receiver keeps the
+    ``neighbours`` strongest interferers by large-scale gain whose gain times P_max is at least
+    ``cutoff_db`` relative to the noise floor, the rest as a background at the slot's mean
+    power) or ``auto`` (the cheaper of the two for the scenario:
+    [`cosim.neighbours.medium_choice`][cosim.neighbours.medium_choice])."""
+
+    medium: Literal["dense", "sparse", "auto"] = "dense"
+    cutoff_db: float = -30.0
+    neighbours: int = 128
+
+    def validate(self, p: str) -> None:
+        check(-200 <= self.cutoff_db <= 100, f"{p}.cutoff_db",
+               "must be in [-200, 100] dB relative to the noise floor")
+        check(1 <= self.neighbours <= 10_000, f"{p}.neighbours", "must be in [1, 10000]")
+
+
+@dataclass(frozen=True)
 class Radio:
     """Shared uplink band (paper eq. (5), Table I), split into ``subbands`` = K equal
     sub-bands of ``bandwidth_hz`` / K each (K = 1: the paper's single shared band).
@@ -225,6 +244,7 @@ class Radio:
     p_max_dbm: float = 0.0
     subbands: int = 1
     link_model: Literal["shannon", "finite_blocklength"] = "shannon"
+    interference: Interference = Interference()
 
     @property
     def subband_hz(self) -> float:
@@ -633,6 +653,7 @@ def _plain(v: Any) -> Any:
 LATER_KEYS: dict[tuple[str, str], Any] = {
     ("radio", "link_model"): "shannon",  # before short packets: every drained packet was received
     ("radio", "subbands"): 1,
+    ("radio", "interference"): _plain(dataclasses.asdict(Interference())),  # the dense sum
     ("channel", "fading_generator"): "stream",
     ("deployment", "mobility"): _plain(dataclasses.asdict(Mobility())),
     # before any linear plant: the cart-pole given by A_c, B_c, its gain computed
