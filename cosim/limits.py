@@ -15,6 +15,11 @@ generated from this module: ``python -m tools.docs_tables``).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from cosim.scenario import Scenario
+
 MAX_FILE_BYTES = 1_000_000
 """A cosim YAML file is a page or two; anything bigger than this is refused unread."""
 
@@ -24,7 +29,7 @@ MAX_NODES = 100_000
 SCENARIO: dict[str, int] = {
     "episodes": 10_000_000,
     "horizon_steps": 100_000_000,
-    "deployment.subnetworks": 2_000,
+    "deployment.subnetworks": 20_000,
     "deployment.placement_attempts": 10_000_000,
     "traffic.buffer_packets": 100_000,
     "traffic.period_ms": 1_000_000,
@@ -35,13 +40,14 @@ SCENARIO: dict[str, int] = {
 study, low enough that a hostile file is refused at once instead of exhausting the machine)."""
 
 MAX_WORK = 1e13
-"""Upper bound of episodes x horizon_steps x subnetworks^2 (the paper's N = 35 evaluation is
-2.5e9): beyond it a run would take years, so it is refused."""
+"""Upper bound of link-steps, plant-steps (episodes x horizon_steps x subnetworks) x the links
+each receiver sums (N on the dense medium, k + 1 on the sparse one; the paper's N = 35
+evaluation is 2.5e9): beyond it a run would take years, so it is refused."""
 
-MAX_BATCH_LINKS = 20_000_000
-"""Upper bound of (episodes simulated together) x subnetworks^2: the per-batch arrays (gains,
-interference) hold that many numbers each, so this keeps one batch within a few hundred MB.
-The default batch of 100 episodes at N = 35 is 122 500."""
+MAX_BATCH_BYTES = 4_000_000_000
+"""Upper bound of the memory one batch (the episodes simulated together) may take, in bytes, as
+[`batch_bytes`][cosim.limits.batch_bytes] estimates it from the medium the scenario uses: 4 GB,
+a sixth of a 24 GB machine. The default batch of 100 episodes at N = 35 takes about 10 MB."""
 
 MAX_SNAPSHOTS = 1_000_000
 """Deployments ``cosim rates`` may draw (it keeps one rate per link of each)."""
@@ -84,15 +90,63 @@ def check_at_most(flag: str, value: float, limit: float, what: str = "") -> None
         raise LimitError(flag, shown, f"is beyond cosim's limit of {top}{extra}")
 
 
-def check_batch(flag: str, batch: int, episodes: int, subnetworks: int) -> None:
-    """Refuse a batch (episodes simulated together: ``min(batch, episodes)``) whose
-    per-batch arrays would exceed [`MAX_BATCH_LINKS`][cosim.limits.MAX_BATCH_LINKS] numbers (one
-    line, exit code 2)."""
+PLANT_BYTES = 1_500
+"""Bytes per plant of a batch besides its links: the packed state rows, the buffer ring and
+the noise chunks of a 4-state cart-pole with 4 packets (an upper estimate)."""
+
+
+def batch_bytes(scenario: Scenario | int, episodes: int) -> int:
+    """Bytes a batch of ``episodes`` takes, estimated from the medium the scenario uses
+    (``cosim.neighbours.medium_choice``; an int N: the dense
+    medium on one band with a static channel). Per link (N per receiver dense, k + 1 sparse):
+    the large-scale gain, the static gain and the channel's gain for each of K sub-bands (8
+    bytes each), the index of a kept link (sparse), and with fading over time h(t-1), h(t) and
+    two gain buffers per sub-band; per plant [`PLANT_BYTES`][cosim.limits.PLANT_BYTES]; and the
+    largest array of one episode's set-up (the dense channel: about six N x N temporaries and
+    the 2N x 2N shadowing covariance; the sparse one: a block of LOS draws, and the covariance or
+    the FFT map of the shadowing field)."""
+    if isinstance(scenario, int):
+        n = scenario
+        return episodes * n * (n * 8 * 3 + PLANT_BYTES) + _dense_setup_bytes(n)
+    from cosim.neighbours import BLOCK_ROWS, CHOLESKY_MAX, medium_choice, slots
+    from cosim.shadow_map import grid_shape
+
+    n, k, cfg = scenario.deployment.subnetworks, scenario.radio.subbands, scenario.channel
+    sparse = medium_choice(scenario)[0] == "sparse"
+    links = slots(scenario) if sparse else n
+    moving = cfg.fading_model != "static" or scenario.deployment.mobility.moving
+    per_link = 8 * (1 + 2 * k) + (8 if sparse else 0) + (8 * 6 * k if moving else 0)
+    if not sparse:
+        setup = _dense_setup_bytes(n)
+    elif n <= CHOLESKY_MAX:
+        setup = 8 * (BLOCK_ROWS * n + 2 * (2 * n) ** 2)
+    else:  # the shadowing map: its torus of complex numbers and the normals behind them
+        pad = int(4 * cfg.shadowing_correlation_m / cfg.shadowing_grid_m)
+        nx, ny = grid_shape(scenario.deployment.area_m, cfg.shadowing_grid_m)
+        setup = 8 * BLOCK_ROWS * n + 16 * 3 * (nx + pad) * (ny + pad)
+    return episodes * n * (links * per_link + PLANT_BYTES) + setup
+
+
+def _dense_setup_bytes(n: int) -> int:
+    """One dense episode's set-up: about six N x N temporaries and the 2N x 2N covariance of
+    the shadowing field with its Cholesky factor."""
+    return 8 * (6 * n * n + 2 * (2 * n) ** 2)
+
+
+def check_batch(flag: str, batch: int, episodes: int, scenario: Scenario | int) -> None:
+    """Refuse a batch (episodes simulated together: ``min(batch, episodes)``) that would take
+    more than [`MAX_BATCH_BYTES`][cosim.limits.MAX_BATCH_BYTES]
+    ([`batch_bytes`][cosim.limits.batch_bytes]), with one line saying how much it needs and how
+    many episodes would fit ([`LimitError`][cosim.errors.LimitError], exit code 2)."""
     from cosim.errors import LimitError
 
-    held = min(batch, episodes) * subnetworks * subnetworks
-    if held > MAX_BATCH_LINKS:
-        most = max(1, MAX_BATCH_LINKS // (subnetworks * subnetworks))
-        raise LimitError(flag, str(min(batch, episodes)),
-                         f"episodes at once x subnetworks^2 = {held:g} is beyond cosim's limit "
-                         f"of {MAX_BATCH_LINKS:g} (at N = {subnetworks}: at most {most})")
+    held = min(batch, episodes)
+    need = batch_bytes(scenario, held)
+    if need > MAX_BATCH_BYTES:
+        fixed = batch_bytes(scenario, 0)
+        most = max(0, int((MAX_BATCH_BYTES - fixed) // (batch_bytes(scenario, 1) - fixed)))
+        n = scenario if isinstance(scenario, int) else scenario.deployment.subnetworks
+        fits = f"at most {most} episodes at once" if most else "not even one episode fits"
+        raise LimitError(flag, str(held),
+                         f"a batch of {held} episodes at N = {n} needs about {need / 1e9:.3g} GB, "
+                         f"beyond cosim's limit of {MAX_BATCH_BYTES / 1e9:g} GB ({fits})")

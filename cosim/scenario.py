@@ -858,7 +858,7 @@ LIMITS = limits.SCENARIO
 [`cosim.limits.SCENARIO`][cosim.limits.SCENARIO])."""
 
 MAX_WORK = limits.MAX_WORK
-"""Upper bound of episodes x horizon_steps x subnetworks^2
+"""Upper bound of episodes x horizon_steps x subnetworks x links per receiver
 ([`cosim.limits.MAX_WORK`][cosim.limits.MAX_WORK])."""
 
 
@@ -909,12 +909,16 @@ def check_limits(scenario: Scenario) -> None:
             obj = getattr(obj, part)
         if obj > top:
             raise ScenarioError(scenario.source, key, f"{obj} is beyond cosim's limit of {top}")
+    from cosim.neighbours import medium_choice, slots  # late: it imports this module
+
     n = scenario.deployment.subnetworks
-    work = float(scenario.episodes) * scenario.horizon_steps * n * n
+    medium = medium_choice(scenario)[0]
+    links = slots(scenario) if medium == "sparse" else n
+    work = float(scenario.episodes) * scenario.horizon_steps * n * links
     if work > MAX_WORK:
         raise ScenarioError(scenario.source, "episodes", f"episodes x horizon_steps x "
-                            f"subnetworks^2 = {work:.3g} is beyond cosim's limit of "
-                            f"{MAX_WORK:.0e} (years of computing)")
+                            f"subnetworks x links per receiver ({medium} medium) = {work:.3g} is "
+                            f"beyond cosim's limit of {MAX_WORK:.0e} (years of computing)")
 
 
 def load_scenario(path: str | os.PathLike[str], overrides: Sequence[str] = (),

@@ -67,8 +67,9 @@ LIMIT_WORDS = {
     "MAX_FILE_BYTES": "a YAML file (scenario, sweep spec, chosen.yaml) over 1 MB",
     "MAX_NODES": "YAML values once aliases are expanded",
     "SCENARIO": "a scenario's sizes (`cosim.scenario.LIMITS`)",
-    "MAX_WORK": "episodes x steps x N^2 of one run",
-    "MAX_BATCH_LINKS": "episodes held at once x N^2 (`bench --episodes`, `--batch`)",
+    "MAX_WORK": "episodes x steps x N x links per receiver of one run",
+    "MAX_BATCH_BYTES": "bytes of one batch, estimated from its medium (`bench --episodes`, "
+                       "`--batch`)",
     "MAX_SNAPSHOTS": "`rates --episodes`",
     "MAX_SWEEP_TASKS": "tasks of one sweep unless `--max-tasks`",
     "MAX_TRIALS": "`tune --trials`",

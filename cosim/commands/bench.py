@@ -80,7 +80,7 @@ def main(args: argparse.Namespace) -> int:
     names = selected_schemes(scenario, args.schemes)
     for n_ep in args.episodes:  # each is one batch held in memory at once
         check_at_most("--episodes", n_ep, LIMITS["episodes"], "episodes of one batch")
-        check_batch("--episodes", n_ep, n_ep, scenario.deployment.subnetworks)
+        check_batch("--episodes", n_ep, n_ep, scenario)
     print(f"cosim bench: {scenario.name}, N = {scenario.deployment.subnetworks}, "
           f"{scenario.horizon_steps} steps, E = {', '.join(map(str, args.episodes))} episodes "
           f"(one batch each), 1 process on {platform.processor() or platform.machine()} "

@@ -39,7 +39,7 @@ def main(args: argparse.Namespace) -> int:
     scenario.scheme(args.reference)  # a ScenarioError naming the scheme if unknown
     for n_ep in args.episodes:
         check_at_most("--episodes", n_ep, LIMITS["episodes"], "episodes of one batch")
-        check_batch("--episodes", n_ep, n_ep, scenario.deployment.subnetworks)
+        check_batch("--episodes", n_ep, n_ep, scenario)
     try:
         from cosim.rl.bench import bench_env, bench_simulate
     except ModuleNotFoundError as exc:

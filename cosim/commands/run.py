@@ -168,7 +168,7 @@ def main(args: argparse.Namespace) -> int:
         check_limits(scenario)
     except ScenarioError as exc:  # --episodes beyond the limits
         raise UsageError(f"--episodes: {exc.message}") from None
-    check_batch("--batch", args.batch, episodes, scenario.deployment.subnetworks)
+    check_batch("--batch", args.batch, episodes, scenario)
     out = args.out or fresh_run_dir(Path("runs"), scenario.name)
     check_output_dir("--out", out)
     record_episodes = check_record_args(args, episodes)

@@ -150,7 +150,7 @@ def setup_from_args(args: argparse.Namespace) -> tuple[TuneSetup, Path]:
         check_limits(dataclasses.replace(scenario, episodes=args.episodes))
     except ScenarioError as exc:
         raise UsageError(f"--episodes: {exc.message}") from None
-    check_batch("--batch", batch_of(args), args.episodes, scenario.deployment.subnetworks)
+    check_batch("--batch", batch_of(args), args.episodes, scenario)
     space = kind.space()
     ranges = {name: _check_range(f"--{name.replace('_', '-')}-range", given[0], given[1],
                                  space[name])
