@@ -43,6 +43,7 @@ radio:
   temperature_k: 290
   p_max_dbm: 0                   # Table I: Pmax
   subbands: 1                    # K = 1: the paper's one shared band (docs/subbands.md)
+  interference: {medium: dense, cutoff_db: -30, neighbours: 128}  # dense: every link summed (docs/model.md#sparse-interference)
 
 traffic:
   period_ms: 2                   # Table I: T_n

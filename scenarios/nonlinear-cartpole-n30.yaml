@@ -39,6 +39,7 @@ radio:
   p_max_dbm: 0                   # Table I: Pmax
   subbands: 1                    # K = 1: the paper's one shared band (docs/subbands.md)
   link_model: shannon            # or finite_blocklength: short-packet errors (docs/short-packets.md)
+  interference: {medium: dense, cutoff_db: -30, neighbours: 128}  # dense: every link summed (docs/model.md#sparse-interference)
 
 traffic:
   period_ms: 2                   # Table I: T_n

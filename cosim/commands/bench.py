@@ -43,6 +43,12 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--steps", type=positive_int, help="horizon (default: the scenario's)")
     p.add_argument("--no-compile", action="store_true",
                    help="skip timing the kernels' compilation in fresh interpreters")
+    p.add_argument("--subnetworks", type=batch_sizes, metavar="N,N,...",
+                   help="whole runs at each N, the hall grown to keep the scenario's density, "
+                        "one batch of the first --episodes value each (see --medium)")
+    p.add_argument("--medium", default=None, metavar="dense,sparse",
+                   help="with --subnetworks: the media to measure, comma-separated (default: "
+                        "the scenario's radio.interference.medium)")
     p.add_argument("--record-overhead", action="store_true",
                    help="also time recording one episode to Rerun (as cosim run --record does)")
     p.set_defaults(func=main)
@@ -78,6 +84,8 @@ def main(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     check_seed(args.seed)
     names = selected_schemes(scenario, args.schemes)
+    if args.subnetworks:
+        return _scale(args, scenario, names)
     for n_ep in args.episodes:  # each is one batch held in memory at once
         check_at_most("--episodes", n_ep, LIMITS["episodes"], "episodes of one batch")
         check_batch("--episodes", n_ep, n_ep, scenario)
@@ -111,3 +119,37 @@ def main(args: argparse.Namespace) -> int:
             with tempfile.TemporaryDirectory() as tmp:
                 print(format_overhead(name, measure_overhead(scenario, name, tmp, args.seed)))
     return 0
+
+
+def _scale(args: argparse.Namespace, scenario, names: list[str]) -> int:
+    """``--subnetworks``: the scale bench
+    ([`cosim.commands.bench_scale`][cosim.commands.bench_scale]), every size checked against the
+    limits first."""
+    import dataclasses
+
+    from cosim.commands.bench_scale import grown, scale_bench
+    from cosim.engine import check_runnable
+    from cosim.errors import UsageError
+    from cosim.scenario import load_scenario
+
+    media = (args.medium or scenario.radio.interference.medium).split(",")
+    for medium in media:
+        if medium not in ("dense", "sparse", "auto"):
+            raise UsageError(f"--medium: {medium!r} is not dense, sparse or auto")
+    episodes = args.episodes[0]
+    for n in args.subnetworks:  # every size refused before anything runs
+        for medium in media:
+            sc = load_scenario(args.scenario, overrides=[
+                *args.overrides, *grown(scenario, n), f"radio.interference.medium={medium}"])
+            sc = dataclasses.replace(sc, episodes=episodes)
+            check_batch("--subnetworks", episodes, episodes, sc)
+            for name in names:
+                check_runnable(sc, sc.scheme(name))
+    scale_bench(str(args.scenario), scenario, args.overrides, args.subnetworks, names, media,
+                episodes, check_seed_value(args.seed, scenario))
+    return 0
+
+
+def check_seed_value(seed: int | None, scenario) -> int:
+    """The seed of the runs: ``--seed`` or the scenario's."""
+    return scenario.seed if seed is None else seed

@@ -61,7 +61,32 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--compare", type=Path, metavar="RUN",
                    help="a saved run (e.g. results/n30) to set each scheme's p99 and fallen "
                    "share beside, with a note when it was made with other libraries")
+    p.add_argument("--check", action="store_true",
+                   help="validate the scenario and the flags, say which radio medium it uses "
+                        "and why and how much memory a batch takes; simulate and write nothing")
     p.set_defaults(func=main)
+
+
+def check_lines(scenario: Scenario, batch: int, episodes: int) -> list[str]:
+    """What ``run --check`` prints: the medium the scenario uses and why
+    ([`cosim.neighbours.medium_choice`][cosim.neighbours.medium_choice]), the links each
+    receiver sums, the memory of one batch ([`cosim.limits.batch_bytes`][cosim.limits.batch_bytes])
+    and the link-steps of the run."""
+    from cosim.limits import batch_bytes
+    from cosim.neighbours import medium_choice, slots
+
+    medium, why = medium_choice(scenario)
+    n = scenario.deployment.subnetworks
+    links = slots(scenario) if medium == "sparse" else n
+    held = min(batch, episodes)
+    return [f"{scenario.name}: N = {n}, {episodes} episodes x {scenario.horizon_steps} steps",
+            f"medium: {medium} ({why}); each receiver sums {links} links"
+            + (f" (the rest as a background, cutoff "
+               f"{scenario.radio.interference.cutoff_db:g} dB)" if medium == "sparse" else ""),
+            f"memory: a batch of {held} episodes needs about "
+            f"{batch_bytes(scenario, held) / 1e6:,.0f} MB",
+            f"work: {float(episodes) * scenario.horizon_steps * n * links:.3g} link-steps; "
+            "nothing simulated or written (--check)"]
 
 
 def failure_log(out: Path, exc: SchemeFailure) -> Path | str:
@@ -169,6 +194,9 @@ def main(args: argparse.Namespace) -> int:
     except ScenarioError as exc:  # --episodes beyond the limits
         raise UsageError(f"--episodes: {exc.message}") from None
     check_batch("--batch", args.batch, episodes, scenario)
+    if args.check:
+        print("\n".join(check_lines(scenario, args.batch, episodes)))
+        return 0
     out = args.out or fresh_run_dir(Path("runs"), scenario.name)
     check_output_dir("--out", out)
     record_episodes = check_record_args(args, episodes)
