@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim import load_scenario, simulate
 from cosim import deployment as dep
+from cosim import load_scenario, simulate
 from cosim.channel import large_scale_gain
 from cosim.engine import BatchSimulation
 from cosim.episodes import draw_setup
