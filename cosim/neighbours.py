@@ -12,11 +12,12 @@ Arrays are per episode (stacked over the batch by
 [`cosim.episodes.draw_setup`][cosim.episodes.draw_setup]): ``index[n, j]`` the transmitter
 of slot j of receiver n (slot 0: n's own sensor; -1: an empty slot), ``large[n, j]`` its
 large-scale gain (0 in an empty slot) and ``dropped[n]`` =
-D_n. Memory O(N k); the pairs are visited once, in blocks of transmitters, so nothing of
-size N^2 is held. The gains are those of the dense channel, draw for draw: the same LOS
-draws (row-major, in blocks) and the same shadowing field (drawn exactly at the points up to
-[`CHOLESKY_MAX`][cosim.neighbours.CHOLESKY_MAX] subnetworks, beyond from the FFT map of
-[`cosim.shadow_map`][cosim.shadow_map]).
+D_n. Memory O(N k). Up to [`EXACT_MAX`][cosim.neighbours.EXACT_MAX] subnetworks the pairs are
+visited once, in blocks of transmitters, and the gains are those of the dense channel, draw
+for draw (the same LOS draws, row-major, and the same shadowing field, drawn exactly at the
+points); beyond, a cell list visits only the nearby pairs (O(N k) time), the shadowing comes
+from the FFT map of [`cosim.shadow_map`][cosim.shadow_map] and the far links enter D_n as their
+mean gain.
 """
 
 from __future__ import annotations
@@ -30,10 +31,21 @@ from cosim.channel import correlated_field, rayleigh_power
 from cosim.deployment import Layout
 from cosim.scenario import Channel, Scenario
 
-CHOLESKY_MAX = 2_000
+CHOLESKY_MAX = 1_000
 """Up to this many subnetworks the shadowing field is drawn exactly at the 2N points (a
 Cholesky factorisation, as the dense channel does); beyond, from the FFT map on the
 ``channel.shadowing_grid_m`` grid (O(hall area) instead of O(N^3))."""
+
+EXACT_MAX = 1_000
+"""Up to this many subnetworks every pair is visited (O(N^2) time, the dense channel's gains
+and dropped sums); beyond, only the pairs of nearby cells, the far ones by their mean."""
+
+NEAR_CELLS = 2
+"""Cells on each side of a receiver's cell whose links are evaluated exactly (large halls)."""
+
+NEAR_SHARE = 3.0
+"""The nearby cells hold about this many times k transmitters, so the k strongest are among
+them (an interferer beyond NEAR_CELLS cells is farther than all of them but a few)."""
 
 BLOCK_ROWS = 256
 """Transmitters whose links are evaluated at once (their LOS draws: BLOCK_ROWS x N numbers)."""
@@ -99,30 +111,83 @@ def shadowing_field(layout: Layout, cfg: Channel, area_m: tuple[float, float],
 
 def neighbour_channel(layout: Layout, scenario: Scenario, rng: np.random.Generator,
                       noise_mw: float) -> Neighbours:
-    """The neighbour lists of one episode from its layout and its ``CHANNEL`` stream, drawn in
-    the dense channel's order (LOS draws, then the field): O(N^2) time in compiled blocks,
-    O(N k) memory."""
+    """The neighbour lists of one episode from its layout and its ``CHANNEL`` stream. Up to
+    [`EXACT_MAX`][cosim.neighbours.EXACT_MAX] subnetworks every pair is visited, in the dense
+    channel's draw order (LOS draws, then the field), so the gains and the dropped sums are the
+    dense channel's; beyond, only the pairs of nearby cells
+    ([`near_lists`][cosim.neighbours.near_lists]). Memory O(N k) either way."""
     cfg, n, s = scenario.channel, len(layout.ap), slots(scenario)
     random_los = cfg.los_mode == "random"
+    params = np.array([cfg.min_distance_m, math.log1p(-cfg.clutter_density) / cfg.clutter_size_m,
+                       math.log10(cfg.carrier_ghz), cfg.shadowing_correlation_m,
+                       cfg.shadowing_std_db_los, cfg.shadowing_std_db_nlos,
+                       cutoff_gain(scenario, noise_mw), float(random_los)])
+    index = np.full((n, s), -1, dtype=np.int64)
+    large = np.zeros((n, s))
+    dropped = np.zeros(n)
+    if n > EXACT_MAX:
+        near_lists(layout, scenario, rng, params, index, large, dropped)
+        return Neighbours(index=index, large=large, dropped=dropped)
+    from cosim.kernels.neighbours import select_block
+
     draws = []  # the dense channel draws its N x N LOS numbers first, row-major
     if random_los:
         draws = [rng.random((min(BLOCK_ROWS, n - m0), n)) for m0 in range(0, n, BLOCK_ROWS)]
     z = shadowing_field(layout, cfg, scenario.deployment.area_m, rng)
-    params = np.array([cfg.min_distance_m, math.log1p(-cfg.clutter_density) / cfg.clutter_size_m,
-                       math.log10(cfg.carrier_ghz), cfg.shadowing_correlation_m,
-                       cfg.shadowing_std_db_los, cfg.shadowing_std_db_nlos,
-                       cutoff_gain(scenario, noise_mw)])
-    index = np.full((n, s), -1, dtype=np.int64)
-    large = np.zeros((n, s))
-    dropped = np.zeros(n)
-    from cosim.kernels.neighbours import select_block
-
     none = np.zeros((0, n))
     for b, m0 in enumerate(range(0, n, BLOCK_ROWS)):
         m1 = min(n, m0 + BLOCK_ROWS)
         select_block(layout.sensor, layout.ap, z[:n], z[n:], m0, m1,
                      draws[b] if random_los else none, random_los, params, index, large, dropped)
     return Neighbours(index=index, large=large, dropped=dropped)
+
+
+def near_lists(layout: Layout, scenario: Scenario, rng: np.random.Generator, params: np.ndarray,
+               index: np.ndarray, large: np.ndarray, dropped: np.ndarray) -> None:
+    """The lists of a large hall in O(N k): the hall is cut into square cells of side c, sized
+    so that the (2 [`NEAR_CELLS`][cosim.neighbours.NEAR_CELLS] + 1)^2 cells around a receiver
+    hold about [`NEAR_SHARE`][cosim.neighbours.NEAR_SHARE] k transmitters at the scenario's
+    density (and c >= 2 r, so a subnetwork's own sensor is near), more cells where the walls
+    or the layout leave fewer
+    ([`cosim.kernels.neighbours.near_reach`][cosim.kernels.neighbours.near_reach]); those links
+    are evaluated
+    exactly (the LOS draws receiver by receiver, then the field) and kept or dropped, and the
+    links from farther cells, never closer than NEAR_CELLS c, are added to the dropped sums as
+    their mean over LOS and the transmitters' shadowing at the cells' centres' distance
+    ([`cosim.kernels.neighbours.far_field`][cosim.kernels.neighbours.far_field]), times the
+    receiver's own shadowing factor."""
+    from cosim.kernels.neighbours import far_field, near_counts, near_reach, select_near
+
+    dep, n = scenario.deployment, len(layout.ap)
+    width, height = dep.area_m
+    k = index.shape[1] - 1
+    cell = max(math.sqrt(NEAR_SHARE * k * width * height / n) / (2 * NEAR_CELLS + 1),
+               2 * dep.radius_m)
+    gx, gy = int(width // cell) + 1, int(height // cell) + 1
+
+    def cell_of(points: np.ndarray) -> np.ndarray:
+        ix = np.clip((points[:, 0] // cell).astype(np.int64), 0, gx - 1)
+        iy = np.clip((points[:, 1] // cell).astype(np.int64), 0, gy - 1)
+        return np.stack([ix, iy], axis=1)
+
+    tx = cell_of(layout.sensor)
+    flat = tx[:, 0] * gy + tx[:, 1]
+    order = np.argsort(flat, kind="stable")
+    starts = np.searchsorted(flat[order], np.arange(gx * gy + 1))
+    rx = cell_of(layout.ap)
+    counts = np.bincount(flat, minlength=gx * gy).reshape(gx, gy).astype(float)
+    reach = near_reach(counts, NEAR_CELLS, NEAR_SHARE * k)
+    random_los = bool(params[7])
+    total = int(near_counts(rx, starts, gy, reach).sum())
+    los_u = rng.random(total) if random_los else np.zeros(0)
+    z = shadowing_field(layout, scenario.channel, dep.area_m, rng)
+    select_near(layout.sensor, layout.ap, z[:n], z[n:], order, starts, rx, gy, reach, los_u,
+                random_los, params, index, large, dropped)
+    # the far links are NLOS but for a vanishing share (P_LOS(2c) < 1e-5 at the paper's
+    # clutter) and d >> d_c, so S = sigma_NLOS (Z_tx + Z_rx) / sqrt 2 given the receiver's Z_rx
+    own = np.exp(-scenario.channel.shadowing_std_db_nlos * z[n:] * math.log(10.0) / 10.0
+                 / math.sqrt(2.0))
+    dropped += far_field(cell, counts, reach, params)[rx[:, 0], rx[:, 1]] * own
 
 
 def static_fading(nb: Neighbours, scenario: Scenario, rng: np.random.Generator) -> np.ndarray:

@@ -182,3 +182,22 @@ def test_the_cell_list_places_what_the_full_loop_placed():
             np.testing.assert_array_equal(got, ap)
             gaps = np.sqrt(((got[:, None] - got[None]) ** 2).sum(-1)) + np.eye(n) * 1e9
             assert gaps.min() >= cfg.min_ap_distance_m
+
+
+def test_large_halls_visit_only_nearby_pairs_and_add_the_far_ones_by_their_mean(monkeypatch):
+    """Without shadowing and with threshold LOS the gain falls with distance alone, so the near
+    pass (cell list) must keep exactly the k nearest of the full pass, and its dropped sum (the
+    near links exactly, the far cells by their gain at the cells' centres) stays within 10 % of
+    the exact one."""
+    import cosim.neighbours as nbm
+
+    sc = grown(400, "sparse", "channel.shadowing_std_db_los=0", "channel.shadowing_std_db_nlos=0",
+               "channel.los_mode=threshold", "radio.interference.neighbours=32")
+    layout = dep.place(sc.deployment, generator(9, 0, Stream.DEPLOYMENT))
+    exact = neighbour_channel(layout, sc, generator(9, 0, Stream.CHANNEL), NOISE)
+    monkeypatch.setattr(nbm, "EXACT_MAX", 100)
+    near = neighbour_channel(layout, sc, generator(9, 0, Stream.CHANNEL), NOISE)
+    assert np.array_equal(np.sort(near.index, 1), np.sort(exact.index, 1))
+    np.testing.assert_allclose(np.sort(near.large, 1), np.sort(exact.large, 1), rtol=1e-12)
+    np.testing.assert_allclose(near.dropped, exact.dropped, rtol=0.1)
+    assert not np.allclose(near.dropped, exact.dropped, rtol=1e-6)  # the far part is a mean
