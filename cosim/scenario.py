@@ -671,10 +671,16 @@ def _moving(d: dict[str, Any]) -> bool:
     return d["deployment"]["mobility"]["model"] != "static"
 
 
+def _mapped(d: dict[str, Any]) -> bool:
+    """A static hall whose shadowing comes from the FFT map: the sparse medium beyond 1,000
+    subnetworks (cosim/neighbours.py, ``CHOLESKY_MAX``)."""
+    return d["radio"]["interference"]["medium"] != "dense" and d["deployment"]["subnetworks"] > 1000
+
+
 UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
     ("channel", "fading_generator"):
         lambda d: d["channel"]["fading_model"] == "static" and not _moving(d),
-    ("channel", "shadowing_grid_m"): lambda d: not _moving(d),
+    ("channel", "shadowing_grid_m"): lambda d: not _moving(d) and not _mapped(d),
 }
 """Keys the model does not read in some scenarios (predicate on
 [`Scenario.to_dict`][cosim.scenario.Scenario.to_dict]):

@@ -62,8 +62,10 @@ def probe(path: str, overrides: list[str], scheme: str, episodes: int, seed: int
 
 
 def scale_bench(path: str, scenario: Scenario, overrides: list[str], sizes: list[int],
-                schemes: list[str], media: list[str], episodes: int, seed: int) -> None:
-    """Print plant-steps/s and peak memory of whole runs per N, scheme and medium."""
+                schemes: list[str], media: list[str], episodes: int, seed: int,
+                refused: dict[tuple[int, str], str]) -> None:
+    """Print plant-steps/s and peak memory of whole runs per N, scheme and medium; a size and
+    medium in ``refused`` (beyond cosim's limits) is a row saying why instead."""
     print(f"cosim bench: {scenario.name} grown at its density "
           f"({scenario.deployment.subnetworks} in {scenario.deployment.area_m[0]:g} x "
           f"{scenario.deployment.area_m[1]:g} m), {scenario.horizon_steps} steps, E = {episodes},"
@@ -80,6 +82,10 @@ def scale_bench(path: str, scenario: Scenario, overrides: list[str], sizes: list
         grow = grown(scenario, n)
         side = scenario.deployment.area_m[0] * math.sqrt(n / scenario.deployment.subnetworks)
         for medium in media:
+            if (n, medium) in refused:
+                print(f"{n:6d} {side:8.1f} {medium:>7} {'all':>12}  refused: "
+                      f"{refused[n, medium]}")
+                continue
             for scheme in schemes:
                 ov = [*overrides, *grow, f"radio.interference.medium={medium}"]
                 r = probe(path, ov, scheme, episodes, seed)
