@@ -201,3 +201,37 @@ def test_large_halls_visit_only_nearby_pairs_and_add_the_far_ones_by_their_mean(
     np.testing.assert_allclose(np.sort(near.large, 1), np.sort(exact.large, 1), rtol=1e-12)
     np.testing.assert_allclose(near.dropped, exact.dropped, rtol=0.1)
     assert not np.allclose(near.dropped, exact.dropped, rtol=1e-6)  # the far part is a mean
+
+
+@pytest.mark.parametrize("path", [N30, SUB])
+def test_sparse_kernels_compute_the_sparse_sinr_with_its_background(path):
+    """With k = 6 of 29 interferers kept, every traced SINR of the sparse engine is the sparse
+    medium's formula p g_nn / (kept interference + pbar D_n + sigma^2) of the traced powers
+    (one band; with K = 3 sub-bands the mean over the sub-bands of that formula per sub-band,
+    each at P / 3, pbar_k the mean of the powers on sub-band k)."""
+    sc = load_scenario(path, overrides=["horizon_steps=40"])
+    spec = sc.scheme("fixed")
+    sim = BatchSimulation(sc, make_scheme(spec.name, spec.kind, spec.params), 4, range(2),
+                          trace=True)
+    lists = [from_dense(g, 6, 0.0) for g in sim.setup.large_scale]
+    index = np.stack([nb.index for nb in lists])
+    dropped = np.stack([nb.dropped for nb in lists])
+    medium = SparseMedium(sparse_gains(sim.medium.gain, index), index, dropped,
+                          sim.medium.noise_mw, sim.medium.bandwidth_hz)
+    sim.medium = medium
+    tr = sim.run().trace
+    assert tr is not None and dropped.min() > 0
+    bands = sc.radio.subbands
+    checked = 0
+    for t in range(40):
+        active = np.isfinite(tr.sinr_db[:, t])
+        if not active.any():
+            continue
+        power = tr.power_mw[:, t] / bands
+        per_band = [SparseMedium(medium.gain[..., k] if bands > 1 else medium.gain, index,
+                                 dropped, medium.noise_mw, 1.0).sinr(power, active)
+                    for k in range(bands)]
+        want = 10 * np.log10(np.mean(per_band, axis=0)[active])
+        np.testing.assert_allclose(tr.sinr_db[:, t][active], want, rtol=1e-9, atol=1e-9)
+        checked += int(active.sum())
+    assert checked > 100

@@ -55,6 +55,7 @@ TESTS = [
     "tests/test_mobility.py",
     "tests/test_provenance.py",
     "tests/test_plugins.py",
+    "tests/test_sparse.py",
 ]
 # engine-against-engine (v2 against v1) and golden-output comparisons: never used here
 EXCLUDED = re.compile(r"test_engine_v2|test_buffers|golden")  # v1 is gone: golden only
@@ -70,6 +71,23 @@ class Mutant:
 
 
 MUTANTS = [
+    # the sparse medium: its background, the lists' selection, the far field, the cell list
+    Mutant("sparse_no_background", "cosim/kernels/sparse_medium.py",
+           "heard = mean * dropped[e, n]", "heard = 0.0 * dropped[e, n]",
+           "the dropped interferers' background left out (one band)"),
+    Mutant("sparse_subband_background_x2", "cosim/kernels/sparse_medium.py",
+           "heard = mean[k] * dropped[e, n]", "heard = 2.0 * mean[k] * dropped[e, n]",
+           "the background x 2 on sub-bands"),
+    Mutant("neighbours_keep_weaker", "cosim/kernels/neighbours.py",
+           "elif gm > large[n, 1]:", "elif gm < large[n, 1]:",
+           "the lists keep the weaker interferer instead of the stronger"),
+    Mutant("far_field_without_own_shadowing", "cosim/neighbours.py",
+           "[rx[:, 0], rx[:, 1]] * own", "[rx[:, 0], rx[:, 1]]",
+           "far links without the receiver's shadowing factor"),
+    Mutant("cell_list_own_cell_only", "cosim/deployment.py",
+           "for ix in range(max(cx - 1, 0), min(cx + 2, gx)):",
+           "for ix in range(max(cx, 0), min(cx + 1, gx)):",
+           "the placement looks only at its own column of cells"),
     # the first seven: noise, rate, gain, cost, CICA, self-interference, age
     Mutant("noise_x1.5", "cosim/kernels/medium.py",
            "sinr = signal / (max(rec[n] - signal, 0.0) + noise_mw)",
@@ -184,8 +202,8 @@ MUTANTS = [
            "                    if True:\n                        for n in",
            "interference from every sub-band, not the co-channel set only"),
     Mutant("subband_noise_full_band", "cosim/engine.py",
-           "radio.subband_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)",
-           "radio.bandwidth_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)",
+           "noise = noise_power_mw(radio.subband_hz, radio.noise_figure_db, radio.temperature_k)",
+           "noise = noise_power_mw(radio.bandwidth_hz, radio.noise_figure_db, radio.temperature_k)",
            "the noise of the whole band on each sub-band"),
     Mutant("sisa_ties_highest", "cosim/allocators.py", "if cost[k] < cost[best]:",
            "if cost[k] <= cost[best]:", "SISA's ties to the highest sub-band"),

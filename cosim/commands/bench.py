@@ -125,8 +125,6 @@ def _scale(args: argparse.Namespace, scenario, names: list[str]) -> int:
     """``--subnetworks``: the scale bench
     ([`cosim.commands.bench_scale`][cosim.commands.bench_scale]), every size checked against the
     limits first."""
-    import dataclasses
-
     from cosim.commands.bench_scale import grown, scale_bench
     from cosim.engine import check_runnable
     from cosim.errors import LimitError, UsageError
@@ -137,19 +135,19 @@ def _scale(args: argparse.Namespace, scenario, names: list[str]) -> int:
         if medium not in ("dense", "sparse", "auto"):
             raise UsageError(f"--medium: {medium!r} is not dense, sparse or auto")
     episodes = args.episodes[0]
+    overrides = [*args.overrides, f"episodes={episodes}"]  # the limits see the runs made
     refused: dict[tuple[int, str], str] = {}
     for n in args.subnetworks:  # every size checked before anything runs
         for medium in media:
             sc = load_scenario(args.scenario, overrides=[
-                *args.overrides, *grown(scenario, n), f"radio.interference.medium={medium}"])
-            sc = dataclasses.replace(sc, episodes=episodes)
+                *overrides, *grown(scenario, n), f"radio.interference.medium={medium}"])
             for name in names:
                 check_runnable(sc, sc.scheme(name))
             try:
                 check_batch("--subnetworks", episodes, episodes, sc)
             except LimitError as exc:  # shown in its row: what it would need
                 refused[n, medium] = exc.message.split(": ", 1)[-1]
-    scale_bench(str(args.scenario), scenario, args.overrides, args.subnetworks, names, media,
+    scale_bench(str(args.scenario), scenario, overrides, args.subnetworks, names, media,
                 episodes, check_seed_value(args.seed, scenario), refused)
     return 0
 
