@@ -31,12 +31,12 @@ from cosim.channel import correlated_field, rayleigh_power
 from cosim.deployment import Layout
 from cosim.scenario import Channel, Scenario
 
-CHOLESKY_MAX = 1_000
+CHOLESKY_MAX = 500
 """Up to this many subnetworks the shadowing field is drawn exactly at the 2N points (a
 Cholesky factorisation, as the dense channel does); beyond, from the FFT map on the
 ``channel.shadowing_grid_m`` grid (O(hall area) instead of O(N^3))."""
 
-EXACT_MAX = 1_000
+EXACT_MAX = 500
 """Up to this many subnetworks every pair is visited (O(N^2) time, the dense channel's gains
 and dropped sums); beyond, only the pairs of nearby cells, the far ones by their mean."""
 

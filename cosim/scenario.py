@@ -672,9 +672,9 @@ def _moving(d: dict[str, Any]) -> bool:
 
 
 def _mapped(d: dict[str, Any]) -> bool:
-    """A static hall whose shadowing comes from the FFT map: the sparse medium beyond 1,000
+    """A static hall whose shadowing comes from the FFT map: the sparse medium beyond 500
     subnetworks (cosim/neighbours.py, ``CHOLESKY_MAX``)."""
-    return d["radio"]["interference"]["medium"] != "dense" and d["deployment"]["subnetworks"] > 1000
+    return d["radio"]["interference"]["medium"] != "dense" and d["deployment"]["subnetworks"] > 500
 
 
 UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
