@@ -63,6 +63,7 @@ from cosim.scenario.sections import (
     MAX_SUBBANDS,
     Channel,
     Deployment,
+    Interference,
     Metrics,
     Mobility,
     Radio,
@@ -84,14 +85,14 @@ LIMITS = limits.SCENARIO
 [`cosim.limits.SCENARIO`][cosim.limits.SCENARIO])."""
 
 MAX_WORK = limits.MAX_WORK
-"""Upper bound of episodes x horizon_steps x subnetworks^2
+"""Upper bound of episodes x horizon_steps x subnetworks x links per receiver
 ([`cosim.limits.MAX_WORK`][cosim.limits.MAX_WORK])."""
 
 __all__ = [
     "CARTPOLE_A_C", "CARTPOLE_B_C", "CARTPOLE_STATES", "LATER_KEYS", "LIMITS", "MAX_INPUTS",
     "MAX_SPEED_MPS", "MAX_STATES", "MAX_SUBBANDS", "MAX_WORK", "RENAMED_KEYS", "TTI_MS",
-    "UNREAD_KEYS", "CartPole", "Channel", "Deployment", "Matrix", "Metrics", "Migration",
-    "Mobility", "PerState", "Plant", "Radio", "Scenario", "ScenarioError", "SchemeSpec",
-    "Traffic", "apply_overrides", "check_limits", "load_scenario", "migrate_text",
+    "UNREAD_KEYS", "CartPole", "Channel", "Deployment", "Interference", "Matrix", "Metrics",
+    "Migration", "Mobility", "PerState", "Plant", "Radio", "Scenario", "ScenarioError",
+    "SchemeSpec", "Traffic", "apply_overrides", "check_limits", "load_scenario", "migrate_text",
     "missing_defaults", "parse_override", "read_yaml", "scenario_from_dict", "with_changes",
 ]

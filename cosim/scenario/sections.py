@@ -212,6 +212,25 @@ fit the downlink part of the TTI."""
 
 
 @dataclass(frozen=True)
+class Interference:
+    """How the medium sums the interference (docs/model.md#sparse-interference): ``dense``
+    (every transmitter at every receiver, today's medium), ``sparse`` (each receiver keeps the
+    ``neighbours`` strongest interferers by large-scale gain whose gain times P_max is at least
+    ``cutoff_db`` relative to the noise floor, the rest as a background at the slot's mean
+    power) or ``auto`` (the cheaper of the two for the scenario:
+    [`cosim.neighbours.medium_choice`][cosim.neighbours.medium_choice])."""
+
+    medium: Literal["dense", "sparse", "auto"] = "dense"
+    cutoff_db: float = -30.0
+    neighbours: int = 128
+
+    def validate(self, p: str) -> None:
+        check(-200 <= self.cutoff_db <= 100, f"{p}.cutoff_db",
+               "must be in [-200, 100] dB relative to the noise floor")
+        check(1 <= self.neighbours <= 10_000, f"{p}.neighbours", "must be in [1, 10000]")
+
+
+@dataclass(frozen=True)
 class Radio:
     """Shared uplink band (paper eq. (5), Table I), split into ``subbands`` = K equal
     sub-bands of ``bandwidth_hz`` / K each (K = 1: the paper's single shared band).
@@ -236,6 +255,7 @@ class Radio:
     downlink_packet_bytes: int = 32
     downlink_share: float = 0.1
     downlink_power_dbm: float = 0.0
+    interference: Interference = Interference()
 
     @property
     def subband_hz(self) -> float:

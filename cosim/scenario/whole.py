@@ -22,6 +22,7 @@ from cosim.scenario.plant import CartPole, Plant
 from cosim.scenario.sections import (
     Channel,
     Deployment,
+    Interference,
     Metrics,
     Mobility,
     Radio,
@@ -147,6 +148,7 @@ LATER_KEYS: dict[tuple[str, str], Any] = {
     ("radio", "link_model"): "shannon",  # before short packets: every drained packet was received
     ("radio", "subbands"): 1,
     ("radio", "downlink"): "ideal",  # before the downlink over the air
+    ("radio", "interference"): _plain(dataclasses.asdict(Interference())),  # the dense sum
     ("channel", "fading_generator"): "stream",
     ("deployment", "mobility"): _plain(dataclasses.asdict(Mobility())),
     # before any linear plant: the cart-pole given by A_c, B_c, its gain computed
@@ -165,10 +167,16 @@ def _moving(d: dict[str, Any]) -> bool:
     return d["deployment"]["mobility"]["model"] != "static"
 
 
+def _mapped(d: dict[str, Any]) -> bool:
+    """A static hall whose shadowing comes from the FFT map: the sparse medium beyond 500
+    subnetworks (cosim/neighbours.py, ``CHOLESKY_MAX``)."""
+    return d["radio"]["interference"]["medium"] != "dense" and d["deployment"]["subnetworks"] > 500
+
+
 UNREAD_KEYS: dict[tuple[str, str], Callable[[dict[str, Any]], bool]] = {
     ("channel", "fading_generator"):
         lambda d: d["channel"]["fading_model"] == "static" and not _moving(d),
-    ("channel", "shadowing_grid_m"): lambda d: not _moving(d),
+    ("channel", "shadowing_grid_m"): lambda d: not _moving(d) and not _mapped(d),
     **{("radio", k): (lambda d: d["radio"]["downlink"] == "ideal")
        for k in ("downlink_packet_bytes", "downlink_share", "downlink_power_dbm")},
 }

@@ -1,0 +1,225 @@
+"""Who can interfere with whom: the neighbour lists of the sparse medium.
+
+Each access point n keeps the interferers m that can matter by their large-scale gain G_mn
+(path loss and shadowing, [`cosim.channel.large_scale_gain`][cosim.channel.large_scale_gain]):
+at most k = ``radio.interference.neighbours`` of them, the strongest, and only those with
+P_max G_mn >= sigma^2 10^(cutoff_db / 10) (``cutoff_db`` relative to the noise floor). The
+rest are dropped, and their large-scale gains summed into D_n = sum_{m dropped} G_mn: the
+sparse medium adds D_n times the slot's mean transmit power as a background
+(docs/model.md#sparse-interference states and proves the error bound).
+
+Arrays are per episode (stacked over the batch by
+[`cosim.episodes.draw_setup`][cosim.episodes.draw_setup]): ``index[n, j]`` the transmitter
+of slot j of receiver n (slot 0: n's own sensor; -1: an empty slot), ``large[n, j]`` its
+large-scale gain (0 in an empty slot) and ``dropped[n]`` =
+D_n. Memory O(N k). Up to [`EXACT_MAX`][cosim.neighbours.EXACT_MAX] subnetworks the pairs are
+visited once, in blocks of transmitters, and the gains are those of the dense channel, draw
+for draw (the same LOS draws, row-major, and the same shadowing field, drawn exactly at the
+points); beyond, a cell list visits only the nearby pairs (O(N k) time), the shadowing comes
+from the FFT map of [`cosim.shadow_map`][cosim.shadow_map] and the far links enter D_n as their
+mean gain.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cosim.channel import correlated_field, rayleigh_power
+from cosim.deployment import Layout
+from cosim.scenario import Channel, Scenario
+
+CHOLESKY_MAX = 500
+"""Up to this many subnetworks the shadowing field is drawn exactly at the 2N points (a
+Cholesky factorisation, as the dense channel does); beyond, from the FFT map on the
+``channel.shadowing_grid_m`` grid (O(hall area) instead of O(N^3))."""
+
+EXACT_MAX = 500
+"""Up to this many subnetworks every pair is visited (O(N^2) time, the dense channel's gains
+and dropped sums); beyond, only the pairs of nearby cells, the far ones by their mean."""
+
+NEAR_CELLS = 2
+"""Cells on each side of a receiver's cell whose links are evaluated exactly (large halls)."""
+
+NEAR_SHARE = 3.0
+"""The nearby cells hold about this many times k transmitters, so the k strongest are among
+them (an interferer beyond NEAR_CELLS cells is farther than all of them but a few)."""
+
+BLOCK_ROWS = 256
+"""Transmitters whose links are evaluated at once (their LOS draws: BLOCK_ROWS x N numbers)."""
+
+SPARSE_SHARE = 0.25
+"""``medium: auto`` picks the sparse medium when a receiver keeps at most this share of all
+transmitters (k + 1 <= SPARSE_SHARE N): below it the neighbour sum does less than a quarter of
+the dense sum's work per slot, above it the dense medium's plain loops are as fast."""
+
+
+@dataclass(frozen=True)
+class Neighbours:
+    """The sparse channel of one episode: ``index[n, j]``, ``large[n, j]`` and ``dropped[n]``
+    (module docstring); slot 0 of every receiver is its own link."""
+
+    index: np.ndarray
+    large: np.ndarray
+    dropped: np.ndarray
+
+
+def slots(scenario: Scenario) -> int:
+    """Slots per receiver: its own link and k = min(neighbours, N - 1) interferers."""
+    n = scenario.deployment.subnetworks
+    return 1 + min(scenario.radio.interference.neighbours, n - 1)
+
+
+def medium_choice(scenario: Scenario) -> tuple[str, str]:
+    """(``dense`` or ``sparse``, why): the medium a scenario will use. ``auto`` is sparse when
+    each receiver keeps at most [`SPARSE_SHARE`][cosim.neighbours.SPARSE_SHARE] of the
+    transmitters and the subnetworks stand still, else dense."""
+    cfg = scenario.radio.interference
+    n, s = scenario.deployment.subnetworks, slots(scenario)
+    if cfg.medium != "auto":
+        return cfg.medium, f"radio.interference.medium is {cfg.medium}"
+    if scenario.deployment.mobility.moving:
+        return "dense", "auto: moving subnetworks use the dense medium"
+    if s <= SPARSE_SHARE * n:
+        return "sparse", (f"auto: N = {n}, each receiver keeps {s} of {n} links "
+                          f"(<= {SPARSE_SHARE:g} N)")
+    return "dense", f"auto: N = {n} is small (keeping {s} links is more than {SPARSE_SHARE:g} N)"
+
+
+def cutoff_gain(scenario: Scenario, noise_mw: float) -> float:
+    """The smallest large-scale gain kept: P_max G >= sigma^2 10^(cutoff_db / 10)."""
+    p_max = 10.0 ** (scenario.radio.p_max_dbm / 10.0)
+    return noise_mw * 10.0 ** (scenario.radio.interference.cutoff_db / 10.0) / p_max
+
+
+def shadowing_field(layout: Layout, cfg: Channel, area_m: tuple[float, float],
+                    rng: np.random.Generator) -> np.ndarray:
+    """The unit field Z at the sensors then the access points ([2N]): exactly at the points
+    (as the dense channel) up to [`CHOLESKY_MAX`][cosim.neighbours.CHOLESKY_MAX], else from the
+    FFT map."""
+    points = np.concatenate([layout.sensor, layout.ap])
+    if len(layout.ap) <= CHOLESKY_MAX:
+        return correlated_field(points, cfg.shadowing_correlation_m, rng)
+    from cosim.shadow_map import field_at, shadowing_map
+
+    field = shadowing_map(area_m, cfg.shadowing_grid_m, cfg.shadowing_correlation_m, rng)
+    inside = np.clip(points, 0.0, np.asarray(area_m, dtype=float))
+    return field_at(field, inside, cfg.shadowing_grid_m, cfg.shadowing_correlation_m)
+
+
+def neighbour_channel(layout: Layout, scenario: Scenario, rng: np.random.Generator,
+                      noise_mw: float) -> Neighbours:
+    """The neighbour lists of one episode from its layout and its ``CHANNEL`` stream. Up to
+    [`EXACT_MAX`][cosim.neighbours.EXACT_MAX] subnetworks every pair is visited, in the dense
+    channel's draw order (LOS draws, then the field), so the gains and the dropped sums are the
+    dense channel's; beyond, only the pairs of nearby cells
+    ([`near_lists`][cosim.neighbours.near_lists]). Memory O(N k) either way."""
+    cfg, n, s = scenario.channel, len(layout.ap), slots(scenario)
+    random_los = cfg.los_mode == "random"
+    params = np.array([cfg.min_distance_m, math.log1p(-cfg.clutter_density) / cfg.clutter_size_m,
+                       math.log10(cfg.carrier_ghz), cfg.shadowing_correlation_m,
+                       cfg.shadowing_std_db_los, cfg.shadowing_std_db_nlos,
+                       cutoff_gain(scenario, noise_mw), float(random_los)])
+    index = np.full((n, s), -1, dtype=np.int64)
+    large = np.zeros((n, s))
+    dropped = np.zeros(n)
+    if n > EXACT_MAX:
+        near_lists(layout, scenario, rng, params, index, large, dropped)
+        return Neighbours(index=index, large=large, dropped=dropped)
+    from cosim.kernels.neighbours import select_block
+
+    draws = []  # the dense channel draws its N x N LOS numbers first, row-major
+    if random_los:
+        draws = [rng.random((min(BLOCK_ROWS, n - m0), n)) for m0 in range(0, n, BLOCK_ROWS)]
+    z = shadowing_field(layout, cfg, scenario.deployment.area_m, rng)
+    none = np.zeros((0, n))
+    for b, m0 in enumerate(range(0, n, BLOCK_ROWS)):
+        m1 = min(n, m0 + BLOCK_ROWS)
+        select_block(layout.sensor, layout.ap, z[:n], z[n:], m0, m1,
+                     draws[b] if random_los else none, random_los, params, index, large, dropped)
+    return Neighbours(index=index, large=large, dropped=dropped)
+
+
+def near_lists(layout: Layout, scenario: Scenario, rng: np.random.Generator, params: np.ndarray,
+               index: np.ndarray, large: np.ndarray, dropped: np.ndarray) -> None:
+    """The lists of a large hall in O(N k): the hall is cut into square cells of side c, sized
+    so that the (2 [`NEAR_CELLS`][cosim.neighbours.NEAR_CELLS] + 1)^2 cells around a receiver
+    hold about [`NEAR_SHARE`][cosim.neighbours.NEAR_SHARE] k transmitters at the scenario's
+    density (and c >= 2 r, so a subnetwork's own sensor is near), more cells where the walls
+    or the layout leave fewer
+    ([`cosim.kernels.neighbours.near_reach`][cosim.kernels.neighbours.near_reach]); those links
+    are evaluated
+    exactly (the LOS draws receiver by receiver, then the field) and kept or dropped, and the
+    links from farther cells, never closer than NEAR_CELLS c, are added to the dropped sums as
+    their mean over LOS and the transmitters' shadowing at the cells' centres' distance
+    ([`cosim.kernels.neighbours.far_field`][cosim.kernels.neighbours.far_field]), times the
+    receiver's own shadowing factor."""
+    from cosim.kernels.neighbours import far_field, near_counts, near_reach, select_near
+
+    dep, n = scenario.deployment, len(layout.ap)
+    width, height = dep.area_m
+    k = index.shape[1] - 1
+    cell = max(math.sqrt(NEAR_SHARE * k * width * height / n) / (2 * NEAR_CELLS + 1),
+               2 * dep.radius_m)
+    gx, gy = int(width // cell) + 1, int(height // cell) + 1
+
+    def cell_of(points: np.ndarray) -> np.ndarray:
+        ix = np.clip((points[:, 0] // cell).astype(np.int64), 0, gx - 1)
+        iy = np.clip((points[:, 1] // cell).astype(np.int64), 0, gy - 1)
+        return np.stack([ix, iy], axis=1)
+
+    tx = cell_of(layout.sensor)
+    flat = tx[:, 0] * gy + tx[:, 1]
+    order = np.argsort(flat, kind="stable")
+    starts = np.searchsorted(flat[order], np.arange(gx * gy + 1))
+    rx = cell_of(layout.ap)
+    counts = np.bincount(flat, minlength=gx * gy).reshape(gx, gy).astype(float)
+    reach = near_reach(counts, NEAR_CELLS, NEAR_SHARE * k)
+    random_los = bool(params[7])
+    total = int(near_counts(rx, starts, gy, reach).sum())
+    los_u = rng.random(total) if random_los else np.zeros(0)
+    z = shadowing_field(layout, scenario.channel, dep.area_m, rng)
+    select_near(layout.sensor, layout.ap, z[:n], z[n:], order, starts, rx, gy, reach, los_u,
+                random_los, params, index, large, dropped)
+    # the far links are NLOS but for a vanishing share (P_LOS(2c) < 1e-5 at the paper's
+    # clutter) and d >> d_c, so S = sigma_NLOS (Z_tx + Z_rx) / sqrt 2 given the receiver's Z_rx
+    own = np.exp(-scenario.channel.shadowing_std_db_nlos * z[n:] * math.log(10.0) / 10.0
+                 / math.sqrt(2.0))
+    dropped += far_field(cell, counts, reach, params)[rx[:, 0], rx[:, 1]] * own
+
+
+def static_fading(nb: Neighbours, scenario: Scenario, rng: np.random.Generator) -> np.ndarray:
+    """The episode-static gains of the kept links only, [N, S] (or [N, S, K] with K > 1
+    sub-bands, fading independent per sub-band): |h|^2 G with h ~ CN(0, 1) (paper Sec.
+    IV-A1), or G with ``fading: none``. Empty slots stay 0."""
+    k = scenario.radio.subbands
+    large = nb.large if k == 1 else np.repeat(nb.large[..., None], k, axis=-1)
+    if scenario.channel.fading != "rayleigh":
+        return large.copy()
+    return rayleigh_power(rng, large.shape) * large
+
+
+def from_dense(large: np.ndarray, keep: int, cutoff: float) -> Neighbours:
+    """The neighbour lists of a dense large-scale gain matrix ``large[m, n]`` (for tests and
+    comparisons: the same selection rule as
+    [`neighbour_channel`][cosim.neighbours.neighbour_channel])."""
+    n = large.shape[0]
+    s = 1 + min(keep, n - 1)
+    index = np.full((n, s), -1, dtype=np.int64)
+    out = np.zeros((n, s))
+    dropped = np.zeros(n)
+    for rx in range(n):
+        col = large[:, rx].copy()
+        col[rx] = -1.0
+        order = np.argsort(-col, kind="stable")[: n - 1]
+        kept = [m for m in order[: s - 1] if col[m] >= cutoff]
+        index[rx, 0], out[rx, 0] = rx, large[rx, rx]
+        index[rx, 1:1 + len(kept)] = kept
+        out[rx, 1:1 + len(kept)] = large[kept, rx]
+        mask = np.ones(n, dtype=bool)
+        mask[kept] = False
+        mask[rx] = False
+        dropped[rx] = large[mask, rx].sum()
+    return Neighbours(index=index, large=out, dropped=dropped)
