@@ -161,7 +161,7 @@ def test_medium_choice_and_its_refusals():
     with pytest.raises(LimitError, match=r"needs about 20.9 GB.*limit of 4 GB"):
         check_batch("--batch", 4, 4, grown(10_000, "dense", "episodes=4", "horizon_steps=200"))
     check_batch("--batch", 4, 4, grown(10_000, "sparse"))  # the sparse medium fits
-    with pytest.raises(ScenarioError, match=r"links per receiver \(dense medium\)"):
+    with pytest.raises(LimitError, match=r"links per receiver \(dense medium\)"):
         grown(10_000, "dense")  # 500 episodes x 4000 steps x N^2: years
 
 
