@@ -109,7 +109,10 @@ def test_legacy_coherence_alone_means_block_fading(tmp_path):
     old = tmp_path / "old.yaml"
     old.write_text(yaml.safe_dump(data))
     over = ["deployment.subnetworks=4", "horizon_steps=60"]
-    sc = load_scenario(old, over)
+    from cosim.scenario.compat import OldKeyWarning
+
+    with pytest.warns(OldKeyWarning, match="fading_coherence_ms without channel.fading_model"):
+        sc = load_scenario(old, over)
     assert sc.channel.fading_model == "block" and sc.channel.fading_coherence_ms == 5
     new = load_scenario(N30, [*over, "channel.fading_model=block", "channel.fading_coherence_ms=5"])
     a = simulate(sc, "fixed", episodes=1, seed=2, trace=True).trace.sinr_db

@@ -20,7 +20,11 @@ def test_scheme_parameters_get_the_scenario_type_messages():
 
 
 def test_step_lengths_are_gone_but_old_files_load():
-    old = load_scenario(ROOT / "results" / "n30" / "scenario.yaml")  # has tti_ms / sampling_ms
+    from cosim.scenario.compat import OldKeyWarning
+
+    # a committed run's scenario, saved before metrics.fallen_cost: it loads, with one warning
+    with pytest.warns(OldKeyWarning, match="metrics.diverged_cost"):
+        old = load_scenario(ROOT / "results" / "n30" / "scenario.yaml")
     assert old.deployment.subnetworks == 30 and "tti_ms" not in old.to_dict()["radio"]
     with pytest.raises(ScenarioError, match="sub-slots"):
         load_scenario(N30, overrides=["radio.tti_ms=0.5"])
