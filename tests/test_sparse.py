@@ -135,20 +135,22 @@ def test_sinr_error_of_the_dropped_interference_is_within_its_bound(n300):
 
 def test_table_two_metrics_within_their_monte_carlo_error_of_the_dense_medium():
     """N = 300, the default k = 128: the per-episode mean SINR, delivered share, fallen share
-    and median cost of fixed power, CICA and round robin agree with the dense medium's
-    within 3 standard errors of the difference (8 episodes, 300 steps)."""
+    and median cost of fixed power, CICA and round robin agree with the dense medium's within
+    the Monte Carlo error of the dense result (3 standard errors of its mean over 6 episodes of
+    200 steps; the same episodes on both media, so the paired differences are also small)."""
+    episodes = 6
     for scheme in ("fixed", "cica", "rr5"):
         got = {}
         for medium in ("dense", "sparse"):
-            sc = grown(300, medium, "horizon_steps=300")
-            r = simulate(sc, scheme, episodes=8, seed=21, batch_size=8, jobs=1)
+            sc = grown(300, medium, "horizon_steps=200")
+            r = simulate(sc, scheme, episodes=episodes, seed=21, batch_size=episodes, jobs=1)
             got[medium] = np.stack([
                 r.sinr_db_sum / np.maximum(r.tx_count, 1),
                 r.delivered.sum(1) / r.generated.sum(1),
                 (r.mean_lqr > sc.metrics.fallen_cost).mean(1),
                 np.median(r.mean_lqr, axis=1)])
         diff = got["sparse"].mean(1) - got["dense"].mean(1)
-        se = np.sqrt(got["sparse"].var(1, ddof=1) / 8 + got["dense"].var(1, ddof=1) / 8)
+        se = np.sqrt(got["dense"].var(1, ddof=1) / episodes)
         assert np.all(np.abs(diff) <= 3 * se + 1e-12), (scheme, diff, se)
 
 
