@@ -76,6 +76,7 @@ from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
 from cosim.rng import Stream, counter_keys
 from cosim.scenario import TTI_MS, Scenario, ScenarioError, SchemeSpec
+from cosim.scenario.classes import class_plants
 from cosim.schemes import (
     Allocation,
     Scheme,
@@ -166,7 +167,8 @@ class BatchState:
     """
 
     def __init__(self, e: int, n: int, capacity: int, delay: int, bins: int,
-                 states: int = 4, inputs: int = 1, failures: int = 2, steps: int = 1) -> None:
+                 states: int = 4, inputs: int = 1, failures: int = 2, steps: int = 1,
+                 classes: int = 0) -> None:
         xv0, got0, u0, rows = layout.plant_rows(states, inputs)
         self.plant_f = np.zeros((rows, e, n))
         self.plant_i = np.zeros((layout.PLANT_I_ROWS, e, n), dtype=np.int64)
@@ -181,7 +183,8 @@ class BatchState:
         self.dl_sinr, self.dl_last = self.dl_both[0], self.dl_both[1]
         self.aoi = np.zeros((e, 4), dtype=np.int64)
         self.aoi_hist = np.zeros((2, steps + 1), dtype=np.int64)  # + the older ones
-        self.meter_i = np.zeros((e, layout.EXCEED0 + failures), dtype=np.int64)
+        # with C subnetwork classes, each class's exceedance counts follow: EXCEED0 + F (1 + c) + f
+        self.meter_i = np.zeros((e, layout.EXCEED0 + failures * (1 + classes)), dtype=np.int64)
         self.hist = np.zeros((failures, bins + 2), dtype=np.int64)
         f, i = self.plant_f, self.plant_i
         self.x, self.u = f[layout.X0:xv0], f[u0:rows]
@@ -238,6 +241,16 @@ class BatchSimulation:
         met = scenario.metrics
         self.model: PlantModel = build_plant(scenario.plant, met)
         self.model_vec = layout.pack_model(self.model)
+        # subnetwork classes (docs/model.md#subnetwork-classes): each plant's own model vector
+        # [e, n, :] (its class's, the class index appended), period and packet size
+        self.classes = setup.classes
+        self.class_models: tuple[PlantModel, ...] = ()
+        if setup.classes is not None:
+            self.class_models = tuple(build_plant(p, met) for p in class_plants(
+                scenario.deployment, scenario.plant, met))
+            vecs = np.stack([np.append(layout.pack_model(m), c)
+                             for c, m in enumerate(self.class_models)])
+            self.model_vec = np.ascontiguousarray(vecs[setup.classes])
         self.edges, self.table = _histogram_bins(*met.histogram_range_log10, met.histogram_bins)
         radio = scenario.radio
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
@@ -254,6 +267,8 @@ class BatchSimulation:
         self.medium = RadioMedium(gain, noise_power_mw(
             radio.subband_hz, radio.noise_figure_db, radio.temperature_k), radio.subband_hz)
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)
+        self.plant_bits = np.full((e, n), self.packet_bits) if setup.packet_bytes is None \
+            else 8.0 * setup.packet_bytes  # each plant's packet size in bits
         # the TTI's split (docs/model.md#tti-split): over the air, the downlink has its last
         # downlink_share, the uplink's sub-slots the rest
         self.over_the_air = radio.downlink == "over_the_air"
@@ -264,7 +279,7 @@ class BatchSimulation:
         self.fbl = radio.link_model == "finite_blocklength"
         self.link_keys = (counter_keys(seed, episodes, Stream.LINK_ERROR) if self.fbl
                           else np.zeros((e, 4), dtype=np.uint64))
-        self.link = (self.radio_vec, self.fbl, self.link_keys)  # the radio kernels' group
+        self.link = (self.radio_vec, self.fbl, self.link_keys, self.plant_bits)  # radio group
         plant = scenario.plant
         self.measurement = UniformBlocks(seed, episodes, n, Stream.MEASUREMENT,
                                          plant.per_state("measurement_noise"))
@@ -282,14 +297,17 @@ class BatchSimulation:
         self.last_alloc: Allocation | None = None  # the uplink's last decision of the TTI
         self.delay = scenario.plant.control_delay_ms
         self.waits_on = wiring(self.delay, self.over_the_air)
+        classes = len(self.class_models)  # per-class exceedance columns follow the overall
         st = BatchState(e, n, scenario.traffic.buffer_packets, self.delay, met.histogram_bins,
                         self.model.n_states, self.model.n_inputs, len(self.model.failure),
-                        self.steps)
+                        self.steps, classes)
         self.state = st
         st.x[:] = setup.x0
         st.plant_i[layout.PHASE] = setup.phase
-        st.plant_f[layout.HEAD_BITS] = self.packet_bits
+        st.plant_f[layout.HEAD_BITS] = self.plant_bits
         st.eta[:] = lqr_cost(self.model, st.x, st.u)  # eta(-1): x(0), no force yet
+        for c, m in enumerate(self.class_models):  # each plant's own Q, R
+            st.eta[:] = np.where(setup.classes == c, lqr_cost(m, st.x, st.u), st.eta)
         self.sensing_offsets = frozenset(int(v) for v in np.unique(setup.phase))
         # K > 1: the mask each plant transmitted with in the last sub-slot, and "every band"
         self.used = np.zeros((e, n), dtype=np.int64)
@@ -314,6 +332,8 @@ class BatchSimulation:
         plant_bits, edges, table = plant_f.view(np.int64), self.edges, self.table
         advance = kernels.advance if self.plugin is None else self._plugin_advance
         cost = kernels.cost
+        if self.classes is not None:
+            advance, cost = kernels.advance_each, kernels.cost_each
         for t in range(self.steps):
             if t:
                 yield self.env.timeout(t * ticks - self.env.now)
@@ -343,6 +363,8 @@ class BatchSimulation:
         """(d >= 1) ACTUATE: the decision of TTI t - d sets the force of ms t."""
         st, d, model = self.state, self.delay, self.model_vec
         after, actuate = self.signal("actuator"), kernels.actuate
+        if self.classes is not None:
+            actuate = kernels.actuate_each
         for t in range(self.steps):
             yield after.event
             if t >= d:
@@ -358,11 +380,26 @@ class BatchSimulation:
         meas, noisy, no_noise = self.measurement, self.measurement.active, self._no_noise
         after, enqueue = self.signal("sensors"), kernels.enqueue
         bits, lower, width = self.packet_bits, meas.lower, meas.width
+        if self.classes is not None:  # each plant's own period and packet size
+            yield from self._class_sensors(after, meas, noisy, no_noise)
+            return
         for t in range(self.steps):
             yield after.event
             if t % period in offsets:
                 noise, row = meas.block(t) if noisy else no_noise
                 enqueue(st.buffers, t, period, noise, row, noisy, lower, width, bits)
+            self.sensed.fire(t)
+
+    def _class_sensors(self, after, meas, noisy, no_noise):
+        """SENSE with subnetwork classes: plant (e, n) senses when t mod its period is its
+        phase, its packet of its own size."""
+        st, enqueue = self.state, kernels.enqueue_each
+        assert self.setup.period is not None
+        period, bits = self.setup.period, self.plant_bits
+        for t in range(self.steps):
+            yield after.event
+            noise, row = meas.block(t) if noisy else no_noise
+            enqueue(st.buffers, t, period, noise, row, noisy, meas.lower, meas.width, bits)
             self.sensed.fire(t)
 
     def radio_process(self):
@@ -373,7 +410,8 @@ class BatchSimulation:
         medium, channel = self.medium, self.channel
         after, subslot = self.signal("radio"), kernels.subslot
         view = SlotView(0, 0, st.nonempty, st.eta, st.eta_view, medium, self.p_max_mw,
-                        self.setup.episodes, self.seed, st, self.packet_bits)
+                        self.setup.episodes, self.seed, st,
+                        self.packet_bits if self.classes is None else self.plant_bits)
         feedback = scheme.FEEDBACK  # the per-TTI copy of the delivered counts, when read
         delivered_before = st.delivered.copy()
         buffers, link, meters = st.buffers, self.link, st.meters
@@ -448,6 +486,8 @@ class BatchSimulation:
         in the delay queue (d >= 1)."""
         st, d, model = self.state, self.delay, self.model_vec
         after, decide, ages = self.signal("decision"), kernels.decide, kernels.ages
+        if self.classes is not None:
+            decide = kernels.decide_each
         for t in range(self.steps):
             yield after.event
             decide(st.plant_f, st.plant_i, st.delay_x, st.delay_i, t, d, model, st.meter_f,
@@ -503,7 +543,8 @@ class BatchSimulation:
                 bands |= self.used if self.subbands > 1 else st.tx
             tr.power_mw[:, t], tr.sinr_db[:, t] = power, sinr_db
             tr.subbands[:, t] = bands
-            tr.backlog[:, t] = st.backlog_bits(self.packet_bits)
+            tr.backlog[:, t] = st.backlog_bits(self.packet_bits if self.classes is None
+                                               else self.plant_bits)
 
     def progress_process(self, progress: Callable[[float], None]):
         """Reports finished fractions of the horizon to ``progress`` about 50 times per
@@ -563,7 +604,11 @@ class BatchSimulation:
         return BatchResult(
             episodes=self.setup.episodes,
             mean_lqr=st.plant_f[layout.COST] / self.steps,
-            exceed=st.meter_i[:, layout.EXCEED0:].copy(),
+            exceed=st.meter_i[:, layout.EXCEED0:layout.EXCEED0 + len(self.model.failure)].copy(),
+            classes=None if self.classes is None else self.classes.copy(),
+            class_exceed=None if self.classes is None else st.meter_i[
+                :, layout.EXCEED0 + len(self.model.failure):].reshape(
+                    self.shape[0], len(self.class_models), len(self.model.failure)).copy(),
             sinr_db_sum=st.meter_f[:, layout.SINR_DB_SUM].copy(),
             tx_count=st.meter_i[:, layout.TX_COUNT].copy(),
             age_sum=st.meter_f[:, layout.AGE_SUM].copy(),

@@ -25,7 +25,9 @@ NOISE_CHUNK_STEPS = 250  # fixed: the draw order must not depend on batch or hor
 class BatchSetup:
     """Static data of a batch: ``gain[e, m, n]`` (with the episode-static fading; with K > 1
     sub-bands ``gain[e, m, n, k]``), ``large_scale[e, m, n]`` (path loss and shadowing only,
-    common to the sub-bands), ``phase[e, n]``, ``x0[:, e, n]``."""
+    common to the sub-bands), ``phase[e, n]``, ``x0[:, e, n]``; with ``deployment.classes``
+    each subnetwork's class ``classes[e, n]``, sensor period ``period[e, n]`` and packet size
+    ``packet_bytes[e, n]`` ([`draw_classes`][cosim.episodes.draw_classes]; else ``None``)."""
 
     episodes: np.ndarray
     layouts: list[Layout]
@@ -33,13 +35,42 @@ class BatchSetup:
     large_scale: np.ndarray
     phase: np.ndarray
     x0: np.ndarray
+    classes: np.ndarray | None = None
+    period: np.ndarray | None = None
+    packet_bytes: np.ndarray | None = None
+
+
+def draw_classes(scenario: Scenario, rng: np.random.Generator
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One episode's class, sensor period and packet size of each subnetwork, from its
+    ``CLASSES`` stream: with shares each subnetwork draws its class independently with those
+    probabilities (``Generator.choice``), with counts a uniform random permutation of the
+    counts' classes; then each subnetwork draws one uniform u and takes size
+    ``floor(u len)`` of its class's list (a fixed number of draws whatever the classes)."""
+    cls_spec, n = scenario.deployment.classes, scenario.deployment.subnetworks
+    traffic = scenario.traffic
+    if cls_spec[0].count > 0:
+        cls = rng.permutation(np.repeat(np.arange(len(cls_spec)), [c.count for c in cls_spec]))
+    else:
+        cls = rng.choice(len(cls_spec), size=n, p=[c.share for c in cls_spec])
+    u = rng.random(n)
+    period = np.array([c.period_ms or traffic.period_ms for c in cls_spec], dtype=np.int64)[cls]
+    sizes = np.empty(n, dtype=np.int64)
+    for k, c in enumerate(cls_spec):
+        choices = np.array(c.packet_choices or (traffic.packet_bytes,), dtype=np.int64)
+        mine = cls == k
+        sizes[mine] = choices[np.minimum((u[mine] * len(choices)).astype(np.int64),
+                                         len(choices) - 1)]
+    return cls.astype(np.int64), period, sizes
 
 
 def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchSetup:
     """Deployment, channel, phases and initial states of ``episodes`` (setup, not hot path)."""
     n, n_states = scenario.deployment.subnetworks, scenario.plant.n_states
     layouts, gains, larges, phases, x0 = [], [], [], [], []
-    for ep in episodes:
+    drawn = [draw_classes(scenario, generator(seed, ep, Stream.CLASSES)) for ep in episodes] \
+        if scenario.deployment.classes else None
+    for i, ep in enumerate(episodes):
         layout = place(scenario.deployment, generator(seed, ep, Stream.DEPLOYMENT))
         layouts.append(layout)
         rng = generator(seed, ep, Stream.CHANNEL)
@@ -48,7 +79,8 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchS
         gains.append(with_static_fading(large, scenario.channel, rng, scenario.radio.subbands))
         if scenario.traffic.phase == "random":
             rng = generator(seed, ep, Stream.PHASE)
-            phases.append(rng.integers(0, scenario.traffic.period_ms, n))
+            high = scenario.traffic.period_ms if drawn is None else drawn[i][1]
+            phases.append(rng.integers(0, high, n))
         else:
             phases.append(np.zeros(n, dtype=np.int64))
         s = _scale(scenario.plant.per_state("initial_state_spread"))
@@ -60,6 +92,9 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchS
         large_scale=np.stack(larges),
         phase=np.stack(phases),
         x0=np.stack(x0, axis=1),
+        classes=None if drawn is None else np.stack([d[0] for d in drawn]),
+        period=None if drawn is None else np.stack([d[1] for d in drawn]),
+        packet_bytes=None if drawn is None else np.stack([d[2] for d in drawn]),
     )
 
 

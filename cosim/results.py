@@ -109,12 +109,16 @@ class BatchResult:
     downlink_sent: np.ndarray | None = None
     downlink_errors: np.ndarray | None = None
     downlink_sinr_db_sum: np.ndarray | None = None
+    # subnetwork classes only (None without): [episode, plant] each plant's class and
+    # [episode, class, failure test] its class's exceedance counts
+    classes: np.ndarray | None = None
+    class_exceed: np.ndarray | None = None
 
 
 _PER_EPISODE = ("episodes", "mean_lqr", "exceed", "sinr_db_sum", "tx_count",
                 "age_sum", "updates", "generated", "delivered", "dropped", "ap", "sensor")
 _PER_EPISODE_OPTIONAL = ("aoi", "uplink_errors", "downlink_sent", "downlink_errors",
-                         "downlink_sinr_db_sum")
+                         "downlink_sinr_db_sum", "classes", "class_exceed")
 
 
 def hist_percentile(counts: np.ndarray, q: float) -> float:
@@ -171,6 +175,7 @@ class SimulationResult(BatchResult):
     histogram_range_log10: tuple[float, float] = (0.0, 0.0)
     fallen_cost: float = float("inf")
     over_the_air: bool = False
+    class_names: tuple[str, ...] = ()
 
     @property
     def plant_steps(self) -> int:
@@ -245,6 +250,49 @@ class SimulationResult(BatchResult):
             "plant_steps_per_s": float(samples / self.elapsed_s) if self.elapsed_s else 0.0,
         }
         out.update({f"stat_{k}": v for k, v in self.stats.items()})
+        return out
+
+    def class_summaries(self) -> dict[str, dict[str, Any]]:
+        """Each subnetwork class's metrics (``deployment.classes``; empty without): over the
+        plants of that class in every episode, the percentiles of the mean LQR cost, the
+        fallen share, the failure rate (each test with the class's own threshold), the
+        packet accounting and the plant count; [`summary`][cosim.results.SimulationResult.summary]
+        is over all plants."""
+        if self.classes is None or self.class_exceed is None:
+            return {}
+        out: dict[str, dict[str, Any]] = {}
+        for c, name in enumerate(self.class_names):
+            mine = self.classes == c
+            m = self.mean_lqr[mine]
+            plants = int(mine.sum())
+            samples = plants * self.horizon_steps
+            gen, dlv = int(self.generated[mine].sum()), int(self.delivered[mine].sum())
+            drop = int(self.dropped[mine].sum())
+            exceed = self.class_exceed[:, c].sum(axis=0)
+            nan = float("nan")
+            row: dict[str, Any] = {
+                "class": name,
+                "plants": plants,
+                "p99_mean_lqr": float(np.percentile(m, 99)) if plants else nan,
+                "median_mean_lqr": float(np.median(m)) if plants else nan,
+                "mean_mean_lqr": float(np.mean(m)) if plants else nan,
+                "max_mean_lqr": float(np.max(m)) if plants else nan,
+                "fallen_share": float(np.mean(m > self.fallen_cost)) if plants else nan,
+                "failure_rate": float(exceed.max() / samples) if samples and len(exceed)
+                else nan,
+                **{f"p_{t}_exceed": float(exceed[f] / samples) if samples else nan
+                   for f, (t, _) in enumerate(self.failure)},
+                "packets_generated": gen,
+                "packets_delivered": dlv,
+                "delivered_share": dlv / gen if gen else nan,
+                "packets_dropped": drop,
+                "dropped_share": drop / gen if gen else nan,
+            }
+            if self.uplink_errors is not None and self.over_the_air:
+                row["uplink_errors"] = int(self.uplink_errors[mine].sum())
+            if self.downlink_errors is not None:
+                row["downlink_errors"] = int(self.downlink_errors[mine].sum())
+            out[name] = row
         return out
 
     def _aoi_summary(self) -> dict[str, float]:
@@ -322,4 +370,5 @@ def merge(scheme: str, kind: str, parts: Sequence[BatchResult], scenario: Scenar
         histogram_range_log10=scenario.metrics.histogram_range_log10,
         fallen_cost=scenario.metrics.fallen_cost,
         over_the_air=scenario.radio.downlink == "over_the_air",
+        class_names=tuple(c.name for c in scenario.deployment.classes),
     )

@@ -28,6 +28,7 @@ class Stream(IntEnum):
     MOBILITY = 10  # headings and waypoint choices of moving subnetworks
     SHADOW_MAP = 11  # the shadowing map and the LOS uniforms of moving subnetworks
     DOWNLINK_ERROR = 12  # the finite-blocklength draws of the commands over the air
+    CLASSES = 13  # each subnetwork's class and packet size (deployment.classes)
 
 
 def generator(seed: int, episode: int, stream: Stream) -> np.random.Generator:

@@ -38,6 +38,31 @@ class Thresholds(tuple):
     (name, number) pairs in the given order so the frozen scenario stays hashable."""
 
 
+class Settings(tuple):
+    """A mapping of keys to any plain values (``{cartpole: {half_length_m: 0.05}}``), kept as
+    a tuple of (key, value) pairs (mappings within as Settings, lists as tuples) so the frozen
+    scenario stays hashable; [`plain`][cosim.schema.Settings.plain] gives the mapping back."""
+
+    def plain(self) -> dict[str, Any]:
+        return {k: _unfreeze(v) for k, v in self}
+
+
+def _freeze(v: Any) -> Any:
+    if isinstance(v, dict):
+        return Settings((str(k), _freeze(x)) for k, x in v.items())
+    if isinstance(v, list | tuple):
+        return tuple(_freeze(x) for x in v)
+    return v
+
+
+def _unfreeze(v: Any) -> Any:
+    if isinstance(v, Settings):
+        return v.plain()
+    if isinstance(v, tuple):
+        return [_unfreeze(x) for x in v]
+    return v
+
+
 def type_name(tp: Any) -> str:
     return getattr(tp, "__name__", str(tp))
 
@@ -78,6 +103,9 @@ def coerce(value: Any, tp: Any, key: str) -> Any:
     if tp is str:
         check(isinstance(value, str), key, f"must be a string, not {value!r}")
         return value
+    if tp is Settings:
+        check(isinstance(value, dict | Settings), key, "must be a mapping of keys to values")
+        return value if isinstance(value, Settings) else _freeze(value)
     if tp is Thresholds:
         check(isinstance(value, dict | tuple | list), key,
               "must be a mapping of names to numbers")

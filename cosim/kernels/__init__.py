@@ -110,6 +110,7 @@ COLD = cache_is_cold(_numba_caches(_HERE))
 
 from cosim.kernels.ages import ages
 from cosim.kernels.buffers import enqueue
+from cosim.kernels.classes import actuate_each, advance_each, cost_each, decide_each, enqueue_each
 from cosim.kernels.controller import actuate, decide
 from cosim.kernels.downlink import downlink
 from cosim.kernels.fading import ar1_gain, ar1_gain_counter, block_gain_counter
@@ -120,6 +121,7 @@ from cosim.kernels.medium import subslot
 from cosim.kernels.plant import advance, cost, settle
 from cosim.kernels.subband_medium import subslot_subbands
 
-__all__ = ["actuate", "advance", "ages", "ar1_gain", "ar1_gain_counter", "block_gain_counter",
-           "cost", "decide", "downlink", "enqueue", "hist_bins", "histogram_edges",
+__all__ = ["actuate", "actuate_each", "advance", "advance_each", "ages", "ar1_gain", "ar1_gain_counter", "block_gain_counter",
+           "cost", "cost_each", "decide", "decide_each", "downlink", "enqueue", "enqueue_each",
+           "hist_bins", "histogram_edges",
            "histogram_table", "pack_model", "settle", "subslot", "subslot_subbands"]

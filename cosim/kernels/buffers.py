@@ -7,9 +7,11 @@ and the received packets reach the access point's inbox
 
 The kernels take the buffers as one group, the tuple ``buffers`` = (plant_f, plant_i,
 nonempty, ring_x, ring_t) ([`cosim.engine.BatchState.buffers`][cosim.engine.BatchState.buffers]),
-and the radio link's constants as another, ``link`` = (radio, fbl, link_keys): the packed radio
-vector (noise, bandwidth, slot duration, packet bits: the ``R_*`` rows of cosim/kernels/layout.py),
-whether the finite-blocklength link decodes the packets, and its per-episode draw words. Plain
+and the radio link's constants as another, ``link`` = (radio, fbl, link_keys, packet_bits): the
+packed radio vector (noise, bandwidth, slot duration, packet bits: the ``R_*`` rows of
+cosim/kernels/layout.py), whether the finite-blocklength link decodes the packets, its
+per-episode draw words and each plant's packet size in bits ``packet_bits[e, n]`` (its class's,
+``deployment.classes``; without classes every plant's is the traffic's). Plain
 tuples, not named tuples or structrefs: numba types a tuple of arrays as fast as the arrays
 themselves, a named tuple or a structref costs microseconds more per call.
 """
@@ -34,7 +36,6 @@ from cosim.kernels.layout import (
     HEAD_BITS,
     LOST,
     PHASE,
-    R_BITS,
     UL_ERRORS,
     X0,
 )
@@ -48,35 +49,42 @@ def enqueue(buffers, t, period, noise, row, has_noise, lower, width, packet_bits
     their buffer, a FIFO ring of L packets (head index, count); a full buffer first drops
     its oldest packet (the head moves on, ``DROPPED`` counts it). A packet that arrives in
     an empty buffer, or becomes the head after a drop, has all its bits left to send."""
-    plant_f, plant_i, nonempty, ring_x, ring_t = buffers
+    plant_f, plant_i = buffers[0], buffers[1]
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
-    cap, nx = ring_x.shape[2], ring_x.shape[3]
     off = t % period
     for e in range(e_n):
         for n in range(n_n):
             if plant_i[PHASE, e, n] != off:
                 continue
-            count = plant_i[COUNT, e, n]
-            if count == cap:
-                plant_i[DROPPED, e, n] += 1
-                head = plant_i[HEAD, e, n] + 1
-                plant_i[HEAD, e, n] = 0 if head == cap else head
-                count -= 1
-                plant_f[HEAD_BITS, e, n] = packet_bits
-            elif count == 0:
-                plant_f[HEAD_BITS, e, n] = packet_bits
-            tail = plant_i[HEAD, e, n] + count
-            if tail >= cap:
-                tail -= cap
-            for i in range(nx):
-                v = plant_f[X0 + i, e, n]
-                if has_noise:
-                    v = v + (lower[i] + width[i] * noise[row, e, i, n])
-                ring_x[e, n, tail, i] = v
-            ring_t[e, n, tail] = t
-            plant_i[COUNT, e, n] = count + 1
-            plant_i[GENERATED, e, n] += 1
-            nonempty[e, n] = True
+            enqueue_plant(buffers, e, n, t, noise, row, has_noise, lower, width, packet_bits)
+
+
+@njit(inline="always")
+def enqueue_plant(buffers, e, n, t, noise, row, has_noise, lower, width, packet_bits):
+    """Sensor (e, n) adds x(t) to its buffer ([`enqueue`][cosim.kernels.buffers.enqueue])."""
+    plant_f, plant_i, nonempty, ring_x, ring_t = buffers
+    cap, nx = ring_x.shape[2], ring_x.shape[3]
+    count = plant_i[COUNT, e, n]
+    if count == cap:
+        plant_i[DROPPED, e, n] += 1
+        head = plant_i[HEAD, e, n] + 1
+        plant_i[HEAD, e, n] = 0 if head == cap else head
+        count -= 1
+        plant_f[HEAD_BITS, e, n] = packet_bits
+    elif count == 0:
+        plant_f[HEAD_BITS, e, n] = packet_bits
+    tail = plant_i[HEAD, e, n] + count
+    if tail >= cap:
+        tail -= cap
+    for i in range(nx):
+        v = plant_f[X0 + i, e, n]
+        if has_noise:
+            v = v + (lower[i] + width[i] * noise[row, e, i, n])
+        ring_x[e, n, tail, i] = v
+    ring_t[e, n, tail] = t
+    plant_i[COUNT, e, n] = count + 1
+    plant_i[GENERATED, e, n] += 1
+    nonempty[e, n] = True
 
 
 @njit(inline="always")
@@ -119,13 +127,13 @@ def drain(buffers, link, senders, counts, bits, uses, disp, tick):
     unpacked once per slot, not per episode or transmitter (each unpacking costs reference
     counts), and the Shannon loop carries no finite-blocklength code."""
     plant_f, plant_i, nonempty, ring_x, ring_t = buffers
-    radio, fbl, link_keys = link
-    pbits = radio[R_BITS]
+    _, fbl, link_keys, packet_bits = link
     n_n, cap = plant_f.shape[2], ring_x.shape[2]
     if not fbl:  # the Shannon link
         for e in range(counts.shape[0]):
             for j in range(counts[e]):
                 n = senders[e, j]
+                pbits = packet_bits[e, n]  # its packets' size (its class's, or everyone's)
                 queued = plant_i[COUNT, e, n]
                 backlog = plant_f[HEAD_BITS, e, n] + (queued - 1) * pbits
                 left = backlog - min(bits[e, j], backlog)
@@ -144,6 +152,7 @@ def drain(buffers, link, senders, counts, bits, uses, disp, tick):
         key, gamma = link_keys[e, 0], link_keys[e, 1]
         for j in range(counts[e]):
             n = senders[e, j]
+            pbits = packet_bits[e, n]
             queued = plant_i[COUNT, e, n]
             c0 = (uint64(tick) * uint64(n_n) + uint64(n)) * uint64(cap)
             done, left, a_n, a_i, a_w, lost = fbl_slot(

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from cosim.errors import InputError
-from cosim.schema import check
+from cosim.schema import Settings, check
 from cosim.timing import TTI_MS
 
 
@@ -114,8 +114,46 @@ class Mobility:
 
 
 @dataclass(frozen=True)
+class SubnetworkClass:
+    """One class of subnetworks (``deployment.classes``, docs/model.md#subnetwork-classes):
+    its ``name``, its ``share`` of the subnetworks (each subnetwork draws its class with
+    these probabilities) or its ``count`` (exactly so many per episode), the keys of the
+    ``plant`` section it changes (``{cartpole: {half_length_m: 0.05}}``, ``Q``, ``failure``,
+    ...), its sensor ``period_ms`` (0: ``traffic.period_ms``) and its ``packet_bytes`` (0:
+    ``traffic.packet_bytes``; a list: each subnetwork draws one of them, uniformly)."""
+
+    name: str = ""
+    share: float = 0.0
+    count: int = 0
+    plant: Settings = Settings()
+    period_ms: int = 0
+    packet_bytes: int | tuple[int, ...] = 0
+
+    @property
+    def packet_choices(self) -> tuple[int, ...]:
+        """The packet sizes a subnetwork of the class draws from (empty: the traffic's)."""
+        v = self.packet_bytes
+        return v if isinstance(v, tuple) else (() if v == 0 else (v,))
+
+    def validate(self, p: str) -> None:
+        check(self.name.isidentifier(), f"{p}.name",
+              "must name the class (letters, digits, underscores)")
+        check(0.0 <= self.share <= 1.0, f"{p}.share", "must be in [0, 1]")
+        check(self.count >= 0, f"{p}.count", "must be >= 0")
+        check(self.period_ms >= 0, f"{p}.period_ms",
+              "must be a whole number of ms >= 1 (or 0: traffic.period_ms)")
+        check(isinstance(self.packet_bytes, tuple) or self.packet_bytes >= 0,
+              f"{p}.packet_bytes", "must be >= 1 (or 0: traffic.packet_bytes)")
+        check(not isinstance(self.packet_bytes, tuple) or (
+            len(self.packet_bytes) >= 1 and min(self.packet_bytes) >= 1),
+            f"{p}.packet_bytes", "a list of sizes to draw from must hold sizes >= 1")
+
+
+@dataclass(frozen=True)
 class Deployment:
-    """Factory hall and subnetwork placement (paper Table I, docs/model.md#deployment)."""
+    """Factory hall and subnetwork placement (paper Table I, docs/model.md#deployment);
+    ``classes``: the subnetwork classes (none: every subnetwork is the scenario's plant,
+    period and packet)."""
 
     subnetworks: int = 30
     area_m: tuple[float, float] = (20.0, 20.0)
@@ -124,9 +162,11 @@ class Deployment:
     sensor_distance_m: tuple[float, float] = (0.5, 2.0)
     placement_attempts: int = 20000
     mobility: Mobility = Mobility()
+    classes: tuple[SubnetworkClass, ...] = ()
 
     def validate(self, p: str) -> None:
         check(self.subnetworks >= 1, f"{p}.subnetworks", "must be >= 1")
+        self._validate_classes(f"{p}.classes")
         check(all(a > 0 for a in self.area_m), f"{p}.area_m", "sides must be > 0")
         check(self.radius_m > 0, f"{p}.radius_m", "must be > 0")
         check(
@@ -155,6 +195,24 @@ class Deployment:
                 f" m inner square (at most {int(bound)} fit)",
             )
 
+
+    def _validate_classes(self, p: str) -> None:
+        cls = self.classes
+        if not cls:
+            return
+        names = [c.name for c in cls]
+        check(len(set(names)) == len(names), p, f"class names must differ ({', '.join(names)})")
+        by_count = [c.count > 0 for c in cls]
+        by_share = [c.share > 0 for c in cls]
+        check(all(by_count) != all(by_share) and (all(by_count) or all(by_share)), p,
+              "give every class a share (> 0) or every class a count (> 0), not both")
+        if all(by_share):
+            total = sum(c.share for c in cls)
+            check(abs(total - 1.0) <= 1e-9, p, f"the shares must sum to 1, not {total:g}")
+        else:
+            total_n = sum(c.count for c in cls)
+            check(total_n == self.subnetworks, p, f"the counts must sum to subnetworks "
+                  f"({self.subnetworks}), not {total_n}")
 
 @dataclass(frozen=True)
 class Channel:

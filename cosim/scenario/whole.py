@@ -29,7 +29,7 @@ from cosim.scenario.sections import (
     SchemeSpec,
     Traffic,
 )
-from cosim.schema import Thresholds
+from cosim.schema import Settings, Thresholds
 
 
 @dataclass(frozen=True)
@@ -134,6 +134,8 @@ class Scenario:
 
 
 def _plain(v: Any) -> Any:
+    if isinstance(v, Settings):
+        return v.plain()
     if isinstance(v, Thresholds):
         return {k: x for k, x in v}
     if isinstance(v, Mapping):
@@ -149,6 +151,7 @@ LATER_KEYS: dict[tuple[str, str], Any] = {
     ("radio", "downlink"): "ideal",  # before the downlink over the air
     ("channel", "fading_generator"): "stream",
     ("deployment", "mobility"): _plain(dataclasses.asdict(Mobility())),
+    ("deployment", "classes"): [],  # before subnetwork classes: one plant, period, packet
     # before any linear plant: the cart-pole given by A_c, B_c, its gain computed
     ("plant", "A"): [], ("plant", "B"): [], ("plant", "K"): [], ("plant", "states"): [],
     ("plant", "failure"): {},

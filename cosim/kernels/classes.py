@@ -1,0 +1,218 @@
+"""The plant, controller and sensor events of a batch whose subnetworks belong to classes
+(``deployment.classes``): each plant (e, n) has its own packed model vector
+``models[e, n, :]`` (its class's, [`cosim.kernels.layout.pack_model`][cosim.kernels.layout.pack_model],
+with the class index appended after the failure tests; every class has the same sizes n, m and
+failure tests; the meters count each class's exceedances after the overall ones, column
+``EXCEED0 + F (1 + c) + f``), its own sensor period
+``periods[e, n]`` and packet size ``packet_bits[e, n]``.
+
+The arithmetic of each plant is that of the single-model kernels, term for term and in the
+same order ([`cosim.kernels.plant`][cosim.kernels.plant], [`cosim.kernels.controller`][cosim.kernels.controller],
+[`cosim.kernels.buffers.enqueue`][cosim.kernels.buffers.enqueue]), so a scenario of one class
+gives the numbers of the same scenario without classes bit for bit. The loops run per plant
+(its model's entries read from its own vector); a scenario without classes never runs them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from cosim.kernels.buffers import enqueue_plant
+from cosim.kernels.histogram import CELL_SHIFT
+from cosim.kernels.layout import (
+    ACT_TIME,
+    AGE_SUM,
+    COST,
+    DYN_CARTPOLE,
+    ETA,
+    ETAV,
+    EXCEED0,
+    GOT,
+    GOT_TIME,
+    M_A,
+    M_DYN,
+    M_G,
+    M_LEN,
+    M_MC,
+    M_MP,
+    M_NFAIL,
+    M_NU,
+    M_NX,
+    M_TAU,
+    M_WRAP,
+    PHASE,
+    UPDATES,
+    X0,
+    model_offsets,
+)
+from cosim.kernels.plant import _clip_wrap, _mod, cartpole_step
+
+
+@njit(cache=True)
+def advance_each(plant_f, models, w, row, has_w):
+    """One plant step over the batch, each plant with its own model: the linear step of
+    [`cosim.kernels.plant.advance`][cosim.kernels.plant.advance] (A's nonzero entries by
+    column, then B's by input, then w; clipped; the wrapped state wrapped) or the nonlinear
+    cart-pole's ([`cartpole_step`][cosim.kernels.plant.cartpole_step])."""
+    e_n, n_n = plant_f.shape[1], plant_f.shape[2]
+    nx, nu = int(models[0, 0, M_NX]), int(models[0, 0, M_NU])
+    ob, _, _, _, obound, _, _ = model_offsets(nx, nu)
+    u0 = X0 + 3 * nx
+    nxt = np.empty(nx)
+    for e in range(e_n):
+        for n in range(n_n):
+            model = models[e, n]
+            wrap = int(model[M_WRAP])
+            if int(model[M_DYN]) == DYN_CARTPOLE:
+                v0, v1, v2, v3 = cartpole_step(
+                    plant_f[X0, e, n], plant_f[X0 + 1, e, n], plant_f[X0 + 2, e, n],
+                    plant_f[X0 + 3, e, n], plant_f[u0, e, n], model[M_MC], model[M_MP],
+                    model[M_LEN], model[M_G], model[M_TAU])
+                if has_w:
+                    v0, v1 = v0 + w[row, e, 0, n], v1 + w[row, e, 1, n]
+                    v2, v3 = v2 + w[row, e, 2, n], v3 + w[row, e, 3, n]
+                plant_f[X0, e, n] = _clip_wrap(v0, model[obound], wrap == 0)
+                plant_f[X0 + 1, e, n] = _clip_wrap(v1, model[obound + 1], wrap == 1)
+                plant_f[X0 + 2, e, n] = _clip_wrap(v2, model[obound + 2], wrap == 2)
+                plant_f[X0 + 3, e, n] = _clip_wrap(v3, model[obound + 3], wrap == 3)
+                continue
+            for i in range(nx):
+                s = 0.0
+                for j in range(nx):
+                    aij = model[M_A + nx * i + j]
+                    if aij != 0.0:
+                        s += aij * plant_f[X0 + j, e, n]
+                for j in range(nu):
+                    bij = model[ob + nu * i + j]
+                    if bij != 0.0:
+                        s += bij * plant_f[u0 + j, e, n]
+                if has_w:
+                    s += w[row, e, i, n]
+                lo, hi = -model[obound + i], model[obound + i]
+                nxt[i] = lo if s < lo else (hi if s > hi else s)
+            if wrap >= 0:
+                nxt[wrap] = _mod(nxt[wrap] + np.pi, 2.0 * np.pi) - np.pi
+            for i in range(nx):
+                plant_f[X0 + i, e, n] = nxt[i]
+
+
+@njit(cache=True)
+def cost_each(plant_f, plant_bits, models, meter_i, hist, edges, table):
+    """eta = x'Qx + u'Ru of every plant and of its controller's view with its own Q, R, and
+    the failure tests with its own thresholds, summed as
+    [`cosim.kernels.plant.cost`][cosim.kernels.plant.cost] does."""
+    e_n, n_n = plant_f.shape[1], plant_f.shape[2]
+    nx, nu = int(models[0, 0, M_NX]), int(models[0, 0, M_NU])
+    _, oq, orr, _, _, _, ofail = model_offsets(nx, nu)
+    u0 = X0 + 3 * nx
+    n_fail = int(models[0, 0, M_NFAIL])
+    nb = edges.size
+    for e in range(e_n):
+        for n in range(n_n):
+            model = models[e, n]
+            ru = 0.0
+            for i in range(nu):
+                for j in range(nu):
+                    rij = model[orr + nu * i + j]
+                    if rij != 0.0:
+                        ru += rij * plant_f[u0 + i, e, n] * plant_f[u0 + j, e, n]
+            for which in range(2):
+                r0 = X0 if which == 0 else X0 + nx
+                acc = 0.0
+                for i in range(nx):
+                    s = 0.0
+                    for j in range(nx):
+                        qij = model[oq + nx * i + j]
+                        if qij != 0.0:
+                            s += qij * plant_f[r0 + j, e, n]
+                    if i == 0:
+                        acc = plant_f[r0 + i, e, n] * s
+                    else:
+                        acc += plant_f[r0 + i, e, n] * s
+                if which == 0:
+                    eta = acc + ru
+                    plant_f[ETA, e, n] = eta
+                    plant_f[COST, e, n] += eta
+                else:
+                    plant_f[ETAV, e, n] = acc + ru
+            own = EXCEED0 + n_fail * (1 + int(model[ofail + 2 * n_fail]))  # its class's
+            for f in range(n_fail):
+                state = X0 + int(model[ofail + 2 * f])
+                v = abs(plant_f[state, e, n])
+                if v > model[ofail + 2 * f + 1]:
+                    meter_i[e, EXCEED0 + f] += 1
+                    meter_i[e, own + f] += 1
+                k = table[(plant_bits[state, e, n] & 0x7FFFFFFFFFFFFFFF) >> CELL_SHIFT]
+                while k < nb and edges[k] <= v:
+                    k += 1
+                hist[f, k] += 1
+
+
+@njit(cache=True)
+def _act_each(plant_f, models, meter_f, meter_i, got, got_x, got_t, t, act_t):
+    """[`cosim.kernels.controller`][cosim.kernels.controller]'s forces u = -K x~ (eq. (2)),
+    each plant with its own gain and actuator bound."""
+    e_n, n_n = plant_f.shape[1], plant_f.shape[2]
+    nx, nu = int(models[0, 0, M_NX]), int(models[0, 0, M_NU])
+    _, _, _, ok, _, oforce, _ = model_offsets(nx, nu)
+    xv0, u0 = X0 + nx, X0 + 3 * nx
+    for e in range(e_n):
+        age, upd = 0, 0
+        for n in range(n_n):
+            if got[e, n]:
+                model = models[e, n]
+                for i in range(nx):
+                    plant_f[xv0 + i, e, n] = got_x[i, e, n]
+                for i in range(nu):
+                    u = 0.0
+                    for j in range(nx):
+                        u -= model[ok + nx * i + j] * got_x[j, e, n]
+                    bound = model[oforce + i]
+                    u = -bound if u < -bound else (bound if u > bound else u)
+                    plant_f[u0 + i, e, n] = u
+                age += t - got_t[e, n]
+                act_t[e, n] = got_t[e, n]
+                upd += 1
+        meter_f[e, AGE_SUM] += age
+        meter_i[e, UPDATES] += upd
+
+
+@njit(cache=True)
+def actuate_each(plant_f, delay_x, delay_i, t, delay, models, meter_f, meter_i, act_t):
+    """(d >= 1) [`cosim.kernels.controller.actuate`][cosim.kernels.controller.actuate] with
+    per-plant models."""
+    k = t % delay
+    _act_each(plant_f, models, meter_f, meter_i, delay_i[k, 0], delay_x[k], delay_i[k, 1], t,
+              act_t)
+
+
+@njit(cache=True)
+def decide_each(plant_f, plant_i, delay_x, delay_i, t, delay, models, meter_f, meter_i):
+    """[`cosim.kernels.controller.decide`][cosim.kernels.controller.decide] with per-plant
+    models."""
+    nx = int(models[0, 0, M_NX])
+    got0 = X0 + 2 * nx
+    if delay == 0:
+        _act_each(plant_f, models, meter_f, meter_i, plant_i[GOT], plant_f[got0:got0 + nx],
+                  plant_i[GOT_TIME], t, plant_i[ACT_TIME])
+    else:
+        k = t % delay
+        delay_x[k, :, :, :] = plant_f[got0:got0 + nx]
+        delay_i[k, 0] = plant_i[GOT]
+        delay_i[k, 1] = plant_i[GOT_TIME]
+    plant_i[GOT, :, :] = 0
+
+
+@njit(cache=True)
+def enqueue_each(buffers, t, periods, noise, row, has_noise, lower, width, packet_bits):
+    """[`cosim.kernels.buffers.enqueue`][cosim.kernels.buffers.enqueue] with per-plant sensor
+    periods (plant (e, n) senses when t mod ``periods[e, n]`` is its phase) and packet sizes
+    ``packet_bits[e, n]``."""
+    plant_f, plant_i = buffers[0], buffers[1]
+    e_n, n_n = plant_f.shape[1], plant_f.shape[2]
+    for e in range(e_n):
+        for n in range(n_n):
+            if plant_i[PHASE, e, n] == t % periods[e, n]:
+                enqueue_plant(buffers, e, n, t, noise, row, has_noise, lower, width,
+                              packet_bits[e, n])
