@@ -244,6 +244,8 @@ def write_run(directory: Path, scenario: Scenario, results: Sequence[SimulationR
             for r in results
         ],
     }
+    if scenario.deployment.classes:  # each scheme's metrics per subnetwork class
+        summary["classes"] = {r.scheme: r.class_summaries() for r in results}
     write_json(directory / "summary.json", summary)
     with open(directory / "mean_lqr.csv", "w", newline="") as fh:
         w = csv.writer(fh)

@@ -48,7 +48,7 @@ from cosim.workers import effective_jobs
 
 if TYPE_CHECKING:  # pragma: no cover
     from cosim.recording import RecordingInfo
-from cosim.table import format_table
+from cosim.table import class_rows, format_table
 
 
 def add_parser(sub, name: str) -> None:
@@ -253,6 +253,9 @@ def main(args: argparse.Namespace) -> int:
              f"{scenario.horizon_steps} steps, seed {seed}")
     paper, note = comparable_paper_p99(scenario)
     print(format_table(rows, title, paper=paper))
+    per_class = class_rows(results)
+    if per_class:
+        print("\n" + format_table(per_class, "per subnetwork class"))
     if note:
         print(f"({note})")
     if compared is not None:

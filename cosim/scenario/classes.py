@@ -21,10 +21,12 @@ the loop delay sets the streams' timeline."""
 
 
 def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """``over`` on ``base``: the cart-pole's constants key by key, every other key whole
+    (a class's ``failure`` replaces the scenario's)."""
     out = dict(base)
     for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) \
-            else v
+        out[k] = _merge(out[k], v) if k == "cartpole" and isinstance(v, dict) and \
+            isinstance(out.get(k), dict) else v
     return out
 
 

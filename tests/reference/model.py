@@ -58,6 +58,7 @@ from 0 before the first.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -340,6 +341,8 @@ class Reference:
     queue_bits: np.ndarray | None = None
     delivered_before: np.ndarray | None = None
     lost_before: np.ndarray | None = None  # finite blocklength: a packet lost in TTI t - 1
+    classes: np.ndarray | None = None  # [episode, plant] each plant's class (0 without)
+    class_exceed: np.ndarray | None = None  # [episode, class, failure test]
     age_ms: np.ndarray | None = None
     # the ages of information after each TTI's decision, and the downlink SINR (dB, NaN: none)
     aoi_controller: np.ndarray | None = None
@@ -408,6 +411,46 @@ def log_bin(v: float, lo: float, hi: float, bins: int) -> int:
     return min(max(k, -1), bins) + 1
 
 
+def per_plant(sc: Scenario, seed: int, e: int) -> tuple[Any, ...]:
+    """Each plant's class and (A, B, Q, R, K, state bounds, input bounds, failure tests,
+    dynamics, cart-pole constants, sensor period, packet bits) in episode ``e``. With
+    ``deployment.classes`` (docs/model.md#subnetwork-classes) the class of each subnetwork is
+    re-drawn here from the CLASSES stream as documented: with shares ``choice(C, N, p)``, with
+    counts a permutation of the counts' classes; then one uniform per subnetwork picks its
+    packet size floor(u len) of its class's list; a class's plant is the class's resolved
+    plant section (its own matrices and gain computed here)."""
+    n = sc.deployment.subnetworks
+    classes = sc.deployment.classes
+    if not classes:
+        plants, cls = [sc.plant], np.zeros(n, int)
+        periods, sizes = np.full(n, sc.traffic.period_ms), np.full(n, sc.traffic.packet_bytes)
+    else:
+        from cosim.scenario.classes import class_plants
+
+        plants = list(class_plants(sc.deployment, sc.plant, sc.metrics))
+        rng = generator(seed, e, Stream.CLASSES)
+        if classes[0].count:
+            cls = rng.permutation(np.repeat(np.arange(len(classes)), [c.count for c in classes]))
+        else:
+            cls = rng.choice(len(classes), size=n, p=[c.share for c in classes])
+        u = rng.random(n)
+        periods = np.array([classes[c].period_ms or sc.traffic.period_ms for c in cls])
+        sizes = np.zeros(n, int)
+        for i in range(n):
+            lst = classes[cls[i]].packet_choices or (sc.traffic.packet_bytes,)
+            sizes[i] = lst[min(int(u[i] * len(lst)), len(lst) - 1)]
+    per = []
+    for cfg in plants:
+        one = dataclasses.replace(sc, plant=cfg)
+        a, b, q, r, k = plant_matrices(one)
+        nx, nu = b.shape
+        per.append((a, b, q, r, k, per_state(cfg.state_bound, nx)[:, 0],
+                    per_state(cfg.force_bound, nu)[:, 0], failure_tests(one), cfg.dynamics,
+                    cfg.cartpole))
+    cols = list(zip(*[per[c] for c in cls], strict=True))
+    return (cls, *cols, periods, 8.0 * sizes)
+
+
 def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: int,
                        episodes: int, powers: np.ndarray | None = None,
                        masks: np.ndarray | None = None,
@@ -455,6 +498,9 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     out.queue_bits, out.age_ms = np.zeros(shape), np.zeros(shape)
     out.aoi_controller, out.aoi_actuator = np.zeros(shape, int), np.zeros(shape, int)
     out.downlink_sinr_db = np.full(shape, np.nan)
+    out.class_exceed = np.zeros((episodes, max(1, len(sc.deployment.classes)), len(tests)),
+                                int)
+    out.classes = np.stack([per_plant(sc, seed, e)[0] for e in range(episodes)])
     out.downlink_sent, out.downlink_errors, out.uplink_errors = (
         np.zeros((episodes, n), int) for _ in range(3))
     fbl = radio.link_model == "finite_blocklength"
@@ -464,6 +510,8 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     def episode(e: int) -> None:
         """One episode, millisecond by millisecond."""
         lay = setup.layouts[e]
+        # each plant's model, period and packet (deployment.classes: its class's; else all alike)
+        cls, A, B, Q, R, K, BD, FB, TESTS, DYN, CP, PER, PB = per_plant(sc, seed, e)
         large, static = channel_gains(sc, seed, e, lay.sensor, lay.ap)
         out.gain[e] = static
         fading = Fading(sc, seed, e, large, static, None if tracks is None else tracks[e],
@@ -478,13 +526,13 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
         w = np.concatenate([prng.normal(0.0, w_std, (250, nx, n))
                             for _ in range(chunks)]) if w_std.max() > 0 else None
         if sc.traffic.phase == "random":
-            phase = generator(seed, e, Stream.PHASE).integers(0, period, n)
+            phase = generator(seed, e, Stream.PHASE).integers(0, PER, n)
         else:
             phase = np.zeros(n, int)
         u = np.zeros((n, nu))
         buffers: list[list[Packet]] = [[] for _ in range(n)]
         decided: dict[int, list[Packet | None]] = {}  # TTI -> newest delivered packet per plant
-        eta_seen = np.array([x[i] @ q @ x[i] for i in range(n)])  # eta(-1): x(0), u = 0
+        eta_seen = np.array([x[i] @ Q[i] @ x[i] for i in range(n)])  # eta(-1): x(0), u = 0
         total = np.zeros(n)
         lk = counter_keys(seed, [e], Stream.LINK_ERROR)[0]
         lkey, lgamma = int(lk[0]), int(lk[1])
@@ -498,19 +546,20 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
         def set_force(pkts: list[Packet | None], t: int) -> None:
             for i in range(n):
                 if pkts[i] is not None:
-                    u[i] = np.minimum(np.maximum(-(k @ pkts[i].state), -fbound), fbound)
+                    u[i] = np.minimum(np.maximum(-(K[i] @ pkts[i].state), -FB[i]), FB[i])
                     behind_force[i] = pkts[i].t
                     sums["age"] += t - pkts[i].t
                     sums["updates"] += 1
 
         def cost(t: int) -> None:
             for i in range(n):
-                eta = x[i] @ q @ x[i] + u[i] @ r @ u[i]
+                eta = x[i] @ Q[i] @ x[i] + u[i] @ R[i] @ u[i]
                 out.eta[e, t, i] = eta
                 total[i] += eta
                 eta_seen[i] = eta
-                for f, (state, threshold) in enumerate(tests):
+                for f, (state, threshold) in enumerate(TESTS[i]):
                     sums["exceed"][f] += abs(x[i, state]) > threshold
+                    out.class_exceed[e, cls[i], f] += abs(x[i, state]) > threshold
                     sums["hist"][f, log_bin(x[i, state], lo, hi, met.histogram_bins)] += 1
             out.states[e, t], out.inputs[e, t] = x.T, u.T
 
@@ -518,15 +567,15 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
             # ADVANCE (eq. (1))
             if t > 0:
                 for i in range(n):
-                    if p.dynamics == "nonlinear_cartpole":
-                        nxt = cartpole_euler(x[i], u[i, 0], p.cartpole)
+                    if DYN[i] == "nonlinear_cartpole":
+                        nxt = cartpole_euler(x[i], u[i, 0], CP[i])
                     elif p.dynamics in PLUGIN_PLANTS:
                         nxt = dc_motor_euler(x[i], u[i, 0], p.parameters)
                     else:
-                        nxt = a @ x[i] + b @ u[i]
+                        nxt = A[i] @ x[i] + B[i] @ u[i]
                     if w is not None:
                         nxt = nxt + w[t - 1, :, i]
-                    nxt = np.minimum(np.maximum(nxt, -bound), bound)
+                    nxt = np.minimum(np.maximum(nxt, -BD[i]), BD[i])
                     if p.wrap_angle:
                         th = names.index("theta")
                         nxt[th] = np.mod(nxt[th] + np.pi, 2 * np.pi) - np.pi
@@ -536,12 +585,12 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                 set_force(decided.pop(t - d), t)
             # SENSE
             for i in range(n):
-                if t % period == phase[i]:
+                if t % PER[i] == phase[i]:
                     sums["generated"] += 1
                     if len(buffers[i]) == cap:
                         buffers[i].pop(0)
                         sums["dropped"] += 1
-                    buffers[i].append(Packet(x[i] + meas[t, :, i], t, pbits))
+                    buffers[i].append(Packet(x[i] + meas[t, :, i], t, PB[i]))
             if d >= 1:
                 cost(t)
             # TTI
@@ -622,14 +671,14 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                         for pos, pk in enumerate(list(buf)):
                             if drained <= 0:
                                 break
-                            if rest >= pk.bits_left - 1e-9 * pbits:  # its last segment
+                            if rest >= pk.bits_left - 1e-9 * PB[i]:  # its last segment
                                 f = pk.bits_left / drained
                                 eps = block_error(pk.uses + f * n_slot, pk.info + f * bits,
-                                                  pk.disp + f * v_slot, pbits)
+                                                  pk.disp + f * v_slot, PB[i])
                                 rest -= pk.bits_left
                                 c = ((t * subslots + j) * n + i) * cap + pos
                                 if counter.uniform(counter.word(lkey, lgamma, c)) < eps:
-                                    pk.bits_left, pk.uses, pk.info, pk.disp = pbits, 0, 0, 0
+                                    pk.bits_left, pk.uses, pk.info, pk.disp = PB[i], 0, 0, 0
                                     lost[i] = True
                                     out.uplink_errors[e, i] += 1
                                     break
@@ -648,7 +697,7 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
                         take = min(bits, buf[0].bits_left)
                         buf[0].bits_left -= take
                         bits -= take
-                        if buf[0].bits_left <= 1e-9 * pbits:  # sent (a rounding margin)
+                        if buf[0].bits_left <= 1e-9 * PB[i]:  # sent (a rounding margin)
                             newest[i] = buf.pop(0)
                             sums["delivered"] += 1
                             got[i] += 1
