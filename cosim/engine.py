@@ -206,8 +206,8 @@ class BatchState:
         """The per-episode meters as the radio kernels take them: (meter_f, meter_i)."""
         return self.meter_f, self.meter_i
 
-    def backlog_bits(self, packet_bits: float) -> np.ndarray:
-        """Bits waiting in each buffer."""
+    def backlog_bits(self, packet_bits: float | np.ndarray) -> np.ndarray:
+        """Bits waiting in each buffer (``packet_bits``: one size, or each plant's [E, N])."""
         return np.where(self.count > 0,
                         self.plant_f[layout.HEAD_BITS] + (self.count - 1) * packet_bits, 0.0)
 

@@ -136,7 +136,8 @@ def test_table_has_a_row_per_class(two):
     ({"period_ms": -1}, "deployment.classes[0].period_ms", ">= 1"),
     ({"packet_bytes": [64, 0]}, "deployment.classes[0].packet_bytes", ">= 1"),
     ({"plant": {"A_c": [[0, 1], [0, 0]], "B_c": [[0], [1]], "Q": [[1, 0], [0, 1]],
-                "dynamics": "linear", "state_bound": 10, "failure": {"s0": 1.0}}},
+                "dynamics": "linear", "state_bound": 10, "failure": {"s0": 1.0},
+                "wrap_angle": False}},
      "deployment.classes[0].plant", "share the plant's state and input sizes"),
 ])
 def test_bad_class_specs_are_refused_in_one_line(change, key, words):

@@ -121,7 +121,7 @@ from cosim.kernels.medium import subslot
 from cosim.kernels.plant import advance, cost, settle
 from cosim.kernels.subband_medium import subslot_subbands
 
-__all__ = ["actuate", "actuate_each", "advance", "advance_each", "ages", "ar1_gain", "ar1_gain_counter", "block_gain_counter",
-           "cost", "cost_each", "decide", "decide_each", "downlink", "enqueue", "enqueue_each",
-           "hist_bins", "histogram_edges",
+__all__ = ["actuate", "actuate_each", "advance", "advance_each", "ages", "ar1_gain",
+           "ar1_gain_counter", "block_gain_counter", "cost", "cost_each", "decide", "decide_each",
+           "downlink", "enqueue", "enqueue_each", "hist_bins", "histogram_edges",
            "histogram_table", "pack_model", "settle", "subslot", "subslot_subbands"]

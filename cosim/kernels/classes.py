@@ -1,13 +1,14 @@
 """The plant, controller and sensor events of a batch whose subnetworks belong to classes
-(``deployment.classes``): each plant (e, n) has its own packed model vector
-``models[e, n, :]`` (its class's, [`cosim.kernels.layout.pack_model`][cosim.kernels.layout.pack_model],
-with the class index appended after the failure tests; every class has the same sizes n, m and
-failure tests; the meters count each class's exceedances after the overall ones, column
-``EXCEED0 + F (1 + c) + f``), its own sensor period
-``periods[e, n]`` and packet size ``packet_bits[e, n]``.
+(``deployment.classes``): each plant (e, n) has its own packed model vector ``models[e, n, :]``
+(its class's, [`cosim.kernels.layout.pack_model`][cosim.kernels.layout.pack_model], with the
+class index appended after the failure tests; every class has the same sizes n, m and failure
+tests; the meters count each class's exceedances after the overall ones, column
+``EXCEED0 + F (1 + c) + f``), its own sensor period ``periods[e, n]`` and packet size
+``packet_bits[e, n]``.
 
 The arithmetic of each plant is that of the single-model kernels, term for term and in the
-same order ([`cosim.kernels.plant`][cosim.kernels.plant], [`cosim.kernels.controller`][cosim.kernels.controller],
+same order ([`cosim.kernels.plant`][cosim.kernels.plant],
+[`cosim.kernels.controller`][cosim.kernels.controller],
 [`cosim.kernels.buffers.enqueue`][cosim.kernels.buffers.enqueue]), so a scenario of one class
 gives the numbers of the same scenario without classes bit for bit. The loops run per plant
 (its model's entries read from its own vector); a scenario without classes never runs them.

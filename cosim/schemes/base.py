@@ -103,7 +103,7 @@ class SlotView:
     episodes: np.ndarray | None = None
     seed: int = 0
     state: Any = field(default=None, repr=False)  # the engine's BatchState (feedback)
-    packet_bits: float = 0.0
+    packet_bits: float | np.ndarray = 0.0  # with subnetwork classes each plant's [E, N]
     last: Any = field(default=None, repr=False)  # (gain, power, mask, tx) of the last slot
     delivered_last: np.ndarray | None = field(default=None, repr=False)
     lost_last: np.ndarray | None = field(default=None, repr=False)

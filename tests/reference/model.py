@@ -467,18 +467,16 @@ def simulate_reference(sc: Scenario, scheme: str, params: dict[str, Any], seed: 
     (the engine's ``ap_track``): the large-scale gains are recomputed from them
     (:mod:`tests.reference.moving`)."""
     n, J = sc.deployment.subnetworks, sc.horizon_steps
-    a, b, q, r, k = plant_matrices(sc)
+    b = plant_matrices(sc)[1]  # the sizes (each plant's matrices: per_plant)
     p = sc.plant
     nx, nu = b.shape
     names, tests = state_names(sc), failure_tests(sc)
-    bound, fbound = per_state(p.state_bound, nx)[:, 0], per_state(p.force_bound, nu)[:, 0]
     radio = sc.radio
     kk = radio.subbands
     bw = radio.bandwidth_hz / kk
     noise_mw = BOLTZMANN * radio.temperature_k * bw * 10 ** (radio.noise_figure_db / 10) * 1e3
     p_max = 10 ** (radio.p_max_dbm / 10)
-    pbits, cap = 8.0 * sc.traffic.packet_bytes, sc.traffic.buffer_packets
-    period, d = sc.traffic.period_ms, p.control_delay_ms
+    cap, d = sc.traffic.buffer_packets, p.control_delay_ms  # period, packet: per_plant
     subslots = params.get("subslots", 1) if scheme == "round_robin" else 1
     over_the_air = radio.downlink == "over_the_air"
     share = radio.downlink_share if over_the_air else 0.0
