@@ -56,6 +56,7 @@ TESTS = [
     "tests/test_mobility.py",
     "tests/test_provenance.py",
     "tests/test_plugins.py",
+    "tests/test_classes.py",
 ]
 # engine-against-engine (v2 against v1) and golden-output comparisons: never used here
 EXCLUDED = re.compile(r"test_engine_v2|test_buffers|golden")  # v1 is gone: golden only
@@ -71,6 +72,19 @@ class Mutant:
 
 
 MUTANTS = [
+    # subnetwork classes (deployment.classes)
+    Mutant("class_period_ignored", "cosim/engine.py",
+           "period, bits = self.setup.period, self.plant_bits",
+           "period, bits = np.full_like(self.setup.period, self.sc.traffic.period_ms), "
+           "self.plant_bits", "every class senses at traffic.period_ms, not its own period"),
+    Mutant("class_packet_ignored", "cosim/engine.py",
+           "else 8.0 * setup.packet_bytes  # each plant's packet size in bits",
+           "else np.full((e, n), self.packet_bits)",
+           "every class sends traffic.packet_bytes, not its own packets"),
+    Mutant("class_plant_first", "cosim/engine.py",
+           "self.model_vec = np.ascontiguousarray(vecs[setup.classes])",
+           "self.model_vec = np.ascontiguousarray(vecs[np.zeros_like(setup.classes)])",
+           "every subnetwork steps the first class's plant"),
     # the first seven: noise, rate, gain, cost, CICA, self-interference, age
     Mutant("noise_x1.5", "cosim/kernels/medium.py",
            "sinr = signal / (max(rec[n] - signal, 0.0) + noise_mw)",

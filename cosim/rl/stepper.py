@@ -206,13 +206,13 @@ class EpisodeStepper:
             ch, pl = scenario.channel, scenario.plant
             if not (ch.fading_model == "static" or ch.fading != "rayleigh") or \
                     max(pl.per_state("process_noise_std")) > 0 or \
-                    scenario.deployment.mobility.moving or \
+                    scenario.deployment.mobility.moving or scenario.deployment.classes or \
                     scenario.radio.link_model != "shannon":
                 raise ValueError(
                     "terminate_on_fall=True with episodes > 1 restarts a fallen episode in "
                     "place, which needs channel.fading_model: static, "
-                    "plant.process_noise_std: 0, deployment.mobility.model: static and "
-                    "radio.link_model: shannon (their draws and motion follow the batch "
+                    "plant.process_noise_std: 0, deployment.mobility.model: static, no "
+                    "deployment.classes and radio.link_model: shannon (their draws and motion follow the batch "
                     "clock); give terminate_on_fall=False (every episode then runs to "
                     "horizon_steps)")
         self.autoreset = autoreset
