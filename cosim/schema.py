@@ -41,7 +41,7 @@ class Thresholds(tuple):
 class Settings(tuple):
     """A mapping of keys to any plain values (``{cartpole: {half_length_m: 0.05}}``), kept as
     a tuple of (key, value) pairs (mappings within as Settings, lists as tuples) so the frozen
-    scenario stays hashable; [`plain`][cosim.schema.Settings.plain] gives the mapping back."""
+    scenario stays hashable; ``plain`` gives the mapping back."""
 
     def plain(self) -> dict[str, Any]:
         return {k: _unfreeze(v) for k, v in self}

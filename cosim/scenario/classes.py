@@ -74,7 +74,7 @@ def class_plants(deployment: Deployment, plant: Plant, metrics: Metrics) -> tupl
 
 
 def class_problem(deployment: Deployment, plant: Plant, metrics: Metrics) -> FieldError | None:
-    """The error [`class_plants`][cosim.scenario.classes.class_plants] raises, or ``None``."""
+    """The error ``class_plants`` raises, or ``None``."""
     try:
         class_plants(deployment, plant, metrics)
     except FieldError as exc:
