@@ -225,7 +225,9 @@ def write_run(directory: Path, scenario: Scenario, results: Sequence[SimulationR
     ``summary.json`` holds each scheme's Table II row and the fixed-bin histograms of
     |x| and |theta| behind the CCDFs (bin edges in log10, with under/overflow bins), the
     counts of the ages of information ([`aoi_histograms`][cosim.rundir.aoi_histograms]), and
-    what the run was made with ([`cosim.provenance.made_with`][cosim.provenance.made_with]).
+    what the run was made with ([`cosim.provenance.made_with`][cosim.provenance.made_with]);
+    with subnetwork classes a ``classes`` section, scheme -> class -> that class's metrics
+    ([`SimulationResult.class_summaries`][cosim.results.SimulationResult.class_summaries]).
     """
     directory = Path(directory)
     (directory / "scenario.yaml").write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))

@@ -148,3 +148,19 @@ def test_bad_class_specs_are_refused_in_one_line(change, key, words):
                                      else key), info.value.key
     assert words in info.value.message, info.value.message
     assert "\n" not in str(info.value)
+
+
+def test_summary_json_has_each_class_and_the_file_reloads(two, tmp_path):
+    import json
+
+    from cosim.rundir import write_run
+
+    sc, res, _ = two
+    write_run(tmp_path, sc, [res])
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    rows = saved["classes"]["fixed"]
+    assert set(rows) == {"short_pole", "long_pole"}
+    assert sum(r["plants"] for r in rows.values()) == res.mean_lqr.size
+    assert sum(r["packets_generated"] for r in rows.values()) == int(res.generated.sum())
+    again = scenario_from_dict(sc.to_dict())
+    assert again.deployment == sc.deployment and again.plant == sc.plant

@@ -40,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # independent checks, fastest killers first
 TESTS = [
+    "tests/test_classes.py",
     "tests/test_plant_matrices.py",
     "tests/test_summary_by_hand.py",
     "tests/test_downlink.py",
@@ -56,7 +57,6 @@ TESTS = [
     "tests/test_mobility.py",
     "tests/test_provenance.py",
     "tests/test_plugins.py",
-    "tests/test_classes.py",
 ]
 # engine-against-engine (v2 against v1) and golden-output comparisons: never used here
 EXCLUDED = re.compile(r"test_engine_v2|test_buffers|golden")  # v1 is gone: golden only
