@@ -212,9 +212,9 @@ class EpisodeStepper:
                     "terminate_on_fall=True with episodes > 1 restarts a fallen episode in "
                     "place, which needs channel.fading_model: static, "
                     "plant.process_noise_std: 0, deployment.mobility.model: static, no "
-                    "deployment.classes and radio.link_model: shannon (their draws and motion follow the batch "
-                    "clock); give terminate_on_fall=False (every episode then runs to "
-                    "horizon_steps)")
+                    "deployment.classes and radio.link_model: shannon (their draws and "
+                    "motion follow the batch clock); give terminate_on_fall=False (every "
+                    "episode then runs to horizon_steps)")
         self.autoreset = autoreset
         self.scheme = ActionScheme((self.episodes, self.subnetworks), self.subbands, allocator)
         self.sim: SteppedBatch | None = None
