@@ -253,11 +253,11 @@ def main(args: argparse.Namespace) -> int:
              f"{scenario.horizon_steps} steps, seed {seed}")
     paper, note = comparable_paper_p99(scenario)
     print(format_table(rows, title, paper=paper))
+    if note:
+        print(f"({note})")
     per_class = class_rows(results)
     if per_class:
         print("\n" + format_table(per_class, "per subnetwork class"))
-    if note:
-        print(f"({note})")
     if compared is not None:
         print("\n".join(comparison_lines(rows, compared, args.compare)))
     print(f"\nsaved to {out}", flush=True)
