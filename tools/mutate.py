@@ -40,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # independent checks, fastest killers first
 TESTS = [
+    "tests/test_classes.py",
     "tests/test_plant_matrices.py",
     "tests/test_summary_by_hand.py",
     "tests/test_downlink.py",
@@ -89,6 +90,19 @@ MUTANTS = [
            "for ix in range(max(cx - 1, 0), min(cx + 2, gx)):",
            "for ix in range(max(cx, 0), min(cx + 1, gx)):",
            "the placement looks only at its own column of cells"),
+    # subnetwork classes (deployment.classes)
+    Mutant("class_period_ignored", "cosim/engine.py",
+           "period, bits = self.setup.period, self.plant_bits",
+           "period, bits = np.full_like(self.setup.period, self.sc.traffic.period_ms), "
+           "self.plant_bits", "every class senses at traffic.period_ms, not its own period"),
+    Mutant("class_packet_ignored", "cosim/engine.py",
+           "else 8.0 * setup.packet_bytes  # each plant's packet size in bits",
+           "else np.full((e, n), self.packet_bits)",
+           "every class sends traffic.packet_bytes, not its own packets"),
+    Mutant("class_plant_first", "cosim/engine.py",
+           "self.model_vec = np.ascontiguousarray(vecs[setup.classes])",
+           "self.model_vec = np.ascontiguousarray(vecs[np.zeros_like(setup.classes)])",
+           "every subnetwork steps the first class's plant"),
     # the first seven: noise, rate, gain, cost, CICA, self-interference, age
     Mutant("noise_x1.5", "cosim/kernels/medium.py",
            "sinr = signal / (max(rec[n] - signal, 0.0) + noise_mw)",

@@ -48,7 +48,7 @@ from cosim.workers import effective_jobs
 
 if TYPE_CHECKING:  # pragma: no cover
     from cosim.recording import RecordingInfo
-from cosim.table import format_table
+from cosim.table import class_rows, format_table
 
 
 def add_parser(sub, name: str) -> None:
@@ -283,6 +283,9 @@ def main(args: argparse.Namespace) -> int:
     print(format_table(rows, title, paper=paper))
     if note:
         print(f"({note})")
+    per_class = class_rows(results)
+    if per_class:
+        print("\n" + format_table(per_class, "per subnetwork class"))
     if compared is not None:
         print("\n".join(comparison_lines(rows, compared, args.compare)))
     print(f"\nsaved to {out}", flush=True)
