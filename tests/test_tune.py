@@ -226,6 +226,7 @@ def test_study_from_before_a_new_default_option_still_resumes(tmp_path):
         open_study(moved)
 
 
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage is supposed to be used")
 def test_a_killed_workers_running_trial_is_failed_by_its_parent(tmp_path):
     """A worker SIGKILLed after the stop grace (a loaded machine) cannot end its trial; the
     parent marks the RUNNING trials that worker named itself in FAIL, and only those."""
