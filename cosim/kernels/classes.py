@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from cosim.kernels.buffers import enqueue_plant
+from cosim.kernels.controller import force
 from cosim.kernels.histogram import CELL_SHIFT
 from cosim.kernels.layout import (
     ACT_TIME,
@@ -157,21 +158,12 @@ def _act_each(plant_f, models, meter_f, meter_i, got, got_x, got_t, t, act_t):
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     nx, nu = int(models[0, 0, M_NX]), int(models[0, 0, M_NU])
     _, _, _, ok, _, oforce, _ = model_offsets(nx, nu)
-    xv0, u0 = X0 + nx, X0 + 3 * nx
     for e in range(e_n):
         age, upd = 0, 0
         for n in range(n_n):
             if got[e, n]:
                 model = models[e, n]
-                for i in range(nx):
-                    plant_f[xv0 + i, e, n] = got_x[i, e, n]
-                for i in range(nu):
-                    u = 0.0
-                    for j in range(nx):
-                        u -= model[ok + nx * i + j] * got_x[j, e, n]
-                    bound = model[oforce + i]
-                    u = -bound if u < -bound else (bound if u > bound else u)
-                    plant_f[u0 + i, e, n] = u
+                force(plant_f, model, got_x, e, n, nx, nu, ok, oforce)
                 age += t - got_t[e, n]
                 act_t[e, n] = got_t[e, n]
                 upd += 1

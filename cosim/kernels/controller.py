@@ -14,26 +14,35 @@ from cosim.kernels.layout import ACT_TIME, AGE_SUM, GOT, GOT_TIME, M_NX, UPDATES
 from cosim.kernels.plant import _sizes
 
 
+@njit(inline="always")
+def force(plant_f, model, got_x, e, n, nx, nu, ok, oforce):
+    """Plant (e, n)'s new force from its decided state x~ = ``got_x[:, e, n]`` (into its view
+    rows): u = -K x~ (eq. (2)) with the gain and actuator bound of ``model`` (a packed model
+    vector, K at offset ``ok``, the bounds at ``oforce``), clipped to |u| <= u_max. Inlined
+    into the batch loops of the controller's kernels (one plant model or one per plant)."""
+    xv0, u0 = X0 + nx, X0 + 3 * nx
+    for i in range(nx):
+        plant_f[xv0 + i, e, n] = got_x[i, e, n]
+    for i in range(nu):
+        u = 0.0
+        for j in range(nx):
+            u -= model[ok + nx * i + j] * got_x[j, e, n]
+        bound = model[oforce + i]
+        u = -bound if u < -bound else (bound if u > bound else u)
+        plant_f[u0 + i, e, n] = u
+
+
 @njit(cache=True)
 def _act(plant_f, model, meter_f, meter_i, got, got_x, got_t, t, act_t):
     """Forces from the decisions in ``got``/``got_x``/``got_t`` (x~ into the controller's
     view), ages; ``act_t[e, n]`` receives the sampling time behind each new force."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     nx, nu, _, _, _, ok, _, oforce, _ = _sizes(model)
-    xv0, u0 = X0 + nx, X0 + 3 * nx
     for e in range(e_n):
         age, upd = 0, 0
         for n in range(n_n):
             if got[e, n]:
-                for i in range(nx):
-                    plant_f[xv0 + i, e, n] = got_x[i, e, n]
-                for i in range(nu):
-                    u = 0.0  # u = -K x~ (eq. (2)), clipped to the actuator bound
-                    for j in range(nx):
-                        u -= model[ok + nx * i + j] * got_x[j, e, n]
-                    bound = model[oforce + i]
-                    u = -bound if u < -bound else (bound if u > bound else u)
-                    plant_f[u0 + i, e, n] = u
+                force(plant_f, model, got_x, e, n, nx, nu, ok, oforce)
                 age += t - got_t[e, n]
                 act_t[e, n] = got_t[e, n]
                 upd += 1
