@@ -222,18 +222,14 @@ def _breadth_first(adj, deg, source, seen, out, filled):
 
 
 @njit(cache=True)
-def _interference_graphs(gain, k_n, adj, deg, seq, bounds, count):
-    """Per episode: the graph of [`interference_graph`][cosim.allocators.interference_graph] (each
-    subnetwork joined to its K - 1 strongest interferers by mean gain over the sub-bands, ties to
-    the lower index; ``adj[e, u, :deg[e, u]]`` the neighbours in the order they were first joined,
-    as networkx keeps them) and its connected components as networkx's ``connected_components``
-    finds them: for each node v not yet seen, in order, the breadth-first insertion sequence
-    from v (``seq[e, bounds[e, c]:bounds[e, c + 1]]``, ``count[e]`` components)."""
+def _strongest(gain, picks):
+    """``pick[e, i, r]``: the r-th strongest interferer of i by mean gain over the sub-bands
+    (ties: the lower index), r < ``picks`` (the edges of
+    [`interference_graph`][cosim.allocators.interference_graph])."""
     e_n, n_n, kk = gain.shape[0], gain.shape[1], gain.shape[3]
     g = np.empty((n_n, n_n))
     seen = np.empty(n_n, dtype=np.bool_)
-    pick = np.empty(n_n, dtype=np.int64)
-    picks = min(k_n - 1, n_n - 1)
+    pick = np.full((e_n, n_n, max(picks, 1)), -1, dtype=np.int64)
     for e in range(e_n):
         for m in range(n_n):
             for n in range(n_n):
@@ -241,7 +237,6 @@ def _interference_graphs(gain, k_n, adj, deg, seq, bounds, count):
                 for k in range(kk):
                     acc += gain[e, m, n, k]
                 g[m, n] = acc / kk  # the mean over the sub-bands
-        deg[e, :] = 0
         for i in range(n_n):
             seen[:] = False
             seen[i] = True
@@ -251,9 +246,27 @@ def _interference_graphs(gain, k_n, adj, deg, seq, bounds, count):
                     if not seen[m] and (best < 0 or g[m, i] > g[best, i]):
                         best = m
                 seen[best] = True
-                pick[r] = best
+                pick[e, i, r] = best
+    return pick
+
+
+@njit(cache=True)
+def _interference_graphs(pick, adj, deg, seq, bounds, count):
+    """Per episode: the graph of [`interference_graph`][cosim.allocators.interference_graph]
+    from the picks (each subnetwork i joined to ``pick[e, i, r]``, r in order, -1: none;
+    ``adj[e, u, :deg[e, u]]`` the neighbours in the order they were first joined, as networkx
+    keeps them) and its connected components as networkx's ``connected_components`` finds
+    them: for each node v not yet seen, in order, the breadth-first insertion sequence from v
+    (``seq[e, bounds[e, c]:bounds[e, c + 1]]``, ``count[e]`` components)."""
+    e_n, n_n, picks = pick.shape
+    seen = np.empty(n_n, dtype=np.bool_)
+    for e in range(e_n):
+        deg[e, :] = 0
+        for i in range(n_n):
             for r in range(picks):  # the edges (i, m) in that order (an existing one: kept)
-                a, b = i, pick[r]
+                a, b = i, pick[e, i, r]
+                if b < 0:
+                    break
                 new = True
                 for j in range(deg[e, a]):
                     if adj[e, a, j] == b:
@@ -353,13 +366,22 @@ def colouring_batch(gain: np.ndarray, subbands: int) -> np.ndarray:
     set from the same insertion sequence (it is the smallest node whenever the graph is
     connected; only disconnected episodes take this Python step)."""
     gain = np.ascontiguousarray(gain, dtype=float)
-    e_n, n_n = gain.shape[0], gain.shape[1]
-    adj = np.empty((e_n, n_n, n_n), dtype=np.int64)
+    pick = _strongest(gain, min(subbands - 1, gain.shape[1] - 1))
+    return colour_picks(pick, gain.shape[1])
+
+
+def colour_picks(pick: np.ndarray, width: int) -> np.ndarray:
+    """The colours of the graphs whose edges are ``pick[e, i, r]`` (i joined to its picks in
+    order, -1: none), as [`colouring_batch`][cosim.allocators.colouring_batch] colours them;
+    ``width`` bounds a node's degree (N, or the picks plus the most receivers that keep one
+    transmitter on the sparse medium)."""
+    e_n, n_n = pick.shape[0], pick.shape[1]
+    adj = np.empty((e_n, n_n, width), dtype=np.int64)
     deg = np.empty((e_n, n_n), dtype=np.int64)
     seq = np.empty((e_n, n_n), dtype=np.int64)
     bounds = np.zeros((e_n, n_n + 1), dtype=np.int64)
     count = np.empty(e_n, dtype=np.int64)
-    _interference_graphs(gain, subbands, adj, deg, seq, bounds, count)
+    _interference_graphs(pick, adj, deg, seq, bounds, count)
     # the first of each sequence (the entries past count[e] are not read)
     sources = seq[np.arange(e_n)[:, None], np.minimum(bounds[:, :n_n], n_n - 1)]
     for e in np.flatnonzero(count > 1):  # networkx's arbitrary_element of each component
@@ -369,3 +391,21 @@ def colouring_batch(gain: np.ndarray, subbands: int) -> np.ndarray:
     colour = np.empty((e_n, n_n), dtype=np.int64)
     _greedy_interchange(adj, deg, np.ascontiguousarray(sources), count, colour)
     return colour
+
+
+def colouring_sparse_batch(gain: np.ndarray, index: np.ndarray, subbands: int) -> np.ndarray:
+    """[`colouring_batch`][cosim.allocators.colouring_batch] on the sparse medium's neighbour
+    lists (``gain[e, n, j, k]`` of transmitter ``index[e, n, j]``): each subnetwork joined to
+    its K - 1 strongest kept interferers
+    ([`cosim.kernels.subband_sparse.strongest_sparse`][cosim.kernels.subband_sparse.strongest_sparse]),
+    then the same colouring. O(N k K) per episode; the dense colours whenever each receiver's
+    K - 1 strongest faded interferers are kept (always when nothing is dropped)."""
+    from cosim.kernels.subband_sparse import out_lists, strongest_sparse
+
+    gain = np.ascontiguousarray(gain, dtype=float)
+    index = np.ascontiguousarray(index, dtype=np.int64)
+    picks = min(subbands - 1, gain.shape[1] - 1)
+    pick = strongest_sparse(gain, index, picks)
+    start = out_lists(index)[0]
+    width = max(1, min(gain.shape[1], picks + int(np.diff(start, axis=1).max(initial=0))))
+    return colour_picks(pick, width)

@@ -700,9 +700,34 @@ def _sparse_kernels(medium: SparseMedium) -> tuple[Callable, Callable]:
     return single, multi
 
 
-DENSE_ONLY = ("mpr", "subband")
-"""Scheme kinds that read the whole gain matrix (MPR's problem, the sub-band allocators): they
-run on the dense medium only."""
+DENSE_ONLY = ("mpr",)
+"""Scheme kinds that read the whole gain matrix (MPR's problem): they run on the dense medium
+only. The sub-band allocators run on the neighbour graph (cosim/kernels/subband_sparse.py),
+but for ``power: mpr`` and plugin allocators or powers
+([`sparse_refusal`][cosim.engine.sparse_refusal])."""
+
+
+def sparse_refusal(spec: SchemeSpec) -> tuple[str, str] | None:
+    """(key, why) if ``spec`` cannot run on the sparse medium, else ``None``: a kind of
+    [`DENSE_ONLY`][cosim.engine.DENSE_ONLY], a sub-band scheme with ``power: mpr`` or with a
+    plugin's allocator or power (they may read ``medium.gain`` as [E, M, N, K], which the sparse
+    medium lays out as [E, N, slot, K])."""
+    key = f"schemes.{spec.name}"
+    if spec.kind in DENSE_ONLY:
+        return key, f"a {spec.kind} scheme reads the whole gain matrix"
+    if spec.kind != "subband":
+        return None
+    from cosim.schemes.subband import ALLOCATORS, POWERS
+
+    params = spec.params
+    if params.get("power", "fixed") == "mpr":
+        return f"{key}.power", "power mpr reads the whole gain matrix of each sub-band"
+    for role, builtin in (("allocator", ALLOCATORS), ("power", POWERS)):
+        value = params.get(role)
+        if value is not None and value not in builtin:
+            return (f"{key}.{role}", f"the plugin {role} {value!r} may read the whole gain "
+                    "matrix (the sparse medium keeps the neighbour lists only)")
+    return None
 
 
 def _run_batch(args: tuple[type, Scenario, SchemeSpec, int, list[int], bool]) -> BatchResult:
@@ -741,10 +766,11 @@ def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
                             "a subband scheme needs radio.subbands >= 2")
     medium, why = medium_choice(scenario)
-    if medium == "sparse" and spec.kind in DENSE_ONLY:
-        raise ScenarioError(scenario.source, f"schemes.{spec.name}",
-                            f"a {spec.kind} scheme reads the whole gain matrix, which the sparse "
-                            f"medium does not hold ({why}); set radio.interference.medium: dense")
+    refused = sparse_refusal(spec) if medium == "sparse" else None
+    if refused is not None:
+        raise ScenarioError(scenario.source, refused[0],
+                            f"{refused[1]}, which the sparse medium does not hold ({why}); set "
+                            "radio.interference.medium: dense")
     if medium == "sparse" and scenario.deployment.mobility.moving:
         raise ScenarioError(scenario.source, "radio.interference.medium",
                             "the sparse medium keeps static neighbour lists: moving subnetworks "

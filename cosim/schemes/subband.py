@@ -43,6 +43,7 @@ import numpy as np
 
 from cosim import allocators, registry
 from cosim.errors import AllocationError
+from cosim.kernels.subband_sparse import greedy_sparse_batch, heard_sparse, sisa_sparse_batch
 from cosim.medium import RadioMedium
 from cosim.policy import CicaPolicy, ControlAwarePolicy
 from cosim.rng import Stream, generator
@@ -56,6 +57,7 @@ from cosim.schemes.base import (
 )
 from cosim.schemes.cica import cica_power
 from cosim.schemes.mpr import MaxProdRate
+from cosim.sparse_medium import SparseMedium
 
 ALLOCATORS = ("fixed_random", "random", "sisa", "sequential_greedy", "colouring",
               "least_interfered", "control_aware")
@@ -185,10 +187,15 @@ class SubbandScheme(Scheme):
             share = np.where(tx, power / _popcount(mask), 0.0)
             on = ((mask[..., None] >> np.arange(self.subbands)) & 1).astype(bool) & tx[..., None]
             p_k = np.where(on, share[..., None], 0.0)  # [E, M, K]
-            g = self.medium.gain  # [E, M, N, K]
-            heard = np.einsum("emk,emnk->enk", p_k, g)
-            own = p_k * np.diagonal(g, axis1=1, axis2=2).transpose(0, 2, 1)
-            self.sensed[self.filled % len(self.sensed)] = heard - own + noise
+            g = self.medium.gain  # [E, M, N, K]; sparse: [E, N, slot, K]
+            if isinstance(self.medium, SparseMedium):  # the kept links and the background
+                heard_sparse(g, self.medium.index, self.medium.dropped,
+                             np.ascontiguousarray(p_k), noise,
+                             self.sensed[self.filled % len(self.sensed)])
+            else:
+                heard = np.einsum("emk,emnk->enk", p_k, g)
+                own = p_k * np.diagonal(g, axis1=1, axis2=2).transpose(0, 2, 1)
+                self.sensed[self.filled % len(self.sensed)] = heard - own + noise
             self.filled += 1
         rows = min(max(self.filled, 1), len(self.sensed))
         return self.sensed[:rows].mean(axis=0)
@@ -232,19 +239,27 @@ class SubbandScheme(Scheme):
         return Allocation(power, view.nonempty, subbands=mask)
 
     def _assignment(self, view: SlotView, sensed: np.ndarray | None) -> np.ndarray:
-        a, g = self.allocator, self.medium.gain
+        a, g = self.allocator, np.ascontiguousarray(self.medium.gain)
+        sparse = self.medium if isinstance(self.medium, SparseMedium) else None
         if a in ("fixed_random", "random"):
             return self._random(view)
         if a == "sisa":
             start = self._random(view) if self.assign is None else self.assign.copy()
-            allocators.sisa_batch(np.ascontiguousarray(g), start, self.params["sweeps"])
+            if sparse is not None:  # on the neighbour graph (cosim/kernels/subband_sparse.py)
+                sisa_sparse_batch(g, sparse.index, sparse.dropped, start, self.params["sweeps"])
+            else:
+                allocators.sisa_batch(g, start, self.params["sweeps"])
             return start
         if a == "sequential_greedy":
             out = np.zeros(view.nonempty.shape, dtype=np.int64)
-            allocators.greedy_batch(np.ascontiguousarray(g), self.subbands, out)
+            if sparse is not None:
+                greedy_sparse_batch(g, sparse.index, sparse.dropped, self.subbands, out)
+            else:
+                allocators.greedy_batch(g, self.subbands, out)
             return out
         if a == "colouring":  # compiled over the batch (networkx's algorithm, bit for bit)
-            colour = allocators.colouring_batch(g, self.subbands)
+            colour = (allocators.colouring_batch(g, self.subbands) if sparse is None else
+                      allocators.colouring_sparse_batch(g, sparse.index, self.subbands))
             over = colour >= self.subbands
             gens = self._rngs(view)
             for e in np.flatnonzero(over.any(axis=1)):  # fold them as colouring() does
