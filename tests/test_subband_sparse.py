@@ -199,3 +199,81 @@ def test_what_still_needs_the_dense_medium_is_refused_in_one_line():
         simulate(sc, "sisa_mpr", episodes=1)
     r = simulate(sc, "sisa", episodes=1)  # the allocators run
     assert r.mean_lqr.shape == (1, 60)
+
+
+def n30_grown(n: int, *extra: str):
+    """The paper's single-band scenario with n subnetworks at its density, sparse medium."""
+    side = 20.0 * (n / 30) ** 0.5
+    return load_scenario(ROOT / "scenarios" / "n30.yaml", overrides=[
+        f"deployment.subnetworks={n}", f"deployment.area_m=[{side}, {side}]",
+        "deployment.placement_attempts=1000000", "radio.interference.medium=sparse", *extra])
+
+
+def rl_drive(env, seed: int, steps: int, act) -> tuple[np.ndarray, list[np.ndarray]]:
+    obs, _ = env.reset(seed=seed)
+    rewards, seen = [], []
+    for _ in range(steps):
+        obs, r, *_ = env.step(act)
+        rewards.append(r)
+        seen.append(obs)
+    return np.array(rewards), seen
+
+
+def test_rl_on_the_sparse_medium_is_simulate_and_observes_its_interference():
+    """N = 60, k = 16 (43 of 59 interferers dropped): 1 mW from every agent gives
+    simulate(sc, "fixed")'s costs on the same sparse medium to 1e-9, and the heard
+    interference plus noise of each observation is the sparse medium's, kept links plus
+    pbar D_n, by hand from the trace's powers."""
+    pytest.importorskip("gymnasium")
+    from cosim.episodes import draw_setup
+    from cosim.rl import SubnetworkVecEnv
+
+    sc = n30_grown(60, "horizon_steps=150", "radio.interference.neighbours=16")
+    env = SubnetworkVecEnv(sc, episodes=2, terminate_on_fall=False)
+    rewards, seen = rl_drive(env, 4, 150, np.ones((120, 1)))
+    res = simulate(sc, "fixed", episodes=2, seed=4, trace=True)
+    np.testing.assert_allclose(-rewards.mean(axis=0), res.mean_lqr.ravel(), rtol=1e-9)
+    setup = draw_setup(sc, 4, [0, 1])
+    assert setup.index is not None and setup.dropped is not None and setup.dropped.min() > 0
+    e = np.arange(2)[:, None, None]
+    noise = env.parts.stepper.noise_mw
+    for t in (0, 50, 148):
+        p = np.nan_to_num(res.trace.power_mw[:, t])
+        kept = np.where(setup.index[:, :, 1:] >= 0,
+                        p[e, np.maximum(setup.index[:, :, 1:], 0)] * setup.gain[:, :, 1:], 0.0)
+        heard = kept.sum(axis=2) + p.mean(axis=1, keepdims=True) * setup.dropped + noise
+        np.testing.assert_allclose(seen[t].reshape(2, 60, -1)[..., 4], 10 * np.log10(heard),
+                                   rtol=1e-12)
+
+
+def test_rl_sub_bands_from_an_allocator_on_the_sparse_medium():
+    """K = 3, N = 60, k = 16: SISA's sub-bands with the agents at 1 mW are simulate's sisa on
+    the sparse medium; an allocator the sparse medium cannot run is refused in one line."""
+    pytest.importorskip("gymnasium")
+    from cosim.rl import SubnetworkVecEnv
+
+    sc = grown(60, "sparse", "horizon_steps=120", "radio.interference.neighbours=16")
+    env = SubnetworkVecEnv(sc, episodes=2, terminate_on_fall=False, subbands_from="sisa")
+    rewards, _ = rl_drive(env, 6, 120, np.ones((120, 1)))
+    want = simulate(sc, "sisa", episodes=2, seed=6).mean_lqr.ravel()
+    np.testing.assert_allclose(-rewards.mean(axis=0), want, rtol=1e-9)
+    every = simulate(sc, "fixed", episodes=2, seed=6).mean_lqr.ravel()
+    assert np.abs(every - want).max() > 1e-3  # SISA's masks are not all sub-bands
+    with pytest.raises(ValueError, match=r"subbands_from='sisa_mpr'.*power mpr.*sparse"):
+        SubnetworkVecEnv(sc, episodes=1, terminate_on_fall=False, subbands_from="sisa_mpr")
+
+
+def test_rl_restart_in_place_takes_the_new_episodes_neighbour_lists():
+    pytest.importorskip("gymnasium")
+    from cosim.episodes import draw_setup
+    from cosim.rl import SubnetworkVecEnv
+
+    sc = n30_grown(60, "horizon_steps=50", "radio.interference.neighbours=16")
+    env = SubnetworkVecEnv(sc, episodes=2, terminate_on_fall=True)
+    env.reset(seed=3)
+    sim = env.parts.stepper.sim
+    sim.restart(0, 7)
+    want = draw_setup(sc, 3, [7])
+    np.testing.assert_array_equal(sim.medium.index[0], want.index[0])
+    np.testing.assert_array_equal(sim.medium.dropped[0], want.dropped[0])
+    assert not np.array_equal(sim.medium.index[0], sim.medium.index[1])

@@ -63,6 +63,13 @@ class EnvParts:
         if subband_actions:
             raise ValueError("subbands_from and subband_actions=True both choose the "
                              "sub-bands; give one")
+        from cosim.engine import sparse_refusal
+        from cosim.sizing import medium_choice
+
+        refused = sparse_refusal(spec) if medium_choice(self.sc)[0] == "sparse" else None
+        if refused is not None:
+            raise ValueError(f"subbands_from={name!r}: {refused[0]}: {refused[1]}, which the "
+                             "sparse medium does not hold; set radio.interference.medium: dense")
         return make_scheme(spec.name, spec.kind, spec.params)
 
     def obs_space(self, shape: tuple[int, ...]) -> spaces.Box:

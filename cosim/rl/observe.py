@@ -86,12 +86,27 @@ def observe(plant_f, plant_i, gain, power, used, multi, noise_mw, now, got_origi
                     for n in range(n_n):
                         if n != m:
                             heard[n, k] += share * gain[e, m, n, k]
-        for n in range(n_n):
-            out[e, n, 0] = plant_f[ETA, e, n]
-            got = plant_i[GOT_TIME, e, n]
-            out[e, n, 1] = now - max(got, got_origin[e])
-            out[e, n, 2] = plant_i[COUNT, e, n]
-            s = plant_f[SINR, e, n]
-            out[e, n, 3] = max(10.0 * math.log10(s), -100.0) if s > 0.0 else -100.0
-            for k in range(k_n):
-                out[e, n, 4 + k] = 10.0 * math.log10(heard[n, k])
+        _write(plant_f, plant_i, heard, e, now, got_origin, out)
+
+
+@njit(cache=True)
+def observe_heard(plant_f, plant_i, heard, now, got_origin, out):
+    """[`observe`][cosim.rl.observe.observe] with the heard interference plus noise given,
+    ``heard[e, n, k]`` (the sparse medium's:
+    [`cosim.kernels.subband_sparse.heard_sparse`][cosim.kernels.subband_sparse.heard_sparse])."""
+    for e in range(heard.shape[0]):
+        _write(plant_f, plant_i, heard[e], e, now, got_origin, out)
+
+
+@njit(inline="always")
+def _write(plant_f, plant_i, heard, e, now, got_origin, out):
+    """The features of episode e's agents, ``heard[n, k]`` their heard power plus noise."""
+    for n in range(heard.shape[0]):
+        out[e, n, 0] = plant_f[ETA, e, n]
+        got = plant_i[GOT_TIME, e, n]
+        out[e, n, 1] = now - max(got, got_origin[e])
+        out[e, n, 2] = plant_i[COUNT, e, n]
+        s = plant_f[SINR, e, n]
+        out[e, n, 3] = max(10.0 * math.log10(s), -100.0) if s > 0.0 else -100.0
+        for k in range(heard.shape[1]):
+            out[e, n, 4 + k] = 10.0 * math.log10(heard[n, k])

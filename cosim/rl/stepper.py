@@ -34,12 +34,14 @@ from typing import Any
 import numpy as np
 
 from cosim.engine import BatchSimulation
-from cosim.kernels.layout import ACT_TIME, COST, GOT_TIME, PHASE
+from cosim.kernels.layout import ACT_TIME, COST, GOT_TIME, PHASE, TX
+from cosim.kernels.subband_sparse import heard_sparse
 from cosim.radio import noise_power_mw
 from cosim.results import BatchResult
-from cosim.rl.observe import feature_names, observe
+from cosim.rl.observe import feature_names, observe, observe_heard
 from cosim.scenario import Scenario
 from cosim.schemes.base import Allocation, Scheme, SlotView
+from cosim.sparse_medium import SparseMedium
 
 CLOCK_MS = 2**40
 """The streams' horizon when slots restart in place (the batch clock outruns any episode)."""
@@ -129,6 +131,9 @@ class SteppedBatch(BatchSimulation):
         self.used[e] = 0
         self.setup.episodes[e] = episode
         self.medium.gain[e] = fresh.medium.gain[0]
+        if isinstance(self.medium, SparseMedium) and isinstance(fresh.medium, SparseMedium):
+            self.medium.index[e] = fresh.medium.index[0]  # the new episode's neighbour lists
+            self.medium.dropped[e] = fresh.medium.dropped[0]
         placed, fresh_placed = self.setup.downlink_gain, fresh.setup.downlink_gain
         if placed is not None and fresh_placed is not None:  # placed actuators' own links
             placed[e] = fresh_placed[0]
@@ -256,12 +261,28 @@ class EpisodeStepper:
         assert sim is not None  # reset() draws it
         st, gain = sim.state, sim.medium.gain
         out = np.empty((self.episodes, self.subnetworks, len(self.features)))
-        observe(st.plant_f, st.plant_i, gain if gain.ndim == 4 else gain[..., None],
-                self.scheme.power, sim.used, self.subbands > 1, sim.medium.noise_mw, self.now,
-                self.t0, out)
+        gain4 = gain if gain.ndim == 4 else gain[..., None]
+        if isinstance(sim.medium, SparseMedium):  # the kept links plus the background
+            heard = np.empty((self.episodes, self.subnetworks, self.subbands))
+            heard_sparse(gain4, sim.medium.index, sim.medium.dropped, self._band_powers(sim),
+                         sim.medium.noise_mw, heard)
+            observe_heard(st.plant_f, st.plant_i, heard, self.now, self.t0, out)
+        else:
+            observe(st.plant_f, st.plant_i, gain4, self.scheme.power, sim.used,
+                    self.subbands > 1, sim.medium.noise_mw, self.now, self.t0, out)
         if self.classes:  # each agent's class index (cosim.rl.observe, feature 5)
             out[..., -1] = sim.classes
         return out
+
+    def _band_powers(self, sim: SteppedBatch) -> np.ndarray:
+        """p[e, m, k]: the last TTI's power of each transmitting sensor on each sub-band, split
+        evenly over its mask (the engine's rule, cosim/kernels/subband_medium.py)."""
+        tx = sim.state.plant_i[TX] != 0
+        if self.subbands == 1:
+            return np.where(tx, self.scheme.power, 0.0)[..., None]
+        on = ((sim.used[..., None] >> np.arange(self.subbands)) & 1).astype(bool)
+        share = self.scheme.power / np.maximum(on.sum(axis=-1), 1)
+        return np.where(on & tx[..., None], share[..., None], 0.0)
 
     def global_state(self) -> np.ndarray:
         """The centralised critic's state of each slot: every agent's features, [E, N F]."""
