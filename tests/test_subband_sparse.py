@@ -277,3 +277,20 @@ def test_rl_restart_in_place_takes_the_new_episodes_neighbour_lists():
     np.testing.assert_array_equal(sim.medium.index[0], want.index[0])
     np.testing.assert_array_equal(sim.medium.dropped[0], want.dropped[0])
     assert not np.array_equal(sim.medium.index[0], sim.medium.index[1])
+
+
+def test_run_check_tells_which_schemes_will_run_on_the_sparse_medium(capsys):
+    from cosim.cli import main
+
+    flags = ["--set", "radio.interference.medium=sparse", "--set",
+             "radio.interference.neighbours=16"]
+    assert main(["run", str(SUB), "--check", *flags]) == 2  # sisa_mpr would be refused
+    out = capsys.readouterr().out.splitlines()
+    assert out[-2] == ("schemes that will run (11 of 12): no_interference, fixed, cica, "
+                       "fixed_random, random, sequential_greedy, sisa, colouring, "
+                       "least_interfered, sisa_cica, control_aware")
+    assert out[-1].startswith("refused: sisa_mpr: ") and "schemes.sisa_mpr.power: power mpr" \
+        in out[-1] and out[-1].endswith("set radio.interference.medium: dense")
+    assert main(["run", str(SUB), "--check", "--schemes", "sisa,colouring", *flags]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == \
+        "schemes that will run (2 of 2): sisa, colouring"

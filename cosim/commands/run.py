@@ -32,6 +32,7 @@ from cosim.commands.common import (
     selected_schemes,
 )
 from cosim.errors import (
+    EXIT_INPUT,
     MACHINE_ERRNOS,
     LimitError,
     SchemeFailure,
@@ -43,7 +44,7 @@ from cosim.limits import check_batch
 from cosim.paper import comparable_paper_p99
 from cosim.paths import writing
 from cosim.progress import progress
-from cosim.scenario import Scenario, check_limits
+from cosim.scenario import Scenario, ScenarioError, check_limits
 from cosim.workers import effective_jobs
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -98,6 +99,16 @@ def check_lines(scenario: Scenario, batch: int, episodes: int) -> list[str]:
             f"{batch_bytes(scenario, held) / 1e6:,.0f} MB",
             f"work: {float(episodes) * scenario.horizon_steps * n * links:.3g} link-steps; "
             "nothing simulated or written (--check)"]
+
+
+def scheme_lines(schemes: list[str], refused: list[tuple[str, ScenarioError]]) -> list[str]:
+    """What ``run --check`` says of the schemes: those that will run on the scenario's radio
+    and medium, and each refused one (name, its one line; the run would exit 2 on the first)."""
+    bad = {name for name, _ in refused}
+    runs = [s for s in schemes if s not in bad]
+    whys = [f"refused: {name}: {exc}" for name, exc in refused]
+    return [f"schemes that will run ({len(runs)} of {len(schemes)}): "
+            + (", ".join(runs) or "none"), *whys]
 
 
 def failure_log(out: Path, exc: SchemeFailure) -> Path | str:
@@ -221,8 +232,14 @@ def main(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     check_seed(args.seed)
     schemes = selected_schemes(scenario, args.schemes)
+    refused: list[tuple[str, ScenarioError]] = []
     for name in schemes:  # before any simulation: every scheme fits the radio
-        check_runnable(scenario, scenario.scheme(name))
+        try:
+            check_runnable(scenario, scenario.scheme(name))
+        except ScenarioError as exc:
+            if not args.check:
+                raise
+            refused.append((name, exc))  # --check tells them all
     episodes = args.episodes or scenario.episodes
     seed = scenario.seed if args.seed is None else args.seed
     # what was run, as the saved scenario.yaml records it (reloading it gives these numbers)
@@ -233,8 +250,9 @@ def main(args: argparse.Namespace) -> int:
         raise LimitError("--episodes", "", exc.message) from None
     check_batch("--batch", args.batch, episodes, scenario)
     if args.check:
-        print("\n".join(check_lines(scenario, args.batch, episodes)))
-        return 0
+        print("\n".join(check_lines(scenario, args.batch, episodes)
+                        + scheme_lines(schemes, refused)))
+        return EXIT_INPUT if refused else 0
     out = args.out or fresh_run_dir(Path("runs"), scenario.name)
     check_output_dir("--out", out)
     record_episodes = check_record_args(args, episodes)
