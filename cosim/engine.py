@@ -700,18 +700,19 @@ def _sparse_kernels(medium: SparseMedium) -> tuple[Callable, Callable]:
     return single, multi
 
 
-DENSE_ONLY = ("mpr",)
-"""Scheme kinds that read the whole gain matrix (MPR's problem): they run on the dense medium
-only. The sub-band allocators run on the neighbour graph (cosim/kernels/subband_sparse.py),
-but for ``power: mpr`` and plugin allocators or powers
+DENSE_ONLY: tuple[str, ...] = ()
+"""Scheme kinds that read the whole gain matrix and run on the dense medium only: none of the
+built-in ones. MPR solves within each interference neighbourhood on the sparse medium
+(docs/mpr.md#sparse) and the sub-band allocators run on the neighbour graph
+(cosim/kernels/subband_sparse.py); plugin allocators and powers are refused there
 ([`sparse_refusal`][cosim.engine.sparse_refusal])."""
 
 
 def sparse_refusal(spec: SchemeSpec) -> tuple[str, str] | None:
     """(key, why) if ``spec`` cannot run on the sparse medium, else ``None``: a kind of
-    [`DENSE_ONLY`][cosim.engine.DENSE_ONLY], a sub-band scheme with ``power: mpr`` or with a
-    plugin's allocator or power (they may read ``medium.gain`` as [E, M, N, K], which the sparse
-    medium lays out as [E, N, slot, K])."""
+    [`DENSE_ONLY`][cosim.engine.DENSE_ONLY], or a sub-band scheme with a plugin's allocator or
+    power (they may read ``medium.gain`` as [E, M, N, K], which the sparse medium lays out as
+    [E, N, slot, K])."""
     key = f"schemes.{spec.name}"
     if spec.kind in DENSE_ONLY:
         return key, f"a {spec.kind} scheme reads the whole gain matrix"
@@ -719,11 +720,8 @@ def sparse_refusal(spec: SchemeSpec) -> tuple[str, str] | None:
         return None
     from cosim.schemes.subband import ALLOCATORS, POWERS
 
-    params = spec.params
-    if params.get("power", "fixed") == "mpr":
-        return f"{key}.power", "power mpr reads the whole gain matrix of each sub-band"
     for role, builtin in (("allocator", ALLOCATORS), ("power", POWERS)):
-        value = params.get(role)
+        value = spec.params.get(role)
         if value is not None and value not in builtin:
             return (f"{key}.{role}", f"the plugin {role} {value!r} may read the whole gain "
                     "matrix (the sparse medium keeps the neighbour lists only)")

@@ -23,7 +23,6 @@ from cosim.medium import RadioMedium
 from cosim.neighbours import cutoff_gain, from_dense, medium_choice, neighbour_channel
 from cosim.radio import noise_power_mw
 from cosim.rng import Stream, generator
-from cosim.scenario import ScenarioError
 from cosim.schemes import make_scheme
 from cosim.sparse_medium import SparseMedium
 
@@ -158,8 +157,9 @@ def test_medium_choice_and_its_refusals():
     assert medium_choice(grown(30, "auto"))[0] == "dense"
     assert medium_choice(grown(1000, "auto"))[0] == "sparse"
     assert "radio.interference.medium is sparse" in medium_choice(grown(30, "sparse"))[1]
-    with pytest.raises(ScenarioError, match="whole gain matrix"):
-        simulate(grown(60, "sparse", "horizon_steps=5"), "mpr", episodes=1)
+    # MPR runs within each interference neighbourhood (tests/test_subband_sparse.py)
+    assert simulate(grown(60, "sparse", "horizon_steps=5"), "mpr", episodes=1).mean_lqr.shape \
+        == (1, 60)
     with pytest.raises(LimitError, match=r"needs about 20.9 GB.*limit of 4 GB"):
         check_batch("--batch", 4, 4, grown(10_000, "dense", "episodes=4", "horizon_steps=200"))
     check_batch("--batch", 4, 4, grown(10_000, "sparse"))  # the sparse medium fits

@@ -4,6 +4,7 @@ Monte Carlo error of the dense medium's at N = 300 with dropped links, and the r
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -193,13 +194,15 @@ def test_sub_band_schemes_within_their_monte_carlo_error_of_the_dense_medium(sch
     assert np.all(np.abs(diff) > 0)  # the media differ: links were dropped
 
 
-def test_what_still_needs_the_dense_medium_is_refused_in_one_line():
-    sc = grown(60, "sparse", "horizon_steps=5")
-    with pytest.raises(ScenarioError, match="schemes.sisa_mpr.*sparse"):
-        simulate(sc, "sisa_mpr", episodes=1)
-    r = simulate(sc, "sisa", episodes=1)  # the allocators run
+def test_plugin_allocators_are_refused_on_the_sparse_medium_in_one_line():
+    pytest.importorskip("mylab")
+    sc = grown(60, "sparse", "horizon_steps=5",
+               "schemes.plug={kind: subband, allocator: sinr_switch, power: fixed}")
+    with pytest.raises(ScenarioError, match=r"schemes.plug.allocator: the plugin allocator "
+                       r"'sinr_switch' may read the whole gain matrix.*medium: dense"):
+        simulate(sc, "plug", episodes=1)
+    r = simulate(sc, "sisa", episodes=1)  # the built-in allocators run
     assert r.mean_lqr.shape == (1, 60)
-
 
 def n30_grown(n: int, *extra: str):
     """The paper's single-band scenario with n subnetworks at its density, sparse medium."""
@@ -259,8 +262,11 @@ def test_rl_sub_bands_from_an_allocator_on_the_sparse_medium():
     np.testing.assert_allclose(-rewards.mean(axis=0), want, rtol=1e-9)
     every = simulate(sc, "fixed", episodes=2, seed=6).mean_lqr.ravel()
     assert np.abs(every - want).max() > 1e-3  # SISA's masks are not all sub-bands
-    with pytest.raises(ValueError, match=r"subbands_from='sisa_mpr'.*power mpr.*sparse"):
-        SubnetworkVecEnv(sc, episodes=1, terminate_on_fall=False, subbands_from="sisa_mpr")
+    plug = grown(60, "sparse", "horizon_steps=120",
+                 "schemes.plug={kind: subband, allocator: sinr_switch, power: fixed}")
+    if importlib.util.find_spec("mylab") is not None:
+        with pytest.raises(ValueError, match=r"subbands_from='plug'.*plugin allocator.*sparse"):
+            SubnetworkVecEnv(plug, episodes=1, terminate_on_fall=False, subbands_from="plug")
 
 
 def test_rl_restart_in_place_takes_the_new_episodes_neighbour_lists():
@@ -284,13 +290,130 @@ def test_run_check_tells_which_schemes_will_run_on_the_sparse_medium(capsys):
 
     flags = ["--set", "radio.interference.medium=sparse", "--set",
              "radio.interference.neighbours=16"]
-    assert main(["run", str(SUB), "--check", *flags]) == 2  # sisa_mpr would be refused
+    assert main(["run", str(SUB), "--check", *flags]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == (
+        "schemes that will run (12 of 12): no_interference, fixed, cica, fixed_random, random, "
+        "sequential_greedy, sisa, colouring, least_interfered, sisa_cica, sisa_mpr, "
+        "control_aware")
+    pytest.importorskip("mylab")
+    plug = ["--set", "schemes.plug={kind: subband, allocator: sinr_switch, power: fixed}"]
+    assert main(["run", str(SUB), "--check", "--schemes", "sisa,plug", *flags, *plug]) == 2
     out = capsys.readouterr().out.splitlines()
-    assert out[-2] == ("schemes that will run (11 of 12): no_interference, fixed, cica, "
-                       "fixed_random, random, sequential_greedy, sisa, colouring, "
-                       "least_interfered, sisa_cica, control_aware")
-    assert out[-1].startswith("refused: sisa_mpr: ") and "schemes.sisa_mpr.power: power mpr" \
-        in out[-1] and out[-1].endswith("set radio.interference.medium: dense")
-    assert main(["run", str(SUB), "--check", "--schemes", "sisa,colouring", *flags]) == 0
-    assert capsys.readouterr().out.splitlines()[-1] == \
-        "schemes that will run (2 of 2): sisa, colouring"
+    assert out[-2] == "schemes that will run (1 of 2): sisa"
+    assert out[-1].startswith("refused: plug: ") and "schemes.plug.allocator: the plugin " \
+        "allocator 'sinr_switch'" in out[-1] and out[-1].endswith("medium: dense")
+
+
+@pytest.mark.parametrize("path,scheme", [(ROOT / "scenarios" / "n30.yaml", "mpr"),
+                                         (SUB, "sisa_mpr")])
+def test_mpr_on_the_whole_neighbourhood_is_the_dense_mpr(path, scheme):
+    """Nothing dropped and one neighbourhood of all N (neighbourhood >= N): MPR on the sparse
+    medium solves the dense problem, so (without the dense cache, which the sparse MPR does
+    not keep) the same powers every TTI, bit for bit; with sub-bands the same per sub-band."""
+    sc = load_scenario(path, overrides=["horizon_steps=100", f"schemes.{scheme}.cache=false"]
+                       if scheme == "mpr" else ["horizon_steps=100"])
+    spec = sc.scheme(scheme)
+    results, stats = [], []
+    for sparse in (False, True):
+        obj = make_scheme(spec.name, spec.kind, spec.params)
+        sim = BatchSimulation(sc, obj, 3, range(3), trace=True)
+        if sparse:
+            index, dropped = lists_of(sim.setup.large_scale, sc.deployment.subnetworks - 1)
+            sim.medium = SparseMedium(sparse_gains(sim.medium.gain, index)
+                                      if sim.medium.gain.ndim == 4 else
+                                      sparse_gains(sim.medium.gain[..., None], index)[..., 0],
+                                      index, dropped, sim.medium.noise_mw,
+                                      sim.medium.bandwidth_hz)
+        results.append(sim.run())
+        stats.append(obj.stats())
+    dense, sparse = results
+    assert stats[1]["solves"] > 0 and stats[1]["fallbacks"] == 0
+    if scheme == "mpr":  # the same problems from the same warm starts: the same bits
+        np.testing.assert_array_equal(sparse.trace.power_mw, dense.trace.power_mw)
+        assert stats[0]["solves"] == stats[1]["solves"]
+    else:  # the dense sub-band MPR caches its optima: equal to the solver's tolerance
+        np.testing.assert_allclose(sparse.trace.power_mw, dense.trace.power_mw, rtol=1e-5)
+    p = dense.trace.power_mw[np.isfinite(dense.trace.power_mw) & (dense.trace.power_mw > 0)]
+    assert p.min() < 0.5 * p.max()  # MPR's powers, not all at Pmax
+    np.testing.assert_allclose(sparse.mean_lqr, dense.mean_lqr, rtol=1e-6)
+
+
+def test_mpr_neighbourhoods_cover_every_subnetwork_once_in_bounded_groups():
+    from cosim.schemes.mpr_kernel import neighbourhoods
+
+    large, gain = random_channel(9, 3, 100, 1)
+    index, _ = lists_of(large, 12)
+    sg = np.ascontiguousarray(sparse_gains(gain, index)[..., 0])
+    members, bounds, count = neighbourhoods(sg, index, 16)
+    for e in range(3):
+        groups = [members[e, bounds[e, c]:bounds[e, c + 1]] for c in range(count[e])]
+        assert sorted(np.concatenate(groups).tolist()) == list(range(100))
+        assert max(len(g) for g in groups) == 16 and count[e] >= 7
+        assert all(np.all(np.diff(g) > 0) for g in groups)
+        assert groups[0][0] == 0  # the first grows from subnetwork 0 through its kept links
+        assert set(groups[0]) & set(index[e, 0, 1:].tolist())
+    one = neighbourhoods(sg, index, 100)[2]
+    assert (one <= 3).all()  # large groups: few
+
+
+def log_rate_objective(q: np.ndarray, gain: np.ndarray, noise: float) -> np.ndarray:
+    """MPR's objective sum_n log ln(1 + SINR_n) of every episode, all sensors on, the dense
+    gains gain[e, m, n]."""
+    p = np.exp(q)
+    direct = np.diagonal(gain, axis1=1, axis2=2)
+    heard = np.einsum("em,emn->en", p, gain) - p * direct + noise
+    return np.log(np.log1p(p * direct / heard)).sum(axis=1)
+
+
+def test_priced_neighbourhoods_reach_the_global_mpr_optimum():
+    """N = 40, every link kept, neighbourhoods of 8: repeated from its own result (as the
+    TTIs repeat it), MPR within the neighbourhoods with the outside interference priced
+    (Huang, Berry and Honig 2006) reaches the optimum of the one problem of all 40 to 1 % of
+    what MPR gains over Pmax; one pass from Pmax gets well short of it."""
+    from cosim.schemes.mpr_kernel import neighbourhoods, solve_neighbourhoods
+
+    n, noise = 40, 1e-9
+    large, gain = random_channel(11, 2, n, 1)
+    gain *= 1e3
+    index, dropped = lists_of(large, n - 1)
+    sg = np.ascontiguousarray(sparse_gains(gain, index)[..., 0])
+    outs = out_lists(index)
+    on = np.ones((2, n), bool)
+    rules = (np.log(1e-4), 0.0, 1e-9, 50, 1e-4, 30, 1e-9)
+    q_star = solve_neighbourhoods(sg, index, dropped, on, np.zeros((2, n)),
+                                  neighbourhoods(sg, index, n), outs, noise, rules)[0]
+    hood = neighbourhoods(sg, index, 8)
+    assert (hood[2] == 5).all()
+    q = np.zeros((2, n))
+    for it in range(60):
+        q = solve_neighbourhoods(sg, index, dropped, on, q, hood, outs, noise, rules)[0]
+        if it == 0:
+            first = log_rate_objective(q, gain[..., 0], noise)
+    best = log_rate_objective(q_star, gain[..., 0], noise)
+    gained = best - log_rate_objective(np.zeros((2, n)), gain[..., 0], noise)
+    assert np.all(gained > 1.0)
+    assert np.all(best - log_rate_objective(q, gain[..., 0], noise) <= 0.01 * gained)
+    assert np.all(best - first > 0.1 * gained)
+
+
+def test_sparse_mpr_within_its_monte_carlo_error_of_the_dense_mpr():
+    """N = 120, k = 24 (95 of 119 interferers dropped), two neighbourhoods of 64 at most: the
+    mean SINR, delivered share and median cost within 3 standard errors of the dense MPR's
+    (6 episodes x 200 steps), and above fixed power's mean delivered share on the same
+    episodes."""
+    episodes = 6
+    got = {}
+    for medium, scheme in (("dense", "mpr"), ("sparse", "mpr"), ("sparse", "fixed")):
+        sc = n30_grown(120, "horizon_steps=200", "radio.interference.neighbours=24",
+                       f"radio.interference.medium={medium}")
+        r = simulate(sc, scheme, episodes=episodes, seed=21, batch_size=episodes, jobs=1)
+        got[medium, scheme] = np.stack([r.sinr_db_sum / np.maximum(r.tx_count, 1),
+                                        r.delivered.sum(1) / r.generated.sum(1),
+                                        np.median(r.mean_lqr, axis=1)])
+        if medium == "sparse" and scheme == "mpr":
+            assert r.summary()["stat_fallbacks"] == 0 and r.summary()["stat_solves"] > 2400
+    dense, sparse = got["dense", "mpr"], got["sparse", "mpr"]
+    diff = sparse.mean(1) - dense.mean(1)
+    se = np.sqrt(dense.var(1, ddof=1) / episodes)
+    assert np.all(np.abs(diff) <= 3 * se), (diff, se)
+    assert sparse[1].mean() > got["sparse", "fixed"][1].mean() + 0.005  # MPR delivers more

@@ -29,6 +29,7 @@ from cosim.medium import RadioMedium
 from cosim.radio import dbm_to_mw
 from cosim.schemes.base import Allocation, Scheme, SlotView
 from cosim.schemes.mpr_solver import SolverSettings, cross_gain_t, solve, solve_compiled
+from cosim.sparse_medium import SparseMedium
 
 
 class _SetCache:
@@ -99,6 +100,9 @@ class MaxProdRate(Scheme):
         "cache": (bool, True, None, "must be true or false"),
         "cache_per_episode": (int, 4096, lambda v: v >= 0,
                               "must be >= 0 (active sets cached per episode)"),
+        "neighbourhood": (int, 64, lambda v: 1 <= v <= 10**6,
+                          "must be a whole number >= 1 (subnetworks per MPR problem on the "
+                          "sparse medium)"),
     }
 
     def __init__(self, name: str, params: dict[str, Any]) -> None:
@@ -109,8 +113,13 @@ class MaxProdRate(Scheme):
         self._stats = {"solves": 0, "cache_hits": 0, "newton_iterations": 0, "fallbacks": 0}
 
     def start_batch(self, medium: RadioMedium) -> None:
-        """Precompute the interference gains; reset warm starts, cache and counters."""
+        """Precompute the interference gains (on the sparse medium: the interference
+        neighbourhoods, docs/mpr.md#sparse); reset warm starts, cache and counters."""
         e, n = medium.direct.shape
+        self.sparse = medium if isinstance(medium, SparseMedium) else None
+        if self.sparse is not None:
+            self._sparse_batch(self.sparse)
+            return
         self.cross_t = cross_gain_t(medium.gain)
         self.direct = medium.direct
         self.noise_mw = medium.noise_mw
@@ -123,9 +132,31 @@ class MaxProdRate(Scheme):
         self.episodes = e
         self._reset_stats()
 
+    def _sparse_batch(self, medium: SparseMedium) -> None:
+        """The sparse medium's MPR: no cache (a neighbourhood's optimum also depends on the
+        powers outside it), neighbourhoods from the kept links."""
+        from cosim.kernels.subband_sparse import out_lists
+        from cosim.schemes.mpr_kernel import neighbourhoods
+
+        self.gain = np.ascontiguousarray(medium.gain)
+        index = np.ascontiguousarray(medium.index)
+        self.hood = neighbourhoods(self.gain, index, self.params["neighbourhood"])
+        self.outs = out_lists(index)  # who keeps each transmitter: the prices' receivers
+        self.noise_mw = medium.noise_mw
+        self.q = None
+        self.settings = None
+        self.cache, self.weights = None, None
+        self.episodes = medium.gain.shape[0]
+        self._reset_stats()
+
     def channel_changed(self, medium: RadioMedium) -> None:
         """Block fading redrew the gains: new interference gains and an empty cache (the
         cached optima belong to the old channel); the warm start is kept."""
+        if isinstance(medium, SparseMedium):  # the neighbourhoods follow the kept links
+            q, settings, stats = self.q, self.settings, dict(self._stats)
+            self._sparse_batch(medium)
+            self.q, self.settings, self._stats = q, settings, stats
+            return
         self.cross_t = cross_gain_t(medium.gain)
         self.direct = medium.direct
         if self.cache is not None:
@@ -144,6 +175,8 @@ class MaxProdRate(Scheme):
         if self.settings is None or self.settings.p_max_mw != p_max_mw or self.q is None:
             self.settings = self._settings(p_max_mw)
             self.q = np.full(active.shape, np.log(p_max_mw))  # cold start: everyone at Pmax
+        if self.sparse is not None:
+            return self._optimise_sparse(active)
         q = self.q.copy()
         busy = np.flatnonzero(active.any(axis=1))
         todo = busy
@@ -168,6 +201,24 @@ class MaxProdRate(Scheme):
                 # only converged optima are worth reusing; a fallback is solved afresh next time
                 ok = res.converged
                 cache.insert(codes[ok], todo[ok], res.q[ok])
+        self.q = q
+        return q
+
+    def _optimise_sparse(self, active: np.ndarray) -> np.ndarray:
+        """MPR within each interference neighbourhood
+        ([`solve_neighbourhoods`][cosim.schemes.mpr_kernel.solve_neighbourhoods])."""
+        from cosim.schemes.mpr_kernel import solve_neighbourhoods
+
+        medium, st = self.sparse, self.settings
+        assert medium is not None and st is not None and self.q is not None  # optimise()
+        lo, hi = float(np.log(st.p_min_mw)), float(np.log(st.p_max_mw))
+        q, it, conv, solves = solve_neighbourhoods(
+            self.gain, medium.index, medium.dropped, np.ascontiguousarray(active), self.q,
+            self.hood, self.outs, float(self.noise_mw),
+            (lo, hi, st.grad_tol, st.max_iter, st.armijo, st.max_backtracks, st.damping))
+        self._stats["solves"] += int(solves.sum())
+        self._stats["newton_iterations"] += int(it.sum())
+        self._stats["fallbacks"] += int((~conv).sum())
         self.q = q
         return q
 

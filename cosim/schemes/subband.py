@@ -150,9 +150,13 @@ class SubbandScheme(Scheme):
 
     @staticmethod
     def _band(medium: RadioMedium, k: int) -> RadioMedium:
-        """Sub-band k of the medium as a single-band medium (its gains [E, M, N])."""
-        return RadioMedium(np.ascontiguousarray(medium.gain[..., k]), medium.noise_mw,
-                           medium.bandwidth_hz)
+        """Sub-band k of the medium as a single-band medium (its gains [E, M, N]; on the
+        sparse medium its kept links [E, N, slot] and the same lists)."""
+        gain = np.ascontiguousarray(medium.gain[..., k])
+        if isinstance(medium, SparseMedium):
+            return SparseMedium(gain, medium.index, medium.dropped, medium.noise_mw,
+                                medium.bandwidth_hz)
+        return RadioMedium(gain, medium.noise_mw, medium.bandwidth_hz)
 
     def channel_changed(self, medium: RadioMedium) -> None:
         """The gains moved (block, AR(1), motion): the per-sub-band MPR problems follow."""
