@@ -22,9 +22,13 @@ from cosim.radio import shannon_rate
 
 class SparseMedium(RadioMedium):
     """Interference resolution over neighbour lists (module docstring): the engine runs the
-    sparse kernels on it. A [`RadioMedium`][cosim.medium.RadioMedium] to the schemes,
-    whose ``gain`` is the kept links' only (the schemes that read the whole matrix run on the
-    dense medium: [`cosim.engine.check_runnable`][cosim.engine.check_runnable])."""
+    sparse kernels on it. A [`RadioMedium`][cosim.medium.RadioMedium] to the schemes, whose
+    ``gain`` is the kept links' only, [E, N, slot(, K)] with ``index`` and ``dropped``: the
+    built-in sub-band allocators and MPR read it so
+    ([`cosim.kernels.subband_sparse`][cosim.kernels.subband_sparse],
+    [`cosim.schemes.mpr_kernel.solve_neighbourhoods`][cosim.schemes.mpr_kernel.solve_neighbourhoods];
+    what cannot run on it is refused by
+    [`cosim.engine.check_runnable`][cosim.engine.check_runnable])."""
 
     def __init__(self, gain: np.ndarray, index: np.ndarray, dropped: np.ndarray,
                  noise_mw: float, bandwidth_hz: float) -> None:

@@ -71,41 +71,48 @@ def test_allocators_on_the_whole_neighbour_graph_are_the_dense_ones(n, k_n):
     assert (want != start).any() and len(np.unique(want)) == k_n
 
 
-def test_sisa_and_greedy_costs_on_a_dropped_graph_by_hand():
-    """N = 4, K = 2, each receiver keeps one interferer: the costs of one SISA move and one
-    greedy placement computed by hand, background included (D_n / d_n per dropped
-    subnetwork on the sub-band, both directions for SISA)."""
-    large, gain = random_channel(3, 1, 4, 2)
-    index, dropped = lists_of(large, 1)
-    sg = np.ascontiguousarray(sparse_gains(gain, index))
-    a = np.array([[0, 1, 0, 1]])
-    # SISA, one sweep: node 0 moves first; by hand from the lists
-    g = sg[0]
-    cost = np.zeros(2)
-    for m in range(1, 4):
-        k = a[0, m]
-        w_in = g[0, 1, k] / g[0, 0, k] if index[0, 0, 1] == m else 0.0
-        rows = [r for r in range(4) if index[0, r, 1] == 0 and r == m]
-        w_out = g[m, 1, k] / g[m, 0, k] if rows else 0.0
-        cost[k] += w_in + w_out
-    for k in range(2):
-        others = int((a[0, 1:] == k).sum())
-        kin = int(index[0, 0, 1] >= 0 and a[0, index[0, 0, 1]] == k)
-        kout = sum(1 for r in range(1, 4) if index[0, r, 1] == 0 and a[0, r] == k)
-        cost[k] += (2 * others - kin - kout) * dropped[0, 0] / (2 * g[0, 0, k])
-    got = a.copy()
-    sisa_sparse_batch(sg, index, dropped, got, 1)
-    assert got[0, 0] == int(np.argmin(cost)) and cost.min() < cost.max()
-    # greedy: node 2 (K = 2: nodes 0, 1 on sub-bands 0, 1), then node 3
-    out = np.zeros((1, 4), np.int64)
-    greedy_sparse_batch(sg, index, dropped, 2, out)
-    load = np.zeros(2)
-    for k in range(2):
-        load[k] = dropped[0, 2] / 2  # one of 0, 1 on each sub-band; d_2 = 2 dropped
-    m = index[0, 2, 1]
-    if m < 2:
-        load[m] += g[2, 1, m] - dropped[0, 2] / 2  # the kept one replaces a dropped one
-    assert out[0, 2] == int(np.argmin(load))
+def test_sisa_and_greedy_weigh_the_dropped_links_as_the_background_by_hand():
+    """N = 3, K = 2, one kept slot per receiver, built by hand so that the dropped links
+    decide. SISA moving node 0 (node 1 on sub-band 1 kept both ways with weights 0.3 + 0.3,
+    node 2 on sub-band 0 dropped at 0 with D_0 = 0.5, d_0 = 1): cost = [2 x 0.5 / 1, 0.6], so
+    node 0 joins node 1 on sub-band 1 (without the background, or with one direction only,
+    it would take sub-band 0). Greedy placing node 2 (nodes 0, 1 on sub-bands 0, 1; node 0
+    kept at gain 1, node 1 dropped with D_2 = 3): load = [1, 3], sub-band 0."""
+    index = np.array([[[0, 1], [1, 0], [2, 1]]])  # 0 keeps 1, 1 keeps 0, 2 keeps 1
+    gain = np.zeros((1, 3, 2, 2))
+    gain[0, :, 0, :] = 1.0  # the own links
+    gain[0, 0, 1, :] = 0.3  # 1 -> 0
+    gain[0, 1, 1, :] = 0.3  # 0 -> 1
+    gain[0, 2, 1, :] = 0.3  # 1 -> 2
+    dropped = np.array([[0.5, 0.0, 3.0]])
+    a = np.array([[0, 1, 0]])
+    sisa_sparse_batch(gain, index, dropped, a, 1)
+    assert a[0, 0] == 1
+    gain[0, 0, 1, :] = 0.26  # cost [1.0, 0.56]; with D_0 counted once: [0.5, 0.56]
+    a = np.array([[0, 1, 0]])
+    sisa_sparse_batch(gain, index, dropped, a, 1)
+    assert a[0, 0] == 1
+    dropped[0, 0] = 0.2  # cost [0.4, 0.56]: now sub-band 0
+    a = np.array([[0, 1, 0]])
+    sisa_sparse_batch(gain, index, dropped, a, 1)
+    assert a[0, 0] == 0
+    # N = 4: node 1 (sub-band 1) kept both ways, nodes 2 (sub-band 1) and 3 (sub-band 0)
+    # dropped at 0, D_0 = 1.5, d_0 = 2: cost = [2 x 1 x 0.75, 0.56 + (2 x 2 - 1 - 1) x 0.75]
+    four = np.array([[[0, 1], [1, 0], [2, 1], [3, 1]]])
+    g4 = np.zeros((1, 4, 2, 2))
+    g4[0, :, 0, :] = 1.0
+    g4[0, 0, 1, :], g4[0, 1:, 1, :] = 0.26, 0.3
+    a = np.array([[1, 1, 1, 0]])
+    sisa_sparse_batch(g4, four, np.array([[1.5, 0.0, 0.0, 0.0]]), a, 1)
+    assert a[0, 0] == 0  # [1.5, 2.06] (each dropped subnetwork counted once: [0.75, 0.56])
+    index[0, 2, 1] = 0  # greedy: 2 keeps 0 at gain 1, 1 dropped at 2 (D_2 = 3)
+    gain[0, 2, 1, :] = 1.0
+    out = np.zeros((1, 3), np.int64)
+    greedy_sparse_batch(gain, index, dropped, 2, out)
+    assert out.tolist() == [[0, 1, 0]]
+    dropped[0, 2] = 0.9  # load [1, 0.9]: now sub-band 1
+    greedy_sparse_batch(gain, index, dropped, 2, out)
+    assert out.tolist() == [[0, 1, 1]]
 
 
 def test_sensing_on_the_lists_is_the_sparse_mediums_interference():

@@ -33,6 +33,11 @@ maximise the product of their rates on k, the solver and cache of
 ``control_aware``. Sensing: what an access point n hears on sub-band k in a TTI is the interference
 plus noise sum_{m != n} p_{m,k} g_{m,n,k} + sigma_k^2 of that TTI's transmissions (before any). The
 centralised allocators use the channel of the TTI they run in (their channel knowledge).
+
+On the sparse medium ([`cosim.sparse_medium.SparseMedium`][cosim.sparse_medium.SparseMedium])
+the allocators and the sensing read the neighbour lists only
+([`cosim.kernels.subband_sparse`][cosim.kernels.subband_sparse]; docs/subbands.md#sparse) and
+``power: mpr`` solves within each interference neighbourhood of each sub-band.
 """
 
 from __future__ import annotations
