@@ -393,19 +393,26 @@ def colour_picks(pick: np.ndarray, width: int) -> np.ndarray:
     return colour
 
 
-def colouring_sparse_batch(gain: np.ndarray, index: np.ndarray, subbands: int) -> np.ndarray:
+def colouring_sparse_batch(gain: np.ndarray, index: np.ndarray, subbands: int,
+                           lists: tuple[tuple[np.ndarray, np.ndarray], np.ndarray] | None = None
+                           ) -> np.ndarray:
     """[`colouring_batch`][cosim.allocators.colouring_batch] on the sparse medium's neighbour
     lists (``gain[e, n, j, k]`` of transmitter ``index[e, n, j]``): each subnetwork joined to
     its K - 1 strongest kept interferers
     ([`cosim.kernels.subband_sparse.strongest_sparse`][cosim.kernels.subband_sparse.strongest_sparse]),
     then the same colouring. O(N k K) per episode; the dense colours whenever each receiver's
-    K - 1 strongest faded interferers are kept (always when nothing is dropped)."""
-    from cosim.kernels.subband_sparse import out_lists, strongest_sparse
+    K - 1 strongest faded interferers are kept (always when nothing is dropped). ``lists``:
+    ([`in_order`][cosim.kernels.subband_sparse.in_order], the out-lists' ``start`` of
+    [`out_lists`][cosim.kernels.subband_sparse.out_lists]) of ``index``, made once for the
+    lists (made here if not given)."""
+    from cosim.kernels.subband_sparse import in_order, out_lists, strongest_sparse
 
     gain = np.ascontiguousarray(gain, dtype=float)
     index = np.ascontiguousarray(index, dtype=np.int64)
+    if lists is None:
+        lists = (in_order(index), out_lists(index)[0])
     picks = min(subbands - 1, gain.shape[1] - 1)
-    pick = strongest_sparse(gain, index, picks)
-    start = out_lists(index)[0]
+    pick = strongest_sparse(gain, index, picks, lists[0])
+    start = lists[1]
     width = max(1, min(gain.shape[1], picks + int(np.diff(start, axis=1).max(initial=0))))
     return colour_picks(pick, width)

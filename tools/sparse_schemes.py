@@ -5,7 +5,8 @@ dense ones (the figures of docs/subbands.md#sparse and docs/mpr.md#sparse).
 seed 21 (dense channel); for k kept interferers per receiver, the share of subnetworks that
 SISA (10 sweeps from the same random start), the sequential greedy and the colouring put on
 the same sub-band as the dense allocator on the same gains, and SISA's objective (the total
-co-channel weight sum_n sum_{m on n's sub-band} g_mn / g_nn) on the whole gain matrix.
+co-channel weight sum_n sum_{m on n's sub-band} g_mn / g_nn) of SISA's and the greedy's
+assignments on the whole gain matrix.
 
 ``mpr``: N = 300, k = 64, 6 episodes x 200 steps of seed 21 on the sparse medium: the mean
 SINR, delivered share and median cost of fixed power and of MPR with neighbourhoods of
@@ -65,10 +66,11 @@ def allocator_table() -> None:
     dense_greedy = np.zeros((4, 300), np.int64)
     allocators.greedy_batch(gain, 3, dense_greedy)
     dense_colour = allocators.colouring_batch(gain, 3)
-    print("| k | same sub-band: SISA | greedy | colouring | SISA objective, sparse (dense: "
-          f"{co_channel_weight(gain, dense_sisa).mean():.2f}; random start: "
-          f"{co_channel_weight(gain, start).mean():.2f}) |")
-    print("|---:|---:|---:|---:|---:|")
+    print("| k | same sub-band: SISA | greedy | colouring | co-channel weight: SISA (dense "
+          f"{co_channel_weight(gain, dense_sisa).mean():.2f}; its random start "
+          f"{co_channel_weight(gain, start).mean():.2f}) | greedy (dense "
+          f"{co_channel_weight(gain, dense_greedy).mean():.2f}) |")
+    print("|---:|---:|---:|---:|---:|---:|")
     for keep in (32, 64, 128, 299):
         lists = [from_dense(g, keep, 0.0) for g in setup.large_scale]
         index = np.stack([b.index for b in lists])
@@ -83,7 +85,8 @@ def allocator_table() -> None:
         greedy_sparse_batch(sg, index, dropped, 3, g)
         c = allocators.colouring_sparse_batch(sg, index, 3)
         print(f"| {keep} | {np.mean(s == dense_sisa):.3f} | {np.mean(g == dense_greedy):.3f} | "
-              f"{np.mean(c == dense_colour):.3f} | {co_channel_weight(gain, s).mean():.2f} |")
+              f"{np.mean(c == dense_colour):.3f} | {co_channel_weight(gain, s).mean():.2f} | "
+              f"{co_channel_weight(gain, g).mean():.2f} |")
 
 
 def mpr_table() -> None:

@@ -82,7 +82,89 @@ def _argmin(cost):
 
 
 @njit(cache=True)
-def sisa_sparse_batch(gain, index, dropped, a, sweeps):
+def sisa_graph(index):
+    """The union of each receiver n's in- and out-list, by increasing index, for SISA:
+    entries ``ptr[e, n]:ptr[e, n + 1]`` of ``mm[e, :]`` (the other subnetwork m),
+    ``slot_in`` (m's slot in n's list, -1: n drops m) and ``slot_out`` (n's slot in m's list,
+    -1: m drops n); ``kept[e, n]`` the kept count. O(N k log k), once per set of lists."""
+    e_n, n_n, s_n = index.shape
+    order, kept = in_order(index)
+    start, rx, slot = out_lists(index)
+    width = max(2 * n_n * (s_n - 1), 1)
+    ptr = np.zeros((e_n, n_n + 1), dtype=np.int64)
+    mm = np.empty((e_n, width), dtype=np.int64)
+    slot_in = np.empty((e_n, width), dtype=np.int64)
+    slot_out = np.empty((e_n, width), dtype=np.int64)
+    for e in range(e_n):
+        t = 0
+        for n in range(n_n):
+            ptr[e, n] = t
+            i, i_end = 0, kept[e, n]
+            o, o_end = start[e, n], start[e, n + 1]
+            while i < i_end or o < o_end:
+                mi = index[e, n, order[e, n, i]] if i < i_end else BIG
+                mo = rx[e, o] if o < o_end else BIG
+                m = min(mi, mo)
+                mm[e, t], slot_in[e, t], slot_out[e, t] = m, -1, -1
+                if mi == m:
+                    slot_in[e, t] = order[e, n, i]
+                    i += 1
+                if mo == m:
+                    slot_out[e, t] = slot[e, o]
+                    o += 1
+                t += 1
+        ptr[e, n_n] = t
+    return ptr, mm, slot_in, slot_out, kept
+
+
+@njit(cache=True)
+def sisa_sparse_run(gain, graph, dropped, a, sweeps):
+    """[`sisa_sparse_batch`][cosim.kernels.subband_sparse.sisa_sparse_batch] on the graph of
+    [`sisa_graph`][cosim.kernels.subband_sparse.sisa_graph] (made once for the lists): the
+    pair weights w[n, m, k] + w[m, n, k] of every entry and sub-band first (O(N k K)), then
+    the sweeps (O(N (k + K)) each)."""
+    ptr, mm, slot_in, slot_out, kept = graph
+    e_n, n_n, k_n = gain.shape[0], gain.shape[1], gain.shape[3]
+    cost = np.empty(k_n)
+    near = np.empty(k_n, dtype=np.int64)
+    count = np.empty(k_n, dtype=np.int64)
+    pair = np.empty((mm.shape[1], k_n))
+    both = np.empty(mm.shape[1], dtype=np.int64)
+    for e in range(e_n):
+        for n in range(n_n):
+            for t in range(ptr[e, n], ptr[e, n + 1]):
+                m, j_in, j_out = mm[e, t], slot_in[e, t], slot_out[e, t]
+                both[t] = (j_in >= 0) + (j_out >= 0)
+                for k in range(k_n):
+                    w_in = gain[e, n, j_in, k] / gain[e, n, 0, k] if j_in >= 0 else 0.0
+                    w_out = gain[e, m, j_out, k] / gain[e, m, 0, k] if j_out >= 0 else 0.0
+                    pair[t, k] = w_in + w_out
+        ae = a[e]
+        count[:] = 0
+        for n in range(n_n):
+            count[ae[n]] += 1
+        for _ in range(sweeps):
+            for n in range(n_n):
+                cost[:] = 0.0
+                near[:] = 0
+                for t in range(ptr[e, n], ptr[e, n + 1]):  # the dense loop's order
+                    k = ae[mm[e, t]]
+                    cost[k] += pair[t, k]
+                    near[k] += both[t]
+                d = n_n - 1 - kept[e, n]
+                if d > 0:
+                    for k in range(k_n):
+                        others = count[k] - (ae[n] == k)
+                        cost[k] += ((2 * others - near[k]) * dropped[e, n]
+                                    / (d * gain[e, n, 0, k]))
+                best = _argmin(cost)
+                count[ae[n]] -= 1
+                ae[n] = best
+                count[best] += 1
+
+
+def sisa_sparse_batch(gain: np.ndarray, index: np.ndarray, dropped: np.ndarray, a: np.ndarray,
+                      sweeps: int) -> None:
     """SISA ([`cosim.allocators.sisa`][cosim.allocators.sisa], github abodedaniel/CADIC,
     ``Experiments_Scripts/Control_aware_joint_power_and_channel.py``) on the neighbour graph, in
     place on ``a[e, n]``: each move of n to argmin_k of
@@ -95,62 +177,15 @@ def sisa_sparse_batch(gain, index, dropped, a, sweeps):
     directions are taken at n's mean dropped in-weight D_n / (d_n g_nn) (the out-direction's
     dropped sum is not known in O(N k); by the reciprocity of the path loss it has the same
     mean). Nothing dropped: the dense SISA's sums, in its order (module docstring)."""
-    e_n, n_n, k_n = gain.shape[0], gain.shape[1], gain.shape[3]
-    order, kept = in_order(index)
-    start, rx, slot = out_lists(index)
-    cost = np.empty(k_n)
-    kin = np.empty(k_n, dtype=np.int64)
-    kout = np.empty(k_n, dtype=np.int64)
-    count = np.empty(k_n, dtype=np.int64)
-    for e in range(e_n):
-        ae = a[e]
-        count[:] = 0
-        for n in range(n_n):
-            count[ae[n]] += 1
-        for _ in range(sweeps):
-            for n in range(n_n):
-                cost[:] = 0.0
-                kin[:] = 0
-                kout[:] = 0
-                i, i_end = 0, kept[e, n]
-                o, o_end = start[e, n], start[e, n + 1]
-                while i < i_end or o < o_end:  # the union of both lists, by index
-                    mi = index[e, n, order[e, n, i]] if i < i_end else BIG
-                    mo = rx[e, o] if o < o_end else BIG
-                    m = min(mi, mo)
-                    k = ae[m]
-                    w_in, w_out = 0.0, 0.0
-                    if mi == m:
-                        w_in = gain[e, n, order[e, n, i], k] / gain[e, n, 0, k]
-                        kin[k] += 1
-                        i += 1
-                    if mo == m:
-                        w_out = gain[e, m, slot[e, o], k] / gain[e, m, 0, k]
-                        kout[k] += 1
-                        o += 1
-                    cost[k] += w_in + w_out
-                d = n_n - 1 - kept[e, n]
-                if d > 0:
-                    for k in range(k_n):
-                        others = count[k] - (ae[n] == k)
-                        cost[k] += ((2 * others - kin[k] - kout[k]) * dropped[e, n]
-                                    / (d * gain[e, n, 0, k]))
-                best = _argmin(cost)
-                count[ae[n]] -= 1
-                ae[n] = best
-                count[best] += 1
+    sisa_sparse_run(gain, sisa_graph(index), dropped, a, sweeps)
 
 
 @njit(cache=True)
-def greedy_sparse_batch(gain, index, dropped, k_n, a):
-    """The sequential greedy allocation
-    ([`cosim.allocators.sequential_greedy`][cosim.allocators.sequential_greedy], CADIC, same
-    file) on the neighbour graph: subnetworks 0..K-1 take sub-bands 0..K-1; each next
-    i the sub-band of least sum_{kept j < i, a_j = k} g[j, i, k] + (c_k - kc_k) D_i / d_i,
-    c_k the subnetworks j < i on k and kc_k those of them kept by i (the dropped ones at i's mean
-    dropped gain). Nothing dropped: the dense sums, in its order."""
+def greedy_sparse_run(gain, index, dropped, k_n, a, lists):
+    """[`greedy_sparse_batch`][cosim.kernels.subband_sparse.greedy_sparse_batch] with
+    ``lists`` = [`in_order`][cosim.kernels.subband_sparse.in_order]``(index)`` made once."""
+    order, kept = lists
     e_n, n_n = gain.shape[0], gain.shape[1]
-    order, kept = in_order(index)
     load = np.empty(k_n)
     placed = np.empty(k_n, dtype=np.int64)
     near = np.empty(k_n, dtype=np.int64)
@@ -179,16 +214,28 @@ def greedy_sparse_batch(gain, index, dropped, k_n, a):
             placed[best] += 1
 
 
+def greedy_sparse_batch(gain: np.ndarray, index: np.ndarray, dropped: np.ndarray, k_n: int,
+                        a: np.ndarray) -> None:
+    """The sequential greedy allocation
+    ([`cosim.allocators.sequential_greedy`][cosim.allocators.sequential_greedy], CADIC, same
+    file) on the neighbour graph: subnetworks 0..K-1 take sub-bands 0..K-1; each next
+    i the sub-band of least sum_{kept j < i, a_j = k} g[j, i, k] + (c_k - kc_k) D_i / d_i,
+    c_k the subnetworks j < i on k and kc_k those of them kept by i (the dropped ones at i's mean
+    dropped gain). Nothing dropped: the dense sums, in its order."""
+    greedy_sparse_run(gain, index, dropped, k_n, a, in_order(index))
+
+
 @njit(cache=True)
-def strongest_sparse(gain, index, picks):
+def strongest_sparse(gain, index, picks, lists):
     """The colouring's picks on the neighbour graph: ``pick[e, i, r]`` the r-th strongest kept
     interferer of i by mean gain over the sub-bands (ties: the lower index; -1 past the kept
     ones), r < ``picks`` = min(K - 1, N - 1), as
     [`cosim.allocators.interference_graph`][cosim.allocators.interference_graph] picks among all.
     The same picks whenever i's ``picks`` strongest faded interferers are among its kept ones
-    (always when nothing is dropped)."""
+    (always when nothing is dropped). ``lists``:
+    [`in_order`][cosim.kernels.subband_sparse.in_order] of ``index``."""
     e_n, n_n, s_n, kk = gain.shape[0], gain.shape[1], gain.shape[2], gain.shape[3]
-    order, kept = in_order(index)
+    order, kept = lists
     pick = np.full((e_n, n_n, max(picks, 1)), -1, dtype=np.int64)
     g = np.empty(s_n)
     seen = np.empty(s_n, dtype=np.bool_)

@@ -48,7 +48,14 @@ import numpy as np
 
 from cosim import allocators, registry
 from cosim.errors import AllocationError
-from cosim.kernels.subband_sparse import greedy_sparse_batch, heard_sparse, sisa_sparse_batch
+from cosim.kernels.subband_sparse import (
+    greedy_sparse_run,
+    heard_sparse,
+    in_order,
+    out_lists,
+    sisa_graph,
+    sisa_sparse_run,
+)
 from cosim.medium import RadioMedium
 from cosim.policy import CicaPolicy, ControlAwarePolicy
 from cosim.rng import Stream, generator
@@ -138,6 +145,7 @@ class SubbandScheme(Scheme):
     # ---- per batch ---------------------------------------------------------------------
     def start_batch(self, medium: RadioMedium) -> None:
         self.medium = medium
+        self._graph_of: np.ndarray | None = None  # the sparse lists' walks are made anew
         for plugin in (self.own_allocator, self.own_power):
             if plugin is not None:
                 plugin.start_batch(medium)
@@ -255,20 +263,24 @@ class SubbandScheme(Scheme):
         if a == "sisa":
             start = self._random(view) if self.assign is None else self.assign.copy()
             if sparse is not None:  # on the neighbour graph (cosim/kernels/subband_sparse.py)
-                sisa_sparse_batch(g, sparse.index, sparse.dropped, start, self.params["sweeps"])
+                sisa_sparse_run(g, self._graph(sparse, "sisa"), sparse.dropped, start,
+                                self.params["sweeps"])
             else:
                 allocators.sisa_batch(g, start, self.params["sweeps"])
             return start
         if a == "sequential_greedy":
             out = np.zeros(view.nonempty.shape, dtype=np.int64)
             if sparse is not None:
-                greedy_sparse_batch(g, sparse.index, sparse.dropped, self.subbands, out)
+                greedy_sparse_run(g, sparse.index, sparse.dropped, self.subbands, out,
+                                  self._graph(sparse, "in"))
             else:
                 allocators.greedy_batch(g, self.subbands, out)
             return out
         if a == "colouring":  # compiled over the batch (networkx's algorithm, bit for bit)
             colour = (allocators.colouring_batch(g, self.subbands) if sparse is None else
-                      allocators.colouring_sparse_batch(g, sparse.index, self.subbands))
+                      allocators.colouring_sparse_batch(
+                          g, sparse.index, self.subbands,
+                          (self._graph(sparse, "in"), self._graph(sparse, "out")[0])))
             over = colour >= self.subbands
             gens = self._rngs(view)
             for e in np.flatnonzero(over.any(axis=1)):  # fold them as colouring() does
@@ -277,6 +289,21 @@ class SubbandScheme(Scheme):
         # least_interfered and control_aware: the least sensed sub-band
         assert sensed is not None  # allocate senses for these two allocators
         return allocators.least_interfered(sensed)
+
+    def _graph(self, medium: SparseMedium, what: str) -> Any:
+        """The neighbour graph's walks (``sisa``:
+        [`sisa_graph`][cosim.kernels.subband_sparse.sisa_graph], ``in``:
+        [`in_order`][cosim.kernels.subband_sparse.in_order], ``out``:
+        [`out_lists`][cosim.kernels.subband_sparse.out_lists]) of the medium's lists, made once
+        and again only when the lists change."""
+        held = getattr(self, "_graph_of", None)
+        if held is None or not np.array_equal(held, medium.index):
+            self._graph_of = medium.index.copy()
+            self._graphs: dict[str, Any] = {}
+        if what not in self._graphs:
+            make = {"sisa": sisa_graph, "in": in_order, "out": out_lists}[what]
+            self._graphs[what] = make(np.ascontiguousarray(medium.index))
+        return self._graphs[what]
 
     def _switching(self, eta: np.ndarray, sensed: np.ndarray,
                    policy: ControlAwarePolicy) -> np.ndarray:
