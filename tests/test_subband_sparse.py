@@ -424,3 +424,34 @@ def test_sparse_mpr_within_its_monte_carlo_error_of_the_dense_mpr():
     se = np.sqrt(dense.var(1, ddof=1) / episodes)
     assert np.all(np.abs(diff) <= 3 * se), (diff, se)
     assert sparse[1].mean() > got["sparse", "fixed"][1].mean() + 0.005  # MPR delivers more
+
+
+def test_the_views_sub_band_sinr_on_the_sparse_medium():
+    """SlotView.sinr_db_subbands's sparse form: the kept links plus pbar_k D_n by hand, and the
+    dense form when nothing is dropped."""
+    from cosim.schemes.base import sparse_subband_sinr_db, subband_sinr_db
+
+    rng = np.random.default_rng(4)
+    large, gain = random_channel(12, 2, 20, 3)
+    power = rng.uniform(0.1, 1.0, (2, 20))
+    mask = rng.integers(1, 8, (2, 20))
+    tx = rng.random((2, 20)) < 0.7
+    index, dropped = lists_of(large, 19)
+    whole = sparse_subband_sinr_db(sparse_gains(gain, index), index, dropped, power, mask, tx,
+                                   1e-10)
+    np.testing.assert_allclose(whole, subband_sinr_db(gain, power, mask, tx, 1e-10),
+                               rtol=1e-12)
+    index, dropped = lists_of(large, 5)
+    got = sparse_subband_sinr_db(sparse_gains(gain, index), index, dropped, power, mask, tx,
+                                 1e-10)
+    on = ((mask[..., None] >> np.arange(3)) & 1).astype(bool) & tx[..., None]
+    p_k = np.where(on, (power / np.maximum(on.sum(-1), 1))[..., None], 0.0)
+    kept = np.zeros((2, 20, 20), bool)
+    for e in range(2):
+        for n in range(20):
+            kept[e, index[e, n, 1:], n] = True
+    heard = np.einsum("emk,emnk->enk", p_k, gain * kept[..., None]) \
+        + p_k.mean(axis=1)[:, None, :] * dropped[..., None] + 1e-10
+    signal = p_k * np.diagonal(gain, axis1=1, axis2=2).transpose(0, 2, 1)
+    np.testing.assert_allclose(got[on], 10 * np.log10(signal[on] / heard[on]), rtol=1e-12)
+    assert np.isnan(got[~on]).all() and np.abs(got[on] - whole[on]).max() > 0.01

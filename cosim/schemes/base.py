@@ -22,6 +22,7 @@ from cosim.errors import AllocationError
 from cosim.medium import RadioMedium
 from cosim.policy import Policy
 from cosim.schema import check, coerce
+from cosim.sparse_medium import SparseMedium
 
 
 @dataclass
@@ -132,6 +133,9 @@ class SlotView:
             subbands = self.medium.gain.shape[3] if self.medium.gain.ndim == 4 else 1
             return np.full(self.nonempty.shape + (subbands,), np.nan)
         gain, power, mask, tx = self.last
+        if isinstance(self.medium, SparseMedium):  # the kept links and the background
+            return sparse_subband_sinr_db(gain, self.medium.index, self.medium.dropped, power,
+                                          mask, tx, self.medium.noise_mw)
         return subband_sinr_db(gain, power, mask, tx, self.medium.noise_mw)
 
     @property
@@ -210,6 +214,25 @@ def subband_sinr_db(gain: np.ndarray, power: np.ndarray, mask: np.ndarray, tx: n
     with np.errstate(divide="ignore", invalid="ignore"):
         sinr = signal / (np.maximum(received - signal, 0.0) + noise_mw)
         return np.where(on, 10.0 * np.log10(sinr), np.nan)
+
+
+def sparse_subband_sinr_db(gain: np.ndarray, index: np.ndarray, dropped: np.ndarray,
+                           power: np.ndarray, mask: np.ndarray, tx: np.ndarray,
+                           noise_mw: float) -> np.ndarray:
+    """[`subband_sinr_db`][cosim.schemes.base.subband_sinr_db] on the sparse medium (gains
+    ``gain[e, n, j(, k)]`` of transmitter ``index[e, n, j]``, slot 0 the own link): the
+    interference of the kept links plus pbar_k D_n (docs/model.md#sparse-interference)."""
+    from cosim.kernels.subband_sparse import heard_sparse
+
+    gain = gain if gain.ndim == 4 else gain[..., None]
+    subbands = gain.shape[3]
+    on = ((mask[..., None] >> np.arange(subbands)) & 1).astype(bool) & tx[..., None]
+    count = np.maximum(on.sum(axis=-1, keepdims=True), 1)
+    p_k = np.where(on, power[..., None] / count, 0.0)  # [E, M, K]
+    heard = np.empty(p_k.shape)
+    heard_sparse(np.ascontiguousarray(gain), index, dropped, p_k, float(noise_mw), heard)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(on, 10.0 * np.log10(p_k * gain[:, :, 0, :] / heard), np.nan)
 
 
 @dataclass
