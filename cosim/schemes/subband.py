@@ -37,7 +37,8 @@ centralised allocators use the channel of the TTI they run in (their channel kno
 On the sparse medium ([`cosim.sparse_medium.SparseMedium`][cosim.sparse_medium.SparseMedium])
 the allocators and the sensing read the neighbour lists only
 ([`cosim.kernels.subband_sparse`][cosim.kernels.subband_sparse]; docs/subbands.md#sparse) and
-``power: mpr`` solves within each interference neighbourhood of each sub-band.
+``power: mpr`` solves within each interference neighbourhood of each sub-band (of at most
+``neighbourhood`` subnetworks, [`cosim.schemes.mpr`][cosim.schemes.mpr]'s parameter).
 """
 
 from __future__ import annotations
@@ -95,6 +96,9 @@ class SubbandScheme(Scheme):
         "s3": (float, 150.0, lambda v: v >= 0, "must be >= 0"),
         "p_min_dbm": (float, -40.0, lambda v: -200.0 < v < 100.0,
                       "must be a power in dBm (power mpr: the lower bound p_lo > 0)"),
+        "neighbourhood": (int, 64, lambda v: 1 <= v <= 10**6,
+                          "must be a whole number >= 1 (power mpr on the sparse medium: "
+                          "subnetworks per problem)"),
     }
 
     @staticmethod
@@ -155,8 +159,9 @@ class SubbandScheme(Scheme):
         self.sensed: np.ndarray | None = None  # ring of the last W sensed [E, N, K]
         self.last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         if self.params["power"] == "mpr":  # one MPR (solver, cache, warm start) per sub-band
-            mpr_params = MaxProdRate.validate_params({"p_min_dbm": self.params["p_min_dbm"]},
-                                                     f"schemes.{self.name}")
+            mpr_params = MaxProdRate.validate_params(
+                {"p_min_dbm": self.params["p_min_dbm"],
+                 "neighbourhood": self.params["neighbourhood"]}, f"schemes.{self.name}")
             self.mpr = [MaxProdRate(f"{self.name}/{k}", mpr_params) for k in range(self.subbands)]
             for k, m in enumerate(self.mpr):
                 m.start_batch(self._band(medium, k))
