@@ -131,6 +131,10 @@ class Scenario:
                 del out[sec][key]
         for (sec, key), old in RENAMED_KEYS.items():
             out[sec][old] = out[sec].pop(key)
+        for params in out.get("schemes", {}).values():
+            for (kind, key), before in LATER_PARAMS.items():
+                if params.get("kind") == kind and params.get(key) == before:
+                    del params[key]
         return out
 
 
@@ -166,6 +170,15 @@ LATER_KEYS: dict[tuple[str, str], Any] = {
 """Scenario keys added after results were stored, and the model they had before (``radio.subbands``:
 1 is the single shared band; ``channel.fading_generator``: block and AR(1) fading were drawn
 from numpy streams; ``deployment.mobility``: static))."""
+
+
+LATER_PARAMS: dict[tuple[str, str], Any] = {
+    ("mpr", "neighbourhood"): 64,  # before MPR on the sparse medium (read only there)
+    ("subband", "neighbourhood"): 64,
+}
+"""Scheme parameters (scheme kind, key) added after results were stored, at their default:
+[`Scenario.model_dict`][cosim.scenario.whole.Scenario.model_dict] leaves them out there, as it
+does [`LATER_KEYS`][cosim.scenario.LATER_KEYS]."""
 
 
 def _moving(d: dict[str, Any]) -> bool:
