@@ -3,29 +3,36 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
+
+
+class Column(NamedTuple):
+    """One column: the summary key it shows, its heading, its format, and whether it belongs
+    to the downlink over the air (shown only when every row holds ``downlink_errors``)."""
+
+    key: str
+    head: str
+    fmt: str
+    downlink: bool = False
+
 
 COLUMNS = [
-    ("scheme", "scheme", "{}"),
-    ("p99_mean_lqr", "p99 LQR", "{:.3g}"),
-    ("median_mean_lqr", "median", "{:.3g}"),
-    ("mean_mean_lqr", "mean", "{:.3g}"),
-    ("fallen_share", "fallen", "{:.2%}"),
-    ("failure_rate", "FR", "{:.2e}"),
-    ("mean_sinr_db", "SINR dB", "{:.1f}"),
-    ("delivered_share", "delivered", "{:.3f}"),
-    ("dropped_share", "dropped", "{:.3f}"),
+    Column("scheme", "scheme", "{}"),
+    Column("p99_mean_lqr", "p99 LQR", "{:.3g}"),
+    Column("median_mean_lqr", "median", "{:.3g}"),
+    Column("mean_mean_lqr", "mean", "{:.3g}"),
+    Column("fallen_share", "fallen", "{:.2%}"),
+    Column("failure_rate", "FR", "{:.2e}"),
+    Column("mean_sinr_db", "SINR dB", "{:.1f}"),
+    Column("delivered_share", "delivered", "{:.3f}"),
+    Column("dropped_share", "dropped", "{:.3f}"),
+    Column("uplink_errors", "UL errors", "{}", downlink=True),
+    Column("downlink_errors", "DL errors", "{}", downlink=True),
+    Column("downlink_error_share", "DL lost", "{:.3f}", downlink=True),
+    Column("mean_downlink_sinr_db", "DL SINR dB", "{:.1f}", downlink=True),
+    Column("p99_aoi_actuator_ms", "p99 AoI act ms", "{:.3g}", downlink=True),
 ]
-
-DOWNLINK_COLUMNS = [
-    ("uplink_errors", "UL errors", "{}"),
-    ("downlink_errors", "DL errors", "{}"),
-    ("downlink_error_share", "DL lost", "{:.3f}"),
-    ("mean_downlink_sinr_db", "DL SINR dB", "{:.1f}"),
-    ("p99_aoi_actuator_ms", "p99 AoI act ms", "{:.3g}"),
-]
-"""Columns added when the rows come from the downlink over the air (they hold
-``downlink_errors``)."""
+"""Table II's columns, then those the rows of the downlink over the air add."""
 
 
 def _cell(fmt: str, v: Any) -> str:
@@ -37,19 +44,18 @@ def format_table(rows: Sequence[dict[str, Any]], title: str = "",
                  paper: dict[str, float] | None = None) -> str:
     """Render summary rows; ``paper`` maps scheme name to the paper's p99, shown beside
     (``-`` for a scheme it does not name); rows of the downlink over the air add its columns
-    ([`DOWNLINK_COLUMNS`][cosim.table.DOWNLINK_COLUMNS])."""
-    cols = list(COLUMNS)
-    if rows and all("downlink_errors" in r for r in rows):
-        cols += DOWNLINK_COLUMNS
+    (the [`COLUMNS`][cosim.table.COLUMNS] marked ``downlink``)."""
+    over_the_air = bool(rows) and all("downlink_errors" in r for r in rows)
+    cols = [c for c in COLUMNS if over_the_air or not c.downlink]
     if paper:
-        cols.insert(2, ("paper_p99", "paper p99", "{:.3g}"))
+        cols.insert(2, Column("paper_p99", "paper p99", "{:.3g}"))
     cells = []
     for r in rows:
         r = dict(r)
         if paper:
             r["paper_p99"] = paper.get(r["scheme"])
-        cells.append([_cell(fmt, r[k]) for k, _, fmt in cols])
-    heads = [h for _, h, _ in cols]
+        cells.append([_cell(c.fmt, r[c.key]) for c in cols])
+    heads = [c.head for c in cols]
     widths = [max(len(h), *(len(c[i]) for c in cells)) for i, h in enumerate(heads)]
     line = "  ".join(h.ljust(w) if i == 0 else h.rjust(w) for i, (h, w) in
                      enumerate(zip(heads, widths, strict=True)))
@@ -71,6 +77,6 @@ def class_rows(results: Sequence[Any]) -> list[dict[str, Any]]:
     for r in results:
         for name, row in r.class_summaries().items():
             row = {k: v for k, v in row.items() if k != "downlink_errors"}  # no DL columns
-            rows.append({**{k: None for k, _, _ in COLUMNS}, **row,
+            rows.append({**{c.key: None for c in COLUMNS if not c.downlink}, **row,
                          "scheme": f"{r.scheme}/{name}"})
     return rows

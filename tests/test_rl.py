@@ -208,6 +208,17 @@ def test_reward_options():
     np.testing.assert_allclose(r2, 0.75 * r0 + 0.25 * team, rtol=1e-12)
 
 
+def test_unknown_keywords_are_type_errors_naming_them():
+    sc = small("horizon_steps=20")
+    for env in (SubnetworkVecEnv, SubnetworkParallelEnv, SubnetworkEnv):
+        with pytest.raises(TypeError, match="'terminate_on_falls'.*terminate_on_fall"):
+            env(sc, terminate_on_falls=True)
+    with pytest.raises(TypeError, match="'team_reward'"):
+        SubnetworkEnv(sc, team_reward=0.5)
+    options = SubnetworkParallelEnv(sc, terminate_on_fall=True, reward="log_cost").parts
+    assert options.stepper.terminate_on_fall and options.reward.kind == "log_cost"
+
+
 @pytest.mark.parametrize("kw", [{}, {"power_levels": 6}, {"clip_actions": True}])
 def test_bad_actions_name_the_agent_and_the_value(kw):
     sc = small("horizon_steps=20")

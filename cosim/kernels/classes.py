@@ -21,32 +21,10 @@ import math
 import numpy as np
 from numba import njit
 
+from cosim.kernels import layout
 from cosim.kernels.buffers import enqueue_plant
 from cosim.kernels.controller import actuate, decide
 from cosim.kernels.histogram import CELL_SHIFT
-from cosim.kernels.layout import (
-    COST,
-    DYN_CARTPOLE,
-    ETA,
-    ETAV,
-    EXCEED0,
-    M_A,
-    M_DYN,
-    M_G,
-    M_LEN,
-    M_MC,
-    M_MP,
-    M_NFAIL,
-    M_NU,
-    M_NX,
-    M_TAU,
-    M_WRAP,
-    PHASE,
-    SINR,
-    TX,
-    X0,
-    model_offsets,
-)
 from cosim.kernels.plant import _clip_wrap, _mod, cartpole_step
 
 
@@ -57,33 +35,34 @@ def advance_each(plant_f, models, w, row, has_w):
     column, then B's by input, then w; clipped; the wrapped state wrapped) or the nonlinear
     cart-pole's ([`cartpole_step`][cosim.kernels.plant.cartpole_step])."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
-    nx, nu = int(models[0, 0, M_NX]), int(models[0, 0, M_NU])
-    ob, _, _, _, obound, _, _ = model_offsets(nx, nu)
-    u0 = X0 + 3 * nx
+    nx, nu = int(models[0, 0, layout.M_NX]), int(models[0, 0, layout.M_NU])
+    ob, _, _, _, obound, _, _ = layout.model_offsets(nx, nu)
+    u0 = layout.X0 + 3 * nx
     nxt = np.empty(nx)
     for e in range(e_n):
         for n in range(n_n):
-            wrap = int(models[e, n, M_WRAP])
-            if int(models[e, n, M_DYN]) == DYN_CARTPOLE:
+            wrap = int(models[e, n, layout.M_WRAP])
+            if int(models[e, n, layout.M_DYN]) == layout.DYN_CARTPOLE:
                 v0, v1, v2, v3 = cartpole_step(
-                    plant_f[X0, e, n], plant_f[X0 + 1, e, n], plant_f[X0 + 2, e, n],
-                    plant_f[X0 + 3, e, n], plant_f[u0, e, n], models[e, n, M_MC],
-                    models[e, n, M_MP], models[e, n, M_LEN], models[e, n, M_G],
-                    models[e, n, M_TAU])
+                    plant_f[layout.X0, e, n], plant_f[layout.X0 + 1, e, n],
+                    plant_f[layout.X0 + 2, e, n], plant_f[layout.X0 + 3, e, n],
+                    plant_f[u0, e, n], models[e, n, layout.M_MC],
+                    models[e, n, layout.M_MP], models[e, n, layout.M_LEN], models[e, n, layout.M_G],
+                    models[e, n, layout.M_TAU])
                 if has_w:
                     v0, v1 = v0 + w[row, e, 0, n], v1 + w[row, e, 1, n]
                     v2, v3 = v2 + w[row, e, 2, n], v3 + w[row, e, 3, n]
-                plant_f[X0, e, n] = _clip_wrap(v0, models[e, n, obound], wrap == 0)
-                plant_f[X0 + 1, e, n] = _clip_wrap(v1, models[e, n, obound + 1], wrap == 1)
-                plant_f[X0 + 2, e, n] = _clip_wrap(v2, models[e, n, obound + 2], wrap == 2)
-                plant_f[X0 + 3, e, n] = _clip_wrap(v3, models[e, n, obound + 3], wrap == 3)
+                plant_f[layout.X0, e, n] = _clip_wrap(v0, models[e, n, obound], wrap == 0)
+                plant_f[layout.X0 + 1, e, n] = _clip_wrap(v1, models[e, n, obound + 1], wrap == 1)
+                plant_f[layout.X0 + 2, e, n] = _clip_wrap(v2, models[e, n, obound + 2], wrap == 2)
+                plant_f[layout.X0 + 3, e, n] = _clip_wrap(v3, models[e, n, obound + 3], wrap == 3)
                 continue
             for i in range(nx):
                 s = 0.0
                 for j in range(nx):
-                    aij = models[e, n, M_A + nx * i + j]
+                    aij = models[e, n, layout.M_A + nx * i + j]
                     if aij != 0.0:
-                        s += aij * plant_f[X0 + j, e, n]
+                        s += aij * plant_f[layout.X0 + j, e, n]
                 for j in range(nu):
                     bij = models[e, n, ob + nu * i + j]
                     if bij != 0.0:
@@ -95,7 +74,7 @@ def advance_each(plant_f, models, w, row, has_w):
             if wrap >= 0:
                 nxt[wrap] = _mod(nxt[wrap] + np.pi, 2.0 * np.pi) - np.pi
             for i in range(nx):
-                plant_f[X0 + i, e, n] = nxt[i]
+                plant_f[layout.X0 + i, e, n] = nxt[i]
 
 
 @njit(inline="always")
@@ -103,8 +82,8 @@ def _eta_each(plant_f, models, e, n, nx, nu):
     """Plant (e, n)'s eta = x'Qx + u'Ru and its controller's view's, with its own Q and R
     (the sums of [`cosim.kernels.plant.cost`][cosim.kernels.plant.cost], term for term).
     Inlined; called with the literal sizes of the cart-pole (4, 1), its loops unroll."""
-    _, oq, orr, _, _, _, _ = model_offsets(nx, nu)
-    u0 = X0 + 3 * nx
+    _, oq, orr, _, _, _, _ = layout.model_offsets(nx, nu)
+    u0 = layout.X0 + 3 * nx
     ru = 0.0
     for i in range(nu):
         for j in range(nu):
@@ -112,7 +91,7 @@ def _eta_each(plant_f, models, e, n, nx, nu):
             if rij != 0.0:
                 ru += rij * plant_f[u0 + i, e, n] * plant_f[u0 + j, e, n]
     for which in range(2):
-        r0 = X0 if which == 0 else X0 + nx
+        r0 = layout.X0 if which == 0 else layout.X0 + nx
         acc = 0.0
         for i in range(nx):
             s = 0.0
@@ -126,10 +105,10 @@ def _eta_each(plant_f, models, e, n, nx, nu):
                 acc += plant_f[r0 + i, e, n] * s
         if which == 0:
             eta = acc + ru
-            plant_f[ETA, e, n] = eta
-            plant_f[COST, e, n] += eta
+            plant_f[layout.ETA, e, n] = eta
+            plant_f[layout.COST, e, n] += eta
         else:
-            plant_f[ETAV, e, n] = acc + ru
+            plant_f[layout.ETAV, e, n] = acc + ru
 
 
 @njit(cache=True)
@@ -143,10 +122,10 @@ def cost_each(plant_f, plant_bits, models, meter_i, hist, edges, table):
     slower. The cart-pole's sizes (4 states, 1 input) get the same body with its loops
     unrolled."""
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
-    nx, nu = int(models[0, 0, M_NX]), int(models[0, 0, M_NU])
-    _, _, _, _, _, _, ofail = model_offsets(nx, nu)
+    nx, nu = int(models[0, 0, layout.M_NX]), int(models[0, 0, layout.M_NU])
+    _, _, _, _, _, _, ofail = layout.model_offsets(nx, nu)
     cartpole_sized = nx == 4 and nu == 1
-    n_fail = int(models[0, 0, M_NFAIL])
+    n_fail = int(models[0, 0, layout.M_NFAIL])
     nb = edges.size
     for e in range(e_n):
         for n in range(n_n):
@@ -154,12 +133,13 @@ def cost_each(plant_f, plant_bits, models, meter_i, hist, edges, table):
                 _eta_each(plant_f, models, e, n, 4, 1)
             else:
                 _eta_each(plant_f, models, e, n, nx, nu)
-            own = EXCEED0 + n_fail * (1 + int(models[e, n, ofail + 2 * n_fail]))  # its class's
+            # its class's exceedance counters
+            own = layout.EXCEED0 + n_fail * (1 + int(models[e, n, ofail + 2 * n_fail]))
             for f in range(n_fail):
-                state = X0 + int(models[e, n, ofail + 2 * f])
+                state = layout.X0 + int(models[e, n, ofail + 2 * f])
                 v = abs(plant_f[state, e, n])
                 if v > models[e, n, ofail + 2 * f + 1]:
-                    meter_i[e, EXCEED0 + f] += 1
+                    meter_i[e, layout.EXCEED0 + f] += 1
                     meter_i[e, own + f] += 1
                 k = table[(plant_bits[state, e, n] & 0x7FFFFFFFFFFFFFFF) >> CELL_SHIFT]
                 while k < nb and edges[k] <= v:
@@ -190,7 +170,7 @@ def enqueue_each(buffers, t, periods, noise, row, has_noise, lower, width, packe
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     for e in range(e_n):
         for n in range(n_n):
-            if plant_i[PHASE, e, n] == t % periods[e, n]:
+            if plant_i[layout.PHASE, e, n] == t % periods[e, n]:
                 enqueue_plant(buffers, e, n, t, noise, row, has_noise, lower, width,
                               packet_bits[e, n])
 
@@ -203,7 +183,7 @@ def class_sinr(plant_f, plant_i, classes, db_sum, count):
     e_n, n_n = plant_f.shape[1], plant_f.shape[2]
     for e in range(e_n):
         for n in range(n_n):
-            if plant_i[TX, e, n]:
+            if plant_i[layout.TX, e, n]:
                 c = classes[e, n]
-                db_sum[e, c] += 10.0 * math.log10(plant_f[SINR, e, n])
+                db_sum[e, c] += 10.0 * math.log10(plant_f[layout.SINR, e, n])
                 count[e, c] += 1

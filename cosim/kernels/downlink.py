@@ -29,18 +29,9 @@ import math
 import numpy as np
 from numba import njit, uint64
 
+from cosim.kernels import layout
 from cosim.kernels.counter_rng import bits as counter_bits
 from cosim.kernels.counter_rng import unit
-from cosim.kernels.layout import (
-    DL_ERRORS,
-    DL_SENT,
-    DL_SINR_DB_SUM,
-    GOT,
-    R_BITS,
-    R_BW,
-    R_DUR,
-    R_NOISE,
-)
 from cosim.kernels.link import SURE, dispersion, q_argument
 from cosim.kernels.subband_medium import band_count
 
@@ -59,7 +50,8 @@ def downlink(plant_i, dl_sinr, meter_f, gain, power, mask, isolated, link, t):
     each sender's last one; ``meter_f[e,
     DL_SINR_DB_SUM]`` sums it in dB."""
     radio, fbl, keys = link
-    noise_mw, bw, dur, b = radio[R_NOISE], radio[R_BW], radio[R_DUR], radio[R_BITS]
+    noise_mw, bw = radio[layout.R_NOISE], radio[layout.R_BW]
+    dur, b = radio[layout.R_DUR], radio[layout.R_BITS]
     e_n, n_n, k_n = gain.shape[0], gain.shape[1], gain.shape[3]
     per_band = bw * dur  # channel uses of one sub-band in the downlink part
     share = np.empty(n_n)
@@ -70,9 +62,9 @@ def downlink(plant_i, dl_sinr, meter_f, gain, power, mask, isolated, link, t):
         count = 0
         for n in range(n_n):
             dl_sinr[0, e, n] = 0.0
-            send[n] = plant_i[GOT, e, n] != 0 and power[e, n] > 0.0 and mask[e, n] != 0
-            if plant_i[GOT, e, n] != 0 and not send[n]:
-                plant_i[GOT, e, n] = 0  # no power or no band: no command goes out
+            send[n] = plant_i[layout.GOT, e, n] != 0 and power[e, n] > 0.0 and mask[e, n] != 0
+            if plant_i[layout.GOT, e, n] != 0 and not send[n]:
+                plant_i[layout.GOT, e, n] = 0  # no power or no band: no command goes out
             if send[n]:
                 share[n] = power[e, n] / band_count(mask[e, n], k_n)
                 senders[count] = n
@@ -109,7 +101,7 @@ def downlink(plant_i, dl_sinr, meter_f, gain, power, mask, isolated, link, t):
             dl_sinr[0, e, n] = mean
             dl_sinr[1, e, n] = mean
             sdb += 10.0 * math.log10(mean)
-            plant_i[DL_SENT, e, n] += 1
+            plant_i[layout.DL_SENT, e, n] += 1
             if fbl:
                 x = q_argument(uses, info, disp, b)
                 ok = True
@@ -120,6 +112,6 @@ def downlink(plant_i, dl_sinr, meter_f, gain, power, mask, isolated, link, t):
             else:
                 ok = info >= b - 1e-9 * b  # every bit in the downlink part (a rounding margin)
             if not ok:  # lost: the actuator holds its force
-                plant_i[GOT, e, n] = 0
-                plant_i[DL_ERRORS, e, n] += 1
-        meter_f[e, DL_SINR_DB_SUM] += sdb
+                plant_i[layout.GOT, e, n] = 0
+                plant_i[layout.DL_ERRORS, e, n] += 1
+        meter_f[e, layout.DL_SINR_DB_SUM] += sdb

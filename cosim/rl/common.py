@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from os import PathLike
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 from gymnasium import spaces
@@ -19,32 +19,68 @@ from cosim.rl.stepper import EpisodeStepper
 from cosim.scenario import Scenario, load_scenario
 
 
-class EnvParts:
-    """The pieces of an environment, from its constructor's arguments (see
-    [`cosim.rl.SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv] for their meaning)."""
+class AgentOptions(TypedDict, total=False):
+    """The keyword options of the single-agent environment (their meaning and defaults:
+    [`SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv]; the defaults are
+    [`DEFAULTS`][cosim.rl.common.DEFAULTS])."""
 
-    def __init__(self, scenario: Scenario | str | PathLike, episodes: int, *,
-                 terminate_on_fall: bool, power_levels: int | None, p_min_dbm: float,
-                 subband_actions: bool | None, clip_actions: bool, reward: str,
-                 power_penalty: float, team_reward: bool | float, autoreset: bool,
-                 overrides: Sequence[str] = (), subbands_from: str | None = None) -> None:
+    terminate_on_fall: bool
+    power_levels: int | None
+    p_min_dbm: float
+    subband_actions: bool | None
+    clip_actions: bool
+    reward: str
+    power_penalty: float
+    overrides: Sequence[str]
+    subbands_from: str | None
+
+
+class EnvOptions(AgentOptions, total=False):
+    """The keyword options of the multi-agent environments: the single agent's and
+    ``team_reward``."""
+
+    team_reward: bool | float
+
+
+DEFAULTS: EnvOptions = {
+    "terminate_on_fall": False, "power_levels": None, "p_min_dbm": -40.0,
+    "subband_actions": None, "clip_actions": False, "reward": "cost", "power_penalty": 0.0,
+    "team_reward": False, "overrides": (), "subbands_from": None}
+"""Every option's default, in one place for the three environments."""
+
+
+class EnvParts:
+    """The pieces of an environment, from the scenario, the episodes stepped together, whether
+    they reset themselves and the constructor's keyword ``options`` (see
+    [`cosim.rl.SubnetworkVecEnv`][cosim.rl.vector.SubnetworkVecEnv] for their meaning; an
+    unknown one is a TypeError, as for any keyword argument)."""
+
+    def __init__(self, scenario: Scenario | str | PathLike, episodes: int, autoreset: bool,
+                 options: EnvOptions) -> None:
+        unknown = sorted(set(options) - set(DEFAULTS))
+        if unknown:
+            raise TypeError(f"unexpected keyword argument {unknown[0]!r} (known: "
+                            f"{', '.join(DEFAULTS)})")
+        given: dict[str, Any] = {**DEFAULTS, **options}
+        overrides, subband_actions = given["overrides"], given["subband_actions"]
         if isinstance(scenario, Scenario):
             if overrides:
                 raise ValueError("overrides apply to a scenario path, not a loaded Scenario")
             self.sc = scenario
         else:
             self.sc = load_scenario(scenario, overrides=list(overrides))
-        allocator = self._allocator(subbands_from, subband_actions)
+        allocator = self._allocator(given["subbands_from"], subband_actions)
         if allocator is not None:
             subband_actions = False  # the allocator's sub-bands; the agents' powers
-        self.stepper = EpisodeStepper(self.sc, episodes, terminate_on_fall, autoreset,
+        self.stepper = EpisodeStepper(self.sc, episodes, given["terminate_on_fall"], autoreset,
                                       allocator)
         stepper = self.stepper
         self.subnetworks, self.subbands = stepper.subnetworks, stepper.subbands
         self.horizon_steps = stepper.horizon_steps
         self.codec = ActionCodec(float(dbm_to_mw(self.sc.radio.p_max_dbm)), self.subbands,
-                                 power_levels, p_min_dbm, subband_actions, clip_actions)
-        self.reward = Reward(reward, power_penalty, team_reward)
+                                 given["power_levels"], given["p_min_dbm"], subband_actions,
+                                 given["clip_actions"])
+        self.reward = Reward(given["reward"], given["power_penalty"], given["team_reward"])
         self.features = self.stepper.features
         self.seed: int | None = None
 

@@ -10,16 +10,18 @@ The dict API builds its dicts agent by agent: for speed use the vector environme
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from os import PathLike
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from cosim.rl.common import EnvParts
+from cosim.rl.common import EnvOptions, EnvParts
 from cosim.scenario import Scenario
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
 
 
 class SubnetworkParallelEnv(ParallelEnv):
@@ -47,18 +49,9 @@ class SubnetworkParallelEnv(ParallelEnv):
 
     metadata = {"name": "cosim_subnetworks_v0", "render_modes": []}
 
-    def __init__(self, scenario: Scenario | str | PathLike, *, terminate_on_fall: bool = False,
-                 power_levels: int | None = None, p_min_dbm: float = -40.0,
-                 subband_actions: bool | None = None, clip_actions: bool = False,
-                 reward: str = "cost", power_penalty: float = 0.0,
-                 team_reward: bool | float = False, overrides: Sequence[str] = (),
-                 subbands_from: str | None = None) -> None:
-        self.parts = EnvParts(scenario, 1, terminate_on_fall=terminate_on_fall,
-                              power_levels=power_levels, p_min_dbm=p_min_dbm,
-                              subband_actions=subband_actions, clip_actions=clip_actions,
-                              reward=reward, power_penalty=power_penalty,
-                              team_reward=team_reward, autoreset=False, overrides=overrides,
-                              subbands_from=subbands_from)
+    def __init__(self, scenario: Scenario | str | PathLike,
+                 **options: Unpack[EnvOptions]) -> None:
+        self.parts = EnvParts(scenario, 1, False, options)
         self.scenario = self.parts.sc
         self.subnetworks = self.parts.subnetworks
         self.possible_agents = [f"subnetwork_{n}" for n in range(self.subnetworks)]

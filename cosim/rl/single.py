@@ -8,15 +8,17 @@ with ``terminate_on_fall=True``, terminates when a plant falls).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from os import PathLike
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
 
-from cosim.rl.common import EnvParts
+from cosim.rl.common import AgentOptions, EnvParts
 from cosim.scenario import Scenario
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
 
 
 class SubnetworkEnv(gym.Env):
@@ -47,18 +49,12 @@ class SubnetworkEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scenario: Scenario | str | PathLike, *, terminate_on_fall: bool = False,
-                 power_levels: int | None = None, p_min_dbm: float = -40.0,
-                 subband_actions: bool | None = None, clip_actions: bool = False,
-                 reward: str = "cost", power_penalty: float = 0.0,
-                 overrides: Sequence[str] = (),
-                 subbands_from: str | None = None) -> None:
-        self.parts = EnvParts(scenario, 1, terminate_on_fall=terminate_on_fall,
-                              power_levels=power_levels, p_min_dbm=p_min_dbm,
-                              subband_actions=subband_actions, clip_actions=clip_actions,
-                              reward=reward, power_penalty=power_penalty, team_reward=True,
-                              autoreset=False, overrides=overrides,
-                              subbands_from=subbands_from)
+    def __init__(self, scenario: Scenario | str | PathLike,
+                 **options: Unpack[AgentOptions]) -> None:
+        if "team_reward" in options:  # one agent: its reward is the team's by construction
+            raise TypeError("unexpected keyword argument 'team_reward' (the single agent's "
+                            "reward is the mean over its subnetworks)")
+        self.parts = EnvParts(scenario, 1, False, {**options, "team_reward": True})
         self.scenario = self.parts.sc
         self.subnetworks = self.parts.subnetworks
         self.observation_space = self.parts.obs_space((self.subnetworks, len(self.parts.features)))

@@ -20,16 +20,18 @@ terminated and the episode's other plants truncated.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from os import PathLike
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from cosim.rl.common import EnvParts
+from cosim.rl.common import EnvOptions, EnvParts
 from cosim.scenario import Scenario
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
 
 
 class SubnetworkVecEnv(VectorEnv):
@@ -107,18 +109,9 @@ class SubnetworkVecEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
-    def __init__(self, scenario: Scenario | str | PathLike, episodes: int = 1, *,
-                 terminate_on_fall: bool = False, power_levels: int | None = None,
-                 p_min_dbm: float = -40.0, subband_actions: bool | None = None,
-                 clip_actions: bool = False, reward: str = "cost", power_penalty: float = 0.0,
-                 team_reward: bool | float = False, overrides: Sequence[str] = (),
-                 subbands_from: str | None = None) -> None:
-        self.parts = EnvParts(scenario, episodes, terminate_on_fall=terminate_on_fall,
-                              power_levels=power_levels, p_min_dbm=p_min_dbm,
-                              subband_actions=subband_actions, clip_actions=clip_actions,
-                              reward=reward, power_penalty=power_penalty,
-                              team_reward=team_reward, autoreset=True, overrides=overrides,
-                              subbands_from=subbands_from)
+    def __init__(self, scenario: Scenario | str | PathLike, episodes: int = 1,
+                 **options: Unpack[EnvOptions]) -> None:
+        self.parts = EnvParts(scenario, episodes, True, options)
         self.scenario = self.parts.sc
         self.episodes, self.subnetworks = episodes, self.parts.subnetworks
         self.num_envs = episodes * self.subnetworks

@@ -17,19 +17,9 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from cosim.scenario import sections
 from cosim.scenario.compat import RENAMED_KEYS
 from cosim.scenario.plant import CartPole, Plant
-from cosim.scenario.sections import (
-    Channel,
-    Deployment,
-    Interference,
-    Metrics,
-    Mobility,
-    Radio,
-    ScenarioError,
-    SchemeSpec,
-    Traffic,
-)
 from cosim.schema import Settings, Thresholds
 
 
@@ -80,16 +70,16 @@ class Scenario:
     episodes: int
     horizon_steps: int
     seed: int
-    deployment: Deployment
-    channel: Channel
-    radio: Radio
-    traffic: Traffic
+    deployment: sections.Deployment
+    channel: sections.Channel
+    radio: sections.Radio
+    traffic: sections.Traffic
     plant: Plant
-    metrics: Metrics
-    schemes: tuple[SchemeSpec, ...]
+    metrics: sections.Metrics
+    schemes: tuple[sections.SchemeSpec, ...]
     source: str = "<scenario>"
 
-    def scheme(self, name: str) -> SchemeSpec:
+    def scheme(self, name: str) -> sections.SchemeSpec:
         """The scheme called ``name``.
 
         Raises
@@ -101,7 +91,7 @@ class Scenario:
             if s.name == name:
                 return s
         known = ", ".join(s.name for s in self.schemes)
-        raise ScenarioError(self.source, "schemes", f"no scheme {name!r} (has: {known})")
+        raise sections.ScenarioError(self.source, "schemes", f"no scheme {name!r} (has: {known})")
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved scenario as plain data, ready for YAML (and re-loadable)."""
@@ -151,9 +141,9 @@ LATER_KEYS: dict[tuple[str, str], Any] = {
     ("radio", "subbands"): 1,
     ("radio", "downlink"): "ideal",  # before the downlink over the air
     ("radio", "downlink_power"): "fixed",  # before the downlink at the uplink's power
-    ("radio", "interference"): _plain(dataclasses.asdict(Interference())),  # the dense sum
+    ("radio", "interference"): _plain(dataclasses.asdict(sections.Interference())),  # the dense sum
     ("channel", "fading_generator"): "stream",
-    ("deployment", "mobility"): _plain(dataclasses.asdict(Mobility())),
+    ("deployment", "mobility"): _plain(dataclasses.asdict(sections.Mobility())),
     ("deployment", "classes"): [],  # before subnetwork classes: one plant, period, packet
     ("deployment", "actuator_distance_m"): None,  # before placed actuators: with the sensor
     # before any linear plant: the cart-pole given by A_c, B_c, its gain computed
@@ -193,10 +183,10 @@ change no identity (a static channel draws no fading over time, whatever its gen
 
 
 _SECTIONS: dict[str, type] = {
-    "deployment": Deployment,
-    "channel": Channel,
-    "radio": Radio,
-    "traffic": Traffic,
+    "deployment": sections.Deployment,
+    "channel": sections.Channel,
+    "radio": sections.Radio,
+    "traffic": sections.Traffic,
     "plant": Plant,
-    "metrics": Metrics,
+    "metrics": sections.Metrics,
 }

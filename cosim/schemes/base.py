@@ -321,7 +321,17 @@ class Parameterised:
     """Declared, validated parameters: ``PARAMS`` maps each name to ``(type, default, check,
     explanation)`` (``check`` a predicate or ``None``); a class with tunable parameters names
     their typed policy in ``POLICY`` ([`cosim.policy`][cosim.policy]). Schemes, allocators and power
-    policies share this, built-in or plugin alike."""
+    policies share this, built-in or plugin alike.
+
+    Parameters
+    ----------
+    name : str
+        The name it goes by: a scheme's name in the scenario (``schemes.<name>``), or that of
+        the scheme an allocator or a power policy serves.
+    params : Mapping[str, Any]
+        Its parameters, validated against ``PARAMS``
+        ([`validate_params`][cosim.schemes.base.Parameterised.validate_params]).
+    """
 
     PARAMS: ClassVar[Mapping[str, tuple[type, Any, Any, str]]] = {}
     POLICY: ClassVar[type[Policy] | None] = None
@@ -428,13 +438,8 @@ class Allocator(Parameterised, ABC):
     """A sub-band allocator of a ``kind: subband`` scheme (``allocator: ...``): every TTI,
     the sub-bands each subnetwork uses, as bit masks (bit k: sub-band k). Its parameters sit
     beside the scheme's (``schemes.x: {kind: subband, allocator: mylab:Mine, alpha: 2}``).
-
-    Parameters
-    ----------
-    name : str
-        The name of the scheme it serves.
-    params : Mapping[str, Any]
-        Its parameters, validated against ``PARAMS``.
+    Built as every [`Parameterised`][cosim.schemes.base.Parameterised] is, from the name of the
+    scheme it serves and its validated parameters.
 
     Examples
     --------
@@ -463,12 +468,7 @@ class PowerPolicy(Parameterised, ABC):
     """A power policy of a ``kind: subband`` scheme (``power: ...``): each subnetwork's total
     transmit power (mW, split evenly over its sub-bands), given the sub-bands it uses.
 
-    Parameters
-    ----------
-    name : str
-        The name of the scheme it serves.
-    params : Mapping[str, Any]
-        Its parameters, validated against ``PARAMS``.
+    Built as an [`Allocator`][cosim.schemes.base.Allocator] is.
 
     Examples
     --------
