@@ -232,7 +232,8 @@ class BatchSimulation:
     decided: RecurringEvent
 
     def __init__(self, scenario: Scenario, scheme: Scheme, seed: int, episodes: Sequence[int],
-                 trace: bool = False, progress: Callable[[float], None] | None = None) -> None:
+                 trace: bool | str = False, progress: Callable[[float], None] | None = None
+                 ) -> None:
         self.sc, self.scheme, self.seed = scenario, scheme, seed
         self.steps = scenario.horizon_steps
         self.subslots = scheme.subslots
@@ -262,7 +263,7 @@ class BatchSimulation:
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
         self.subbands = radio.subbands  # K; each sub-band B / K with the noise k T (B / K) F
         mob = scenario.deployment.mobility
-        self.motion = Motion(scenario, seed, episodes, setup.layouts, trace) if mob.moving \
+        self.motion = Motion(scenario, seed, episodes, setup.layouts, bool(trace)) if mob.moving \
             else None  # moving subnetworks: their large-scale gains every update_ms
         large = setup.large_scale if self.motion is None else self.motion.large()
         static = setup.gain if self.motion is None else large
@@ -327,7 +328,7 @@ class BatchSimulation:
         self.used = np.zeros((e, n), dtype=np.int64)
         self.all_bands = np.full((e, n), (1 << self.subbands) - 1, dtype=np.int64)
         self.trace = Trace.empty(e, self.steps, n, self.model.n_states, self.model.n_inputs,
-                                 self.model.states) if trace else None
+                                 self.model.states, thin=trace == "thin") if trace else None
         self._no_noise = (np.zeros((1, 1, self.model.n_states, 1)), 0)  # a noise that is off
         self.plugin = None  # a plant from a plugin: (dynamics, step, parameters)
         if plant_plugin.is_plugin(plant.dynamics):
@@ -538,12 +539,15 @@ class BatchSimulation:
 
     # ---- observers -----------------------------------------------------------------------
     def trace_plant(self, tr: Trace) -> Generator[Any, Any, None]:
-        """Records every ms's state, force and cost in ``tr`` (on ``costed``)."""
+        """Records every ms's state, force and cost in ``tr`` (on ``costed``; a thin trace:
+        the cost only)."""
         st = self.state
         for t in range(self.steps):
             yield self.costed.event
-            tr.eta[:, t], tr.states[:, t] = st.eta, st.x.transpose(1, 0, 2)
-            tr.inputs[:, t] = st.u.transpose(1, 0, 2)
+            tr.eta[:, t] = st.eta
+            if not tr.thin:
+                tr.states[:, t] = st.x.transpose(1, 0, 2)
+                tr.inputs[:, t] = st.u.transpose(1, 0, 2)
 
     def trace_ages(self, tr: Trace) -> Generator[Any, Any, None]:
         """Records every TTI's ages of information (and, over the air, the downlink SINR of
@@ -561,7 +565,8 @@ class BatchSimulation:
 
     def trace_radio(self, tr: Trace) -> Generator[Any, Any, None]:
         """Records in ``tr`` each TTI's largest transmit power, the SINR of its last
-        transmission and the backlog after it (on every ``slot``; the last one ends the TTI)."""
+        transmission and the backlog after it (on every ``slot``; the last one ends the TTI; a
+        thin trace: the power only)."""
         st = self.state
         for t in range(self.steps):
             power = np.zeros(self.shape)
@@ -571,10 +576,15 @@ class BatchSimulation:
                 alloc = yield self.slot.event
                 tx = st.tx.astype(bool)
                 power = np.maximum(power, np.where(tx, alloc.power_mw, 0))
+                if tr.thin:
+                    continue
                 with np.errstate(divide="ignore"):
                     sinr_db = np.where(tx, 10.0 * np.log10(st.sinr), sinr_db)
                 bands |= self.used if self.subbands > 1 else st.tx
-            tr.power_mw[:, t], tr.sinr_db[:, t] = power, sinr_db
+            tr.power_mw[:, t] = power
+            if tr.thin:
+                continue
+            tr.sinr_db[:, t] = sinr_db
             tr.subbands[:, t] = bands
             tr.backlog[:, t] = st.backlog_bits(self.packet_bits if self.classes is None
                                                else self.plant_bits)
@@ -615,7 +625,8 @@ class BatchSimulation:
         if self.trace is not None:
             env.process(self.trace_plant(self.trace))
             env.process(self.trace_radio(self.trace))
-            env.process(self.trace_ages(self.trace))
+            if not self.trace.thin:
+                env.process(self.trace_ages(self.trace))
         if self.classes is not None:  # each class's SINRs (after every sub-slot)
             env.process(self.class_radio())
         if self.progress is not None:
@@ -705,7 +716,8 @@ DENSE_ONLY = ("mpr", "subband")
 run on the dense medium only."""
 
 
-def _run_batch(args: tuple[type, Scenario, SchemeSpec, int, list[int], bool]) -> BatchResult:
+def _run_batch(args: tuple[type, Scenario, SchemeSpec, int, list[int], bool | str]
+               ) -> BatchResult:
     """One batch in a worker process; its progress goes to the parent (episodes done)."""
     from cosim.workers import report_progress
 
@@ -804,7 +816,7 @@ def scheme_spec(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Sc
 
 def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Scheme,
              episodes: int | None = None,
-             seed: int | None = None, trace: bool = False, first_episode: int = 0,
+             seed: int | None = None, trace: bool | str = False, first_episode: int = 0,
              batch_size: int = DEFAULT_BATCH, jobs: int = 1,
              progress: Callable[[float], None] | None = None,
              batch_class: type | None = None, client: Any = None) -> SimulationResult:
@@ -835,9 +847,10 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
         Episodes to simulate (default: the scenario's).
     seed : int, optional
         The seed (default: the scenario's).
-    trace : bool, default False
+    trace : bool or "thin", default False
         Keep per-step arrays ([`Trace`][cosim.results.Trace]; memory grows with episodes x
-        steps x plants).
+        steps x plants); ``"thin"``: only each plant's cost and transmit power (what the map of
+        a large hall shows, [`cosim.hall_recording`][cosim.hall_recording]).
     first_episode : int, default 0
         The index of the first episode (episodes first_episode .. first_episode + episodes - 1).
     batch_size : int, default DEFAULT_BATCH
@@ -869,7 +882,8 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
         run on the scenario's radio (a single-band scheme with K > 1 sub-bands, a sub-band
         scheme with one band).
     ValueError
-        ``episodes``, ``batch_size`` or ``jobs`` is below 1.
+        ``episodes``, ``batch_size`` or ``jobs`` is below 1, or ``trace`` is none of False,
+        True and ``"thin"``.
     SchemeFailure
         The scheme raised or returned an unusable
         [`Allocation`][cosim.schemes.base.Allocation] while it ran.
@@ -899,6 +913,8 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
     seed = scenario.seed if seed is None else seed
     if episodes < 1 or batch_size < 1 or jobs < 1:
         raise ValueError("episodes, batch_size and jobs must be >= 1")
+    if trace not in (False, True, "thin"):
+        raise ValueError(f"trace must be False, True or 'thin', got {trace!r}")
     idx = list(range(first_episode, first_episode + episodes))
     batches = [idx[i:i + batch_size] for i in range(0, len(idx), batch_size)]
     start = perf_counter()

@@ -384,13 +384,16 @@ def record_schemes(path: str | Path, scenario: Scenario, schemes: Sequence[str],
 
     A separate traced run keeps the main run trace-free (its memory does not grow with the
     horizon); episodes depend on (scenario, seed, index) only, so they are the same episodes
-    as the run's."""
+    as the run's. A large hall (the map of [`cosim.hall_recording`][cosim.hall_recording]) keeps a
+    thin trace: its costs and powers only."""
     from cosim.engine import simulate
+    from cosim.hall_recording import HALL_SUBNETWORKS
 
+    trace: bool | str = "thin" if scenario.deployment.subnetworks > HALL_SUBNETWORKS else True
     traced = []
     with progress(len(schemes), f"{'recording':>16}", "scheme", show=show) as bar:
         for name in schemes:
-            traced.append(simulate(scenario, name, episodes=episodes, seed=seed, trace=True,
+            traced.append(simulate(scenario, name, episodes=episodes, seed=seed, trace=trace,
                                    batch_size=batch_size))
             bar.update(1)
     return record(path, scenario, traced)

@@ -22,7 +22,11 @@ class Trace:
     named by ``state_names`` (the cart-pole's ``x`` and ``theta`` and its ``force`` also as
     attributes); the ages of information (int, ms) at the controller and at the actuator
     after each TTI's decision (docs/model.md#aoi), and ``downlink_sinr_db`` the SINR of each
-    command sent over the air (dB; NaN when none was sent, always with the ideal downlink)."""
+    command sent over the air (dB; NaN when none was sent, always with the ideal downlink).
+
+    A ``thin`` trace (``simulate(trace="thin")``, what the map of a large hall needs) holds only
+    ``eta`` and ``power_mw``; its other arrays have no steps (shape [episode, 0, ...]), so its
+    memory is 16 bytes per plant-step instead of about 100 for the cart-pole."""
 
     eta: np.ndarray
     states: np.ndarray
@@ -35,23 +39,30 @@ class Trace:
     aoi_actuator_ms: np.ndarray
     downlink_sinr_db: np.ndarray
     state_names: tuple[str, ...] = ()
+    thin: bool = False
 
     @classmethod
     def empty(cls, e: int, j: int, n: int, n_states: int = 4, n_inputs: int = 1,
-              state_names: tuple[str, ...] = ("x", "x_dot", "theta", "theta_dot")) -> Trace:
-        arrays = {f.name: np.zeros((e, j, n)) for f in _ARRAYS}
+              state_names: tuple[str, ...] = ("x", "x_dot", "theta", "theta_dot"),
+              thin: bool = False) -> Trace:
+        """A trace of ``j`` steps of ``e`` episodes of ``n`` plants, to be filled in (all of it,
+        or with ``thin`` only ``eta`` and ``power_mw``)."""
+        rest = 0 if thin else j  # the steps of the arrays a thin trace leaves out
+        arrays = {f.name: np.zeros((e, rest, n)) for f in _ARRAYS}
+        arrays["eta"], arrays["power_mw"] = np.zeros((e, j, n)), np.zeros((e, j, n))
         arrays["sinr_db"][:] = np.nan
         arrays["downlink_sinr_db"][:] = np.nan
         for name in ("subbands", "aoi_controller_ms", "aoi_actuator_ms"):
-            arrays[name] = np.zeros((e, j, n), dtype=np.int64)
-        arrays["states"] = np.zeros((e, j, n_states, n))
-        arrays["inputs"] = np.zeros((e, j, n_inputs, n))
-        return cls(**arrays, state_names=tuple(state_names))
+            arrays[name] = np.zeros((e, rest, n), dtype=np.int64)
+        arrays["states"] = np.zeros((e, rest, n_states, n))
+        arrays["inputs"] = np.zeros((e, rest, n_inputs, n))
+        return cls(**arrays, state_names=tuple(state_names), thin=thin)
 
     @classmethod
     def concat(cls, parts: Sequence[Trace]) -> Trace:
+        """The traces of consecutive batches as one (episodes first)."""
         return cls(**{f.name: np.concatenate([getattr(p, f.name) for p in parts])
-                      for f in _ARRAYS}, state_names=parts[0].state_names)
+                      for f in _ARRAYS}, state_names=parts[0].state_names, thin=parts[0].thin)
 
     def state(self, name: str) -> np.ndarray:
         """The state called ``name``, [episode, step, plant]."""
@@ -75,7 +86,7 @@ class Trace:
         return self.inputs[:, :, 0]
 
 
-_ARRAYS = [f for f in fields(Trace) if f.name != "state_names"]
+_ARRAYS = [f for f in fields(Trace) if f.name not in ("state_names", "thin")]
 
 
 @dataclass

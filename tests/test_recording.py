@@ -285,7 +285,7 @@ def test_classes_are_labelled_and_summarised_in_the_recording(tmp_path):
         assert f"| {name} | {int(mine.sum())} | {m.mean():.4g} | {m.max():.4g} |" in text
 
 
-def test_a_large_hall_is_recorded_as_one_map_coloured_by_cost(tmp_path):
+def test_a_large_hall_is_recorded_as_one_map_coloured_by_cost(tmp_path, monkeypatch):
     """Above HALL_SUBNETWORKS the recording holds no plot per plant: the access points' colours
     every MAP_EVERY_MS ms are each plant's running mean cost on the log scale, and the hall's
     fallen share per ms ends at the run's fallen share; read back from the .rrd."""
@@ -296,7 +296,7 @@ def test_a_large_hall_is_recorded_as_one_map_coloured_by_cost(tmp_path):
         cost_colours,
         running_mean_cost,
     )
-    from cosim.recording import read_component, read_series, record
+    from cosim.recording import read_component, read_series, record, record_schemes
     from cosim.scenario import load_scenario
 
     n = HALL_SUBNETWORKS + 20
@@ -319,3 +319,29 @@ def test_a_large_hall_is_recorded_as_one_map_coloured_by_cost(tmp_path):
     t, fallen = series[entity_path("fixed", 0, "hall") + "/fallen_share"]
     np.testing.assert_array_equal(t, np.arange(60))
     assert fallen[-1] == pytest.approx(np.mean(res.mean_lqr[0] > sc.metrics.fallen_cost))
+    # the thin trace a hall is recorded from: the same costs and powers, nothing else kept,
+    # and the same map
+    thin = simulate(sc, "fixed", episodes=1, seed=4, trace="thin").trace
+    assert thin.thin and not res.trace.thin
+    np.testing.assert_array_equal(thin.eta, res.trace.eta)
+    np.testing.assert_array_equal(thin.power_mw, res.trace.power_mw)
+    assert thin.states.shape == (1, 0, 4, n) and thin.sinr_db.shape == (1, 0, n)
+    assert thin.aoi_controller_ms.size == 0
+    path_thin = tmp_path / "hall-thin.rrd"
+    import cosim.engine
+
+    asked = []
+
+    def spy(*args, **kwargs):
+        asked.append(kwargs["trace"])
+        return simulate(*args, **kwargs)
+
+    monkeypatch.setattr(cosim.engine, "simulate", spy)
+    record_schemes(path_thin, sc, ["fixed"], episodes=1, seed=4, batch_size=1, show=False)
+    ms_thin, col_thin = read_component(path_thin, f"{lay}/access_points", "Points2D:colors")
+    assert asked == ["thin"]  # a hall keeps no more than its map needs
+    np.testing.assert_array_equal(ms_thin, ms)
+    for a, b in zip(col_thin, col, strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    with pytest.raises(ValueError, match="trace must be False, True or 'thin'"):
+        simulate(sc, "fixed", episodes=1, trace="full")
