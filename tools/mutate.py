@@ -143,7 +143,7 @@ MUTANTS = [
            "sinr = signal / (interference + 2.0 * noise_mw)", "the downlink's noise doubled"),
     Mutant("downlink_no_hold", "cosim/kernels/downlink.py",
            "            if not ok:  # lost: the actuator holds its force\n"
-           "                plant_i[GOT, e, n] = 0\n",
+           "                plant_i[layout.GOT, e, n] = 0\n",
            "            if not ok:  # lost: the actuator holds its force\n",
            "a lost command applied anyway"),
     Mutant("downlink_uplink_keeps_tti", "cosim/engine.py",
@@ -312,6 +312,16 @@ MUTANTS = [
     Mutant("check_pmax_off", "cosim/schemes/base.py",
            "if (p > p_max_mw * (1 + 1e-12)).any():", "if (p > 10 * p_max_mw).any():",
            "powers up to 10 Pmax accepted"),
+    # the thin trace of a large hall's recording
+    Mutant("thin_trace_power_late", "cosim/engine.py",
+           "                power = np.maximum(power, np.where(tx, alloc.power_mw, 0))\n"
+           "                if tr.thin:\n                    continue\n",
+           "                if tr.thin:\n                    continue\n"
+           "                power = np.maximum(power, np.where(tx, alloc.power_mw, 0))\n",
+           "a thin trace records no transmit power"),
+    Mutant("hall_full_trace", "cosim/recording.py",
+           '"thin" if scenario.deployment.subnetworks > HALL_SUBNETWORKS else True',
+           'True', "a large hall re-simulated with the full trace"),
     # what a result was made with
     Mutant("made_with_ignores_blas", "cosim/provenance.py",
            'groups: tuple[str, ...] = ("python", "packages", "blas")) -> list[str]:',
