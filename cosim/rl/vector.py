@@ -62,6 +62,12 @@ class SubnetworkVecEnv(VectorEnv):
         A loaded scenario or the path of one.
     episodes : int, default 1
         Episodes stepped together; ``num_envs = episodes x N``.
+    **options
+        The keyword options below ([`EnvOptions`][cosim.rl.common.EnvOptions]; an unknown one
+        is a TypeError).
+
+    Other Parameters
+    ----------------
     terminate_on_fall : bool, default False
         End an episode when one of its plants falls.
     power_levels : int, optional
