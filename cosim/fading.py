@@ -40,6 +40,7 @@ from scipy.special import j0
 
 from cosim.episodes import ChunkedDraws
 from cosim.kernels import ar1_gain, ar1_gain_counter, block_gain_counter
+from cosim.kernels.fading import AR1_BLOCK
 from cosim.rng import Stream, counter_keys, generator
 from cosim.scenario import Channel
 
@@ -111,10 +112,9 @@ class ChannelState:
             self._fade2 = np.ones(large.shape)  # |h|^2 of the current block
         if self.counter:  # [E, L] views of the gains; the draws are made in the kernels
             self._keys = counter_keys(seed, episodes, Stream.FADING_COUNTER)
-            # [turn, re/im, E, L]: h(t) in the turn of the gain buffer of TTI t (_next_buffer)
-            self._h = np.zeros((2, 2, large.shape[0], large[0].size))
-            self._miss = np.empty(large[0].size)
-            self._redo = np.empty(large[0].size, dtype=np.int64)
+            # [re/im, E, L]: h of the last TTI, updated in place by the kernel
+            self._h = np.zeros((2, large.shape[0], large[0].size))
+            self._scratch = (np.empty((4, AR1_BLOCK)), np.empty(2 * AR1_BLOCK, dtype=np.int64))
             return
         gens = [generator(seed, ep, Stream.FADING) for ep in episodes]
         if self.model == "block":
@@ -152,11 +152,9 @@ class ChannelState:
             return self.large * self._fade2
         e = self.large.shape[0]
         gain = self._next_buffer()
-        if self.counter:  # h(t-1) in the other turn, h(t) into this TTI's turn
-            old, new = self._h[1 - self._turn], self._h[self._turn]
-            ar1_gain_counter(old, new, self._keys, t, (self.rho, self._innovation),
-                             self.large.reshape(e, -1), gain.reshape(e, -1),
-                             (self._miss, self._redo))
+        if self.counter:  # h(t-1) -> h(t) in place
+            ar1_gain_counter(self._h, self._keys, t, (self.rho, self._innovation),
+                             self.large.reshape(e, -1), gain.reshape(e, -1), self._scratch)
             return gain
         w = self._draws.row(t)
         # AR(1) Gauss-Markov fading (Jakes' rho): h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t),
@@ -190,6 +188,6 @@ class ChannelState:
     def h(self) -> np.ndarray:
         """The AR(1) fading h of the last TTI asked for, complex [E, M, N]."""
         if self.counter:
-            hr, hi = self._h[self._turn]
+            hr, hi = self._h
             return (hr + 1j * hi).reshape(self.large.shape)
         return self._hr + 1j * self._hi

@@ -139,6 +139,46 @@ def normal_of(half, key2, gamma2, c, part):
 
 
 @njit(inline="always")
+def normal_second_look(half, key2, gamma2, c, part):
+    """The first steps of [`normal_of`][cosim.kernels.counter_rng.normal_of] for a 32-bit
+    ``half``, without a branch: (value, ok). ok is true where the ziggurat stops within them,
+    and value is then exactly what ``normal_of`` returns: the fast path |j| < k[layer] (value j
+    w[layer]); else, in ``_normal_slow``'s order, the first wedge test of layers 1..127 with the
+    uniform of retry counter (2 c + part) 64 (value x = j w[layer]); else the second candidate,
+    the high half of retry counter (2 c + part) 64 + 1, inside its rectangle (its j w). Where
+    ok is false (the tail of layer 0, or two misses: about 0.3 % of halves) the caller calls
+    ``normal_of``. Both branches' arithmetic is computed and selected, so a loop of it has no
+    unpredictable branch."""
+    base = (uint64(c) * uint64(2) + uint64(part)) * uint64(64)
+    idx = half & uint64(127)
+    j = _abscissa(half)
+    x = j * _ZW[idx]
+    fast = abs(j) < _ZK[idx]
+    u = unit(bits(key2, gamma2, base))
+    below = max(idx, uint64(1)) - uint64(1)  # layer 0 has no wedge (its result is not used)
+    wedge = (idx != uint64(0)) & (_ZF[idx] + u * (_ZF[below] - _ZF[idx]) < math.exp(-0.5 * x * x))
+    half2 = bits(key2, gamma2, base + uint64(1)) >> uint64(32)
+    idx2 = half2 & uint64(127)
+    j2 = _abscissa(half2)
+    again = (idx != uint64(0)) & (abs(j2) < _ZK[idx2])
+    first = fast | wedge
+    return (x if first else j2 * _ZW[idx2]), first | again
+
+
+@njit(inline="always")
+def normal_halves_fast(word):
+    """The ziggurat's fast path for both halves of one 64-bit ``word``, without a branch:
+    (a, b, miss_a, miss_b) with a, b the candidates j w[layer] of the low and the high half
+    and miss = |j| - k[layer] of each
+    ([`normal_pair_fast`][cosim.kernels.counter_rng.normal_pair_fast] takes their maximum)."""
+    ia = word & uint64(127)
+    ib = (word >> uint64(32)) & uint64(127)
+    ja = float(np.int64(word << uint64(32)) >> np.int64(39))
+    jb = float(np.int64(word) >> np.int64(39))
+    return ja * _ZW[ia], jb * _ZW[ib], abs(ja) - _ZK[ia], abs(jb) - _ZK[ib]
+
+
+@njit(inline="always")
 def normal_pair_fast(word):
     """The ziggurat's fast path for both halves of one 64-bit ``word``, without a branch, so
     that the compiler can vectorise a loop of them: (a, b, miss) with a, b the candidates
@@ -149,11 +189,8 @@ def normal_pair_fast(word):
     [`normal_pair`][cosim.kernels.counter_rng.normal_pair] (about 5.4 % of pairs: 2.76 % of halves
     miss, layer 1 always). The abscissae are the signed top 25 bits of each half by arithmetic
     shifts of the word: (word << 32) >> 39 and word >> 39."""
-    ia = word & uint64(127)
-    ib = (word >> uint64(32)) & uint64(127)
-    ja = float(np.int64(word << uint64(32)) >> np.int64(39))
-    jb = float(np.int64(word) >> np.int64(39))
-    return ja * _ZW[ia], jb * _ZW[ib], max(abs(ja) - _ZK[ia], abs(jb) - _ZK[ib])
+    a, b, miss_a, miss_b = normal_halves_fast(word)
+    return a, b, max(miss_a, miss_b)
 
 
 @njit(inline="always")

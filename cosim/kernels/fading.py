@@ -12,7 +12,7 @@ import math
 
 from numba import njit, uint64
 
-from cosim.kernels.counter_rng import bits, normal_pair, normal_pair_fast, unit
+from cosim.kernels.counter_rng import bits, normal_halves_fast, normal_of, normal_second_look, unit
 
 
 @njit(cache=True)
@@ -36,74 +36,97 @@ def ar1_gain(hr, hi, w, rho, innov, large, gain, first):
                 gain[e, m, n] = large[e, m, n] * (a * a + b * b)
 
 
-@njit(inline="always")
-def ar1_fast_pass(h0, h, word, step, large, gain, miss):
-    """The branch-free loop of [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter] over one
-    episode's links [L]: the fast-path pair (a, b) of word base + l
-    ([`normal_pair_fast`][cosim.kernels.counter_rng.normal_pair_fast]), h = r h0 + q s (a + i b),
-    gain = large |h|^2 and ``miss[l]`` (>= 0: the pair must be redone). Inlined, so that the
-    compiler vectorises it in place (``tools/bench_fading.py`` times it alone).
+AR1_BLOCK = 512
+"""Links per block of [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter]: the block's
+scratch (h(t), the two halves' misses, the list of missed halves: 6 x 512 x 8 bytes) stays in
+the first-level cache."""
 
-    ``h0`` = (real, imaginary) parts of h(t-1) and ``h`` those of h(t), [L] each; ``word`` =
-    (key, gamma, base): the episode's key pair and the counter of link 0; ``step`` = (r, q, s):
-    h = r h0 + q s (a + i b)."""
+
+@njit(inline="always")
+def ar1_fast_pass(h0, x, word, step, miss):
+    """The branch-free loop of [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter] over one
+    block of links [B]: the fast-path pair (a, b) of word base + l
+    ([`normal_halves_fast`][cosim.kernels.counter_rng.normal_halves_fast]), h = r h0 + q s (a + i b)
+    into ``x`` and each half's miss into ``miss`` (>= 0: that half must be redone). Inlined, so
+    that the compiler vectorises it in place (``tools/bench_fading.py`` times it alone).
+
+    ``h0`` = (real, imaginary) parts of h(t-1) and ``x`` those of h(t), [B] each; ``word`` =
+    (key, gamma, base): the episode's key pair and the counter of the block's link 0; ``step``
+    = (r, q, s): h = r h0 + q s (a + i b); ``miss`` = (low half's, high half's) [B] each."""
     hr0, hi0 = h0
-    hr, hi = h
+    xr, xi = x
     key, gamma, base = word
     r, q, s = step
-    for lk in range(large.shape[0]):
-        a, b, m = normal_pair_fast(bits(key, gamma, base + uint64(lk)))
-        a = r * hr0[lk] + q * (a * s)
-        b = r * hi0[lk] + q * (b * s)
-        hr[lk] = a
-        hi[lk] = b
-        gain[lk] = large[lk] * (a * a + b * b)
-        miss[lk] = m
+    miss_a, miss_b = miss
+    for lk in range(hr0.shape[0]):
+        a, b, ma, mb = normal_halves_fast(bits(key, gamma, base + uint64(lk)))
+        xr[lk] = r * hr0[lk] + q * (a * s)
+        xi[lk] = r * hi0[lk] + q * (b * s)
+        miss_a[lk] = ma
+        miss_b[lk] = mb
 
 
 @njit(cache=True)
-def ar1_gain_counter(old, new, keys, t, ar1, large, gain, scratch):
+def ar1_gain_counter(h, keys, t, ar1, large, gain, scratch):
     """AR(1) fading of TTI ``t`` with counter-based innovations (the default generator,
     [`cosim.kernels.counter_rng`][cosim.kernels.counter_rng]): for episode e and link l (flattened
     (m N + n) K + k), w = (a + i b) / sqrt(2) with (a, b) = normal_pair of counter t L + l from the
     episode's keys ``keys[e]``, so w ~ CN(0, 1) (paper Sec. IV-A1); h(0) = w at t = 0, else
     h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t) (Gauss-Markov, Jakes' rho; cosim/fading.py);
-    gain = large |h|^2. h(t-1) is read from ``old`` and h(t) written to ``new`` (two buffers in
-    turn), each [2, E, L]: the real then the imaginary parts; ``ar1`` = (rho, sqrt(1 - rho^2));
-    ``large``, ``gain`` [E, L]; ``scratch`` = (miss [L], redo [L] int64).
+    gain = large |h|^2. ``h`` [2, E, L] (the real then the imaginary parts) holds h(t-1) and
+    is overwritten with h(t); ``ar1`` = (rho, sqrt(1 - rho^2)); ``large``, ``gain`` [E, L];
+    ``scratch`` = ([4, B] floats, [2 B] int64), B = [`AR1_BLOCK`][cosim.kernels.fading.AR1_BLOCK].
 
-    Per episode, in three loops: (1) every link with the ziggurat's branch-free fast path
-    ([`normal_pair_fast`][cosim.kernels.counter_rng.normal_pair_fast]; the compiler vectorises this
-    loop); (2) the links where a half missed its rectangle are listed (about 5.4 %); (3) those are
-    redone with the exact [`normal_pair`][cosim.kernels.counter_rng.normal_pair], from the unchanged
-    h(t-1). The numbers are those of normal_pair for every link, bit for bit. (At t = 0, r = 0 and q
-    = 1: 0 h + 1 w = w exactly.)"""
-    hr0, hi0 = old[0], old[1]
-    hr, hi = new[0], new[1]
+    Per episode and block of B links, in four loops: (1) every link with the ziggurat's
+    branch-free fast path ([`normal_halves_fast`][cosim.kernels.counter_rng.normal_halves_fast];
+    the compiler vectorises this loop), h(t) into the block's scratch; (2) the halves that missed
+    their rectangle are listed (2.76 % of halves); (3) each is redone from the unchanged h(t-1):
+    [`normal_second_look`][cosim.kernels.counter_rng.normal_second_look] (the wedge test and the
+    second candidate without a branch) settles about 90 % of them, the exact
+    [`normal_of`][cosim.kernels.counter_rng.normal_of] the rest; (4) h(t) and the gains are written
+    (vectorised). The numbers are those of
+    [`normal_pair`][cosim.kernels.counter_rng.normal_pair] for every link, bit for bit. (At t = 0,
+    r = 0 and q = 1: 0 h + 1 w = w exactly.)"""
     rho, innov = ar1
-    miss, redo = scratch
     e_n, l_n = large.shape
+    buf, redo = scratch
+    b_n = buf.shape[1]
+    xr, xi, miss_a, miss_b = buf[0], buf[1], buf[2], buf[3]
     s = 1.0 / math.sqrt(2.0)
     base = uint64(t) * uint64(l_n)
     r = rho if t > 0 else 0.0
     q = innov if t > 0 else 1.0
     for e in range(e_n):
         key, gamma = keys[e, 0], keys[e, 1]
-        ar1_fast_pass((hr0[e], hi0[e]), (hr[e], hi[e]), (key, gamma, base), (r, q, s), large[e],
-                      gain[e], miss)
-        n_redo = 0
-        for lk in range(l_n):
-            redo[n_redo] = lk
-            n_redo += miss[lk] >= 0.0
         key2, gamma2 = keys[e, 2], keys[e, 3]
-        for i in range(n_redo):
-            lk = redo[i]
-            a, b = normal_pair(key, gamma, key2, gamma2, base + uint64(lk))
-            a = r * hr0[e, lk] + q * (a * s)
-            b = r * hi0[e, lk] + q * (b * s)
-            hr[e, lk] = a
-            hi[e, lk] = b
-            gain[e, lk] = large[e, lk] * (a * a + b * b)
+        lg, g = large[e], gain[e]
+        for lo in range(0, l_n, b_n):
+            nb = min(b_n, l_n - lo)
+            h0 = h[:, e, lo:lo + nb]
+            c0 = base + uint64(lo)
+            ar1_fast_pass((h0[0], h0[1]), (xr, xi), (key, gamma, c0), (r, q, s),
+                          (miss_a, miss_b))
+            n_redo = 0
+            for i in range(nb):  # the missed halves, 2 i + part
+                redo[n_redo] = 2 * i
+                n_redo += miss_a[i] >= 0.0
+                redo[n_redo] = 2 * i + 1
+                n_redo += miss_b[i] >= 0.0
+            for k in range(n_redo):
+                i, part = redo[k] >> 1, redo[k] & 1
+                c = c0 + uint64(i)
+                half = (bits(key, gamma, c) >> uint64(32 * part)) & uint64(0xFFFFFFFF)
+                v, ok = normal_second_look(half, key2, gamma2, c, part)
+                if not ok:  # about 0.3 % of halves: the whole sampler
+                    v = normal_of(half, key2, gamma2, c, part)
+                buf[part, i] = r * h0[part, i] + q * (v * s)
+            gl = lg[lo:lo + nb]
+            gg = g[lo:lo + nb]
+            for i in range(nb):
+                a, b = xr[i], xi[i]
+                h0[0, i] = a
+                h0[1, i] = b
+                gg[i] = gl[i] * (a * a + b * b)
 
 
 @njit(cache=True)
