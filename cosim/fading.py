@@ -114,7 +114,8 @@ class ChannelState:
             self._keys = counter_keys(seed, episodes, Stream.FADING_COUNTER)
             # [re/im, E, L]: h of the last TTI, updated in place by the kernel
             self._h = np.zeros((2, large.shape[0], large[0].size))
-            self._scratch = (np.empty((4, AR1_BLOCK)), np.empty(2 * AR1_BLOCK, dtype=np.int64))
+            self._scratch = (np.empty((4, AR1_BLOCK)), np.empty(2 * AR1_BLOCK, dtype=np.int64),
+                             np.empty((2, 2 * AR1_BLOCK)))
             return
         gens = [generator(seed, ep, Stream.FADING) for ep in episodes]
         if self.model == "block":

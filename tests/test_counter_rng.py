@@ -116,3 +116,59 @@ def test_kernel_caches_are_dropped_when_any_kernel_source_changes(tmp_path):
     assert (fresh / "cosim-kernels.sha256").is_file()
     (fresh / "caller.f-1.py311.nbi").write_text("first")
     assert drop_stale_caches(pkg, [fresh]) == [] and (fresh / "caller.f-1.py311.nbi").exists()
+
+
+def test_the_wedge_bounds_bracket_libm_exp():
+    """exp_bounds (the AR(1) kernel's second look): lo < exp(z) < hi on a grid of 2e6 points
+    of the ziggurat's range z = -x^2 / 2 in [-7.5, 0], the bounds 1e-12 apart relative, and
+    their midpoint within 1e-14 of exp."""
+    from numba import njit
+
+    from cosim.kernels.counter_rng import exp_bounds
+
+    @njit
+    def bounds(zs):
+        out = np.empty((zs.size, 2))
+        for i in range(zs.size):
+            out[i, 0], out[i, 1] = exp_bounds(zs[i])
+        return out
+
+    z = -np.linspace(0.0, 7.5, 2_000_001)
+    lo, hi = bounds(z).T
+    e = np.exp(z)
+    assert np.all(lo < e) and np.all(e < hi)
+    np.testing.assert_allclose((lo + hi) / 2, e, rtol=1e-14)
+    np.testing.assert_allclose(hi / lo - 1, 2e-12, rtol=1e-3)
+
+
+def test_the_second_look_settles_the_missed_halves_exactly():
+    """normal_second_look on every half that misses its rectangle: where it says ok, the value
+    of normal_of (the exact sampler, via the pairs of ``normals``) bit for bit; ok for 96.7 %
+    of them (the wedge accepts or the second candidate lands in its rectangle)."""
+    from numba import njit, uint64
+
+    from cosim.kernels.counter_rng import bits, normal_halves_fast, normal_second_look
+
+    @njit
+    def looks(keys, n):
+        out = np.empty((2 * n, 4))  # counter, part, value, ok
+        m = 0
+        for c in range(n):
+            word = bits(keys[0], keys[1], uint64(c))
+            a, b, ma, mb = normal_halves_fast(word)
+            for part, miss in ((0, ma), (1, mb)):
+                if miss >= 0.0:
+                    half = (word >> uint64(32 * part)) & uint64(0xFFFFFFFF)
+                    v, ok = normal_second_look(half, keys[2], keys[3], uint64(c), part)
+                    out[m, 0], out[m, 1], out[m, 2] = c, part, v
+                    out[m, 3] = 1.0 if ok else 0.0
+                    m += 1
+        return out[:m]
+
+    rows = looks(KEYS, 400_000)
+    counters, part, value, ok = rows[:, 0].astype(np.uint64), rows[:, 1].astype(int), \
+        rows[:, 2], rows[:, 3] > 0
+    want = normals(KEYS, counters)[np.arange(len(rows)), part]
+    np.testing.assert_array_equal(value[ok], want[ok])
+    assert len(rows) == pytest.approx(2 * 400_000 * 0.0276, rel=0.03)  # 2.76 % of halves
+    assert ok.mean() == pytest.approx(0.967, abs=0.006)

@@ -123,3 +123,32 @@ def test_legacy_coherence_alone_means_block_fading(tmp_path):
     data["channel"]["fading_coherence_ms"] = 0
     old.write_text(yaml.safe_dump(data))
     assert load_scenario(old, over).channel.fading_model == "static"
+
+
+def test_counter_ar1_kernel_equals_the_normal_pairs_over_many_blocks():
+    """The AR(1) kernel (blocks of AR1_BLOCK links, the missed halves settled by the second
+    look or the whole sampler) against the recursion on ``normals`` (normal_pair, link by
+    link) over 3 episodes x 90,000 links (44 blocks each, the last one short) and 4 TTIs:
+    the same bits for h and the gains."""
+    from cosim.kernels.counter_rng import normals
+    from cosim.kernels.fading import AR1_BLOCK
+
+    n = 300
+    links = n * n
+    assert links % AR1_BLOCK and links > 40 * AR1_BLOCK
+    large = np.random.default_rng(5).random((3, n, n))
+    src = ChannelState(Channel(fading_model="ar1", doppler_hz=60.0), large, large, seed=4,
+                       episodes=[0, 3, 7], tti_s=1e-3)
+    rho, q, s = src.rho, math.sqrt(1 - src.rho ** 2), 1 / math.sqrt(2.0)
+    hr, hi = np.zeros((3, links)), np.zeros((3, links))
+    for t in range(4):
+        gain = src.gain_at(t).reshape(3, links)
+        for e in range(3):
+            z = normals(src._keys[e], np.arange(t * links, (t + 1) * links, dtype=np.uint64))
+            r, qq = (rho, q) if t else (0.0, 1.0)
+            hr[e] = r * hr[e] + qq * (z[:, 0] * s)
+            hi[e] = r * hi[e] + qq * (z[:, 1] * s)
+        h = src.h.reshape(3, links)
+        np.testing.assert_array_equal(h.real, hr)
+        np.testing.assert_array_equal(h.imag, hi)
+        np.testing.assert_array_equal(gain, large.reshape(3, links) * (hr * hr + hi * hi))

@@ -138,17 +138,42 @@ def normal_of(half, key2, gamma2, c, part):
     return _normal_slow(half, key2, gamma2, c, part)
 
 
+_EXP_STEPS = 8.0  # exp(z) = exp(-k / 8) exp(z + k / 8), k = floor(-8 z)
+_EXP_TABLE = np.array([math.exp(-k / _EXP_STEPS) for k in range(64)])  # z down to -8
+_EXP_MARGIN = 1e-12  # relative: the bounds' own error is below 1e-14 (exp_bounds)
+
+
+@njit(inline="always")
+def exp_bounds(z):
+    """(lo, hi) with lo < exp(z) < hi for z in [-7.9, 0], exp being libm's (the ziggurat's
+    wedge test, ``_normal_slow``), from a table and a polynomial, so that a loop of them
+    vectorises: exp(z) = exp(-k / 8) exp(u), k = floor(-8 z), u = z + k / 8 in (-1/8, 0],
+    exp(u) by its Taylor polynomial of degree 9 (remainder below (1/8)^10 / 10! = 2.9e-16,
+    relative), Horner's rounding a few ulp, the table entry and libm's exp within 1 ulp each:
+    all far below the +-1e-12 relative margin of the bounds
+    (``tests/test_counter_rng.py`` checks them on a grid of 2e6 points)."""
+    k = np.int64(-z * _EXP_STEPS)
+    u = z + k / _EXP_STEPS
+    p = 1.0 + u * (1.0 + u * (0.5 + u * (1.0 / 6.0 + u * (1.0 / 24.0 + u * (
+        1.0 / 120.0 + u * (1.0 / 720.0 + u * (1.0 / 5040.0 + u * (
+            1.0 / 40320.0 + u * (1.0 / 362880.0)))))))))
+    e = _EXP_TABLE[k] * p
+    return e * (1.0 - _EXP_MARGIN), e * (1.0 + _EXP_MARGIN)
+
+
 @njit(inline="always")
 def normal_second_look(half, key2, gamma2, c, part):
     """The first steps of [`normal_of`][cosim.kernels.counter_rng.normal_of] for a 32-bit
-    ``half``, without a branch: (value, ok). ok is true where the ziggurat stops within them,
-    and value is then exactly what ``normal_of`` returns: the fast path |j| < k[layer] (value j
-    w[layer]); else, in ``_normal_slow``'s order, the first wedge test of layers 1..127 with the
-    uniform of retry counter (2 c + part) 64 (value x = j w[layer]); else the second candidate,
-    the high half of retry counter (2 c + part) 64 + 1, inside its rectangle (its j w). Where
-    ok is false (the tail of layer 0, or two misses: about 0.3 % of halves) the caller calls
-    ``normal_of``. Both branches' arithmetic is computed and selected, so a loop of it has no
-    unpredictable branch."""
+    ``half``, without a branch or a library call, so that a loop of them vectorises:
+    (value, ok). Where ok is true the ziggurat stops within these steps, and value is exactly
+    what ``normal_of`` returns: the fast path |j| < k[layer] (value j w[layer]); else, in
+    ``_normal_slow``'s order, the wedge test of layers 1..127 with the uniform of retry counter
+    (2 c + part) 64 (value x = j w[layer]), decided by the bounds of
+    [`exp_bounds`][cosim.kernels.counter_rng.exp_bounds] on exp(-x^2 / 2): y < lo accepts and
+    y >= hi rejects exactly as y < exp(-x^2 / 2) would; after a rejection the second candidate,
+    the high half of retry counter (2 c + part) 64 + 1, inside its rectangle (its j w). Where ok
+    is false (the tail of layer 0, two misses, or y within 1e-12 of the bound: 3.3 % of the
+    halves that miss the fast path, 0.09 % of all) the caller calls ``normal_of``."""
     base = (uint64(c) * uint64(2) + uint64(part)) * uint64(64)
     idx = half & uint64(127)
     j = _abscissa(half)
@@ -156,11 +181,15 @@ def normal_second_look(half, key2, gamma2, c, part):
     fast = abs(j) < _ZK[idx]
     u = unit(bits(key2, gamma2, base))
     below = max(idx, uint64(1)) - uint64(1)  # layer 0 has no wedge (its result is not used)
-    wedge = (idx != uint64(0)) & (_ZF[idx] + u * (_ZF[below] - _ZF[idx]) < math.exp(-0.5 * x * x))
+    y = _ZF[idx] + u * (_ZF[below] - _ZF[idx])
+    lo, hi = exp_bounds(max(-0.5 * x * x, -7.5))
+    layered = idx != uint64(0)
+    wedge = layered & (y < lo)
+    rejected = layered & (y >= hi)
     half2 = bits(key2, gamma2, base + uint64(1)) >> uint64(32)
     idx2 = half2 & uint64(127)
     j2 = _abscissa(half2)
-    again = (idx != uint64(0)) & (abs(j2) < _ZK[idx2])
+    again = rejected & (abs(j2) < _ZK[idx2])
     first = fast | wedge
     return (x if first else j2 * _ZW[idx2]), first | again
 

@@ -36,34 +36,46 @@ def ar1_gain(hr, hi, w, rho, innov, large, gain, first):
                 gain[e, m, n] = large[e, m, n] * (a * a + b * b)
 
 
-AR1_BLOCK = 512
+AR1_BLOCK = 2048
 """Links per block of [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter]: the block's
-scratch (h(t), the two halves' misses, the list of missed halves: 6 x 512 x 8 bytes) stays in
-the first-level cache."""
+scratch (h(t-1), the halves' misses, the list of missed halves and their second looks, 10 x
+2048 x 8 bytes) stays in the second-level cache; 512 measured 10 % slower (more blocks, each
+with its slices), 8192 no faster (``tools/bench_fading.py``)."""
 
 
 @njit(inline="always")
-def ar1_fast_pass(h0, x, word, step, miss):
+def ar1_fast_pass(h, old, word, step, gain, miss):
     """The branch-free loop of [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter] over one
     block of links [B]: the fast-path pair (a, b) of word base + l
-    ([`normal_halves_fast`][cosim.kernels.counter_rng.normal_halves_fast]), h = r h0 + q s (a + i b)
-    into ``x`` and each half's miss into ``miss`` (>= 0: that half must be redone). Inlined, so
-    that the compiler vectorises it in place (``tools/bench_fading.py`` times it alone).
+    ([`normal_halves_fast`][cosim.kernels.counter_rng.normal_halves_fast]), h <- r h + q s (a + i b)
+    in place, h(t-1) kept in ``old``, gain = large |h|^2 and each half's miss into ``miss``
+    (>= 0: that half must be redone). Inlined, so that the compiler vectorises it in place
+    (``tools/bench_fading.py`` times it alone).
 
-    ``h0`` = (real, imaginary) parts of h(t-1) and ``x`` those of h(t), [B] each; ``word`` =
-    (key, gamma, base): the episode's key pair and the counter of the block's link 0; ``step``
-    = (r, q, s): h = r h0 + q s (a + i b); ``miss`` = (low half's, high half's) [B] each."""
-    hr0, hi0 = h0
-    xr, xi = x
+    ``h`` = (real, imaginary) parts of h, ``old`` the same of the scratch, [B] each; ``word`` =
+    (key, gamma, base): the episode's key pair and the counter of the block's first link;
+    ``step`` = (r, q, s): h = r h0 + q s (a + i b); ``gain`` = (large, gain) [B] each; ``miss`` =
+    (low half's, high half's) [B] each. (The arrays are 1-d slices of contiguous rows: numba
+    keeps them contiguous and the loop loads them whole; a slice of a 3-d array, or an index
+    lo + i, is loaded with gathers.)"""
+    hr, hi = h
+    hr0, hi0 = old
     key, gamma, base = word
     r, q, s = step
+    large, g = gain
     miss_a, miss_b = miss
-    for lk in range(hr0.shape[0]):
-        a, b, ma, mb = normal_halves_fast(bits(key, gamma, base + uint64(lk)))
-        xr[lk] = r * hr0[lk] + q * (a * s)
-        xi[lk] = r * hi0[lk] + q * (b * s)
-        miss_a[lk] = ma
-        miss_b[lk] = mb
+    for i in range(hr.shape[0]):
+        a, b, ma, mb = normal_halves_fast(bits(key, gamma, base + uint64(i)))
+        xr, xi = hr[i], hi[i]
+        hr0[i] = xr
+        hi0[i] = xi
+        a = r * xr + q * (a * s)
+        b = r * xi + q * (b * s)
+        hr[i] = a
+        hi[i] = b
+        g[i] = large[i] * (a * a + b * b)
+        miss_a[i] = ma
+        miss_b[i] = mb
 
 
 @njit(cache=True)
@@ -75,23 +87,26 @@ def ar1_gain_counter(h, keys, t, ar1, large, gain, scratch):
     h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t) (Gauss-Markov, Jakes' rho; cosim/fading.py);
     gain = large |h|^2. ``h`` [2, E, L] (the real then the imaginary parts) holds h(t-1) and
     is overwritten with h(t); ``ar1`` = (rho, sqrt(1 - rho^2)); ``large``, ``gain`` [E, L];
-    ``scratch`` = ([4, B] floats, [2 B] int64), B = [`AR1_BLOCK`][cosim.kernels.fading.AR1_BLOCK].
+    ``scratch`` = ([4, B] floats, [2 B] int64, [2, 2 B] floats), B =
+    [`AR1_BLOCK`][cosim.kernels.fading.AR1_BLOCK].
 
-    Per episode and block of B links, in four loops: (1) every link with the ziggurat's
-    branch-free fast path ([`normal_halves_fast`][cosim.kernels.counter_rng.normal_halves_fast];
-    the compiler vectorises this loop), h(t) into the block's scratch; (2) the halves that missed
-    their rectangle are listed (2.76 % of halves); (3) each is redone from the unchanged h(t-1):
+    Per episode and block of B links: (1) every link with the ziggurat's branch-free fast path
+    ([`normal_halves_fast`][cosim.kernels.counter_rng.normal_halves_fast]), h(t) and the gain
+    written, h(t-1) kept in the scratch (the compiler vectorises this loop); (2) the links
+    where a half missed its rectangle are listed (5.4 %), then their missed halves (2.76 % of
+    halves); (3) each missed half takes
     [`normal_second_look`][cosim.kernels.counter_rng.normal_second_look] (the wedge test and the
-    second candidate without a branch) settles about 90 % of them, the exact
-    [`normal_of`][cosim.kernels.counter_rng.normal_of] the rest; (4) h(t) and the gains are written
-    (vectorised). The numbers are those of
-    [`normal_pair`][cosim.kernels.counter_rng.normal_pair] for every link, bit for bit. (At t = 0,
-    r = 0 and q = 1: 0 h + 1 w = w exactly.)"""
+    second candidate without a branch or a call: vectorised), which settles 96.7 % of them;
+    (4) the others take the exact [`normal_of`][cosim.kernels.counter_rng.normal_of], and every
+    missed half's part of h(t) and its gain are made again from h(t-1). The numbers are those
+    of [`normal_pair`][cosim.kernels.counter_rng.normal_pair] for every link, bit for bit. (At
+    t = 0, r = 0 and q = 1: 0 h + 1 w = w exactly.)"""
     rho, innov = ar1
     e_n, l_n = large.shape
-    buf, redo = scratch
+    buf, redo, look = scratch
     b_n = buf.shape[1]
-    xr, xi, miss_a, miss_b = buf[0], buf[1], buf[2], buf[3]
+    old, miss_a, miss_b = buf[0:2], buf[2], buf[3]
+    value, settled = look[0], look[1]
     s = 1.0 / math.sqrt(2.0)
     base = uint64(t) * uint64(l_n)
     r = rho if t > 0 else 0.0
@@ -99,34 +114,44 @@ def ar1_gain_counter(h, keys, t, ar1, large, gain, scratch):
     for e in range(e_n):
         key, gamma = keys[e, 0], keys[e, 1]
         key2, gamma2 = keys[e, 2], keys[e, 3]
-        lg, g = large[e], gain[e]
+        hr_e, hi_e, lg, g = h[0, e], h[1, e], large[e], gain[e]
         for lo in range(0, l_n, b_n):
             nb = min(b_n, l_n - lo)
-            h0 = h[:, e, lo:lo + nb]
             c0 = base + uint64(lo)
-            ar1_fast_pass((h0[0], h0[1]), (xr, xi), (key, gamma, c0), (r, q, s),
+            hr, hi, gl, gg = hr_e[lo:lo + nb], hi_e[lo:lo + nb], lg[lo:lo + nb], g[lo:lo + nb]
+            ar1_fast_pass((hr, hi), (old[0], old[1]), (key, gamma, c0), (r, q, s), (gl, gg),
                           (miss_a, miss_b))
+            n_links = 0
+            for i in range(nb):  # the links with a miss (into redo[B:]), then their missed
+                redo[b_n + n_links] = i  # halves 2 i + part (into redo[:2 n_links]: each
+                n_links += max(miss_a[i], miss_b[i]) >= 0.0  # read before it is written)
             n_redo = 0
-            for i in range(nb):  # the missed halves, 2 i + part
+            for k in range(n_links):
+                i = redo[b_n + k]
                 redo[n_redo] = 2 * i
                 n_redo += miss_a[i] >= 0.0
                 redo[n_redo] = 2 * i + 1
                 n_redo += miss_b[i] >= 0.0
-            for k in range(n_redo):
+            for k in range(n_redo):  # vectorised: no branch, no call
                 i, part = redo[k] >> 1, redo[k] & 1
                 c = c0 + uint64(i)
-                half = (bits(key, gamma, c) >> uint64(32 * part)) & uint64(0xFFFFFFFF)
+                half = (bits(key, gamma, c) >> (uint64(32) * uint64(part))) & uint64(0xFFFFFFFF)
                 v, ok = normal_second_look(half, key2, gamma2, c, part)
-                if not ok:  # about 0.3 % of halves: the whole sampler
+                value[k] = v
+                settled[k] = 1.0 if ok else 0.0
+            for k in range(n_redo):
+                i, part = redo[k] >> 1, redo[k] & 1
+                v = value[k]
+                if settled[k] == 0.0:  # 0.09 % of halves: the whole sampler
+                    c = c0 + uint64(i)
+                    half = (bits(key, gamma, c) >> uint64(32 * part)) & uint64(0xFFFFFFFF)
                     v = normal_of(half, key2, gamma2, c, part)
-                buf[part, i] = r * h0[part, i] + q * (v * s)
-            gl = lg[lo:lo + nb]
-            gg = g[lo:lo + nb]
-            for i in range(nb):
-                a, b = xr[i], xi[i]
-                h0[0, i] = a
-                h0[1, i] = b
-                gg[i] = gl[i] * (a * a + b * b)
+                x = r * old[part, i] + q * (v * s)
+                if part:
+                    hi[i] = x
+                else:
+                    hr[i] = x
+                gg[i] = gl[i] * (hr[i] * hr[i] + hi[i] * hi[i])
 
 
 @njit(cache=True)
