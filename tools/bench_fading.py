@@ -34,30 +34,27 @@ import numpy as np
 from numba import njit, uint64
 
 from cosim.kernels.counter_rng import bits, normal_pair, normal_pair_fast
-from cosim.kernels.fading import ar1_fast_pass, ar1_gain_counter
+from cosim.kernels.fading import AR1_BLOCK, ar1_fast_pass, ar1_gain_counter
 from cosim.kernels.mobility import large_scale_moving
 from cosim.rng import Stream, counter_keys
 from cosim.shadow_map import shadowing_map
 
 
 @njit(cache=True)
-def _run_kernel(h, keys, rho, innov, large, gain, miss, redo, t0, t1):
+def _run_kernel(h, keys, rho, innov, large, gain, scratch, t0, t1):
     for t in range(t0, t1):
-        i = t & 1
-        ar1_gain_counter(h[1 - i], h[i], keys, t, (rho, innov), large, gain, (miss, redo))
+        ar1_gain_counter(h, keys, t, (rho, innov), large, gain, scratch)
 
 
 @njit(cache=True)
-def _run_fast_pass(h, keys, rho, innov, large, gain, miss, t0, t1):
+def _run_fast_pass(h, keys, rho, innov, large, gain, old, miss, t0, t1):
     s = 1.0 / math.sqrt(2.0)
     e_n, l_n = large.shape
     for t in range(t0, t1):
-        i = t & 1
         base = uint64(t) * uint64(l_n)
         for e in range(e_n):
-            ar1_fast_pass((h[1 - i, 0, e], h[1 - i, 1, e]), (h[i, 0, e], h[i, 1, e]),
-                          (keys[e, 0], keys[e, 1], base), (rho, innov, s), large[e], gain[e],
-                          miss)
+            ar1_fast_pass((h[0, e], h[1, e]), (old[0], old[1]), (keys[e, 0], keys[e, 1], base),
+                          (rho, innov, s), (large[e], gain[e]), (miss[0], miss[1]))
 
 
 @njit(cache=True)
@@ -173,14 +170,15 @@ def lazy_versus_kernel(scheme: str, e: int) -> None:
     large, gain = np.ones((e, links)), np.empty((e, links))
     h, last = np.zeros((2, e, links)), np.zeros((e, links), dtype=np.int64)
     sel = np.empty(n, dtype=np.int64)
-    hh, miss, redo = np.zeros((2, 2, e, links)), np.empty(links), np.empty(links, dtype=np.int64)
+    hh, scratch = np.zeros((2, e, links)), _scratch()
+    miss, redo = np.empty(links), np.empty(links, dtype=np.int64)
     hv, lastv = np.zeros((2, e, links)), np.zeros((e, links), dtype=np.int64)
     lks, xr, xi = np.empty(links, dtype=np.int64), np.empty(links), np.empty(links)
     gain_v = np.empty((e, links))
     _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, lks, 0, 1)
     _run_lazy_vec(hv, lastv, keys, tx, rho_pow, q_pow, large, gain_v, sel, lks, xr, xi, miss,
                   redo, 0, 1)
-    _run_kernel(hh, keys, rho, q_pow[1], large, gain, miss, redo, 0, 1)
+    _run_kernel(hh, keys, rho, q_pow[1], large, gain, scratch, 0, 1)
     t0 = time.process_time()
     _run_lazy(h, last, keys, tx, rho_pow, q_pow, large, gain, sel, lks, 1, steps)
     lazy = (time.process_time() - t0) / (steps - 1) * 1e6
@@ -191,12 +189,18 @@ def lazy_versus_kernel(scheme: str, e: int) -> None:
     if not (np.array_equal(hv, h) and np.array_equal(lastv, last)):
         raise SystemExit("the listed lazy pass differs from the scalar one")
     t0 = time.process_time()
-    _run_kernel(hh, keys, rho, q_pow[1], large, gain, miss, redo, 1, steps)
+    _run_kernel(hh, keys, rho, q_pow[1], large, gain, scratch, 1, steps)
     full = (time.process_time() - t0) / (steps - 1) * 1e6
     share = float((tx.sum(axis=-1) ** 2).mean() / links)
     print(f"  lazy, {scheme}: {share * 100:.1f} % of the links drawn per TTI, {lazy:.1f} us per "
           f"TTI against the kernel's {full:.1f} us ({lazy / full:.2f}x); listed and "
           f"vectorised: {vec:.1f} us ({vec / full:.2f}x)")
+
+
+def _scratch() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The AR(1) kernel's scratch, as cosim/fading.py makes it."""
+    return (np.empty((4, AR1_BLOCK)), np.empty(2 * AR1_BLOCK, dtype=np.int64),
+            np.empty((2, 2 * AR1_BLOCK)))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -212,18 +216,19 @@ def main(argv: list[str] | None = None) -> int:
     keys = counter_keys(2024, list(range(e)), Stream.FADING_COUNTER)
     rng = np.random.default_rng(1)
     large = rng.random((e, links))
-    h, gain = np.zeros((2, 2, e, links)), np.empty((e, links))
-    miss, redo = np.empty(links), np.empty(links, dtype=np.int64)
+    h, gain = np.zeros((2, e, links)), np.empty((e, links))
+    scratch = _scratch()
+    old, miss = np.empty((2, links)), np.empty((2, links))
     rho = 0.96
     innov = math.sqrt(1 - rho * rho)
-    _run_kernel(h, keys, rho, innov, large, gain, miss, redo, 0, 2)  # compile or load
-    _run_fast_pass(h, keys, rho, innov, large, gain, miss, 0, 2)
+    _run_kernel(h, keys, rho, innov, large, gain, scratch, 0, 2)  # compile or load
+    _run_fast_pass(h, keys, rho, innov, large, gain, old, miss, 0, 2)
     per = e * links * steps
     t0 = time.process_time()
-    _run_kernel(h, keys, rho, innov, large, gain, miss, redo, 2, 2 + steps)
+    _run_kernel(h, keys, rho, innov, large, gain, scratch, 2, 2 + steps)
     kernel = (time.process_time() - t0) / per * 1e9
     t0 = time.process_time()
-    _run_fast_pass(h, keys, rho, innov, large, gain, miss, 2, 2 + steps)
+    _run_fast_pass(h, keys, rho, innov, large, gain, old, miss, 2, 2 + steps)
     fast = (time.process_time() - t0) / per * 1e9
     share = _redone(keys, links, 2, 2 + steps) / per
     print(f"E = {e}, N = {n}: {e * links} links, {steps} TTIs (CPU time)")
