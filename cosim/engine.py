@@ -71,6 +71,7 @@ from cosim.fading import ChannelState
 from cosim.kernels import layout
 from cosim.medium import RadioMedium
 from cosim.mobility import Motion
+from cosim.moving_lists import MovingLists
 from cosim.plant import PlantModel, build_plant, lqr_cost
 from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
@@ -262,19 +263,24 @@ class BatchSimulation:
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
         self.subbands = radio.subbands  # K; each sub-band B / K with the noise k T (B / K) F
         mob = scenario.deployment.mobility
-        self.motion = Motion(scenario, seed, episodes, setup.layouts, trace) if mob.moving \
-            else None  # moving subnetworks: their large-scale gains every update_ms
+        noise = noise_power_mw(radio.subband_hz, radio.noise_figure_db, radio.temperature_k)
+        index, dropped = setup.index, setup.dropped  # the sparse medium's lists
+        self.motion: Motion | None = None  # moving subnetworks: their gains every update_ms
+        if mob.moving and index is not None:  # on the sparse medium: lists that follow them
+            lists = MovingLists(scenario, seed, episodes, setup.layouts, noise, trace)
+            self.motion, index, dropped = lists, lists.index, lists.dropped
+        elif mob.moving:
+            self.motion = Motion(scenario, seed, episodes, setup.layouts, trace)
         large = setup.large_scale if self.motion is None else self.motion.large()
         static = setup.gain if self.motion is None else large
         self.channel = ChannelState(scenario.channel, large, static, seed, episodes,
                                     1e-3 * TTI_MS, self.subbands, self.motion, mob.speed_mps)
         gain = self.channel.gain_at(0)
         assert gain is not None  # every fading model has gains at TTI 0
-        noise = noise_power_mw(radio.subband_hz, radio.noise_figure_db, radio.temperature_k)
         self.medium: RadioMedium = (
             RadioMedium(gain, noise, radio.subband_hz)
-            if setup.index is None or setup.dropped is None else
-            SparseMedium(gain, setup.index, setup.dropped, noise, radio.subband_hz))
+            if index is None or dropped is None else
+            SparseMedium(gain, index, dropped, noise, radio.subband_hz))
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)
         self.plant_bits = np.full((e, n), self.packet_bits) if setup.packet_bytes is None \
             else 8.0 * setup.packet_bytes  # each plant's packet size in bits
@@ -730,8 +736,8 @@ def _scaled(progress: Callable[[float], None], k: int) -> Callable[[float], None
 def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
     """[`ScenarioError`][cosim.scenario.ScenarioError] if the scheme cannot run on the scenario's
     radio: a single-band-only scheme with K > 1 sub-bands, a sub-band scheme with K = 1, a
-    scheme that reads the whole gain matrix, moving subnetworks or the downlink over the air on
-    the sparse medium."""
+    scheme that reads the whole gain matrix or the downlink over the air on the sparse medium
+    (moving subnetworks run on it: cosim/moving_lists.py)."""
     if scenario.radio.subbands > 1 and spec.kind in SINGLE_BAND_ONLY:
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
                             f"a {spec.kind} scheme works on one band: with sub-bands use "
@@ -745,10 +751,6 @@ def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
                             f"a {spec.kind} scheme reads the whole gain matrix, which the sparse "
                             f"medium does not hold ({why}); set radio.interference.medium: dense")
-    if medium == "sparse" and scenario.deployment.mobility.moving:
-        raise ScenarioError(scenario.source, "radio.interference.medium",
-                            "the sparse medium keeps static neighbour lists: moving subnetworks "
-                            "need medium: dense (or auto)")
     placed = scenario.deployment.actuator_distance_m is not None
     if placed and scenario.radio.downlink != "over_the_air":
         raise ScenarioError(scenario.source, "deployment.actuator_distance_m",

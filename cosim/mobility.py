@@ -68,10 +68,13 @@ class Motion:
     """The moving positions of a batch: ``ap[e, n]`` now, ``offset[e, n]`` = sensor - AP,
     and [`large`][cosim.mobility.Motion.large] the large-scale gains [E, M, N] at the current
     positions. [`advance`][cosim.mobility.Motion.advance] moves everything by one update; ``track``
-    (when kept) holds the AP positions after every update [E, U + 1, N, 2]."""
+    (when kept) holds the AP positions after every update [E, U + 1, N, 2]. ``dense_los=False``
+    leaves out the N x N LOS uniforms (the sparse medium's
+    [`MovingLists`][cosim.moving_lists.MovingLists] draws its own per link)."""
 
     def __init__(self, scenario: Scenario, seed: int, episodes: Sequence[int],
-                 layouts: Sequence[Layout], keep_track: bool = False) -> None:
+                 layouts: Sequence[Layout], keep_track: bool = False,
+                 dense_los: bool = True) -> None:
         dep, ch = scenario.deployment, scenario.channel
         mob = dep.mobility
         self.update_ms, self.model = mob.update_ms, mob.model
@@ -87,10 +90,11 @@ class Motion:
             g = generator(seed, ep, Stream.SHADOW_MAP)
             maps.append(shadowing_map(dep.area_m, ch.shadowing_grid_m, ch.shadowing_correlation_m,
                                       g))
-            los_u.append(g.random((n, n)))
+            if dense_los:  # the N x N LOS uniforms (the sparse medium draws its own)
+                los_u.append(g.random((n, n)))
         self.field = np.stack(maps)
         self.los_until = los_until(np.stack(los_u), ch.clutter_density, ch.clutter_size_m,
-                                   ch.los_mode)
+                                   ch.los_mode) if dense_los else None
         gm, dc = ch.shadowing_grid_m, ch.shadowing_correlation_m
         self.params = np.array([ch.carrier_ghz, ch.shadowing_std_db_los,
                                 ch.shadowing_std_db_nlos, dc, ch.min_distance_m, gm,
@@ -112,6 +116,7 @@ class Motion:
     def large(self) -> np.ndarray:
         """Large-scale gains of every link at the current positions, [E, M, N] (compiled)."""
         out = np.empty(self.ap.shape[:2] + (self.ap.shape[1],))
+        assert self.los_until is not None, "made with dense_los=False"
         large_scale_moving(self.ap, self.offset, (self.field, self.los_until, self.params),
                            out, self._scratch)
         return out

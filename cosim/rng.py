@@ -32,6 +32,7 @@ class Stream(IntEnum):
     CLASSES = 13  # each subnetwork's class and packet size (deployment.classes)
     ACTUATORS = 14  # the placed actuators' positions (deployment.actuator_distance_m)
     ACTUATOR_CHANNEL = 15  # their links from the access points: LOS, shadowing, fading
+    MOVING_LOS = 16  # the per-link LOS uniforms of moving subnetworks on the sparse medium
 
 
 def generator(seed: int, episode: int, stream: Stream) -> np.random.Generator:

@@ -283,16 +283,22 @@ class Interference:
     ``neighbours`` strongest interferers by large-scale gain whose gain times P_max is at least
     ``cutoff_db`` relative to the noise floor, the rest as a background at the slot's mean
     power) or ``auto`` (the cheaper of the two for the scenario:
-    [`cosim.sizing.medium_choice`][cosim.sizing.medium_choice])."""
+    [`cosim.sizing.medium_choice`][cosim.sizing.medium_choice]). With moving subnetworks the
+    sparse lists are chosen again as often as ``refresh_margin_db`` requires
+    ([`cosim.moving_lists.refresh_updates`][cosim.moving_lists.refresh_updates])."""
 
     medium: Literal["dense", "sparse", "auto"] = "dense"
     cutoff_db: float = -30.0
     neighbours: int = 128
+    refresh_margin_db: float = 1.0
 
     def validate(self, p: str) -> None:
         check(-200 <= self.cutoff_db <= 100, f"{p}.cutoff_db",
                "must be in [-200, 100] dB relative to the noise floor")
         check(1 <= self.neighbours <= 10_000, f"{p}.neighbours", "must be in [1, 10000]")
+        check(0 < self.refresh_margin_db <= 20, f"{p}.refresh_margin_db",
+               "must be in (0, 20] dB (the path loss a dropped interferer may gain on a kept "
+               "one between refreshes of moving lists)")
 
 
 @dataclass(frozen=True)

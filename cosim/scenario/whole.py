@@ -127,8 +127,12 @@ class Scenario:
         for sec, key in unread:
             out[sec].pop(key, None)
         for (sec, key), before in LATER_KEYS.items():
-            if out.get(sec, {}).get(key) == before:
-                del out[sec][key]
+            *inner, last = key.split(".")  # a key within a section's table: its path
+            table = out.get(sec, {})
+            for part in inner:
+                table = table.get(part, {})
+            if last in table and table[last] == before:
+                del table[last]
         for (sec, key), old in RENAMED_KEYS.items():
             out[sec][old] = out[sec].pop(key)
         return out
@@ -151,7 +155,10 @@ LATER_KEYS: dict[tuple[str, str], Any] = {
     ("radio", "subbands"): 1,
     ("radio", "downlink"): "ideal",  # before the downlink over the air
     ("radio", "downlink_power"): "fixed",  # before the downlink at the uplink's power
-    ("radio", "interference"): _plain(dataclasses.asdict(Interference())),  # the dense sum
+    ("radio", "interference.refresh_margin_db"): 1.0,  # before moving sparse lists
+    ("radio", "interference"): {  # the dense sum (its refresh margin left out just above)
+        k: v for k, v in _plain(dataclasses.asdict(Interference())).items()
+        if k != "refresh_margin_db"},
     ("channel", "fading_generator"): "stream",
     ("deployment", "mobility"): _plain(dataclasses.asdict(Mobility())),
     ("deployment", "classes"): [],  # before subnetwork classes: one plant, period, packet
