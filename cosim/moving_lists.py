@@ -129,9 +129,9 @@ class MovingLists(Motion):
         self._large = np.zeros((e, n, s))
         self.dropped = np.zeros((e, n))
         self._z = np.empty((2, e, n))
-        self._scratch = (np.full((n, s), -1, dtype=np.int64), np.zeros((n, s)),
+        self._pass = (np.full((n, s), -1, dtype=np.int64), np.zeros((n, s)),
                          np.zeros(n, dtype=np.int64), np.full(n, -1, dtype=np.int64))
-        self._cells = None
+        self._cells: tuple | None = None
         if n > EXACT_MAX:  # the cell list of the static lists of a large hall
             width, height = dep.area_m
             cell = max(math.sqrt(NEAR_SHARE * (s - 1) * width * height / n)
@@ -152,10 +152,10 @@ class MovingLists(Motion):
         lists = (self.index, self._large, self.dropped)
         if self._cells is None:
             self.changed += refresh_all(self.ap, self.offset, self._z, self.los_keys, self.prm,
-                                        lists, self._scratch)
+                                        lists, self._pass)
         else:
             self.changed += refresh_near(self.ap, self.offset, self._z, self.los_keys, self.prm,
-                                         self._cells, lists, self._scratch)
+                                         self._cells, lists, self._pass)
         self.refreshes += 1
 
     def advance(self) -> None:

@@ -81,8 +81,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: s
 def check_lines(scenario: Scenario, batch: int, episodes: int) -> list[str]:
     """What ``run --check`` prints: the medium the scenario uses and why
     ([`cosim.sizing.medium_choice`][cosim.sizing.medium_choice]), the links each
-    receiver sums, the memory of one batch ([`cosim.limits.batch_bytes`][cosim.limits.batch_bytes])
-    and the link-steps of the run."""
+    receiver sums, how moving lists are refreshed, the memory of one batch
+    ([`cosim.limits.batch_bytes`][cosim.limits.batch_bytes]) and the link-steps of the run."""
     from cosim.limits import batch_bytes
     from cosim.sizing import medium_choice, slots
 
@@ -90,10 +90,26 @@ def check_lines(scenario: Scenario, batch: int, episodes: int) -> list[str]:
     n = scenario.deployment.subnetworks
     links = slots(scenario) if medium == "sparse" else n
     held = min(batch, episodes)
+    moving = []
+    mob = scenario.deployment.mobility
+    if medium == "sparse" and mob.moving:  # the moving lists' refresh (cosim/moving_lists.py)
+        from cosim.moving_lists import STEEPEST_DB_PER_DECADE, refresh_updates
+        from cosim.radio import noise_power_mw
+
+        radio = scenario.radio
+        r = refresh_updates(scenario, noise_power_mw(radio.subband_hz, radio.noise_figure_db,
+                                                     radio.temperature_k))
+        moving = [f"moving: the kept links' gains follow the positions every {mob.update_ms} ms;"
+                  f" the lists and the dropped sums are chosen again every {r.interval_ms} ms "
+                  f"({r.updates} updates: 2 v T <= {r.closing_m:.3g} m = R tanh("
+                  f"{radio.interference.refresh_margin_db:g} dB ln 10 / (2 x "
+                  f"{STEEPEST_DB_PER_DECADE:g} dB)), R = {r.list_radius_m:.3g} m the lists' "
+                  f"radius at {mob.speed_mps:g} m/s)"]
     return [f"{scenario.name}: N = {n}, {episodes} episodes x {scenario.horizon_steps} steps",
             f"medium: {medium} ({why}); each receiver sums {links} links"
             + (f" (the rest as a background, cutoff "
                f"{scenario.radio.interference.cutoff_db:g} dB)" if medium == "sparse" else ""),
+            *moving,
             f"memory: a batch of {held} episodes needs about "
             f"{batch_bytes(scenario, held) / 1e6:,.0f} MB",
             f"work: {float(episodes) * scenario.horizon_steps * n * links:.3g} link-steps; "

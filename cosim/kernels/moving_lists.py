@@ -238,3 +238,15 @@ def refresh_near(ap, offset, z, keys, prm, cells, lists, scratch):
             dropped[e, n] = row[n]
             changed += merge_row(e, n, fresh, fresh_large, index, large, where)
     return changed
+
+
+@njit(cache=True)
+def los_distances(keys, prm, out):
+    """Every link's LOS distance ([`los_distance`][cosim.kernels.moving_lists.los_distance])
+    into ``out[e, m, n]``: the moving lists' LOS as the N x N array of the dense moving channel
+    (cosim/mobility.py:Motion.los_until), for comparisons at small N."""
+    e_n, n_n = out.shape[0], out.shape[1]
+    for e in range(e_n):
+        for m in range(n_n):
+            for n in range(n_n):
+                out[e, m, n] = los_distance(keys, e, m, n, n_n, prm)
