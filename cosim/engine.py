@@ -238,7 +238,8 @@ class BatchSimulation:
         self.steps = scenario.horizon_steps
         self.subslots = scheme.subslots
         self.progress = progress
-        setup = draw_setup(scenario, seed, episodes)
+        moving = scenario.deployment.mobility.moving  # the motion makes the gains, not the setup
+        setup = draw_setup(scenario, seed, episodes, static_channel=not moving)
         self.setup = setup
         e, n = len(episodes), scenario.deployment.subnetworks
         self.shape = (e, n)

@@ -19,7 +19,7 @@ from cosim.neighbours import Neighbours, neighbour_channel, static_fading
 from cosim.radio import noise_power_mw
 from cosim.rng import Stream, generator
 from cosim.scenario import Scenario
-from cosim.sizing import medium_choice
+from cosim.sizing import medium_choice, slots
 
 NOISE_CHUNK_STEPS = 250  # fixed: the draw order must not depend on batch or horizon
 
@@ -79,8 +79,13 @@ def draw_classes(scenario: Scenario, rng: np.random.Generator
     return cls.astype(np.int64), period, sizes
 
 
-def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchSetup:
-    """Deployment, channel, phases and initial states of ``episodes`` (setup, not hot path)."""
+def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int],
+               static_channel: bool = True) -> BatchSetup:
+    """Deployment, channel, phases and initial states of ``episodes`` (setup, not hot path).
+    ``static_channel=False`` (moving subnetworks, whose gains the engine's motion makes:
+    cosim/mobility.py, cosim/moving_lists.py) leaves the static channel out: ``gain`` and
+    ``large_scale`` are then [e, 0] and, on the sparse medium, ``index`` and ``dropped`` hold
+    empty lists (every slot -1, D_n = 0); the other streams are drawn as ever."""
     n, n_states = scenario.deployment.subnetworks, scenario.plant.n_states
     layouts, gains, larges, phases, x0 = [], [], [], [], []
     sparse = medium_choice(scenario)[0] == "sparse"
@@ -96,7 +101,14 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int]) -> BatchS
         layout = place(scenario.deployment, generator(seed, ep, Stream.DEPLOYMENT))
         layouts.append(layout)
         rng = generator(seed, ep, Stream.CHANNEL)
-        if sparse:  # the kept links only: O(N k) (cosim/neighbours.py)
+        if not static_channel:  # the motion makes the gains (the CHANNEL stream is not read)
+            slot_n = slots(scenario)
+            if sparse:
+                lists.append(Neighbours(index=np.full((n, slot_n), -1, dtype=np.int64),
+                                        large=np.zeros((n, 0)), dropped=np.zeros(n)))
+            larges.append(np.zeros(0))
+            gains.append(np.zeros(0))
+        elif sparse:  # the kept links only: O(N k) (cosim/neighbours.py)
             nb = neighbour_channel(layout, scenario, rng, noise)
             lists.append(nb)
             larges.append(nb.large)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.deployment import Layout
-from cosim.kernels.moving_lists import fields, refresh_all, refresh_near, update_kept
+from cosim.kernels.moving_lists import fields, refresh_all, refresh_near, slot_los, update_kept
 from cosim.mobility import Motion
 from cosim.neighbours import EXACT_MAX, NEAR_CELLS, NEAR_SHARE, cutoff_gain
 from cosim.rng import Stream, counter_keys
@@ -129,6 +129,8 @@ class MovingLists(Motion):
         self._large = np.zeros((e, n, s))
         self.dropped = np.zeros((e, n))
         self._z = np.empty((2, e, n))
+        self._los = np.zeros((e, n, s))  # the kept links' LOS distances
+        self._rows = np.empty((3, s))  # update_kept's scratch
         self._pass = (np.full((n, s), -1, dtype=np.int64), np.zeros((n, s)),
                          np.zeros(n, dtype=np.int64), np.full(n, -1, dtype=np.int64))
         self._cells: tuple | None = None
@@ -156,6 +158,7 @@ class MovingLists(Motion):
         else:
             self.changed += refresh_near(self.ap, self.offset, self._z, self.los_keys, self.prm,
                                          self._cells, lists, self._pass)
+        slot_los(self.los_keys, self.prm, self.index, self._los)
         self.refreshes += 1
 
     def advance(self) -> None:
@@ -166,8 +169,8 @@ class MovingLists(Motion):
             self._choose()
             return
         fields(self.ap, self.offset, self.field, self.prm, self._z)
-        update_kept(self.ap, self.offset, self._z, self.los_keys, self.prm, self.index,
-                    self._large)
+        update_kept(self.ap, self.offset, self._z, self._los, self.prm, self.index,
+                    self._large, self._rows)
 
     def large(self) -> np.ndarray:
         """The kept links' large-scale gains at the current positions, [E, N, S] (a copy)."""

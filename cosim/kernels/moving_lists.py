@@ -80,22 +80,58 @@ def fields(ap, offset, field, prm, z):
 
 
 @njit(cache=True)
-def update_kept(ap, offset, z, keys, prm, index, large):
-    """The large-scale gain of every kept link at the current positions
-    ([`moving_gain`][cosim.kernels.moving_lists.moving_gain]), in place in ``large[e, n, j]``
-    (slot 0: n's own link; an empty slot stays 0): O(E N k)."""
+def slot_los(keys, prm, index, los):
+    """The LOS distance of every kept link
+    ([`los_distance`][cosim.kernels.moving_lists.los_distance]) into ``los[e, n, j]`` (after a
+    refresh; an empty slot: 0)."""
     e_n, n_n, s_n = index.shape
     for e in range(e_n):
         for n in range(n_n):
-            ax, ay = ap[e, n, 0], ap[e, n, 1]
             for j in range(s_n):
                 m = index[e, n, j]
-                if m < 0:
-                    large[e, n, j] = 0.0
-                    continue
-                large[e, n, j] = moving_gain(
-                    ap[e, m, 0] + offset[e, m, 0], ap[e, m, 1] + offset[e, m, 1], ax, ay,
-                    z[0, e, m], z[1, e, n], los_distance(keys, e, m, n, n_n, prm), prm)
+                los[e, n, j] = los_distance(keys, e, m, n, n_n, prm) if m >= 0 else 0.0
+
+
+@njit(cache=True)
+def update_kept(ap, offset, z, los, prm, index, large, scratch):
+    """The large-scale gain of every kept link at the current positions, in place in
+    ``large[e, n, j]`` (slot 0: n's own link; an empty slot stays 0): the operations of
+    [`moving_gain`][cosim.kernels.moving_lists.moving_gain] with the links' LOS distances
+    ``los[e, n, j]`` ([`slot_los`][cosim.kernels.moving_lists.slot_los]), O(E N k). Per
+    receiver the loops with a library call (logarithm, exponential) are kept apart from the
+    arithmetic ones, which the compiler vectorises, as in
+    cosim/kernels/mobility.py:large_scale_moving; ``scratch`` [3, S]."""
+    e_n, n_n, s_n = index.shape
+    lfc, s_los, s_nlos, dc, dmin = prm[P_LFC], prm[P_SLOS], prm[P_SNLOS], prm[P_DC], prm[P_DMIN]
+    dist, logd, corr = scratch[0], scratch[1], scratch[2]
+    for e in range(e_n):
+        for n in range(n_n):
+            ax, ay = ap[e, n, 0], ap[e, n, 1]
+            out = large[e, n]
+            row = index[e, n]
+            for j in range(s_n):  # the gather: each kept transmitter's sensor
+                m = max(row[j], 0)
+                dx = ap[e, m, 0] + offset[e, m, 0] - ax
+                dy = ap[e, m, 1] + offset[e, m, 1] - ay
+                dist[j] = max(math.sqrt(dx * dx + dy * dy), dmin)
+            for j in range(s_n):  # the library calls
+                logd[j] = math.log(dist[j])
+                corr[j] = math.exp(-dist[j] / dc)
+            zr = z[1, e, n]
+            for j in range(s_n):  # path loss, LOS choice, shadowing
+                d, ld = dist[j], logd[j] * INV_LN10
+                pl = 31.84 + 21.5 * ld + 19.0 * lfc
+                is_los = d < los[e, n, j]
+                nlos_pl = max(pl, max(33.0 + 25.5 * ld + 20.0 * lfc,
+                                      18.6 + 35.7 * ld + 20.0 * lfc))
+                sigma = s_los if is_los else s_nlos
+                pl = pl if is_los else nlos_pl
+                rho = corr[j]
+                zt = z[0, e, max(row[j], 0)]
+                sh = sigma * (1.0 - rho) / math.sqrt(2.0 * (1.0 + rho)) * (zt + zr)
+                out[j] = -(pl + sh) * LN10_10
+            for j in range(s_n):  # 10^(-(PL + S) / 10); an empty slot: 0
+                out[j] = math.exp(out[j]) if row[j] >= 0 else 0.0
 
 
 @njit(cache=True)
