@@ -43,8 +43,8 @@ def nudged(what: str, relative: float) -> Iterator[None]:
     if what == "lqr_gain":
         plant.lqr_gain = lambda cfg, a, b: nudge(saved_gain(cfg, a, b), relative)
     else:
-        def setup(scenario, seed, episodes):
-            s = saved_setup(scenario, seed, episodes)
+        def setup(scenario, seed, episodes, **how):
+            s = saved_setup(scenario, seed, episodes, **how)
             if what == "initial_state":
                 return dataclasses.replace(s, x0=nudge(s.x0, relative))
             return dataclasses.replace(s, gain=nudge(s.gain, relative),
