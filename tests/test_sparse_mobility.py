@@ -85,7 +85,8 @@ def n300():
 def test_moving_lists_are_the_dense_moving_channel_along_the_episode(n300):
     """Every update: the kept gains are the dense moving gains of those links; every refresh
     (every 4 updates here): the kept sets and D_n are the static rule applied to the dense
-    gains (cosim/neighbours.py:from_dense); in between D_n is held. The per-link SINR error
+    gains (cosim/neighbours.py:from_dense), a link kept on in its slot; in between D_n is
+    held. The per-link SINR error
     (Rayleigh fading drawn per link, each sensor at 1 mW with probability 1/2) is within
     10 log10(1 + max(W_n(t), beta_n) / sigma^2) at every slot, its p99 is 0.98 dB (k = 16,
     the static medium's 1.05 dB at this k: docs/model.md#sparse-interference), and the p99 of
@@ -97,9 +98,13 @@ def test_moving_lists_are_the_dense_moving_channel_along_the_episode(n300):
     errors, over = [], []
     held = lists.dropped.copy()
     for u in range(60):
+        before = lists.index.copy()
         if u:
             lists.advance()
             dense.advance()
+        now = lists.index
+        stays = (now[..., :, None] == before[..., None, :]).any(-1) & (now >= 0)
+        assert np.all(~stays | (now == before))  # a link kept on keeps its slot (its fading)
         np.testing.assert_array_equal(lists.ap, dense.ap)
         big = dense.large()
         np.testing.assert_allclose(lists.large(), at_slots(big, lists.index), rtol=1e-12)

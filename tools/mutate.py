@@ -58,6 +58,7 @@ TESTS = [
     "tests/test_provenance.py",
     "tests/test_plugins.py",
     "tests/test_sparse.py",
+    "tests/test_sparse_mobility.py",
     "tests/test_recording.py",
 ]
 # engine-against-engine (v2 against v1) and golden-output comparisons: never used here
@@ -91,6 +92,36 @@ MUTANTS = [
            "for ix in range(max(cx - 1, 0), min(cx + 2, gx)):",
            "for ix in range(max(cx, 0), min(cx + 1, gx)):",
            "the placement looks only at its own column of cells"),
+    # moving subnetworks on the sparse medium: the kept gains, the refresh, its interval
+    Mutant("moving_lists_never_refreshed", "cosim/moving_lists.py",
+           "        if self.updates % self.refresh.updates == 0:", "        if False:",
+           "the moving lists and D_n kept from t = 0 (only the kept gains move)"),
+    Mutant("moving_kept_shadow_one_end", "cosim/kernels/moving_lists.py",
+           "sh = sigma * (1.0 - rho) / math.sqrt(2.0 * (1.0 + rho)) * (zt + zr)",
+           "sh = sigma * (1.0 - rho) / math.sqrt(2.0 * (1.0 + rho)) * (2.0 * zr)",
+           "the kept links' shadowing between refreshes from the receiver's map value only"),
+    Mutant("moving_dropped_summed_over_episodes", "cosim/kernels/moving_lists.py",
+           "    row = np.zeros(n_n)  # this episode's dropped sums\n    for e in range(e_n):\n"
+           "        fresh[:, :] = -1\n        fresh_large[:, :] = 0.0\n        count[:] = 0\n"
+           "        row[:] = 0.0\n",
+           "    row = np.zeros(n_n)  # this episode's dropped sums\n    for e in range(e_n):\n"
+           "        fresh[:, :] = -1\n        fresh_large[:, :] = 0.0\n        count[:] = 0\n",
+           "the dropped sums of a refresh not reset between the episodes of a batch"),
+    Mutant("moving_slots_reshuffled", "cosim/kernels/moving_lists.py",
+           "        if m >= 0 and where[m] > 0:  # still kept: the same slot, its new gain",
+           "        if False:", "a link kept on at a refresh loses its slot (and its fading)"),
+    Mutant("refresh_margin_not_halved", "cosim/moving_lists.py",
+           "margin * math.log(10.0) / (2.0 * STEEPEST_DB_PER_DECADE)",
+           "margin * math.log(10.0) / STEEPEST_DB_PER_DECADE",
+           "the refresh margin given to each of the two links instead of shared"),
+    Mutant("refresh_closing_one_end", "cosim/moving_lists.py",
+           "    step = 2.0 * mob.speed_mps * mob.update_ms * 1e-3",
+           "    step = mob.speed_mps * mob.update_ms * 1e-3",
+           "the refresh interval with one moving end instead of two"),
+    Mutant("refresh_radius_without_k_plus_1", "cosim/moving_lists.py",
+           "density = math.sqrt((k + 1) * width * height / (math.pi * dep.subnetworks))",
+           "density = math.sqrt(k * width * height / (math.pi * dep.subnetworks))",
+           "the lists' radius holding k instead of k + 1 transmitters"),
     # subnetwork classes (deployment.classes)
     Mutant("class_period_ignored", "cosim/engine.py",
            "period, bits = self.setup.period, self.plant_bits",
