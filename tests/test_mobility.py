@@ -62,6 +62,26 @@ def test_two_aps_that_meet_turn_round():
     np.testing.assert_allclose(m.ap[0, :, 0], [9.0, 11.015], atol=1e-12)  # stepped back
 
 
+def test_the_cell_list_finds_every_pair_closer_than_the_minimum_distance():
+    """too_close through its cell list gives every-pair's answer, for points in the hall, at
+    its walls, a step outside them and at the minimum distance exactly."""
+    from cosim.kernels.mobility import too_close
+
+    rng = np.random.default_rng(3)
+    hall = (2.0, 2.0, 40.0, 30.0)
+    for n, spread in [(300, 0.0), (60, 0.5), (2, 0.0)]:
+        ap = np.column_stack([rng.uniform(hall[0] - spread, hall[2] + spread, n),
+                              rng.uniform(hall[1] - spread, hall[3] + spread, n)])
+        if n == 2:
+            ap = np.array([[5.0, 5.0], [7.0, 5.0]])  # exactly min_d apart: close
+        for min_d in (2.0, 0.7, 0.0):
+            got = np.zeros(n, dtype=np.bool_)
+            too_close(ap, min_d, hall, got)
+            d2 = ((ap[:, None] - ap[None]) ** 2).sum(-1) + np.eye(n) * 1e18
+            np.testing.assert_array_equal(got, (d2 <= min_d ** 2).any(1))
+            assert n != 300 or min_d != 2.0 or 0 < got.sum() < n
+
+
 def test_waypoints_walk_the_line_and_turn_at_its_end():
     sc, m = two_aps(*LINE, ap=((5.0, 10.0), (15.0, 12.0)))
     np.testing.assert_array_equal(m.target[0], [0, 1])  # the nearest waypoints first

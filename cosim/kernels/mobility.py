@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, uint64
 
 from cosim.kernels.counter_rng import bits, unit
@@ -16,13 +17,65 @@ INV_LN10 = 1.0 / math.log(10.0)
 
 
 @njit(cache=True)
+def too_close(ap, min_d, hall, close):
+    """``close[n]``: some other access point is within ``min_d`` of n (|a_n - a_m|^2 <=
+    min_d^2), for ``ap`` [N, 2]. With min_d > 0 through a cell list of side min_d over the hall
+    (points outside it in the border cells), so only the 3 x 3 cells around each point are
+    visited: O(N) at the hall's density, and the same comparisons, hence the same answer, as
+    every pair; min_d = 0 compares every pair."""
+    n_n = ap.shape[0]
+    d2 = min_d * min_d
+    if min_d <= 0.0:
+        for n in range(n_n):
+            close[n] = False
+            for m in range(n_n):
+                if m != n:
+                    dx, dy = ap[n, 0] - ap[m, 0], ap[n, 1] - ap[m, 1]
+                    if dx * dx + dy * dy <= d2:
+                        close[n] = True
+                        break
+        return
+    lo_x, lo_y, hi_x, hi_y = hall
+    gx = int((hi_x - lo_x) // min_d) + 1
+    gy = int((hi_y - lo_y) // min_d) + 1
+    cell = np.empty(n_n, dtype=np.int64)
+    starts = np.zeros(gx * gy + 1, dtype=np.int64)
+    for n in range(n_n):
+        ix = min(max(int((ap[n, 0] - lo_x) // min_d), 0), gx - 1)
+        iy = min(max(int((ap[n, 1] - lo_y) // min_d), 0), gy - 1)
+        cell[n] = ix * gy + iy
+        starts[cell[n] + 1] += 1
+    for c in range(gx * gy):
+        starts[c + 1] += starts[c]
+    order = np.empty(n_n, dtype=np.int64)
+    fill = starts[:-1].copy()
+    for n in range(n_n):
+        order[fill[cell[n]]] = n
+        fill[cell[n]] += 1
+    for n in range(n_n):
+        close[n] = False
+        cx, cy = cell[n] // gy, cell[n] % gy
+        for ix in range(max(cx - 1, 0), min(cx + 2, gx)):
+            for iy in range(max(cy - 1, 0), min(cy + 2, gy)):
+                c = ix * gy + iy
+                for t in range(starts[c], starts[c + 1]):
+                    m = order[t]
+                    if m != n:
+                        dx, dy = ap[n, 0] - ap[m, 0], ap[n, 1] - ap[m, 1]
+                        if dx * dx + dy * dy <= d2:
+                            close[n] = True
+        # (every neighbour is looked at: the answer does not depend on the visiting order)
+
+
+@njit(cache=True)
 def move_random_direction(ap, heading, keys, update, step_m, min_d, hall, close):
     """Random direction, the authors' rule (CADIC, System_Environments/
     static_infactory_env_wCartPole.py, ``generate_mobility``), in their order:
 
     1. every access point moves ``step_m`` = v dt along its heading;
     2. one that is now within ``min_d`` of another reverses its heading (+ pi) and moves
-       ``step_m`` again (the minimum AP distance is kept this way);
+       ``step_m`` again (the minimum AP distance is kept this way;
+       [`too_close`][cosim.kernels.mobility.too_close]: a cell list, O(N));
     3. positions are clamped into the inner hall ``hall`` = (lo_x, lo_y, hi_x, hi_y), and one
        that was clamped takes a new heading, uniform in [0, 2 pi): the uniform of counter
        update N + n of the episode's MOBILITY keys.
@@ -30,20 +83,12 @@ def move_random_direction(ap, heading, keys, update, step_m, min_d, hall, close)
     ``ap`` [E, N, 2] and ``heading`` [E, N] are updated in place; ``close`` [N] is scratch."""
     lo_x, lo_y, hi_x, hi_y = hall
     e_n, n_n = heading.shape
-    d2 = min_d * min_d
     for e in range(e_n):
         key, gamma = keys[e, 0], keys[e, 1]
         for n in range(n_n):
             ap[e, n, 0] += step_m * math.cos(heading[e, n])
             ap[e, n, 1] += step_m * math.sin(heading[e, n])
-        for n in range(n_n):
-            close[n] = False
-            for m in range(n_n):
-                if m != n:
-                    dx, dy = ap[e, n, 0] - ap[e, m, 0], ap[e, n, 1] - ap[e, m, 1]
-                    if dx * dx + dy * dy <= d2:
-                        close[n] = True
-                        break
+        too_close(ap[e], min_d, hall, close)
         for n in range(n_n):
             if close[n]:
                 heading[e, n] += math.pi
