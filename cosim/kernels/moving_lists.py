@@ -174,10 +174,51 @@ def merge_row(e, n, fresh, fresh_large, index, large, where):
 
 
 @njit(cache=True)
+def candidate_gains(e, n, cand, c_n, ap, offset, z, keys, prm, buf):
+    """The gains of the links from the transmitters ``cand[:c_n]`` to receiver n of episode e
+    into ``buf[0, :c_n]``: the operations of
+    [`moving_gain`][cosim.kernels.moving_lists.moving_gain] with
+    [`los_distance`][cosim.kernels.moving_lists.los_distance], the loops with a library call
+    (logarithm, exponential) kept apart from the arithmetic ones so that the compiler
+    vectorises them. ``buf`` [5, N] is scratch."""
+    n_n = ap.shape[1]
+    lfc, s_los, s_nlos, dc, dmin = prm[P_LFC], prm[P_SLOS], prm[P_SNLOS], prm[P_DC], prm[P_DMIN]
+    never = prm[P_LOG1MR] == 0.0  # r = 0: every link LOS
+    csize, random = prm[P_CSIZE], prm[P_RANDOM] != 0.0
+    log1mr = -1.0 if never else prm[P_LOG1MR]
+    key, gamma = keys[e, 0], keys[e, 1]
+    gain, dist, logd, corr, lu = buf[0], buf[1], buf[2], buf[3], buf[4]
+    ax, ay = ap[e, n, 0], ap[e, n, 1]
+    for t in range(c_n):  # the gather: distances and the LOS uniforms (counter m N + n)
+        m = cand[t]
+        dx = ap[e, m, 0] + offset[e, m, 0] - ax
+        dy = ap[e, m, 1] + offset[e, m, 1] - ay
+        dist[t] = max(math.sqrt(dx * dx + dy * dy), dmin)
+        lu[t] = unit(bits(key, gamma, m * n_n + n)) if random else 0.5
+    for t in range(c_n):  # the library calls
+        logd[t] = math.log(dist[t])
+        corr[t] = math.exp(-dist[t] / dc)
+        lu[t] = math.log(lu[t])
+    zr = z[1, e, n]
+    for t in range(c_n):  # path loss, LOS choice, shadowing
+        d, ld = dist[t], logd[t] * INV_LN10
+        pl = 31.84 + 21.5 * ld + 19.0 * lfc
+        is_los = never or d < lu[t] * csize / log1mr
+        nlos_pl = max(pl, max(33.0 + 25.5 * ld + 20.0 * lfc, 18.6 + 35.7 * ld + 20.0 * lfc))
+        sigma = s_los if is_los else s_nlos
+        pl = pl if is_los else nlos_pl
+        rho = corr[t]
+        sh = sigma * (1.0 - rho) / math.sqrt(2.0 * (1.0 + rho)) * (z[0, e, cand[t]] + zr)
+        gain[t] = -(pl + sh) * LN10_10
+    for t in range(c_n):  # 10^(-(PL + S) / 10)
+        gain[t] = math.exp(gain[t])
+
+
+@njit(cache=True)
 def refresh_all(ap, offset, z, keys, prm, lists, scratch):
     """The lists of every episode chosen again from the current positions, every pair visited
     (O(E N^2), up to cosim.neighbours.EXACT_MAX subnetworks): each link's gain
-    ([`moving_gain`][cosim.kernels.moving_lists.moving_gain]) kept or dropped by the static
+    ([`candidate_gains`][cosim.kernels.moving_lists.candidate_gains]) kept or dropped by the static
     lists' rule ([`cosim.kernels.neighbours.keep`][cosim.kernels.neighbours.keep]: the k
     strongest at or above the cut-off), the dropped gains summed into ``dropped[e, n]``, the
     kept ones merged into the slots ([`merge_row`][cosim.kernels.moving_lists.merge_row]).
@@ -188,6 +229,8 @@ def refresh_all(ap, offset, z, keys, prm, lists, scratch):
     e_n, n_n, s_n = index.shape
     cutoff = prm[P_CUTOFF]
     changed = 0
+    every = np.arange(n_n)  # every transmitter is a candidate
+    buf = np.empty((5, n_n))
     row = np.zeros(n_n)  # this episode's dropped sums
     for e in range(e_n):
         fresh[:, :] = -1
@@ -195,12 +238,9 @@ def refresh_all(ap, offset, z, keys, prm, lists, scratch):
         count[:] = 0
         row[:] = 0.0
         for n in range(n_n):
-            ax, ay = ap[e, n, 0], ap[e, n, 1]
+            candidate_gains(e, n, every, n_n, ap, offset, z, keys, prm, buf)
             for m in range(n_n):
-                gm = moving_gain(ap[e, m, 0] + offset[e, m, 0], ap[e, m, 1] + offset[e, m, 1],
-                                 ax, ay, z[0, e, m], z[1, e, n],
-                                 los_distance(keys, e, m, n, n_n, prm), prm)
-                keep(n, m, gm, cutoff, fresh, fresh_large, row, count)
+                keep(n, m, buf[0, m], cutoff, fresh, fresh_large, row, count)
         for n in range(n_n):
             dropped[e, n] = row[n]
             changed += merge_row(e, n, fresh, fresh_large, index, large, where)
@@ -234,6 +274,8 @@ def refresh_near(ap, offset, z, keys, prm, cells, lists, scratch):
     counts = np.zeros((gx, gy))
     starts = np.empty(gx * gy + 1, dtype=np.int64)
     order = np.empty(n_n, dtype=np.int64)
+    cand = np.empty(n_n, dtype=np.int64)  # one receiver's nearby transmitters
+    buf = np.empty((5, n_n))
     for e in range(e_n):
         counts[:, :] = 0.0
         for m in range(n_n):  # the cells of the sensors (transmitters) and access points
@@ -258,17 +300,17 @@ def refresh_near(ap, offset, z, keys, prm, cells, lists, scratch):
         row[:] = 0.0
         for n in range(n_n):
             cx, cy = rx[n, 0], rx[n, 1]
-            ax, ay = ap[e, n, 0], ap[e, n, 1]
             r = reach[cx, cy]
+            c_n = 0
             for ix in range(max(cx - r, 0), min(cx + r + 1, gx)):
                 for iy in range(max(cy - r, 0), min(cy + r + 1, gy)):
                     c = ix * gy + iy
                     for t in range(starts[c], starts[c + 1]):
-                        m = order[t]
-                        gm = moving_gain(ap[e, m, 0] + offset[e, m, 0],
-                                         ap[e, m, 1] + offset[e, m, 1], ax, ay, z[0, e, m],
-                                         z[1, e, n], los_distance(keys, e, m, n, n_n, prm), prm)
-                        keep(n, m, gm, cutoff, fresh, fresh_large, row, count)
+                        cand[c_n] = order[t]
+                        c_n += 1
+            candidate_gains(e, n, cand, c_n, ap, offset, z, keys, prm, buf)
+            for t in range(c_n):
+                keep(n, cand[t], buf[0, t], cutoff, fresh, fresh_large, row, count)
             row[n] += far[cx, cy] * math.exp(-own_k * z[1, e, n])
         for n in range(n_n):
             dropped[e, n] = row[n]
