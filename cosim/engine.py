@@ -478,12 +478,13 @@ class BatchSimulation:
                         view.last = (medium.gain, alloc.power_mw, alloc.subbands,
                                      st.nonempty & alloc.active)
                     mask = all_bands if alloc.subbands is None else alloc.subbands
-                    subband_slot(buffers, link, meters, medium.gain, alloc.power_mw, mask,
-                                 alloc.active, alloc.isolated, used, t * subslots + j)
+                    subband_slot(buffers, link, meters, medium.gain,
+                                 (alloc.power_mw, mask, alloc.active, alloc.isolated), used,
+                                 t * subslots + j)
                 else:
-                    subslot(buffers, link, meters, medium.gain, alloc.power_mw, alloc.active,
-                            alloc.isolated, -1 if alloc.only is None else alloc.only,
-                            t * subslots + j)
+                    subslot(buffers, link, meters, medium.gain,
+                            (alloc.power_mw, alloc.active, alloc.isolated,
+                             -1 if alloc.only is None else alloc.only), t * subslots + j)
                 slot.fire(alloc)
             self.last_alloc = alloc
             tti_done.fire(t)
@@ -707,13 +708,12 @@ def _sparse_kernels(medium: SparseMedium) -> tuple[Callable, Callable]:
 
     index, dropped = medium.index, medium.dropped
 
-    def single(buffers, link, meters, gain, power, active, isolated, owner, tick):
-        subslot_sparse(buffers, link, meters, gain, index, dropped, power, active, isolated,
-                       owner, tick)
+    def single(buffers, link, meters, gain, decision, tick):
+        subslot_sparse(buffers, link, meters, (gain, index, dropped), decision, tick)
 
-    def multi(buffers, link, meters, gain, power, mask, active, isolated, used, tick):
-        subslot_sparse_subbands(buffers, link, meters, gain, index, dropped, power, mask,
-                                active, isolated, used, tick)
+    def multi(buffers, link, meters, gain, decision, used, tick):
+        subslot_sparse_subbands(buffers, link, meters, (gain, index, dropped), decision, used,
+                                tick)
 
     return single, multi
 

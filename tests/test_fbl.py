@@ -80,8 +80,8 @@ def _slot(state, keys, tick):
     """One slot of the single-band kernel, noise 1, gain 1, power = SINR."""
     meters = np.zeros((1, 2)), np.zeros((1, 4), dtype=np.int64)
     link = (np.array([1.0, BW, DUR, PBITS]), True, keys, np.full((1, 1), float(PBITS)))
-    kernels.subslot(state, link, meters, np.ones((1, 1, 1)), np.full((1, 1), SINR),
-                    np.ones((1, 1), dtype=bool), True, -1, tick)
+    kernels.subslot(state, link, meters, np.ones((1, 1, 1)),
+                    (np.full((1, 1), SINR), np.ones((1, 1), dtype=bool), True, -1), tick)
 
 
 def _u(keys, tick, k):

@@ -29,8 +29,9 @@ import numpy as np
 from numba import njit
 
 from cosim.kernels.buffers import drain
-from cosim.kernels.layout import R_BW, R_DUR, R_NOISE, SINR, SINR_DB_SUM, TX, TX_COUNT
+from cosim.kernels.layout import R_BW, R_DUR, R_NOISE, SINR, TX
 from cosim.kernels.link import dispersion
+from cosim.kernels.medium import count_senders, sender_arrays
 
 
 @njit(inline="always")
@@ -75,37 +76,76 @@ def close_sender(plant_f, out, e, n, cnt, sums, band_uses):
     return 10.0 * math.log10(sinr_mean)
 
 
+@njit(inline="always")
+def close_band_senders(buffers, link, meters, out, counts, e, band, rec, on_lists):
+    """Episode e's senders of a slot on K sub-bands into the drain's entries ``out`` and the
+    SINR metric: on each used sub-band k the SINR share_n g_own / (I_nk + sigma^2) (``band`` =
+    (used, share, gain, isolated)), I_nk = ``rec[n, k]`` minus the own signal (the dense medium:
+    everything received) or ``rec[n, k]`` itself (``on_lists``: the interference heard from the
+    neighbour lists; the own gain in slot 0); then the sender's sums
+    ([`add_band`][cosim.kernels.subband_medium.add_band],
+    [`close_sender`][cosim.kernels.subband_medium.close_sender]). Inlined into both kernels."""
+    plant_f, plant_i = buffers[0], buffers[1]
+    radio, fbl = link[0], link[1]
+    used, share, gain, isolated = band
+    noise_mw, bw, dur = radio[R_NOISE], radio[R_BW], radio[R_DUR]
+    sdb, cnt = 0.0, 0
+    for n in range(used.shape[1]):
+        if not plant_i[TX, e, n]:
+            continue
+        sums = (0.0, 0.0, 0, 0.0)  # bits, sum of SINRs, bands, n V
+        for k in range(gain.shape[3]):
+            if (used[e, n] >> k) & 1:
+                signal = share[n] * gain[e, n, 0 if on_lists else n, k]
+                if isolated:
+                    interference = 0.0
+                elif on_lists:
+                    interference = rec[n, k]
+                else:
+                    interference = max(rec[n, k] - signal, 0.0)
+                sums = add_band(sums, signal / (interference + noise_mw), bw, dur, fbl)
+        sdb += close_sender(plant_f, out, e, n, cnt, sums, bw * dur)
+        cnt += 1
+    count_senders(meters, counts, e, cnt, sdb)
+
+
+@njit(inline="always")
+def mark_band_senders(buffers, decision, used, share, e, k_n):
+    """Episode e's senders of a slot on K sub-bands: those ``active`` with data and a nonzero
+    ``mask`` get ``plant_i[TX]`` = 1, ``used`` = their mask (0 for the others) and ``share`` =
+    their power over their sub-bands (the even split). Inlined into the dense and the sparse
+    kernels of K sub-bands."""
+    plant_i, nonempty = buffers[1], buffers[2]
+    power, mask, active = decision[0], decision[1], decision[2]
+    for n in range(used.shape[1]):
+        used[e, n] = 0
+        if active[e, n] and nonempty[e, n] and mask[e, n] != 0:
+            plant_i[TX, e, n] = 1
+            used[e, n] = mask[e, n]
+            share[n] = power[e, n] / band_count(mask[e, n], k_n)
+
+
 @njit(cache=True)
-def subslot_subbands(buffers, link, meters, gain, power, mask, active, isolated, used, tick):
+def subslot_subbands(buffers, link, meters, gain, decision, used, tick):
     """One (sub-)slot on K sub-bands (the module docstring's equations): ``gain[e, m, n, k]``,
     total powers ``power[e, n]``, sub-band masks ``mask[e, n]``, the ``link`` group's radio
     with the noise and the bandwidth of one sub-band (``isolated``: no interference at all);
-    ``used[e, n]`` receives the mask each transmitter used (0: silent). ``buffers``, ``link``
+    ``decision`` = (power, mask, active, isolated); ``used[e, n]`` receives the mask each
+    transmitter used (0: silent). ``buffers``, ``link``
     and ``meters`` as in [`cosim.kernels.medium.subslot`][cosim.kernels.medium.subslot]; the drain
     and the inbox are the single-band kernel's, with the finite-blocklength link one codeword over
     the used sub-bands: n = |S_n| (B / K) x duration channel uses, n C and n V the sums over the
     sub-bands."""
-    plant_f, plant_i, nonempty = buffers[0], buffers[1], buffers[2]
-    radio, fbl = link[0], link[1]
-    meter_f, meter_i = meters
+    plant_i = buffers[1]
+    isolated = decision[3]
     e_n, n_n, k_n = gain.shape[0], gain.shape[1], gain.shape[3]
-    noise_mw, bw, dur = radio[R_NOISE], radio[R_BW], radio[R_DUR]
     rec = np.empty((n_n, k_n))
     share = np.empty(n_n)
-    senders = np.empty((e_n, n_n), dtype=np.int64)  # who transmits, per episode
-    counts = np.empty(e_n, dtype=np.int64)
-    bits = np.empty((e_n, n_n))  # bits, channel uses and n V of each sender, summed
-    uses = np.empty((e_n, n_n))
-    disp = np.empty((e_n, n_n))
-    out = (senders, bits, uses, disp)
+    # bits, channel uses and n V of each sender, summed over its sub-bands
+    out, counts = sender_arrays(e_n, n_n, (e_n, n_n), 0.0)
     plant_i[TX, :, :] = 0
     for e in range(e_n):
-        for n in range(n_n):
-            used[e, n] = 0
-            if active[e, n] and nonempty[e, n] and mask[e, n] != 0:
-                plant_i[TX, e, n] = 1
-                used[e, n] = mask[e, n]
-                share[n] = power[e, n] / band_count(mask[e, n], k_n)
+        mark_band_senders(buffers, decision, used, share, e, k_n)
         rec[:, :] = 0.0
         for m in range(n_n):  # received[n, k] = sum_m p_{m,k} g_{m,n,k}, transmitters in order
             if plant_i[TX, e, m] and not isolated:
@@ -114,19 +154,6 @@ def subslot_subbands(buffers, link, meters, gain, power, mask, active, isolated,
                     if (used[e, m] >> k) & 1:
                         for n in range(n_n):
                             rec[n, k] += p * gain[e, m, n, k]
-        sdb, cnt = 0.0, 0
-        for n in range(n_n):
-            if not plant_i[TX, e, n]:
-                continue
-            sums = (0.0, 0.0, 0, 0.0)  # bits, sum of SINRs, bands, n V
-            for k in range(k_n):
-                if (used[e, n] >> k) & 1:
-                    signal = share[n] * gain[e, n, n, k]
-                    interference = 0.0 if isolated else max(rec[n, k] - signal, 0.0)
-                    sums = add_band(sums, signal / (interference + noise_mw), bw, dur, fbl)
-            sdb += close_sender(plant_f, out, e, n, cnt, sums, bw * dur)
-            cnt += 1
-        counts[e] = cnt
-        meter_f[e, SINR_DB_SUM] += sdb
-        meter_i[e, TX_COUNT] += cnt
-    drain(buffers, link, senders, counts, bits, uses, disp, tick)  # the summed bits
+        close_band_senders(buffers, link, meters, out, counts, e, (used, share, gain, isolated),
+                           rec, False)
+    drain(buffers, link, out[0], counts, out[1], out[2], out[3], tick)  # the summed bits
