@@ -154,6 +154,22 @@ def _field(field, e, x, y, grid, r1, r2):
     return z / math.sqrt(var)
 
 
+@njit(inline="always")
+def link_exponent(log10_d, los, rho, z_sum, lfc, s_los, s_nlos):
+    """-(PL + S) ln(10) / 10 of one link, the exponent of its gain 10^(-(PL + S) / 10): PL the
+    LOS or NLOS path loss of TR 38.901 Table 7.4.1-1 (InF-DL) at log10 d, S = sigma (1 - rho) /
+    (sqrt 2 sqrt(1 + rho)) (z_tx + z_rx) (Adeogun et al.; rho = e^(-d / d_c), ``z_sum`` = z_tx
+    + z_rx), sigma the LOS or NLOS standard deviation (Table I). Written branch-free (both path
+    losses, then the choice), so the loops that call it vectorise; inlined into the dense moving
+    channel and the moving neighbour lists."""
+    pl = 31.84 + 21.5 * log10_d + 19.0 * lfc
+    nlos_pl = max(pl, max(33.0 + 25.5 * log10_d + 20.0 * lfc, 18.6 + 35.7 * log10_d + 20.0 * lfc))
+    sigma = s_los if los else s_nlos
+    pl = pl if los else nlos_pl
+    s = sigma * (1.0 - rho) / math.sqrt(2.0 * (1.0 + rho)) * z_sum
+    return -(pl + s) * LN10_10
+
+
 @njit(cache=True)
 def large_scale_moving(ap, offset, channel, large, scratch):
     """Large-scale gain 10^(-(PL + S) / 10) of every link m -> n (sensor m = ap m + offset m
@@ -195,15 +211,7 @@ def large_scale_moving(ap, offset, channel, large, scratch):
                 corr[n] = math.exp(-dist[n] / dc)
             out = large[e, m]
             for n in range(n_n):  # vectorised: path loss, LOS choice, shadowing
-                d, ld = dist[n], logd[n] * INV_LN10  # log10 d
-                pl = 31.84 + 21.5 * ld + 19.0 * lfc
-                los = d < los_until[e, m, n]
-                nlos_pl = max(pl, max(33.0 + 25.5 * ld + 20.0 * lfc,
-                                      18.6 + 35.7 * ld + 20.0 * lfc))
-                sigma = s_los if los else s_nlos
-                pl = pl if los else nlos_pl
-                rho = corr[n]
-                s = sigma * (1.0 - rho) / math.sqrt(2.0 * (1.0 + rho)) * (z_tx[m] + z_rx[n])
-                out[n] = -(pl + s) * LN10_10
+                out[n] = link_exponent(logd[n] * INV_LN10, dist[n] < los_until[e, m, n], corr[n],
+                                       z_tx[m] + z_rx[n], lfc, s_los, s_nlos)
             for n in range(n_n):  # the library call: 10^(-(PL + S) / 10)
                 out[n] = math.exp(out[n])

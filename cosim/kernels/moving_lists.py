@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit
 
 from cosim.kernels.counter_rng import bits, unit
-from cosim.kernels.mobility import INV_LN10, LN10_10, _field
+from cosim.kernels.mobility import INV_LN10, LN10_10, _field, link_exponent
 from cosim.kernels.neighbours import far_field, keep, near_reach
 
 # prm, the channel's numbers (cosim/moving_lists.py:MovingLists.prm)
@@ -119,17 +119,9 @@ def update_kept(ap, offset, z, los, prm, index, large, scratch):
                 corr[j] = math.exp(-dist[j] / dc)
             zr = z[1, e, n]
             for j in range(s_n):  # path loss, LOS choice, shadowing
-                d, ld = dist[j], logd[j] * INV_LN10
-                pl = 31.84 + 21.5 * ld + 19.0 * lfc
-                is_los = d < los[e, n, j]
-                nlos_pl = max(pl, max(33.0 + 25.5 * ld + 20.0 * lfc,
-                                      18.6 + 35.7 * ld + 20.0 * lfc))
-                sigma = s_los if is_los else s_nlos
-                pl = pl if is_los else nlos_pl
-                rho = corr[j]
                 zt = z[0, e, max(row[j], 0)]
-                sh = sigma * (1.0 - rho) / math.sqrt(2.0 * (1.0 + rho)) * (zt + zr)
-                out[j] = -(pl + sh) * LN10_10
+                out[j] = link_exponent(logd[j] * INV_LN10, dist[j] < los[e, n, j], corr[j],
+                                       zt + zr, lfc, s_los, s_nlos)
             for j in range(s_n):  # 10^(-(PL + S) / 10); an empty slot: 0
                 out[j] = math.exp(out[j]) if row[j] >= 0 else 0.0
 
