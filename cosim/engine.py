@@ -71,6 +71,7 @@ from cosim.fading import ChannelState
 from cosim.kernels import layout
 from cosim.medium import RadioMedium
 from cosim.mobility import Motion
+from cosim.moving_lists import MovingLists
 from cosim.plant import PlantModel, build_plant, lqr_cost
 from cosim.radio import dbm_to_mw, noise_power_mw
 from cosim.results import BatchResult, SimulationResult, Trace, merge
@@ -232,12 +233,14 @@ class BatchSimulation:
     decided: RecurringEvent
 
     def __init__(self, scenario: Scenario, scheme: Scheme, seed: int, episodes: Sequence[int],
-                 trace: bool = False, progress: Callable[[float], None] | None = None) -> None:
+                 trace: bool | str = False, progress: Callable[[float], None] | None = None
+                 ) -> None:
         self.sc, self.scheme, self.seed = scenario, scheme, seed
         self.steps = scenario.horizon_steps
         self.subslots = scheme.subslots
         self.progress = progress
-        setup = draw_setup(scenario, seed, episodes)
+        moving = scenario.deployment.mobility.moving  # the motion makes the gains, not the setup
+        setup = draw_setup(scenario, seed, episodes, static_channel=not moving)
         self.setup = setup
         e, n = len(episodes), scenario.deployment.subnetworks
         self.shape = (e, n)
@@ -262,19 +265,24 @@ class BatchSimulation:
         self.p_max_mw = float(dbm_to_mw(radio.p_max_dbm))
         self.subbands = radio.subbands  # K; each sub-band B / K with the noise k T (B / K) F
         mob = scenario.deployment.mobility
-        self.motion = Motion(scenario, seed, episodes, setup.layouts, trace) if mob.moving \
-            else None  # moving subnetworks: their large-scale gains every update_ms
+        noise = noise_power_mw(radio.subband_hz, radio.noise_figure_db, radio.temperature_k)
+        index, dropped = setup.index, setup.dropped  # the sparse medium's lists
+        self.motion: Motion | None = None  # moving subnetworks: their gains every update_ms
+        if mob.moving and index is not None:  # on the sparse medium: lists that follow them
+            lists = MovingLists(scenario, seed, episodes, setup.layouts, noise, bool(trace))
+            self.motion, index, dropped = lists, lists.index, lists.dropped
+        elif mob.moving:
+            self.motion = Motion(scenario, seed, episodes, setup.layouts, bool(trace))
         large = setup.large_scale if self.motion is None else self.motion.large()
         static = setup.gain if self.motion is None else large
         self.channel = ChannelState(scenario.channel, large, static, seed, episodes,
                                     1e-3 * TTI_MS, self.subbands, self.motion, mob.speed_mps)
         gain = self.channel.gain_at(0)
         assert gain is not None  # every fading model has gains at TTI 0
-        noise = noise_power_mw(radio.subband_hz, radio.noise_figure_db, radio.temperature_k)
         self.medium: RadioMedium = (
             RadioMedium(gain, noise, radio.subband_hz)
-            if setup.index is None or setup.dropped is None else
-            SparseMedium(gain, setup.index, setup.dropped, noise, radio.subband_hz))
+            if index is None or dropped is None else
+            SparseMedium(gain, index, dropped, noise, radio.subband_hz))
         self.packet_bits = float(8 * scenario.traffic.packet_bytes)
         self.plant_bits = np.full((e, n), self.packet_bits) if setup.packet_bytes is None \
             else 8.0 * setup.packet_bytes  # each plant's packet size in bits
@@ -327,7 +335,7 @@ class BatchSimulation:
         self.used = np.zeros((e, n), dtype=np.int64)
         self.all_bands = np.full((e, n), (1 << self.subbands) - 1, dtype=np.int64)
         self.trace = Trace.empty(e, self.steps, n, self.model.n_states, self.model.n_inputs,
-                                 self.model.states) if trace else None
+                                 self.model.states, thin=trace == "thin") if trace else None
         self._no_noise = (np.zeros((1, 1, self.model.n_states, 1)), 0)  # a noise that is off
         self.plugin = None  # a plant from a plugin: (dynamics, step, parameters)
         if plant_plugin.is_plugin(plant.dynamics):
@@ -470,12 +478,13 @@ class BatchSimulation:
                         view.last = (medium.gain, alloc.power_mw, alloc.subbands,
                                      st.nonempty & alloc.active)
                     mask = all_bands if alloc.subbands is None else alloc.subbands
-                    subband_slot(buffers, link, meters, medium.gain, alloc.power_mw, mask,
-                                 alloc.active, alloc.isolated, used, t * subslots + j)
+                    subband_slot(buffers, link, meters, medium.gain,
+                                 (alloc.power_mw, mask, alloc.active, alloc.isolated), used,
+                                 t * subslots + j)
                 else:
-                    subslot(buffers, link, meters, medium.gain, alloc.power_mw, alloc.active,
-                            alloc.isolated, -1 if alloc.only is None else alloc.only,
-                            t * subslots + j)
+                    subslot(buffers, link, meters, medium.gain,
+                            (alloc.power_mw, alloc.active, alloc.isolated,
+                             -1 if alloc.only is None else alloc.only), t * subslots + j)
                 slot.fire(alloc)
             self.last_alloc = alloc
             tti_done.fire(t)
@@ -538,12 +547,15 @@ class BatchSimulation:
 
     # ---- observers -----------------------------------------------------------------------
     def trace_plant(self, tr: Trace) -> Generator[Any, Any, None]:
-        """Records every ms's state, force and cost in ``tr`` (on ``costed``)."""
+        """Records every ms's state, force and cost in ``tr`` (on ``costed``; a thin trace:
+        the cost only)."""
         st = self.state
         for t in range(self.steps):
             yield self.costed.event
-            tr.eta[:, t], tr.states[:, t] = st.eta, st.x.transpose(1, 0, 2)
-            tr.inputs[:, t] = st.u.transpose(1, 0, 2)
+            tr.eta[:, t] = st.eta
+            if not tr.thin:
+                tr.states[:, t] = st.x.transpose(1, 0, 2)
+                tr.inputs[:, t] = st.u.transpose(1, 0, 2)
 
     def trace_ages(self, tr: Trace) -> Generator[Any, Any, None]:
         """Records every TTI's ages of information (and, over the air, the downlink SINR of
@@ -561,7 +573,8 @@ class BatchSimulation:
 
     def trace_radio(self, tr: Trace) -> Generator[Any, Any, None]:
         """Records in ``tr`` each TTI's largest transmit power, the SINR of its last
-        transmission and the backlog after it (on every ``slot``; the last one ends the TTI)."""
+        transmission and the backlog after it (on every ``slot``; the last one ends the TTI; a
+        thin trace: the power only)."""
         st = self.state
         for t in range(self.steps):
             power = np.zeros(self.shape)
@@ -571,10 +584,15 @@ class BatchSimulation:
                 alloc = yield self.slot.event
                 tx = st.tx.astype(bool)
                 power = np.maximum(power, np.where(tx, alloc.power_mw, 0))
+                if tr.thin:
+                    continue
                 with np.errstate(divide="ignore"):
                     sinr_db = np.where(tx, 10.0 * np.log10(st.sinr), sinr_db)
                 bands |= self.used if self.subbands > 1 else st.tx
-            tr.power_mw[:, t], tr.sinr_db[:, t] = power, sinr_db
+            tr.power_mw[:, t] = power
+            if tr.thin:
+                continue
+            tr.sinr_db[:, t] = sinr_db
             tr.subbands[:, t] = bands
             tr.backlog[:, t] = st.backlog_bits(self.packet_bits if self.classes is None
                                                else self.plant_bits)
@@ -615,7 +633,8 @@ class BatchSimulation:
         if self.trace is not None:
             env.process(self.trace_plant(self.trace))
             env.process(self.trace_radio(self.trace))
-            env.process(self.trace_ages(self.trace))
+            if not self.trace.thin:
+                env.process(self.trace_ages(self.trace))
         if self.classes is not None:  # each class's SINRs (after every sub-slot)
             env.process(self.class_radio())
         if self.progress is not None:
@@ -689,13 +708,12 @@ def _sparse_kernels(medium: SparseMedium) -> tuple[Callable, Callable]:
 
     index, dropped = medium.index, medium.dropped
 
-    def single(buffers, link, meters, gain, power, active, isolated, owner, tick):
-        subslot_sparse(buffers, link, meters, gain, index, dropped, power, active, isolated,
-                       owner, tick)
+    def single(buffers, link, meters, gain, decision, tick):
+        subslot_sparse(buffers, link, meters, (gain, index, dropped), decision, tick)
 
-    def multi(buffers, link, meters, gain, power, mask, active, isolated, used, tick):
-        subslot_sparse_subbands(buffers, link, meters, gain, index, dropped, power, mask,
-                                active, isolated, used, tick)
+    def multi(buffers, link, meters, gain, decision, used, tick):
+        subslot_sparse_subbands(buffers, link, meters, (gain, index, dropped), decision, used,
+                                tick)
 
     return single, multi
 
@@ -728,7 +746,8 @@ def sparse_refusal(spec: SchemeSpec) -> tuple[str, str] | None:
     return None
 
 
-def _run_batch(args: tuple[type, Scenario, SchemeSpec, int, list[int], bool]) -> BatchResult:
+def _run_batch(args: tuple[type, Scenario, SchemeSpec, int, list[int], bool | str]
+               ) -> BatchResult:
     """One batch in a worker process; its progress goes to the parent (episodes done)."""
     from cosim.workers import report_progress
 
@@ -753,8 +772,8 @@ def _scaled(progress: Callable[[float], None], k: int) -> Callable[[float], None
 def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
     """[`ScenarioError`][cosim.scenario.ScenarioError] if the scheme cannot run on the scenario's
     radio: a single-band-only scheme with K > 1 sub-bands, a sub-band scheme with K = 1, a
-    scheme that reads the whole gain matrix, moving subnetworks or the downlink over the air on
-    the sparse medium."""
+    scheme that reads the whole gain matrix or the downlink over the air on the sparse medium
+    (moving subnetworks run on it: cosim/moving_lists.py)."""
     if scenario.radio.subbands > 1 and spec.kind in SINGLE_BAND_ONLY:
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
                             f"a {spec.kind} scheme works on one band: with sub-bands use "
@@ -769,10 +788,6 @@ def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
         raise ScenarioError(scenario.source, refused[0],
                             f"{refused[1]}, which the sparse medium does not hold ({why}); set "
                             "radio.interference.medium: dense")
-    if medium == "sparse" and scenario.deployment.mobility.moving:
-        raise ScenarioError(scenario.source, "radio.interference.medium",
-                            "the sparse medium keeps static neighbour lists: moving subnetworks "
-                            "need medium: dense (or auto)")
     placed = scenario.deployment.actuator_distance_m is not None
     if placed and scenario.radio.downlink != "over_the_air":
         raise ScenarioError(scenario.source, "deployment.actuator_distance_m",
@@ -828,7 +843,7 @@ def scheme_spec(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Sc
 
 def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Scheme,
              episodes: int | None = None,
-             seed: int | None = None, trace: bool = False, first_episode: int = 0,
+             seed: int | None = None, trace: bool | str = False, first_episode: int = 0,
              batch_size: int = DEFAULT_BATCH, jobs: int = 1,
              progress: Callable[[float], None] | None = None,
              batch_class: type | None = None, client: Any = None) -> SimulationResult:
@@ -859,9 +874,10 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
         Episodes to simulate (default: the scenario's).
     seed : int, optional
         The seed (default: the scenario's).
-    trace : bool, default False
+    trace : bool or "thin", default False
         Keep per-step arrays ([`Trace`][cosim.results.Trace]; memory grows with episodes x
-        steps x plants).
+        steps x plants); ``"thin"``: only each plant's cost and transmit power (what the map of
+        a large hall shows, [`cosim.hall_recording`][cosim.hall_recording]).
     first_episode : int, default 0
         The index of the first episode (episodes first_episode .. first_episode + episodes - 1).
     batch_size : int, default DEFAULT_BATCH
@@ -893,7 +909,8 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
         run on the scenario's radio (a single-band scheme with K > 1 sub-bands, a sub-band
         scheme with one band).
     ValueError
-        ``episodes``, ``batch_size`` or ``jobs`` is below 1.
+        ``episodes``, ``batch_size`` or ``jobs`` is below 1, or ``trace`` is none of False,
+        True and ``"thin"``.
     SchemeFailure
         The scheme raised or returned an unusable
         [`Allocation`][cosim.schemes.base.Allocation] while it ran.
@@ -923,6 +940,8 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
     seed = scenario.seed if seed is None else seed
     if episodes < 1 or batch_size < 1 or jobs < 1:
         raise ValueError("episodes, batch_size and jobs must be >= 1")
+    if trace not in (False, True, "thin"):
+        raise ValueError(f"trace must be False, True or 'thin', got {trace!r}")
     idx = list(range(first_episode, first_episode + episodes))
     batches = [idx[i:i + batch_size] for i in range(0, len(idx), batch_size)]
     start = perf_counter()
