@@ -455,3 +455,30 @@ def test_the_views_sub_band_sinr_on_the_sparse_medium():
     signal = p_k * np.diagonal(gain, axis1=1, axis2=2).transpose(0, 2, 1)
     np.testing.assert_allclose(got[on], 10 * np.log10(signal[on] / heard[on]), rtol=1e-12)
     assert np.isnan(got[~on]).all() and np.abs(got[on] - whole[on]).max() > 0.01
+
+
+def test_the_walks_follow_refreshed_lists():
+    """A moving hall refreshes the neighbour lists in place (cosim/moving_lists.py): the
+    scheme's walks of the lists are made again when the lists change, not before."""
+    from cosim.kernels.subband_sparse import sisa_graph
+
+    large, gain = random_channel(13, 1, 30, 3)
+    index, dropped = lists_of(large, 6)
+    medium = SparseMedium(sparse_gains(gain, index), index, dropped, 1e-10, 1e6)
+    sc = load_scenario(SUB)
+    spec = sc.scheme("sisa")
+    scheme = make_scheme(spec.name, spec.kind, spec.params)
+    scheme.start_batch(medium)
+    first = scheme._graph(medium, "sisa")
+    assert scheme._graph(medium, "sisa") is first  # the same lists: made once
+    medium.index[0, 3, 1:] = medium.index[0, 3, 1:][::-1].copy()
+    medium.index[0, 3, 1] = -1  # receiver 3 drops its first slot's interferer
+    again = scheme._graph(medium, "sisa")
+    assert again is not first
+    want = sisa_graph(medium.index)
+    used = want[0][0, -1]  # the entries past ptr[e, N] are not written
+    np.testing.assert_array_equal(again[0], want[0])
+    np.testing.assert_array_equal(again[4], want[4])
+    for got, w in zip(again[1:4], want[1:4], strict=True):
+        np.testing.assert_array_equal(got[:, :used], w[:, :used])
+    assert again[4][0, 3] == first[4][0, 3] - 1
