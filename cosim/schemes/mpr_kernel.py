@@ -222,13 +222,36 @@ def solve_batch(cross_t, direct, active, noise, q0, rules):
     return q_out, f_out, it_out, conv
 
 
+@njit(inline="always")
+def _grow(gain, index, e, seed, size, placed, queue, key):
+    """The neighbourhood of ``seed`` in episode e: breadth first through the kept links, each
+    receiver's interferers strongest first, the subnetworks not yet ``placed``, until ``size``
+    are in ``queue``; returns how many are (placed as they join)."""
+    s_n = index.shape[2]
+    placed[seed] = True
+    queue[0], head, tail = seed, 0, 1
+    while head < tail and tail < size:
+        u = queue[head]
+        head += 1
+        for j in range(1, s_n):
+            key[j - 1] = -gain[e, u, j] if index[e, u, j] >= 0 else np.inf
+        for t in np.argsort(key[:s_n - 1], kind="mergesort"):
+            v = index[e, u, t + 1]
+            if v >= 0 and not placed[v] and tail < size:
+                placed[v] = True
+                queue[tail] = v
+                tail += 1
+    return tail
+
+
 @njit(cache=True)
 def neighbourhoods(gain, index, size):
     """The interference neighbourhoods of each episode on the sparse medium: from the lowest
     subnetwork not yet placed, breadth first through the kept links (each receiver's
-    interferers strongest first, ``gain[e, n, j]``), until ``size`` are placed; then the next.
-    ``members[e, bounds[e, c]:bounds[e, c + 1]]`` (increasing) are neighbourhood c of
-    ``count[e]``. With size >= N and every link kept: one neighbourhood of all N."""
+    interferers strongest first, ``gain[e, n, j]``), until ``size`` are placed; then the next
+    (``_grow``). ``members[e, bounds[e, c]:bounds[e, c + 1]]``
+    (increasing) are neighbourhood c of ``count[e]``. With size >= N and every link kept: one
+    neighbourhood of all N."""
     e_n, n_n, s_n = index.shape
     members = np.empty((e_n, n_n), dtype=np.int64)
     bounds = np.zeros((e_n, n_n + 1), dtype=np.int64)
@@ -238,28 +261,14 @@ def neighbourhoods(gain, index, size):
     key = np.empty(max(s_n - 1, 1))
     for e in range(e_n):
         placed[:] = False
-        filled, c = 0, 0
+        c = 0
         for seed in range(n_n):
-            if placed[seed]:
-                continue
-            bounds[e, c] = filled
-            placed[seed] = True
-            queue[0], head, tail = seed, 0, 1
-            while head < tail and tail < size:
-                u = queue[head]
-                head += 1
-                for j in range(1, s_n):
-                    key[j - 1] = -gain[e, u, j] if index[e, u, j] >= 0 else np.inf
-                for t in np.argsort(key[:s_n - 1], kind="mergesort"):
-                    v = index[e, u, t + 1]
-                    if v >= 0 and not placed[v] and tail < size:
-                        placed[v] = True
-                        queue[tail] = v
-                        tail += 1
-            members[e, filled:filled + tail] = np.sort(queue[:tail])
-            filled += tail
-            c += 1
-        bounds[e, c] = filled
+            if not placed[seed]:
+                start = bounds[e, c]
+                tail = _grow(gain, index, e, seed, size, placed, queue, key)
+                members[e, start:start + tail] = np.sort(queue[:tail])
+                c += 1
+                bounds[e, c] = start + tail
         count[e] = c
     return members, bounds, count
 
