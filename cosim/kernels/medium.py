@@ -19,15 +19,15 @@ from cosim.kernels.link import dispersion
 
 
 @njit(inline="always")
-def sender_arrays(e_n, n_n, per_link, slot_uses):
+def sender_arrays(e_n, n_n, per_link):
     """The drain's entries of one slot, filled per episode: (senders, bits, uses, disp) and the
     senders' ``counts``; ``uses`` and ``disp`` (n and n V) are [E, N] with the
-    finite-blocklength link or a sub-band split, else [1, 1] (``per_link``), ``uses`` filled with
-    ``slot_uses`` channel uses. Inlined into every slot kernel."""
+    finite-blocklength link or a sub-band split, else [1, 1] (``per_link``), left for the
+    kernel to fill. Inlined into every slot kernel."""
     senders = np.empty((e_n, n_n), dtype=np.int64)  # who transmits, per episode
     counts = np.empty(e_n, dtype=np.int64)
     bits = np.empty((e_n, n_n))  # bits (and, per link, channel uses and n V) of each sender
-    uses = np.full(per_link, slot_uses)
+    uses = np.empty(per_link)
     disp = np.empty(per_link)
     return (senders, bits, uses, disp), counts
 
@@ -93,7 +93,8 @@ def subslot(buffers, link, meters, gain, decision, tick):
     interfere = not isolated and owner < 0
     rec = np.empty(n_n)
     # n = B T channel uses of the slot, per link with the finite-blocklength link
-    out, counts = sender_arrays(e_n, n_n, (e_n, n_n) if fbl else (1, 1), bw * dur)
+    out, counts = sender_arrays(e_n, n_n, (e_n, n_n) if fbl else (1, 1))
+    out[2][:, :] = bw * dur
     idx_all = out[0]
     plant_i[TX, :, :] = 0
     for e in range(e_n):

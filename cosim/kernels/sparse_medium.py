@@ -41,7 +41,8 @@ def subslot_sparse(buffers, link, meters, lists, decision, tick):
     noise_mw, bw, dur = radio[R_NOISE], radio[R_BW], radio[R_DUR]
     n_lo, n_hi = (owner, owner + 1) if owner >= 0 else (0, n_n)
     interfere = not isolated and owner < 0
-    out, counts = sender_arrays(e_n, n_n, (e_n, n_n) if fbl else (1, 1), bw * dur)
+    out, counts = sender_arrays(e_n, n_n, (e_n, n_n) if fbl else (1, 1))
+    out[2][:, :] = bw * dur  # n = B T channel uses of the slot
     idx_all = out[0]
     plant_i[TX, :, :] = 0
     for e in range(e_n):
@@ -83,7 +84,7 @@ def subslot_sparse_subbands(buffers, link, meters, lists, decision, used, tick):
     share = np.empty(n_n)
     mean = np.empty(k_n)
     rec = np.empty((n_n, k_n))
-    out, counts = sender_arrays(e_n, n_n, (e_n, n_n), 0.0)
+    out, counts = sender_arrays(e_n, n_n, (e_n, n_n))
     plant_i[TX, :, :] = 0
     for e in range(e_n):
         mark_band_senders(buffers, decision, used, share, e, k_n)

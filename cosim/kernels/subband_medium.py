@@ -142,7 +142,7 @@ def subslot_subbands(buffers, link, meters, gain, decision, used, tick):
     rec = np.empty((n_n, k_n))
     share = np.empty(n_n)
     # bits, channel uses and n V of each sender, summed over its sub-bands
-    out, counts = sender_arrays(e_n, n_n, (e_n, n_n), 0.0)
+    out, counts = sender_arrays(e_n, n_n, (e_n, n_n))
     plant_i[TX, :, :] = 0
     for e in range(e_n):
         mark_band_senders(buffers, decision, used, share, e, k_n)
