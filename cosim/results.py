@@ -110,6 +110,9 @@ class BatchResult:
     ap: np.ndarray
     sensor: np.ndarray
     ap_track: np.ndarray | None = None  # moving, traced: AP positions [E, U + 1, N, 2]
+    # The optional accumulators below, like the optional set-up arrays of
+    # cosim.episodes.BatchSetup, are one dataclass field each (None where the feature is off):
+    # field declarations of the same shape, not logic written twice.
     # age of information (cosim/kernels/ages.py): [episode, (sum, sum, max, max) at the
     # controller and the actuator], and the ages' counts [controller | actuator, age]
     aoi: np.ndarray | None = None
