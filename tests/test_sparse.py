@@ -25,6 +25,7 @@ from cosim.radio import noise_power_mw
 from cosim.rng import Stream, generator
 from cosim.schemes import make_scheme
 from cosim.sparse_medium import SparseMedium
+from tests.conftest import per_episode
 
 ROOT = Path(__file__).resolve().parents[1]
 N30 = ROOT / "scenarios" / "n30.yaml"
@@ -143,11 +144,7 @@ def test_table_two_metrics_within_their_monte_carlo_error_of_the_dense_medium():
         for medium in ("dense", "sparse"):
             sc = grown(300, medium, "horizon_steps=200")
             r = simulate(sc, scheme, episodes=episodes, seed=21, batch_size=episodes, jobs=1)
-            got[medium] = np.stack([
-                r.sinr_db_sum / np.maximum(r.tx_count, 1),
-                r.delivered.sum(1) / r.generated.sum(1),
-                (r.mean_lqr > sc.metrics.fallen_cost).mean(1),
-                np.median(r.mean_lqr, axis=1)])
+            got[medium] = per_episode(r)
         diff = got["sparse"].mean(1) - got["dense"].mean(1)
         se = np.sqrt(got["dense"].var(1, ddof=1) / episodes)
         assert np.all(np.abs(diff) <= 3 * se + 1e-12), (scheme, diff, se)

@@ -22,6 +22,7 @@ from cosim.neighbours import from_dense
 from cosim.scenario import ScenarioError
 from cosim.schemes import make_scheme
 from cosim.sparse_medium import SparseMedium
+from tests.conftest import per_episode
 
 ROOT = Path(__file__).resolve().parents[1]
 SUB = ROOT / "scenarios" / "subbands-n30.yaml"
@@ -192,9 +193,7 @@ def test_sub_band_schemes_within_their_monte_carlo_error_of_the_dense_medium(sch
     for medium in ("dense", "sparse"):
         sc = grown(300, medium, "horizon_steps=200", "radio.interference.neighbours=64")
         r = simulate(sc, scheme, episodes=episodes, seed=21, batch_size=episodes, jobs=1)
-        got[medium] = np.stack([r.sinr_db_sum / np.maximum(r.tx_count, 1),
-                                r.delivered.sum(1) / r.generated.sum(1),
-                                np.median(r.mean_lqr, axis=1)])
+        got[medium] = per_episode(r, ("sinr_db", "delivered", "median_cost"))
     diff = got["sparse"].mean(1) - got["dense"].mean(1)
     se = np.sqrt(got["dense"].var(1, ddof=1) / episodes)
     assert np.all(np.abs(diff) <= 3 * se + 1e-12), (scheme, diff, se)
@@ -414,9 +413,7 @@ def test_sparse_mpr_within_its_monte_carlo_error_of_the_dense_mpr():
         sc = n30_grown(120, "horizon_steps=200", "radio.interference.neighbours=24",
                        f"radio.interference.medium={medium}")
         r = simulate(sc, scheme, episodes=episodes, seed=21, batch_size=episodes, jobs=1)
-        got[medium, scheme] = np.stack([r.sinr_db_sum / np.maximum(r.tx_count, 1),
-                                        r.delivered.sum(1) / r.generated.sum(1),
-                                        np.median(r.mean_lqr, axis=1)])
+        got[medium, scheme] = per_episode(r, ("sinr_db", "delivered", "median_cost"))
         if medium == "sparse" and scheme == "mpr":
             assert r.summary()["stat_fallbacks"] == 0 and r.summary()["stat_solves"] > 2400
     dense, sparse = got["dense", "mpr"], got["sparse", "mpr"]
