@@ -40,7 +40,7 @@ from scipy.special import j0
 
 from cosim.episodes import ChunkedDraws
 from cosim.kernels import ar1_gain, ar1_gain_counter, block_gain_counter
-from cosim.kernels.fading import AR1_BLOCK
+from cosim.kernels.fading import ar1_scratch
 from cosim.rng import Stream, counter_keys, generator
 from cosim.scenario import Channel
 
@@ -114,8 +114,7 @@ class ChannelState:
             self._keys = counter_keys(seed, episodes, Stream.FADING_COUNTER)
             # [re/im, E, L]: h of the last TTI, updated in place by the kernel
             self._h = np.zeros((2, large.shape[0], large[0].size))
-            self._scratch = (np.empty((4, AR1_BLOCK)), np.empty(2 * AR1_BLOCK, dtype=np.int64),
-                             np.empty((2, 2 * AR1_BLOCK)))
+            self._scratch = ar1_scratch()
             return
         gens = [generator(seed, ep, Stream.FADING) for ep in episodes]
         if self.model == "block":

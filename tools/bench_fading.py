@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit, uint64
 
 from cosim.kernels.counter_rng import bits, normal_pair, normal_pair_fast
-from cosim.kernels.fading import AR1_BLOCK, ar1_fast_pass, ar1_gain_counter
+from cosim.kernels.fading import ar1_fast_pass, ar1_gain_counter, ar1_scratch
 from cosim.kernels.mobility import large_scale_moving
 from cosim.rng import Stream, counter_keys
 from cosim.shadow_map import shadowing_map
@@ -47,14 +47,14 @@ def _run_kernel(h, keys, rho, innov, large, gain, scratch, t0, t1):
 
 
 @njit(cache=True)
-def _run_fast_pass(h, keys, rho, innov, large, gain, old, miss, t0, t1):
+def _run_fast_pass(h, keys, rho, innov, large, gain, missed, t0, t1):
     s = 1.0 / math.sqrt(2.0)
     e_n, l_n = large.shape
     for t in range(t0, t1):
         base = uint64(t) * uint64(l_n)
         for e in range(e_n):
-            ar1_fast_pass((h[0, e], h[1, e]), (old[0], old[1]), (keys[e, 0], keys[e, 1], base),
-                          (rho, innov, s), (large[e], gain[e]), (miss[0], miss[1]))
+            ar1_fast_pass((h[0, e], h[1, e]), (keys[e, 0], keys[e, 1], base),
+                          (rho, innov, s), (large[e], gain[e]), missed)
 
 
 @njit(cache=True)
@@ -170,7 +170,7 @@ def lazy_versus_kernel(scheme: str, e: int) -> None:
     large, gain = np.ones((e, links)), np.empty((e, links))
     h, last = np.zeros((2, e, links)), np.zeros((e, links), dtype=np.int64)
     sel = np.empty(n, dtype=np.int64)
-    hh, scratch = np.zeros((2, e, links)), _scratch()
+    hh, scratch = np.zeros((2, e, links)), ar1_scratch()
     miss, redo = np.empty(links), np.empty(links, dtype=np.int64)
     hv, lastv = np.zeros((2, e, links)), np.zeros((e, links), dtype=np.int64)
     lks, xr, xi = np.empty(links, dtype=np.int64), np.empty(links), np.empty(links)
@@ -197,12 +197,6 @@ def lazy_versus_kernel(scheme: str, e: int) -> None:
           f"vectorised: {vec:.1f} us ({vec / full:.2f}x)")
 
 
-def _scratch() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The AR(1) kernel's scratch, as cosim/fading.py makes it."""
-    return (np.empty((4, AR1_BLOCK)), np.empty(2 * AR1_BLOCK, dtype=np.int64),
-            np.empty((2, 2 * AR1_BLOCK)))
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=20)
@@ -217,18 +211,18 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(1)
     large = rng.random((e, links))
     h, gain = np.zeros((2, e, links)), np.empty((e, links))
-    scratch = _scratch()
-    old, miss = np.empty((2, links)), np.empty((2, links))
+    scratch = ar1_scratch()
+    missed = np.empty(links, dtype=np.int8)
     rho = 0.96
     innov = math.sqrt(1 - rho * rho)
     _run_kernel(h, keys, rho, innov, large, gain, scratch, 0, 2)  # compile or load
-    _run_fast_pass(h, keys, rho, innov, large, gain, old, miss, 0, 2)
+    _run_fast_pass(h, keys, rho, innov, large, gain, missed, 0, 2)
     per = e * links * steps
     t0 = time.process_time()
     _run_kernel(h, keys, rho, innov, large, gain, scratch, 2, 2 + steps)
     kernel = (time.process_time() - t0) / per * 1e9
     t0 = time.process_time()
-    _run_fast_pass(h, keys, rho, innov, large, gain, old, miss, 2, 2 + steps)
+    _run_fast_pass(h, keys, rho, innov, large, gain, missed, 2, 2 + steps)
     fast = (time.process_time() - t0) / per * 1e9
     share = _redone(keys, links, 2, 2 + steps) / per
     print(f"E = {e}, N = {n}: {e * links} links, {steps} TTIs (CPU time)")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, uint64
 
 from cosim.kernels.counter_rng import bits, normal_halves_fast, normal_of, normal_second_look, unit
@@ -38,44 +39,41 @@ def ar1_gain(hr, hi, w, rho, innov, large, gain, first):
 
 AR1_BLOCK = 2048
 """Links per block of [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter]: the block's
-scratch (h(t-1), the halves' misses, the list of missed halves and their second looks, 10 x
+scratch (the halves' miss flags, the list of missed halves and their second looks, 2048 + 5 x
 2048 x 8 bytes) stays in the second-level cache; 512 measured 10 % slower (more blocks, each
 with its slices), 8192 no faster (``tools/bench_fading.py``)."""
 
 
 @njit(inline="always")
-def ar1_fast_pass(h, old, word, step, gain, miss):
+def ar1_fast_pass(h, word, step, gain, missed):
     """The branch-free loop of [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter] over one
     block of links [B]: the fast-path pair (a, b) of word base + l
     ([`normal_halves_fast`][cosim.kernels.counter_rng.normal_halves_fast]), h <- r h + q s (a + i b)
-    in place, h(t-1) kept in ``old``, gain = large |h|^2 and each half's miss into ``miss``
-    (>= 0: that half must be redone). Inlined, so that the compiler vectorises it in place
-    (``tools/bench_fading.py`` times it alone).
+    in place for each half that hit its rectangle (a half that missed keeps h(t-1), for its
+    redo), gain = large |h|^2 and ``missed`` = 1 (low half missed) + 2 (high half missed).
+    Inlined, so that the compiler vectorises it in place (``tools/bench_fading.py`` times it
+    alone).
 
-    ``h`` = (real, imaginary) parts of h, ``old`` the same of the scratch, [B] each; ``word`` =
-    (key, gamma, base): the episode's key pair and the counter of the block's first link;
-    ``step`` = (r, q, s): h = r h0 + q s (a + i b); ``gain`` = (large, gain) [B] each; ``miss`` =
-    (low half's, high half's) [B] each. (The arrays are 1-d slices of contiguous rows: numba
-    keeps them contiguous and the loop loads them whole; a slice of a 3-d array, or an index
-    lo + i, is loaded with gathers.)"""
+    ``h`` = (real, imaginary) parts of h [B] each; ``word`` = (key, gamma, base): the episode's
+    key pair and the counter of the block's first link; ``step`` = (r, q, s): h = r h0 + q s (a
+    + i b); ``gain`` = (large, gain) [B] each; ``missed`` [B] int8. (The arrays are 1-d slices
+    of contiguous rows: numba keeps them contiguous and the loop loads them whole; a slice of a
+    3-d array, or an index lo + i, is loaded with gathers. Keeping h(t-1) in place of the missed
+    halves instead of copying every h(t-1) to a scratch, and one int8 flag instead of two float
+    misses, measured 0.85x the kernel's time: five stores per link instead of seven.)"""
     hr, hi = h
-    hr0, hi0 = old
     key, gamma, base = word
     r, q, s = step
     large, g = gain
-    miss_a, miss_b = miss
     for i in range(hr.shape[0]):
         a, b, ma, mb = normal_halves_fast(bits(key, gamma, base + uint64(i)))
         xr, xi = hr[i], hi[i]
-        hr0[i] = xr
-        hi0[i] = xi
         a = r * xr + q * (a * s)
         b = r * xi + q * (b * s)
-        hr[i] = a
-        hi[i] = b
+        hr[i] = a if ma < 0.0 else xr
+        hi[i] = b if mb < 0.0 else xi
         g[i] = large[i] * (a * a + b * b)
-        miss_a[i] = ma
-        miss_b[i] = mb
+        missed[i] = np.int8(ma >= 0.0) | (np.int8(mb >= 0.0) << np.int8(1))
 
 
 @njit(cache=True)
@@ -87,25 +85,24 @@ def ar1_gain_counter(h, keys, t, ar1, large, gain, scratch):
     h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t) (Gauss-Markov, Jakes' rho; cosim/fading.py);
     gain = large |h|^2. ``h`` [2, E, L] (the real then the imaginary parts) holds h(t-1) and
     is overwritten with h(t); ``ar1`` = (rho, sqrt(1 - rho^2)); ``large``, ``gain`` [E, L];
-    ``scratch`` = ([4, B] floats, [2 B] int64, [2, 2 B] floats), B =
+    ``scratch`` = ([B] int8, [2 B] int64, [2, 2 B] floats), B =
     [`AR1_BLOCK`][cosim.kernels.fading.AR1_BLOCK].
 
     Per episode and block of B links: (1) every link with the ziggurat's branch-free fast path
-    ([`normal_halves_fast`][cosim.kernels.counter_rng.normal_halves_fast]), h(t) and the gain
-    written, h(t-1) kept in the scratch (the compiler vectorises this loop); (2) the links
-    where a half missed its rectangle are listed (5.4 %), then their missed halves (2.76 % of
-    halves); (3) each missed half takes
+    ([`ar1_fast_pass`][cosim.kernels.fading.ar1_fast_pass]): h(t) and the gain written, h(t-1)
+    left where a half missed its rectangle (the compiler vectorises this loop); (2) the links
+    where a half missed are listed (5.4 %), then their missed halves (2.76 % of halves); (3)
+    each missed half takes
     [`normal_second_look`][cosim.kernels.counter_rng.normal_second_look] (the wedge test and the
     second candidate without a branch or a call: vectorised), which settles 96.7 % of them;
-    (4) the others take the exact [`normal_of`][cosim.kernels.counter_rng.normal_of], and every
-    missed half's part of h(t) and its gain are made again from h(t-1). The numbers are those
-    of [`normal_pair`][cosim.kernels.counter_rng.normal_pair] for every link, bit for bit. (At
-    t = 0, r = 0 and q = 1: 0 h + 1 w = w exactly.)"""
+    (4) the others take the exact [`normal_of`][cosim.kernels.counter_rng.normal_of]; each missed
+    half's part of h(t) is made from the h(t-1) it kept, and the listed links' gains again. The
+    numbers are those of [`normal_pair`][cosim.kernels.counter_rng.normal_pair] for every link,
+    bit for bit. (At t = 0, r = 0 and q = 1: 0 h + 1 w = w exactly.)"""
     rho, innov = ar1
     e_n, l_n = large.shape
-    buf, redo, look = scratch
-    b_n = buf.shape[1]
-    old, miss_a, miss_b = buf[0:2], buf[2], buf[3]
+    missed, redo, look = scratch
+    b_n = missed.shape[0]
     value, settled = look[0], look[1]
     s = 1.0 / math.sqrt(2.0)
     base = uint64(t) * uint64(l_n)
@@ -119,19 +116,19 @@ def ar1_gain_counter(h, keys, t, ar1, large, gain, scratch):
             nb = min(b_n, l_n - lo)
             c0 = base + uint64(lo)
             hr, hi, gl, gg = hr_e[lo:lo + nb], hi_e[lo:lo + nb], lg[lo:lo + nb], g[lo:lo + nb]
-            ar1_fast_pass((hr, hi), (old[0], old[1]), (key, gamma, c0), (r, q, s), (gl, gg),
-                          (miss_a, miss_b))
+            ar1_fast_pass((hr, hi), (key, gamma, c0), (r, q, s), (gl, gg), missed)
             n_links = 0
             for i in range(nb):  # the links with a miss (into redo[B:]), then their missed
                 redo[b_n + n_links] = i  # halves 2 i + part (into redo[:2 n_links]: each
-                n_links += max(miss_a[i], miss_b[i]) >= 0.0  # read before it is written)
+                n_links += missed[i] != 0  # read before it is written)
             n_redo = 0
             for k in range(n_links):
                 i = redo[b_n + k]
+                f = missed[i]
                 redo[n_redo] = 2 * i
-                n_redo += miss_a[i] >= 0.0
+                n_redo += f & 1
                 redo[n_redo] = 2 * i + 1
-                n_redo += miss_b[i] >= 0.0
+                n_redo += f >> 1
             for k in range(n_redo):  # vectorised: no branch, no call
                 i, part = redo[k] >> 1, redo[k] & 1
                 c = c0 + uint64(i)
@@ -146,12 +143,20 @@ def ar1_gain_counter(h, keys, t, ar1, large, gain, scratch):
                     c = c0 + uint64(i)
                     half = (bits(key, gamma, c) >> uint64(32 * part)) & uint64(0xFFFFFFFF)
                     v = normal_of(half, key2, gamma2, c, part)
-                x = r * old[part, i] + q * (v * s)
-                if part:
-                    hi[i] = x
+                if part:  # h(t-1) kept by the fast pass
+                    hi[i] = r * hi[i] + q * (v * s)
                 else:
-                    hr[i] = x
+                    hr[i] = r * hr[i] + q * (v * s)
+            for k in range(n_links):
+                i = redo[b_n + k]
                 gg[i] = gl[i] * (hr[i] * hr[i] + hi[i] * hi[i])
+
+
+def ar1_scratch() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The scratch of [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter] (one per
+    batch, reused every TTI)."""
+    return (np.empty(AR1_BLOCK, dtype=np.int8), np.empty(2 * AR1_BLOCK, dtype=np.int64),
+            np.empty((2, 2 * AR1_BLOCK)))
 
 
 @njit(cache=True)
