@@ -19,9 +19,12 @@ Where the draws come from (``channel.fading_generator``):
 
 * ``counter`` (default): a counter-based generator inside the compiled kernels
   ([`cosim.kernels.counter_rng`][cosim.kernels.counter_rng]): the innovation of link l (flattened (m
-  N + n) K + k) at TTI t is the normal pair of counter t L + l (AR(1)), the block redraw of block b
-  the uniform of counter b L + l (block), keyed by the episode's ``FADING_COUNTER`` words. No draw
-  is made in Python.
+  N + n) K + k) at TTI t is the ziggurat's normal pair of counter t L + l (AR(1)), the block redraw
+  of block b the uniform of counter b L + l (block), keyed by the episode's ``FADING_COUNTER``
+  words. No draw is made in Python.
+* ``box_muller``: the same counters and keys, the AR(1) innovation the Box-Muller complex normal
+  of its word ([`complex_normal`][cosim.kernels.counter_rng.complex_normal]: no rejection, so the
+  kernel vectorises whole; docs/speed.md#ar1-large); block fading as ``counter``.
 * ``stream``: each episode's numpy ``FADING`` stream, drawn in fixed chunks (the generator
   of the results stored before the counter existed; kept to reproduce them).
 
@@ -39,7 +42,7 @@ import numpy as np
 from scipy.special import j0
 
 from cosim.episodes import ChunkedDraws
-from cosim.kernels import ar1_gain, ar1_gain_counter, block_gain_counter
+from cosim.kernels import ar1_gain, ar1_gain_box_muller, ar1_gain_counter, block_gain_counter
 from cosim.kernels.fading import ar1_scratch
 from cosim.rng import Stream, counter_keys, generator
 from cosim.scenario import Channel
@@ -105,7 +108,8 @@ class ChannelState:
             self.rho = jakes_correlation(cfg.doppler_hz, tti_s)
         if self.model == "ar1":
             self._innovation = np.sqrt(1.0 - self.rho ** 2)
-        self.counter = cfg.fading_generator == "counter" and self.model != "static"
+        self.counter = cfg.fading_generator != "stream" and self.model != "static"
+        self.box_muller = cfg.fading_generator == "box_muller"
         links = large.shape[1:]  # [M, N] or [M, N, K]: the fading of each link (and band)
         if self.model == "block":
             self.block = cfg.fading_coherence_ms
@@ -152,7 +156,11 @@ class ChannelState:
             return self.large * self._fade2
         e = self.large.shape[0]
         gain = self._next_buffer()
-        if self.counter:  # h(t-1) -> h(t) in place
+        if self.box_muller:  # h(t-1) -> h(t) in place
+            ar1_gain_box_muller(self._h, self._keys, t, (self.rho, self._innovation),
+                                self.large.reshape(e, -1), gain.reshape(e, -1))
+            return gain
+        if self.counter:
             ar1_gain_counter(self._h, self._keys, t, (self.rho, self._innovation),
                              self.large.reshape(e, -1), gain.reshape(e, -1), self._scratch)
             return gain

@@ -30,7 +30,7 @@ channel:
   fading_model: ar1              # authors: mobile=True, h <- rho h + sqrt(1-rho^2) w (docs/model.md#fading-over-time)
   fading_coherence_ms: 0         # block only: h redrawn every k TTIs
   doppler_hz: 100                # authors: f_d = v / lambda, 3 m/s at 10 GHz -> rho = 0.904 per ms
-  fading_generator: counter      # block/ar1 draws: counter-based in the kernels (or stream: numpy)
+  fading_generator: counter      # block/ar1 draws in the kernels: the ziggurat (or box_muller; stream: numpy)
   shadowing_grid_m: 0.1          # moving subnetworks: the shadowing map's grid (the authors' 0.1 m)
 
 radio:

@@ -28,7 +28,7 @@ channel:
   fading_model: static           # Sec. IV-A1 "the channel is static" (or block, ar1)
   fading_coherence_ms: 0         # block only: h redrawn every k TTIs
   doppler_hz: 0                  # ar1 only: rho = J0(2 pi f_d T), f_d = v fc / c
-  fading_generator: counter      # block/ar1 draws: counter-based in the kernels (or stream: numpy)
+  fading_generator: counter      # block/ar1 draws in the kernels: the ziggurat (or box_muller; stream: numpy)
   shadowing_grid_m: 0.1          # moving subnetworks: the shadowing map's grid (the authors' 0.1 m)
 
 radio:

@@ -5,10 +5,13 @@
 Times, in this process (CPU time, so a busy second core matters less), over one batch of
 E episodes x N^2 links:
 
-* ``ar1_gain_counter``: the AR(1) kernel of cosim/kernels/fading.py, ns per link and TTI;
+* ``ar1_gain_counter``: the AR(1) kernel of cosim/kernels/fading.py (the ziggurat's normal
+  pairs, ``fading_generator: counter``), ns per link and TTI;
 * its branch-free pass alone (the ziggurat's fast path, the AR(1) update and the gain, no
   redo): the floor of any exact normal pair drawn this way, ns per link and TTI;
 * the share of pairs redone and what one redo costs (the difference over the redone links);
+* ``ar1_gain_box_muller``: the AR(1) kernel of ``fading_generator: box_muller`` (one
+  Box-Muller complex normal per link, no redo), ns per link and TTI;
 * ``large_scale_moving``: one position update's large-scale gains (cosim/kernels/mobility.py),
   ms per update, on random positions and a random map;
 * ``shadowing_map``: one episode's shadowing map of the 20 m x 20 m hall on the 0.1 m grid
@@ -34,7 +37,12 @@ import numpy as np
 from numba import njit, uint64
 
 from cosim.kernels.counter_rng import bits, normal_pair, normal_pair_fast
-from cosim.kernels.fading import ar1_fast_pass, ar1_gain_counter, ar1_scratch
+from cosim.kernels.fading import (
+    ar1_fast_pass,
+    ar1_gain_box_muller,
+    ar1_gain_counter,
+    ar1_scratch,
+)
 from cosim.kernels.mobility import large_scale_moving
 from cosim.rng import Stream, counter_keys
 from cosim.shadow_map import shadowing_map
@@ -44,6 +52,12 @@ from cosim.shadow_map import shadowing_map
 def _run_kernel(h, keys, rho, innov, large, gain, scratch, t0, t1):
     for t in range(t0, t1):
         ar1_gain_counter(h, keys, t, (rho, innov), large, gain, scratch)
+
+
+@njit(cache=True)
+def _run_box_muller(h, keys, rho, innov, large, gain, t0, t1):
+    for t in range(t0, t1):
+        ar1_gain_box_muller(h, keys, t, (rho, innov), large, gain)
 
 
 @njit(cache=True)
@@ -225,11 +239,17 @@ def main(argv: list[str] | None = None) -> int:
     _run_fast_pass(h, keys, rho, innov, large, gain, missed, 2, 2 + steps)
     fast = (time.process_time() - t0) / per * 1e9
     share = _redone(keys, links, 2, 2 + steps) / per
+    _run_box_muller(h, keys, rho, innov, large, gain, 0, 2)
+    t0 = time.process_time()
+    _run_box_muller(h, keys, rho, innov, large, gain, 2, 2 + steps)
+    box_muller = (time.process_time() - t0) / per * 1e9
     print(f"E = {e}, N = {n}: {e * links} links, {steps} TTIs (CPU time)")
     print(f"  ar1_gain_counter       {kernel:6.2f} ns per link and TTI")
     print(f"  its fast pass alone    {fast:6.2f} ns per link and TTI")
     print(f"  pairs redone           {share * 100:6.2f} %, "
           f"{(kernel - fast) / share:6.1f} ns per redone pair (with the list of them)")
+    print(f"  ar1_gain_box_muller    {box_muller:6.2f} ns per link and TTI "
+          f"({box_muller / kernel:.2f}x the ziggurat's kernel)")
     ap_xy = rng.uniform(0, 20, (e, n, 2))
     offset = rng.uniform(-2, 2, (e, n, 2))
     field = rng.standard_normal((e, 201, 201))

@@ -33,9 +33,10 @@ arithmetic in a fixed order, so an episode's numbers do not depend on its batch)
 
 * [`ar1_gain`][cosim.kernels.fading.ar1_gain]  channel:    the AR(1) fading step and the gains of a
   TTI (fading.py),
-                    with given draws; [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter]
-                    and [`block_gain_counter`][cosim.kernels.fading.block_gain_counter] make their
-                    draws from the counter-based generator (counter_rng.py)
+                    with given draws; [`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter],
+                    [`ar1_gain_box_muller`][cosim.kernels.fading.ar1_gain_box_muller] and
+                    [`block_gain_counter`][cosim.kernels.fading.block_gain_counter] make their
+                    draws from the counter-based generators (counter_rng.py)
 
 Interference is summed transmitter by transmitter in index order; a buffer that does not
 transmit is not touched; the histogram bin of |v| is a table lookup plus edge comparisons
@@ -122,7 +123,12 @@ from cosim.kernels.classes import (
 )
 from cosim.kernels.controller import actuate, decide
 from cosim.kernels.downlink import downlink
-from cosim.kernels.fading import ar1_gain, ar1_gain_counter, block_gain_counter
+from cosim.kernels.fading import (
+    ar1_gain,
+    ar1_gain_box_muller,
+    ar1_gain_counter,
+    block_gain_counter,
+)
 from cosim.kernels.histogram import hist_bins, histogram_edges, histogram_table
 from cosim.kernels.layout import *  # noqa: F403 - the row constants, by name
 from cosim.kernels.layout import pack_model
@@ -131,7 +137,8 @@ from cosim.kernels.plant import advance, cost, settle
 from cosim.kernels.subband_medium import subslot_subbands
 
 __all__ = ["actuate", "actuate_each", "advance", "advance_each", "ages", "ar1_gain",
-           "ar1_gain_counter", "block_gain_counter", "class_sinr", "cost", "cost_each", "decide",
+           "ar1_gain_box_muller", "ar1_gain_counter", "block_gain_counter", "class_sinr", "cost",
+           "cost_each", "decide",
            "decide_each",
            "downlink", "enqueue", "enqueue_each", "hist_bins", "histogram_edges",
            "histogram_table", "pack_model", "settle", "subslot", "subslot_subbands"]

@@ -21,6 +21,12 @@ layer from its low 7 bits and a signed 25-bit abscissa from the rest (layer and 
 bits, the fix of Doornik 2005 for the original's overlap); about 98.8 % are accepted at once,
 the rest take the exact wedge/tail tests with further counter draws. The result is exactly
 N(0, 1) up to the 2^-24 resolution of the abscissa.
+
+The complex normals of ``fading_generator: box_muller``.
+[`complex_normal`][cosim.kernels.counter_rng.complex_normal] turns one 64-bit word into one
+w ~ CN(0, 1) by the transform of Box and Muller ("A note on the generation of random normal
+deviates", Ann. Math. Statist. 29(2), 1958): |w|^2 = -ln u ~ Exp(1) and an independent
+uniform phase, without a rejection, so that a loop of them vectorises whole.
 """
 
 from __future__ import annotations
@@ -29,6 +35,8 @@ import math
 
 import numpy as np
 from numba import njit, uint64
+
+from cosim.kernels.elementary import log_positive, sin_cos_small
 
 M64 = (1 << 64) - 1
 """Mask of a 64-bit word (for the Python twins in tests and key derivation)."""
@@ -267,4 +275,45 @@ def uniforms(keys, counters):
     out = np.empty(counters.shape[0])
     for i in range(counters.shape[0]):
         out[i] = unit(bits(keys[0], keys[1], uint64(counters[i])))
+    return out
+
+
+_UNIT32 = 1.0 / 4294967296.0  # 2^-32
+_OCTANT = (math.pi / 4.0) / float(1 << 29)  # the angle step of a 29-bit abscissa in an octant
+
+
+@njit(inline="always")
+def complex_normal(word):
+    """One w ~ CN(0, 1) from a 64-bit ``word`` (Box and Muller 1958), as (re, im): the radius
+    sqrt(-ln u), u = (low 32 bits + 1/2) 2^-32 in (0, 1), so that |w|^2 = -ln u ~ Exp(1) (E|w|^2
+    = 1); the phase uniform on the circle from the high 32 bits: an angle phi = (j + 1/2) (pi /
+    4) 2^-29 in the first octant from bits 32-60, then the octant by bits 61-63 (swap re and im:
+    the reflection on the diagonal, then the signs of re and im: the eight symmetries of the
+    square map the first octant onto the other seven). Each part is N(0, 1/2), the two
+    independent. No branch and no library call
+    (``cosim.kernels.elementary``): a loop of them vectorises when
+    compiled with ``error_model="numpy"``. The resolution is 2^-32 in u (|w|^2 up to 32 ln 2 =
+    22.2) and 2^-32 of the turn in the phase."""
+    u = (float(np.int64(word & uint64(0xFFFFFFFF))) + 0.5) * _UNIT32
+    radius = math.sqrt(-log_positive(u))
+    j = (word >> uint64(32)) & uint64(0x1FFFFFFF)
+    sine, cosine = sin_cos_small((float(np.int64(j)) + 0.5) * _OCTANT)
+    swap = (word >> uint64(61)) & uint64(1)
+    re = sine if swap else cosine
+    im = cosine if swap else sine
+    re = -re if (word >> uint64(62)) & uint64(1) else re
+    im = -im if word >> uint64(63) else im
+    return radius * re, radius * im
+
+
+@njit(cache=True, error_model="numpy")
+def complex_normals(keys, counters):
+    """The CN(0, 1) of [`complex_normal`][cosim.kernels.counter_rng.complex_normal] for an array
+    of counters of the stream (keys[0], keys[1]) (tests and the statistical checks): [n, 2]
+    (re, im)."""
+    out = np.empty((counters.shape[0], 2))
+    for i in range(counters.shape[0]):
+        re, im = complex_normal(bits(keys[0], keys[1], uint64(counters[i])))
+        out[i, 0] = re
+        out[i, 1] = im
     return out

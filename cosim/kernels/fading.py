@@ -1,9 +1,10 @@
 """The fading of a TTI and the gains |h|^2 times the large-scale gain (cosim/fading.py): the
 AR(1) step h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t), and block redraws, with the draws either
 given (the numpy ``stream`` generator: [`ar1_gain`][cosim.kernels.fading.ar1_gain]) or made here
-from a counter-based generator (``counter``, the default:
-[`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter],
-[`block_gain_counter`][cosim.kernels.fading.block_gain_counter]).
+from a counter-based generator (``counter``, ziggurat normal pairs:
+[`ar1_gain_counter`][cosim.kernels.fading.ar1_gain_counter]; ``box_muller``, one complex normal
+per word: [`ar1_gain_box_muller`][cosim.kernels.fading.ar1_gain_box_muller]; block fading:
+[`block_gain_counter`][cosim.kernels.fading.block_gain_counter] for both).
 """
 
 from __future__ import annotations
@@ -13,7 +14,14 @@ import math
 import numpy as np
 from numba import njit, uint64
 
-from cosim.kernels.counter_rng import bits, normal_halves_fast, normal_of, normal_second_look, unit
+from cosim.kernels.counter_rng import (
+    bits,
+    complex_normal,
+    normal_halves_fast,
+    normal_of,
+    normal_second_look,
+    unit,
+)
 
 
 @njit(cache=True)
@@ -150,6 +158,34 @@ def ar1_gain_counter(h, keys, t, ar1, large, gain, scratch):
             for k in range(n_links):
                 i = redo[b_n + k]
                 gg[i] = gl[i] * (hr[i] * hr[i] + hi[i] * hi[i])
+
+
+@njit(cache=True, error_model="numpy")
+def ar1_gain_box_muller(h, keys, t, ar1, large, gain):
+    """AR(1) fading of TTI ``t`` with ``fading_generator: box_muller``: for episode e and link l
+    (flattened (m N + n) K + k), w ~ CN(0, 1) is
+    [`complex_normal`][cosim.kernels.counter_rng.complex_normal] of counter t L + l of the
+    episode's keys ``keys[e]``; h(0) = w at t = 0, else h(t) = rho h(t-1) + sqrt(1 - rho^2) w(t)
+    (Gauss-Markov, Jakes' rho; cosim/fading.py); gain = large |h|^2. ``h`` [2, E, L] (the real
+    then the imaginary parts) holds h(t-1) and is overwritten with h(t); ``ar1`` = (rho,
+    sqrt(1 - rho^2)); ``large``, ``gain`` [E, L]. One pass per episode, no redo: the compiler
+    vectorises it whole (``error_model="numpy"``: no zero-division branch;
+    ``tools/bench_fading.py`` times it beside the ziggurat's kernel)."""
+    rho, innov = ar1
+    e_n, l_n = large.shape
+    base = uint64(t) * uint64(l_n)
+    r = rho if t > 0 else 0.0
+    q = innov if t > 0 else 1.0
+    for e in range(e_n):
+        key, gamma = keys[e, 0], keys[e, 1]
+        hr, hi, lg, g = h[0, e], h[1, e], large[e], gain[e]
+        for i in range(l_n):
+            a, b = complex_normal(bits(key, gamma, base + uint64(i)))
+            xr = r * hr[i] + q * a
+            xi = r * hi[i] + q * b
+            hr[i] = xr
+            hi[i] = xi
+            g[i] = lg[i] * (xr * xr + xi * xi)
 
 
 def ar1_scratch() -> tuple[np.ndarray, np.ndarray, np.ndarray]:

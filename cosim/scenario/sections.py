@@ -237,7 +237,7 @@ class Channel:
     fading_model: Literal["static", "block", "ar1"] = "static"
     fading_coherence_ms: int = 0
     doppler_hz: float = 0.0
-    fading_generator: Literal["counter", "stream"] = "counter"
+    fading_generator: Literal["counter", "box_muller", "stream"] = "counter"
     shadowing_grid_m: float = 0.1
 
     def validate(self, p: str) -> None:

@@ -7,7 +7,11 @@ shared with cosim/kernels/counter_rng.py), from its published algorithms:
 * the ziggurat of Marsaglia and Tsang (J. Stat. Softw. 5(8), 2000), 128 layers, r =
   3.442619855899, v = 9.91256303526217e-3, fed with 32-bit halves: the layer from the low 7
   bits, the signed abscissa from the top 25 bits; rejections draw from (key2, gamma2) at
-  counter (2 c + part) 64 + attempt, as cosim documents.
+  counter (2 c + part) 64 + attempt, as cosim documents;
+* the transform of Box and Muller (Ann. Math. Statist. 29(2), 1958) for ``box_muller``: one
+  word gives w = sqrt(-ln u) e^(i phi), u from the low 32 bits, the phase from the high 32
+  (29 bits of angle in the first octant, then 3 bits choosing its image among the eight
+  octants), with the C library's log, sqrt, sin and cos.
 """
 
 from __future__ import annotations
@@ -93,3 +97,18 @@ def normal_pair(keys, c: int) -> tuple[float, float]:
     w = word(key, gamma, c)
     return (normal(w & 0xFFFFFFFF, key2, gamma2, c, 0),
             normal(w >> 32, key2, gamma2, c, 1))
+
+
+def complex_normal(keys, c: int) -> tuple[float, float]:
+    """w ~ CN(0, 1) of counter c (Box and Muller): (re, im)."""
+    w = word(int(keys[0]), int(keys[1]), c)
+    radius = math.sqrt(-math.log(((w & 0xFFFFFFFF) + 0.5) / 2.0 ** 32))
+    phi = (((w >> 32) & 0x1FFFFFFF) + 0.5) * (math.pi / 4.0) / 2.0 ** 29
+    re, im = math.cos(phi), math.sin(phi)
+    if (w >> 61) & 1:  # the reflection on the diagonal: phi -> pi / 2 - phi
+        re, im = im, re
+    if (w >> 62) & 1:
+        re = -re
+    if w >> 63:
+        im = -im
+    return radius * re, radius * im

@@ -247,7 +247,8 @@ class Fading:
         self.large = large if kk == 1 else np.repeat(large[:, :, None], kk, axis=2)
         self.static = static
         self.rng = generator(seed, episode, Stream.FADING)
-        self.counter = ch.fading_generator == "counter"
+        self.counter = ch.fading_generator != "stream"
+        self.box_muller = ch.fading_generator == "box_muller"
         self.keys = counter_keys(seed, [episode], Stream.FADING_COUNTER)[0]
         self.rows: list[np.ndarray] = []
         self.rho = float(j0(2 * np.pi * ch.doppler_hz * TS))
@@ -261,7 +262,8 @@ class Fading:
 
     def _counter_row(self, i: int, block: bool) -> np.ndarray:
         """Row i of the counter-based generator: link l = (m N + n) K + k at counter i L + l;
-        AR(1): w = (a + i b) / sqrt 2 of the normal pair; block: |h|^2 = -log u."""
+        AR(1): w = (a + i b) / sqrt 2 of the normal pair (box_muller: the complex normal of
+        the word); block: |h|^2 = -log u."""
         size = int(np.prod(self.links))
         out = np.empty(size, dtype=float if block else complex)
         for lk in range(size):
@@ -269,6 +271,9 @@ class Fading:
             if block:
                 out[lk] = -np.log(counter.uniform(counter.word(int(self.keys[0]),
                                                                int(self.keys[1]), c)))
+            elif self.box_muller:  # w ~ CN(0, 1) itself
+                a, b = counter.complex_normal(self.keys, c)
+                out[lk] = a + 1j * b
             else:
                 a, b = counter.normal_pair(self.keys, c)
                 out[lk] = (a + 1j * b) / np.sqrt(2.0)
