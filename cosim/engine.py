@@ -718,32 +718,23 @@ def _sparse_kernels(medium: SparseMedium) -> tuple[Callable, Callable]:
     return single, multi
 
 
-DENSE_ONLY: tuple[str, ...] = ()
-"""Scheme kinds that read the whole gain matrix and run on the dense medium only: none of the
-built-in ones. MPR solves within each interference neighbourhood on the sparse medium
-(docs/mpr.md#sparse) and the sub-band allocators run on the neighbour graph
-(cosim/kernels/subband_sparse.py); plugin allocators and powers are refused there
-([`sparse_refusal`][cosim.engine.sparse_refusal])."""
+def sparse_refusal(spec: SchemeSpec, cls: type[Scheme] | None = None
+                   ) -> tuple[str, str] | None:
+    """(key, why) if ``spec`` cannot run on the sparse medium, else ``None``: its class (``cls``,
+    or the one ``spec.kind`` resolves to), or a sub-band scheme's allocator or power, does not
+    declare ``sparse`` in its ``MEDIA``
+    ([`Scheme.media_refusal`][cosim.schemes.base.Scheme.media_refusal]). Every built-in
+    declares it (MPR solves within each interference neighbourhood, docs/mpr.md#sparse; the
+    sub-band allocators run on the neighbour graph, cosim/kernels/subband_sparse.py); a plugin
+    is dense only unless it declares it: it may read ``medium.gain`` as [E, M, N(, K)], which
+    the sparse medium lays out as [E, N, slot(, K)]."""
+    from cosim.schemes import scheme_class
 
-
-def sparse_refusal(spec: SchemeSpec) -> tuple[str, str] | None:
-    """(key, why) if ``spec`` cannot run on the sparse medium, else ``None``: a kind of
-    [`DENSE_ONLY`][cosim.engine.DENSE_ONLY], or a sub-band scheme with a plugin's allocator or
-    power (they may read ``medium.gain`` as [E, M, N, K], which the sparse medium lays out as
-    [E, N, slot, K])."""
-    key = f"schemes.{spec.name}"
-    if spec.kind in DENSE_ONLY:
-        return key, f"a {spec.kind} scheme reads the whole gain matrix"
-    if spec.kind != "subband":
+    scheme = cls if cls is not None else scheme_class(spec.kind)
+    refused = scheme.media_refusal(spec.params, "sparse")
+    if refused is None:
         return None
-    from cosim.schemes.subband import ALLOCATORS, POWERS
-
-    for role, builtin in (("allocator", ALLOCATORS), ("power", POWERS)):
-        value = spec.params.get(role)
-        if value is not None and value not in builtin:
-            return (f"{key}.{role}", f"the plugin {role} {value!r} may read the whole gain "
-                    "matrix (the sparse medium keeps the neighbour lists only)")
-    return None
+    return f"schemes.{spec.name}.{refused[0]}", refused[1]
 
 
 def _run_batch(args: tuple[type, Scenario, SchemeSpec, int, list[int], bool | str]
@@ -769,11 +760,14 @@ def _scaled(progress: Callable[[float], None], k: int) -> Callable[[float], None
     return lambda f: progress(f * k)
 
 
-def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
+def check_runnable(scenario: Scenario, spec: SchemeSpec, cls: type[Scheme] | None = None
+                   ) -> None:
     """[`ScenarioError`][cosim.scenario.ScenarioError] if the scheme cannot run on the scenario's
     radio: a single-band-only scheme with K > 1 sub-bands, a sub-band scheme with K = 1, a
     scheme that reads the whole gain matrix or the downlink over the air on the sparse medium
-    (moving subnetworks run on it: cosim/moving_lists.py)."""
+    (moving subnetworks run on it: cosim/moving_lists.py). ``cls``: the scheme's class when
+    it is not the one ``spec.kind`` names by import (an instance given to
+    [`simulate`][cosim.engine.simulate])."""
     if scenario.radio.subbands > 1 and spec.kind in SINGLE_BAND_ONLY:
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
                             f"a {spec.kind} scheme works on one band: with sub-bands use "
@@ -783,7 +777,7 @@ def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
                             "a subband scheme needs radio.subbands >= 2")
     medium, why = medium_choice(scenario)
-    refused = sparse_refusal(spec) if medium == "sparse" else None
+    refused = sparse_refusal(spec, cls) if medium == "sparse" else None
     if refused is not None:
         raise ScenarioError(scenario.source, refused[0],
                             f"{refused[1]}, which the sparse medium does not hold ({why}); set "
@@ -935,7 +929,7 @@ def simulate(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Schem
     """
     batch_class = BatchSimulation if batch_class is None else batch_class
     spec, instance = scheme_spec(scenario, scheme)
-    check_runnable(scenario, spec)
+    check_runnable(scenario, spec, None if instance is None else type(instance))
     episodes = scenario.episodes if episodes is None else episodes
     seed = scenario.seed if seed is None else seed
     if episodes < 1 or batch_size < 1 or jobs < 1:

@@ -21,8 +21,14 @@ The class found must subclass the role's base
 [`cosim.schemes.base.Allocator`][cosim.schemes.base.Allocator],
 [`cosim.schemes.base.PowerPolicy`][cosim.schemes.base.PowerPolicy]). Anything wrong (no such name, a
 module that does not import, a missing attribute, a class of the wrong base, an entry point that
-fails to load) is one [`PluginError`][cosim.registry.PluginError] naming the route and the cause;
-the scenario loader turns it into ``file: schemes.x.kind: ...`` (exit code 2).
+fails to load, a ``MEDIA`` that is not a tuple of
+[`MEDIA_KINDS`][cosim.registry.MEDIA_KINDS]) is one [`PluginError`][cosim.registry.PluginError]
+naming the route and the cause; the scenario loader turns it into ``file: schemes.x.kind:
+...`` (exit code 2).
+
+Which radio media a scheme, allocator or power runs on is declared by its class's ``MEDIA``
+([`cosim.schemes.base.Parameterised`][cosim.schemes.base.Parameterised]; dense only unless
+it says more); [`media`][cosim.registry.media] reads it for a name.
 """
 
 from __future__ import annotations
@@ -37,6 +43,15 @@ from cosim.errors import UsageError
 GROUPS = {"scheme": "cosim.schemes", "allocator": "cosim.allocators", "power": "cosim.powers",
           "plant": "cosim.plants"}
 """Role -> the entry-point group its plugins are listed in."""
+
+MEDIA_KINDS = ("dense", "sparse")
+"""The radio media a class may declare in its ``MEDIA`` (``radio.interference.medium``:
+``dense``, the whole gain matrix [E, M, N(, K)]; ``sparse``, the neighbour lists of
+[`cosim.sparse_medium.SparseMedium`][cosim.sparse_medium.SparseMedium])."""
+
+BUILTIN_MEDIA: dict[str, dict[str, tuple[str, ...]]] = {role: {} for role in GROUPS}
+"""Role -> name -> the media of a built-in that is a name, not a class (the sub-band
+allocators and powers: [`declare_media`][cosim.registry.declare_media])."""
 
 _WORD = {"scheme": "scheme kind", "allocator": "allocator", "power": "power policy",
          "plant": "plant dynamics"}
@@ -93,6 +108,43 @@ def register_base(role: str, base: type) -> None:
 def register(role: str, name: str, target: Any) -> None:
     """Make ``name`` a built-in of ``role`` (cosim's own schemes, allocators and powers)."""
     BUILTINS[role][name] = target
+
+
+def declare_media(role: str, name: str, media: tuple[str, ...]) -> None:
+    """Declare the media of the built-in ``name`` of ``role`` that is run by name (a class
+    declares its own in ``MEDIA``)."""
+    BUILTIN_MEDIA[role][name] = tuple(media)
+
+
+def media(role: str, name: str) -> tuple[str, ...]:
+    """The radio media (of [`MEDIA_KINDS`][cosim.registry.MEDIA_KINDS]) the scheme kind,
+    allocator or power ``name`` runs on: its class's ``MEDIA`` (checked), or what a built-in
+    run by name declared ([`declare_media`][cosim.registry.declare_media]; dense only if
+    nothing). [`PluginError`][cosim.registry.PluginError] if ``name`` does not resolve.
+
+    Examples
+    --------
+    >>> import cosim.schemes  # registers the built-ins
+    >>> from cosim.registry import media
+    >>> media("scheme", "cica"), media("allocator", "sisa")
+    (('dense', 'sparse'), ('dense', 'sparse'))
+    """
+    target = resolve(role, name).target
+    if isinstance(target, type):
+        return check_media(name, target)
+    return BUILTIN_MEDIA[role].get(name, ("dense",))
+
+
+def check_media(name: str, cls: type) -> tuple[str, ...]:
+    """``cls.MEDIA`` (``("dense",)`` when it declares none) if it is a non-empty tuple of
+    [`MEDIA_KINDS`][cosim.registry.MEDIA_KINDS], else a
+    [`PluginError`][cosim.registry.PluginError] naming ``name``."""
+    declared = getattr(cls, "MEDIA", ("dense",))
+    if not (isinstance(declared, tuple) and declared
+            and all(isinstance(m, str) and m in MEDIA_KINDS for m in declared)):
+        raise PluginError(f"{name!r} declares MEDIA = {declared!r}: it must be a tuple of the "
+                          f"media it runs on, of {MEDIA_KINDS} (e.g. ('dense', 'sparse'))")
+    return declared
 
 
 def builtins(role: str) -> dict[str, Any]:
@@ -178,6 +230,8 @@ def _check_base(role: str, name: str, target: Any) -> None:
         what = type(target).__name__ if not isinstance(target, type) else target.__name__
         raise PluginError(f"{name!r} is not a {base.__module__}.{base.__name__} subclass "
                           f"(it is {what})")
+    if role != "plant":
+        check_media(name, target)
 
 
 def _first_line(exc: BaseException) -> str:

@@ -358,11 +358,25 @@ class Parameterised:
 
     PARAMS: ClassVar[Mapping[str, tuple[type, Any, Any, str]]] = {}
     POLICY: ClassVar[type[Policy] | None] = None
+    MEDIA: ClassVar[tuple[str, ...]] = ("dense",)
+    """The radio media (``radio.interference.medium``) the class runs on, of
+    [`cosim.registry.MEDIA_KINDS`][cosim.registry.MEDIA_KINDS]: ``("dense",)`` unless it
+    declares more. A class that reads ``view.medium`` only through what both media give
+    alike (``direct``, ``noise_mw``,
+    [`interferer_gain`][cosim.sparse_medium.interferer_gain]) or reads the sparse layout
+    where it is sparse ([`SparseMedium`][cosim.sparse_medium.SparseMedium]) declares
+    ``("dense", "sparse")``; one that does not is refused on the sparse medium in one line
+    ([`cosim.engine.sparse_refusal`][cosim.engine.sparse_refusal])."""
 
     def __init__(self, name: str, params: Mapping[str, Any]) -> None:
         self.name = name
         self.params = dict(params)
 
+    @classmethod
+    def media(cls) -> tuple[str, ...]:
+        """The media of ``MEDIA``, checked
+        ([`PluginError`][cosim.registry.PluginError] if it is not a tuple of media names)."""
+        return registry.check_media(cls.label(), cls)
 
     @classmethod
     def label(cls) -> str:
@@ -429,6 +443,38 @@ class Scheme(Parameterised, ABC):
     kind: ClassVar[str]
     subslots: int = 1
     FEEDBACK: ClassVar[bool] = False
+
+    @classmethod
+    def media_refusal(cls, params: Mapping[str, Any], medium: str) -> tuple[str, str] | None:
+        """Why the scheme with ``params`` cannot run on ``medium`` (``dense`` or ``sparse``):
+        ``(part, why)``, ``part`` the key under ``schemes.<name>`` that is refused (``kind``
+        for the scheme's own class; a ``subband`` scheme names its ``allocator`` or
+        ``power``), or ``None`` if it runs there (its class's ``MEDIA``).
+
+        Parameters
+        ----------
+        params : Mapping[str, Any]
+            The scheme's validated parameters.
+        medium : str
+            ``dense`` or ``sparse``.
+
+        Returns
+        -------
+        tuple of (str, str), or None
+            The refused key's last part and why, in words.
+
+        Examples
+        --------
+        >>> from cosim import Allocation, Scheme
+        >>> class Reads(Scheme):  # no MEDIA: dense only
+        ...     def allocate(self, view):
+        ...         return Allocation(view.medium.gain.diagonal(0, 1, 2), view.nonempty)
+        >>> Reads.media_refusal({}, "dense") is None
+        True
+        >>> Reads.media_refusal({}, "sparse")[0]
+        'kind'
+        """
+        return _media_refusal("scheme", cls.label(), cls.media(), medium, "kind")
 
     def start_batch(self, medium: RadioMedium) -> None:  # noqa: B027 - optional hook
         """Called once per episode batch before the first TTI."""
@@ -514,6 +560,17 @@ class PowerPolicy(Parameterised, ABC):
     @abstractmethod
     def power(self, view: SlotView, masks: np.ndarray) -> np.ndarray:
         """float [E, N] mW in [0, ``view.p_max_mw``]: the power of each subnetwork."""
+
+
+def _media_refusal(role: str, name: str, media: tuple[str, ...], medium: str, part: str
+                   ) -> tuple[str, str] | None:
+    """(part, why) if ``media`` does not hold ``medium``: the one-line reason of
+    [`Scheme.media_refusal`][cosim.schemes.base.Scheme.media_refusal]."""
+    if medium in media:
+        return None
+    return part, (f"the plugin {role} {name!r} may read the whole gain matrix (its class "
+                  f"declares MEDIA = {media!r}; one that reads the neighbour lists declares "
+                  "('dense', 'sparse'): docs/extending.md#sparse)")
 
 
 for _role, _base in (("scheme", Scheme), ("allocator", Allocator), ("power", PowerPolicy)):

@@ -52,6 +52,7 @@ class Cica(Scheme):
     policy); ``cost_source: controller`` uses the cost of the controller's newest state."""
 
     kind = "cica"
+    MEDIA = ("dense", "sparse")
     POLICY = CicaPolicy
     PARAMS = {
         **{p.name: (float, CicaPolicy.PAPER[p.name], p.valid, p.why) for p in CicaPolicy.PARAMS},

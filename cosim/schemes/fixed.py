@@ -9,6 +9,7 @@ from cosim.schemes.base import Allocation, Scheme, SlotView
 
 class FixedPower(Scheme):
     kind = "fixed"
+    MEDIA = ("dense", "sparse")
     PARAMS = {"power_mw": (float, 1.0, lambda v: v > 0, "must be > 0 mW")}
 
     _power: np.ndarray | None = None

@@ -83,6 +83,7 @@ class MaxProdRate(Scheme):
     """The MPR benchmark: per-TTI global optimum of the sum of log rates."""
 
     kind = "mpr"
+    MEDIA = ("dense", "sparse")
     PARAMS = {
         "p_min_dbm": (float, -40.0, lambda v: -200.0 < v < 100.0,
                       "must be a power in dBm (the lower bound p_lo > 0; default -40 dBm)"),

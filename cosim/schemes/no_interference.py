@@ -9,6 +9,7 @@ from cosim.schemes.base import Allocation, Scheme, SlotView
 
 class NoInterference(Scheme):
     kind = "no_interference"
+    MEDIA = ("dense", "sparse")
 
     _power: np.ndarray | None = None
     _p = 0.0

@@ -22,6 +22,7 @@ def owner(t: int, subslot: int, subslots: int, n: int) -> int:
 
 class RoundRobin(Scheme):
     kind = "round_robin"
+    MEDIA = ("dense", "sparse")
     PARAMS = {"subslots": (int, 5, lambda v: 1 <= v <= 100, "must be a whole number in 1..100")}
 
     def __init__(self, name: str, params: Mapping[str, Any]) -> None:

@@ -67,6 +67,7 @@ from cosim.schemes.base import (
     PowerPolicy,
     Scheme,
     SlotView,
+    _media_refusal,
 )
 from cosim.schemes.cica import cica_power
 from cosim.schemes.mpr import MaxProdRate
@@ -75,12 +76,17 @@ from cosim.sparse_medium import SparseMedium
 ALLOCATORS = ("fixed_random", "random", "sisa", "sequential_greedy", "colouring",
               "least_interfered", "control_aware")
 POWERS = ("fixed", "cica", "mpr")
+for _name in ALLOCATORS:  # on the sparse medium: the neighbour graph (module docstring)
+    registry.declare_media("allocator", _name, ("dense", "sparse"))
+for _name in POWERS:
+    registry.declare_media("power", _name, ("dense", "sparse"))
 
 
 class SubbandScheme(Scheme):
     """An allocator plus a power policy on K sub-bands (the module docstring)."""
 
     kind = "subband"
+    MEDIA = ("dense", "sparse")  # its allocator's and power's own: media_refusal
     _gens: list[np.random.Generator]  # the allocation streams of the batch's episodes
     _gens_for: np.ndarray | None
     PARAMS = {
@@ -115,6 +121,18 @@ class SubbandScheme(Scheme):
             if isinstance(found.target, type):
                 out[role] = found.target
         return out
+
+    @classmethod
+    def media_refusal(cls, params: Any, medium: str) -> tuple[str, str] | None:
+        """[`Scheme.media_refusal`][cosim.schemes.base.Scheme.media_refusal]: the allocator's
+        and the power's media ([`cosim.registry.media`][cosim.registry.media]: a plugin's
+        ``MEDIA``, a built-in's declaration), then the scheme's own."""
+        for role, default in (("allocator", "fixed_random"), ("power", "fixed")):
+            name = params.get(role, default)
+            refused = _media_refusal(role, name, registry.media(role, name), medium, role)
+            if refused is not None:
+                return refused
+        return super().media_refusal(params, medium)
 
     @classmethod
     def validate_params(cls, params: Any, prefix: str) -> dict[str, Any]:

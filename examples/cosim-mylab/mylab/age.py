@@ -7,6 +7,7 @@ from cosim import PowerPolicy, SlotView
 
 
 class AgePower(PowerPolicy):
+    MEDIA = ("dense", "sparse")  # reads the age of information, no gains
     PARAMS = {"full_at_ms": (float, 5.0, lambda v: v > 0, "must be > 0 ms")}
 
     def power(self, view: SlotView, masks: np.ndarray) -> np.ndarray:

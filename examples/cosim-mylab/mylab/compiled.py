@@ -17,6 +17,7 @@ def _curve(eta, k, eta0, p_max, out):
 
 
 class NumbaCica(Scheme):
+    MEDIA = ("dense", "sparse")  # reads the plants' costs, no gains
     PARAMS = {"k": (float, 0.12, lambda v: v > 0, "must be > 0"),
               "eta0": (float, 56.0, lambda v: v >= 0, "must be >= 0")}
     POLICY = NumpyCicaPolicy

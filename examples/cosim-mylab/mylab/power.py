@@ -23,6 +23,7 @@ class NumpyCicaPolicy(Policy):
 
 
 class NumpyCica(Scheme):
+    MEDIA = ("dense", "sparse")  # reads the plants' costs, no gains
     PARAMS = {"k": (float, 0.12, lambda v: v > 0, "must be > 0"),
               "eta0": (float, 56.0, lambda v: v >= 0, "must be >= 0")}
     POLICY = NumpyCicaPolicy
