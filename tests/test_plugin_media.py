@@ -285,6 +285,11 @@ def test_the_contracts_helpers_against_sums_by_hand(k):
     for e in range(2):
         for n in range(9):
             for b in range(k):
+                assert n not in tx[e, n] and sorted(tx[e, n]) == sorted(
+                    int(m) for m in index[e, n] if m >= 0 and m != n)
+                for j, m in enumerate(tx[e, n]):  # the gain from m to n, faded
+                    g_j = g[e, n, j] if k == 1 else g[e, n, j, b]
+                    assert g_j == fk[e, m, n, b]
                 pbar = sum(per[e, m, b] for m in range(9)) / 9
                 kept = [int(m) for m in index[e, n, 1:] if m >= 0]
                 want = sum(per[e, m, b] * fk[e, m, n, b] for m in kept) + pbar * dropped[e, n]
