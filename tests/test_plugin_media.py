@@ -302,3 +302,25 @@ def test_the_contracts_helpers_against_sums_by_hand(k):
                 assert math.isclose(float(np.asarray(dense_sum)[e, n, ...].ravel()[b]), every,
                                     rel_tol=1e-12)
     assert heard.shape == p.shape and kept_sum.shape == dense_sum.shape == sparse.direct.shape
+
+
+def test_rl_takes_its_sub_bands_from_a_sparse_capable_plugin_allocator(mylab):
+    """N = 60 at the paper's density, k = 16 (links dropped): the agents at 1 mW with the
+    full-load allocator's sub-bands get simulate's costs of the same scheme on the sparse
+    medium, and the allocator chose (its costs are not those of every sub-band)."""
+    pytest.importorskip("gymnasium")
+    from cosim.rl import SubnetworkVecEnv
+
+    side = 20.0 * (60 / 30) ** 0.5
+    sc = load_scenario(SUB, overrides=[
+        "deployment.subnetworks=60", f"deployment.area_m=[{side}, {side}]",
+        "deployment.placement_attempts=1000000", "radio.interference.medium=sparse",
+        "radio.interference.neighbours=16", "horizon_steps=120",
+        "schemes.fl={kind: subband, allocator: full_load, power: fixed, power_mw: 1.0}"])
+    env = SubnetworkVecEnv(sc, episodes=2, terminate_on_fall=False, subbands_from="fl")
+    env.reset(seed=6)
+    rewards = np.array([env.step(np.ones((120, 1)))[1] for _ in range(120)])
+    want = simulate(sc, "fl", episodes=2, seed=6).mean_lqr.ravel()
+    np.testing.assert_allclose(-rewards.mean(axis=0), want, rtol=1e-9)
+    every = simulate(sc, "fixed", episodes=2, seed=6).mean_lqr.ravel()
+    assert np.abs(every - want).max() > 1e-3
