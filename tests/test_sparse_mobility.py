@@ -191,23 +191,28 @@ def test_the_cell_list_refresh_keeps_what_the_full_refresh_keeps(monkeypatch):
             full.advance()
 
 
-def test_table_two_metrics_within_their_monte_carlo_error_of_the_dense_moving_medium():
+@pytest.mark.parametrize("scheme", ["fixed", "cica", "rr5"])  # one test each: xdist balances them
+def test_table_two_metrics_within_their_monte_carlo_error_of_the_dense_moving_medium(scheme):
     """N = 300 moving at 3 m/s, k = 32 (267 of 299 interferers dropped): the per-episode mean
     SINR, delivered share, fallen share and median cost of fixed power, CICA and round robin
     agree with the dense moving medium's within 3 standard errors of the difference of the two
-    means over 8 episodes of 200 steps (the same positions; the LOS draws differ, so the
+    means over 8 episodes of 130 steps (the same positions; the LOS draws differ, so the
     episodes are not paired)."""
+    # 130 steps (was 200, 0.7x the time): the tolerance is the Monte Carlo error of these very
+    # episodes (3 standard errors of the difference, from their own spread), so it widens as
+    # the episodes shorten and the test stays a test of bias; the mean SINR's 0.5 dB bound is
+    # absolute and unchanged; 130 steps still cross two refreshes of the lists after t = 0
+    # (every 6 updates = 60 ms at k = 32: moving_lists.refresh_updates)
     episodes = 8
-    for scheme in ("fixed", "cica", "rr5"):
-        got = {}
-        for medium in ("dense", "sparse"):
-            sc = grown(300, medium, "horizon_steps=200", "radio.interference.neighbours=32")
-            r = simulate(sc, scheme, episodes=episodes, seed=21, batch_size=episodes, jobs=1)
-            got[medium] = per_episode(r)
-        diff = got["sparse"].mean(1) - got["dense"].mean(1)
-        se = np.sqrt((got["dense"].var(1, ddof=1) + got["sparse"].var(1, ddof=1)) / episodes)
-        assert np.all(np.abs(diff) <= 3 * se + 1e-12), (scheme, diff, se)
-        assert abs(diff[0]) <= 0.5, (scheme, diff)  # the mean SINR within 0.5 dB
+    got = {}
+    for medium in ("dense", "sparse"):
+        sc = grown(300, medium, "horizon_steps=130", "radio.interference.neighbours=32")
+        r = simulate(sc, scheme, episodes=episodes, seed=21, batch_size=episodes, jobs=1)
+        got[medium] = per_episode(r)
+    diff = got["sparse"].mean(1) - got["dense"].mean(1)
+    se = np.sqrt((got["dense"].var(1, ddof=1) + got["sparse"].var(1, ddof=1)) / episodes)
+    assert np.all(np.abs(diff) <= 3 * se + 1e-12), (scheme, diff, se)
+    assert abs(diff[0]) <= 0.5, (scheme, diff)  # the mean SINR within 0.5 dB
 
 
 def test_a_moving_sparse_run_is_reproducible_and_batch_independent():

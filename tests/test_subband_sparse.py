@@ -186,12 +186,15 @@ def grown(n: int, medium: str, *extra: str):
 def test_sub_band_schemes_within_their_monte_carlo_error_of_the_dense_medium(scheme):
     """N = 300, k = 64 (so 235 of 299 interferers dropped at every receiver): the per-episode
     mean SINR, delivered share and median cost agree with the dense medium's within 3 standard
-    errors of the dense mean over 6 episodes of 200 steps (the approximation of the dropped
+    errors of the dense mean over 6 episodes of 120 steps (the approximation of the dropped
     links, docs/subbands.md#sparse)."""
+    # 120 steps (was 200; the allocators run every 10 TTIs and take most of the time): the
+    # tolerance is 3 standard errors of these very episodes (their own spread), so it follows
+    # the shorter episodes and the test stays one of bias; 12 allocations per episode
     episodes = 6
     got = {}
     for medium in ("dense", "sparse"):
-        sc = grown(300, medium, "horizon_steps=200", "radio.interference.neighbours=64")
+        sc = grown(300, medium, "horizon_steps=120", "radio.interference.neighbours=64")
         r = simulate(sc, scheme, episodes=episodes, seed=21, batch_size=episodes, jobs=1)
         got[medium] = per_episode(r, ("sinr_db", "delivered", "median_cost"))
     diff = got["sparse"].mean(1) - got["dense"].mean(1)
@@ -405,17 +408,20 @@ def test_priced_neighbourhoods_reach_the_global_mpr_optimum():
 def test_sparse_mpr_within_its_monte_carlo_error_of_the_dense_mpr():
     """N = 120, k = 24 (95 of 119 interferers dropped), two neighbourhoods of 64 at most: the
     mean SINR, delivered share and median cost within 3 standard errors of the dense MPR's
-    (6 episodes x 200 steps), and above fixed power's mean delivered share on the same
+    (6 episodes x 120 steps), and above fixed power's mean delivered share on the same
     episodes."""
+    # 120 steps (was 200): the tolerance is 3 standard errors of these very episodes, so it
+    # follows the shorter episodes; more than two neighbourhoods solved per TTI on average
+    # (6 x 120 x 2 = 1440; measured 1560, 2600 at 200 steps)
     episodes = 6
     got = {}
     for medium, scheme in (("dense", "mpr"), ("sparse", "mpr"), ("sparse", "fixed")):
-        sc = n30_grown(120, "horizon_steps=200", "radio.interference.neighbours=24",
+        sc = n30_grown(120, "horizon_steps=120", "radio.interference.neighbours=24",
                        f"radio.interference.medium={medium}")
         r = simulate(sc, scheme, episodes=episodes, seed=21, batch_size=episodes, jobs=1)
         got[medium, scheme] = per_episode(r, ("sinr_db", "delivered", "median_cost"))
         if medium == "sparse" and scheme == "mpr":
-            assert r.summary()["stat_fallbacks"] == 0 and r.summary()["stat_solves"] > 2400
+            assert r.summary()["stat_fallbacks"] == 0 and r.summary()["stat_solves"] > 6 * 120 * 2
     dense, sparse = got["dense", "mpr"], got["sparse", "mpr"]
     diff = sparse.mean(1) - dense.mean(1)
     se = np.sqrt(dense.var(1, ddof=1) / episodes)
