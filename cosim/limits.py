@@ -16,6 +16,7 @@ generated from this module: ``python -m tools.docs_tables``).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from cosim import sizing  # the medium a scenario uses (its names stay out of this module)
@@ -99,32 +100,107 @@ def batch_bytes(scenario: Any, episodes: int) -> int:
     """Bytes a batch of ``episodes`` takes, estimated from the medium the scenario uses
     ([`cosim.sizing.medium_choice`][cosim.sizing.medium_choice]; a
     [`Scenario`][cosim.scenario.whole.Scenario], or an int N: the dense
-    medium on one band with a static channel). Per link (N per receiver dense, k + 1 sparse):
-    the large-scale gain, the static gain and the channel's gain for each of K sub-bands (8
-    bytes each), the index of a kept link (sparse), and with fading over time h(t-1), h(t) and
-    two gain buffers per sub-band; per plant [`PLANT_BYTES`][cosim.limits.PLANT_BYTES]; and the
-    largest array of one episode's set-up (the dense channel: about six N x N temporaries and
-    the 2N x 2N shadowing covariance; the sparse one: a block of LOS draws, and the covariance or
-    the FFT map of the shadowing field)."""
+    medium on one band with a static channel).
+
+    Per link (N per receiver dense, k + 1 sparse), as ``cosim/engine.py`` and
+    ``cosim/fading.py`` (``ChannelState``) allocate them: the large-scale gain, the static gain
+    (moving: the copy updated in place) and the channel's gain for each of K sub-bands (8 bytes
+    each); the index of a kept link (sparse); with fading over time
+    [`fading_bytes`][cosim.limits.fading_bytes]; moving, the N x N LOS distances (dense) or the
+    kept links' gains and LOS distances (sparse) and the new large-scale gain of an update.
+    Per plant [`PLANT_BYTES`][cosim.limits.PLANT_BYTES]. Per episode of moving subnetworks the
+    shadowing map over the hall (``cosim/mobility.py``: one [nx, ny] field of 8-byte numbers
+    per episode, kept all episode): about 10 MB at N = 1,000. And the largest array of one
+    episode's set-up (the dense channel: about six N x N temporaries and the 2N x 2N
+    shadowing covariance; the sparse one: a block of LOS draws, and the covariance or the FFT
+    map of the shadowing field; moving: the torus of the map's FFT).
+
+    Parameters
+    ----------
+    scenario : Scenario or int
+        The scenario, or N for the dense medium on one band with a static channel.
+    episodes : int
+        The episodes simulated together.
+
+    Returns
+    -------
+    int
+        The estimate in bytes (an upper one: ``tests/test_limits_memory.py`` holds it within
+        a factor of the measured resident memory of real runs).
+    """
     if isinstance(scenario, int):
         n = scenario
         return episodes * n * (n * 8 * 3 + PLANT_BYTES) + _dense_setup_bytes(n)
     from cosim.shadow_map import grid_shape
 
     n, k, cfg = scenario.deployment.subnetworks, scenario.radio.subbands, scenario.channel
+    moving = scenario.deployment.mobility.moving
     sparse = sizing.medium_choice(scenario)[0] == "sparse"
     links = sizing.slots(scenario) if sparse else n
-    moving = cfg.fading_model != "static" or scenario.deployment.mobility.moving
-    per_link = 8 * (1 + 2 * k) + (8 if sparse else 0) + (8 * 6 * k if moving else 0)
-    if not sparse:
+    per_link = 8 * (1 + 2 * k) + (8 if sparse else 0) + fading_bytes(scenario)
+    if moving:  # cosim/mobility.py los_until [E, N, N]; cosim/moving_lists.py _large, _los
+        per_link += 8 + (16 if sparse else 8)
+    nx, ny = grid_shape(scenario.deployment.area_m, cfg.shadowing_grid_m)
+    per_episode = n * (links * per_link + PLANT_BYTES) + (8 * nx * ny if moving else 0)
+    if moving:  # no static channel drawn: each episode's map is drawn on its torus instead
+        # (its transient copy while the maps are stacked comes after the torus is freed)
+        setup = _torus_bytes(scenario) + (8 * n * links if sparse else _dense_setup_bytes(n))
+    elif not sparse:
         setup = _dense_setup_bytes(n)
     elif n <= sizing.CHOLESKY_MAX:
         setup = 8 * (sizing.BLOCK_ROWS * n + 2 * (2 * n) ** 2)
     else:  # the shadowing map: its torus of complex numbers and the normals behind them
-        pad = int(4 * cfg.shadowing_correlation_m / cfg.shadowing_grid_m)
-        nx, ny = grid_shape(scenario.deployment.area_m, cfg.shadowing_grid_m)
-        setup = 8 * sizing.BLOCK_ROWS * n + 16 * 3 * (nx + pad) * (ny + pad)
-    return episodes * n * (links * per_link + PLANT_BYTES) + setup
+        setup = 8 * sizing.BLOCK_ROWS * n + _torus_bytes(scenario)
+    return episodes * per_episode + setup
+
+
+def fading_bytes(scenario: Any) -> int:
+    """Bytes per link that fading over time adds (``cosim/fading.py``, ``ChannelState``), for
+    each of K sub-bands: AR(1) with counter draws its state h(t-1) as one [2, E, L] array of
+    8-byte numbers updated in place (16) and two gain buffers used in turn (16); with the
+    numpy stream h as two arrays (16), the buffers (16) and a chunk of ``FADING_CHUNK``
+    complex innovations per link (16 each, twice while the episodes' chunks are stacked);
+    block fading |h|^2 of the block (8, or the stream's chunk of ``FADING_CHUNK``) and the
+    gain it makes (8); none when the channel is static (moving: a copy of the gain per
+    update, 8).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario (its ``channel``, ``radio.subbands`` and ``deployment.mobility``).
+
+    Returns
+    -------
+    int
+        Bytes per link, all K sub-bands together.
+    """
+    from cosim.fading import FADING_CHUNK
+
+    cfg, k = scenario.channel, scenario.radio.subbands
+    moving = scenario.deployment.mobility.moving
+    model = cfg.fading_model if cfg.fading == "rayleigh" else "static"
+    if moving and model == "static" and cfg.fading == "rayleigh":
+        model = "ar1"  # a moving link fades (ChannelState: AR(1) at the speed's correlation)
+    stream = cfg.fading_generator == "stream"
+    if model == "ar1":
+        return k * (16 + 16 + (2 * 16 * FADING_CHUNK if stream else 0))
+    if model == "block":
+        return k * ((2 * 8 * FADING_CHUNK if stream else 16) + 8)
+    return 8 * k if moving else 0
+
+
+def _torus_bytes(scenario: Any) -> int:
+    """The shadowing map's draw (``cosim/shadow_map.py``, ``shadowing_map``): on a torus of
+    next_fast_len(side + 4 d_c / grid) nodes per side, the normals (16 bytes a node), the
+    complex spectrum (16) and its first FFT pass (16)."""
+    from scipy import fft
+
+    from cosim.shadow_map import grid_shape
+
+    cfg = scenario.channel
+    pad = math.ceil(4 * cfg.shadowing_correlation_m / cfg.shadowing_grid_m)
+    nx, ny = grid_shape(scenario.deployment.area_m, cfg.shadowing_grid_m)
+    return 16 * 3 * fft.next_fast_len(nx + pad) * fft.next_fast_len(ny + pad)
 
 
 def _dense_setup_bytes(n: int) -> int:
