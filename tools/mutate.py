@@ -63,6 +63,8 @@ TESTS = [
     "tests/test_subband_sparse.py",
     "tests/test_sparse_mobility.py",
     "tests/test_recording.py",
+    "tests/test_limits_memory.py",
+    "tests/test_moving_sparse_allocators.py",
 ]
 # engine-against-engine (v2 against v1) and golden-output comparisons: never used here
 EXCLUDED = re.compile(r"test_engine_v2|test_buffers|golden")  # v1 is gone: golden only
@@ -442,6 +444,14 @@ MUTANTS = [
     Mutant("hall_full_trace", "cosim/recording.py",
            '"thin" if scenario.deployment.subnetworks > HALL_SUBNETWORKS else True',
            'True', "a large hall re-simulated with the full trace"),
+    # the memory a batch takes (cosim/limits.py)
+    Mutant("batch_bytes_without_maps", "cosim/limits.py",
+           "(8 * nx * ny if moving else 0)", "0",
+           "a moving batch's shadowing maps left out of its memory estimate"),
+    Mutant("batch_bytes_ar1_state_once", "cosim/limits.py",
+           "return k * (16 + 16 + (2 * 16 * FADING_CHUNK if stream else 0))",
+           "return k * (16 + (2 * 16 * FADING_CHUNK if stream else 0))",
+           "the AR(1) state or one of the two gain buffers left out"),
     # what a result was made with
     Mutant("made_with_ignores_blas", "cosim/provenance.py",
            'groups: tuple[str, ...] = ("python", "packages", "blas")) -> list[str]:',
