@@ -186,15 +186,12 @@ def grown(n: int, medium: str, *extra: str):
 def test_sub_band_schemes_within_their_monte_carlo_error_of_the_dense_medium(scheme):
     """N = 300, k = 64 (so 235 of 299 interferers dropped at every receiver): the per-episode
     mean SINR, delivered share and median cost agree with the dense medium's within 3 standard
-    errors of the dense mean over 6 episodes of 120 steps (the approximation of the dropped
+    errors of the dense mean over 6 episodes of 200 steps (the approximation of the dropped
     links, docs/subbands.md#sparse)."""
-    # 120 steps (was 200; the allocators run every 10 TTIs and take most of the time): the
-    # tolerance is 3 standard errors of these very episodes (their own spread), so it follows
-    # the shorter episodes and the test stays one of bias; 12 allocations per episode
     episodes = 6
     got = {}
     for medium in ("dense", "sparse"):
-        sc = grown(300, medium, "horizon_steps=120", "radio.interference.neighbours=64")
+        sc = grown(300, medium, "horizon_steps=200", "radio.interference.neighbours=64")
         r = simulate(sc, scheme, episodes=episodes, seed=21, batch_size=episodes, jobs=1)
         got[medium] = per_episode(r, ("sinr_db", "delivered", "median_cost"))
     diff = got["sparse"].mean(1) - got["dense"].mean(1)
