@@ -156,8 +156,9 @@ def batch_bytes(scenario: Any, episodes: int) -> int:
 
 def fading_bytes(scenario: Any) -> int:
     """Bytes per link that fading over time adds (``cosim/fading.py``, ``ChannelState``), for
-    each of K sub-bands: AR(1) with counter draws its state h(t-1) as one [2, E, L] array of
-    8-byte numbers updated in place (16) and two gain buffers used in turn (16); with the
+    each of K sub-bands: AR(1) with counter draws (``counter``, ``box_muller``) its state
+    h(t-1) as one [2, E, L] array of 8-byte numbers updated in place (16) and two gain
+    buffers used in turn (16); with the
     numpy stream h as two arrays (16), the buffers (16) and a chunk of ``FADING_CHUNK``
     complex innovations per link (16 each, twice while the episodes' chunks are stacked);
     block fading |h|^2 of the block (8, or the stream's chunk of ``FADING_CHUNK``) and the

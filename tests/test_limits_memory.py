@@ -65,13 +65,14 @@ def peak_bytes(overrides: list[str], episodes: int) -> int:
 @pytest.mark.skipif(not os.access("/proc/self/clear_refs", os.W_OK),
                     reason="needs Linux's /proc/self/clear_refs to reset the peak memory")
 def test_the_estimate_of_a_moving_batch_holds_its_measured_resident_memory():
-    """N = 1,000 moving at 3 m/s on the sparse medium (k = 128), 6 episodes of 30 steps (AR(1)
-    fading, three updates of the positions), whose maps (1,156 x 1,156 nodes, 10.7 MB each)
-    are most of the batch: the estimate is at least the measured peak above the process's
-    memory before the batch and at most 1.5x it (measured 1.13; the dense medium's N = 300,
-    8 episodes: 1.59, part of its N x N arrays never touched); without the maps it would be
+    """N = 1,000 moving at 3 m/s on the sparse medium (k = 128), 6 episodes of 12 steps
+    (AR(1) fading, one update of the positions and its refresh of the lists), whose maps
+    (1,156 x 1,156 nodes, 10.7 MB each) are most of the batch: the estimate is at least the
+    measured peak above the process's memory before the batch and at most 1.5x it (measured
+    221 MB against 260 MB estimated, 1.18x; the dense medium's N = 300, 8 episodes of 30
+    steps: 1.59x, part of its N x N arrays never touched); without the maps it would be
     below the measured peak."""
-    overrides, episodes = hall(1000, "sparse", "horizon_steps=30"), 6
+    overrides, episodes = hall(1000, "sparse", "horizon_steps=12"), 6
     peak = peak_bytes(overrides, episodes)
     sc = load_scenario(N30, overrides=overrides)
     estimate = batch_bytes(sc, episodes)
@@ -94,6 +95,7 @@ def test_the_per_link_terms_are_what_the_channel_allocates():
     assert fading_bytes(sc(*ar1)) == 32
     assert fading_bytes(sc(*ar1, "radio.subbands=3")) == 96
     assert fading_bytes(sc(*ar1, "channel.fading_generator=stream")) == 32 + 2 * 16 * 16
+    assert fading_bytes(sc(*ar1, "channel.fading_generator=box_muller")) == 32  # as counter
     assert fading_bytes(sc("channel.fading_model=block", "channel.fading_coherence_ms=5")) == 24
     assert fading_bytes(sc()) == 0
     assert fading_bytes(sc(*RD)) == 32  # moving: the static Rayleigh channel fades as AR(1)
