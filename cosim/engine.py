@@ -502,23 +502,51 @@ class BatchSimulation:
         # placed actuators: their own links (docs/model.md#actuators), else the uplink's
         # matrix read the other way (the actuator sits with its sensor)
         placed = self.setup.downlink_gain
+        if isinstance(medium, SparseMedium):  # the neighbour lists' downlink
+            yield from self._sparse_downlink(after, placed)
+            return
         for t in range(self.steps):
             yield after.event
-            alloc = self.last_alloc
-            assert alloc is not None  # the radio stream decided this TTI
-            power = self.dl_power if alloc.downlink_power_mw is None else alloc.downlink_power_mw
-            if self.dl_follows and alloc.downlink_power_mw is None:  # the uplink's power
-                power = np.minimum(self.ul_power, self.dl_max_mw)
+            power, mask, isolated = self._downlink_decision(self.last_alloc)
             both = medium.gain if placed is None else placed
-            if multi:
-                mask = self.all_bands if alloc.subbands is None else alloc.subbands
-                gain = both
-            else:
-                mask, gain = self.dl_mask, both.reshape(e, n, n, 1)
-            # the no-interference benchmark isolates the downlink too; a round-robin sub-slot's
-            # isolation (its one transmitter) is the uplink's only: the commands share the band
-            isolated = alloc.isolated and alloc.only is None
+            gain = both if multi else both.reshape(e, n, n, 1)
             downlink(st.plant_i, st.dl_both, st.meter_f, gain, power, mask, isolated, link, t)
+            self.downlinked.fire(t)
+
+    def _downlink_decision(self, alloc: Allocation | None
+                           ) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The downlink's powers, sub-band masks and isolation of the TTI whose uplink ended
+        with ``alloc`` ([`downlink_process`][cosim.engine.BatchSimulation.downlink_process])."""
+        assert alloc is not None  # the radio stream decided this TTI
+        power = self.dl_power if alloc.downlink_power_mw is None else alloc.downlink_power_mw
+        if self.dl_follows and alloc.downlink_power_mw is None:  # the uplink's power
+            power = np.minimum(self.ul_power, self.dl_max_mw)
+        mask = self.dl_mask
+        if self.subbands > 1:
+            mask = self.all_bands if alloc.subbands is None else alloc.subbands
+        # the no-interference benchmark isolates the downlink too; a round-robin sub-slot's
+        # isolation (its one transmitter) is the uplink's only: the commands share the band
+        return power, mask, alloc.isolated and alloc.only is None
+
+    def _sparse_downlink(self, after: RecurringEvent, placed: np.ndarray | None
+                         ) -> Generator[Any, Any, None]:
+        """The downlink stream on the sparse medium (cosim/kernels/downlink.py,
+        ``downlink_sparse``): with the actuators at their sensors the uplink's lists read the
+        other way, their current gains (the fading's), and the uplink's dropped links summed
+        by transmitter; placed actuators: their own lists
+        ([`cosim.neighbours.actuator_lists`][cosim.neighbours.actuator_lists])."""
+        st, medium, link, setup = self.state, self.medium, self.downlink_link, self.setup
+        assert isinstance(medium, SparseMedium) and setup.downlink_dropped is not None
+        downlink = kernels.downlink_sparse
+        multi = self.subbands > 1
+        for t in range(self.steps):
+            yield after.event
+            power, mask, isolated = self._downlink_decision(self.last_alloc)
+            gain, index = (medium.gain, medium.index) if placed is None else \
+                (placed, setup.downlink_index)
+            lists = (gain if multi else gain[..., None], index, setup.downlink_dropped,
+                     placed is None)
+            downlink(st.plant_i, st.dl_both, st.meter_f, lists, power, mask, isolated, link, t)
             self.downlinked.fire(t)
 
     def decision_process(self):
@@ -772,8 +800,9 @@ def _scaled(progress: Callable[[float], None], k: int) -> Callable[[float], None
 def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
     """[`ScenarioError`][cosim.scenario.ScenarioError] if the scheme cannot run on the scenario's
     radio: a single-band-only scheme with K > 1 sub-bands, a sub-band scheme with K = 1, a
-    scheme that reads the whole gain matrix or the downlink over the air on the sparse medium
-    (moving subnetworks run on it: cosim/moving_lists.py)."""
+    scheme that reads the whole gain matrix on the sparse medium, or the downlink over the air
+    there with moving subnetworks (the downlink's lists are the episode's; static ones run,
+    docs/model.md#sparse-interference)."""
     if scenario.radio.subbands > 1 and spec.kind in SINGLE_BAND_ONLY:
         raise ScenarioError(scenario.source, f"schemes.{spec.name}",
                             f"a {spec.kind} scheme works on one band: with sub-bands use "
@@ -798,10 +827,11 @@ def check_runnable(scenario: Scenario, spec: SchemeSpec) -> None:
         raise ScenarioError(scenario.source, "deployment.actuator_distance_m",
                             "placed actuators keep the episode's static links: they need "
                             "deployment.mobility.model: static and channel.fading_model: static")
-    if medium == "sparse" and scenario.radio.downlink == "over_the_air":
+    if medium == "sparse" and scenario.radio.downlink == "over_the_air" and \
+            scenario.deployment.mobility.moving:
         raise ScenarioError(scenario.source, "radio.interference.medium",
-                            "the downlink over the air reads the whole gain matrix, which the "
-                            f"sparse medium does not hold ({why}); set medium: dense")
+                            "the downlink over the air on the sparse medium keeps the episode's "
+                            f"lists ({why}): it needs static subnetworks; set medium: dense")
 
 
 def scheme_spec(scenario: Scenario, scheme: str | SchemeSpec | type[Scheme] | Scheme

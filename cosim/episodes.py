@@ -15,7 +15,7 @@ import numpy as np
 
 from cosim.channel import large_scale_gain, with_static_fading
 from cosim.deployment import Layout, place, place_actuators
-from cosim.neighbours import Neighbours, neighbour_channel, static_fading
+from cosim.neighbours import Neighbours, actuator_lists, neighbour_channel, static_fading
 from cosim.radio import noise_power_mw
 from cosim.rng import Stream, generator
 from cosim.scenario import Scenario
@@ -38,7 +38,13 @@ class BatchSetup:
     (``deployment.actuator_distance_m``, docs/model.md#actuators): their positions
     ``actuator[e, n, :]`` and ``downlink_gain[e, m, n]`` (``[e, m, n, k]``) from access point
     n to actuator m, the orientation of ``gain`` (else ``None``: the downlink uses ``gain``,
-    the actuator being where the sensor is)."""
+    the actuator being where the sensor is). On the sparse medium
+    (docs/model.md#sparse-interference) the downlink's dropped sums ``downlink_dropped[e, n]``:
+    with the actuators at their sensors the uplink's dropped links summed by transmitter (the
+    transposed lists' background); with placed actuators their own lists, actuator n's
+    access points ``downlink_index[e, n, j]`` (slot 0: its own), ``downlink_gain[e, n, j(,
+    k)]`` their gains and ``downlink_dropped[e, n]`` the dropped ones' large-scale gains
+    ([`cosim.neighbours.actuator_lists`][cosim.neighbours.actuator_lists])."""
 
     episodes: np.ndarray
     layouts: list[Layout]
@@ -53,6 +59,8 @@ class BatchSetup:
     packet_bytes: np.ndarray | None = None
     actuator: np.ndarray | None = None
     downlink_gain: np.ndarray | None = None
+    downlink_index: np.ndarray | None = None
+    downlink_dropped: np.ndarray | None = None
 
 
 def draw_classes(scenario: Scenario, rng: np.random.Generator
@@ -95,6 +103,7 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int],
     placed = scenario.deployment.actuator_distance_m is not None
     actuators: list[np.ndarray] = []
     dl_gains: list[np.ndarray] = []
+    dl_lists: list[Neighbours] = []
     drawn = [draw_classes(scenario, generator(seed, ep, Stream.CLASSES)) for ep in episodes] \
         if scenario.deployment.classes else None
     for i, ep in enumerate(episodes):
@@ -122,8 +131,15 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int],
                                   generator(seed, ep, Stream.ACTUATORS))
             actuators.append(act)
             rng = generator(seed, ep, Stream.ACTUATOR_CHANNEL)
-            dl_large = large_scale_gain(Layout(ap=layout.ap, sensor=act), scenario.channel, rng)
-            dl_gains.append(with_static_fading(dl_large, scenario.channel, rng, radio.subbands))
+            if sparse:  # actuator n's k strongest access points (cosim/neighbours.py)
+                dl_nb, dl_gain = actuator_lists(layout.ap, act, scenario, rng, noise)
+                dl_lists.append(dl_nb)
+                dl_gains.append(dl_gain)
+            else:
+                dl_large = large_scale_gain(Layout(ap=layout.ap, sensor=act), scenario.channel,
+                                            rng)
+                dl_gains.append(with_static_fading(dl_large, scenario.channel, rng,
+                                                   radio.subbands))
         if scenario.traffic.phase == "random":
             rng = generator(seed, ep, Stream.PHASE)
             high = scenario.traffic.period_ms if drawn is None else drawn[i][1]
@@ -146,7 +162,17 @@ def draw_setup(scenario: Scenario, seed: int, episodes: Sequence[int],
         packet_bytes=None if drawn is None else np.stack([d[2] for d in drawn]),
         actuator=np.stack(actuators) if placed else None,
         downlink_gain=np.stack(dl_gains) if placed else None,
+        downlink_index=np.stack([nb.index for nb in dl_lists]) if dl_lists else None,
+        downlink_dropped=_downlink_dropped(lists, dl_lists) if sparse else None,
     )
+
+
+def _downlink_dropped(lists: list[Neighbours], placed: list[Neighbours]) -> np.ndarray:
+    """[e, n]: the placed actuators' dropped sums, else the uplink's dropped links summed by
+    transmitter (zeros where the lists do not count them: moving subnetworks)."""
+    if placed:
+        return np.stack([nb.dropped for nb in placed])
+    return np.stack([np.zeros_like(nb.dropped) if nb.out is None else nb.out for nb in lists])
 
 
 def _scale(values: Sequence[float]) -> float | np.ndarray:

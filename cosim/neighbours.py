@@ -9,15 +9,16 @@ sparse medium adds D_n times the slot's mean transmit power as a background
 (docs/model.md#sparse-interference states and proves the error bound).
 
 Arrays are per episode (stacked over the batch by
-[`cosim.episodes.draw_setup`][cosim.episodes.draw_setup]): ``index[n, j]`` the transmitter
-of slot j of receiver n (slot 0: n's own sensor; -1: an empty slot), ``large[n, j]`` its
-large-scale gain (0 in an empty slot) and ``dropped[n]`` =
-D_n. Memory O(N k). Up to [`EXACT_MAX`][cosim.neighbours.EXACT_MAX] subnetworks the pairs are
-visited once, in blocks of transmitters, and the gains are those of the dense channel, draw
-for draw (the same LOS draws, row-major, and the same shadowing field, drawn exactly at the
-points); beyond, a cell list visits only the nearby pairs (O(N k) time), the shadowing comes
-from the FFT map of [`cosim.shadow_map`][cosim.shadow_map] and the far links enter D_n as their
-mean gain.
+[`cosim.episodes.draw_setup`][cosim.episodes.draw_setup]): ``index[n, j]`` the transmitter of
+slot j of receiver n (slot 0: n's own sensor; -1: an empty slot), ``large[n, j]`` its large-
+scale gain (0 in an empty slot), ``dropped[n]`` = D_n and ``out[m]`` = sum_{n: m dropped from
+K_n} G_mn, the dropped links summed by transmitter (the transposed lists' background: the
+downlink over the air, docs/model.md#sparse-interference). Memory O(N k). Up to
+[`EXACT_MAX`][cosim.neighbours.EXACT_MAX] subnetworks the pairs are visited once, in blocks of
+transmitters, and the gains are those of the dense channel, draw for draw (the same LOS draws,
+row-major, and the same shadowing field, drawn exactly at the points); beyond, a cell list
+visits only the nearby pairs (O(N k) time), the shadowing comes from the FFT map of
+[`cosim.shadow_map`][cosim.shadow_map] and the far links enter D_n as their mean gain.
 """
 
 from __future__ import annotations
@@ -49,12 +50,14 @@ them (an interferer beyond NEAR_CELLS cells is farther than all of them but a fe
 
 @dataclass(frozen=True)
 class Neighbours:
-    """The sparse channel of one episode: ``index[n, j]``, ``large[n, j]`` and ``dropped[n]``
-    (module docstring); slot 0 of every receiver is its own link."""
+    """The sparse channel of one episode: ``index[n, j]``, ``large[n, j]``, ``dropped[n]`` and
+    ``out[m]`` (module docstring; ``None``: not counted); slot 0 of every receiver is its own
+    link."""
 
     index: np.ndarray
     large: np.ndarray
     dropped: np.ndarray
+    out: np.ndarray | None = None
 
 
 def cutoff_gain(scenario: Scenario, noise_mw: float) -> float:
@@ -79,24 +82,27 @@ def shadowing_field(layout: Layout, cfg: Channel, area_m: tuple[float, float],
 
 
 def neighbour_channel(layout: Layout, scenario: Scenario, rng: np.random.Generator,
-                      noise_mw: float) -> Neighbours:
+                      noise_mw: float, cutoff: float | None = None) -> Neighbours:
     """The neighbour lists of one episode from its layout and its ``CHANNEL`` stream. Up to
     [`EXACT_MAX`][cosim.neighbours.EXACT_MAX] subnetworks every pair is visited, in the dense
     channel's draw order (LOS draws, then the field), so the gains and the dropped sums are the
     dense channel's; beyond, only the pairs of nearby cells
-    ([`near_lists`][cosim.neighbours.near_lists]). Memory O(N k) either way."""
+    ([`near_lists`][cosim.neighbours.near_lists]). Memory O(N k) either way. ``cutoff``: the
+    smallest large-scale gain kept (default [`cutoff_gain`][cosim.neighbours.cutoff_gain], the
+    uplink's)."""
     cfg, n, s = scenario.channel, len(layout.ap), slots(scenario)
     random_los = cfg.los_mode == "random"
     params = np.array([cfg.min_distance_m, math.log1p(-cfg.clutter_density) / cfg.clutter_size_m,
                        math.log10(cfg.carrier_ghz), cfg.shadowing_correlation_m,
                        cfg.shadowing_std_db_los, cfg.shadowing_std_db_nlos,
-                       cutoff_gain(scenario, noise_mw), float(random_los)])
+                       cutoff_gain(scenario, noise_mw) if cutoff is None else cutoff,
+                       float(random_los)])
     index = np.full((n, s), -1, dtype=np.int64)
     large = np.zeros((n, s))
-    dropped = np.zeros(n)
+    dropped, out = np.zeros(n), np.zeros(n)
     if n > EXACT_MAX:
-        near_lists(layout, scenario, rng, params, index, large, dropped)
-        return Neighbours(index=index, large=large, dropped=dropped)
+        near_lists(layout, scenario, rng, params, index, large, (dropped, out))
+        return Neighbours(index=index, large=large, dropped=dropped, out=out)
     from cosim.kernels.neighbours import select_block
 
     draws = []  # the dense channel draws its N x N LOS numbers first, row-major
@@ -108,12 +114,13 @@ def neighbour_channel(layout: Layout, scenario: Scenario, rng: np.random.Generat
         m1 = min(n, m0 + BLOCK_ROWS)
         select_block((layout.sensor, layout.ap, z[:n], z[n:]), m0, m1,
                      (draws[b] if random_los else none, random_los), params,
-                     (index, large, dropped))
-    return Neighbours(index=index, large=large, dropped=dropped)
+                     (index, large, dropped, out))
+    return Neighbours(index=index, large=large, dropped=dropped, out=out)
 
 
 def near_lists(layout: Layout, scenario: Scenario, rng: np.random.Generator, params: np.ndarray,
-               index: np.ndarray, large: np.ndarray, dropped: np.ndarray) -> None:
+               index: np.ndarray, large: np.ndarray,
+               sums: tuple[np.ndarray, np.ndarray]) -> None:
     """The lists of a large hall in O(N k): the hall is cut into square cells of side c, sized
     so that the (2 [`NEAR_CELLS`][cosim.neighbours.NEAR_CELLS] + 1)^2 cells around a receiver
     hold about [`NEAR_SHARE`][cosim.neighbours.NEAR_SHARE] k transmitters at the scenario's
@@ -125,8 +132,20 @@ def near_lists(layout: Layout, scenario: Scenario, rng: np.random.Generator, par
     links from farther cells, never closer than NEAR_CELLS c, are added to the dropped sums as
     their mean over LOS and the transmitters' shadowing at the cells' centres' distance
     ([`cosim.kernels.neighbours.far_field`][cosim.kernels.neighbours.far_field]), times the
-    receiver's own shadowing factor."""
-    from cosim.kernels.neighbours import far_field, near_counts, near_reach, select_near
+    receiver's own shadowing factor. ``sums`` = (dropped, out): the dropped sums by receiver and
+    by transmitter ([`Neighbours`][cosim.neighbours.Neighbours]); a transmitter's far links
+    are added to ``out`` the same way, by the receivers' cells whose reach it lies beyond
+    ([`cosim.kernels.neighbours.far_field_out`][cosim.kernels.neighbours.far_field_out]), times
+    the transmitter's own shadowing factor."""
+    from cosim.kernels.neighbours import (
+        far_field,
+        far_field_out,
+        near_counts,
+        near_reach,
+        select_near,
+    )
+
+    dropped, out = sums
 
     dep, n = scenario.deployment, len(layout.ap)
     width, height = dep.area_m
@@ -152,12 +171,18 @@ def near_lists(layout: Layout, scenario: Scenario, rng: np.random.Generator, par
     los_u = rng.random(total) if random_los else np.zeros(0)
     z = shadowing_field(layout, scenario.channel, dep.area_m, rng)
     select_near((layout.sensor, layout.ap, z[:n], z[n:]), (order, starts, rx, gy, reach),
-                (los_u, random_los), params, (index, large, dropped))
+                (los_u, random_los), params, (index, large, dropped, out))
     # the far links are NLOS but for a vanishing share (P_LOS(2c) < 1e-5 at the paper's
     # clutter) and d >> d_c, so S = sigma_NLOS (Z_tx + Z_rx) / sqrt 2 given the receiver's Z_rx
     own = np.exp(-scenario.channel.shadowing_std_db_nlos * z[n:] * math.log(10.0) / 10.0
                  / math.sqrt(2.0))
     dropped += far_field(cell, counts, reach, params)[rx[:, 0], rx[:, 1]] * own
+    # the same far links by transmitter (the link's S is symmetric in its two ends): the
+    # receivers per cell, the sensor's own factor
+    rx_counts = np.bincount(rx[:, 0] * gy + rx[:, 1], minlength=gx * gy).reshape(gx, gy)
+    own_tx = np.exp(-scenario.channel.shadowing_std_db_nlos * z[:n] * math.log(10.0) / 10.0
+                    / math.sqrt(2.0))
+    out += far_field_out(cell, rx_counts.astype(float), reach, params)[tx[:, 0], tx[:, 1]] * own_tx
 
 
 def static_fading(nb: Neighbours, scenario: Scenario, rng: np.random.Generator) -> np.ndarray:
@@ -179,7 +204,7 @@ def from_dense(large: np.ndarray, keep: int, cutoff: float) -> Neighbours:
     s = 1 + min(keep, n - 1)
     index = np.full((n, s), -1, dtype=np.int64)
     out = np.zeros((n, s))
-    dropped = np.zeros(n)
+    dropped, by_tx = np.zeros(n), np.zeros(n)
     for rx in range(n):
         col = large[:, rx].copy()
         col[rx] = -1.0
@@ -192,4 +217,64 @@ def from_dense(large: np.ndarray, keep: int, cutoff: float) -> Neighbours:
         mask[kept] = False
         mask[rx] = False
         dropped[rx] = large[mask, rx].sum()
-    return Neighbours(index=index, large=out, dropped=dropped)
+        by_tx[mask] += large[mask, rx]
+    return Neighbours(index=index, large=out, dropped=dropped, out=by_tx)
+
+
+def lists_of_rows(large: np.ndarray, gain: np.ndarray, keep: int, cutoff: float
+                  ) -> tuple[Neighbours, np.ndarray]:
+    """The neighbour lists of receivers that are the rows of ``large[n, m]`` (the gain into
+    receiver n from transmitter m; the own link on the diagonal): the selection rule of
+    [`neighbour_channel`][cosim.neighbours.neighbour_channel] (the k strongest m != n at or
+    above ``cutoff``, the rest summed into ``dropped[n]``) over whole rows at once, the kept
+    slots in increasing m (the dense kernels' order of summation), and their faded gains
+    ``gain[n, m(, k)]`` laid out as [N, slot(, K)]."""
+    n = large.shape[0]
+    s = 1 + min(keep, n - 1)
+    off = large.copy()
+    np.fill_diagonal(off, -1.0)  # the own link is no interferer
+    order = np.argsort(-off, axis=1, kind="stable")[:, : s - 1]
+    strong = np.take_along_axis(off, order, axis=1) >= cutoff
+    kept = np.zeros((n, n), dtype=bool)
+    kept[np.repeat(np.arange(n), s - 1)[strong.ravel()], order[strong]] = True
+    index = np.full((n, s), -1, dtype=np.int64)
+    index[:, 0] = np.arange(n)
+    cols = np.where(kept, np.arange(n)[None, :], n)  # kept m in increasing order, then n
+    first = np.sort(cols, axis=1)[:, : s - 1]
+    index[:, 1:] = np.where(first < n, first, -1)
+    safe = np.maximum(index, 0)
+    rows = np.arange(n)[:, None]
+    mask = index >= 0
+    out = np.where(mask, large[rows, safe], 0.0)
+    faded = gain[rows, safe]
+    faded = np.where(mask[..., None] if gain.ndim == 3 else mask, faded, 0.0)
+    dropped = np.where(kept | np.eye(n, dtype=bool), 0.0, large).sum(axis=1)
+    return Neighbours(index=index, large=out, dropped=dropped), faded
+
+
+def actuator_lists(ap: np.ndarray, actuator: np.ndarray, scenario: Scenario,
+                   rng: np.random.Generator, noise_mw: float) -> tuple[Neighbours, np.ndarray]:
+    """Placed actuators (docs/model.md#actuators) on the sparse medium: each actuator n keeps
+    its own access point's link and the k strongest other access points at or above the
+    cut-off, P_dl G >= sigma^2 10^(cutoff_db / 10) with P_dl = ``radio.downlink_power_dbm``
+    (the uplink's rule, [`cutoff_gain`][cosim.neighbours.cutoff_gain], at the downlink's
+    power), the others in ``dropped[n]``; returns the lists (receiver: the actuator) and their
+    gains [N, slot(, K)] with the static fading. Up to
+    [`EXACT_MAX`][cosim.neighbours.EXACT_MAX] subnetworks the links are the dense medium's,
+    draw for draw (``rng``: the episode's ACTUATOR_CHANNEL stream, the actuators in the place
+    of the sensors, cosim/episodes.py) and then selected
+    ([`lists_of_rows`][cosim.neighbours.lists_of_rows]); beyond, the cell list of
+    [`neighbour_channel`][cosim.neighbours.neighbour_channel] with the access points as the
+    transmitters and the actuators as the receivers."""
+    from cosim.channel import large_scale_gain, with_static_fading
+
+    radio = scenario.radio
+    cutoff = cutoff_gain(scenario, noise_mw) * 10.0 ** (
+        (radio.p_max_dbm - radio.downlink_power_dbm) / 10.0)  # at P_dl instead of P_max
+    keep = radio.interference.neighbours
+    if len(ap) <= EXACT_MAX:  # large[m, n]: actuator m to access point n, the dense orientation
+        large = large_scale_gain(Layout(ap=ap, sensor=actuator), scenario.channel, rng)
+        gain = with_static_fading(large, scenario.channel, rng, radio.subbands)
+        return lists_of_rows(large, gain, keep, cutoff)  # row n: actuator n hears every m
+    nb = neighbour_channel(Layout(ap=actuator, sensor=ap), scenario, rng, noise_mw, cutoff)
+    return nb, static_fading(nb, scenario, rng)

@@ -26,6 +26,7 @@ arithmetic in a fixed order, so an episode's numbers do not depend on its batch)
                     into the force (d = 0); the inbox is emptied
 * [`downlink`][cosim.kernels.downlink.downlink]  downlink:   (over the air) the commands' SINR at
   the actuators and their reception; a lost one leaves the force held
+  ([`downlink_sparse`][cosim.kernels.downlink.downlink_sparse] on the sparse medium)
 * [`ages`][cosim.kernels.ages.ages]      controller: the age of information at the controller and
   at the actuator, per plant and TTI
 * [`class_sinr`][cosim.kernels.classes.class_sinr]  medium: (subnetwork classes) each class's
@@ -121,7 +122,7 @@ from cosim.kernels.classes import (
     enqueue_each,
 )
 from cosim.kernels.controller import actuate, decide
-from cosim.kernels.downlink import downlink
+from cosim.kernels.downlink import downlink, downlink_sparse
 from cosim.kernels.fading import ar1_gain, ar1_gain_counter, block_gain_counter
 from cosim.kernels.histogram import hist_bins, histogram_edges, histogram_table
 from cosim.kernels.layout import *  # noqa: F403 - the row constants, by name
@@ -132,6 +133,6 @@ from cosim.kernels.subband_medium import subslot_subbands
 
 __all__ = ["actuate", "actuate_each", "advance", "advance_each", "ages", "ar1_gain",
            "ar1_gain_counter", "block_gain_counter", "class_sinr", "cost", "cost_each", "decide",
-           "decide_each",
-           "downlink", "enqueue", "enqueue_each", "hist_bins", "histogram_edges",
-           "histogram_table", "pack_model", "settle", "subslot", "subslot_subbands"]
+           "decide_each", "downlink", "downlink_sparse", "enqueue", "enqueue_each", "hist_bins",
+           "histogram_edges", "histogram_table", "pack_model", "settle", "subslot",
+           "subslot_subbands"]

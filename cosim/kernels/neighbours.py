@@ -93,13 +93,17 @@ def keep(n, m, gm, cutoff, index, large, dropped, count):
     """Link m -> n with gain ``gm``: its own link into slot 0; an interferer, if at or above the
     cut-off, into a free slot or in place of the weakest kept one if stronger (that one then
     dropped), else added to the dropped sum of n. Slots 1..k are a binary min-heap on the gain
-    (slot j's children 2j, 2j + 1), so the weakest is slot 1 and a swap costs O(log k)."""
+    (slot j's children 2j, 2j + 1), so the weakest is slot 1 and a swap costs O(log k).
+    Returns (the transmitter whose link to n was dropped, -1 if none; its gain): the
+    transposed lists' dropped sums of the downlink count it at that transmitter
+    ([`select_block`][cosim.kernels.neighbours.select_block])."""
     s_n = index.shape[1]
     if m == n:
         index[n, 0] = n
         large[n, 0] = gm
     elif s_n == 1 or gm < cutoff:
         dropped[n] += gm
+        return m, gm
     elif count[n] < s_n - 1:  # a free slot: append and sift up
         count[n] += 1
         i = count[n]
@@ -108,11 +112,15 @@ def keep(n, m, gm, cutoff, index, large, dropped, count):
             _swap(index, large, n, i, i // 2)
             i //= 2
     elif gm > large[n, 1]:  # stronger than the weakest kept: it takes the root's place
-        dropped[n] += large[n, 1]
+        weakest, gw = index[n, 1], large[n, 1]
+        dropped[n] += gw
         index[n, 1], large[n, 1] = m, gm
         sift_down(index, large, n, count[n])
+        return weakest, gw
     else:
         dropped[n] += gm
+        return m, gm
+    return -1, 0.0
 
 
 @njit(cache=True)
@@ -122,10 +130,12 @@ def select_block(points, m0, m1, los, params, lists):
     kept or dropped ([`keep`][cosim.kernels.neighbours.keep]); the slots filled by earlier blocks
     carry on. ``points`` = (sensor [N, 2], ap [N, 2], z_tx [N], z_rx [N]): the positions and
     the unit shadowing field at both ends; ``los`` = (los_u, random_los); ``lists`` = (index,
-    large, dropped), the neighbour lists filled in (cosim/neighbours.py)."""
+    large, dropped, out), the neighbour lists filled in (cosim/neighbours.py), ``out[m]`` the
+    dropped links' gains summed by transmitter (the transposed lists' dropped sums: the
+    downlink's background, docs/model.md#sparse-interference)."""
     sensor, ap, z_tx, z_rx = points
     los_u, random_los = los
-    index, large, dropped = lists
+    index, large, dropped, out = lists
     n_n, s_n = index.shape
     cutoff = params[6]
     g = np.empty(n_n)
@@ -141,7 +151,9 @@ def select_block(points, m0, m1, los, params, lists):
                 u = los_u[m - m0, n]
             g[n] = link_gain(sx, sy, ap[n, 0], ap[n, 1], u, random_los, z_tx[m], z_rx[n], params)
         for n in range(n_n):
-            keep(n, m, g[n], cutoff, index, large, dropped, count)
+            w, gw = keep(n, m, g[n], cutoff, index, large, dropped, count)
+            if w >= 0:
+                out[w] += gw
 
 
 @njit(cache=True)
@@ -194,7 +206,7 @@ def select_near(points, cells, los, params, lists):
     sensor, ap, z_tx, z_rx = points
     order, starts, cell_rx, gy, reach = cells
     los_u, random_los = los
-    index, large, dropped = lists
+    index, large, dropped, out = lists
     n_n, s_n = index.shape
     gx = (starts.shape[0] - 1) // gy
     cutoff = params[6]
@@ -215,7 +227,9 @@ def select_near(points, cells, los, params, lists):
                     at += 1
                     gm = link_gain(sensor[m, 0], sensor[m, 1], ax, ay, u, random_los, z_tx[m],
                                    z_rx[n], params)
-                    keep(n, m, gm, cutoff, index, large, dropped, count)
+                    w, gw = keep(n, m, gm, cutoff, index, large, dropped, count)
+                    if w >= 0:
+                        out[w] += gw
 
 
 @njit(cache=True)
@@ -240,4 +254,30 @@ def far_field(cell_m, cell_counts, reach, params):
                     if (ox > r or oy > r) and cell_counts[cx, cy] > 0:
                         total += cell_counts[cx, cy] * table[ox, oy]
             out[ax, ay] = total
+    return out
+
+
+@njit(cache=True)
+def far_field_out(cell_m, rx_counts, reach, params):
+    """The transpose of [`far_field`][cosim.kernels.neighbours.far_field]: F'[b] = sum over the
+    receiver cells a whose reach the transmitter cell b lies beyond (more than ``reach[a]``
+    cells from a in x or y) of (receivers in a) x E[G] at the distance of the cells' centres:
+    the mean gain of the links from a transmitter in cell b that the near pass does not visit
+    (the downlink's background of the actuator at that sensor, cosim/neighbours.py)."""
+    gx, gy = rx_counts.shape
+    table = np.empty((gx, gy))  # E[G] at offset (dx, dy) cells: mean_gain is symmetric in
+    for dx in range(gx):  # the two ends (the same d, LOS law and shadowing spread)
+        for dy in range(gy):
+            table[dx, dy] = mean_gain(cell_m * math.sqrt(dx * dx + dy * dy), params)
+    out = np.zeros((gx, gy))
+    for ax in range(gx):
+        for ay in range(gy):
+            if rx_counts[ax, ay] == 0:
+                continue
+            r = reach[ax, ay]
+            for bx in range(gx):
+                for by in range(gy):
+                    ox, oy = abs(bx - ax), abs(by - ay)
+                    if ox > r or oy > r:
+                        out[bx, by] += rx_counts[ax, ay] * table[ox, oy]
     return out
