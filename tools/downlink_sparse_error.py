@@ -8,10 +8,15 @@ dense kernel on the same gains, for the transposed uplink lists (the actuators a
 sensors: AP m heard at actuator n iff sensor n is in m's list, the uplink's dropped links by
 transmitter as the background) and, for comparison, each actuator's own k strongest (the rule
 of the placed actuators' lists, cosim/neighbours.py ``lists_of_rows``), with and without the
-background. docs/model.md#sparse-interference quotes its output. Usage::
+background. ``--hall``: the whole engine at N = 1,000 (one episode of 50 ms, seed 3, fixed
+power, the downlink over the air) on the same gains for both media (no shadowing, threshold
+LOS, no fading, so the cell list's draws are the dense channel's): the downlink's loss share and
+mean SINR on the dense medium, the sparse medium's full pass and its cell list, at the sensors
+and placed. docs/model.md#sparse-interference quotes its output. Usage::
 
     python tools/downlink_sparse_error.py            # k = 16, 32, 64, 128
     python tools/downlink_sparse_error.py 32 128
+    python tools/downlink_sparse_error.py --hall
 """
 
 from __future__ import annotations
@@ -37,6 +42,36 @@ def one_tti(kernel, arg, sends: np.ndarray, noise_mw: float) -> np.ndarray:
     kernel(plant_i, dl, meter, arg, np.ones((e, n)), np.ones((e, n), dtype=np.int64), False,
            link, 0)
     return dl[0]
+
+
+def hall() -> int:
+    """The ``--hall`` runs (module docstring)."""
+    import cosim.neighbours as nbm
+    from cosim import load_scenario, simulate
+
+    n = 1000
+    side = 20.0 * (n / 30) ** 0.5
+    print("actuators  medium             loss share  mean downlink SINR dB")
+    for placed in (False, True):
+        for medium, full in (("dense", False), ("sparse", True), ("sparse", False)):
+            sc = load_scenario(ROOT / "scenarios" / "n30.yaml", overrides=[
+                f"deployment.subnetworks={n}", f"deployment.area_m=[{side}, {side}]",
+                "deployment.placement_attempts=1000000", f"radio.interference.medium={medium}",
+                "horizon_steps=50", "radio.downlink=over_the_air", "channel.fading=none",
+                "channel.shadowing_std_db_los=0", "channel.shadowing_std_db_nlos=0",
+                "channel.los_mode=threshold",
+                *(["deployment.actuator_distance_m=[0.5,1.5]"] if placed else [])])
+            exact_max = nbm.EXACT_MAX
+            nbm.EXACT_MAX = 5000 if full else exact_max
+            try:
+                s = simulate(sc, "fixed", episodes=1, seed=3).summary()
+            finally:
+                nbm.EXACT_MAX = exact_max
+            label = medium + (" (full pass)" if full else " (cell list)" if medium == "sparse"
+                              else "")
+            print(f"{'placed' if placed else 'at sensor':<10} {label:<18} "
+                  f"{s['downlink_error_share']:10.4f}  {s['mean_downlink_sinr_db']:21.3f}")
+    return 0
 
 
 def main(argv: list[str]) -> int:
@@ -89,4 +124,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(hall() if "--hall" in sys.argv else main(sys.argv[1:]))

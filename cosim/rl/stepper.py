@@ -137,6 +137,10 @@ class SteppedBatch(BatchSimulation):
         placed, fresh_placed = self.setup.downlink_gain, fresh.setup.downlink_gain
         if placed is not None and fresh_placed is not None:  # placed actuators' own links
             placed[e] = fresh_placed[0]
+        for name in ("downlink_index", "downlink_dropped"):  # the sparse medium's downlink
+            mine, theirs = getattr(self.setup, name), getattr(fresh.setup, name)
+            if mine is not None and theirs is not None:
+                mine[e] = theirs[0]
         self.medium.set_gain(self.medium.gain)
         meas = self.measurement
         if meas.active:  # the new generator's first draws at the new episode's first ms
