@@ -6,7 +6,8 @@ sensors (the transposed uplink lists) or placed (their own lists), one band or t
 transposed lists' dropped sums are the dense matrix's, by transmitter, and the cell list's stay
 within 10 % of them; with links dropped, every command's SINR stays within the stated bound
 and, at N = 300, the downlink's loss share and Table II's metrics within their Monte Carlo
-error of the dense medium's; moving subnetworks are refused in one line.
+error of the dense medium's; an RL slot restarted in place replays its new episode; moving
+subnetworks are refused in one line.
 """
 
 from __future__ import annotations
@@ -218,3 +219,37 @@ def test_the_sparse_downlink_needs_static_subnetworks():
                    "deployment.mobility.speed_mps=3")
     with pytest.raises(ScenarioError, match=r"radio.interference.medium.*static subnetworks"):
         check_runnable(moving, moving.scheme("fixed"))
+
+
+def test_rl_restart_in_place_replays_the_sparse_downlink():
+    """The RL stepper's restart in place (tests/test_rl.py) with the downlink over the air on
+    the sparse medium and placed actuators: the restarted slots carry their new episode's
+    downlink lists, so every episode that ended at 1 mW ended when simulate's trace first
+    exceeds fallen_cost (or at the horizon), with the trace's mean cost."""
+    from cosim.rl import SubnetworkVecEnv
+    from tests.conftest import small
+
+    sc = small("horizon_steps=200", "deployment.subnetworks=30", *OTA, PLACED,
+               "radio.interference.medium=sparse", "radio.interference.neighbours=6")
+    env = SubnetworkVecEnv(sc, episodes=3, terminate_on_fall=True)
+    env.reset(seed=7)
+    p = np.ones((90, 1))
+    p[:30] = 0.0
+    ended = {}
+    for _ in range(600):
+        _, _, _, _, info = env.step(p)
+        if info:
+            done = info["_final_obs"].reshape(3, 30)[:, 0]
+            fi = info["final_info"]
+            for s in np.flatnonzero(done):
+                ended[int(fi["episode"][30 * s])] = (int(fi["length"][30 * s]),
+                                                     fi["mean_lqr"][30 * s:30 * s + 30])
+            p[:] = 1.0
+    assert len(ended) >= 5
+    tr = simulate(sc, "fixed", episodes=max(ended) + 1, seed=7, trace=True).trace.eta
+    for ep, (length, mean) in ended.items():
+        if ep == 0:
+            continue
+        fell = np.flatnonzero((tr[ep] > sc.metrics.fallen_cost).any(axis=1))
+        assert length == (fell[0] + 1 if len(fell) else 200), ep
+        np.testing.assert_allclose(mean, tr[ep, :length].mean(axis=0), rtol=1e-9)
