@@ -6,8 +6,9 @@ sensors (the transposed uplink lists) or placed (their own lists), one band or t
 transposed lists' dropped sums are the dense matrix's, by transmitter, and the cell list's stay
 within 10 % of them; with links dropped, every command's SINR stays within the stated bound
 and, at N = 300, the downlink's loss share and Table II's metrics within their Monte Carlo
-error of the dense medium's; an RL slot restarted in place replays its new episode; moving
-subnetworks are refused in one line.
+error of the dense medium's; under AR(1) fading each TTI's commands see that TTI's gains; an
+RL slot restarted in place replays its new episode; moving subnetworks are refused in one
+line.
 """
 
 from __future__ import annotations
@@ -253,3 +254,38 @@ def test_rl_restart_in_place_replays_the_sparse_downlink():
         fell = np.flatnonzero((tr[ep] > sc.metrics.fallen_cost).any(axis=1))
         assert length == (fell[0] + 1 if len(fell) else 200), ep
         np.testing.assert_allclose(mean, tr[ep, :length].mean(axis=0), rtol=1e-9)
+
+
+def test_the_sparse_downlink_reads_the_current_fading():
+    """AR(1) fading, every link kept: after each TTI's downlink, each command's SINR is the
+    one of the module docstring of cosim/kernels/downlink.py from the uplink's gains of that
+    TTI read the other way (g[n, m] at slot j of receiver m), to 1e-9."""
+    from cosim.engine import BatchSimulation
+    from cosim.schemes import make_scheme
+
+    more, _, _ = SCHEMES["fixed"]
+    sc = load_scenario(N30, [*BASE, *more, *OTA, *ALL_KEPT[:3], "channel.fading_model=ar1",
+                             "channel.doppler_hz=100", "horizon_steps=40"])
+    spec = sc.scheme("fixed")
+    sim = BatchSimulation(sc, make_scheme(spec.name, spec.kind, spec.params), SEED, range(2))
+    seen = []
+
+    def observer(s):
+        for _ in range(s.steps):
+            yield s.downlinked.event
+            seen.append((s.medium.gain.copy(), s.state.dl_sinr.copy()))
+
+    sim.run([observer])
+    p, noise, index = 1.0, sim.medium.noise_mw, sim.medium.index  # 0 dBm on the downlink
+    e_ix, m_ix = np.meshgrid(range(2), range(10), indexing="ij")
+    moved = 0.0
+    for gain, sinr in seen:
+        g = np.zeros((2, 10, 10))  # g[e, n, m]: sensor n to access point m
+        for j in range(index.shape[2]):
+            g[e_ix, index[:, :, j], m_ix] = gain[:, :, j]
+        sends = sinr > 0
+        heard = np.einsum("enm,em->en", g, sends * p) - p * np.einsum("enn->en", g)
+        want = p * np.einsum("enn->en", g) / (heard + noise)
+        np.testing.assert_allclose(sinr[sends], want[sends], rtol=1e-9)
+        moved = max(moved, float(np.abs(gain - seen[0][0]).max() / gain.max()))
+    assert moved > 0.1 and sum(s.sum() for _, s in seen) > 0  # the fading moved; commands
