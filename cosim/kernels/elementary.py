@@ -23,22 +23,20 @@ from numba import njit, types
 from numba.core.extending import intrinsic
 
 
-def _float_bits(typingctx, x):  # noqa: ARG001 - numba's intrinsic signature
-    def codegen(context, builder, signature, args):  # noqa: ARG001
-        return builder.bitcast(args[0], ir.IntType(64))
-    return types.int64(types.float64), codegen
+def _bit_cast(result, argument, llvm_type):
+    """An intrinsic reading a value's 64 bits as another type (a bit cast: free, and
+    vectorisable)."""
+    def typer(typingctx, x):  # noqa: ARG001 - numba's intrinsic signature
+        def codegen(context, builder, signature, args):  # noqa: ARG001
+            return builder.bitcast(args[0], llvm_type)
+        return result(argument), codegen
+    return intrinsic(typer)
 
 
-def _bits_float(typingctx, x):  # noqa: ARG001 - numba's intrinsic signature
-    def codegen(context, builder, signature, args):  # noqa: ARG001
-        return builder.bitcast(args[0], ir.DoubleType())
-    return types.float64(types.int64), codegen
-
-
-float_bits = cast(Callable[[float], int], intrinsic(_float_bits))
+float_bits = cast(Callable[[float], int], _bit_cast(types.int64, types.float64, ir.IntType(64)))
 """The IEEE-754 bits of a float64 as an int64, in compiled code (a bit cast: free, and
 vectorisable)."""
-bits_float = cast(Callable[[int], float], intrinsic(_bits_float))
+bits_float = cast(Callable[[int], float], _bit_cast(types.float64, types.int64, ir.DoubleType()))
 """The float64 whose IEEE-754 bits are the int64 argument, in compiled code (the inverse
 bit cast)."""
 
