@@ -44,13 +44,12 @@ from scipy.special import j0
 from cosim.episodes import ChunkedDraws
 from cosim.kernels import ar1_gain, ar1_gain_box_muller, ar1_gain_counter, block_gain_counter
 from cosim.kernels.fading import ar1_scratch
-from cosim.rng import Stream, counter_keys, generator
+from cosim.rng import FADING_CHUNK, Stream, counter_keys, generator
 from cosim.scenario import Channel
 
 if TYPE_CHECKING:
     from cosim.mobility import Motion
 
-FADING_CHUNK = 16  # draws made per episode at a time (fixed: part of the draw order)
 SPEED_OF_LIGHT = 299_792_458.0  # m/s
 
 

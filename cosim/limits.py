@@ -175,7 +175,7 @@ def fading_bytes(scenario: Any) -> int:
     int
         Bytes per link, all K sub-bands together.
     """
-    from cosim.fading import FADING_CHUNK
+    from cosim.rng import FADING_CHUNK
 
     cfg, k = scenario.channel, scenario.radio.subbands
     moving = scenario.deployment.mobility.moving

@@ -14,6 +14,10 @@ from enum import IntEnum
 
 import numpy as np
 
+FADING_CHUNK = 16
+"""Fading draws of the numpy ``stream`` generator made per episode at a time (fixed: part of
+the draw order; cosim/fading.py)."""
+
 
 class Stream(IntEnum):
     DEPLOYMENT = 0
