@@ -117,7 +117,8 @@ class ChannelState:
             self._keys = counter_keys(seed, episodes, Stream.FADING_COUNTER)
             # [re/im, E, L]: h of the last TTI, updated in place by the kernel
             self._h = np.zeros((2, large.shape[0], large[0].size))
-            self._scratch = ar1_scratch()
+            if not self.box_muller:  # the ziggurat's redo lists (Box-Muller needs none)
+                self._scratch = ar1_scratch()
             return
         gens = [generator(seed, ep, Stream.FADING) for ep in episodes]
         if self.model == "block":
